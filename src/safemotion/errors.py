@@ -1,0 +1,40 @@
+"""Errors raised by safemotion: one base class, one subclass per kind of failure, data attached."""
+
+from __future__ import annotations
+
+
+class SafeMotionError(Exception):
+    """Base class of every error safemotion raises on purpose."""
+
+
+class InvalidInput(SafeMotionError, ValueError):
+    """A value given by the caller is malformed (NaN, wrong shape, out of range)."""
+
+
+class UnknownJoint(InvalidInput):
+    def __init__(self, name: str, known: list[str]):
+        self.name, self.known = name, known
+        super().__init__(f"unknown joint {name!r}; the model has: {', '.join(known)}")
+
+
+class UnknownFrame(InvalidInput):
+    def __init__(self, name: str, known: list[str]):
+        self.name, self.known = name, known
+        shown = ", ".join(known[:40]) + (" …" if len(known) > 40 else "")
+        super().__init__(f"unknown frame {name!r}; the model has: {shown}")
+
+
+class InvalidModel(InvalidInput):
+    """A robot description cannot be used (malformed URDF, unsupported joint type, missing sole)."""
+
+
+class UnsupportedOperation(SafeMotionError):
+    """The interval evaluator met a CasADi operation it has no rigorous rule for."""
+
+
+class InfeasibleTask(SafeMotionError):
+    """A task cannot be satisfied (proven or reported by the solver)."""
+
+
+class SolverFailed(SafeMotionError):
+    """The NLP solver stopped without a solution (iteration limit, NaN, restoration failure)."""

@@ -1,0 +1,47 @@
+"""Compile a CasADi Function to C once and reuse the shared library (cached on disk by content hash)."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+FLAGS = ("-O1", "-shared", "-fPIC")
+
+
+def cache_dir() -> Path:
+    """Where compiled models live: $SAFEMOTION_CACHE, else ~/.cache/safemotion."""
+    return Path(os.environ.get("SAFEMOTION_CACHE", Path.home() / ".cache" / "safemotion"))
+
+
+def compiled(function: ca.Function) -> ca.Function:
+    """The same Function as native code; falls back (with a warning) to CasADi's VM without a C compiler."""
+    compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if compiler is None:
+        warnings.warn("no C compiler found: model evaluation runs in CasADi's virtual machine (slower)")
+        return function
+    digest = hashlib.sha256(function.serialize().encode() + " ".join(FLAGS).encode()).hexdigest()[:20]
+    name = function.name()
+    target = cache_dir() / f"{name}_{digest}.so"
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+            gen.add(function)
+            gen.generate(tmp + os.sep)
+            out = Path(tmp) / f"{name}.so"
+            result = subprocess.run([compiler, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
+                                    capture_output=True, text=True)
+            if result.returncode != 0:
+                warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}")
+                return function
+            partial = target.with_suffix(f".{os.getpid()}.tmp")
+            shutil.copyfile(out, partial)
+            os.replace(partial, target)  # atomic: concurrent processes never load a half-written file
+    return ca.external(name, str(target))

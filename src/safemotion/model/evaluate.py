@@ -1,0 +1,99 @@
+"""Numeric evaluation of the model at arrays of instants (vectorised: one compiled call, no Python loop)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from safemotion.errors import InvalidInput
+from safemotion.model.compiled import compiled
+from safemotion.model.quantities import QUANTITIES, TRAJECTORY, SymbolicModel, build_model
+from safemotion.robot.load import Robot, check_foot
+from safemotion.trajectory.motion import Motion
+
+
+def _as_rows(name: str, a, n: int) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != n:
+        raise InvalidInput(f"{name} must have shape (n, {n}), got {np.shape(a)}")
+    if not np.all(np.isfinite(a)):
+        raise InvalidInput(f"{name} contains NaN or infinite values (row {int(np.argwhere(~np.isfinite(a))[0, 0])})")
+    return a
+
+
+def _stacked(f: ca.Function) -> ca.Function:
+    """The same function with its outputs stacked into one column (one copy out of CasADi per call)."""
+    sx = [ca.SX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in())]
+    return ca.Function(f.name() + "_stacked", sx, [ca.vertcat(*f(*sx))])
+
+
+def _split(stacked: ca.DM, sizes: dict[str, int]) -> dict[str, np.ndarray]:
+    rows = stacked.full().T
+    out, i = {}, 0
+    for name, size in sizes.items():
+        out[name] = rows[:, i:i + size]
+        i += size
+    return out
+
+
+@dataclass
+class Evaluator:
+    """Compiled model functions of one robot on one support foot (a workspace: build once, call often)."""
+
+    model: SymbolicModel
+    native: bool = True
+    _pointwise: ca.Function | None = field(default=None, repr=False)
+    _trajectory: dict[int, ca.Function] = field(default_factory=dict, repr=False)
+
+    @staticmethod
+    def build(robot: Robot, support: str = "right", native: bool = True) -> "Evaluator":
+        return Evaluator(build_model(robot, check_foot(support)), native)
+
+    def _compile(self, f: ca.Function) -> ca.Function:
+        return compiled(f) if self.native else f
+
+    def pointwise(self, q, dq, ddq) -> dict[str, np.ndarray]:
+        """Every quantity of QUANTITIES at rows of (q, q̇, q̈), arrays (n, 12)."""
+        n_joints = len(self.model.robot.leg_joints)
+        q, dq, ddq = (_as_rows(k, v, n_joints) for k, v in (("q", q), ("dq", dq), ("ddq", ddq)))
+        if not (q.shape == dq.shape == ddq.shape):
+            raise InvalidInput(f"q, dq, ddq must have the same shape, got {q.shape}, {dq.shape}, {ddq.shape}")
+        if self._pointwise is None:
+            self._pointwise = self._compile(_stacked(self.model.pointwise))
+        return _split(self._pointwise(q.T, dq.T, ddq.T), QUANTITIES)
+
+    def trajectory_function(self, n_coefficients: int) -> ca.Function:
+        if n_coefficients not in self._trajectory:
+            f = _stacked(self.model.trajectory_function(n_coefficients))
+            self._trajectory[n_coefficients] = self._compile(f)
+        return self._trajectory[n_coefficients]
+
+    def at_times(self, motion: Motion, times) -> dict[str, np.ndarray]:
+        """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size)."""
+        if motion.support != self.model.support:
+            raise InvalidInput(f"motion stands on the {motion.support} foot, this evaluator on the {self.model.support}")
+        if tuple(motion.joints) != tuple(self.model.robot.leg_joints):
+            raise InvalidInput("motion joints differ from the robot's leg_joints")
+        t = motion.trajectory._times(times)
+        f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
+        return _split(f(motion.parameters, t[None, :]), {**QUANTITIES, **TRAJECTORY})
+
+
+def evaluate(robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
+    """Every model quantity of `motion` at `times` (s). Pass an `Evaluator` to reuse compiled code."""
+    evaluator = evaluator or Evaluator.build(robot, motion.support)
+    return evaluator.at_times(motion, times)
+
+
+def inverse_dynamics(robot: Robot, support: str, q, dq, ddq, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
+    """Single-support inverse dynamics: `tau` (n, 12) N·m, `wrench` (n, 6) ground on the support foot
+    (force N, moment N·m, at the support sole origin, sole frame), `zmp` (n, 2) m in the sole frame."""
+    evaluator = evaluator or Evaluator.build(robot, support, native=False)
+    if evaluator.model.support != support:
+        raise InvalidInput(f"evaluator is for the {evaluator.model.support} support, not {support!r}")
+    out = evaluator.pointwise(q, dq, ddq)
+    return {"tau": out["tau"], "wrench": out["wrench"], "zmp": out["zmp"]}

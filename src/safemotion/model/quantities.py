@@ -1,0 +1,153 @@
+"""Every model quantity of SPEC §3 as CasADi SX functions of (q, q̇, q̈) and, through the B-spline, of (X, t).
+
+Frames: world = support sole frame (x forward, y left, z up, origin on the ground at the sole
+reference point). The wrench is the ground's action on the support foot, at that origin, so the ZMP
+is p_x = −M_y/F_z, p_y = M_x/F_z (the ankle height d of SPEC §3 is already folded into the moment).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from safemotion.model.rnea import rnea
+from safemotion.robot.load import Robot
+from safemotion.robot.tree import SupportTree, support_tree
+from safemotion.trajectory.bspline import SplineBasis
+
+# name → size; the order of the outputs of every model Function.
+QUANTITIES = {
+    "tau": 12,  # N·m, leg_joints order
+    "wrench": 6,  # ground on support foot: F (N), M (N·m), support sole frame
+    "zmp": 2,  # m, support sole frame
+    "friction": 1,  # F_x² + F_y² − μ² F_z², N²  (≤ 0: no slipping)
+    "fz": 1,  # N (> 0: the contact pushes)
+    "swing_position": 3,  # m, swing sole frame origin in the support sole frame
+    "swing_rotation": 9,  # rotation support←swing sole, row-major
+    "swing_velocity": 3,  # m/s, of the swing sole origin, world frame
+    "swing_angular_velocity": 3,  # rad/s, world frame
+    "collision_distance": 1,  # m, ‖O₁−O₂‖_xy − R₁ − R₂ of the foot cylinders (≥ 0: no self-collision)
+    "power": 1,  # W, electric power Σ k Γ² + Γ q̇
+    "com": 3,  # m, centre of mass in the support sole frame
+}
+TRAJECTORY = {"q": 12, "dq": 12, "ddq": 12}
+
+
+def cylinder_centre(robot: Robot, foot: str) -> np.ndarray:
+    """Centre (m, sole frame, z = 0) of the foot's self-collision cylinder: its arc passes through
+    the two inner corners of the sole, so the whole sole lies inside the cylinder (conservative)."""
+    sole = robot.soles[foot]
+    (x0, x1), (y0, y1) = sole["x"], sole["y"]
+    r, half = robot.collision_radius, (x1 - x0) / 2
+    offset = math.sqrt(r * r - half * half)
+    y = y1 - offset if foot == "right" else y0 + offset  # inner edge: +y for the right foot
+    return np.array([(x0 + x1) / 2, y, 0.0])
+
+
+@dataclass
+class SymbolicModel:
+    """The model of one robot standing on one support foot: SX expressions and Functions."""
+
+    robot: Robot
+    support: str
+    tree: SupportTree
+    q: ca.SX
+    dq: ca.SX
+    ddq: ca.SX
+    outputs: dict[str, ca.SX]
+    pointwise: ca.Function = field(repr=False)
+
+    @property
+    def swing(self) -> str:
+        return "left" if self.support == "right" else "right"
+
+    def trajectory_expressions(self, basis: SplineBasis, x: ca.SX, t: ca.SX) -> dict[str, ca.SX]:
+        """Every quantity at time t (s) for spline parameters X = (coefficients row-major, T)."""
+        n, ns = len(self.robot.leg_joints), basis.n_coefficients
+        p = ca.reshape(x[: n * ns], ns, n).T  # (n, Ns): row j = joint j
+        duration = x[n * ns]
+        tau = t / duration
+        polys = basis.span_polynomials  # (spans, 4, Ns)
+        u = basis.breakpoints
+        conds = [tau < u[k + 1] for k in range(basis.n_spans - 1)]
+        q, dq, ddq = [], [], []
+        for j in range(n):
+            pj = p[j, :].T
+            coeff = [[ca.mtimes(ca.DM(polys[k, d][None, :]), pj) for d in range(4)] for k in range(basis.n_spans)]
+
+            def select(poly):
+                expr = poly(basis.n_spans - 1)
+                for k in range(basis.n_spans - 2, -1, -1):
+                    expr = ca.if_else(conds[k], poly(k), expr)
+                return expr
+
+            def s(k):
+                return tau - u[k]
+            q.append(select(lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]))
+            dq.append(select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration)
+            ddq.append(select(lambda k: 6 * coeff[k][3] * s(k) + 2 * coeff[k][2]) / duration**2)
+        q, dq, ddq = ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq)
+        values = self.pointwise(q, dq, ddq)
+        out = dict(zip(QUANTITIES, values))
+        out.update(q=q, dq=dq, ddq=ddq)
+        return out
+
+    def trajectory_function(self, n_coefficients: int) -> ca.Function:
+        """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients."""
+        basis = SplineBasis(n_coefficients)
+        x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
+        t = ca.SX.sym("t")
+        out = self.trajectory_expressions(basis, x, t)
+        names = list(QUANTITIES) + list(TRAJECTORY)
+        return ca.Function("at_time", [x, t], [out[k] for k in names], ["X", "t"], names)
+
+
+def build_model(robot: Robot, support: str = "right") -> SymbolicModel:
+    """Build the SX model of `robot` standing on its `support` foot ("right" or "left")."""
+    tree = support_tree(robot, support)
+    n = len(robot.leg_joints)
+    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    res = rnea(tree, q, dq, ddq)
+    tau = ca.vertcat(*res.tau)
+    force, moment = res.root_force, res.root_moment
+    fz = force[2]
+    zmp = ca.vertcat(-moment[1] / fz, moment[0] / fz)
+    friction = force[0] ** 2 + force[1] ** 2 - robot.mu**2 * fz**2
+
+    swing = tree.swing_body
+    world_swing = res.world[swing]
+    sole = tree.swing_sole
+    r_sole = ca.mtimes(world_swing.R, ca.DM(sole.rotation))
+    p_sole = ca.mtimes(world_swing.R, ca.DM(sole.translation)) + world_swing.p
+    v_body, w_body = res.velocity[swing]
+    v_sole = ca.mtimes(world_swing.R, v_body + ca.cross(w_body, ca.DM(sole.translation)))
+    w_sole = ca.mtimes(world_swing.R, w_body)
+
+    swing_foot = "left" if support == "right" else "right"
+    c_support = ca.DM(cylinder_centre(robot, support))
+    c_swing = ca.mtimes(r_sole, ca.DM(cylinder_centre(robot, swing_foot))) + p_sole
+    gap = c_swing[:2] - c_support[:2]
+    distance = ca.sqrt(gap[0] ** 2 + gap[1] ** 2) - 2 * robot.collision_radius
+
+    power = ca.sum1(robot.motor_coefficient * tau**2 + tau * dq)
+
+    total = tree.root_mass
+    root = tree.world_from_root
+    com = tree.root_mass * (ca.DM(root.rotation @ tree.root_com + root.translation))
+    for i, body in enumerate(tree.bodies):
+        com += body.mass * (ca.mtimes(res.world[i].R, ca.DM(body.com)) + res.world[i].p)
+        total += body.mass
+    com = com / total
+
+    outputs = {"tau": tau, "wrench": ca.vertcat(force, moment), "zmp": zmp, "friction": friction, "fz": fz,
+               "swing_position": p_sole, "swing_rotation": ca.reshape(r_sole.T, 9, 1),
+               "swing_velocity": v_sole, "swing_angular_velocity": w_sole, "collision_distance": distance,
+               "power": power, "com": com}
+    pointwise = ca.Function("pointwise", [q, dq, ddq], [outputs[k] for k in QUANTITIES], ["q", "dq", "ddq"],
+                            list(QUANTITIES))
+    return SymbolicModel(robot=robot, support=support, tree=tree, q=q, dq=dq, ddq=ddq, outputs=outputs,
+                         pointwise=pointwise)
+

@@ -1,0 +1,167 @@
+"""Joint trajectories that start and end at rest: cubic B-splines on uniform clamped knots (SPEC §1).
+
+Ns coefficients p_0..p_{Ns-1} per joint become Ns+4 control points
+(p_0, p_0, p_0, p_1, …, p_{Ns-2}, p_{Ns-1}, p_{Ns-1}, p_{Ns-1}) of a clamped cubic B-spline with Ns
+uniform interior knots on τ = t/T ∈ [0, 1]. Tying three control points at each end makes q̇ = q̈ = 0 at
+t = 0 and t = T for any coefficients, with q(0) = p_0 and q(T) = p_{Ns-1}.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from safemotion.errors import InvalidInput
+
+DEGREE = 3
+
+
+@dataclass(frozen=True)
+class SplineBasis:
+    """The basis for `n_coefficients` (Ns ≥ 4) coefficients per joint, on normalised time τ ∈ [0, 1]."""
+
+    n_coefficients: int
+
+    def __post_init__(self):
+        if not isinstance(self.n_coefficients, (int, np.integer)) or self.n_coefficients < 4:
+            raise InvalidInput(f"Ns (coefficients per joint) must be an integer ≥ 4, got {self.n_coefficients!r}")
+
+    @property
+    def n_control(self) -> int:
+        return self.n_coefficients + 4
+
+    @cached_property
+    def knots(self) -> np.ndarray:
+        """Knot vector on τ ∈ [0, 1], length n_control + 4."""
+        interior = np.arange(1, self.n_coefficients + 1) / (self.n_coefficients + 1)
+        return np.concatenate([np.zeros(4), interior, np.ones(4)])
+
+    @cached_property
+    def breakpoints(self) -> np.ndarray:
+        """The distinct knots 0 = u_0 < … < u_Ns+1 = 1: the polynomial spans."""
+        return self.knots[3:-3].copy()
+
+    @property
+    def n_spans(self) -> int:
+        return self.n_coefficients + 1
+
+    @cached_property
+    def expansion(self) -> np.ndarray:
+        """(n_control, Ns) matrix E: control points = E @ coefficients."""
+        ns = self.n_coefficients
+        e = np.zeros((self.n_control, ns))
+        e[0:3, 0] = 1
+        e[3:ns + 1, 1:ns - 1] = np.eye(ns - 2)
+        e[ns + 1:, ns - 1] = 1
+        return e
+
+    @cached_property
+    def _basis(self) -> BSpline:
+        return BSpline(self.knots, np.eye(self.n_control), DEGREE, extrapolate=False)
+
+    def matrix(self, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """(len(tau), Ns) matrix M with q^(d)(τ) = M @ p (derivative d w.r.t. τ)."""
+        tau = np.asarray(tau, dtype=float)
+        spline = self._basis if derivative == 0 else self._basis.derivative(derivative)
+        values = spline(np.clip(tau, 0.0, 1.0))
+        return np.nan_to_num(values) @ self.expansion
+
+    @cached_property
+    def span_polynomials(self) -> np.ndarray:
+        """(n_spans, 4, Ns) array A: on span k, q(τ) = Σ_d (A[k, d] @ p) (τ − u_k)^d."""
+        starts = self.breakpoints[:-1]  # Taylor expansion at the left end of each span (right limits)
+        coeffs = np.stack([self._basis.derivative(d)(starts) / math.factorial(d) if d else self._basis(starts)
+                           for d in range(4)], axis=1)  # (n_spans, 4, n_control)
+        return coeffs @ self.expansion
+
+    def span_of(self, tau: np.ndarray) -> np.ndarray:
+        """Index of the span holding each τ (the last span holds τ = 1)."""
+        k = np.searchsorted(self.breakpoints, np.asarray(tau, dtype=float), side="right") - 1
+        return np.clip(k, 0, self.n_spans - 1)
+
+
+def check_duration(duration: float) -> float:
+    d = float(duration)
+    if not (math.isfinite(d) and d > 0):
+        raise InvalidInput(f"duration T must be a positive finite number of seconds, got {duration!r}")
+    return d
+
+
+def check_coefficients(coefficients: np.ndarray, n_joints: int | None = None) -> np.ndarray:
+    c = np.asarray(coefficients, dtype=float)
+    if c.ndim != 2:
+        raise InvalidInput(f"coefficients must be a (joints, Ns) array, got shape {c.shape}")
+    if n_joints is not None and c.shape[0] != n_joints:
+        raise InvalidInput(f"coefficients must have one row per joint ({n_joints}), got {c.shape[0]}")
+    if not np.all(np.isfinite(c)):
+        bad = np.argwhere(~np.isfinite(c))[0]
+        raise InvalidInput(f"coefficient [{bad[0]}, {bad[1]}] is {c[tuple(bad)]}; coefficients must be finite")
+    SplineBasis(c.shape[1])
+    return c
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """q(t) for every joint on t ∈ [0, duration]: coefficients (joints, Ns) in rad, duration in s."""
+
+    coefficients: np.ndarray
+    duration: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "coefficients", check_coefficients(self.coefficients))
+        object.__setattr__(self, "duration", check_duration(self.duration))
+
+    @property
+    def basis(self) -> SplineBasis:
+        return SplineBasis(self.coefficients.shape[1])
+
+    def _times(self, t) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if not np.all(np.isfinite(t)):
+            raise InvalidInput("times must be finite")
+        if np.any(t < 0) or np.any(t > self.duration):
+            raise InvalidInput(f"times must lie in [0, T = {self.duration}] s; got [{t.min()}, {t.max()}]")
+        return t
+
+    def evaluate(self, t, derivative: int = 0) -> np.ndarray:
+        """(len(t), joints) array of q (rad), q̇ (rad/s) or q̈ (rad/s²) for derivative 0, 1, 2."""
+        t = self._times(t)
+        m = self.basis.matrix(t / self.duration, derivative)
+        return m @ self.coefficients.T / self.duration**derivative
+
+    def q(self, t) -> np.ndarray:
+        return self.evaluate(t, 0)
+
+    def dq(self, t) -> np.ndarray:
+        return self.evaluate(t, 1)
+
+    def ddq(self, t) -> np.ndarray:
+        return self.evaluate(t, 2)
+
+    @property
+    def control_points(self) -> np.ndarray:
+        """(joints, Ns+4) B-spline control points (rad)."""
+        return self.coefficients @ self.basis.expansion.T
+
+    def hull_bounds(self) -> dict[str, np.ndarray]:
+        """Exact convex-hull bounds per knot span: q_min, q_max (rad), dq_min, dq_max (rad/s), (joints, spans).
+
+        On span k the cubic uses control points k..k+3, its derivative (a quadratic spline) the
+        derivative control points k..k+2; the curve lies in their convex hull.
+        """
+        c = self.control_points
+        u = self.basis.knots
+        d = 3 * np.diff(c, axis=1) / (u[4:-1] - u[1:-4]) / self.duration  # (joints, n_control - 1)
+        n = self.basis.n_spans
+        qk = np.stack([c[:, k:k + 4] for k in range(n)], axis=1)  # (joints, spans, 4) — span k = knot 3+k
+        dk = np.stack([d[:, k:k + 3] for k in range(n)], axis=1)
+        return {"q_min": qk.min(2), "q_max": qk.max(2), "dq_min": dk.min(2), "dq_max": dk.max(2)}
+
+    def scipy_splines(self) -> list[BSpline]:
+        """One `scipy.interpolate.BSpline` per joint over t ∈ [0, T] s that reproduces q(t) exactly."""
+        knots = self.basis.knots * self.duration
+        return [BSpline(knots, cp, DEGREE) for cp in self.control_points]

@@ -1,0 +1,144 @@
+"""A motion: which robot, which support foot, the joint B-splines; JSON form of DESIGN "Motion file"."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from safemotion.errors import InvalidInput
+from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
+
+FORMAT = "safemotion.motion/1"
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Joint trajectories of the leg joints (`joints` order) while standing on `support`."""
+
+    robot: str
+    support: str
+    joints: tuple[str, ...]
+    trajectory: JointTrajectory
+    fixed_joints: dict[str, float] = field(default_factory=dict)
+    task: dict[str, Any] = field(default_factory=dict)
+    cost: dict[str, Any] | None = None
+    margins: dict[str, Any] | None = None
+    certified: bool | None = None
+    certificate: dict[str, Any] | None = None
+    solver: dict[str, Any] | None = None
+
+    def __post_init__(self):
+        if self.support not in ("right", "left"):
+            raise InvalidInput(f"support must be 'right' or 'left', got {self.support!r}")
+        if len(self.joints) != self.trajectory.coefficients.shape[0]:
+            raise InvalidInput(f"{len(self.joints)} joint names for {self.trajectory.coefficients.shape[0]} trajectories")
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """X = (coefficients row-major by joint, T): the vector the symbolic model takes."""
+        return np.concatenate([self.trajectory.coefficients.ravel(), [self.duration]])
+
+    @staticmethod
+    def from_parameters(x: np.ndarray, n_coefficients: int, **kwargs) -> "Motion":
+        x = np.asarray(x, dtype=float)
+        n = len(kwargs["joints"])
+        if x.shape != (n * n_coefficients + 1,):
+            raise InvalidInput(f"X must have {n * n_coefficients + 1} entries, got shape {x.shape}")
+        traj = JointTrajectory(x[:-1].reshape(n, n_coefficients), x[-1])
+        return Motion(trajectory=traj, **kwargs)
+
+    def with_(self, **changes) -> "Motion":
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        splines = [{"knots": s.t.tolist(), "coefficients": s.c.tolist(), "degree": DEGREE}
+                   for s in self.trajectory.scipy_splines()]
+        return {"format": FORMAT, "robot": self.robot, "support": self.support, "joints": list(self.joints),
+                "duration": self.duration, "splines": splines,
+                "parametrisation": {"kind": "clamped uniform cubic B-spline, 3 tied control points at each end",
+                                    "n_coefficients": self.trajectory.coefficients.shape[1],
+                                    "coefficients": self.trajectory.coefficients.tolist()},
+                "fixed_joints": dict(self.fixed_joints), "task": self.task, "cost": self.cost,
+                "margins": self.margins, "certified": self.certified, "certificate": self.certificate,
+                "solver": self.solver}
+
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> "Motion":
+        if d.get("format") != FORMAT:
+            raise InvalidInput(f"not a motion file: format is {d.get('format')!r}, expected {FORMAT!r}")
+        try:
+            coefficients = np.array(d["parametrisation"]["coefficients"], dtype=float)
+            traj = JointTrajectory(coefficients, float(d["duration"]))
+            joints = tuple(d["joints"])
+        except (KeyError, TypeError) as exc:
+            raise InvalidInput(f"motion file is missing field {exc}") from exc
+        # The portable splines must describe the same motion as the parametrisation.
+        for name, s, ref in zip(joints, d.get("splines", []), traj.scipy_splines()):
+            spline = BSpline(np.array(s["knots"]), np.array(s["coefficients"]), int(s["degree"]))
+            probe = np.linspace(0, traj.duration, 7)
+            if not np.allclose(spline(probe), ref(probe), atol=1e-9):
+                raise InvalidInput(f"motion file: spline of {name!r} disagrees with its coefficients")
+        return Motion(robot=d["robot"], support=d["support"], joints=joints, trajectory=traj,
+                      fixed_joints=d.get("fixed_joints") or {}, task=d.get("task") or {}, cost=d.get("cost"),
+                      margins=d.get("margins"), certified=d.get("certified"), certificate=d.get("certificate"),
+                      solver=d.get("solver"))
+
+    def save(self, path: str | Path) -> Path:
+        """Write the JSON atomically (a temporary file renamed into place)."""
+        return write_json(path, self.to_dict())
+
+    @staticmethod
+    def load(path: str | Path) -> "Motion":
+        try:
+            with open(path) as f:
+                data = json.load(f)
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InvalidInput(f"cannot read motion file {str(path)!r}: {exc}") from exc
+        return Motion.from_dict(data)
+
+
+def _clean(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _clean(obj.item())
+    return obj
+
+
+def write_json(path: str | Path, data: dict[str, Any]) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(_clean(data), f, indent=1)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def rest_motion(robot, support: str, duration: float, n_coefficients: int = 5, posture=None) -> Motion:
+    """A motion holding `posture` (rad, default all zeros) still for `duration` s."""
+    posture = np.zeros(len(robot.leg_joints)) if posture is None else np.asarray(posture, dtype=float)
+    SplineBasis(n_coefficients)
+    coeffs = np.repeat(posture[:, None], n_coefficients, axis=1)
+    return Motion(robot=robot.name, support=support, joints=tuple(robot.leg_joints),
+                  trajectory=JointTrajectory(coeffs, duration), fixed_joints=dict(robot.fixed_joints))

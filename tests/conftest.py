@@ -1,0 +1,25 @@
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from reference import TALOS_LEGS, TALOS_SOLES, talos_urdf  # noqa: E402
+
+import safemotion as sm  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def hoap3():
+    return sm.load_robot("hoap3")
+
+
+@pytest.fixture(scope="session")
+def talos():
+    return sm.load_robot(talos_urdf(), leg_joints=TALOS_LEGS, soles=TALOS_SOLES)
+
+
+@pytest.fixture(scope="session", params=["hoap3", "talos"])
+def robot(request):
+    return request.getfixturevalue(request.param)
