@@ -95,6 +95,24 @@ class SymbolicModel:
         out.update(q=q, dq=dq, ddq=ddq)
         return out
 
+    def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX) -> dict[str, ca.SX]:
+        """Every quantity on one knot span, without branches (for interval analysis).
+
+        `span` (4·Ns,) holds that span's polynomial matrix `basis.span_polynomials[k]` row-major, `s` is
+        τ − u_k ∈ [0, 1/(Ns+1)] (normalised time since the span's start): q = Σ_d (A_d p) s^d.
+        """
+        n, ns = len(self.robot.leg_joints), basis.n_coefficients
+        p = ca.reshape(x[: n * ns], ns, n)  # (Ns, n): column j = joint j
+        duration = x[n * ns]
+        a = ca.reshape(span, ns, 4).T  # (4, Ns)
+        c = [ca.mtimes(a[d, :], p).T for d in range(4)]  # (n,) coefficient of s^d per joint
+        q = ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
+        dq = ((3 * c[3] * s + 2 * c[2]) * s + c[1]) / duration
+        ddq = (6 * c[3] * s + 2 * c[2]) / duration**2
+        out = dict(zip(QUANTITIES, self.pointwise(q, dq, ddq)))
+        out.update(q=q, dq=dq, ddq=ddq)
+        return out
+
     def trajectory_function(self, n_coefficients: int) -> ca.Function:
         """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients."""
         basis = SplineBasis(n_coefficients)

@@ -165,3 +165,62 @@ class JointTrajectory:
         """One `scipy.interpolate.BSpline` per joint over t ∈ [0, T] s that reproduces q(t) exactly."""
         knots = self.basis.knots * self.duration
         return [BSpline(knots, cp, DEGREE) for cp in self.control_points]
+
+
+def exact_span_polynomials(n_coefficients: int) -> list:
+    """The span polynomials of `SplineBasis(n).span_polynomials` as exact fractions, from Cox–de Boor on
+    the rational knots j/(Ns+1): nested lists [span][power][coefficient] of `fractions.Fraction`.
+
+    Certificates use these (enclosed in floating-point intervals), so that they hold for the exact
+    B-spline, not for its rounded polynomial pieces."""
+    from fractions import Fraction
+
+    ns = SplineBasis(n_coefficients).n_coefficients
+    m = ns + 1
+    knots = [Fraction(0)] * 4 + [Fraction(j, m) for j in range(1, ns + 1)] + [Fraction(1)] * 4
+    n_control = ns + 4
+
+    def pmul(a, b):
+        out = [Fraction(0)] * (len(a) + len(b) - 1)
+        for i, x in enumerate(a):
+            for j, y in enumerate(b):
+                out[i + j] += x * y
+        return out
+
+    def padd(a, b):
+        n = max(len(a), len(b))
+        return [(a[i] if i < len(a) else 0) + (b[i] if i < len(b) else 0) for i in range(n)]
+
+    spans = list(range(3, 3 + m))  # knot interval index of each span
+    # basis[i][span] = polynomial in τ (coefficients by power), degree-0 first
+    basis = [{k: ([Fraction(1)] if i == k else [Fraction(0)]) for k in spans} for i in range(len(knots) - 1)]
+    for p in range(1, DEGREE + 1):
+        new = []
+        for i in range(len(knots) - 1 - p):
+            poly = {}
+            for k in spans:
+                acc = [Fraction(0)]
+                d1 = knots[i + p] - knots[i]
+                if d1:
+                    acc = padd(acc, pmul([-knots[i] / d1, 1 / d1], basis[i][k]))
+                d2 = knots[i + p + 1] - knots[i + 1]
+                if d2:
+                    acc = padd(acc, pmul([knots[i + p + 1] / d2, -1 / d2], basis[i + 1][k]))
+                poly[k] = acc
+            new.append(poly)
+        basis = new
+    # Shift each span's polynomial to s = τ − u_k, then combine control points into coefficients.
+    expansion = SplineBasis(ns).expansion
+    result = []
+    for k in spans:
+        u = knots[k]
+        shifted = []
+        for i in range(n_control):
+            c = basis[i][k] + [Fraction(0)] * (4 - len(basis[i][k]))
+            # Taylor shift: coefficient of s^d = Σ_{e≥d} c_e C(e, d) u^(e−d)
+            shifted.append([sum(c[e] * math.comb(e, d) * u ** (e - d) for e in range(d, 4)) for d in range(4)])
+        rows = []
+        for d in range(4):
+            rows.append([sum(shifted[i][d] * int(expansion[i, j]) for i in range(n_control)) for j in range(ns)])
+        result.append(rows)
+    return result

@@ -1,0 +1,271 @@
+"""Certificate of a motion: rigorous upper bounds of every continuous constraint over every time interval.
+
+The motion's B-spline is piecewise cubic on the knot spans; each span is analysed with its exact
+polynomial pieces (fractions, enclosed in floating-point intervals), so no box ever straddles a knot.
+A cover of [0, T] by K intervals groups the boxes; for every constraint g ≤ 0 and every interval the
+certificate holds Sup g (rigorous upper bound), a rigorous lower bound (a point value) and the
+sub-interval holding the maximum. certified ⟺ every upper bound ≤ 0; a lower bound > 0 proves a
+violation; anything else is undecided.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.constraints import KINDS, ConstraintInfo, constraint_expressions
+from safemotion.errors import InvalidInput
+from safemotion.interval.enclose import maximise
+from safemotion.interval.tape import IntervalTape
+from safemotion.model.quantities import SymbolicModel, build_model
+from safemotion.robot.load import Robot
+from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
+from safemotion.trajectory.motion import Motion
+
+DEFAULT_TIGHTNESS = 0.005  # bisect until upper − lower ≤ 0.5 % of each constraint's range
+DEFAULT_PIECES = 16  # initial boxes per (span ∩ cover interval)
+
+
+def _down(fr: Fraction) -> float:
+    f = float(fr)
+    return float(np.nextafter(f, -np.inf)) if Fraction(f) > fr else f
+
+
+def _up(fr: Fraction) -> float:
+    f = float(fr)
+    return float(np.nextafter(f, np.inf)) if Fraction(f) < fr else f
+
+
+@dataclass
+class Certificate:
+    """Per constraint (rows) and cover interval (columns): bounds of Sup g, g ≤ 0 required."""
+
+    constraints: list[str]
+    kinds: list[str]
+    scales: np.ndarray
+    cover: np.ndarray  # (K+1,) s
+    upper: np.ndarray  # (n, K)
+    lower: np.ndarray
+    at: np.ndarray  # (n, K) s, where the lower bound was evaluated
+    argmax: np.ndarray  # (n, K, 2) s, the sub-interval with the largest upper bound
+    converged: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def certified(self) -> bool:
+        return bool(np.all(self.upper <= 0))
+
+    @property
+    def violated(self) -> bool:
+        """A violation is proven: some rigorous point value exceeds its limit."""
+        return bool(np.any(self.lower > 0))
+
+    @property
+    def status(self) -> str:
+        return "certified" if self.certified else ("violated" if self.violated else "undecided")
+
+    def margins(self) -> np.ndarray:
+        """Worst margin per constraint in % of its range (negative: the bound exceeds the limit)."""
+        return -self.upper.max(axis=1) / self.scales * 100
+
+    def worst(self) -> list[dict]:
+        """One row per constraint: worst upper bound over the cover, its margin (%), where."""
+        rows = []
+        for i, name in enumerate(self.constraints):
+            k = int(np.argmax(self.upper[i]))
+            rows.append({"constraint": name, "kind": self.kinds[i], "upper": float(self.upper[i, k]),
+                         "lower": float(self.lower[i].max()), "margin_pct": float(-self.upper[i, k] / self.scales[i] * 100),
+                         "interval": k, "argmax": [float(v) for v in self.argmax[i, k]]})
+        return rows
+
+    def violations(self, proven: bool = False) -> list[dict]:
+        """Constraints whose bound exceeds the limit (or, with proven=True, whose point value does)."""
+        return [r for r in self.worst() if (r["lower"] > 0 if proven else r["upper"] > 0)]
+
+    def worst_violation_by_kind(self, proven: bool = True) -> dict[str, float]:
+        """Largest violation in % of the constraint's range, per kind (proven by a point value)."""
+        values = self.lower if proven else self.upper
+        out = {}
+        for kind in KINDS:
+            rows = [i for i, k in enumerate(self.kinds) if k == kind]
+            if rows:
+                v = float(np.max(values[rows].max(axis=1) / self.scales[rows])) * 100
+                if v > 0:
+                    out[kind] = v
+        return out
+
+    def to_dict(self) -> dict:
+        return {"certified": self.certified, "status": self.status, "cover": self.cover.tolist(),
+                "constraints": [{"name": n, "kind": k, "scale": float(s), "upper": u.tolist(), "lower": lo.tolist(),
+                                 "at": a.tolist(), "argmax": am.tolist(), "converged": c.tolist()}
+                                for n, k, s, u, lo, a, am, c in zip(self.constraints, self.kinds, self.scales, self.upper,
+                                                                   self.lower, self.at, self.argmax, self.converged)],
+                "stats": self.stats}
+
+    @staticmethod
+    def from_dict(d: dict) -> "Certificate":
+        cs = d["constraints"]
+        return Certificate(constraints=[c["name"] for c in cs], kinds=[c["kind"] for c in cs],
+                           scales=np.array([c["scale"] for c in cs]), cover=np.array(d["cover"]),
+                           upper=np.array([c["upper"] for c in cs]), lower=np.array([c["lower"] for c in cs]),
+                           at=np.array([c["at"] for c in cs]), argmax=np.array([c["argmax"] for c in cs]),
+                           converged=np.array([c["converged"] for c in cs]), stats=d.get("stats", {}))
+
+
+@dataclass
+class Certifier:
+    """Interval program of every constraint for one robot, support foot and Ns (build once, reuse)."""
+
+    model: SymbolicModel
+    n_coefficients: int
+    infos: list[ConstraintInfo]
+    tape: IntervalTape
+    span_lo: np.ndarray  # (n_spans, 4·Ns) enclosure of the exact span polynomials
+    span_hi: np.ndarray
+    span_width: list[Fraction]
+
+    @staticmethod
+    def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
+              model: SymbolicModel | None = None) -> "Certifier":
+        model = model or build_model(robot, support)
+        basis = SplineBasis(n_coefficients)
+        x = ca.SX.sym("X", len(robot.leg_joints) * n_coefficients + 1)
+        s = ca.SX.sym("s")
+        span = ca.SX.sym("span", 4 * n_coefficients)
+        g, infos = constraint_expressions(model, model.span_expressions(basis, x, s, span), kinds)
+        f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
+        exact = exact_span_polynomials(n_coefficients)
+        lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
+        hi = np.array([[_up(v) for row in sp for v in row] for sp in exact])
+        width = [Fraction(1, n_coefficients + 1)] * basis.n_spans
+        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, width)
+
+    def _evaluate(self, x: np.ndarray):
+        def run(a, b, ctx, points, pctx):
+            s_lo = np.concatenate([a, points])[None, :]
+            s_hi = np.concatenate([b, points])[None, :]
+            k = np.concatenate([ctx, pctx])
+            (g_lo, g_hi), (d_lo, d_hi) = self.tape(x, (s_lo, s_hi), (self.span_lo[k].T, self.span_hi[k].T))
+            n = a.size
+            return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
+        return run
+
+    def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
+                pieces: int = DEFAULT_PIECES) -> Certificate:
+        """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
+        knot spans)."""
+        start = time.perf_counter()
+        if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
+            raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
+        if motion.support != self.model.support:
+            raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+        n_spans = self.n_coefficients + 1
+        k_cover = int(intervals or n_spans)
+        if k_cover < 1:
+            raise InvalidInput(f"intervals must be ≥ 1, got {intervals!r}")
+        if not (0 < tightness < 1):
+            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
+        lo, hi, ctx, grp = [], [], [], []
+        for k in range(n_spans):
+            u0, u1 = Fraction(k, n_spans), Fraction(k + 1, n_spans)
+            for j in range(k_cover):
+                c0, c1 = max(u0, Fraction(j, k_cover)), min(u1, Fraction(j + 1, k_cover))
+                if c1 <= c0:
+                    continue
+                a, b = _down(c0 - u0), _up(c1 - u0)
+                edges = np.linspace(a, b, pieces + 1)
+                edges[0], edges[-1] = a, b
+                lo.append(edges[:-1])
+                hi.append(edges[1:])
+                ctx.append(np.full(pieces, k))
+                grp.append(np.full(pieces, j))
+        lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
+        tol = tightness * np.array([c.scale for c in self.infos])
+        res = maximise(self._evaluate(motion.parameters), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol)
+        T = motion.duration
+        at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
+        arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
+        arg_hi = T * (res.argmax_context / n_spans + res.argmax_hi)
+        stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
+                 "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
+                 "method": "interval tape; endpoint mean-value + monotonicity ∩ natural; branch and bound"}
+        return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
+                           scales=np.array([c.scale for c in self.infos]),
+                           cover=np.array([T * j / k_cover for j in range(k_cover + 1)]), upper=res.upper,
+                           lower=res.lower, at=at, argmax=np.stack([arg_lo, arg_hi], axis=-1),
+                           converged=res.converged, stats=stats)
+
+
+def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
+                pieces: int = DEFAULT_PIECES) -> Certificate:
+        """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
+        knot spans)."""
+        start = time.perf_counter()
+        if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
+            raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
+        if motion.support != self.model.support:
+            raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+        n_spans = self.n_coefficients + 1
+        k_cover = int(intervals or n_spans)
+        if k_cover < 1:
+            raise InvalidInput(f"intervals must be ≥ 1, got {intervals!r}")
+        if not (0 < tightness < 1):
+            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
+        lo, hi, ctx, grp = [], [], [], []
+        for k in range(n_spans):
+            u0, u1 = Fraction(k, n_spans), Fraction(k + 1, n_spans)
+            for j in range(k_cover):
+                c0, c1 = max(u0, Fraction(j, k_cover)), min(u1, Fraction(j + 1, k_cover))
+                if c1 <= c0:
+                    continue
+                a, b = _down(c0 - u0), _up(c1 - u0)
+                edges = np.linspace(a, b, pieces + 1)
+                edges[0], edges[-1] = a, b
+                lo.append(edges[:-1])
+                hi.append(edges[1:])
+                ctx.append(np.full(pieces, k))
+                grp.append(np.full(pieces, j))
+        lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
+        tol = tightness * np.array([c.scale for c in self.infos])
+        res = maximise(self._evaluate(motion.parameters), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol)
+        T = motion.duration
+        at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
+        arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
+        arg_hi = T * (res.argmax_context / n_spans + res.argmax_hi)
+        stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
+                 "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
+                 "method": "interval tape; endpoint mean-value + monotonicity ∩ natural; branch and bound"}
+        return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
+                           scales=np.array([c.scale for c in self.infos]),
+                           cover=np.array([T * j / k_cover for j in range(k_cover + 1)]), upper=res.upper,
+                           lower=res.lower, at=at, argmax=np.stack([arg_lo, arg_hi], axis=-1),
+                           converged=res.converged, stats=stats)
+
+
+def _local_to_time(s, upper, T, n_spans, k_cover, groups, upper_end=False):
+    """Span-local s → seconds. A cover interval j may hold several spans: pick the span whose range
+    contains the cover interval's part where s lies (s is unambiguous given the interval)."""
+    out = np.full_like(s, np.nan)
+    for j in range(k_cover):
+        c0, c1 = j / k_cover, (j + 1) / k_cover
+        for k in range(n_spans):
+            u0, u1 = k / n_spans, (k + 1) / n_spans
+            lo, hi = max(c0, u0), min(c1, u1)
+            if hi <= lo:
+                continue
+            col = s[:, j]
+            tau = u0 + col
+            hit = np.isnan(out[:, j]) & (tau >= lo - 1e-12) & (tau <= hi + 1e-12)
+            out[hit, j] = T * tau[hit]
+    return out
+
+
+def certify(robot: Robot, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
+            kinds=KINDS) -> Certificate:
+    """Certificate of every continuous constraint of `motion` (see `Certifier` to reuse the build)."""
+    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], kinds)
+    return certifier.certify(motion, intervals, tightness)

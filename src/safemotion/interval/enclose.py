@@ -1,0 +1,148 @@
+"""Tight rigorous enclosures over boxes of one variable: mean-value forms, monotonicity, branch and bound.
+
+For g on a box [a, b] with a derivative enclosure [D̲, D̄] ∋ g'(t), each endpoint gives a mean-value
+bound: g(t) ≤ g(a) + D̄ (t − a) and g(t) ≤ g(b) − D̲ (b − t). Their minimum peaks where the two
+lines cross, so Sup g ≤ (D̄ g(b) − D̲ g(a) − D̄ D̲ (b − a)) / (D̄ − D̲) when D̲ < 0 < D̄, and the
+monotonicity test gives Sup g = g(b) (D̲ ≥ 0) or g(a) (D̄ ≤ 0) exactly. This bound is never worse
+than the midpoint mean-value form `mean_value` and is intersected with the natural extension.
+Branch and bound (`maximise`) splits only the boxes whose upper bound could still exceed the best
+lower bound (a rigorous point value) by more than the tolerance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from safemotion.interval import arith as ia
+
+
+def mean_value(g_mid: tuple, d: tuple, a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoint mean-value form g(m) + [D]·([a, b] − m), from an enclosure g_mid of g(m), m = (a+b)/2."""
+    m = (a + b) / 2
+    left = ia.sub(a, a, m, m)
+    right = ia.sub(b, b, m, m)
+    offset = (np.minimum(left[0], 0), np.maximum(right[1], 0))
+    return ia.add(*g_mid, *ia.mul(*d, *offset))
+
+
+def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray:
+    """Rigorous upper bound of g on [a, b] from upper bounds of g(a), g(b) and [D̲, D̄] ∋ g' (see module)."""
+    w = ia.sub(b, b, a, a)
+    p1 = ia.mul(d_hi, d_hi, gb_hi, gb_hi)
+    p2 = ia.mul(-d_lo, -d_lo, ga_hi, ga_hi)
+    p3 = ia.mul(*ia.mul(d_hi, d_hi, -d_lo, -d_lo), *w)
+    num = ia.add(*ia.add(*p1, *p2), *p3)
+    den = ia.sub(d_hi, d_hi, d_lo, d_lo)
+    with np.errstate(all="ignore"):
+        crossing = ia.div(*num, *den)[1]
+    out = np.where(d_hi <= 0, ga_hi, np.where(d_lo >= 0, gb_hi, crossing))
+    return np.where(np.isnan(out), np.inf, out)
+
+
+@dataclass
+class Maximum:
+    """Certified bounds of Sup g_i over each group of boxes (arrays (n_outputs, n_groups))."""
+
+    upper: np.ndarray  # rigorous upper bound of the supremum
+    lower: np.ndarray  # rigorous lower bound: an outward-rounded point value
+    at: np.ndarray  # where that point value was taken
+    argmax_lo: np.ndarray  # the final box with the largest upper bound
+    argmax_hi: np.ndarray
+    at_context: np.ndarray  # the context (e.g. knot span) of `at` and of the argmax box
+    argmax_context: np.ndarray
+    converged: np.ndarray  # upper − lower ≤ tolerance
+    boxes_evaluated: int
+    points_evaluated: int
+    rounds: int
+
+
+Evaluate = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple]
+
+
+def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.ndarray, groups: np.ndarray,
+             n_groups: int, tolerance: np.ndarray, *, max_rounds: int = 40, max_boxes: int = 200_000,
+             min_width: float = 1e-13) -> Maximum:
+    """Branch and bound for Sup over each group of the boxes [lo, hi] (one variable) of every output.
+
+    `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (g_lo, g_hi, d_lo, d_hi)
+    for the boxes and (p_lo, p_hi) for the points, arrays (n_outputs, ·): natural enclosures of g and
+    of its derivative over each box, and enclosures of g at each point. `context` (an integer per box,
+    e.g. the knot span) is passed through and inherited by the halves of a box.
+    """
+    tol = np.asarray(tolerance, dtype=float)[:, None]
+    n_out = tol.shape[0]
+    upper = np.full((n_out, n_groups), -np.inf)
+    lower = np.full((n_out, n_groups), -np.inf)
+    at = np.full((n_out, n_groups), np.nan)
+    arg_lo, arg_hi = np.full((n_out, n_groups), np.nan), np.full((n_out, n_groups), np.nan)
+    at_ctx, arg_ctx = np.full((n_out, n_groups), -1), np.full((n_out, n_groups), -1)
+    cols = np.arange(n_out)[:, None]
+
+    # Endpoint values of the initial boxes; afterwards only midpoints are new.
+    points = np.concatenate([lo, hi])
+    pctx = np.concatenate([context, context])
+    a, b, ctx, grp = lo, hi, context, groups
+    pending_points = points
+    n_boxes_total, n_points_total, rounds = 0, 0, 0
+    pa_lo = pa_hi = pb_lo = pb_hi = None
+    while a.size:
+        rounds += 1
+        g_lo, g_hi, d_lo, d_hi, p_lo, p_hi = evaluate(a, b, ctx, pending_points, pctx)
+        n_boxes_total += a.size
+        n_points_total += pending_points.size
+        if pa_lo is None:
+            n = a.size
+            pa_lo, pa_hi, pb_lo, pb_hi = p_lo[:, :n], p_hi[:, :n], p_lo[:, n:], p_hi[:, n:]
+        else:  # children of split boxes: (left, right) pairs sharing the new midpoint
+            m_lo, m_hi = p_lo, p_hi
+            pa_lo = np.concatenate([pa_lo, m_lo], axis=1)
+            pa_hi = np.concatenate([pa_hi, m_hi], axis=1)
+            pb_lo = np.concatenate([m_lo, pb_lo], axis=1)
+            pb_hi = np.concatenate([m_hi, pb_hi], axis=1)
+        ub = np.minimum(g_hi, endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b))
+        # Best rigorous lower bounds so far, per (output, group)
+        lb_box = np.maximum(pa_lo, pb_lo)
+        where = np.where(pa_lo >= pb_lo, a, b)
+        for g in np.unique(grp):
+            sel = grp == g
+            k = np.argmax(lb_box[:, sel], axis=1)
+            best = lb_box[:, sel][np.arange(n_out), k]
+            better = best > lower[:, g]
+            lower[better, g] = best[better]
+            at[better, g] = where[:, sel][np.arange(n_out), k][better]
+            at_ctx[better, g] = ctx[sel][k][better]
+        done = np.all(ub <= lower[:, grp] + tol, axis=0) | ((b - a) <= min_width)
+        last = rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
+        finish = np.ones_like(done) if last else done
+        if np.any(finish):
+            _fold(upper, arg_lo, arg_hi, arg_ctx, ub[:, finish], a[finish], b[finish], ctx[finish], grp[finish], cols)
+        keep = ~finish
+        if not np.any(keep):
+            break
+        a, b, ctx, grp = a[keep], b[keep], ctx[keep], grp[keep]
+        pa_lo, pa_hi, pb_lo, pb_hi = pa_lo[:, keep], pa_hi[:, keep], pb_lo[:, keep], pb_hi[:, keep]
+        mid = a + (b - a) / 2
+        # children: left halves then right halves; the new points are the midpoints
+        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+        ctx, grp = np.concatenate([ctx, ctx]), np.concatenate([grp, grp])
+        pending_points, pctx = mid, ctx[: mid.size]
+    return Maximum(upper=upper, lower=lower, at=at, argmax_lo=arg_lo, argmax_hi=arg_hi, at_context=at_ctx,
+                   argmax_context=arg_ctx,
+                   converged=upper - lower <= tol, boxes_evaluated=n_boxes_total,
+                   points_evaluated=n_points_total, rounds=rounds)
+
+
+def _fold(upper, arg_lo, arg_hi, arg_ctx, ub, a, b, ctx, grp, cols):
+    """upper[:, g] = max(upper[:, g], ub of the boxes of group g), remembering the argmax box."""
+    for g in np.unique(grp):
+        sel = grp == g
+        k = np.argmax(ub[:, sel], axis=1)
+        best = ub[:, sel][cols[:, 0], k]
+        better = best > upper[:, g]
+        upper[better, g] = best[better]
+        arg_lo[better, g] = a[sel][k][better]
+        arg_hi[better, g] = b[sel][k][better]
+        arg_ctx[better, g] = ctx[sel][k][better]

@@ -1,0 +1,152 @@
+"""Evaluate a CasADi SX Function on intervals by walking its instruction tape (DESIGN decision 2).
+
+The tape is the Function's own algorithm: `instruction_id/input/output/constant` per instruction,
+work slots reused (so instructions run in tape order). Each slot holds an interval array (lo, hi) of
+length N — one entry per box — or of length 1 when it depends only on inputs shared by every box,
+which NumPy broadcasts. An operation without a rigorous rule raises `UnsupportedOperation`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from safemotion.errors import InvalidInput, UnsupportedOperation
+from safemotion.interval import arith as ia
+
+_OP_NAMES = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
+
+_BINARY = {
+    ca.OP_ADD: ia.add, ca.OP_SUB: ia.sub, ca.OP_MUL: ia.mul, ca.OP_DIV: ia.div,
+    ca.OP_FMIN: ia.fmin, ca.OP_FMAX: ia.fmax, ca.OP_POW: ia.pow_,
+    ca.OP_LT: ia.lt, ca.OP_LE: ia.le, ca.OP_EQ: ia.eq, ca.OP_NE: ia.ne, ca.OP_AND: ia.and_, ca.OP_OR: ia.or_,
+    ca.OP_IF_ELSE_ZERO: ia.if_else_zero,
+}
+_UNARY = {
+    ca.OP_NEG: ia.neg, ca.OP_SQ: ia.sq, ca.OP_TWICE: ia.twice, ca.OP_SQRT: ia.sqrt, ca.OP_INV: ia.inv,
+    ca.OP_SIN: ia.sin, ca.OP_COS: ia.cos, ca.OP_TAN: ia.tan, ca.OP_EXP: ia.exp, ca.OP_LOG: ia.log,
+    ca.OP_FABS: ia.fabs, ca.OP_NOT: ia.not_,
+}
+_ASSIGN = getattr(ca, "OP_ASSIGN", None)
+
+
+def _mul_const(c: float):
+    def f(al, ah):
+        if c >= 0:
+            return ia._out1(al * c, ah * c)
+        return ia._out1(ah * c, al * c)
+    return f
+
+
+def _add_const(c: float):
+    def f(al, ah):
+        return ia._out1(al + c, ah + c)
+    return f
+
+
+@dataclass(frozen=True)
+class IntervalTape:
+    """A compiled interval program for one SX Function."""
+
+    function: ca.Function
+    code: tuple  # (kind, out slot, args…)
+    n_slots: int
+
+    @staticmethod
+    def of(function: ca.Function) -> "IntervalTape":
+        if not function.is_a("SXFunction"):
+            raise InvalidInput(f"interval evaluation needs an SX Function, got {function.class_name()}")
+        code = []
+        const_in: dict[int, float] = {}  # slot → constant value currently held
+        for k in range(function.n_instructions()):
+            op = function.instruction_id(k)
+            args = function.instruction_input(k)
+            outs = function.instruction_output(k)
+            if op == ca.OP_CONST:
+                value = function.instruction_constant(k)
+                code.append(("const", outs[0], value))
+                const_in[outs[0]] = value
+                continue
+            if op == ca.OP_INPUT:
+                code.append(("input", outs[0], args[0], args[1]))
+            elif op == ca.OP_OUTPUT:
+                code.append(("output", args[0], outs[0], outs[1]))
+                continue
+            elif op == _ASSIGN:
+                code.append(("unary", outs[0], lambda lo, hi: (lo, hi), args[0]))
+            elif op in _UNARY:
+                code.append(("unary", outs[0], _UNARY[op], args[0]))
+            elif op in _BINARY:
+                a, b = args[0], args[1]
+                if op == ca.OP_MUL and (a in const_in or b in const_in):
+                    c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
+                    code.append(("unary", outs[0], _mul_const(c), other))
+                elif op == ca.OP_ADD and (a in const_in or b in const_in):
+                    c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
+                    code.append(("unary", outs[0], _add_const(c), other))
+                else:
+                    code.append(("binary", outs[0], _BINARY[op], a, b))
+            else:
+                raise UnsupportedOperation(
+                    f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
+                    "rigorous interval rule in safemotion.interval")
+            const_in.pop(outs[0], None)
+        return IntervalTape(function, tuple(code), function.sz_w())
+
+    def __call__(self, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Evaluate on interval inputs, one per Function input: each a pair (lo, hi) of arrays of shape
+        (nnz,) (shared by every box) or (nnz, N) (one column per box), or a plain array (a point).
+        Returns one (lo, hi) pair of shape (nnz, N) per output (N = 1 when every input is shared);
+        NaN anywhere (an undefined operation) becomes the entire line."""
+        f = self.function
+        if len(inputs) != f.n_in():
+            raise InvalidInput(f"{f.name()} takes {f.n_in()} inputs, got {len(inputs)}")
+        rows = []
+        n_boxes = 1
+        for i, value in enumerate(inputs):
+            lo, hi = value if isinstance(value, tuple) else (value, value)
+            lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+            nnz = f.nnz_in(i)
+            if lo.shape != hi.shape or lo.shape[:1] != (nnz,) or lo.ndim > 2:
+                raise InvalidInput(f"input {f.name_in(i)!r} must have shape ({nnz},) or ({nnz}, N), got {lo.shape}")
+            if np.any(lo > hi):
+                raise InvalidInput(f"input {f.name_in(i)!r} has an empty interval (lo > hi)")
+            if lo.ndim == 1:
+                lo, hi = lo[:, None], hi[:, None]
+            if lo.shape[1] != 1:
+                if n_boxes not in (1, lo.shape[1]):
+                    raise InvalidInput(f"inputs disagree on the number of boxes ({n_boxes} vs {lo.shape[1]})")
+                n_boxes = lo.shape[1]
+            rows.append((lo, hi))
+        wl: list = [None] * self.n_slots
+        wh: list = [None] * self.n_slots
+        outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
+        for ins in self.code:
+            kind = ins[0]
+            if kind == "binary":
+                _, o, fn, a, b = ins
+                wl[o], wh[o] = fn(wl[a], wh[a], wl[b], wh[b])
+            elif kind == "unary":
+                _, o, fn, a = ins
+                wl[o], wh[o] = fn(wl[a], wh[a])
+            elif kind == "const":
+                _, o, value = ins
+                wl[o] = wh[o] = np.array([value])
+            elif kind == "input":
+                _, o, i, nz = ins
+                wl[o], wh[o] = rows[i][0][nz], rows[i][1][nz]
+            else:  # output
+                _, slot, i, nz = ins
+                outs[i][0][nz], outs[i][1][nz] = wl[slot], wh[slot]
+        for lo, hi in outs:
+            bad = np.isnan(lo) | np.isnan(hi)
+            lo[bad], hi[bad] = -np.inf, np.inf
+        return outs
+
+
+def evaluate(function: ca.Function, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
+    """One-shot interval evaluation of an SX Function (compile the tape once with `IntervalTape.of`
+    when evaluating the same function repeatedly)."""
+    return IntervalTape.of(function)(*inputs)
