@@ -41,12 +41,47 @@ def cmd_model(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from safemotion.certify.certificate import certify
+    from safemotion.robot.load import ROBOTS, load_robot
+    from safemotion.trajectory.motion import Motion
+
+    motion = Motion.load(args.motion)
+    if motion.robot not in ROBOTS:
+        raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)}); "
+                              "certify it from Python with safemotion.certify.certify(robot, motion)")
+    robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
+    cert = certify(robot, motion, intervals=args.intervals, tightness=args.tightness)
+    rows = cert.worst()
+    if not args.all:
+        rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
+    print(f"{'constraint':<24}{'worst margin %':>15}{'upper bound':>14}   where (s)")
+    for r in rows:
+        lo, hi = r["argmax"]
+        print(f"{r['constraint']:<24}{r['margin_pct']:>15.3f}{r['upper']:>14.5g}   [{lo:.5f}, {hi:.5f}]")
+    st = cert.stats
+    print(f"\n{len(cert.constraints)} constraints x {cert.upper.shape[1]} intervals: {cert.status.upper()} "
+          f"({st['boxes']} interval boxes, {st['points']} points, {st['seconds']:.3f} s)")
+    if args.write:
+        motion.with_(certified=cert.certified, certificate=cert.to_dict()).save(args.motion)
+        print(f"certificate written into {args.motion}")
+    return {"certified": 0, "violated": 1, "undecided": 2}[cert.status]
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("model", help="print the robot model summary")
     _robot_args(p)
     p.set_defaults(func=cmd_model)
+    p = sub.add_parser("verify", help="certify a motion file: exit 0 certified, 1 violation proven, 2 undecided")
+    p.add_argument("motion", help="motion JSON file (format safemotion.motion/1)")
+    p.add_argument("--intervals", type=int, default=None, help="cover [0, T] by K intervals (default: knot spans)")
+    p.add_argument("--tightness", type=float, default=0.005, help="bisect until within this fraction of each range")
+    p.add_argument("--top", type=int, default=15, help="rows to show, tightest first (default 15)")
+    p.add_argument("--all", action="store_true", help="show every constraint")
+    p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
+    p.set_defaults(func=cmd_verify)
     return parser
 
 

@@ -20,7 +20,7 @@ _OP_NAMES = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
 
 _BINARY = {
     ca.OP_ADD: ia.add, ca.OP_SUB: ia.sub, ca.OP_MUL: ia.mul, ca.OP_DIV: ia.div,
-    ca.OP_FMIN: ia.fmin, ca.OP_FMAX: ia.fmax, ca.OP_POW: ia.pow_,
+    ca.OP_FMIN: ia.fmin, ca.OP_FMAX: ia.fmax, ca.OP_POW: ia.pow_, ca.OP_CONSTPOW: ia.pow_,
     ca.OP_LT: ia.lt, ca.OP_LE: ia.le, ca.OP_EQ: ia.eq, ca.OP_NE: ia.ne, ca.OP_AND: ia.and_, ca.OP_OR: ia.or_,
     ca.OP_IF_ELSE_ZERO: ia.if_else_zero,
 }
@@ -80,7 +80,10 @@ class IntervalTape:
                 code.append(("unary", outs[0], _UNARY[op], args[0]))
             elif op in _BINARY:
                 a, b = args[0], args[1]
-                if op == ca.OP_MUL and (a in const_in or b in const_in):
+                if op == ca.OP_CONSTPOW and b in const_in:
+                    c = const_in[b]
+                    code.append(("unary", outs[0], lambda lo, hi, c=c: ia.constpow(lo, hi, c), a))
+                elif op == ca.OP_MUL and (a in const_in or b in const_in):
                     c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
                     code.append(("unary", outs[0], _mul_const(c), other))
                 elif op == ca.OP_ADD and (a in const_in or b in const_in):

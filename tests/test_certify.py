@@ -1,0 +1,92 @@
+"""Certificates of HOAP-3 motions against dense sampling; the verify command."""
+
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import safemotion as sm
+from safemotion.certify.certificate import Certificate, Certifier
+from safemotion.certify.constraints import constraint_expressions
+from safemotion.cli import main
+from safemotion.trajectory.bspline import JointTrajectory, SplineBasis
+from safemotion.trajectory.motion import rest_motion
+
+LEAN = 0.2  # rad of hip and ankle roll: the CoM over the right sole
+
+
+def standing(n=12):
+    q = np.zeros(n)
+    q[[1, 7]], q[[5, 11]] = LEAN, -LEAN
+    return q
+
+
+def random_motion(robot, seed, scale=0.05, duration=1.0):
+    rng = np.random.default_rng(seed)
+    base = standing()
+    c = base[:, None] + rng.normal(scale=scale, size=(12, 5))
+    c[:, 0] = c[:, -1] = base
+    return sm.Motion(robot="hoap3", support="right", joints=robot.leg_joints, trajectory=JointTrajectory(c, duration))
+
+
+@pytest.fixture(scope="module")
+def certifier(hoap3):
+    return Certifier.build(hoap3, "right", 5)
+
+
+@pytest.fixture(scope="module")
+def dense_constraints(certifier):
+    x, t = ca.SX.sym("x", 61), ca.SX.sym("t")
+    g, _ = constraint_expressions(certifier.model, certifier.model.trajectory_expressions(SplineBasis(5), x, t))
+    return ca.Function("g", [x, t], [g])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_bounds_hold_and_are_tight_against_dense_samples(certifier, dense_constraints, hoap3, seed):
+    motion = random_motion(hoap3, seed, duration=[0.6, 1.0, 1.5][seed % 3])
+    cert = certifier.certify(motion)
+    T = motion.duration
+    t = np.linspace(0, T, 100_001)
+    dense = np.array(dense_constraints(motion.parameters, t[None, :]))
+    K = cert.upper.shape[1]
+    for j in range(K):
+        sel = (t >= cert.cover[j] - 1e-15) & (t <= cert.cover[j + 1] + 1e-15)
+        dmax = dense[:, sel].max(axis=1)
+        assert np.all(cert.upper[:, j] >= dmax), "an upper bound is below a sampled value"
+        excess = (cert.upper[:, j] - dmax) / cert.scales
+        assert np.all(excess <= 0.01), f"tightness {excess.max():.4f} of range at interval {j}"
+        # the lower bound is a point value (or a one-sided limit at a knot, where q̈ and so Γ jump),
+        # close to the sampled maximum and below the upper bound
+        assert np.all(cert.lower[:, j] >= dmax - 0.01 * cert.scales)
+        assert np.all(cert.lower[:, j] <= cert.upper[:, j])
+    assert cert.certified == bool(np.all(cert.upper <= 0))
+
+
+def test_standing_still_is_certified_and_file_round_trip(hoap3, certifier, tmp_path):
+    motion = rest_motion(hoap3, "right", 1.0, posture=standing())
+    cert = certifier.certify(motion)
+    assert cert.status == "certified", cert.violations()
+    again = Certificate.from_dict(json.loads(json.dumps(cert.to_dict())))
+    assert np.array_equal(again.upper, cert.upper) and again.certified
+    path = motion.with_(certified=True, certificate=cert.to_dict()).save(tmp_path / "still.json")
+    assert main(["verify", str(path)]) == 0
+
+
+def test_fast_swing_violation_is_proven(hoap3, tmp_path, capsys):
+    c = np.repeat(standing()[:, None], 5, axis=1)
+    c[9, 2] = 1.2  # left knee flexes 1.2 rad and back in 0.2 s
+    motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2))
+    path = motion.save(tmp_path / "fast.json")
+    assert main(["verify", str(path), "--write"]) == 1
+    out = capsys.readouterr().out
+    assert "VIOLATED" in out and "dq_max[l_knee]" in out
+    written = sm.Motion.load(path)
+    assert written.certified is False and written.certificate["status"] == "violated"
+
+
+def test_verify_rejects_bad_file(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something else"}')
+    assert main(["verify", str(bad)]) == 3
+    assert "not a motion file" in capsys.readouterr().err
