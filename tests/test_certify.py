@@ -17,8 +17,11 @@ LEAN = 0.2  # rad of hip and ankle roll: the CoM over the right sole
 
 
 def standing(n=12):
+    """Knees slightly bent, CoM over the right sole, left foot a little apart from the right."""
     q = np.zeros(n)
     q[[1, 7]], q[[5, 11]] = LEAN, -LEAN
+    q[7], q[11] = LEAN + 0.05, -LEAN - 0.05
+    q[[2, 8]], q[[3, 9]], q[[4, 10]] = -0.15, 0.3, -0.15
     return q
 
 

@@ -126,6 +126,14 @@ class IntervalTape:
         wl: list = [None] * self.n_slots
         wh: list = [None] * self.n_slots
         outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # ±inf and NaN are handled
+            self._run(rows, wl, wh, outs)
+        for lo, hi in outs:
+            bad = np.isnan(lo) | np.isnan(hi)
+            lo[bad], hi[bad] = -np.inf, np.inf
+        return outs
+
+    def _run(self, rows, wl, wh, outs) -> None:
         for ins in self.code:
             kind = ins[0]
             if kind == "binary":
@@ -143,10 +151,6 @@ class IntervalTape:
             else:  # output
                 _, slot, i, nz = ins
                 outs[i][0][nz], outs[i][1][nz] = wl[slot], wh[slot]
-        for lo, hi in outs:
-            bad = np.isnan(lo) | np.isnan(hi)
-            lo[bad], hi[bad] = -np.inf, np.inf
-        return outs
 
 
 def evaluate(function: ca.Function, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
