@@ -93,3 +93,14 @@ def test_verify_rejects_bad_file(tmp_path, capsys):
     bad.write_text('{"format": "something else"}')
     assert main(["verify", str(bad)]) == 3
     assert "not a motion file" in capsys.readouterr().err
+
+
+def test_certify_subset_of_constraints_and_bad_kind(hoap3):
+    from safemotion.certify.certificate import certify
+    from safemotion.errors import InvalidInput
+
+    motion = rest_motion(hoap3, "right", 1.0, posture=standing())
+    cert = certify(hoap3, motion, constraints=("tau", "zmp"), intervals=4)
+    assert len(cert.constraints) == 28 and cert.upper.shape == (28, 4) and cert.certified
+    with pytest.raises(InvalidInput, match="torque"):
+        certify(hoap3, motion, constraints=("torque",))

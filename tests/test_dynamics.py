@@ -120,3 +120,16 @@ def test_native_and_vm_agree(hoap3):
     b = Evaluator.build(hoap3, "right", native=False).pointwise(q, dq, ddq)
     for k in a:
         assert np.allclose(a[k], b[k], rtol=1e-12, atol=1e-12)
+
+
+def test_electric_energy_matches_dense_quadrature(hoap3):
+    c = np.random.default_rng(7).normal(scale=0.1, size=(12, 5))
+    motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints,
+                       trajectory=sm.JointTrajectory(c, 0.8))
+    t = np.linspace(0, 0.8, 200_001)
+    power = sm.evaluate(hoap3, motion, t)["power"][:, 0]
+    dense = float(np.sum((power[1:] + power[:-1]) / 2 * np.diff(t)))
+    assert sm.electric_energy(hoap3, motion) == pytest.approx(dense, rel=1e-6)
+    still = sm.trajectory.motion.rest_motion(hoap3, "right", 2.0)
+    tau = sm.inverse_dynamics(hoap3, "right", np.zeros(12), np.zeros(12), np.zeros(12))["tau"]
+    assert sm.electric_energy(hoap3, still) == pytest.approx(2.0 * 0.1 * np.sum(tau**2), rel=1e-12)

@@ -264,8 +264,13 @@ def _local_to_time(s, upper, T, n_spans, k_cover, groups, upper_end=False):
     return out
 
 
-def certify(robot: Robot, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-            kinds=KINDS) -> Certificate:
-    """Certificate of every continuous constraint of `motion` (see `Certifier` to reuse the build)."""
-    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], kinds)
+def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
+            tightness: float = DEFAULT_TIGHTNESS) -> Certificate:
+    """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
+    (q, dq, tau, zmp, friction, fz, collision; default all) — over a cover of [0, T] by `intervals`
+    equal intervals (default: the knot spans). See `Certifier` to reuse the build across motions."""
+    unknown = set(constraints) - set(KINDS)
+    if unknown:
+        raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {KINDS}")
+    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints))
     return certifier.certify(motion, intervals, tightness)

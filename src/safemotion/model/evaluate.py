@@ -83,6 +83,13 @@ class Evaluator:
         return _split(f(motion.parameters, t[None, :]), {**QUANTITIES, **TRAJECTORY})
 
 
+def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = None) -> float:
+    """Electric energy of `motion` (J): ∫₀ᵀ Σ_i (k Γ_i² + Γ_i q̇_i) dt, Gauss–Legendre on each knot span."""
+    evaluator = evaluator or Evaluator.build(robot, motion.support, native=False)
+    f = evaluator.model.energy_function(motion.trajectory.coefficients.shape[1])
+    return float(f(motion.parameters))
+
+
 def evaluate(robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
     """Every model quantity of `motion` at `times` (s). Pass an `Evaluator` to reuse compiled code."""
     evaluator = evaluator or Evaluator.build(robot, motion.support)

@@ -113,6 +113,27 @@ class SymbolicModel:
         out.update(q=q, dq=dq, ddq=ddq)
         return out
 
+    def energy_expression(self, basis: SplineBasis, x: ca.SX, nodes_per_span: int = 8) -> ca.SX:
+        """Electric energy E = ∫₀ᵀ Σ (k Γ² + Γ q̇) dt (J) by Gauss–Legendre quadrature on each knot span
+        (the integrand is smooth within a span; q̈, hence Γ, may jump at the knots)."""
+        nodes, weights = np.polynomial.legendre.leggauss(nodes_per_span)
+        duration = x[-1]
+        total = 0
+        for k in range(basis.n_spans):
+            u0, u1 = basis.breakpoints[k], basis.breakpoints[k + 1]
+            span = ca.DM(basis.span_polynomials[k].ravel())
+            for node, weight in zip(nodes, weights):
+                s = (node + 1) / 2 * (u1 - u0)
+                power = self.span_expressions(basis, x, ca.SX(s), span)["power"]
+                total += weight * (u1 - u0) / 2 * power
+        return duration * total
+
+    def energy_function(self, n_coefficients: int, nodes_per_span: int = 8) -> ca.Function:
+        """Function X → electric energy (J) of the motion with parameters X."""
+        x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
+        return ca.Function("energy", [x], [self.energy_expression(SplineBasis(n_coefficients), x, nodes_per_span)],
+                           ["X"], ["energy"])
+
     def trajectory_function(self, n_coefficients: int) -> ca.Function:
         """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients."""
         basis = SplineBasis(n_coefficients)
