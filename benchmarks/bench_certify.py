@@ -20,7 +20,7 @@ from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import constraint_expressions
 from safemotion.interval.enclose import endpoint_upper
 from safemotion.interval.tape import IntervalTape
-from safemotion.trajectory.bspline import JointTrajectory, SplineBasis
+from safemotion.trajectory.bspline import SplineBasis
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
 from test_certify import random_motion  # noqa: E402  (the motions the tests certify)

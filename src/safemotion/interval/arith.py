@@ -15,7 +15,6 @@ safemotion imports none of them).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
