@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 import safemotion as sm
+from _results import write_result
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import constraint_expressions
 from safemotion.interval.enclose import endpoint_upper
@@ -108,10 +109,7 @@ def main() -> str:
     table = "\n".join(lines)
     table += (f"\n\nCertifier build (SX constraints + Jacobian, tape compile): {t_build:.2f} s. "
               f"Tape: {certifier.tape.function.n_instructions()} instructions, {len(certifier.infos)} constraints.")
-    out = Path(__file__).parent / "results" / "certify.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(table + "\n")
-    return table
+    return write_result("certify", table)
 
 
 if __name__ == "__main__":

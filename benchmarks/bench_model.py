@@ -8,9 +8,10 @@ from __future__ import annotations
 import os
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
+
+from _results import write_result
 
 
 def best_of(f, n=20):
@@ -59,10 +60,7 @@ def main() -> str:
     lines += [f"| {name} | {t * 1e3:.2f} ms | {target} |" for name, t, target in rows]
     lines.append(f"\nTape of the (X, t) → all-quantities function: {n_instr} SX instructions.")
     table = "\n".join(lines)
-    out = Path(__file__).parent / "results" / "model.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(table + "\n")
-    return table
+    return write_result("model", table)
 
 
 if __name__ == "__main__":

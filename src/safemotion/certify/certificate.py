@@ -126,7 +126,6 @@ class Certifier:
     tape: IntervalTape
     span_lo: np.ndarray  # (n_spans, 4·Ns) enclosure of the exact span polynomials
     span_hi: np.ndarray
-    span_width: list[Fraction]
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
@@ -141,8 +140,7 @@ class Certifier:
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[_up(v) for row in sp for v in row] for sp in exact])
-        width = [Fraction(1, n_coefficients + 1)] * basis.n_spans
-        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, width)
+        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi)
 
     def _evaluate(self, x: np.ndarray):
         def run(a, b, ctx, points, pctx):

@@ -273,16 +273,4 @@ def if_else_zero(cl, ch, xl, xh):
     return lo, hi
 
 
-def hull_contains(lo, hi, x) -> np.ndarray:
-    return (lo <= x) & (x <= hi)
-
-
-def width(lo, hi):
-    return hi - lo
-
-
-def is_finite_interval(lo, hi) -> bool:
-    return bool(np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)))
-
-
 __all__ = [n for n in dir() if not n.startswith("_") and n not in ("math", "np", "annotations")]
