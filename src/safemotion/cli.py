@@ -51,7 +51,9 @@ def cmd_verify(args) -> int:
         raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)}); "
                               "certify it from Python with safemotion.certify.certify(robot, motion)")
     robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
-    cert = certify(robot, motion, intervals=args.intervals, tightness=args.tightness)
+    from safemotion.certify.constraints import KINDS
+    kinds = tuple(motion.task.get("continuous", KINDS)) if motion.task else KINDS
+    cert = certify(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness)
     rows = cert.worst()
     if not args.all:
         rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
@@ -68,6 +70,49 @@ def cmd_verify(args) -> int:
     return {"certified": 0, "violated": 1, "undecided": 2}[cert.status]
 
 
+def cmd_plan(args) -> int:
+    from rich.console import Console
+
+    from safemotion.plan.methods import plan
+    from safemotion.plan.problem import Problem
+    from safemotion.report.report import summary_lines, write_report
+    from safemotion.robot.load import load_robot
+    from safemotion.tasks.step import step_task
+
+    console = Console(stderr=True)
+    robot = load_robot(args.robot)
+    options = {"margin": args.margin}
+    if args.grid is not None:
+        if args.method == "guaranteed":
+            raise SafeMotionError("--grid does not apply to --method guaranteed (use --intervals)")
+        options["n"] = args.grid
+    if args.method == "guaranteed":
+        options["intervals"] = args.intervals
+    with console.status("building the model and compiling it (cached after the first run)") as status:
+        task = step_task(robot, support=args.support, cost=args.cost, length=args.length_cm / 100,
+                         clearance=args.clearance_cm / 100)
+        problem = Problem.build(robot, task)
+
+        def progress(message: str) -> None:
+            status.update(message)
+            console.log(message)
+        result = plan(problem, args.method, progress=progress, **options)
+        status.update("writing the report")
+        files = write_report(robot, result, args.output)
+    print("\n".join(summary_lines(result)))
+    for key, path in files.items():
+        print(f"{key:<13} {path}")
+    return 0 if result.certified else 1
+
+
+def cmd_demo(args) -> int:
+    args.robot, args.method, args.cost, args.grid, args.margin = "hoap3", "exchange", "duration", None, 1e-3
+    args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 6
+    print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
+          "support), minimum time, planned by the exchange method and certified by interval analysis.")
+    return cmd_plan(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -82,6 +127,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true", help="show every constraint")
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
     p.set_defaults(func=cmd_verify)
+    p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
+    p.add_argument("task", choices=["step"], help="the task to plan")
+    p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
+    p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange")
+    p.add_argument("--cost", choices=["duration", "energy"], default="duration")
+    p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid/hybrid, 13 exchange)")
+    p.add_argument("--intervals", type=int, default=6, help="intervals K of the guaranteed method (default 6)")
+    p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
+    p.add_argument("--support", choices=["right", "left"], default="right")
+    p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
+    p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.set_defaults(func=cmd_plan)
+    p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
+    p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
+    p.set_defaults(func=cmd_demo)
     return parser
 
 

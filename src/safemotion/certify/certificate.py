@@ -17,7 +17,7 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import KINDS, ConstraintInfo, constraint_expressions
+from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, constraint_expressions
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape
@@ -90,7 +90,7 @@ class Certificate:
         """Largest violation in % of the constraint's range, per kind (proven by a point value)."""
         values = self.lower if proven else self.upper
         out = {}
-        for kind in KINDS:
+        for kind in ALL_KINDS:
             rows = [i for i, k in enumerate(self.kinds) if k == kind]
             if rows:
                 v = float(np.max(values[rows].max(axis=1) / self.scales[rows])) * 100
@@ -129,13 +129,16 @@ class Certifier:
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
-              model: SymbolicModel | None = None) -> "Certifier":
+              model: SymbolicModel | None = None, rows=None) -> "Certifier":
+        """`rows(model, values) → (g, infos)` replaces the constraints of `kinds` (to enclose other
+        quantities, e.g. the ZMP itself for a plot)."""
         model = model or build_model(robot, support)
         basis = SplineBasis(n_coefficients)
         x = ca.SX.sym("X", len(robot.leg_joints) * n_coefficients + 1)
         s = ca.SX.sym("s")
         span = ca.SX.sym("span", 4 * n_coefficients)
-        g, infos = constraint_expressions(model, model.span_expressions(basis, x, s, span), kinds)
+        values = model.span_expressions(basis, x, s, span)
+        g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds)
         f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
@@ -153,9 +156,10 @@ class Certifier:
         return run
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES) -> Certificate:
+                pieces: int = DEFAULT_PIECES, decide: bool = True) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
-        knot spans)."""
+        knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
+        (the guaranteed planner's inner evaluations)."""
         start = time.perf_counter()
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
@@ -183,7 +187,8 @@ class Certifier:
                 grp.append(np.full(pieces, j))
         lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
         tol = tightness * np.array([c.scale for c in self.infos])
-        res = maximise(self._evaluate(motion.parameters), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol)
+        res = maximise(self._evaluate(motion.parameters), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol,
+                       decide=decide)
         T = motion.duration
         at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
         arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
@@ -201,10 +206,11 @@ class Certifier:
 def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
             tightness: float = DEFAULT_TIGHTNESS) -> Certificate:
     """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
-    (q, dq, tau, zmp, friction, fz, collision; default all) — over a cover of [0, T] by `intervals`
-    equal intervals (default: the knot spans). See `Certifier` to reuse the build across motions."""
-    unknown = set(constraints) - set(KINDS)
+    (q, dq, tau, zmp, friction, fz, collision; default all) plus task kinds ("ground") — over a cover
+    of [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the
+    build across motions."""
+    unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
-        raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {KINDS}")
+        raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints))
     return certifier.certify(motion, intervals, tightness)

@@ -63,14 +63,16 @@ Evaluate = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.ndarray, groups: np.ndarray,
-             n_groups: int, tolerance: np.ndarray, *, max_rounds: int = 40, max_boxes: int = 200_000,
-             min_width: float = 1e-13) -> Maximum:
+             n_groups: int, tolerance: np.ndarray, *, decide: bool = False, max_rounds: int = 40,
+             max_boxes: int = 200_000, min_width: float = 1e-13) -> Maximum:
     """Branch and bound for Sup over each group of the boxes [lo, hi] (one variable) of every output.
 
     `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (g_lo, g_hi, d_lo, d_hi)
     for the boxes and (p_lo, p_hi) for the points, arrays (n_outputs, ·): natural enclosures of g and
     of its derivative over each box, and enclosures of g at each point. `context` (an integer per box,
-    e.g. the knot span) is passed through and inherited by the halves of a box.
+    e.g. the knot span) is passed through and inherited by the halves of a box. With `decide`, a box
+    whose upper bound is > 0 is also split until the sign is settled (bound ≤ 0, or a point value > 0
+    proves a violation in its group), so that constraints g ≤ 0 are certified or refuted, not undecided.
     """
     tol = np.asarray(tolerance, dtype=float)[:, None]
     n_out = tol.shape[0]
@@ -114,7 +116,10 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
             lower[better, g] = best[better]
             at[better, g] = where[:, sel][np.arange(n_out), k][better]
             at_ctx[better, g] = ctx[sel][k][better]
-        done = np.all(ub <= lower[:, grp] + tol, axis=0) | ((b - a) <= min_width)
+        settled = ub <= lower[:, grp] + tol
+        if decide:
+            settled &= (ub <= 0) | (lower[:, grp] > 0)
+        done = np.all(settled, axis=0) | ((b - a) <= min_width)
         last = rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
         finish = np.ones_like(done) if last else done
         if np.any(finish):

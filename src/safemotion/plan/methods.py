@@ -1,0 +1,394 @@
+"""The four discretisations of the continuous constraints (SPEC §4), one call each:
+
+- `grid(problem, N)`: g(X, t_k) ≤ 0 at N instants (thesis §4.3.2); the result is then certified,
+  which proves (or rules out) violations between the grid points;
+- `guaranteed(problem, K)`: rigorous interval suprema of g over K intervals handed to the optimiser,
+  with the gradient of g at the maximiser (thesis §4.5, eq. 4.21);
+- `hybrid(problem, N)`: grid optimisation, interval verification, g(X, t_k) ≤ −v_k with
+  v_k += max(Sup over [t_{k−1}, t_k], Sup over [t_k, t_{k+1}], 0), until certified (§4.7, eqs 4.22–4.23);
+- `exchange(problem, N)` (ours): grid optimisation, interval verification, and every maximiser
+  instant where a bound exceeds the limit or the margin is thinner than half the planning margin is
+  added to the constraint instants (nothing is over-tightened); until certified.
+
+Every method plans against limits shrunk by `margin` (a fraction of each constraint's range) and
+certifies against the true limits (DESIGN decision 5). Each returns a `PlanResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from safemotion.certify.certificate import Certificate
+from safemotion.errors import InvalidInput, SolverFailed
+from safemotion.plan import nlp
+from safemotion.plan.problem import Problem
+from safemotion.trajectory.motion import Motion
+
+DEFAULT_MARGIN = 1e-3  # plan 0.1 % of each constraint's range inside its limit
+METHODS = ("grid", "guaranteed", "hybrid", "exchange")
+Progress = Callable[[str], None]
+
+
+@dataclass
+class PlanResult:
+    method: str
+    motion: Motion  # with its certificate, cost and solver record
+    certificate: Certificate
+    cost: float
+    iterations: int  # IPOPT iterations, all rounds
+    n_constraints: int  # rows handed to the optimiser in the last round (conditions + continuous)
+    seconds: dict[str, float]  # solver, evaluations, certification, total (wall, s)
+    rounds: list[dict] = field(default_factory=list)
+
+    @property
+    def certified(self) -> bool:
+        return self.certificate.certified
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+def _check_margin(margin: float) -> float:
+    if not (math.isfinite(margin) and 0 <= margin < 0.5):
+        raise InvalidInput(f"margin must be a fraction in [0, 0.5) of each constraint's range, got {margin!r}")
+    return float(margin)
+
+
+def grid_times(n: int) -> np.ndarray:
+    """N instants τ_k = k/(N−1), ends included (fractions of T)."""
+    if not isinstance(n, (int, np.integer)) or n < 2:
+        raise InvalidInput(f"grid size N must be an integer ≥ 2, got {n!r}")
+    return np.linspace(0.0, 1.0, int(n))
+
+
+class _Conditions:
+    """The task's conditions as NLP rows with their bounds."""
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+        self.lower = np.concatenate([c.lower for c in problem.task.conditions])
+        self.upper = np.concatenate([c.upper for c in problem.task.conditions])
+
+    def hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        out, start = np.zeros((x.size, x.size)), 0
+        for cond, rows in zip(self.problem.task.conditions, self.problem.conditions):
+            out += rows.hessian(x, np.array([cond.tau]), lam[None, start:start + cond.size])
+            start += cond.size
+        return out
+
+    def __call__(self, x: np.ndarray, gradient: bool):
+        values, jacs = [], []
+        for cond, rows in zip(self.problem.task.conditions, self.problem.conditions):
+            v, j = rows(x, np.array([cond.tau]), gradient)
+            values.append(v[0])
+            jacs.append(None if j is None else j[0])
+        return np.concatenate(values), (np.concatenate(jacs) if gradient else None)
+
+
+class _InstantsRows:
+    """Continuous rows g/scale at the instants τ, flattened instant-major; with `mask` (N, R) only the
+    rows marked at each instant. Exact Hessian."""
+
+    def __init__(self, problem: Problem, tau: np.ndarray, mask: np.ndarray | None = None):
+        self.problem, self.tau = problem, np.asarray(tau, float)
+        self.mask = np.ones((self.tau.size, len(problem.infos)), bool) if mask is None else mask
+        self.flat = np.flatnonzero(self.mask.ravel())
+
+    @property
+    def size(self) -> int:
+        return self.flat.size
+
+    def __call__(self, x, gradient):
+        problem = self.problem
+        v, j = problem.continuous(x, self.tau, gradient)
+        v = (v / problem.scales).ravel()[self.flat]
+        if j is None:
+            return v, None
+        return v, (j / problem.scales[None, :, None]).reshape(-1, problem.n_x)[self.flat]
+
+    def hessian(self, x, lam_rows: np.ndarray) -> np.ndarray:
+        """∇² Σ λ_kr g_r(τ_k)/scale_r for the multipliers of the rows handed over."""
+        w = np.zeros(self.mask.size)
+        w[self.flat] = lam_rows
+        w = w.reshape(self.tau.size, -1) / self.problem.scales[None, :]
+        keep = np.any(w != 0, axis=1)
+        if not np.any(keep):
+            return np.zeros((x.size, x.size))
+        return self.problem.continuous.hessian(x, self.tau[keep], w[keep])
+
+
+SCREEN = None  # e.g. 0.25: hand IPOPT only rows within 25 % of their range of the limit (slower here, see note)
+
+
+def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
+           max_iter: int, screen: float | None = SCREEN, max_screens: int = 8,
+           options: dict | None = None) -> nlp.NLPResult:
+    """IPOPT on the conditions and the continuous rows whose value at the current point is above
+    −screen (scaled) or above their bound; rows are added until the solution meets every bound.
+    `screen=None` hands every row over (for a start point far from the solution).
+
+    Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull).
+    The interior-point cost grows with rows × variables², so screening is what makes N = 301 cheap.
+    """
+    cond = _Conditions(problem)
+    lbx, ubx = problem.bounds()
+    kinds = np.array([c.kind for c in problem.infos])
+    usable = kinds[np.flatnonzero(continuous_rows.mask.ravel()) % kinds.size] != "q" if hasattr(
+        continuous_rows, "mask") else np.tile(kinds != "q", n_continuous // kinds.size)
+    x, total, evals, iterations, seconds, status = x0, None, 0.0, 0, 0.0, ""
+    selected = np.zeros(n_continuous, bool)
+    for _ in range(max_screens):
+        values = continuous_rows(np.clip(x, lbx, ubx), False)[0]
+        add = usable & ~selected & ((values > np.minimum(upper, 0) - screen) if screen is not None else True)
+        if total is not None and not np.any(add & (values > upper - 1e-9)):
+            break  # the last solution meets every bound: the rows left out were inactive
+        selected |= add
+        rows_idx = np.flatnonzero(selected)
+
+        def rows(xx, gradient, idx=rows_idx):
+            cv, cj = cond(xx, gradient)
+            gv, gj = continuous_rows(xx, gradient)
+            return (np.concatenate([cv, gv[idx]]), (np.vstack([cj, gj[idx]]) if gradient else None))
+
+        def hessian(xx, sigma, lam, idx=rows_idx):
+            n_c = cond.lower.size
+            full = np.zeros(n_continuous)
+            full[idx] = lam[n_c:]
+            return (sigma * problem.cost_hessian(xx) + cond.hessian(xx, lam[:n_c])
+                    + continuous_rows.hessian(xx, full))
+
+        lbg = np.concatenate([cond.lower, np.full(rows_idx.size, -np.inf)])
+        ubg = np.concatenate([cond.upper, upper[rows_idx]])
+        total = nlp.solve(problem.cost, rows, lbg.size, x, lbx, ubx, lbg, ubg, max_iter=max_iter,
+                          warm=warm or seconds > 0, hessian=hessian, options=options)
+        x = total.x
+        iterations += total.iterations
+        seconds += total.seconds
+        evals += total.evaluation_seconds
+        status = total.status
+    else:
+        raise SolverFailed(f"constraint screening did not settle in {max_screens} rounds")
+    total.iterations, total.seconds, total.evaluation_seconds, total.status = iterations, seconds, evals, status
+    total.rows = int(selected.sum())
+    return total
+
+
+def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
+    motion = problem.motion(x)
+    return problem.certifier.certify(motion, intervals=intervals, pieces=max(2, math.ceil(96 / intervals)))
+
+
+def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rounds: list[dict], start: float,
+            n_constraints: int, margin: float, extra: dict | None = None) -> PlanResult:
+    seconds = {"solver": sum(r["solver_s"] for r in rounds), "evaluations": sum(r["evaluations_s"] for r in rounds),
+               "certification": sum(r["certification_s"] for r in rounds), "total": time.perf_counter() - start}
+    iterations = sum(r["iterations"] for r in rounds)
+    cost = problem.cost(x, False)[0]
+    solver = {"method": method, "nlp": "IPOPT (CasADi nlpsol), exact gradients, L-BFGS Hessian",
+              "iterations": iterations, "rounds": rounds, "cpu_s": seconds, "n_constraints": n_constraints,
+              **(extra or {})}
+    unit = "s" if problem.task.cost == "duration" else "J"
+    motion = problem.motion(x, cost={"name": problem.task.cost, "value": cost, "unit": unit},
+                            margins={"fraction_of_range": margin, "planned_against": "limits shrunk by the margin",
+                                     "certified_against": "true limits"},
+                            certified=cert.certified, certificate=cert.to_dict(), solver=solver)
+    return PlanResult(method, motion, cert, cost, iterations, n_constraints, seconds, rounds)
+
+
+def _round(res: nlp.NLPResult, cert: Certificate | None, **extra) -> dict:
+    out = {"iterations": res.iterations, "cost": res.cost, "status": res.status, "rows": res.rows,
+           "solver_s": res.seconds - res.evaluation_seconds, "evaluations_s": res.evaluation_seconds,
+           "certification_s": 0.0}
+    if cert is not None:
+        out.update(certification_s=cert.stats["seconds"], certificate=cert.status,
+                   worst_margin_pct=float(cert.margins().min()))
+    return {**out, **extra}
+
+
+COARSE = 13  # grid of the preliminary solve that gives fine grids a start point
+
+
+def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+         max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
+    """Continuous constraints at N grid instants only; then certified over the N − 1 grid intervals.
+
+    From the task's first guess, a grid finer than COARSE starts from the COARSE-grid optimum (its
+    iterations and time are counted in the result), so that the fine solve can screen its rows."""
+    tau, margin = grid_times(n), _check_margin(margin)
+    start = time.perf_counter()
+    n_g = len(problem.infos)
+    rounds = []
+    if x0 is None:
+        x0 = problem.initial_guess()
+        if n > COARSE:
+            progress(f"grid N={n}: start point from grid N={COARSE}")
+            pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g,
+                         np.full(COARSE * n_g, -margin), x0, False, max_iter, screen=None)
+            rounds.append(_round(pre, None, instants=COARSE, note="start point"))
+            x0 = pre.x
+    progress(f"grid N={n}: optimising ({n * n_g} constraint rows)")
+    res = _solve(problem, _InstantsRows(problem, tau), n * n_g, np.full(n * n_g, -margin), x0, bool(rounds),
+                 max_iter, screen=SCREEN if rounds else None)
+    progress(f"grid N={n}: {res.iterations} iterations, cost {res.cost:.5g}; certifying")
+    cert = _certify(problem, res.x, n - 1)
+    rounds.append(_round(res, cert, instants=n))
+    return _finish(problem, "grid", res.x, cert, rounds, start, n * n_g + _n_conditions(problem), margin, {"grid": n})
+
+
+def _n_conditions(problem: Problem) -> int:
+    return sum(c.size for c in problem.task.conditions)
+
+
+def hybrid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+           max_rounds: int = 10, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
+    """Thesis §4.7: grid N with per-instant tightenings v grown by the proven violations."""
+    tau, margin = grid_times(n), _check_margin(margin)
+    start = time.perf_counter()
+    x = problem.initial_guess() if x0 is None else x0
+    n_g = len(problem.infos)
+    v = np.zeros((n, n_g))  # tightening per grid instant and row, in units of each row's range
+    rounds = []
+    for r in range(1, max_rounds + 1):
+        progress(f"hybrid round {r}: optimising on {n} instants")
+        res = _solve(problem, _InstantsRows(problem, tau), n * n_g, (-margin - v).ravel(), x, r > 1, max_iter,
+                     screen=SCREEN if (r > 1 or x0 is not None) else None)
+        x = res.x
+        cert = _certify(problem, x, n - 1)
+        sup = np.maximum(cert.upper / problem.scales[:, None], 0).T  # (n − 1 intervals, rows)
+        mu = np.zeros_like(v)
+        mu[:-1] = sup
+        mu[1:] = np.maximum(mu[1:], sup)
+        rounds.append(_round(res, cert, instants=n, max_violation_pct=float(mu.max() * 100)))
+        progress(f"hybrid round {r}: cost {res.cost:.5g}, {cert.status} (worst margin "
+                 f"{rounds[-1]['worst_margin_pct']:.3g} %)")
+        if cert.certified:
+            break
+        v += mu
+    return _finish(problem, "hybrid", x, cert, rounds, start, n * n_g + _n_conditions(problem), margin, {"grid": n})
+
+
+def exchange(problem: Problem, n: int = 13, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+             max_rounds: int = 12, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
+    """Grid N (every row), then for each constraint whose certified bound over an interval is above
+    −margin/2 of its range, that constraint (only) at its maximiser instant; repeat until certified."""
+    base, margin = grid_times(n), _check_margin(margin)
+    start = time.perf_counter()
+    x = problem.initial_guess() if x0 is None else x0
+    n_g = len(problem.infos)
+    extra_tau, extra_row = np.zeros(0), np.zeros(0, int)
+    rounds = []
+    for r in range(1, max_rounds + 1):
+        tau = np.concatenate([base, extra_tau])
+        mask = np.zeros((tau.size, n_g), bool)
+        mask[:base.size] = True
+        mask[base.size + np.arange(extra_tau.size), extra_row] = True
+        rows = _InstantsRows(problem, tau, mask)
+        progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
+        res = _solve(problem, rows, rows.size, np.full(rows.size, -margin), x, r > 1, max_iter)
+        x = res.x
+        cert = _certify(problem, x, n - 1)
+        row, interval = np.nonzero(cert.upper > -0.5 * margin * problem.scales[:, None])
+        new_tau = np.clip(cert.at[row, interval] / x[-1], 0.0, 1.0)
+        known = {(round(t, 12), int(i)) for t, i in zip(extra_tau, extra_row)}
+        fresh = [(t, i) for t, i in zip(new_tau, row) if np.isfinite(t) and (round(t, 12), int(i)) not in known]
+        rounds.append(_round(res, cert, instants=int(tau.size), added=len(fresh)))
+        progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
+        if cert.certified or not fresh:
+            break
+        extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
+        extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
+    return _finish(problem, "exchange", x, cert, rounds, start, rows.size + _n_conditions(problem), margin,
+                   {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
+                                         for t, i in zip(extra_tau, extra_row)]})
+
+
+class _SupremumRows:
+    """Rows Sup_{t ∈ [t]_k} g_i(X, t)/scale_i: rigorous interval upper bounds over K intervals, with the
+    gradient (and Hessian) of g_i at the instant holding the maximum (thesis eq. 4.21)."""
+
+    def __init__(self, problem: Problem, intervals: int, tightness: float):
+        self.problem, self.intervals, self.tightness = problem, intervals, tightness
+        self.seconds, self._key, self._at = 0.0, None, None
+
+    def _bounds(self, x):
+        key = x.tobytes()
+        if key != self._key:
+            cert = self.problem.certifier.certify(self.problem.motion(x), intervals=self.intervals,
+                                                  tightness=self.tightness, decide=False)
+            self.seconds += cert.stats["seconds"]
+            tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0)  # (rows, K)
+            self._key, self._upper, self._at = key, cert.upper, tau
+        return self._upper, self._at
+
+    def _instants(self, tau):
+        unique, index = np.unique(tau.T.ravel(), return_inverse=True)  # interval-major like the rows
+        return unique, index
+
+    def __call__(self, x, gradient):
+        upper, tau = self._bounds(x)
+        scales = self.problem.scales
+        v = (upper / scales[:, None]).T.ravel()  # interval-major: row k·R + i
+        if not gradient:
+            return v, None
+        unique, index = self._instants(tau)
+        _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
+        n_r = scales.size
+        rows = np.tile(np.arange(n_r), self.intervals)
+        return v, jac[index, rows] / scales[rows, None]
+
+    def hessian(self, x, lam_rows):
+        _, tau = self._bounds(x)
+        unique, index = self._instants(tau)
+        n_r = self.problem.scales.size
+        w = np.zeros((unique.size, n_r))
+        np.add.at(w, (index, np.tile(np.arange(n_r), self.intervals)), lam_rows / np.tile(self.problem.scales, self.intervals))
+        keep = np.any(w != 0, axis=1)
+        if not np.any(keep):
+            return np.zeros((x.size, x.size))
+        return self.problem.continuous.hessian(x, unique[keep], w[keep])
+
+
+def guaranteed(problem: Problem, intervals: int = 6, tightness: float = 0.01, margin: float = DEFAULT_MARGIN,
+               x0: np.ndarray | None = None, max_iter: int = 300, progress: Progress = _quiet) -> PlanResult:
+    """Thesis §4.5: the optimiser sees rigorous suprema of every continuous constraint over K intervals
+    (branch and bound to `tightness` of each range) — every IPOPT evaluation is an interval analysis.
+    Starts from the COARSE-grid optimum (counted in the result)."""
+    margin = _check_margin(margin)
+    if not isinstance(intervals, (int, np.integer)) or intervals < 1:
+        raise InvalidInput(f"intervals K must be an integer ≥ 1, got {intervals!r}")
+    start = time.perf_counter()
+    n_g = len(problem.infos)
+    rounds = []
+    if x0 is None:
+        progress(f"guaranteed: start point from grid N={COARSE}")
+        pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g, np.full(COARSE * n_g, -margin),
+                     problem.initial_guess(), False, max_iter, screen=None)
+        rounds.append(_round(pre, None, instants=COARSE, note="start point"))
+        x0 = pre.x
+    progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
+    sup = _SupremumRows(problem, intervals, tightness)
+    # The suprema are not smooth in X (the maximiser jumps): stop when the cost has settled.
+    nonsmooth = {"acceptable_tol": 1e-3, "acceptable_iter": 4, "acceptable_obj_change_tol": 1e-6,
+                 "acceptable_constr_viol_tol": 1e-7}
+    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter, screen=None,
+                 options=nonsmooth)
+    res.evaluation_seconds = max(res.evaluation_seconds, sup.seconds)
+    cert = _certify(problem, res.x, intervals)
+    rounds.append(_round(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
+    progress(f"guaranteed: cost {res.cost:.5g}, {cert.status}")
+    return _finish(problem, "guaranteed", res.x, cert, rounds, start, intervals * n_g + _n_conditions(problem), margin,
+                   {"intervals": intervals, "tightness": tightness})
+
+
+def plan(problem: Problem, method: str = "exchange", progress: Progress = _quiet, **options) -> PlanResult:
+    """Plan `problem` with one of METHODS (options as in that method's function)."""
+    functions = {"grid": grid, "guaranteed": guaranteed, "hybrid": hybrid, "exchange": exchange}
+    if method not in functions:
+        raise InvalidInput(f"unknown planning method {method!r}; expected one of {METHODS}")
+    return functions[method](problem, progress=progress, **options)

@@ -1,0 +1,185 @@
+"""One NLP solve with IPOPT (CasADi `nlpsol`), the functions supplied as Python callbacks with exact
+first derivatives (our chain rule over compiled model Jacobians); L-BFGS Hessian.
+
+Failure is reported, never returned as a result: an infeasible problem raises `InfeasibleTask`,
+any other unsuccessful return (iteration limit, evaluation error, restoration failure) `SolverFailed`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from safemotion.errors import InfeasibleTask, SolverFailed
+
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed", "Not_Enough_Degrees_Of_Freedom")
+
+# x → (value (m,), jacobian (m, n) or None)
+Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
+
+
+@dataclass
+class NLPResult:
+    x: np.ndarray
+    cost: float
+    status: str
+    iterations: int
+    seconds: float  # wall time of the solve
+    evaluation_seconds: float  # of which in our function and derivative evaluations
+    evaluations: int
+
+
+class _Timed:
+    """Shared evaluation cache and clock of one solve."""
+
+    def __init__(self, rows: Rows):
+        self.rows, self.seconds, self.calls = rows, 0.0, 0
+        self._key, self._value, self._jac = None, None, None
+
+    def get(self, x: np.ndarray, gradient: bool):
+        key = x.tobytes()
+        if key != self._key or (gradient and self._jac is None):
+            start = time.perf_counter()
+            value, jac = self.rows(x, gradient)
+            if not np.all(np.isfinite(value)) or (jac is not None and not np.all(np.isfinite(jac))):
+                raise FloatingPointError("model evaluation produced NaN or inf")
+            self.seconds += time.perf_counter() - start
+            self.calls += 1
+            self._key, self._value, self._jac = key, value, jac
+        return self._value, self._jac
+
+
+class _Jacobian(ca.Callback):
+    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts):
+        ca.Callback.__init__(self)
+        self.timed, self.n_x, self.n_out = timed, n_x, n_out
+        self.construct(name, opts)
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.n_x, 1) if i == 0 else ca.Sparsity(self.n_out, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(self.n_out, self.n_x)
+
+    def eval(self, arg):
+        return [self.timed.get(np.asarray(arg[0]).ravel(), True)[1]]
+
+
+class _Function(ca.Callback):
+    def __init__(self, name, rows: Rows, n_x: int, n_out: int):
+        ca.Callback.__init__(self)
+        self.timed, self.n_x, self.n_out = _Timed(rows), n_x, n_out
+        self._jacobian = None
+        self.construct(name, {})
+
+    def get_n_in(self):
+        return 1
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.n_x, 1)
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.dense(self.n_out, 1)
+
+    def eval(self, arg):
+        return [self.timed.get(np.asarray(arg[0]).ravel(), False)[0]]
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        self._jacobian = _Jacobian(name, self.timed, self.n_x, self.n_out, opts)
+        return self._jacobian
+
+
+class _Hessian(ca.Callback):
+    """(x, p, σ, λ) → upper triangle of ∇²(σ f + λᵀ g), the form CasADi's IPOPT interface asks for."""
+
+    def __init__(self, hessian: Hessian, n_x: int, n_g: int):
+        ca.Callback.__init__(self)
+        self.hessian, self.n_x, self.n_g, self.seconds = hessian, n_x, n_g, 0.0
+        self.construct("hessian", {})
+
+    def get_n_in(self):
+        return 4
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        return [ca.Sparsity.dense(self.n_x, 1), ca.Sparsity.dense(0, 1), ca.Sparsity.dense(1, 1),
+                ca.Sparsity.dense(self.n_g, 1)][i]
+
+    def get_sparsity_out(self, i):
+        return ca.Sparsity.upper(self.n_x)
+
+    def eval(self, arg):
+        start = time.perf_counter()
+        h = self.hessian(np.asarray(arg[0]).ravel(), float(arg[2]), np.asarray(arg[3]).ravel())
+        self.seconds += time.perf_counter() - start
+        return [ca.triu(ca.DM(h))]
+
+
+# (x, σ, λ) → ∇²(σ f + λᵀ g), (n, n)
+Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
+
+
+def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx, ubx, lbg, ubg,
+          max_iter: int = 500, tol: float = 1e-7, warm: bool = False, hessian: Hessian | None = None,
+          options: dict | None = None) -> NLPResult:
+    """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
+    Lagrangian when `hessian` is given, else L-BFGS)."""
+    n_x = x0.size
+    f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
+    g_cb = _Function("constraints", constraints, n_x, n_constraints)
+    x = ca.MX.sym("X", n_x)
+    opts = {"ipopt.hessian_approximation": "limited-memory" if hessian is None else "exact",
+            "ipopt.max_iter": int(max_iter),
+            "ipopt.tol": tol, "ipopt.constr_viol_tol": 1e-8, "ipopt.acceptable_tol": 1e-5,
+            "ipopt.acceptable_constr_viol_tol": 1e-7, "ipopt.print_level": 0, "ipopt.sb": "yes",
+            "print_time": False, "ipopt.bound_relax_factor": 0.0}
+    if warm:
+        opts["ipopt.mu_init"] = 1e-4
+    opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
+    h_cb = None
+    if hessian is not None:
+        h_cb = _Hessian(hessian, n_x, n_constraints)
+        opts["hess_lag"] = h_cb
+    solver = ca.nlpsol("plan", "ipopt", {"x": x, "f": f_cb(x), "g": g_cb(x)}, opts)
+    start = time.perf_counter()
+    try:
+        sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    except RuntimeError as exc:
+        raise SolverFailed(f"IPOPT stopped on an evaluation error: {exc}") from exc
+    seconds = time.perf_counter() - start
+    stats = solver.stats()
+    status = str(stats.get("return_status"))
+    iterations = int(stats.get("iter_count", -1))
+    if status in INFEASIBLE:
+        raise InfeasibleTask(f"IPOPT: {status} after {iterations} iterations — the task's constraints cannot "
+                             "all be met (check step length, limits, margins)")
+    if status not in SUCCESS:
+        raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})")
+    xs = np.asarray(sol["x"]).ravel()
+    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations, seconds=seconds,
+                     evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),
+                     evaluations=g_cb.timed.calls)
+
+
+def _scalar(cost: Rows, x: np.ndarray, gradient: bool):
+    value, grad = cost(x, gradient)
+    return np.array([value]), (None if grad is None else grad[None, :])

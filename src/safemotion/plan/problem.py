@@ -1,0 +1,197 @@
+"""Numeric workspace of one (robot, task): constraint rows and their exact X-derivatives at any instants.
+
+Every instant-wise quantity is a compiled function of the state (q, q̇, q̈) with its Jacobian; the
+state at normalised time τ = t/T is linear in the coefficients P (q = P·B(τ), q̇ = P·B'(τ)/T,
+q̈ = P·B''(τ)/T²), so the derivatives w.r.t. X = (P row-major, T) follow by the chain rule in NumPy,
+vectorised over all instants. Instants are fixed in τ: a grid stretches with T.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.certificate import Certifier
+from safemotion.certify.constraints import ConstraintInfo, constraint_expressions
+from safemotion.model.compiled import compiled
+from safemotion.model.quantities import QUANTITIES, SymbolicModel, build_model
+from safemotion.robot.load import Robot
+from safemotion.tasks.task import Task
+from safemotion.trajectory.bspline import SplineBasis
+from safemotion.trajectory.motion import Motion
+
+
+def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool) -> tuple[ca.Function, ca.Function]:
+    """(q, q̇, q̈) → (rows, d rows/ds) and (q, q̇, q̈, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈); compiled."""
+    state = ca.vertcat(model.q, model.dq, model.ddq)
+    w = ca.SX.sym("w", rows.shape[0])
+    f = ca.Function(name, [model.q, model.dq, model.ddq], [rows, ca.jacobian(rows, state)])
+    h = ca.Function(f"{name}_hessian", [model.q, model.dq, model.ddq, w],
+                    [ca.densify(ca.hessian(ca.dot(w, rows), state)[0])])
+    return (compiled(f), compiled(h)) if native else (f, h)
+
+
+@dataclass
+class StateRows:
+    """Rows r(q, q̇, q̈) of one kind, evaluated with their X-gradients at arrays of τ."""
+
+    function: ca.Function
+    hessian_function: ca.Function
+    n_rows: int
+    basis: SplineBasis
+    _maps: dict = field(default_factory=dict, repr=False)
+
+    @staticmethod
+    def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
+        f, h = _state_functions(name, model, rows, native)
+        return StateRows(f, h, rows.shape[0], basis)
+
+    def _states(self, x: np.ndarray, tau: np.ndarray):
+        ns = self.basis.n_coefficients
+        p = x[:-1].reshape(-1, ns)
+        duration = x[-1]
+        b = [self.basis.matrix(tau, d) for d in range(3)]
+        return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2)
+
+    def _map(self, f: ca.Function, n: int) -> ca.Function:
+        key = (f.name(), n)
+        if key not in self._maps:
+            self._maps[key] = f.map(n)
+        return self._maps[key]
+
+    def hessian(self, x: np.ndarray, tau: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """∇²_X Σ_k Σ_r weights[k, r] · row_r(state at τ_k) — (n_x, n_x), exact."""
+        tau = np.asarray(tau, float)
+        n = tau.size
+        p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
+        nj, ns = p.shape
+        n_x = nj * ns + 1
+        _, jac = self._map(self.function, n)(q, dq, ddq)
+        jac = np.asarray(jac).reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
+        gamma = np.einsum("nr,nrs->ns", weights, jac)  # dφ/ds per instant
+        hs = np.asarray(self._map(self.hessian_function, n)(q, dq, ddq, weights.T))
+        hs = hs.reshape(3 * nj, n, 3 * nj).transpose(1, 0, 2)  # (N, 36, 36)
+        js = np.zeros((n, 3 * nj, n_x))  # ds/dX per instant
+        for j in range(nj):
+            cols = slice(j * ns, (j + 1) * ns)
+            js[:, j, cols] = b0
+            js[:, nj + j, cols] = b1 / duration
+            js[:, 2 * nj + j, cols] = b2 / duration**2
+        js[:, nj:2 * nj, -1] = -dq.T / duration
+        js[:, 2 * nj:, -1] = -2 * ddq.T / duration
+        out = np.einsum("nsx,nsy->xy", js, hs @ js)
+        g_d, g_a = gamma[:, nj:2 * nj], gamma[:, 2 * nj:]  # (N, nj)
+        cross = -(np.einsum("nj,ni->ji", g_d, b1) / duration**2
+                  + 2 * np.einsum("nj,ni->ji", g_a, b2) / duration**3).ravel()
+        out[:-1, -1] += cross
+        out[-1, :-1] += cross
+        out[-1, -1] += float(np.sum(2 * g_d * dq.T) / duration**2 + np.sum(6 * g_a * ddq.T) / duration**2)
+        return out
+
+    def __call__(self, x: np.ndarray, tau: np.ndarray, gradient: bool = True):
+        """values (N, R) and, with `gradient`, dX (N, R, n_x) at τ (N,) for parameters X."""
+        tau = np.asarray(tau, float)
+        n = tau.size
+        p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
+        ns = self.basis.n_coefficients
+        values, jac = self._map(self.function, n)(q, dq, ddq)
+        values = np.asarray(values).T  # (N, R)
+        if not gradient:
+            return values, None
+        nj = p.shape[0]
+        jac = np.asarray(jac).reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
+        jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj:2 * nj], jac[:, :, 2 * nj:]
+        d_p = (np.einsum("nrj,ni->nrji", jq, b0) + np.einsum("nrj,ni->nrji", jdq, b1) / duration
+               + np.einsum("nrj,ni->nrji", jddq, b2) / duration**2).reshape(n, self.n_rows, nj * ns)
+        d_t = -(np.einsum("nrj,jn->nr", jdq, dq) + 2 * np.einsum("nrj,jn->nr", jddq, ddq)) / duration
+        return values, np.concatenate([d_p, d_t[:, :, None]], axis=2)
+
+
+@dataclass
+class Problem:
+    """Robot + task, ready to be discretised: continuous rows g ≤ 0, conditions, cost, bounds."""
+
+    robot: Robot
+    task: Task
+    model: SymbolicModel
+    basis: SplineBasis
+    infos: list[ConstraintInfo]
+    scales: np.ndarray
+    continuous: StateRows  # the constraint rows g (≤ 0 required) — same order as the certificate
+    power: StateRows
+    conditions: list[StateRows]
+    certifier: Certifier
+    quadrature: tuple[np.ndarray, np.ndarray] = field(repr=False, default=None)  # τ nodes, weights (sum 1)
+
+    @staticmethod
+    def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
+        model = build_model(robot, task.support)
+        basis = SplineBasis(task.n_coefficients)
+        values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
+        values.update(q=model.q, dq=model.dq, ddq=model.ddq)
+        g, infos = constraint_expressions(model, values, task.continuous)
+        continuous = StateRows.build("plan_constraints", model, g, basis, native)
+        power = StateRows.build("plan_power", model, values["power"], basis, native)
+        conditions = [StateRows.build(f"condition_{i}", model, c.quantity(values), basis, False)
+                      for i, c in enumerate(task.conditions)]
+        nodes, weights = np.polynomial.legendre.leggauss(8)
+        u = basis.breakpoints
+        tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
+        w = np.concatenate([weights / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
+        certifier = Certifier.build(robot, task.support, task.n_coefficients, task.continuous, model=model)
+        return Problem(robot, task, model, basis, infos, np.array([c.scale for c in infos]), continuous, power,
+                       conditions, certifier, (tau, w))
+
+    @property
+    def n_x(self) -> int:
+        return len(self.robot.leg_joints) * self.basis.n_coefficients + 1
+
+    def cost(self, x: np.ndarray, gradient: bool = True):
+        """(cost, dcost/dX): T (s) or electric energy (J)."""
+        if self.task.cost == "duration":
+            grad = np.zeros(self.n_x)
+            grad[-1] = 1.0
+            return float(x[-1]), grad
+        tau, w = self.quadrature
+        p, dp = self.power(x, tau, gradient)
+        duration = x[-1]
+        energy = duration * float(w @ p[:, 0])
+        if not gradient:
+            return energy, None
+        grad = duration * np.einsum("n,nx->x", w, dp[:, 0, :])
+        grad[-1] += energy / duration
+        return energy, grad
+
+    def cost_hessian(self, x: np.ndarray) -> np.ndarray:
+        """∇²_X of the cost: 0 for T; for E = T·Σ w_k P(τ_k): T ∇²S + e_T ∇Sᵀ + ∇S e_Tᵀ."""
+        if self.task.cost == "duration":
+            return np.zeros((self.n_x, self.n_x))
+        tau, w = self.quadrature
+        _, dp = self.power(x, tau, True)
+        grad_s = np.einsum("n,nx->x", w, dp[:, 0, :])
+        out = x[-1] * self.power.hessian(x, tau, w[:, None])
+        out[-1, :] += grad_s
+        out[:, -1] += grad_s
+        return out
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Variable bounds: joint limits on every coefficient (the convex-hull property makes them hold
+        for all t, DESIGN decision 4) and the task's duration bounds."""
+        ns = self.basis.n_coefficients
+        lo = np.concatenate([np.repeat(self.robot.limit_array("q_min"), ns), [self.task.duration_bounds[0]]])
+        hi = np.concatenate([np.repeat(self.robot.limit_array("q_max"), ns), [self.task.duration_bounds[1]]])
+        return lo, hi
+
+    def initial_guess(self) -> np.ndarray:
+        n = len(self.robot.leg_joints)
+        posture = np.zeros(n) if self.task.initial_posture is None else np.asarray(self.task.initial_posture, float)
+        lo, hi = self.robot.limit_array("q_min"), self.robot.limit_array("q_max")
+        posture = np.clip(posture, lo, hi)
+        return np.concatenate([np.repeat(posture, self.basis.n_coefficients), [self.task.initial_duration]])
+
+    def motion(self, x: np.ndarray, **fields) -> Motion:
+        return Motion.from_parameters(x, self.basis.n_coefficients, robot=self.robot.name, support=self.task.support,
+                                      joints=tuple(self.robot.leg_joints), fixed_joints=dict(self.robot.fixed_joints),
+                                      task=self.task.describe(), **fields)

@@ -1,0 +1,70 @@
+"""The step of SPEC §4 (thesis §4.6): on the support foot, the swing foot goes from `length` behind
+to `length` ahead, flat and parallel to the support foot at both ends, lifted on the way."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.constraints import ALL_KINDS, corner_height, sole_corners
+from safemotion.errors import InvalidInput
+from safemotion.model.quantities import build_model
+from safemotion.robot.load import Robot, check_foot
+from safemotion.tasks.task import Condition, Task, at_least, equal
+
+STEP_LENGTH = 0.05  # m, each way (thesis: 5 cm behind → 5 cm in front)
+CLEARANCE = 0.01  # m, every sole corner above the floor at mid-step (half of it at 1/4 and 3/4)
+
+
+def swing_pose(values: dict) -> ca.SX:
+    """Swing sole position (m, support sole frame) and orientation error vee(R − Rᵀ)/2 (rad, ≈ angles)."""
+    r = ca.reshape(values["swing_rotation"], 3, 3).T  # stored row-major
+    return ca.vertcat(values["swing_position"], (r[2, 1] - r[1, 2]) / 2, (r[0, 2] - r[2, 0]) / 2,
+                      (r[1, 0] - r[0, 1]) / 2)
+
+
+def swing_corner_heights(robot: Robot, swing: str):
+    corners = list(sole_corners(robot, swing).values())
+    return lambda values: ca.vertcat(*[corner_height(values, cx, cy) for cx, cy in corners])
+
+
+def lateral_offset(robot: Robot, support: str) -> float:
+    """Lateral position (m) of the swing sole in the support sole frame at the zero posture."""
+    model = build_model(robot, support)
+    n = len(robot.leg_joints)
+    out = dict(zip(model.outputs, model.pointwise(np.zeros(n), np.zeros(n), np.zeros(n))))
+    return float(out["swing_position"][1])
+
+
+def hoap3_lean(support: str) -> tuple[float, ...]:
+    """HOAP-3 posture with the CoM over the support sole (hip/ankle roll ±0.2 rad, knees bent 0.3 rad)."""
+    lean = 0.2 if support == "right" else -0.2
+    q = np.zeros(12)
+    q[[1, 7]], q[[5, 11]] = lean, -lean
+    q[[2, 8]], q[[3, 9]], q[[4, 10]] = -0.15, 0.3, -0.15
+    return tuple(q)
+
+
+def step_task(robot: Robot, support: str = "right", cost: str = "duration", length: float = STEP_LENGTH,
+              clearance: float = CLEARANCE, n_coefficients: int = 5, width: float | None = None) -> Task:
+    """A forward step of the swing foot from −length to +length (m, support sole frame x), at lateral
+    offset `width` (m; default: the feet's offset at the zero posture), lifting every sole corner
+    `clearance` (m) at mid-step."""
+    support = check_foot(support)
+    swing = "left" if support == "right" else "right"
+    for name, value in (("length", length), ("clearance", clearance)):
+        if not (np.isfinite(value) and value >= 0):
+            raise InvalidInput(f"step {name} must be a finite number ≥ 0 (m), got {value!r}")
+    y = lateral_offset(robot, support) if width is None else float(width)
+    heights = swing_corner_heights(robot, swing)
+    conditions: list[Condition] = [
+        equal("start_pose", 0.0, swing_pose, [-length, y, 0, 0, 0, 0]),
+        equal("end_pose", 1.0, swing_pose, [length, y, 0, 0, 0, 0]),
+        at_least("clearance_mid", 0.5, heights, [clearance] * 4),
+        at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
+        at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
+    ]
+    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost, continuous=ALL_KINDS,
+                n_coefficients=n_coefficients,
+                initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
+                parameters={"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing})

@@ -1,0 +1,99 @@
+"""A motion task (SPEC §4): what must hold at given instants, which continuous constraints hold
+everywhere, and what to minimise.
+
+A `Condition` is a vector quantity of the robot state (q, q̇, q̈) at a fixed fraction τ = t/T of the
+motion, kept within [lower, upper] (an equality when lower == upper). Continuous constraints are kinds
+of `safemotion.certify.constraints` (SPEC §3 plus "ground"); they are discretised by the planner and
+certified over all of [0, T].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.constraints import ALL_KINDS, KINDS
+from safemotion.errors import InvalidInput
+
+COSTS = ("duration", "energy")
+
+# values (dict of model quantities as SX, see model.quantities.QUANTITIES, plus q, dq, ddq) → SX column
+Quantity = Callable[[dict], ca.SX]
+
+
+@dataclass(frozen=True)
+class Condition:
+    """lower ≤ quantity(state at t = tau·T) ≤ upper, element-wise (SI units of the quantity)."""
+
+    name: str
+    tau: float
+    quantity: Quantity = field(repr=False)
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+
+    def __post_init__(self):
+        if not (0.0 <= float(self.tau) <= 1.0):
+            raise InvalidInput(f"condition {self.name!r}: tau (fraction of T) must be in [0, 1], got {self.tau!r}")
+        lo, hi = np.asarray(self.lower, float), np.asarray(self.upper, float)
+        if lo.shape != hi.shape or np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise InvalidInput(f"condition {self.name!r}: bounds must be same-length with lower ≤ upper, "
+                               f"got {self.lower} and {self.upper}")
+
+    @property
+    def size(self) -> int:
+        return len(self.lower)
+
+
+def equal(name: str, tau: float, quantity: Quantity, value) -> Condition:
+    v = tuple(float(a) for a in np.atleast_1d(value))
+    return Condition(name, tau, quantity, v, v)
+
+
+def at_least(name: str, tau: float, quantity: Quantity, value) -> Condition:
+    v = tuple(float(a) for a in np.atleast_1d(value))
+    return Condition(name, tau, quantity, v, tuple(math.inf for _ in v))
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything the planner needs besides the robot: support foot, conditions, constraints, cost."""
+
+    name: str
+    support: str
+    conditions: tuple[Condition, ...]
+    cost: str = "duration"
+    continuous: tuple[str, ...] = KINDS
+    n_coefficients: int = 5
+    duration_bounds: tuple[float, float] = (0.05, 5.0)  # s
+    initial_posture: tuple[float, ...] | None = None  # rad, leg_joints order: the first guess
+    initial_duration: float = 0.6  # s
+    parameters: dict[str, Any] = field(default_factory=dict)  # what the task was built from (for the file)
+
+    def __post_init__(self):
+        if self.support not in ("right", "left"):
+            raise InvalidInput(f"support must be 'right' or 'left', got {self.support!r}")
+        if self.cost not in COSTS:
+            raise InvalidInput(f"cost must be one of {COSTS}, got {self.cost!r}")
+        unknown = set(self.continuous) - set(ALL_KINDS)
+        if unknown:
+            raise InvalidInput(f"unknown continuous constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
+        t0, t1 = self.duration_bounds
+        if not (0 < t0 < t1 < math.inf):
+            raise InvalidInput(f"duration bounds must satisfy 0 < T_min < T_max, got {self.duration_bounds}")
+        if not (t0 <= self.initial_duration <= t1):
+            raise InvalidInput(f"initial duration {self.initial_duration} s outside the bounds {self.duration_bounds}")
+
+    def with_cost(self, cost: str) -> "Task":
+        from dataclasses import replace
+        return replace(self, cost=cost)
+
+    def describe(self) -> dict[str, Any]:
+        """The task as stored in a motion file's `task` field."""
+        return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
+                "continuous": list(self.continuous),
+                "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
+                               for c in self.conditions]}
