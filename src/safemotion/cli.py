@@ -132,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
     p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange")
     p.add_argument("--cost", choices=["duration", "energy"], default="duration")
-    p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid/hybrid, 13 exchange)")
+    p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
     p.add_argument("--intervals", type=int, default=6, help="intervals K of the guaranteed method (default 6)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--support", choices=["right", "left"], default="right")

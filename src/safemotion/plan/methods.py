@@ -128,10 +128,11 @@ SCREEN = None  # e.g. 0.25: hand IPOPT only rows within 25 % of their range of t
 
 def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
            max_iter: int, screen: float | None = SCREEN, max_screens: int = 8,
-           options: dict | None = None) -> nlp.NLPResult:
+           options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
     """IPOPT on the conditions and the continuous rows whose value at the current point is above
     −screen (scaled) or above their bound; rows are added until the solution meets every bound.
-    `screen=None` hands every row over (for a start point far from the solution).
+    `screen=None` hands every row over (for a start point far from the solution). `previous`: the
+    solve of the same rows (new rows appended at the end) whose multipliers warm-start this one.
 
     Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull).
     The interior-point cost grows with rows × variables², so screening is what makes N = 301 cheap.
@@ -166,7 +167,8 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         lbg = np.concatenate([cond.lower, np.full(rows_idx.size, -np.inf)])
         ubg = np.concatenate([cond.upper, upper[rows_idx]])
         total = nlp.solve(problem.cost, rows, lbg.size, x, lbx, ubx, lbg, ubg, max_iter=max_iter,
-                          warm=warm or seconds > 0, hessian=hessian, options=options)
+                          warm=warm or seconds > 0, hessian=hessian, options=options,
+                          **_warm_multipliers(previous, lbg.size, screen))
         x = total.x
         iterations += total.iterations
         seconds += total.seconds
@@ -179,6 +181,14 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
     return total
 
 
+def _warm_multipliers(previous: nlp.NLPResult | None, n_rows: int, screen) -> dict:
+    if previous is None or previous.lam_g is None or screen is not None or previous.lam_g.size > n_rows:
+        return {}
+    lam = np.zeros(n_rows)
+    lam[:previous.lam_g.size] = previous.lam_g
+    return {"lam_g0": lam, "lam_x0": previous.lam_x}
+
+
 def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
     motion = problem.motion(x)
     return problem.certifier.certify(motion, intervals=intervals, pieces=max(2, math.ceil(96 / intervals)))
@@ -186,6 +196,7 @@ def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
 
 def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rounds: list[dict], start: float,
             n_constraints: int, margin: float, extra: dict | None = None) -> PlanResult:
+    nlps = [r.pop("_nlp") for r in rounds]  # noqa: F841  (warm starts only; not part of the record)
     seconds = {"solver": sum(r["solver_s"] for r in rounds), "evaluations": sum(r["evaluations_s"] for r in rounds),
                "certification": sum(r["certification_s"] for r in rounds), "total": time.perf_counter() - start}
     iterations = sum(r["iterations"] for r in rounds)
@@ -208,7 +219,7 @@ def _round(res: nlp.NLPResult, cert: Certificate | None, **extra) -> dict:
     if cert is not None:
         out.update(certification_s=cert.stats["seconds"], certificate=cert.status,
                    worst_margin_pct=float(cert.margins().min()))
-    return {**out, **extra}
+    return {**out, **extra, "_nlp": res}
 
 
 COARSE = 13  # grid of the preliminary solve that gives fine grids a start point
@@ -245,7 +256,7 @@ def _n_conditions(problem: Problem) -> int:
     return sum(c.size for c in problem.task.conditions)
 
 
-def hybrid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+def hybrid(problem: Problem, n: int = 61, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
            max_rounds: int = 10, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
     """Thesis §4.7: grid N with per-instant tightenings v grown by the proven violations."""
     tau, margin = grid_times(n), _check_margin(margin)
@@ -257,7 +268,7 @@ def hybrid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np
     for r in range(1, max_rounds + 1):
         progress(f"hybrid round {r}: optimising on {n} instants")
         res = _solve(problem, _InstantsRows(problem, tau), n * n_g, (-margin - v).ravel(), x, r > 1, max_iter,
-                     screen=SCREEN if (r > 1 or x0 is not None) else None)
+                     previous=rounds[-1]["_nlp"] if rounds else None)
         x = res.x
         cert = _certify(problem, x, n - 1)
         sup = np.maximum(cert.upper / problem.scales[:, None], 0).T  # (n − 1 intervals, rows)
@@ -290,7 +301,8 @@ def exchange(problem: Problem, n: int = 13, margin: float = DEFAULT_MARGIN, x0: 
         mask[base.size + np.arange(extra_tau.size), extra_row] = True
         rows = _InstantsRows(problem, tau, mask)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = _solve(problem, rows, rows.size, np.full(rows.size, -margin), x, r > 1, max_iter)
+        res = _solve(problem, rows, rows.size, np.full(rows.size, -margin), x, r > 1, max_iter,
+                     previous=rounds[-1]["_nlp"] if rounds else None)
         x = res.x
         cert = _certify(problem, x, n - 1)
         row, interval = np.nonzero(cert.upper > -0.5 * margin * problem.scales[:, None])
@@ -309,12 +321,16 @@ def exchange(problem: Problem, n: int = 13, margin: float = DEFAULT_MARGIN, x0: 
 
 
 class _SupremumRows:
-    """Rows Sup_{t ∈ [t]_k} g_i(X, t)/scale_i: rigorous interval upper bounds over K intervals, with the
-    gradient (and Hessian) of g_i at the instant holding the maximum (thesis eq. 4.21)."""
+    """Rows Sup_{t ∈ [t]_k} g_i(X, t)/scale_i over K intervals, found by interval branch and bound to
+    `tightness` of each range, with the gradient (and Hessian) of g_i at the maximiser (thesis eq.
+    4.21). The value handed over is the rigorous point maximum g_i(X, t*) — consistent with its
+    gradient (Danskin), unlike the interval upper bound, whose overestimation jumps with X — and the
+    branch and bound proves Sup ≤ value + tightness; with tightness < margin, a solution meeting
+    these rows is certified by construction (the final certificate checks it)."""
 
     def __init__(self, problem: Problem, intervals: int, tightness: float):
         self.problem, self.intervals, self.tightness = problem, intervals, tightness
-        self.seconds, self._key, self._at = 0.0, None, None
+        self.seconds, self._key = 0.0, None
 
     def _bounds(self, x):
         key = x.tobytes()
@@ -323,45 +339,46 @@ class _SupremumRows:
                                                   tightness=self.tightness, decide=False)
             self.seconds += cert.stats["seconds"]
             tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0)  # (rows, K)
-            self._key, self._upper, self._at = key, cert.upper, tau
-        return self._upper, self._at
+            self._key, self._value, self._tau = key, cert.lower, tau
+        return self._value, self._tau
 
-    def _instants(self, tau):
-        unique, index = np.unique(tau.T.ravel(), return_inverse=True)  # interval-major like the rows
-        return unique, index
+    def _instants(self):
+        return np.unique(self._tau.T.ravel(), return_inverse=True)  # interval-major, like the rows
 
     def __call__(self, x, gradient):
-        upper, tau = self._bounds(x)
+        value, _ = self._bounds(x)
         scales = self.problem.scales
-        v = (upper / scales[:, None]).T.ravel()  # interval-major: row k·R + i
+        v = (value / scales[:, None]).T.ravel()  # interval-major: row k·R + i
         if not gradient:
             return v, None
-        unique, index = self._instants(tau)
+        unique, index = self._instants()
         _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
-        n_r = scales.size
-        rows = np.tile(np.arange(n_r), self.intervals)
+        rows = np.tile(np.arange(scales.size), self.intervals)
         return v, jac[index, rows] / scales[rows, None]
 
     def hessian(self, x, lam_rows):
-        _, tau = self._bounds(x)
-        unique, index = self._instants(tau)
+        self._bounds(x)
+        unique, index = self._instants()
         n_r = self.problem.scales.size
         w = np.zeros((unique.size, n_r))
-        np.add.at(w, (index, np.tile(np.arange(n_r), self.intervals)), lam_rows / np.tile(self.problem.scales, self.intervals))
+        np.add.at(w, (index, np.tile(np.arange(n_r), self.intervals)), lam_rows / np.tile(self.problem.scales,
+                                                                                         self.intervals))
         keep = np.any(w != 0, axis=1)
         if not np.any(keep):
             return np.zeros((x.size, x.size))
         return self.problem.continuous.hessian(x, unique[keep], w[keep])
 
 
-def guaranteed(problem: Problem, intervals: int = 6, tightness: float = 0.01, margin: float = DEFAULT_MARGIN,
-               x0: np.ndarray | None = None, max_iter: int = 300, progress: Progress = _quiet) -> PlanResult:
-    """Thesis §4.5: the optimiser sees rigorous suprema of every continuous constraint over K intervals
-    (branch and bound to `tightness` of each range) — every IPOPT evaluation is an interval analysis.
-    Starts from the COARSE-grid optimum (counted in the result)."""
+def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+               max_iter: int = 150, progress: Progress = _quiet) -> PlanResult:
+    """Thesis §4.5: the optimiser sees the suprema of every continuous constraint over K intervals,
+    each evaluation an interval branch and bound (to a quarter of the margin). Starts from the
+    COARSE-grid optimum (counted in the result)."""
     margin = _check_margin(margin)
     if not isinstance(intervals, (int, np.integer)) or intervals < 1:
         raise InvalidInput(f"intervals K must be an integer ≥ 1, got {intervals!r}")
+    if margin <= 0:
+        raise InvalidInput("the guaranteed method needs a margin > 0 (the bisection tolerance is a quarter of it)")
     start = time.perf_counter()
     n_g = len(problem.infos)
     rounds = []
@@ -372,18 +389,13 @@ def guaranteed(problem: Problem, intervals: int = 6, tightness: float = 0.01, ma
         rounds.append(_round(pre, None, instants=COARSE, note="start point"))
         x0 = pre.x
     progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
-    sup = _SupremumRows(problem, intervals, tightness)
-    # The suprema are not smooth in X (the maximiser jumps): stop when the cost has settled.
-    nonsmooth = {"acceptable_tol": 1e-3, "acceptable_iter": 4, "acceptable_obj_change_tol": 1e-6,
-                 "acceptable_constr_viol_tol": 1e-7}
-    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter, screen=None,
-                 options=nonsmooth)
-    res.evaluation_seconds = max(res.evaluation_seconds, sup.seconds)
+    sup = _SupremumRows(problem, intervals, margin / 4)
+    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter, screen=None)
     cert = _certify(problem, res.x, intervals)
     rounds.append(_round(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
     progress(f"guaranteed: cost {res.cost:.5g}, {cert.status}")
-    return _finish(problem, "guaranteed", res.x, cert, rounds, start, intervals * n_g + _n_conditions(problem), margin,
-                   {"intervals": intervals, "tightness": tightness})
+    return _finish(problem, "guaranteed", res.x, cert, rounds, start, intervals * n_g + _n_conditions(problem),
+                   margin, {"intervals": intervals, "tightness": margin / 4})
 
 
 def plan(problem: Problem, method: str = "exchange", progress: Progress = _quiet, **options) -> PlanResult:

@@ -32,6 +32,9 @@ class NLPResult:
     seconds: float  # wall time of the solve
     evaluation_seconds: float  # of which in our function and derivative evaluations
     evaluations: int
+    lam_g: np.ndarray | None = None  # multipliers, for a warm start of the next solve
+    lam_x: np.ndarray | None = None
+    rows: int = 0
 
 
 class _Timed:
@@ -140,7 +143,8 @@ Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 
 def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx, ubx, lbg, ubg,
           max_iter: int = 500, tol: float = 1e-7, warm: bool = False, hessian: Hessian | None = None,
-          options: dict | None = None) -> NLPResult:
+          options: dict | None = None, lam_g0: np.ndarray | None = None, lam_x0: np.ndarray | None = None
+          ) -> NLPResult:
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
     Lagrangian when `hessian` is given, else L-BFGS)."""
     n_x = x0.size
@@ -154,6 +158,10 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
             "print_time": False, "ipopt.bound_relax_factor": 0.0}
     if warm:
         opts["ipopt.mu_init"] = 1e-4
+    if lam_g0 is not None:  # primal-dual warm start from a neighbouring problem's solution
+        opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                     "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
+                     "ipopt.warm_start_mult_bound_push": 1e-9})
     opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
     h_cb = None
     if hessian is not None:
@@ -162,7 +170,8 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     solver = ca.nlpsol("plan", "ipopt", {"x": x, "f": f_cb(x), "g": g_cb(x)}, opts)
     start = time.perf_counter()
     try:
-        sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        warm_args = {} if lam_g0 is None else {"lam_g0": lam_g0, "lam_x0": lam_x0}
+        sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **warm_args)
     except RuntimeError as exc:
         raise SolverFailed(f"IPOPT stopped on an evaluation error: {exc}") from exc
     seconds = time.perf_counter() - start
@@ -177,7 +186,8 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     xs = np.asarray(sol["x"]).ravel()
     return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations, seconds=seconds,
                      evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),
-                     evaluations=g_cb.timed.calls)
+                     evaluations=g_cb.timed.calls, lam_g=np.asarray(sol["lam_g"]).ravel(),
+                     lam_x=np.asarray(sol["lam_x"]).ravel())
 
 
 def _scalar(cost: Rows, x: np.ndarray, gradient: bool):

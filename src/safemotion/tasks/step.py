@@ -28,12 +28,16 @@ def swing_corner_heights(robot: Robot, swing: str):
     return lambda values: ca.vertcat(*[corner_height(values, cx, cy) for cx, cy in corners])
 
 
-def lateral_offset(robot: Robot, support: str) -> float:
-    """Lateral position (m) of the swing sole in the support sole frame at the zero posture."""
+def _static(robot: Robot, support: str, posture) -> dict:
     model = build_model(robot, support)
     n = len(robot.leg_joints)
-    out = dict(zip(model.outputs, model.pointwise(np.zeros(n), np.zeros(n), np.zeros(n))))
-    return float(out["swing_position"][1])
+    q = np.zeros(n) if posture is None else np.asarray(posture, float)
+    return {k: np.asarray(v).ravel() for k, v in zip(model.outputs, model.pointwise(q, np.zeros(n), np.zeros(n)))}
+
+
+def lateral_offset(robot: Robot, support: str) -> float:
+    """Lateral position (m) of the swing sole in the support sole frame at the zero posture."""
+    return float(_static(robot, support, None)["swing_position"][1])
 
 
 def hoap3_lean(support: str) -> tuple[float, ...]:
@@ -64,7 +68,14 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
         at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
     ]
+    posture = hoap3_lean(support) if robot.name == "hoap3" else None
+    parameters = {"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing}
+    if cost == "energy":
+        # The ground does no work: ∫ Σ Γ q̇ dt = m g Δz_CoM. Fixing the CoM height at both ends (to the
+        # first guess's) makes that term vanish, so the optimiser cannot "earn" energy by crouching.
+        height = float(_static(robot, support, posture)["com"][2])
+        com_z = lambda values: values["com"][2]  # noqa: E731
+        conditions += [equal("com_height_start", 0.0, com_z, height), equal("com_height_end", 1.0, com_z, height)]
+        parameters["com_height_m"] = height
     return Task(name="step", support=support, conditions=tuple(conditions), cost=cost, continuous=ALL_KINDS,
-                n_coefficients=n_coefficients,
-                initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
-                parameters={"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing})
+                n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters)

@@ -1,0 +1,152 @@
+"""Planning the thesis's step: grids miss violations between their instants, hybrid and exchange are
+certified, certified motions survive 10⁵ dense instants checked with Pinocchio, bad tasks fail clearly."""
+
+import json
+
+import numpy as np
+import pytest
+from reference import pinocchio_dynamics
+
+import safemotion as sm
+from safemotion.certify.constraints import CONTACT_TOLERANCE, sole_corners
+from safemotion.cli import main
+from safemotion.errors import InfeasibleTask, InvalidInput, SolverFailed
+from safemotion.plan import methods
+from safemotion.plan.problem import Problem
+from safemotion.tasks.step import step_task
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def problem(hoap3):
+    return Problem.build(hoap3, step_task(hoap3))
+
+
+@pytest.fixture(scope="module")
+def exchange(problem):
+    return methods.exchange(problem)
+
+
+@pytest.fixture(scope="module")
+def hybrid(problem):
+    return methods.hybrid(problem)
+
+
+def test_exact_derivatives_match_finite_differences(problem):
+    rng = np.random.default_rng(3)
+    x = problem.initial_guess() + rng.normal(scale=0.05, size=problem.n_x)
+    x[-1] = 0.4
+    tau = np.linspace(0, 1, 5)
+    w = rng.normal(size=(tau.size, len(problem.infos)))
+    values, jac = problem.continuous(x, tau)
+    eps = 1e-6
+    fd = np.stack([(problem.continuous(x + eps * e, tau, False)[0] - problem.continuous(x - eps * e, tau, False)[0])
+                   / (2 * eps) for e in np.eye(problem.n_x)], axis=-1)
+    assert np.allclose(jac, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    hess = problem.continuous.hessian(x, tau, w)
+    grad = lambda z: np.einsum("nr,nrx->x", w, problem.continuous(z, tau)[1])  # noqa: E731
+    hfd = np.stack([(grad(x + eps * e) - grad(x - eps * e)) / (2 * eps) for e in np.eye(problem.n_x)])
+    assert np.abs(hess - hfd).max() <= 1e-6 * np.abs(hfd).max()
+
+
+def test_coarse_grid_plan_violates_between_its_instants(problem):
+    result = methods.grid(problem, 7)
+    tau = np.linspace(0, 1, 7)
+    g, _ = problem.continuous(result.motion.parameters, tau, False)
+    assert np.all(g <= 1e-9 * problem.scales), "the grid plan must meet its constraints at the grid instants"
+    assert result.certificate.violated, "interval verification must prove a violation between grid points"
+    worst = result.certificate.worst_violation_by_kind()
+    assert worst and max(worst.values()) > 1.0  # the thesis saw 50-70 % at N = 7
+    assert result.motion.certified is False
+
+
+@pytest.mark.parametrize("method", ["exchange", "hybrid"])
+def test_certified_methods_hold_on_dense_instants_with_pinocchio(hoap3, problem, method, request):
+    result = request.getfixturevalue(method)
+    assert result.certified and result.motion.certified
+    motion = result.motion
+    ev = sm.Evaluator.build(hoap3, "right")
+    t = np.linspace(0, motion.duration, 100_000)
+    out = ev.at_times(motion, t)
+    lim = {k: hoap3.limit_array(k) for k in ("q_min", "q_max", "dq_max", "tau_max")}
+    assert np.all(out["q"] <= lim["q_max"]) and np.all(out["q"] >= lim["q_min"])
+    assert np.all(np.abs(out["dq"]) <= lim["dq_max"])
+    assert np.all(np.abs(out["tau"]) <= lim["tau_max"])
+    (x0, x1), (y0, y1) = hoap3.soles["right"]["x"], hoap3.soles["right"]["y"]
+    zmp = out["zmp"]
+    assert np.all((zmp[:, 0] >= x0) & (zmp[:, 0] <= x1) & (zmp[:, 1] >= y0) & (zmp[:, 1] <= y1))
+    assert np.all(out["fz"] > 0) and np.all(out["friction"] <= 0)
+    assert np.all(out["collision_distance"] >= 0)
+    p, r = out["swing_position"], out["swing_rotation"]
+    for cx, cy in sole_corners(hoap3, "left").values():
+        assert np.all(p[:, 2] + r[:, 6] * cx + r[:, 7] * cy >= -CONTACT_TOLERANCE)
+    # Torques and ground wrench from Pinocchio's own RNEA on 2,000 of those instants (every 50th)
+    for k in range(0, t.size, 50):
+        tau, wrench = pinocchio_dynamics(hoap3, "right", out["q"][k], out["dq"][k], out["ddq"][k])
+        assert np.all(np.abs(tau) <= lim["tau_max"])
+        assert wrench[2] > 0 and wrench[0] ** 2 + wrench[1] ** 2 <= (hoap3.mu * wrench[2]) ** 2
+        px, py = -wrench[4] / wrench[2], wrench[3] / wrench[2]
+        assert x0 <= px <= x1 and y0 <= py <= y1
+        assert np.allclose(tau, out["tau"][k], atol=1e-9) and np.allclose(wrench, out["wrench"][k], atol=1e-9)
+    # The task: the swing foot where the task puts it
+    start, end = ev.at_times(motion, [0.0, motion.duration])["swing_position"]
+    width = motion.task["width_m"]
+    assert np.allclose(start, [-0.05, width, 0], atol=1e-7) and np.allclose(end, [0.05, width, 0], atol=1e-7)
+
+
+def test_certified_costs_no_worse_than_first_violation_free_grid(problem, exchange, hybrid):
+    for n in (7, 13, 31, 61, 121, 301):
+        result = methods.grid(problem, n)  # from the task's first guess, as the methods start
+        if not result.certificate.violated:
+            break
+    assert not result.certificate.violated, "no grid up to 301 instants was violation-free"
+    assert exchange.cost <= result.cost * (1 + 1e-6), (exchange.cost, n, result.cost)
+    assert hybrid.cost <= result.cost * (1 + 1e-6), (hybrid.cost, n, result.cost)
+
+
+def test_plan_cli_writes_certified_motion_and_plots(tmp_path, capsys):
+    out = tmp_path / "step"
+    assert main(["plan", "step", "--method", "exchange", "-o", str(out)]) == 0
+    for name in ("motion.json", "zmp.png", "limits.png", "swing_foot.png", "summary.md"):
+        assert (out / name).stat().st_size > 0
+    data = json.loads((out / "motion.json").read_text())
+    assert data["certified"] is True and data["certificate"]["status"] == "certified"
+    assert data["task"]["name"] == "step" and data["solver"]["method"] == "exchange"
+    assert main(["verify", str(out / "motion.json")]) == 0
+    assert "CERTIFIED" in capsys.readouterr().out
+
+
+def test_energy_step_is_certified_and_positive(hoap3):
+    problem = Problem.build(hoap3, step_task(hoap3, cost="energy"))
+    result = methods.exchange(problem)
+    assert result.certified
+    assert result.cost > 0  # CoM height fixed at both ends: no energy "earned" by crouching
+    assert result.cost == pytest.approx(sm.electric_energy(hoap3, result.motion), rel=1e-9)
+
+
+def test_infeasible_step_fails_clearly_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "long"
+    code = main(["plan", "step", "--length-cm", "40", "-o", str(out)])
+    assert code == 3
+    assert "error:" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_torque_limits_too_low_to_stand_fail(hoap3):
+    weak = sm.load_robot("hoap3", tau_max=0.2)
+    with pytest.raises((InfeasibleTask, SolverFailed)):
+        methods.exchange(Problem.build(weak, step_task(weak)))
+
+
+def test_bad_inputs_are_refused(hoap3, problem):
+    with pytest.raises(InvalidInput, match="grid size"):
+        methods.grid(problem, 1)
+    with pytest.raises(InvalidInput, match="margin"):
+        methods.hybrid(problem, margin=-0.1)
+    with pytest.raises(InvalidInput, match="cost"):
+        step_task(hoap3, cost="speed")
+    with pytest.raises(InvalidInput, match="length"):
+        step_task(hoap3, length=float("nan"))
+    with pytest.raises(InvalidInput, match="method"):
+        methods.plan(problem, "newton")
