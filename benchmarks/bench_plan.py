@@ -56,7 +56,12 @@ def run(cost: str, quick: bool) -> str:
         try:
             lines.append(row(label, plan()))
         except SafeMotionError as exc:
-            lines.append(f"| {label} | | | | | | {time.perf_counter() - start:.1f} s | | failed: {exc} | |")
+            last = ""
+            if getattr(exc, "x", None) is not None:  # diagnosis only: where the solver stopped
+                cert = problem.certifier.certify(problem.motion(exc.x))
+                last = f"last iterate: cost {problem.cost(exc.x, False)[0]:.6g}, {cert.status}"
+            lines.append(f"| {label} | | {getattr(exc, 'iterations', '') or ''} | | | | "
+                         f"{time.perf_counter() - start:.1f} s | | **failed**: {exc}; {last} | failed |")
         print(lines[-1], flush=True)
     return "\n".join(lines)
 

@@ -150,3 +150,22 @@ def test_bad_inputs_are_refused(hoap3, problem):
         step_task(hoap3, length=float("nan"))
     with pytest.raises(InvalidInput, match="method"):
         methods.plan(problem, "newton")
+
+
+def test_kick_is_certified_and_meets_the_ball(hoap3, tmp_path):
+    from safemotion.tasks.kick import kick_task
+    problem = Problem.build(hoap3, kick_task(hoap3, x=0.01, h=0.03))
+    result = methods.exchange(problem)
+    assert result.certified
+    motion = result.motion
+    impact = motion.task["impact"]
+    ev = sm.Evaluator.build(hoap3, "right")
+    out = ev.at_times(motion, [impact["tau"] * motion.duration])
+    r = out["swing_rotation"][0].reshape(3, 3)
+    c = np.array(impact["contact_point_swing_sole_m"])
+    assert np.allclose(out["swing_position"][0] + r @ c, impact["target_support_sole_m"], atol=1e-7)  # 0.1 µm
+    v = out["swing_velocity"][0] + np.cross(out["swing_angular_velocity"][0], r @ c)
+    assert np.allclose(v, impact["velocity_m_s"], atol=1e-7)
+    assert np.allclose(motion.trajectory.coefficients[:, 0], motion.trajectory.coefficients[:, -1], atol=1e-9)
+    path = motion.save(tmp_path / "kick.json")
+    assert main(["verify", str(path)]) == 0

@@ -89,8 +89,13 @@ def cmd_plan(args) -> int:
     if args.method == "guaranteed":
         options["intervals"] = args.intervals
     with console.status("building the model and compiling it (cached after the first run)") as status:
-        task = step_task(robot, support=args.support, cost=args.cost, length=args.length_cm / 100,
-                         clearance=args.clearance_cm / 100)
+        if args.task == "kick":
+            from safemotion.tasks.kick import kick_task
+            task = kick_task(robot, x=args.x_cm / 100, h=args.h_cm / 100, support=args.support,
+                             cost=args.cost or "energy")
+        else:
+            task = step_task(robot, support=args.support, cost=args.cost or "duration", length=args.length_cm / 100,
+                             clearance=args.clearance_cm / 100)
         problem = Problem.build(robot, task)
 
         def progress(message: str) -> None:
@@ -106,7 +111,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    args.robot, args.method, args.cost, args.grid, args.margin = "hoap3", "exchange", "duration", None, 1e-3
+    args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 6
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis.")
@@ -128,16 +133,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
     p.set_defaults(func=cmd_verify)
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
-    p.add_argument("task", choices=["step"], help="the task to plan")
+    p.add_argument("task", choices=["step", "kick"], help="the task to plan")
     p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
     p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange")
-    p.add_argument("--cost", choices=["duration", "energy"], default="duration")
+    p.add_argument("--cost", choices=["duration", "energy"], default=None,
+                   help="default: duration for the step, energy for the kick")
     p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
     p.add_argument("--intervals", type=int, default=6, help="intervals K of the guaranteed method (default 6)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
     p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")
+    p.add_argument("--x-cm", type=float, default=1.0, help="kick: ball this far ahead of the support toe (cm)")
+    p.add_argument("--h-cm", type=float, default=3.0, help="kick: impact height on the ball (cm)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_plan)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")

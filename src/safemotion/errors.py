@@ -37,4 +37,10 @@ class InfeasibleTask(SafeMotionError):
 
 
 class SolverFailed(SafeMotionError):
-    """The NLP solver stopped without a solution (iteration limit, NaN, restoration failure)."""
+    """The NLP solver stopped without a solution (iteration limit, NaN, restoration failure).
+
+    `x` holds the last iterate when there is one (for diagnosis only: it is not a result)."""
+
+    def __init__(self, message: str, x=None, iterations: int | None = None, seconds: float | None = None):
+        super().__init__(message)
+        self.x, self.iterations, self.seconds = x, iterations, seconds

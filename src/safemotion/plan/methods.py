@@ -72,18 +72,23 @@ class _Conditions:
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.lower = np.concatenate([c.lower for c in problem.task.conditions])
-        self.upper = np.concatenate([c.upper for c in problem.task.conditions])
+        n_j, ns = len(problem.robot.leg_joints), problem.basis.n_coefficients
+        self.periodic = np.zeros((n_j if problem.task.periodic else 0, problem.n_x))  # q(T) − q(0) = 0, linear
+        for j in range(self.periodic.shape[0]):
+            self.periodic[j, j * ns], self.periodic[j, j * ns + ns - 1] = -1.0, 1.0
+        zeros = np.zeros(self.periodic.shape[0])
+        self.lower = np.concatenate([zeros] + [c.lower for c in problem.task.conditions])
+        self.upper = np.concatenate([zeros] + [c.upper for c in problem.task.conditions])
 
     def hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        out, start = np.zeros((x.size, x.size)), 0
+        out, start = np.zeros((x.size, x.size)), self.periodic.shape[0]
         for cond, rows in zip(self.problem.task.conditions, self.problem.conditions):
             out += rows.hessian(x, np.array([cond.tau]), lam[None, start:start + cond.size])
             start += cond.size
         return out
 
     def __call__(self, x: np.ndarray, gradient: bool):
-        values, jacs = [], []
+        values, jacs = [self.periodic @ x], [self.periodic]
         for cond, rows in zip(self.problem.task.conditions, self.problem.conditions):
             v, j = rows(x, np.array([cond.tau]), gradient)
             values.append(v[0])
@@ -253,7 +258,8 @@ def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.n
 
 
 def _n_conditions(problem: Problem) -> int:
-    return sum(c.size for c in problem.task.conditions)
+    periodic = len(problem.robot.leg_joints) if problem.task.periodic else 0
+    return periodic + sum(c.size for c in problem.task.conditions)
 
 
 def hybrid(problem: Problem, n: int = 61, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,

@@ -182,7 +182,8 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
         raise InfeasibleTask(f"IPOPT: {status} after {iterations} iterations — the task's constraints cannot "
                              "all be met (check step length, limits, margins)")
     if status not in SUCCESS:
-        raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})")
+        raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})",
+                           x=np.asarray(sol["x"]).ravel(), iterations=iterations, seconds=seconds)
     xs = np.asarray(sol["x"]).ravel()
     return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations, seconds=seconds,
                      evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),

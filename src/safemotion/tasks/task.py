@@ -71,6 +71,8 @@ class Task:
     duration_bounds: tuple[float, float] = (0.05, 5.0)  # s
     initial_posture: tuple[float, ...] | None = None  # rad, leg_joints order: the first guess
     initial_duration: float = 0.6  # s
+    periodic: bool = False  # end in the start posture: q(T) = q(0) for every joint
+    impact: dict[str, Any] | None = None  # time (s fraction), contact point (swing sole frame), target (support sole frame)
     parameters: dict[str, Any] = field(default_factory=dict)  # what the task was built from (for the file)
 
     def __post_init__(self):
@@ -94,6 +96,7 @@ class Task:
     def describe(self) -> dict[str, Any]:
         """The task as stored in a motion file's `task` field."""
         return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
-                "continuous": list(self.continuous),
+                "continuous": list(self.continuous), "periodic": self.periodic,
+                **({"impact": self.impact} if self.impact else {}),
                 "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
                                for c in self.conditions]}

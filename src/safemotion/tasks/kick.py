@@ -1,0 +1,67 @@
+"""The kick of SPEC §4/§5.2 (thesis §5.2): on the support foot, the swing foot starts and ends beside
+it in the same posture and, at T/2, its contact point meets the ball at height h and distance x ahead
+of the support foot's tip, moving forward at the impact speed.
+
+Contact point: the middle of the swing sole's toe edge (swing sole frame, z = 0). Target: the point of
+the ball's surface at height h facing the robot, for a ball of diameter `ball_diameter` resting on the
+floor with its rearmost point x ahead of the support sole's toe: (x_toe + x + r − √(r² − (h − r)²),
+y, h) in the support sole frame, y the swing foot's lateral position.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.constraints import ALL_KINDS
+from safemotion.errors import InvalidInput
+from safemotion.robot.load import Robot, check_foot
+from safemotion.tasks.step import hoap3_lean, lateral_offset, swing_pose
+from safemotion.tasks.task import Task, equal
+
+BALL_DIAMETER = 0.06  # m
+IMPACT_SPEED = 0.5  # m/s, forward (support sole frame x)
+
+
+def point_state(point: np.ndarray):
+    """values → position (m) and velocity (m/s) of a point fixed in the swing sole frame (support frame)."""
+    c = ca.DM(point)
+
+    def quantity(values):
+        r = ca.reshape(values["swing_rotation"], 3, 3).T
+        offset = ca.mtimes(r, c)
+        return ca.vertcat(values["swing_position"] + offset,
+                          values["swing_velocity"] + ca.cross(values["swing_angular_velocity"], offset))
+    return quantity
+
+
+def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "right", cost: str = "energy",
+              speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5) -> Task:
+    """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at
+    `speed` (m/s)."""
+    support = check_foot(support)
+    swing = "left" if support == "right" else "right"
+    r = ball_diameter / 2
+    for name, value in (("x", x), ("h", h), ("speed", speed), ("ball_diameter", ball_diameter)):
+        if not math.isfinite(value):
+            raise InvalidInput(f"kick {name} must be finite, got {value!r}")
+    if not (0 < h < ball_diameter):
+        raise InvalidInput(f"impact height h must be in (0, {ball_diameter}) m (on the ball), got {h!r}")
+    y = lateral_offset(robot, support)
+    (sx0, sx1), (sy0, sy1) = robot.soles[swing]["x"], robot.soles[swing]["y"]
+    contact = np.array([sx1, (sy0 + sy1) / 2, 0.0])
+    toe = robot.soles[support]["x"][1]
+    target = np.array([toe + x + r - math.sqrt(r * r - (h - r) ** 2), y + (sy0 + sy1) / 2, h])
+    conditions = (
+        equal("start_pose", 0.0, swing_pose, [0.0, y, 0, 0, 0, 0]),
+        equal("impact", 0.5, point_state(contact), np.concatenate([target, [speed, 0.0, 0.0]])),
+    )
+    impact = {"tau": 0.5, "contact_point_swing_sole_m": contact.tolist(), "target_support_sole_m": target.tolist(),
+              "velocity_m_s": [speed, 0.0, 0.0]}
+    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=ALL_KINDS,
+                n_coefficients=n_coefficients, initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
+                initial_duration=1.0, periodic=True, impact=impact,
+                parameters={"x_m": x, "h_m": h, "ball_diameter_m": ball_diameter, "swing": swing,
+                            "width_m": y})
