@@ -169,3 +169,9 @@ def test_kick_is_certified_and_meets_the_ball(hoap3, tmp_path):
     assert np.allclose(motion.trajectory.coefficients[:, 0], motion.trajectory.coefficients[:, -1], atol=1e-9)
     path = motion.save(tmp_path / "kick.json")
     assert main(["verify", str(path)]) == 0
+
+
+def test_unconverged_solve_is_an_error_not_a_result(problem):
+    with pytest.raises(SolverFailed, match="Maximum_Iterations_Exceeded") as info:
+        methods.guaranteed(problem, x0=problem.initial_guess(), max_iter=3)
+    assert info.value.x is not None and info.value.iterations == 3  # the last iterate, for diagnosis only
