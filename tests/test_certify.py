@@ -104,3 +104,26 @@ def test_certify_subset_of_constraints_and_bad_kind(hoap3):
     assert len(cert.constraints) == 28 and cert.upper.shape == (28, 4) and cert.certified
     with pytest.raises(InvalidInput, match="torque"):
         certify(hoap3, motion, constraints=("torque",))
+
+
+def test_box_certificate_bounds_every_motion_in_the_box(hoap3, certifier, dense_constraints):
+    motion = random_motion(hoap3, 11, scale=0.03)
+    x = motion.parameters
+    point = certifier.certify(motion)
+    same = certifier.certify_box(x, x)
+    assert np.array_equal(same.upper, point.upper)
+    idx = np.array([j * 5 + 2 for j in (2, 3, 4, 8, 9, 10)])  # middle coefficient, sagittal joints
+    lo, hi = x.copy(), x.copy()
+    lo[idx] -= 0.02
+    hi[idx] += 0.02
+    box = certifier.certify_box(lo, hi, max_rounds=6)
+    assert np.all(box.upper.max(axis=1) >= point.lower.max(axis=1))  # the centre is in the box
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, motion.duration, 2001)
+    for _ in range(100):
+        xs = x.copy()
+        xs[idx] = rng.uniform(lo[idx], hi[idx])
+        dense = np.array(dense_constraints(xs, t[None, :]))
+        assert np.all(box.upper.max(axis=1) >= dense.max(axis=1)), "a motion in the box exceeds the box bound"
+    with pytest.raises(sm.SafeMotionError, match="box"):
+        certifier.certify_box(hi, lo)

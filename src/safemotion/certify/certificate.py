@@ -160,11 +160,28 @@ class Certifier:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
         (the guaranteed planner's inner evaluations)."""
-        start = time.perf_counter()
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+        return self._certify(motion.parameters, motion.duration, intervals, tightness, pieces, decide)
+
+    def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
+                    tightness: float = DEFAULT_TIGHTNESS, pieces: int = DEFAULT_PIECES,
+                    max_rounds: int = 12) -> Certificate:
+        """One certificate for every motion with parameters X in the box [x_lo, x_hi] (same T): its
+        upper bounds hold for all X in the box and all t; a lower bound > 0 means every X in the box
+        violates. Time is bisected; the box is not (split it yourself for tighter bounds)."""
+        x_lo, x_hi = np.asarray(x_lo, float), np.asarray(x_hi, float)
+        n_x = len(self.model.robot.leg_joints) * self.n_coefficients + 1
+        if x_lo.shape != (n_x,) or x_hi.shape != (n_x,) or not np.all(x_lo <= x_hi) or x_lo[-1] != x_hi[-1]:
+            raise InvalidInput(f"a parameter box needs x_lo ≤ x_hi of length {n_x} and one duration T (last entry)")
+        if not (np.all(np.isfinite(x_lo)) and np.all(np.isfinite(x_hi))):
+            raise InvalidInput("parameter box bounds must be finite")
+        return self._certify((x_lo, x_hi), float(x_lo[-1]), intervals, tightness, pieces, True, max_rounds)
+
+    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40) -> Certificate:
+        start = time.perf_counter()
         n_spans = self.n_coefficients + 1
         k_cover = int(intervals or n_spans)
         if k_cover < 1:
@@ -187,9 +204,9 @@ class Certifier:
                 grp.append(np.full(pieces, j))
         lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
         tol = tightness * np.array([c.scale for c in self.infos])
-        res = maximise(self._evaluate(motion.parameters), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol,
-                       decide=decide)
-        T = motion.duration
+        res = maximise(self._evaluate(x), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol,
+                       decide=decide, max_rounds=max_rounds)
+        T = duration
         at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
         arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
         arg_hi = T * (res.argmax_context / n_spans + res.argmax_hi)
