@@ -50,7 +50,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
     if not (0 < h < ball_diameter):
         raise InvalidInput(f"impact height h must be in (0, {ball_diameter}) m (on the ball), got {h!r}")
     y = lateral_offset(robot, support)
-    (sx0, sx1), (sy0, sy1) = robot.soles[swing]["x"], robot.soles[swing]["y"]
+    sx1, (sy0, sy1) = robot.soles[swing]["x"][1], robot.soles[swing]["y"]
     contact = np.array([sx1, (sy0 + sy1) / 2, 0.0])
     toe = robot.soles[support]["x"][1]
     target = np.array([toe + x + r - math.sqrt(r * r - (h - r) ** 2), y + (sy0 + sy1) / 2, h])
