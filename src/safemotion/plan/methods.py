@@ -24,7 +24,7 @@ from typing import Callable
 import numpy as np
 
 from safemotion.certify.certificate import Certificate
-from safemotion.errors import InvalidInput, SolverFailed
+from safemotion.errors import InvalidInput
 from safemotion.plan import nlp
 from safemotion.plan.problem import Problem
 from safemotion.trajectory.motion import Motion
@@ -128,66 +128,43 @@ class _InstantsRows:
         return self.problem.continuous.hessian(x, self.tau[keep], w[keep])
 
 
-SCREEN = None  # e.g. 0.25: hand IPOPT only rows within 25 % of their range of the limit (slower here, see note)
 
 
 def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
-           max_iter: int, screen: float | None = SCREEN, max_screens: int = 8,
-           options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
-    """IPOPT on the conditions and the continuous rows whose value at the current point is above
-    −screen (scaled) or above their bound; rows are added until the solution meets every bound.
-    `screen=None` hands every row over (for a start point far from the solution). `previous`: the
-    solve of the same rows (new rows appended at the end) whose multipliers warm-start this one.
+           max_iter: int, options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
+    """IPOPT on the task's conditions and the continuous rows (≤ `upper`), exact Hessian. `previous`:
+    the solve of the same rows (new rows appended at the end) whose multipliers warm-start this one.
 
-    Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull).
-    The interior-point cost grows with rows × variables², so screening is what makes N = 301 cheap.
+    Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull). (Handing
+    IPOPT only the near-active rows was tried: slower here, restarts land in other local optima.)
     """
     cond = _Conditions(problem)
     lbx, ubx = problem.bounds()
     kinds = np.array([c.kind for c in problem.infos])
-    usable = kinds[np.flatnonzero(continuous_rows.mask.ravel()) % kinds.size] != "q" if hasattr(
-        continuous_rows, "mask") else np.tile(kinds != "q", n_continuous // kinds.size)
-    x, total, evals, iterations, seconds, status = x0, None, 0.0, 0, 0.0, ""
-    selected = np.zeros(n_continuous, bool)
-    for _ in range(max_screens):
-        values = continuous_rows(np.clip(x, lbx, ubx), False)[0]
-        add = usable & ~selected & ((values > np.minimum(upper, 0) - screen) if screen is not None else True)
-        if total is not None and not np.any(add & (values > upper - 1e-9)):
-            break  # the last solution meets every bound: the rows left out were inactive
-        selected |= add
-        rows_idx = np.flatnonzero(selected)
+    flat = np.flatnonzero(continuous_rows.mask.ravel()) if hasattr(continuous_rows, "mask") else np.arange(n_continuous)
+    idx = np.flatnonzero(kinds[flat % kinds.size] != "q")
 
-        def rows(xx, gradient, idx=rows_idx):
-            cv, cj = cond(xx, gradient)
-            gv, gj = continuous_rows(xx, gradient)
-            return (np.concatenate([cv, gv[idx]]), (np.vstack([cj, gj[idx]]) if gradient else None))
+    def rows(x, gradient):
+        cv, cj = cond(x, gradient)
+        gv, gj = continuous_rows(x, gradient)
+        return np.concatenate([cv, gv[idx]]), (np.vstack([cj, gj[idx]]) if gradient else None)
 
-        def hessian(xx, sigma, lam, idx=rows_idx):
-            n_c = cond.lower.size
-            full = np.zeros(n_continuous)
-            full[idx] = lam[n_c:]
-            return (sigma * problem.cost_hessian(xx) + cond.hessian(xx, lam[:n_c])
-                    + continuous_rows.hessian(xx, full))
+    def hessian(x, sigma, lam):
+        n_c = cond.lower.size
+        full = np.zeros(n_continuous)
+        full[idx] = lam[n_c:]
+        return sigma * problem.cost_hessian(x) + cond.hessian(x, lam[:n_c]) + continuous_rows.hessian(x, full)
 
-        lbg = np.concatenate([cond.lower, np.full(rows_idx.size, -np.inf)])
-        ubg = np.concatenate([cond.upper, upper[rows_idx]])
-        total = nlp.solve(problem.cost, rows, lbg.size, x, lbx, ubx, lbg, ubg, max_iter=max_iter,
-                          warm=warm or seconds > 0, hessian=hessian, options=options,
-                          **_warm_multipliers(previous, lbg.size, screen))
-        x = total.x
-        iterations += total.iterations
-        seconds += total.seconds
-        evals += total.evaluation_seconds
-        status = total.status
-    else:
-        raise SolverFailed(f"constraint screening did not settle in {max_screens} rounds")
-    total.iterations, total.seconds, total.evaluation_seconds, total.status = iterations, seconds, evals, status
-    total.rows = int(selected.sum())
-    return total
+    lbg = np.concatenate([cond.lower, np.full(idx.size, -np.inf)])
+    ubg = np.concatenate([cond.upper, upper[idx]])
+    result = nlp.solve(problem.cost, rows, lbg.size, x0, lbx, ubx, lbg, ubg, max_iter=max_iter, warm=warm,
+                       hessian=hessian, options=options, **_warm_multipliers(previous, lbg.size))
+    result.rows = int(idx.size)
+    return result
 
 
-def _warm_multipliers(previous: nlp.NLPResult | None, n_rows: int, screen) -> dict:
-    if previous is None or previous.lam_g is None or screen is not None or previous.lam_g.size > n_rows:
+def _warm_multipliers(previous: nlp.NLPResult | None, n_rows: int) -> dict:
+    if previous is None or previous.lam_g is None or previous.lam_g.size > n_rows:
         return {}
     lam = np.zeros(n_rows)
     lam[:previous.lam_g.size] = previous.lam_g
@@ -235,7 +212,7 @@ def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.n
     """Continuous constraints at N grid instants only; then certified over the N − 1 grid intervals.
 
     From the task's first guess, a grid finer than COARSE starts from the COARSE-grid optimum (its
-    iterations and time are counted in the result), so that the fine solve can screen its rows."""
+    iterations and time are counted in the result): a start point nearer the solution."""
     tau, margin = grid_times(n), _check_margin(margin)
     start = time.perf_counter()
     n_g = len(problem.infos)
@@ -245,12 +222,12 @@ def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.n
         if n > COARSE:
             progress(f"grid N={n}: start point from grid N={COARSE}")
             pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g,
-                         np.full(COARSE * n_g, -margin), x0, False, max_iter, screen=None)
+                         np.full(COARSE * n_g, -margin), x0, False, max_iter)
             rounds.append(_round(pre, None, instants=COARSE, note="start point"))
             x0 = pre.x
     progress(f"grid N={n}: optimising ({n * n_g} constraint rows)")
     res = _solve(problem, _InstantsRows(problem, tau), n * n_g, np.full(n * n_g, -margin), x0, bool(rounds),
-                 max_iter, screen=SCREEN if rounds else None)
+                 max_iter)
     progress(f"grid N={n}: {res.iterations} iterations, cost {res.cost:.5g}; certifying")
     cert = _certify(problem, res.x, n - 1)
     rounds.append(_round(res, cert, instants=n))
@@ -391,12 +368,12 @@ def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MAR
     if x0 is None:
         progress(f"guaranteed: start point from grid N={COARSE}")
         pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g, np.full(COARSE * n_g, -margin),
-                     problem.initial_guess(), False, max_iter, screen=None)
+                     problem.initial_guess(), False, max_iter)
         rounds.append(_round(pre, None, instants=COARSE, note="start point"))
         x0 = pre.x
     progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
     sup = _SupremumRows(problem, intervals, margin / 4)
-    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter, screen=None)
+    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter)
     cert = _certify(problem, res.x, intervals)
     rounds.append(_round(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
     progress(f"guaranteed: cost {res.cost:.5g}, {cert.status}")
