@@ -135,7 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
     p.add_argument("task", choices=["step", "kick"], help="the task to plan")
     p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
-    p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange")
+    p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange",
+                   help="exchange (default, ours), hybrid (thesis), grid (uncertified instants, then verified), "
+                        "guaranteed (thesis; does not converge with IPOPT here: minutes, then an error)")
     p.add_argument("--cost", choices=["duration", "energy"], default=None,
                    help="default: duration for the step, energy for the kick")
     p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
