@@ -121,11 +121,7 @@ class _InstantsRows:
         """∇² Σ λ_kr g_r(τ_k)/scale_r for the multipliers of the rows handed over."""
         w = np.zeros(self.mask.size)
         w[self.flat] = lam_rows
-        w = w.reshape(self.tau.size, -1) / self.problem.scales[None, :]
-        keep = np.any(w != 0, axis=1)
-        if not np.any(keep):
-            return np.zeros((x.size, x.size))
-        return self.problem.continuous.hessian(x, self.tau[keep], w[keep])
+        return self.problem.continuous.hessian(x, self.tau, w.reshape(self.tau.size, -1) / self.problem.scales[None, :])
 
 
 
@@ -178,7 +174,8 @@ def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
 
 def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rounds: list[dict], start: float,
             n_constraints: int, margin: float, extra: dict | None = None) -> PlanResult:
-    nlps = [r.pop("_nlp") for r in rounds]  # noqa: F841  (warm starts only; not part of the record)
+    for r in rounds:
+        r.pop("_nlp")  # kept for warm starts only; not part of the record
     seconds = {"solver": sum(r["solver_s"] for r in rounds), "evaluations": sum(r["evaluations_s"] for r in rounds),
                "certification": sum(r["certification_s"] for r in rounds), "total": time.perf_counter() - start}
     iterations = sum(r["iterations"] for r in rounds)
@@ -207,6 +204,17 @@ def _round(res: nlp.NLPResult, cert: Certificate | None, **extra) -> dict:
 COARSE = 13  # grid of the preliminary solve that gives fine grids a start point
 
 
+def _coarse_start(problem: Problem, margin: float, max_iter: int, progress: Progress, label: str,
+                  rounds: list) -> np.ndarray:
+    """The COARSE-grid optimum from the task's first guess (recorded as a round of its own)."""
+    progress(f"{label}: start point from grid N={COARSE}")
+    n_g = len(problem.infos)
+    pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g, np.full(COARSE * n_g, -margin),
+                 problem.initial_guess(), False, max_iter)
+    rounds.append(_round(pre, None, instants=COARSE, note="start point"))
+    return pre.x
+
+
 def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
          max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
     """Continuous constraints at N grid instants only; then certified over the N − 1 grid intervals.
@@ -218,13 +226,8 @@ def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.n
     n_g = len(problem.infos)
     rounds = []
     if x0 is None:
-        x0 = problem.initial_guess()
-        if n > COARSE:
-            progress(f"grid N={n}: start point from grid N={COARSE}")
-            pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g,
-                         np.full(COARSE * n_g, -margin), x0, False, max_iter)
-            rounds.append(_round(pre, None, instants=COARSE, note="start point"))
-            x0 = pre.x
+        x0 = _coarse_start(problem, margin, max_iter, progress, f"grid N={n}", rounds) if n > COARSE \
+            else problem.initial_guess()
     progress(f"grid N={n}: optimising ({n * n_g} constraint rows)")
     res = _solve(problem, _InstantsRows(problem, tau), n * n_g, np.full(n * n_g, -margin), x0, bool(rounds),
                  max_iter)
@@ -346,10 +349,7 @@ class _SupremumRows:
         w = np.zeros((unique.size, n_r))
         np.add.at(w, (index, np.tile(np.arange(n_r), self.intervals)), lam_rows / np.tile(self.problem.scales,
                                                                                          self.intervals))
-        keep = np.any(w != 0, axis=1)
-        if not np.any(keep):
-            return np.zeros((x.size, x.size))
-        return self.problem.continuous.hessian(x, unique[keep], w[keep])
+        return self.problem.continuous.hessian(x, unique, w)
 
 
 def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
@@ -366,11 +366,7 @@ def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MAR
     n_g = len(problem.infos)
     rounds = []
     if x0 is None:
-        progress(f"guaranteed: start point from grid N={COARSE}")
-        pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g, np.full(COARSE * n_g, -margin),
-                     problem.initial_guess(), False, max_iter)
-        rounds.append(_round(pre, None, instants=COARSE, note="start point"))
-        x0 = pre.x
+        x0 = _coarse_start(problem, margin, max_iter, progress, "guaranteed", rounds)
     progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
     sup = _SupremumRows(problem, intervals, margin / 4)
     res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter)

@@ -62,9 +62,13 @@ class StateRows:
         return self._maps[key]
 
     def hessian(self, x: np.ndarray, tau: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """∇²_X Σ_k Σ_r weights[k, r] · row_r(state at τ_k) — (n_x, n_x), exact."""
-        tau = np.asarray(tau, float)
+        """∇²_X Σ_k Σ_r weights[k, r] · row_r(state at τ_k) — (n_x, n_x), exact. Instants whose
+        weights are all zero are skipped."""
+        keep = np.any(weights != 0, axis=1)
+        tau, weights = np.asarray(tau, float)[keep], weights[keep]
         n = tau.size
+        if n == 0:
+            return np.zeros((x.size, x.size))
         p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
         nj, ns = p.shape
         n_x = nj * ns + 1
