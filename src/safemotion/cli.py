@@ -110,6 +110,106 @@ def cmd_plan(args) -> int:
     return 0 if result.certified else 1
 
 
+def cmd_kick_plan(args) -> int:
+    args.task, args.grid, args.margin, args.intervals = "kick", None, 1e-3, 6
+    return cmd_plan(args)
+
+
+def _kick_report(robot, replanner, atlas, out, name: str) -> dict:
+    """Reachable-set figure and its ranges for the atlas (or single box) into `out`."""
+    import numpy as np
+
+    from safemotion.report.kick import plot_reachable, ranges, reachable_set
+
+    xs, hs = np.arange(-0.02, 0.0601, 0.001), np.arange(0.010, 0.0451, 0.001)
+    mask = reachable_set(replanner, xs, hs)
+    plot_reachable(replanner, xs, hs, mask, out / f"{name}.png")
+    at_h3 = ranges(xs, mask[int(np.argmin(np.abs(hs - 0.03)))])
+    at_x1 = ranges(hs, mask[:, int(np.argmin(np.abs(xs - 0.01)))])
+    return {"x_ranges_at_h_3cm_m": at_h3, "h_ranges_at_x_1cm_m": at_x1, "grid_step_m": 0.001}
+
+
+def cmd_kick_box(args) -> int:
+    import shutil
+    from pathlib import Path
+
+    from safemotion.replan.kick import (ATLAS_POSITIONS, Atlas, AtlasEntry, Replanner, box_kick, build_atlas,
+                                        default_atlas_path)
+    from safemotion.report.kick import box_table
+    from safemotion.report.report import write_report
+    from safemotion.robot.load import load_robot
+    from safemotion.trajectory.motion import write_json
+
+    robot = load_robot("hoap3")
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.atlas:
+        atlas = build_atlas(robot, ATLAS_POSITIONS, progress=lambda m: print(m, flush=True))
+    else:
+        problem, result, before, after = box_kick(robot, args.x_cm / 100, args.h_cm / 100,
+                                                  progress=lambda m: print(m, flush=True))
+        write_report(robot, result, out / "centre")
+        atlas = Atlas(robot.name, "right", problem.task.duration_bounds[0], 0.5,
+                      [AtlasEntry(args.x_cm / 100, args.h_cm / 100, result.cost, after, before)])
+        text = (f"# Feasible box around the kick x = {args.x_cm} cm, h = {args.h_cm} cm (T = {atlas.duration} s)\n\n"
+                f"{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
+        (out / "box.md").write_text(text)
+    path = atlas.save(out / "kick_atlas.json")
+    reach = _kick_report(robot, Replanner(robot, atlas), atlas, out, "reachable")
+    write_json(out / "reachable.json", reach)
+    print(f"atlas          {path} ({len(atlas.entries)} boxes)")
+    print(f"x at h = 3 cm  {', '.join(f'[{a * 100:.1f}, {b * 100:.1f}]' for a, b in reach['x_ranges_at_h_3cm_m'])} cm")
+    print(f"h at x = 1 cm  {', '.join(f'[{a * 100:.1f}, {b * 100:.1f}]' for a, b in reach['h_ranges_at_x_1cm_m'])} cm")
+    print(f"reachable set  {out / 'reachable.png'}")
+    if args.install:
+        shutil.copyfile(path, default_atlas_path())
+        print(f"installed as   {default_atlas_path()}")
+    return 0
+
+
+def cmd_kick_replan(args) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from safemotion.model.evaluate import electric_energy
+    from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+    from safemotion.report.kick import plot_replan
+    from safemotion.robot.load import load_robot
+    from safemotion.trajectory.motion import Motion
+
+    robot = load_robot("hoap3")
+    atlas = Atlas.load(args.atlas or default_atlas_path())
+    replanner = Replanner(robot, atlas)
+    x, h = args.x_cm / 100, args.h_cm / 100
+    replanner.solve(x, h)  # first call warms caches; the second is timed
+    result = replanner.solve(x, h)
+    motion = replanner.motion(result, x, h)
+    energy = electric_energy(robot, motion)
+    motion = motion.with_(cost={"name": "energy", "value": energy, "unit": "J"})
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    path = motion.save(out / "motion.json")
+    box = result.entry.box
+    rng = np.random.default_rng(0)
+    samples = [Motion.from_parameters(v, replanner.basis.n_coefficients, robot=robot.name, support=atlas.support,
+                                      joints=tuple(robot.leg_joints), task=motion.task)
+               for v in np.vstack([box.lower, box.upper, box.sample(rng, 30)])]
+    centre = samples[0].with_(trajectory=Motion.from_parameters(box.centre, replanner.basis.n_coefficients,
+                                                                robot=robot.name, support=atlas.support,
+                                                                joints=tuple(robot.leg_joints)).trajectory)
+    plot = plot_replan(robot, replanner, motion, centre, samples, out / "replan.png")
+    print(f"solve          {result.seconds * 1000:.2f} ms ({result.iterations} Gauss-Newton iterations, "
+          f"box of the ball at x = {result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm)")
+    print(f"impact         contact point {result.position_error_m * 1000:.4f} mm from the target, velocity "
+          f"{result.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward")
+    print(f"energy         {energy:.4f} J (box centre {result.entry.energy_j:.4f} J)")
+    print(f"certified      {motion.certified} (by the box's certificate: every motion in the box)")
+    print(f"motion         {path}")
+    print(f"plot           {plot}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 6
@@ -150,6 +250,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--h-cm", type=float, default=3.0, help="kick: impact height on the ball (cm)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_plan)
+    kick = sub.add_parser("kick", help="the kick: plan, prove a box of safe motions, re-plan fast inside it")
+    ks = kick.add_subparsers(dest="kick_command", required=True)
+    p = ks.add_parser("plan", help="plan the certified kick and write its report (exit 0 certified, 1 not)")
+    p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
+    p.add_argument("--method", choices=["exchange", "hybrid"], default="exchange")
+    p.add_argument("--cost", choices=["duration", "energy"], default="energy")
+    p.add_argument("--support", choices=["right", "left"], default="right")
+    p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm)")
+    p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.set_defaults(func=cmd_kick_plan)
+    p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
+    p.add_argument("--x-cm", type=float, default=1.0)
+    p.add_argument("--h-cm", type=float, default=3.0)
+    p.add_argument("--atlas", action="store_true", help="build the default atlas (16 boxes, a few minutes)")
+    p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.set_defaults(func=cmd_kick_box)
+    p = ks.add_parser("replan", help="re-plan the kick for a moved ball inside a proven box (milliseconds)")
+    p.add_argument("--x-cm", type=float, required=True)
+    p.add_argument("--h-cm", type=float, required=True)
+    p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.set_defaults(func=cmd_kick_replan)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
     p.set_defaults(func=cmd_demo)

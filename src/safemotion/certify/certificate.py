@@ -126,6 +126,7 @@ class Certifier:
     tape: IntervalTape
     span_lo: np.ndarray  # (n_spans, 4·Ns) enclosure of the exact span polynomials
     span_hi: np.ndarray
+    symbols: tuple = field(default=(), repr=False)  # (X, s, span, g): the SX graph behind the tape
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
@@ -143,7 +144,7 @@ class Certifier:
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[_up(v) for row in sp for v in row] for sp in exact])
-        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi)
+        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g))
 
     def _evaluate(self, x: np.ndarray):
         def run(a, b, ctx, points, pctx):
@@ -180,14 +181,14 @@ class Certifier:
             raise InvalidInput("parameter box bounds must be finite")
         return self._certify((x_lo, x_hi), float(x_lo[-1]), intervals, tightness, pieces, True, max_rounds)
 
-    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40) -> Certificate:
-        start = time.perf_counter()
+    def partition(self, k_cover: int, pieces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Boxes of span-local time s: `pieces` equal ones per (knot span ∩ cover interval), outward
+        rounded, with their span (context) and cover interval (group)."""
+        if not isinstance(k_cover, (int, np.integer)) or k_cover < 1:
+            raise InvalidInput(f"intervals must be an integer ≥ 1, got {k_cover!r}")
+        if not isinstance(pieces, (int, np.integer)) or pieces < 1:
+            raise InvalidInput(f"pieces must be an integer ≥ 1, got {pieces!r}")
         n_spans = self.n_coefficients + 1
-        k_cover = int(intervals or n_spans)
-        if k_cover < 1:
-            raise InvalidInput(f"intervals must be ≥ 1, got {intervals!r}")
-        if not (0 < tightness < 1):
-            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp = [], [], [], []
         for k in range(n_spans):
             u0, u1 = Fraction(k, n_spans), Fraction(k + 1, n_spans)
@@ -203,8 +204,17 @@ class Certifier:
                 ctx.append(np.full(pieces, k))
                 grp.append(np.full(pieces, j))
         lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
+        return lo, hi, ctx.astype(int), grp.astype(int)
+
+    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40) -> Certificate:
+        start = time.perf_counter()
+        n_spans = self.n_coefficients + 1
+        k_cover = int(intervals or n_spans)
+        if not (0 < tightness < 1):
+            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
+        lo, hi, ctx, grp = self.partition(k_cover, pieces)
         tol = tightness * np.array([c.scale for c in self.infos])
-        res = maximise(self._evaluate(x), lo, hi, ctx.astype(int), grp.astype(int), k_cover, tol,
+        res = maximise(self._evaluate(x), lo, hi, ctx, grp, k_cover, tol,
                        decide=decide, max_rounds=max_rounds)
         T = duration
         at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)

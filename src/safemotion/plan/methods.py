@@ -10,8 +10,9 @@
   instant where a bound exceeds the limit or the margin is thinner than half the planning margin is
   added to the constraint instants (nothing is over-tightened); until certified.
 
-Every method plans against limits shrunk by `margin` (a fraction of each constraint's range) and
-certifies against the true limits (DESIGN decision 5). Each returns a `PlanResult`.
+Every method plans against limits shrunk by `margin` (a fraction of each constraint's range, or a
+`RowMargins` per row and instant) and certifies against the true limits (DESIGN decision 5). Each returns a
+`PlanResult`.
 """
 
 from __future__ import annotations
@@ -54,10 +55,57 @@ def _quiet(_: str) -> None:
     pass
 
 
-def _check_margin(margin: float) -> float:
-    if not (math.isfinite(margin) and 0 <= margin < 0.5):
+@dataclass(frozen=True)
+class RowMargins:
+    """A margin per constraint row and instant: `base` plus `extra` (fractions of each range), tabulated
+    on instants `tau` (T, R) and interpolated linearly — e.g. room for a parameter box, the first-order
+    change of each row over the box (`replan.box.box_margins`)."""
+
+    base: float
+    tau: np.ndarray  # (T,) increasing, from 0 to 1
+    extra: np.ndarray  # (T, R) ≥ 0
+
+    def __post_init__(self):
+        _check_margin(self.base)
+        shaped = self.tau.ndim == 1 and self.extra.ndim == 2 and self.extra.shape[:1] == self.tau.shape
+        if not shaped or not np.all(np.isfinite(self.extra)) or np.any(self.extra < 0) \
+                or np.any(self.base + self.extra >= 0.5):
+            raise InvalidInput("row margins must be finite fractions in [0, 0.5) tabulated on increasing τ")
+
+    def __call__(self, tau: np.ndarray) -> np.ndarray:
+        tau = np.atleast_1d(np.asarray(tau, float))
+        cols = [np.interp(tau, self.tau, self.extra[:, r]) for r in range(self.extra.shape[1])]
+        return self.base + np.stack(cols, axis=1)
+
+    def describe(self) -> dict:
+        return {"base": self.base, "extra_max": float(self.extra.max()), "kind": "per row and instant"}
+
+
+Margin = float | RowMargins
+
+
+def _check_margin(margin: Margin) -> Margin:
+    if isinstance(margin, RowMargins):
+        return margin
+    if not (isinstance(margin, (int, float, np.floating)) and math.isfinite(margin) and 0 <= margin < 0.5):
         raise InvalidInput(f"margin must be a fraction in [0, 0.5) of each constraint's range, got {margin!r}")
     return float(margin)
+
+
+def _margin_at(margin: Margin, tau: np.ndarray, n_rows: int) -> np.ndarray:
+    """The margin (fraction of range) of each row at each instant τ: (N, n_rows)."""
+    tau = np.atleast_1d(np.asarray(tau, float))
+    if isinstance(margin, RowMargins):
+        out = margin(tau)
+        if out.shape[1] != n_rows:
+            raise InvalidInput(f"row margins have {out.shape[1]} rows, the problem {n_rows}")
+        return out
+    return np.full((tau.size, n_rows), margin)
+
+
+def _instant_margins(margin: Margin, tau: np.ndarray, n_rows: int) -> np.ndarray:
+    """Upper limits −margin of the instant-major rows (k·n_rows + i)."""
+    return -_margin_at(margin, tau, n_rows).ravel()
 
 
 def grid_times(n: int) -> np.ndarray:
@@ -173,7 +221,7 @@ def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
 
 
 def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rounds: list[dict], start: float,
-            n_constraints: int, margin: float, extra: dict | None = None) -> PlanResult:
+            n_constraints: int, margin: Margin, extra: dict | None = None) -> PlanResult:
     for r in rounds:
         r.pop("_nlp")  # kept for warm starts only; not part of the record
     seconds = {"solver": sum(r["solver_s"] for r in rounds), "evaluations": sum(r["evaluations_s"] for r in rounds),
@@ -185,7 +233,8 @@ def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rou
               **(extra or {})}
     unit = "s" if problem.task.cost == "duration" else "J"
     motion = problem.motion(x, cost={"name": problem.task.cost, "value": cost, "unit": unit},
-                            margins={"fraction_of_range": margin, "planned_against": "limits shrunk by the margin",
+                            margins={"fraction_of_range": margin if isinstance(margin, float) else margin.describe(),
+                                     "planned_against": "limits shrunk by the margin",
                                      "certified_against": "true limits"},
                             certified=cert.certified, certificate=cert.to_dict(), solver=solver)
     return PlanResult(method, motion, cert, cost, iterations, n_constraints, seconds, rounds)
@@ -204,18 +253,19 @@ def _round(res: nlp.NLPResult, cert: Certificate | None, **extra) -> dict:
 COARSE = 13  # grid of the preliminary solve that gives fine grids a start point
 
 
-def _coarse_start(problem: Problem, margin: float, max_iter: int, progress: Progress, label: str,
+def _coarse_start(problem: Problem, margin: Margin, max_iter: int, progress: Progress, label: str,
                   rounds: list) -> np.ndarray:
     """The COARSE-grid optimum from the task's first guess (recorded as a round of its own)."""
     progress(f"{label}: start point from grid N={COARSE}")
     n_g = len(problem.infos)
-    pre = _solve(problem, _InstantsRows(problem, grid_times(COARSE)), COARSE * n_g, np.full(COARSE * n_g, -margin),
+    coarse = grid_times(COARSE)
+    pre = _solve(problem, _InstantsRows(problem, coarse), COARSE * n_g, _instant_margins(margin, coarse, n_g),
                  problem.initial_guess(), False, max_iter)
     rounds.append(_round(pre, None, instants=COARSE, note="start point"))
     return pre.x
 
 
-def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+def grid(problem: Problem, n: int = 31, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
          max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
     """Continuous constraints at N grid instants only; then certified over the N − 1 grid intervals.
 
@@ -229,8 +279,8 @@ def grid(problem: Problem, n: int = 31, margin: float = DEFAULT_MARGIN, x0: np.n
         x0 = _coarse_start(problem, margin, max_iter, progress, f"grid N={n}", rounds) if n > COARSE \
             else problem.initial_guess()
     progress(f"grid N={n}: optimising ({n * n_g} constraint rows)")
-    res = _solve(problem, _InstantsRows(problem, tau), n * n_g, np.full(n * n_g, -margin), x0, bool(rounds),
-                 max_iter)
+    res = _solve(problem, _InstantsRows(problem, tau), n * n_g, _instant_margins(margin, tau, n_g), x0,
+                 bool(rounds), max_iter)
     progress(f"grid N={n}: {res.iterations} iterations, cost {res.cost:.5g}; certifying")
     cert = _certify(problem, res.x, n - 1)
     rounds.append(_round(res, cert, instants=n))
@@ -242,7 +292,7 @@ def _n_conditions(problem: Problem) -> int:
     return periodic + sum(c.size for c in problem.task.conditions)
 
 
-def hybrid(problem: Problem, n: int = 61, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+def hybrid(problem: Problem, n: int = 61, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
            max_rounds: int = 10, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
     """Thesis §4.7: grid N with per-instant tightenings v grown by the proven violations."""
     tau, margin = grid_times(n), _check_margin(margin)
@@ -253,7 +303,8 @@ def hybrid(problem: Problem, n: int = 61, margin: float = DEFAULT_MARGIN, x0: np
     rounds = []
     for r in range(1, max_rounds + 1):
         progress(f"hybrid round {r}: optimising on {n} instants")
-        res = _solve(problem, _InstantsRows(problem, tau), n * n_g, (-margin - v).ravel(), x, r > 1, max_iter,
+        upper = (-_margin_at(margin, tau, n_g) - v).ravel()
+        res = _solve(problem, _InstantsRows(problem, tau), n * n_g, upper, x, r > 1, max_iter,
                      previous=rounds[-1]["_nlp"] if rounds else None)
         x = res.x
         cert = _certify(problem, x, n - 1)
@@ -270,10 +321,11 @@ def hybrid(problem: Problem, n: int = 61, margin: float = DEFAULT_MARGIN, x0: np
     return _finish(problem, "hybrid", x, cert, rounds, start, n * n_g + _n_conditions(problem), margin, {"grid": n})
 
 
-def exchange(problem: Problem, n: int = 13, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
-             max_rounds: int = 12, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
+def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+             max_rounds: int = 12, max_iter: int = 500, progress: Progress = _quiet, accept: float = 0.5) -> PlanResult:
     """Grid N (every row), then for each constraint whose certified bound over an interval is above
-    −margin/2 of its range, that constraint (only) at its maximiser instant; repeat until certified."""
+    −accept·margin of its range (at its maximiser), that constraint (only) at its maximiser instant;
+    repeat until certified and no such bound is left (or no new instant)."""
     base, margin = grid_times(n), _check_margin(margin)
     start = time.perf_counter()
     x = problem.initial_guess() if x0 is None else x0
@@ -287,17 +339,19 @@ def exchange(problem: Problem, n: int = 13, margin: float = DEFAULT_MARGIN, x0: 
         mask[base.size + np.arange(extra_tau.size), extra_row] = True
         rows = _InstantsRows(problem, tau, mask)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = _solve(problem, rows, rows.size, np.full(rows.size, -margin), x, r > 1, max_iter,
+        res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x, r > 1, max_iter,
                      previous=rounds[-1]["_nlp"] if rounds else None)
         x = res.x
         cert = _certify(problem, x, n - 1)
-        row, interval = np.nonzero(cert.upper > -0.5 * margin * problem.scales[:, None])
-        new_tau = np.clip(cert.at[row, interval] / x[-1], 0.0, 1.0)
+        at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
+        wanted = _margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
+        row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
+        new_tau = at[row, interval]
         known = {(round(t, 12), int(i)) for t, i in zip(extra_tau, extra_row)}
         fresh = [(t, i) for t, i in zip(new_tau, row) if np.isfinite(t) and (round(t, 12), int(i)) not in known]
         rounds.append(_round(res, cert, instants=int(tau.size), added=len(fresh)))
         progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
-        if cert.certified or not fresh:
+        if not fresh or (cert.certified and accept <= 0.5):
             break
         extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
         extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
@@ -358,6 +412,8 @@ def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MAR
     each evaluation an interval branch and bound (to a quarter of the margin). Starts from the
     COARSE-grid optimum (counted in the result)."""
     margin = _check_margin(margin)
+    if not isinstance(margin, float):
+        raise InvalidInput("the guaranteed method takes one margin (a number), not a profile")
     if not isinstance(intervals, (int, np.integer)) or intervals < 1:
         raise InvalidInput(f"intervals K must be an integer ≥ 1, got {intervals!r}")
     if margin <= 0:

@@ -128,6 +128,7 @@ class Problem:
     conditions: list[StateRows]
     certifier: Certifier
     quadrature: tuple[np.ndarray, np.ndarray] = field(repr=False, default=None)  # τ nodes, weights (sum 1)
+    room: np.ndarray | None = None  # (n_x,) rad kept free inside each coefficient's joint limits (box centres)
 
     @staticmethod
     def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
@@ -186,6 +187,9 @@ class Problem:
         ns = self.basis.n_coefficients
         lo = np.concatenate([np.repeat(self.robot.limit_array("q_min"), ns), [self.task.duration_bounds[0]]])
         hi = np.concatenate([np.repeat(self.robot.limit_array("q_max"), ns), [self.task.duration_bounds[1]]])
+        if self.room is not None:
+            room = np.minimum(self.room, (hi - lo) / 2)
+            lo, hi = lo + room, hi - room
         return lo, hi
 
     def initial_guess(self) -> np.ndarray:

@@ -37,23 +37,39 @@ def point_state(point: np.ndarray):
     return quantity
 
 
-def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "right", cost: str = "energy",
-              speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5) -> Task:
-    """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at
-    `speed` (m/s)."""
+def kick_target(robot: Robot, x: float, h: float, support: str = "right", ball_diameter: float = BALL_DIAMETER,
+                lateral: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(contact point in the swing sole frame, target in the support sole frame), m. `lateral`: the
+    swing foot's lateral offset (default: computed from the robot's zero posture)."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
     r = ball_diameter / 2
-    for name, value in (("x", x), ("h", h), ("speed", speed), ("ball_diameter", ball_diameter)):
+    for name, value in (("x", x), ("h", h), ("ball_diameter", ball_diameter)):
         if not math.isfinite(value):
             raise InvalidInput(f"kick {name} must be finite, got {value!r}")
     if not (0 < h < ball_diameter):
         raise InvalidInput(f"impact height h must be in (0, {ball_diameter}) m (on the ball), got {h!r}")
-    y = lateral_offset(robot, support)
+    y = lateral_offset(robot, support) if lateral is None else lateral
     sx1, (sy0, sy1) = robot.soles[swing]["x"][1], robot.soles[swing]["y"]
     contact = np.array([sx1, (sy0 + sy1) / 2, 0.0])
     toe = robot.soles[support]["x"][1]
     target = np.array([toe + x + r - math.sqrt(r * r - (h - r) ** 2), y + (sy0 + sy1) / 2, h])
+    return contact, target
+
+
+def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "right", cost: str = "energy",
+              speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5,
+              duration: float | None = None) -> Task:
+    """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at
+    `speed` (m/s). `duration` (s) fixes T (default: T is optimised)."""
+    support = check_foot(support)
+    swing = "left" if support == "right" else "right"
+    if not math.isfinite(speed):
+        raise InvalidInput(f"kick speed must be finite, got {speed!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InvalidInput(f"kick duration must be a positive number of seconds, got {duration!r}")
+    y = lateral_offset(robot, support)
+    contact, target = kick_target(robot, x, h, support, ball_diameter, lateral=y)
     conditions = (
         equal("start_pose", 0.0, swing_pose, [0.0, y, 0, 0, 0, 0]),
         equal("impact", 0.5, point_state(contact), np.concatenate([target, [speed, 0.0, 0.0]])),
@@ -62,6 +78,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
               "velocity_m_s": [speed, 0.0, 0.0]}
     return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=ALL_KINDS,
                 n_coefficients=n_coefficients, initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
-                initial_duration=1.0, periodic=True, impact=impact,
+                initial_duration=duration or 1.0, periodic=True, impact=impact,
+                **({"duration_bounds": (duration, duration)} if duration else {}),
                 parameters={"x_m": x, "h_m": h, "ball_diameter_m": ball_diameter, "swing": swing,
-                            "width_m": y})
+                            "width_m": y, "duration_s": duration})

@@ -84,8 +84,9 @@ class Task:
         if unknown:
             raise InvalidInput(f"unknown continuous constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
         t0, t1 = self.duration_bounds
-        if not (0 < t0 < t1 < math.inf):
-            raise InvalidInput(f"duration bounds must satisfy 0 < T_min < T_max, got {self.duration_bounds}")
+        if not (0 < t0 <= t1 < math.inf):
+            raise InvalidInput("duration bounds must satisfy 0 < T_min ≤ T_max (equal: a fixed duration), "
+                               f"got {self.duration_bounds}")
         if not (t0 <= self.initial_duration <= t1):
             raise InvalidInput(f"initial duration {self.initial_duration} s outside the bounds {self.duration_bounds}")
 

@@ -1,0 +1,233 @@
+"""Fast re-planning of the kick inside proven-safe parameter boxes (SPEC §5, thesis §5.3–5.4).
+
+Offline, `box_kick` plans a certified kick for a ball position (x, h) *with room for a box* and
+proves the largest box it can around it (`replan.box`); an `Atlas` holds several such boxes at a
+grid of ball positions. Online, `Replanner.solve` moves only the box's parameters so that the swing
+foot's contact point is at the new target at T/2: kinematics only (a Gauss–Newton least-squares
+solve with the box as bounds), no constraint is evaluated — any X̂ in a box is covered by its
+certificate.
+
+Why the box kicks have a fixed, longer duration (default 1.5 s): the box parameters are the middle
+B-spline coefficients, whose effect on accelerations scales as 1/T²; around the energy-optimal kick
+(T ≈ 0.24 s) a change of 0.01 rad moves torques and the ZMP by ~half their range, so no box of
+useful size exists there. See the issue notes for the measured trade-off.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from safemotion.errors import InvalidInput, SafeMotionError
+from safemotion.model.quantities import QUANTITIES, build_model
+from safemotion.plan.methods import exchange
+from safemotion.plan.problem import Problem
+from safemotion.replan.box import ParameterBox, box_margins, feasible_box, sagittal_parameters
+from safemotion.robot.load import Robot
+from safemotion.tasks.step import lateral_offset
+from safemotion.tasks.kick import IMPACT_SPEED, kick_target, kick_task, point_state
+from safemotion.trajectory.bspline import SplineBasis
+from safemotion.trajectory.motion import Motion, write_json
+
+BOX_DURATION = 1.5  # s, T of the box kicks
+BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
+POSITION_TOLERANCE = 1e-5  # m: a re-plan must put the contact point this close to the target
+ATLAS_FORMAT = "safemotion.kick_atlas/1"
+# The shipped HOAP-3 atlas: x ∈ {−1, −0.5, …, 5} cm at h = 3 cm, and h ∈ {2, 2.5, 3.5} cm at x = 1 cm (m)
+ATLAS_POSITIONS = [(x / 1000, 0.03) for x in range(-10, 51, 5)] + [(0.01, h / 1000) for h in (20, 25, 35)]
+
+
+class OutsideBoxes(SafeMotionError):
+    """No box of the atlas holds a motion that meets the requested ball position."""
+
+
+def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration: float = BOX_DURATION,
+             room: float = BOX_ROOM, progress=lambda _: None):
+    """Plan the certified kick for (x, h) with room for a box, and prove its box (before and after
+    expansion). Returns (problem, plan result, box before, box after)."""
+    task = kick_task(robot, x, h, support, duration=duration)
+    problem = Problem.build(robot, task)
+    names, indices = sagittal_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
+    progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: plain optimum")
+    first = exchange(problem)
+    problem.room = np.zeros(problem.n_x)
+    problem.room[indices] = room
+    progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: optimum with room for ±{room} rad")
+    result = exchange(problem, margin=box_margins(problem, first.motion.parameters, indices, room),
+                      x0=first.motion.parameters, accept=1.0)
+    problem.room = None
+    if not result.certified:
+        raise SafeMotionError(f"the box centre for x={x}, h={h} is not certified ({result.certificate.status})")
+    before, after = feasible_box(problem.certifier, result.motion.parameters, indices, names, progress=progress)
+    return problem, result, before, after
+
+
+@dataclass
+class AtlasEntry:
+    x_m: float
+    h_m: float
+    energy_j: float  # of the box centre
+    box: ParameterBox
+    before: ParameterBox | None = None  # the box before expansion (for the tables)
+
+    def to_dict(self) -> dict:
+        return {"x_m": self.x_m, "h_m": self.h_m, "energy_j": self.energy_j, "box": self.box.to_dict(),
+                "before_expansion": ({"lower_offset": self.before.lower_offset.tolist(),
+                                      "upper_offset": self.before.upper_offset.tolist()} if self.before else None)}
+
+    @staticmethod
+    def from_dict(d: dict) -> "AtlasEntry":
+        box = ParameterBox.from_dict(d["box"])
+        b = d.get("before_expansion")
+        before = ParameterBox(box.centre, box.indices, box.names, np.array(b["lower_offset"]),
+                              np.array(b["upper_offset"])) if b else None
+        return AtlasEntry(float(d["x_m"]), float(d["h_m"]), float(d["energy_j"]), box, before)
+
+
+@dataclass
+class Atlas:
+    """Certified boxes around kicks at several ball positions (one robot, support, duration)."""
+
+    robot: str
+    support: str
+    duration: float
+    speed: float
+    entries: list[AtlasEntry] = field(default_factory=list)
+
+    def save(self, path: str | Path) -> Path:
+        return write_json(path, {"format": ATLAS_FORMAT, "robot": self.robot, "support": self.support,
+                                 "duration_s": self.duration, "impact_speed_m_s": self.speed,
+                                 "entries": [e.to_dict() for e in self.entries]})
+
+    @staticmethod
+    def load(path: str | Path) -> "Atlas":
+        try:
+            d = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise InvalidInput(f"cannot read the kick atlas {path}: {e}") from None
+        if d.get("format") != ATLAS_FORMAT:
+            raise InvalidInput(f"{path} is not a kick atlas (format {d.get('format')!r}, expected {ATLAS_FORMAT!r})")
+        return Atlas(d["robot"], d["support"], float(d["duration_s"]), float(d["impact_speed_m_s"]),
+                     [AtlasEntry.from_dict(e) for e in d["entries"]])
+
+
+def build_atlas(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
+                duration: float = BOX_DURATION, room: float = BOX_ROOM, progress=lambda _: None) -> Atlas:
+    atlas = Atlas(robot.name, support, duration, IMPACT_SPEED)
+    for x, h in positions:
+        _, result, before, after = box_kick(robot, x, h, support, duration, room, progress)
+        atlas.entries.append(AtlasEntry(x, h, result.cost, after, before))
+        progress(f"box at x={x * 100:.1f} cm h={h * 100:.1f} cm: {after.seconds:.1f} s, "
+                 f"widths {np.round(after.lower_offset + after.upper_offset, 4).tolist()} rad")
+    return atlas
+
+
+def default_atlas_path() -> Path:
+    return Path(__file__).resolve().parent.parent / "data" / "kick_atlas_hoap3.json"
+
+
+@dataclass
+class Replan:
+    x: np.ndarray  # X̂ (n_x,)
+    entry: AtlasEntry
+    position_error_m: float
+    velocity_error_m_s: float
+    iterations: int
+    seconds: float
+
+
+class Replanner:
+    """Kinematics of the contact point at T/2 as a function of the box parameters, and the solve."""
+
+    def __init__(self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06):
+        if robot.name != atlas.robot:
+            raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
+        self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
+        model = build_model(robot, atlas.support)
+        values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
+        self.lateral = lateral_offset(robot, atlas.support)
+        contact, _ = kick_target(robot, 0.01, 0.03, atlas.support, ball_diameter, self.lateral)
+        state = point_state(contact)(values)
+        self._f = ca.Function("impact_state", [model.q, model.dq, model.ddq],
+                              [state, ca.jacobian(state, model.q), ca.jacobian(state, model.dq)])
+        self.model = model
+        self.basis = SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
+        b = [self.basis.matrix(np.array([0.5]), d)[0] for d in range(2)] if self.basis else None
+        self._b = b
+
+    def target(self, x: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """(contact point, swing sole frame; target, support sole frame) for a ball at (x, h), m."""
+        return kick_target(self.robot, x, h, self.atlas.support, self.ball_diameter, self.lateral)
+
+    def _state(self, x: np.ndarray, indices: np.ndarray):
+        ns = self.basis.n_coefficients
+        p = x[:-1].reshape(-1, ns)
+        duration = x[-1]
+        q, dq = p @ self._b[0], p @ self._b[1] / duration
+        s, jq, jdq = self._f(q, dq, np.zeros_like(q))
+        s, jq, jdq = np.asarray(s).ravel(), np.asarray(jq), np.asarray(jdq)
+        joint, coef = indices // ns, indices % ns
+        jac = jq[:, joint] * self._b[0][coef] + jdq[:, joint] * self._b[1][coef] / duration
+        return s, jac
+
+    def solve_in(self, entry: AtlasEntry, target: np.ndarray, velocity: np.ndarray, max_iter: int = 30):
+        """Gauss–Newton inside one box: contact point at `target` (hard, weight 1e4 /m), velocity near
+        `velocity` (weight 1 s/m) and the parameters near the centre (weight 1e-2 /rad)."""
+        box = entry.box
+        idx = box.indices
+        lo, hi = box.lower[idx], box.upper[idx]
+        x = box.centre.copy()
+        z0 = x[idx].copy()
+        w_p, w_v, w_r = 1e4, 1.0, 1e-2
+        it = 0
+        for it in range(1, max_iter + 1):
+            s, jac = self._state(x, idx)
+            a = np.vstack([w_p * jac[:3], w_v * jac[3:], w_r * np.eye(idx.size)])
+            r = np.concatenate([w_p * (target - s[:3]), w_v * (velocity - s[3:]), w_r * (z0 - x[idx])])
+            z = x[idx]
+            step = lsq_linear(a, r, bounds=(lo - z, hi - z), method="bvls").x
+            x[idx] = np.clip(z + step, lo, hi)
+            if np.max(np.abs(step)) < 1e-10:
+                break
+        s, _ = self._state(x, idx)
+        return x, float(np.linalg.norm(s[:3] - target)), float(np.linalg.norm(s[3:] - velocity)), it
+
+    def solve(self, x: float, h: float) -> Replan:
+        """X̂ for a ball at (x, h) m: the first box (nearest centre first) whose solve meets the target."""
+        start = time.perf_counter()
+        if not self.atlas.entries:
+            raise OutsideBoxes("the atlas holds no box")
+        _, target = self.target(x, h)
+        velocity = np.array([self.atlas.speed, 0.0, 0.0])
+        order = sorted(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2)
+        best = None
+        for entry in order:
+            xs, err_p, err_v, it = self.solve_in(entry, target, velocity)
+            if err_p <= POSITION_TOLERANCE:
+                return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
+            best = err_p if best is None else min(best, err_p)
+        raise OutsideBoxes(f"ball at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm is outside every box of the atlas "
+                           f"({len(order)} boxes; nearest reach misses by {best * 1000:.2f} mm); plan it in full "
+                           "with `safemotion kick plan`")
+
+    def motion(self, result: Replan, x: float, h: float) -> Motion:
+        """The re-planned motion, its task record (impact contract) and the box certificate's provenance."""
+        task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
+                         speed=self.atlas.speed, ball_diameter=self.ball_diameter)
+        ns = self.basis.n_coefficients
+        box = result.entry.box
+        return Motion.from_parameters(
+            result.x, ns, robot=self.robot.name, support=self.atlas.support, joints=tuple(self.robot.leg_joints),
+            fixed_joints=dict(self.robot.fixed_joints), task=task.describe(), certified=box.certified,
+            certificate=box.certificate.to_dict() if box.certificate is not None else None,
+            solver={"method": "replan (kinematics only, inside a proven box)", "iterations": result.iterations,
+                    "seconds": result.seconds, "position_error_m": result.position_error_m,
+                    "velocity_error_m_s": result.velocity_error_m_s,
+                    "box": {"x_m": result.entry.x_m, "h_m": result.entry.h_m, "names": box.names,
+                            "lower": box.lower[box.indices].tolist(), "upper": box.upper[box.indices].tolist()}})

@@ -1,0 +1,95 @@
+"""Kick re-planning: the shipped boxes re-prove, are sound under 10⁴ sampled motions (each checked
+densely, a few certified on their own), re-planned kicks meet the ball to 0.1 mm, outside requests
+are refused without writing anything."""
+
+import numpy as np
+import pytest
+
+from safemotion.cli import main
+from safemotion.model.evaluate import Evaluator
+from safemotion.plan.problem import Problem
+from safemotion.replan.box import BoxCertifier, feasible_box
+from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, default_atlas_path
+from safemotion.tasks.kick import kick_task
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def atlas():
+    return Atlas.load(default_atlas_path())
+
+
+@pytest.fixture(scope="module")
+def entry(atlas):
+    return min(atlas.entries, key=lambda e: abs(e.x_m - 0.01) + abs(e.h_m - 0.03))
+
+
+@pytest.fixture(scope="module")
+def problem(hoap3, atlas, entry):
+    return Problem.build(hoap3, kick_task(hoap3, entry.x_m, entry.h_m, atlas.support, duration=atlas.duration))
+
+
+@pytest.fixture(scope="module")
+def replanner(hoap3, atlas):
+    return Replanner(hoap3, atlas)
+
+
+def test_shipped_boxes_are_certified_and_reprove(atlas, entry, problem):
+    assert len(atlas.entries) >= 10 and all(e.box.certified for e in atlas.entries)
+    box = entry.box
+    bc = BoxCertifier(problem.certifier, box.indices)
+    cert = bc.certificate(bc.centre_bounds(box.centre), box.lower_offset, box.upper_offset, box.centre)
+    assert cert.certified
+    assert np.all(box.lower_offset + box.upper_offset > 0)
+
+
+def test_box_is_sound_for_10k_sampled_motions(entry, problem):
+    box = entry.box
+    rng = np.random.default_rng(7)
+    samples = box.sample(rng, 10_000)
+    samples[:64, box.indices] = np.where(rng.random((64, box.indices.size)) < 0.5, box.lower[box.indices],
+                                         box.upper[box.indices])  # corners too
+    tau = np.linspace(0, 1, 97)
+    worst = max(float(np.max(problem.continuous(x, tau, False)[0] / problem.scales)) for x in samples)
+    assert worst <= 0
+    for x in samples[[0, 1, 5000]]:  # a corner, and two interior points, certified on their own
+        assert problem.certifier.certify(problem.motion(x)).certified
+
+
+def test_recomputed_box_is_certified_and_contains_samples_that_certify(entry, problem):
+    before, after = feasible_box(problem.certifier, entry.box.centre, entry.box.indices, entry.box.names)
+    assert before.certified and after.certified
+    assert np.all(after.lower_offset >= before.lower_offset) and np.all(after.upper_offset >= before.upper_offset)
+    assert problem.certifier.certify(problem.motion(after.upper)).certified
+
+
+def test_replanned_kicks_meet_the_ball_and_are_certified(hoap3, replanner, entry, problem):
+    ev = Evaluator.build(hoap3, "right")
+    for dx, dh in ((0.0015, 0.0), (-0.001, 0.0003), (0.0, -0.0005)):
+        x, h = entry.x_m + dx, entry.h_m + dh
+        result = replanner.solve(x, h)
+        assert result.entry.box.contains(result.x)
+        motion = replanner.motion(result, x, h)
+        values = ev.at_times(motion, np.array([motion.duration / 2]))
+        rot = values["swing_rotation"].reshape(3, 3)
+        point = values["swing_position"][0] + rot @ np.array(motion.task["impact"]["contact_point_swing_sole_m"])
+        assert np.linalg.norm(point - motion.task["impact"]["target_support_sole_m"]) <= 1e-4
+        assert problem.certifier.certify(problem.motion(result.x)).certified
+
+
+def test_outside_request_is_refused_and_nothing_is_written(replanner, tmp_path, capsys):
+    with pytest.raises(OutsideBoxes, match="outside every box"):
+        replanner.solve(0.2, 0.03)
+    out = tmp_path / "far"
+    assert main(["kick", "replan", "--x-cm", "20", "--h-cm", "3", "-o", str(out)]) == 3
+    assert "outside every box" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_replan_cli_writes_a_certified_motion(tmp_path, entry, capsys):
+    out = tmp_path / "rp"
+    assert main(["kick", "replan", "--x-cm", str(entry.x_m * 100 + 0.1), "--h-cm", str(entry.h_m * 100),
+                 "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "ms" in text and (out / "motion.json").exists() and (out / "replan.png").exists()
