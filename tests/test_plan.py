@@ -152,10 +152,11 @@ def test_bad_inputs_are_refused(hoap3, problem):
         methods.plan(problem, "newton")
 
 
-def test_kick_is_certified_and_meets_the_ball(hoap3, tmp_path):
+@pytest.mark.parametrize("method", ["exchange", "hybrid"])
+def test_kick_is_certified_and_meets_the_ball(hoap3, tmp_path, method):
     from safemotion.tasks.kick import kick_task
     problem = Problem.build(hoap3, kick_task(hoap3, x=0.01, h=0.03))
-    result = methods.exchange(problem)
+    result = methods.plan(problem, method)
     assert result.certified
     motion = result.motion
     impact = motion.task["impact"]

@@ -264,7 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
     p.add_argument("--x-cm", type=float, default=1.0)
     p.add_argument("--h-cm", type=float, default=3.0)
-    p.add_argument("--atlas", action="store_true", help="build the default atlas (16 boxes, a few minutes)")
+    p.add_argument("--atlas", action="store_true", help="build the default atlas (ATLAS_POSITIONS: 33 boxes, ~12 min)")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_box)

@@ -98,6 +98,17 @@ class Certificate:
                     out[kind] = v
         return out
 
+    def summary(self) -> "Certificate":
+        """The same proof over one interval [0, T]: per constraint, the worst upper bound (still a
+        rigorous bound over the whole motion), the best lower bound and where they were found."""
+        rows = np.arange(len(self.constraints))
+        k_up, k_lo = np.argmax(self.upper, axis=1), np.argmax(self.lower, axis=1)
+        return Certificate(self.constraints, self.kinds, self.scales, self.cover[[0, -1]],
+                           self.upper[rows, k_up][:, None], self.lower[rows, k_lo][:, None],
+                           self.at[rows, k_lo][:, None], self.argmax[rows, k_up][:, None],
+                           np.all(self.converged, axis=1, keepdims=True), {**self.stats, "summary_of_intervals":
+                                                                           int(self.upper.shape[1])})
+
     def to_dict(self) -> dict:
         return {"certified": self.certified, "status": self.status, "cover": self.cover.tolist(),
                 "constraints": [{"name": n, "kind": k, "scale": float(s), "upper": u.tolist(), "lower": lo.tolist(),

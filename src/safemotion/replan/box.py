@@ -56,7 +56,8 @@ def sagittal_parameters(joints, support: str, coefficient: int | None = None, n_
 
 @dataclass
 class ParameterBox:
-    """X̃ + [−L, U] on `indices` (rad), proven feasible by `certificate` (bounds over the whole box)."""
+    """X̃ + [−L, U] on `indices` (rad), proven feasible by `certificate` (bounds over the whole box;
+    stored as its one-interval summary — `BoxCertifier.certificate` re-derives the full one in ~1 s)."""
 
     centre: np.ndarray  # X̃ (n_x,), last entry T (s)
     indices: np.ndarray  # (m,) positions in X
@@ -107,7 +108,7 @@ class ParameterBox:
         return {"centre": self.centre.tolist(), "indices": self.indices.tolist(), "names": list(self.names),
                 "lower_offset": self.lower_offset.tolist(), "upper_offset": self.upper_offset.tolist(),
                 "certified": self.certified, "seconds": self.seconds, "history": self.history,
-                "certificate": self.certificate.to_dict() if self.certificate is not None else None}
+                "certificate": self.certificate.summary().to_dict() if self.certificate is not None else None}
 
     @staticmethod
     def from_dict(d: dict) -> "ParameterBox":
@@ -201,7 +202,7 @@ def largest_delta(bc: BoxCertifier, centre_x: np.ndarray, shape: np.ndarray | No
     for _ in range(iterations):
         slopes = bc.slopes(centre_x, trial * shape, trial * shape)
         per_unit = bc.increments(slopes, shape, shape)  # increments for δ = 1 with these slopes
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             allowed = float(np.where(per_unit > 0, room / per_unit, np.inf).min()) * (1 - 1e-9)
         proven = min(trial, allowed)
         history.append({"trial_delta": trial, "proven_delta": proven})
@@ -245,7 +246,7 @@ def expand(bc: BoxCertifier, centre_x: np.ndarray, lower: np.ndarray, upper: np.
             unit_lo, unit_hi = np.zeros_like(lower), np.zeros_like(upper)
             (unit_hi if direction > 0 else unit_lo)[i] = 1.0
             face = bc.increments((j_lo, j_hi), unit_lo, unit_hi)  # this face, per unit extent
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 allowed = float(np.where(face > 0, (room - fixed) / face, np.inf).min()) * (1 - 1e-9)
             extent = min(trial, allowed)
             if extent <= current * 1.01:
@@ -261,19 +262,42 @@ def expand(bc: BoxCertifier, centre_x: np.ndarray, lower: np.ndarray, upper: np.
     return lower, upper, history
 
 
+def face_extents(bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, trial: float = 0.05) -> np.ndarray:
+    """(m, 2) largest proven extent of each face alone (parameter i, − then +), from slopes over the
+    trial box of that face: the thesis's shape W ("distance from X̃ to the boundary of the feasible
+    set" per component)."""
+    room = -centre.upper
+    out = np.zeros((bc.indices.size, 2))
+    for i in range(bc.indices.size):
+        for side in (0, 1):
+            lo, hi = np.zeros(bc.indices.size), np.zeros(bc.indices.size)
+            (hi if side else lo)[i] = trial
+            per_unit = bc.increments(bc.slopes(centre_x, lo, hi), lo / trial, hi / trial)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                out[i, side] = min(trial, float(np.where(per_unit > 0, room / per_unit, np.inf).min()))
+    return out
+
+
 def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray, names: list[str],
                  shape: np.ndarray | None = None, delta_max: float = 0.5, order=None, do_expand: bool = True,
                  intervals: int = DEFAULT_INTERVALS, progress=lambda _: None) -> tuple[ParameterBox, ParameterBox]:
     """The box X̃ ± δ·W with the largest proven δ, and the same box expanded face by face (SPEC §5.3).
-    Returns (before, after) expansion, each with its certificate."""
+    Default W: each parameter's smaller one-face extent, normalised to max 1. Returns (before, after)
+    expansion, each with its certificate."""
     start = time.perf_counter()
     centre_x = np.asarray(centre_x, float)
     bc = BoxCertifier(certifier, indices, intervals)
     progress("box: certifying the centre")
     centre = bc.centre_bounds(centre_x)
     _check_centre(centre)
+    if shape is None:
+        progress("box: shape W from each face's extent alone")
+        extents = face_extents(bc, centre_x, centre)
+        shape_v = np.maximum(extents.min(axis=1), 1e-6)
+        shape_v = shape_v / shape_v.max()
+    else:
+        shape_v = np.asarray(shape, float)
     progress("box: largest δ")
-    shape_v = np.ones(bc.indices.size) if shape is None else np.asarray(shape, float)
     delta, cert, hist = largest_delta(bc, centre_x, shape_v, delta_max, centre=centre)
     before = ParameterBox(centre_x, bc.indices, list(names), delta * shape_v, delta * shape_v, cert,
                           [{"step": "delta", **h} for h in hist], time.perf_counter() - start)

@@ -39,8 +39,11 @@ BOX_DURATION = 1.5  # s, T of the box kicks
 BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
 POSITION_TOLERANCE = 1e-5  # m: a re-plan must put the contact point this close to the target
 ATLAS_FORMAT = "safemotion.kick_atlas/1"
-# The shipped HOAP-3 atlas: x ∈ {−1, −0.5, …, 5} cm at h = 3 cm, and h ∈ {2, 2.5, 3.5} cm at x = 1 cm (m)
-ATLAS_POSITIONS = [(x / 1000, 0.03) for x in range(-10, 51, 5)] + [(0.01, h / 1000) for h in (20, 25, 35)]
+# The shipped HOAP-3 atlas (m): at h = 3 cm, x every 1.54 mm on [−1, 1] cm (boxes there reach ±1 mm) and
+# every 5 mm on [1.5, 5] cm (±3 mm); at x = 1 cm, h every 1.5 mm on [2, 3.8] cm.
+ATLAS_POSITIONS = ([(round(-0.01 + 0.02 * k / 13, 5), 0.03) for k in range(14)]
+                   + [(x / 1000, 0.03) for x in range(15, 51, 5)]
+                   + [(0.01, round(0.02 + 0.0015 * k, 4)) for k in range(13) if abs(0.02 + 0.0015 * k - 0.03) > 1e-9])
 
 
 class OutsideBoxes(SafeMotionError):

@@ -17,9 +17,8 @@ from safemotion.replan.kick import POSITION_TOLERANCE, Replanner  # noqa: E402
 from safemotion.trajectory.motion import Motion  # noqa: E402
 
 
-def reachable_set(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, reach: float = 0.01) -> np.ndarray:
+def reachable_set(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, reach: float = 0.006) -> np.ndarray:
     """(len(hs), len(xs)) bool: some box (centre within `reach` m) holds a motion meeting (x, h)."""
-    _, target0 = replanner.target(0.0, 0.03)
     velocity = np.array([replanner.atlas.speed, 0.0, 0.0])
     out = np.zeros((hs.size, xs.size), bool)
     for i, h in enumerate(hs):
