@@ -93,3 +93,19 @@ def test_replan_cli_writes_a_certified_motion(tmp_path, entry, capsys):
                  "-o", str(out)]) == 0
     text = capsys.readouterr().out
     assert "ms" in text and (out / "motion.json").exists() and (out / "replan.png").exists()
+
+
+def test_box_envelope_holds_every_sampled_motion(hoap3, entry, problem):
+    from safemotion.report.kick import box_envelope
+    box = entry.box
+    contact = np.array(problem.task.impact["contact_point_swing_sole_m"])
+    cover, lo, hi = box_envelope(hoap3, box, "right", contact)
+    ev = Evaluator.build(hoap3, "right")
+    rng = np.random.default_rng(11)
+    t = np.linspace(0, box.centre[-1], 997)
+    k = np.clip(np.searchsorted(cover, t, side="right") - 1, 0, cover.size - 2)
+    for x in box.sample(rng, 40):
+        v = ev.at_times(problem.motion(x), t)
+        point = v["swing_position"] + v["swing_rotation"].reshape(-1, 3, 3) @ contact
+        q = np.stack([point[:, 0], point[:, 2], v["zmp"][:, 0], v["zmp"][:, 1]])
+        assert np.all(q >= lo[:, k] - 1e-12) and np.all(q <= hi[:, k] + 1e-12)

@@ -170,7 +170,6 @@ def cmd_kick_box(args) -> int:
 def cmd_kick_replan(args) -> int:
     from pathlib import Path
 
-    import numpy as np
 
     from safemotion.model.evaluate import electric_energy
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
@@ -191,14 +190,9 @@ def cmd_kick_replan(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     path = motion.save(out / "motion.json")
     box = result.entry.box
-    rng = np.random.default_rng(0)
-    samples = [Motion.from_parameters(v, replanner.basis.n_coefficients, robot=robot.name, support=atlas.support,
-                                      joints=tuple(robot.leg_joints), task=motion.task)
-               for v in np.vstack([box.lower, box.upper, box.sample(rng, 30)])]
-    centre = samples[0].with_(trajectory=Motion.from_parameters(box.centre, replanner.basis.n_coefficients,
-                                                                robot=robot.name, support=atlas.support,
-                                                                joints=tuple(robot.leg_joints)).trajectory)
-    plot = plot_replan(robot, replanner, motion, centre, samples, out / "replan.png")
+    centre = Motion.from_parameters(box.centre, replanner.basis.n_coefficients, robot=robot.name,
+                                    support=atlas.support, joints=tuple(robot.leg_joints), task=motion.task)
+    plot = plot_replan(robot, box, motion, centre, out / "replan.png")
     print(f"solve          {result.seconds * 1000:.2f} ms ({result.iterations} Gauss-Newton iterations, "
           f"box of the ball at x = {result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm)")
     print(f"impact         contact point {result.position_error_m * 1000:.4f} mm from the target, velocity "

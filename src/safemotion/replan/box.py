@@ -137,9 +137,10 @@ class BoxCertifier:
         self.lo, self.hi, self.ctx, self.groups = certifier.partition(self.intervals, pieces)
         self.evaluations = 0
 
-    def centre_bounds(self, x: np.ndarray, tightness: float = DEFAULT_TIGHTNESS) -> Certificate:
-        """The centre's certificate on this box certifier's cover."""
-        return self.certifier._certify(np.asarray(x, float), float(x[-1]), self.intervals, tightness, 8, True)
+    def centre_bounds(self, x: np.ndarray, tightness: float = DEFAULT_TIGHTNESS, decide: bool = True) -> Certificate:
+        """The centre's certificate on this box certifier's cover (`decide=False`: bounds to `tightness`
+        without settling signs, for quantities that are not constraints)."""
+        return self.certifier._certify(np.asarray(x, float), float(x[-1]), self.intervals, tightness, 8, decide)
 
     def slopes(self, x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures [J̲, J̄] of ∂g/∂X_i over the box × each time piece: arrays (m, n_g, n_pieces)."""

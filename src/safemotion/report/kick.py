@@ -12,7 +12,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from safemotion.certify.certificate import Certifier  # noqa: E402
+from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
+from safemotion.replan.box import BoxCertifier, ParameterBox  # noqa: E402
 from safemotion.replan.kick import POSITION_TOLERANCE, Replanner  # noqa: E402
 from safemotion.trajectory.motion import Motion  # noqa: E402
 
@@ -64,10 +67,31 @@ def plot_reachable(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, mask: n
     return path
 
 
-def plot_replan(robot, replanner: Replanner, motion: Motion, centre: Motion, samples: list[Motion], path: Path) -> Path:
+def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
+    """Rigorous enclosures, for every motion of the box, of the contact point (x, z) and the ZMP (x, y)
+    per interval of [0, T]: (cover (K+1,) s, lower (4, K), upper (4, K)), m, support sole frame."""
+    import casadi as ca
+
+    c = ca.DM(contact)
+
+    def rows(model, values):
+        point = values["swing_position"] + ca.mtimes(ca.reshape(values["swing_rotation"], 3, 3).T, c)
+        z = values["zmp"]
+        q = [point[0], point[2], z[0], z[1]]
+        infos = [ConstraintInfo(f"{sign}{n}", "envelope", 0.01) for n in ("cx", "cz", "px", "py") for sign in "+-"]
+        return ca.vertcat(*[v for e in q for v in (e, -e)]), infos
+
+    n_coefficients = box.centre.size // len(robot.leg_joints)
+    bc = BoxCertifier(Certifier.build(robot, support, n_coefficients, rows=rows), box.indices, intervals, 16)
+    centre = bc.centre_bounds(box.centre, tightness=0.01, decide=False)
+    upper = bc.prove(centre, bc.slopes(box.centre, box.lower_offset, box.upper_offset), box.lower_offset,
+                     box.upper_offset)
+    return centre.cover, -upper[1::2], upper[0::2]
+
+
+def plot_replan(robot, box: ParameterBox, motion: Motion, centre: Motion, path: Path) -> Path:
     """Swing-foot contact point (x, z) and ZMP (x, y) over time: the re-planned motion, the box centre,
-    and the envelope of motions sampled from the box (corners and random points; the certificate, not
-    this envelope, is the proof)."""
+    and the rigorous envelope of every motion in the box (interval bounds per interval, `box_envelope`)."""
     ev = Evaluator.build(robot, motion.support)
     t = np.linspace(0, motion.duration, 400)
     contact = np.array(motion.task["impact"]["contact_point_swing_sole_m"])
@@ -76,18 +100,17 @@ def plot_replan(robot, replanner: Replanner, motion: Motion, centre: Motion, sam
         v = ev.at_times(m, t)
         rot = v["swing_rotation"].reshape(-1, 3, 3)  # row-major, as tasks.kick.point_state reads it
         point = v["swing_position"] + rot @ contact
-        return point, v["zmp"]
+        return np.stack([point[:, 0], point[:, 2], v["zmp"][:, 0], v["zmp"][:, 1]])
 
-    env = np.array([np.concatenate([p.T, z.T]) for p, z in map(curves, samples)])  # (S, 5, N)
-    lo, hi = env.min(axis=0), env.max(axis=0)
-    p, z = curves(motion)
-    pc, zc = curves(centre)
+    cover, lo, hi = box_envelope(robot, box, motion.support, contact)
+    mine, mid = curves(motion), curves(centre)
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), constrained_layout=True)
-    labels = [("contact point x (cm)", 0), ("contact point z (cm)", 2), ("ZMP x (cm)", 3), ("ZMP y (cm)", 4)]
-    for ax, (label, k) in zip(axes.ravel(), labels):
-        ax.fill_between(t, lo[k] * 100, hi[k] * 100, color="tab:green", alpha=0.25, label="box motions (sampled)")
-        ax.plot(t, np.concatenate([pc.T, zc.T])[k] * 100, "k--", lw=1, label="box centre")
-        ax.plot(t, np.concatenate([p.T, z.T])[k] * 100, "tab:blue", lw=1.5, label="re-planned")
+    labels = ["contact point x (cm)", "contact point z (cm)", "ZMP x (cm)", "ZMP y (cm)"]
+    for k, (ax, label) in enumerate(zip(axes.ravel(), labels)):
+        ax.stairs(hi[k] * 100, cover, baseline=lo[k] * 100, fill=True, color="tab:green", alpha=0.3,
+                  label="every motion of the box (proven)")
+        ax.plot(t, mid[k] * 100, "k--", lw=1, label="box centre")
+        ax.plot(t, mine[k] * 100, "tab:blue", lw=1.5, label="re-planned")
         ax.axvline(motion.duration / 2, color="grey", lw=0.5)
         ax.set_xlabel("t (s)")
         ax.set_ylabel(label)
@@ -99,7 +122,8 @@ def plot_replan(robot, replanner: Replanner, motion: Motion, centre: Motion, sam
     axes[0, 0].plot([motion.duration / 2], [target[0] * 100], "ro", ms=4, label="target")
     axes[0, 1].plot([motion.duration / 2], [target[2] * 100], "ro", ms=4)
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle("Re-planned kick inside a proven box: swing-foot contact point and ZMP (support sole frame)")
+    fig.suptitle("Re-planned kick inside a proven box: swing-foot contact point and ZMP (support sole frame); "
+                 "green: interval enclosure over the whole box", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
