@@ -177,8 +177,8 @@ def cmd_kick_replan(args) -> int:
     from safemotion.robot.load import load_robot
     from safemotion.trajectory.motion import Motion
 
-    robot = load_robot("hoap3")
     atlas = Atlas.load(args.atlas or default_atlas_path())
+    robot = load_robot(atlas.robot)
     replanner = Replanner(robot, atlas)
     x, h = args.x_cm / 100, args.h_cm / 100
     replanner.solve(x, h)  # first call warms caches; the second is timed

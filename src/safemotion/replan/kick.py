@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import casadi as ca
@@ -59,12 +59,12 @@ def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration:
     names, indices = sagittal_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
     progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: plain optimum")
     first = exchange(problem)
-    problem.room = np.zeros(problem.n_x)
-    problem.room[indices] = room
+    coefficient_room = np.zeros(problem.n_x)
+    coefficient_room[indices] = room
     progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: optimum with room for ±{room} rad")
-    result = exchange(problem, margin=box_margins(problem, first.motion.parameters, indices, room),
+    result = exchange(replace(problem, room=coefficient_room),
+                      margin=box_margins(problem, first.motion.parameters, indices, room),
                       x0=first.motion.parameters, accept=1.0)
-    problem.room = None
     if not result.certified:
         raise SafeMotionError(f"the box centre for x={x}, h={h} is not certified ({result.certificate.status})")
     before, after = feasible_box(problem.certifier, result.motion.parameters, indices, names, progress=progress)
@@ -159,7 +159,6 @@ class Replanner:
         state = point_state(contact)(values)
         self._f = ca.Function("impact_state", [model.q, model.dq, model.ddq],
                               [state, ca.jacobian(state, model.q), ca.jacobian(state, model.dq)])
-        self.model = model
         self.basis = SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
         b = [self.basis.matrix(np.array([0.5]), d)[0] for d in range(2)] if self.basis else None
         self._b = b
