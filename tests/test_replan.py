@@ -109,3 +109,10 @@ def test_box_envelope_holds_every_sampled_motion(hoap3, entry, problem):
         point = v["swing_position"] + v["swing_rotation"].reshape(-1, 3, 3) @ contact
         q = np.stack([point[:, 0], point[:, 2], v["zmp"][:, 0], v["zmp"][:, 1]])
         assert np.all(q >= lo[:, k] - 1e-12) and np.all(q <= hi[:, k] + 1e-12)
+
+
+def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
+    out = tmp_path / "neg"
+    assert main(["kick", "plan", "--duration-s", "-1", "-o", str(out)]) == 3
+    assert "kick duration must be a positive number" in capsys.readouterr().err
+    assert not out.exists()

@@ -92,7 +92,7 @@ def cmd_plan(args) -> int:
         if args.task == "kick":
             from safemotion.tasks.kick import kick_task
             task = kick_task(robot, x=args.x_cm / 100, h=args.h_cm / 100, support=args.support,
-                             cost=args.cost or "energy")
+                             cost=args.cost or "energy", duration=getattr(args, "duration_s", None))
         else:
             task = step_task(robot, support=args.support, cost=args.cost or "duration", length=args.length_cm / 100,
                              clearance=args.clearance_cm / 100)
@@ -253,6 +253,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm)")
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm)")
+    p.add_argument("--duration-s", type=float, default=None,
+                   help="fix T (s), e.g. 1.5 as the atlas's box kicks (default: T optimised)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_plan)
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
