@@ -115,27 +115,14 @@ def cmd_kick_plan(args) -> int:
     return cmd_plan(args)
 
 
-def _kick_report(robot, replanner, atlas, out, name: str) -> dict:
-    """Reachable-set figure and its ranges for the atlas (or single box) into `out`."""
-    import numpy as np
-
-    from safemotion.report.kick import plot_reachable, ranges, reachable_set
-
-    xs, hs = np.arange(-0.02, 0.0601, 0.001), np.arange(0.010, 0.0451, 0.001)
-    mask = reachable_set(replanner, xs, hs)
-    plot_reachable(replanner, xs, hs, mask, out / f"{name}.png")
-    at_h3 = ranges(xs, mask[int(np.argmin(np.abs(hs - 0.03)))])
-    at_x1 = ranges(hs, mask[:, int(np.argmin(np.abs(xs - 0.01)))])
-    return {"x_ranges_at_h_3cm_m": at_h3, "h_ranges_at_x_1cm_m": at_x1, "grid_step_m": 0.001}
-
-
 def cmd_kick_box(args) -> int:
     import shutil
     from pathlib import Path
 
     from safemotion.replan.kick import (ATLAS_POSITIONS, Atlas, AtlasEntry, Replanner, box_kick, build_atlas,
                                         default_atlas_path)
-    from safemotion.report.kick import box_table
+    from safemotion.report.kick import box_table, reachable_report
+    from safemotion.tasks.kick import IMPACT_SPEED
     from safemotion.report.report import write_report
     from safemotion.robot.load import load_robot
     from safemotion.trajectory.motion import write_json
@@ -149,13 +136,13 @@ def cmd_kick_box(args) -> int:
         problem, result, before, after = box_kick(robot, args.x_cm / 100, args.h_cm / 100,
                                                   progress=lambda m: print(m, flush=True))
         write_report(robot, result, out / "centre")
-        atlas = Atlas(robot.name, "right", problem.task.duration_bounds[0], 0.5,
+        atlas = Atlas(robot.name, problem.task.support, problem.task.duration_bounds[0], IMPACT_SPEED,
                       [AtlasEntry(args.x_cm / 100, args.h_cm / 100, result.cost, after, before)])
         text = (f"# Feasible box around the kick x = {args.x_cm} cm, h = {args.h_cm} cm (T = {atlas.duration} s)\n\n"
                 f"{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
         (out / "box.md").write_text(text)
     path = atlas.save(out / "kick_atlas.json")
-    reach = _kick_report(robot, Replanner(robot, atlas), atlas, out, "reachable")
+    reach = reachable_report(Replanner(robot, atlas), out / "reachable.png")
     write_json(out / "reachable.json", reach)
     print(f"atlas          {path} ({len(atlas.entries)} boxes)")
     print(f"x at h = 3 cm  {', '.join(f'[{a * 100:.1f}, {b * 100:.1f}]' for a, b in reach['x_ranges_at_h_3cm_m'])} cm")

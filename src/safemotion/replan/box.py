@@ -98,12 +98,6 @@ class ParameterBox:
         out[:, self.indices] = rng.uniform(self.lower[self.indices], self.upper[self.indices], (n, self.indices.size))
         return out
 
-    def table(self) -> list[dict]:
-        """One row per parameter: centre, lower and upper bound (rad)."""
-        return [{"parameter": n, "centre": float(self.centre[i]), "lower": float(self.centre[i] - lo),
-                 "upper": float(self.centre[i] + up)}
-                for n, i, lo, up in zip(self.names, self.indices, self.lower_offset, self.upper_offset)]
-
     def to_dict(self) -> dict:
         return {"centre": self.centre.tolist(), "indices": self.indices.tolist(), "names": list(self.names),
                 "lower_offset": self.lower_offset.tolist(), "upper_offset": self.upper_offset.tolist(),

@@ -67,6 +67,17 @@ def plot_reachable(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, mask: n
     return path
 
 
+def reachable_report(replanner: Replanner, path: Path) -> dict:
+    """Reachable set on a 1 mm grid (x ∈ [−2, 6] cm, h ∈ [1, 4.5] cm) plotted to `path`, and its ranges
+    at h = 3 cm and at x = 1 cm (m)."""
+    xs, hs = np.arange(-0.02, 0.0601, 0.001), np.arange(0.010, 0.0451, 0.001)
+    mask = reachable_set(replanner, xs, hs)
+    plot_reachable(replanner, xs, hs, mask, path)
+    at_h3 = ranges(xs, mask[int(np.argmin(np.abs(hs - 0.03)))])
+    at_x1 = ranges(hs, mask[:, int(np.argmin(np.abs(xs - 0.01)))])
+    return {"x_ranges_at_h_3cm_m": at_h3, "h_ranges_at_x_1cm_m": at_x1, "grid_step_m": 0.001}
+
+
 def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
     """Rigorous enclosures, for every motion of the box, of the contact point (x, z) and the ZMP (x, y)
     per interval of [0, T]: (cover (K+1,) s, lower (4, K), upper (4, K)), m, support sole frame."""
