@@ -48,7 +48,7 @@ def run(cost: str, quick: bool) -> str:
              f"| method | constraints | iterations | rounds | cost ({unit}) | T (s) | CPU | limits violated | "
              "worst violations | certificate |", "|---|---|---|---|---|---|---|---|---|---|"]
     plans = [(f"grid N={n}", lambda n=n: methods.grid(problem, n)) for n in (GRIDS[:4] if quick else GRIDS)]
-    plans += [("guaranteed K=6", lambda: methods.guaranteed(problem)),
+    plans += [("guaranteed K=48", lambda: methods.guaranteed(problem)),
               ("hybrid N=61", lambda: methods.hybrid(problem)),
               ("exchange N=13", lambda: methods.exchange(problem))]
     for label, plan in plans:

@@ -33,6 +33,11 @@ def hybrid(problem):
     return methods.hybrid(problem)
 
 
+@pytest.fixture(scope="module")
+def guaranteed(problem):
+    return methods.guaranteed(problem)
+
+
 def test_exact_derivatives_match_finite_differences(problem):
     rng = np.random.default_rng(3)
     x = problem.initial_guess() + rng.normal(scale=0.05, size=problem.n_x)
@@ -50,6 +55,34 @@ def test_exact_derivatives_match_finite_differences(problem):
     assert np.abs(hess - hfd).max() <= 1e-6 * np.abs(hfd).max()
 
 
+def test_supremum_rows_bound_the_proven_supremum_and_are_smooth(problem, exchange):
+    """The guaranteed method's rows: V ≥ a proven point value, Sup ≤ V + tightness (rigorous upper
+    bound), and V is smooth at a generic X: its gradient and Hessian match finite differences."""
+    rng = np.random.default_rng(7)
+    x = exchange.motion.parameters + np.r_[rng.normal(scale=0.005, size=problem.n_x - 1), 0.0]
+    k, tightness = 12, 2.5e-4
+    rows = methods._SupremumRows(problem, k, tightness)
+    v, jac = rows(x, True)
+    cert = problem.certifier.certify(problem.motion(x), intervals=k, tightness=tightness, decide=False)
+    lower, upper = ((b / problem.scales[:, None]).T.ravel() for b in (cert.lower, cert.upper))
+    assert np.all(v >= lower - 1e-12)
+    assert np.all(upper[cert.converged.T.ravel()] <= v + tightness + 1e-9)
+    d = rng.normal(size=problem.n_x)
+    d /= np.linalg.norm(d)
+    eps = 1e-6
+    fd = (rows(x + eps * d, False)[0] - rows(x - eps * d, False)[0]) / (2 * eps)
+    assert np.allclose(fd, jac @ d, rtol=1e-4, atol=1e-4)
+    lam = rng.uniform(size=v.size)
+    hd = (lam @ rows(x + eps * d, True)[1] - lam @ rows(x - eps * d, True)[1]) / (2 * eps)
+    assert np.allclose(hd, rows.hessian(x, lam) @ d, rtol=1e-3, atol=1e-3 * np.abs(hd).max())
+
+
+def test_guaranteed_plan_is_certified_by_construction(problem, guaranteed, exchange):
+    assert guaranteed.certified and guaranteed.method == "guaranteed"
+    assert guaranteed.motion.solver["intervals"] == 48
+    assert abs(guaranteed.cost - exchange.cost) <= 1e-3 * exchange.cost  # the same optimum, to 0.1 %
+
+
 def test_coarse_grid_plan_violates_between_its_instants(problem):
     result = methods.grid(problem, 7)
     tau = np.linspace(0, 1, 7)
@@ -61,7 +94,7 @@ def test_coarse_grid_plan_violates_between_its_instants(problem):
     assert result.motion.certified is False
 
 
-@pytest.mark.parametrize("method", ["exchange", "hybrid"])
+@pytest.mark.parametrize("method", ["exchange", "hybrid", "guaranteed"])
 def test_certified_methods_hold_on_dense_instants_with_pinocchio(hoap3, problem, method, request):
     result = request.getfixturevalue(method)
     assert result.certified and result.motion.certified

@@ -111,7 +111,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_kick_plan(args) -> int:
-    args.task, args.grid, args.margin, args.intervals = "kick", None, 1e-3, 6
+    args.task, args.grid, args.margin, args.intervals = "kick", None, 1e-3, 48
     return cmd_plan(args)
 
 
@@ -193,7 +193,7 @@ def cmd_kick_replan(args) -> int:
 
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
-    args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 6
+    args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 48
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis.")
     return cmd_plan(args)
@@ -218,11 +218,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
     p.add_argument("--method", choices=["exchange", "hybrid", "guaranteed", "grid"], default="exchange",
                    help="exchange (default, ours), hybrid (thesis), grid (uncertified instants, then verified), "
-                        "guaranteed (thesis; does not converge with IPOPT here: minutes, then an error)")
+                        "guaranteed (thesis: interval suprema over K intervals at every evaluation; 1–3 min)")
     p.add_argument("--cost", choices=["duration", "energy"], default=None,
                    help="default: duration for the step, energy for the kick")
     p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
-    p.add_argument("--intervals", type=int, default=6, help="intervals K of the guaranteed method (default 6)")
+    p.add_argument("--intervals", type=int, default=48,
+                   help="intervals K of the guaranteed method (default 48; K ≤ 36 stalls on the HOAP-3 step)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")

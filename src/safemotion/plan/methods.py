@@ -174,19 +174,51 @@ class _InstantsRows:
 
 
 
+def twin_rows(problem: Problem) -> np.ndarray:
+    """For each continuous row, the row that is its mirror image (g_twin = −g − scale: the two sides of
+    one bound, e.g. dq_max[j] / dq_min[j]), or −1. Checked numerically on the problem's own rows."""
+    names = [c.name for c in problem.infos]
+    twin = np.full(len(names), -1)
+    for i, c in enumerate(problem.infos):
+        if c.kind in ("dq", "tau") and "_max[" in c.name and c.name.replace("_max[", "_min[") in names:
+            twin[i] = names.index(c.name.replace("_max[", "_min["))
+    i = np.flatnonzero(twin >= 0)
+    rng = np.random.default_rng(0)
+    x = problem.initial_guess() + np.r_[rng.normal(scale=0.1, size=problem.n_x - 1), 0.0]
+    g, _ = problem.continuous(x, rng.uniform(size=5), False)
+    if not np.allclose(g[:, i] + g[:, twin[i]] + problem.scales[i], 0.0, atol=1e-9 * problem.scales[i].max()):
+        raise AssertionError("rows named as the two sides of one bound are not mirror images")
+    return twin
+
+
 def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
            max_iter: int, options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
     """IPOPT on the task's conditions and the continuous rows (≤ `upper`), exact Hessian. `previous`:
     the solve of the same rows (new rows appended at the end) whose multipliers warm-start this one.
 
-    Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull). (Handing
-    IPOPT only the near-active rows was tried: slower here, restarts land in other local optima.)
+    Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull). Rows at
+    instants (not suprema) that are the two sides of one bound at one instant (dq_max/dq_min, ...) go
+    to IPOPT as one two-sided row, −1 − upper_min ≤ g_max/scale ≤ upper_max: the same NLP with ~40 %
+    fewer rows. (Handing IPOPT only the near-active rows was tried: slower here, restarts land in other
+    local optima.)
     """
     cond = _Conditions(problem)
     lbx, ubx = problem.bounds()
     kinds = np.array([c.kind for c in problem.infos])
-    flat = np.flatnonzero(continuous_rows.mask.ravel()) if hasattr(continuous_rows, "mask") else np.arange(n_continuous)
-    idx = np.flatnonzero(kinds[flat % kinds.size] != "q")
+    n_g = kinds.size
+    at_instants = isinstance(continuous_rows, _InstantsRows)
+    flat = continuous_rows.flat if at_instants else np.arange(n_continuous)
+    idx = np.flatnonzero(kinds[flat % n_g] != "q")
+    lower = np.full(idx.size, -np.inf)
+    if at_instants:  # flat is increasing: find each max row's mirror at the same instant
+        twin = twin_rows(problem)[flat[idx] % n_g]
+        partner = np.where(twin >= 0, flat[idx] - flat[idx] % n_g + twin, -1)
+        where = np.clip(np.searchsorted(flat[idx], partner), 0, idx.size - 1)
+        paired = (twin >= 0) & (flat[idx][where] == partner)
+        lower[paired] = -1.0 - upper[idx[where[paired]]]
+        keep = np.ones(idx.size, bool)
+        keep[where[paired]] = False
+        idx, lower = idx[keep], lower[keep]
 
     def rows(x, gradient):
         cv, cj = cond(x, gradient)
@@ -196,10 +228,10 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
     def hessian(x, sigma, lam):
         n_c = cond.lower.size
         full = np.zeros(n_continuous)
-        full[idx] = lam[n_c:]
+        full[idx] = lam[n_c:]  # a two-sided row's signed multiplier acts on its max row
         return sigma * problem.cost_hessian(x) + cond.hessian(x, lam[:n_c]) + continuous_rows.hessian(x, full)
 
-    lbg = np.concatenate([cond.lower, np.full(idx.size, -np.inf)])
+    lbg = np.concatenate([cond.lower, lower])
     ubg = np.concatenate([cond.upper, upper[idx]])
     result = nlp.solve(problem.cost, rows, lbg.size, x0, lbx, ubx, lbg, ubg, max_iter=max_iter, warm=warm,
                        hessian=hessian, options=options, **_warm_multipliers(previous, lbg.size))
@@ -228,7 +260,7 @@ def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rou
                "certification": sum(r["certification_s"] for r in rounds), "total": time.perf_counter() - start}
     iterations = sum(r["iterations"] for r in rounds)
     cost = problem.cost(x, False)[0]
-    solver = {"method": method, "nlp": "IPOPT (CasADi nlpsol), exact gradients, L-BFGS Hessian",
+    solver = {"method": method, "nlp": "IPOPT (CasADi nlpsol), exact gradients and Hessian",
               "iterations": iterations, "rounds": rounds, "cpu_s": seconds, "n_constraints": n_constraints,
               **(extra or {})}
     unit = "s" if problem.task.cost == "duration" else "J"
@@ -361,56 +393,174 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
 
 
 class _SupremumRows:
-    """Rows Sup_{t ∈ [t]_k} g_i(X, t)/scale_i over K intervals, found by interval branch and bound to
-    `tightness` of each range, with the gradient (and Hessian) of g_i at the maximiser (thesis eq.
-    4.21). The value handed over is the rigorous point maximum g_i(X, t*) — consistent with its
-    gradient (Danskin), unlike the interval upper bound, whose overestimation jumps with X — and the
-    branch and bound proves Sup ≤ value + tightness; with tightness < margin, a solution meeting
-    these rows is certified by construction (the final certificate checks it)."""
+    """Rows Sup_{τ ∈ [τ]_k} g_i(X, τ)/scale_i over K intervals (thesis §4.5, eq. 4.21), made smooth.
+
+    At every X: (1) an interval branch and bound (to `tightness` of each range) proves Sup ≤ (its best
+    rigorous point value) + tightness; (2) the local maxima of g_i over each interval are located (a
+    grid of GRID points per interval and every knot; knots are where q⃛ jumps) and polished by Newton
+    steps in τ between neighbouring grid points; (3) the row handed to IPOPT is their log-sum-exp
+    V = β⁻¹ log Σ_c exp(β g_c) ≥ max_c g_c ≥ the branch and bound's point value, so V ≤ −margin with
+    tightness < margin proves the bound (the final certificate checks it independently).
+
+    Why not the plain maximum: when two local maxima of one interval trade places the maximum has a
+    kink (and the best of the dyadic points a bisection happens to evaluate jumps with X), and IPOPT's
+    iterates stall there. V is smooth as long as the set of local maxima does not change: gradient
+    Σ w_c ∂g/∂X(τ_c) (w = softmax(β g)); Hessian Σ w_c (g_XX − g_Xτ g_Xτᵀ/g_ττ)_c (the implicit τ_c(X)
+    at interior maxima) + β Cov_w(∂g/∂X)."""
+
+    STEP = 1e-5  # finite-difference step in τ (Newton polish, g_Xτ, g_ττ)
+    GRID = 8  # grid points per interval that seed the local maxima
+    BETA = 2e4  # log-sum-exp sharpness, per unit of each constraint's range: V − max ≤ log(n)/β
+    SLACK = 1e-7  # of each range: a branch-and-bound point above the polished maxima by more is a missed maximum
 
     def __init__(self, problem: Problem, intervals: int, tightness: float):
         self.problem, self.intervals, self.tightness = problem, intervals, tightness
-        self.seconds, self._key = 0.0, None
+        self.seconds, self.fallbacks, self._key = 0.0, 0, None
+        k, knots = intervals, problem.basis.breakpoints
+        grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
+                                           knots[(knots > j / k) & (knots < (j + 1) / k)]])) for j in range(k)]
+        grids = [g[np.r_[True, np.diff(g) > 1e-9]] for g in grids]  # a knot on a grid point counts once
+        width = max(g.size for g in grids)
+        self._grid = np.full((k, width), np.nan)  # (K, G) τ, NaN-padded
+        for j, g in enumerate(grids):
+            self._grid[j, :g.size] = g
+
+    def _g(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """g_rows[c](X, τ_c)/scale for paired arrays τ, rows."""
+        unique, index = np.unique(tau, return_inverse=True)
+        values, _ = self.problem.continuous(x, unique, False)
+        return values[index, rows] / self.problem.scales[rows]
+
+    def _polish(self, x, tau, lo, hi, rows):
+        """Newton steps on g_rows(X, ·) inside [lo, hi] from τ, each accepted only if g increases."""
+        h = self.STEP
+        g0 = self._g(x, tau, rows)
+        for _ in range(6):  # a parabola through 3 points inside the segment, around (or next to) τ
+            c = np.minimum(np.maximum(tau, lo + h), hi - h)
+            gm, gc, gp = (self._g(x, c + d, rows) for d in (-h, 0.0, h))
+            d1, d2 = (gp - gm) / (2 * h), (gp - 2 * gc + gm) / h**2
+            with np.errstate(all="ignore"):
+                trial = np.where(d2 < 0, c - d1 / d2, np.where(d1 > 0, hi, lo))
+            trial = np.clip(np.nan_to_num(trial, nan=0.0), lo, hi)
+            g1 = self._g(x, trial, rows)
+            better = g1 > g0
+            tau, g0 = np.where(better, trial, tau), np.where(better, g1, g0)
+        return tau, g0, (tau > lo + 2 * h) & (tau < hi - 2 * h)
+
+    def _candidates(self, x, bb_tau, bb_value):
+        """The polished local maxima of every (interval, row): group (= row k·R + i), τ, g/scale, interior."""
+        k, n_r = self.intervals, len(self.problem.infos)
+        flat = self._grid.ravel()
+        ok = np.isfinite(flat)
+        vals = np.full((flat.size, n_r), -np.inf)
+        v, _ = self.problem.continuous(x, flat[ok], False)
+        vals[ok] = v / self.problem.scales
+        vals = vals.reshape(k, -1, n_r)
+        pad = np.full((k, 1, n_r), -np.inf)
+        left, right = np.concatenate([pad, vals[:, :-1]], 1), np.concatenate([vals[:, 1:], pad], 1)
+        j, p, r = np.nonzero(np.isfinite(vals) & (vals >= left) & (vals >= right))
+        grid = np.concatenate([self._grid[:, :1], self._grid, self._grid[:, -1:]], 1)  # edge-padded
+        tau_p, tau_l, tau_r = grid[j, p + 1], grid[j, p], grid[j, p + 2]
+        tau_r = np.where(np.isnan(tau_r), tau_p, tau_r)
+        best = None
+        for lo, hi in ((tau_l, tau_p), (tau_p, tau_r)):  # the two smooth segments next to the grid point
+            t, g, inner = self._polish(x, tau_p, lo, hi, r)
+            best = (t, g, inner) if best is None else tuple(np.where(g > best[1], new, old)
+                                                             for new, old in zip((t, g, inner), best))
+        group = j * n_r + r
+        tau, value, interior = best
+        # A maximum the grid missed (narrower than its spacing): the branch and bound's point, polished
+        # in its piece, joins the candidates — never a row below the proven point value.
+        top = np.full(k * n_r, -np.inf)
+        np.maximum.at(top, group, value)
+        missed = np.flatnonzero(bb_value > top + self.SLACK)
+        if missed.size:
+            self.fallbacks += missed.size
+            t_bb = bb_tau[missed]
+            gj = self._grid[missed // n_r]
+            right_i = np.array([np.searchsorted(g[np.isfinite(g)], t, side="left") for g, t in zip(gj, t_bb)])
+            right_i = np.clip(right_i, 1, np.isfinite(gj).sum(1) - 1)
+            lo_b, hi_b = gj[np.arange(missed.size), right_i - 1], gj[np.arange(missed.size), right_i]
+            t, g, inner = self._polish(x, np.clip(t_bb, lo_b, hi_b), lo_b, hi_b, missed % n_r)
+            group, tau = np.concatenate([group, missed]), np.concatenate([tau, t])
+            value, interior = np.concatenate([value, g]), np.concatenate([interior, inner])
+        order = np.lexsort((tau, group))
+        group, tau, value, interior = group[order], tau[order], value[order], interior[order]
+        distinct = np.r_[True, (group[1:] != group[:-1]) | (np.diff(tau) > 1e-9)]
+        assert np.unique(group).size == k * n_r  # every row has its grid maximum
+        return group[distinct], tau[distinct], value[distinct], interior[distinct]
 
     def _bounds(self, x):
         key = x.tobytes()
         if key != self._key:
+            start = time.perf_counter()
             cert = self.problem.certifier.certify(self.problem.motion(x), intervals=self.intervals,
                                                   tightness=self.tightness, decide=False)
-            self.seconds += cert.stats["seconds"]
-            tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0)  # (rows, K)
-            self._key, self._value, self._tau = key, cert.lower, tau
-        return self._value, self._tau
+            bb_tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0).T.ravel()  # interval-major
+            bb_value = (cert.lower / self.problem.scales[:, None]).T.ravel()
+            group, tau, value, interior = self._candidates(x, bb_tau, bb_value)
+            starts = np.r_[0, np.flatnonzero(np.diff(group)) + 1]
+            top = np.maximum.reduceat(value, starts)
+            e = np.exp(self.BETA * (value - np.repeat(top, np.diff(np.r_[starts, value.size]))))
+            total = np.add.reduceat(e, starts)
+            self._c = (group, tau, interior, e / np.repeat(total, np.diff(np.r_[starts, value.size])), starts)
+            self._value = top + np.log(total) / self.BETA
+            self._key = key
+            self.seconds += time.perf_counter() - start
+        return self._value
 
-    def _instants(self):
-        return np.unique(self._tau.T.ravel(), return_inverse=True)  # interval-major, like the rows
+    def _candidate_gradients(self, x):
+        group, tau, _, _, _ = self._c
+        rows = group % len(self.problem.infos)
+        unique, index = np.unique(tau, return_inverse=True)
+        _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
+        return jac[index, rows] / self.problem.scales[rows, None]
 
     def __call__(self, x, gradient):
-        value, _ = self._bounds(x)
-        scales = self.problem.scales
-        v = (value / scales[:, None]).T.ravel()  # interval-major: row k·R + i
+        value = self._bounds(x).copy()
         if not gradient:
-            return v, None
-        unique, index = self._instants()
-        _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
-        rows = np.tile(np.arange(scales.size), self.intervals)
-        return v, jac[index, rows] / scales[rows, None]
+            return value, None
+        _, _, _, w, starts = self._c
+        return value, np.add.reduceat(w[:, None] * self._candidate_gradients(x), starts, axis=0)
 
     def hessian(self, x, lam_rows):
         self._bounds(x)
-        unique, index = self._instants()
-        n_r = self.problem.scales.size
-        w = np.zeros((unique.size, n_r))
-        np.add.at(w, (index, np.tile(np.arange(n_r), self.intervals)), lam_rows / np.tile(self.problem.scales,
-                                                                                         self.intervals))
-        return self.problem.continuous.hessian(x, unique, w)
+        problem, n_r, h = self.problem, len(self.problem.infos), self.STEP
+        group, tau, interior, w, starts = self._c
+        rows, lam = group % n_r, lam_rows[group] * w  # each candidate's share of its row's multiplier
+        unique, index = np.unique(tau, return_inverse=True)
+        weights = np.zeros((unique.size, n_r))
+        np.add.at(weights, (index, rows), lam / problem.scales[rows])
+        out = problem.continuous.hessian(x, unique, weights)
+        sel = np.flatnonzero(interior & (lam != 0))
+        if sel.size:  # implicit τ_c(X) at interior maxima: + λ g_Xτ g_Xτᵀ / (−g_ττ)
+            t, rs = tau[sel], rows[sel]
+            _, jp = problem.continuous(x, t + h, True)
+            _, jm = problem.continuous(x, t - h, True)
+            g_xt = (jp[np.arange(sel.size), rs] - jm[np.arange(sel.size), rs]) / (2 * h)
+            g = [self._g(x, t + d, rs) for d in (-h, 0.0, h)]
+            g_tt = (g[0] - 2 * g[1] + g[2]) / h**2 * problem.scales[rs]
+            c = np.where(g_tt < 0, lam[sel] / problem.scales[rs] / np.where(g_tt < 0, -g_tt, 1.0), 0.0)
+            out += np.einsum("k,kx,ky->xy", c, g_xt, g_xt)
+        several = np.flatnonzero(np.diff(np.r_[starts, group.size]) > 1)
+        if several.size and np.any(lam_rows != 0):  # log-sum-exp: + λ β Cov_w(∇g)
+            grads = self._candidate_gradients(x)
+            mean = np.add.reduceat(w[:, None] * grads, starts, axis=0)
+            dev = grads - mean[np.searchsorted(starts, np.arange(group.size), side="right") - 1]
+            out += self.BETA * np.einsum("c,cx,cy->xy", lam, dev, dev)
+        return out
 
 
-def guaranteed(problem: Problem, intervals: int = 6, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
+def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
                max_iter: int = 150, progress: Progress = _quiet) -> PlanResult:
     """Thesis §4.5: the optimiser sees the suprema of every continuous constraint over K intervals,
-    each evaluation an interval branch and bound (to a quarter of the margin). Starts from the
-    COARSE-grid optimum (counted in the result)."""
+    each evaluation an interval branch and bound (to a quarter of the margin), as smooth rows
+    (`_SupremumRows`). Starts from the COARSE-grid optimum (counted in the result).
+
+    K = 48 by default. Measured on the HOAP-3 step (duration): K = 48 and 96 converge (96 and 109
+    iterations); K = 6, 24, 36 stall at T ≈ 0.16–0.17 s with IPOPT's barrier parameter stuck at 1e-4:
+    with long intervals a row often holds two separated maxima (e.g. a torque peaking at both ends
+    of its interval, at two knots), and the supremum has a kink wherever they trade places."""
     margin = _check_margin(margin)
     if not isinstance(margin, float):
         raise InvalidInput("the guaranteed method takes one margin (a number), not a profile")

@@ -1,5 +1,7 @@
 """One NLP solve with IPOPT (CasADi `nlpsol`), the functions supplied as Python callbacks with exact
-first derivatives (our chain rule over compiled model Jacobians); L-BFGS Hessian.
+first derivatives (our chain rule over compiled model Jacobians); the exact Hessian of the Lagrangian
+when the caller gives one (every planner does), else L-BFGS. The callbacks use CasADi's copy-free
+buffer interface: converting a DM of ~10⁶ Jacobian entries cost ~60 ms per evaluation.
 
 Failure is reported, never returned as a result: an infeasible problem raises `InfeasibleTask`,
 any other unsuccessful return (iteration limit, evaluation error, restoration failure) `SolverFailed`.
@@ -75,8 +77,13 @@ class _Jacobian(ca.Callback):
     def get_sparsity_out(self, i):
         return ca.Sparsity.dense(self.n_out, self.n_x)
 
-    def eval(self, arg):
-        return [self.timed.get(np.asarray(arg[0]).ravel(), True)[1]]
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):  # copy-free: writes the column-major nonzeros in place
+        jac = self.timed.get(np.frombuffer(arg[0], dtype=np.float64).copy(), True)[1]
+        np.frombuffer(res[0], dtype=np.float64)[:] = jac.ravel(order="F")
+        return 0
 
 
 class _Function(ca.Callback):
@@ -98,8 +105,13 @@ class _Function(ca.Callback):
     def get_sparsity_out(self, i):
         return ca.Sparsity.dense(self.n_out, 1)
 
-    def eval(self, arg):
-        return [self.timed.get(np.asarray(arg[0]).ravel(), False)[0]]
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        np.frombuffer(res[0], dtype=np.float64)[:] = self.timed.get(np.frombuffer(arg[0], dtype=np.float64).copy(),
+                                                                    False)[0]
+        return 0
 
     def has_jacobian(self):
         return True
@@ -115,6 +127,8 @@ class _Hessian(ca.Callback):
     def __init__(self, hessian: Hessian, n_x: int, n_g: int):
         ca.Callback.__init__(self)
         self.hessian, self.n_x, self.n_g, self.seconds = hessian, n_x, n_g, 0.0
+        col, row = np.tril_indices(n_x)
+        self._upper = (row, col)  # (row ≤ col) ordered by column, then row
         self.construct("hessian", {})
 
     def get_n_in(self):
@@ -130,11 +144,16 @@ class _Hessian(ca.Callback):
     def get_sparsity_out(self, i):
         return ca.Sparsity.upper(self.n_x)
 
-    def eval(self, arg):
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
         start = time.perf_counter()
-        h = self.hessian(np.asarray(arg[0]).ravel(), float(arg[2]), np.asarray(arg[3]).ravel())
+        x, sigma, lam = (np.frombuffer(arg[i], dtype=np.float64).copy() for i in (0, 2, 3))
+        h = self.hessian(x, float(sigma[0]), lam)
+        np.frombuffer(res[0], dtype=np.float64)[:] = h[self._upper]  # upper triangle, column-major
         self.seconds += time.perf_counter() - start
-        return [ca.triu(ca.DM(h))]
+        return 0
 
 
 # (x, σ, λ) → ∇²(σ f + λᵀ g), (n, n)
@@ -155,7 +174,8 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
             "ipopt.max_iter": int(max_iter),
             "ipopt.tol": tol, "ipopt.constr_viol_tol": 1e-8, "ipopt.acceptable_tol": 1e-5,
             "ipopt.acceptable_constr_viol_tol": 1e-7, "ipopt.print_level": 0, "ipopt.sb": "yes",
-            "print_time": False, "ipopt.bound_relax_factor": 0.0}
+            "print_time": False, "ipopt.bound_relax_factor": 0.0,
+            "ipopt.mu_strategy": "adaptive"}  # measured: ~half the iterations of "monotone" on our grids
     if warm:
         opts["ipopt.mu_init"] = 1e-4
     if lam_g0 is not None:  # primal-dual warm start from a neighbouring problem's solution

@@ -33,6 +33,35 @@ def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool)
     return (compiled(f), compiled(h)) if native else (f, h)
 
 
+class _Numeric:
+    """A CasADi function called on NumPy arrays through its copy-free buffer interface, dense outputs
+    (converting DM results to NumPy element by element cost more than evaluating them)."""
+
+    def __init__(self, f: ca.Function):
+        self.buffer, self.run = f.buffer()
+        self.shapes = [f.sparsity_out(i).shape for i in range(f.n_out())]
+        self.nonzeros = [(np.array(f.sparsity_out(i).row()), np.array(f.sparsity_out(i).get_col()))
+                         for i in range(f.n_out())]
+        self.results = [np.zeros(r.size) for r, _ in self.nonzeros]
+        for i, r in enumerate(self.results):
+            self.buffer.set_res(i, memoryview(r))
+        self.dense_in = all(f.sparsity_in(i).is_dense() for i in range(f.n_in()))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        if not self.dense_in:
+            raise ValueError("buffered calls need dense inputs")
+        inputs = [np.asarray(a, dtype=np.float64).ravel(order="F") for a in args]  # column-major nonzeros
+        for i, a in enumerate(inputs):
+            self.buffer.set_arg(i, memoryview(a))
+        self.run()
+        out = []
+        for shape, (row, col), r in zip(self.shapes, self.nonzeros, self.results):
+            dense = np.zeros(shape)
+            dense[row, col] = r
+            out.append(dense)
+        return out
+
+
 @dataclass
 class StateRows:
     """Rows r(q, q̇, q̈) of one kind, evaluated with their X-gradients at arrays of τ."""
@@ -55,10 +84,10 @@ class StateRows:
         b = [self.basis.matrix(tau, d) for d in range(3)]
         return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2)
 
-    def _map(self, f: ca.Function, n: int) -> ca.Function:
+    def _map(self, f: ca.Function, n: int) -> _Numeric:
         key = (f.name(), n)
         if key not in self._maps:
-            self._maps[key] = f.map(n)
+            self._maps[key] = _Numeric(f.map(n))
         return self._maps[key]
 
     def hessian(self, x: np.ndarray, tau: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -73,9 +102,9 @@ class StateRows:
         nj, ns = p.shape
         n_x = nj * ns + 1
         _, jac = self._map(self.function, n)(q, dq, ddq)
-        jac = np.asarray(jac).reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
+        jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
         gamma = np.einsum("nr,nrs->ns", weights, jac)  # dφ/ds per instant
-        hs = np.asarray(self._map(self.hessian_function, n)(q, dq, ddq, weights.T))
+        hs = self._map(self.hessian_function, n)(q, dq, ddq, weights.T)[0]
         hs = hs.reshape(3 * nj, n, 3 * nj).transpose(1, 0, 2)  # (N, 36, 36)
         js = np.zeros((n, 3 * nj, n_x))  # ds/dX per instant
         for j in range(nj):
@@ -101,11 +130,11 @@ class StateRows:
         p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
         ns = self.basis.n_coefficients
         values, jac = self._map(self.function, n)(q, dq, ddq)
-        values = np.asarray(values).T  # (N, R)
+        values = values.T  # (N, R)
         if not gradient:
             return values, None
         nj = p.shape[0]
-        jac = np.asarray(jac).reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
+        jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
         jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj:2 * nj], jac[:, :, 2 * nj:]
         d_p = (np.einsum("nrj,ni->nrji", jq, b0) + np.einsum("nrj,ni->nrji", jdq, b1) / duration
                + np.einsum("nrj,ni->nrji", jddq, b2) / duration**2).reshape(n, self.n_rows, nj * ns)
