@@ -165,6 +165,10 @@ class _InstantsRows:
             return v, None
         return v, (j / problem.scales[None, :, None]).reshape(-1, problem.n_x)[self.flat]
 
+    def pattern(self) -> np.ndarray:
+        """(rows, n_x) bool: the structural nonzeros of the rows' Jacobian."""
+        return self.problem.continuous.pattern(self.tau).reshape(-1, self.problem.n_x)[self.flat]
+
     def hessian(self, x, lam_rows: np.ndarray) -> np.ndarray:
         """∇² Σ λ_kr g_r(τ_k)/scale_r for the multipliers of the rows handed over."""
         w = np.zeros(self.mask.size)
@@ -220,10 +224,19 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         keep[where[paired]] = False
         idx, lower = idx[keep], lower[keep]
 
+    pattern = None
+    if at_instants:  # declared Jacobian sparsity (B-spline support): a smaller KKT system for MUMPS
+        pattern = np.vstack([np.ones((cond.lower.size, problem.n_x), bool), continuous_rows.pattern()[idx]])
+
     def rows(x, gradient):
         cv, cj = cond(x, gradient)
         gv, gj = continuous_rows(x, gradient)
-        return np.concatenate([cv, gv[idx]]), (np.vstack([cj, gj[idx]]) if gradient else None)
+        if not gradient:
+            return np.concatenate([cv, gv[idx]]), None
+        jac = np.vstack([cj, gj[idx]])
+        if pattern is not None and np.any(jac[~pattern] != 0):
+            raise AssertionError("a Jacobian entry outside its declared sparsity pattern is nonzero")
+        return np.concatenate([cv, gv[idx]]), jac
 
     def hessian(x, sigma, lam):
         n_c = cond.lower.size
@@ -234,7 +247,7 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
     lbg = np.concatenate([cond.lower, lower])
     ubg = np.concatenate([cond.upper, upper[idx]])
     result = nlp.solve(problem.cost, rows, lbg.size, x0, lbx, ubx, lbg, ubg, max_iter=max_iter, warm=warm,
-                       hessian=hessian, options=options, **_warm_multipliers(previous, lbg.size))
+                       hessian=hessian, options=options, pattern=pattern, **_warm_multipliers(previous, lbg.size))
     result.rows = int(idx.size)
     return result
 

@@ -60,9 +60,18 @@ class _Timed:
 
 
 class _Jacobian(ca.Callback):
-    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts):
+    """The constraints' Jacobian, dense or with a declared sparsity `pattern` (m, n) bool."""
+
+    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts, pattern: np.ndarray | None = None):
         ca.Callback.__init__(self)
         self.timed, self.n_x, self.n_out = timed, n_x, n_out
+        self.pattern = pattern
+        if pattern is None:
+            self.sparsity = ca.Sparsity.dense(n_out, n_x)
+        else:
+            col, row = np.nonzero(pattern.T)  # column-major order of the nonzeros
+            self.sparsity = ca.Sparsity.triplet(n_out, n_x, row.tolist(), col.tolist())
+            self.pattern_t = pattern.T
         self.construct(name, opts)
 
     def get_n_in(self):
@@ -75,21 +84,22 @@ class _Jacobian(ca.Callback):
         return ca.Sparsity.dense(self.n_x, 1) if i == 0 else ca.Sparsity(self.n_out, 1)
 
     def get_sparsity_out(self, i):
-        return ca.Sparsity.dense(self.n_out, self.n_x)
+        return self.sparsity
 
     def has_eval_buffer(self):
         return True
 
     def eval_buffer(self, arg, res):  # copy-free: writes the column-major nonzeros in place
         jac = self.timed.get(np.frombuffer(arg[0], dtype=np.float64).copy(), True)[1]
-        np.frombuffer(res[0], dtype=np.float64)[:] = jac.ravel(order="F")
+        out = np.frombuffer(res[0], dtype=np.float64)
+        out[:] = jac.ravel(order="F") if self.pattern is None else jac.T[self.pattern_t]
         return 0
 
 
 class _Function(ca.Callback):
-    def __init__(self, name, rows: Rows, n_x: int, n_out: int):
+    def __init__(self, name, rows: Rows, n_x: int, n_out: int, pattern: np.ndarray | None = None):
         ca.Callback.__init__(self)
-        self.timed, self.n_x, self.n_out = _Timed(rows), n_x, n_out
+        self.timed, self.n_x, self.n_out, self.pattern = _Timed(rows), n_x, n_out, pattern
         self._jacobian = None
         self.construct(name, {})
 
@@ -116,8 +126,15 @@ class _Function(ca.Callback):
     def has_jacobian(self):
         return True
 
+    def has_jac_sparsity(self, oind, iind):
+        return self.pattern is not None
+
+    def get_jac_sparsity(self, oind, iind, symmetric):
+        col, row = np.nonzero(self.pattern.T)
+        return ca.Sparsity.triplet(self.n_out, self.n_x, row.tolist(), col.tolist())
+
     def get_jacobian(self, name, inames, onames, opts):
-        self._jacobian = _Jacobian(name, self.timed, self.n_x, self.n_out, opts)
+        self._jacobian = _Jacobian(name, self.timed, self.n_x, self.n_out, opts, self.pattern)
         return self._jacobian
 
 
@@ -162,13 +179,14 @@ Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 
 def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx, ubx, lbg, ubg,
           max_iter: int = 500, tol: float = 1e-7, warm: bool = False, hessian: Hessian | None = None,
-          options: dict | None = None, lam_g0: np.ndarray | None = None, lam_x0: np.ndarray | None = None
-          ) -> NLPResult:
+          options: dict | None = None, lam_g0: np.ndarray | None = None, lam_x0: np.ndarray | None = None,
+          pattern: np.ndarray | None = None) -> NLPResult:
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
-    Lagrangian when `hessian` is given, else L-BFGS)."""
+    Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
+    sparsity (entries outside it are not passed on; the caller guarantees they are zero)."""
     n_x = x0.size
     f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
-    g_cb = _Function("constraints", constraints, n_x, n_constraints)
+    g_cb = _Function("constraints", constraints, n_x, n_constraints, pattern)
     x = ca.MX.sym("X", n_x)
     opts = {"ipopt.hessian_approximation": "limited-memory" if hessian is None else "exact",
             "ipopt.max_iter": int(max_iter),

@@ -90,6 +90,20 @@ class StateRows:
             self._maps[key] = _Numeric(f.map(n))
         return self._maps[key]
 
+    def pattern(self, tau: np.ndarray) -> np.ndarray:
+        """(N, R, n_x) bool: which X_j each row can depend on at each τ — the rows' structural
+        dependence on (q, q̇, q̈) of each joint times the B-spline support (cubic: 4 spans)."""
+        nj, ns = self.function.size1_in(0), self.basis.n_coefficients
+        sp = self.function.sparsity_out(1)
+        dep = np.zeros(sp.shape, bool)
+        dep[np.array(sp.row()), np.array(sp.get_col())] = True
+        support = [self.basis.matrix(tau, d) != 0 for d in range(3)]  # (N, ns) each
+        out = np.zeros((len(tau), self.n_rows, nj, ns), bool)
+        for d in range(3):
+            out |= dep[None, :, d * nj:(d + 1) * nj, None] & support[d][:, None, None, :]
+        t_dep = np.broadcast_to(dep[:, nj:].any(axis=1), (len(tau), self.n_rows))
+        return np.concatenate([out.reshape(len(tau), self.n_rows, nj * ns), t_dep[:, :, None]], axis=2)
+
     def hessian(self, x: np.ndarray, tau: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """∇²_X Σ_k Σ_r weights[k, r] · row_r(state at τ_k) — (n_x, n_x), exact. Instants whose
         weights are all zero are skipped."""
