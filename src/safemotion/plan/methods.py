@@ -339,18 +339,23 @@ def _n_conditions(problem: Problem) -> int:
 
 def hybrid(problem: Problem, n: int = 61, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
            max_rounds: int = 10, max_iter: int = 500, progress: Progress = _quiet) -> PlanResult:
-    """Thesis §4.7: grid N with per-instant tightenings v grown by the proven violations."""
+    """Thesis §4.7: grid N with per-instant tightenings v grown by the proven violations. Like `grid`,
+    from the task's first guess a grid finer than COARSE starts from the COARSE-grid optimum (counted):
+    measured, the energy step from the first guess ends in a 1.3 % worse local optimum."""
     tau, margin = grid_times(n), _check_margin(margin)
     start = time.perf_counter()
-    x = problem.initial_guess() if x0 is None else x0
     n_g = len(problem.infos)
     v = np.zeros((n, n_g))  # tightening per grid instant and row, in units of each row's range
     rounds = []
+    if x0 is None:
+        x0 = _coarse_start(problem, margin, max_iter, progress, f"hybrid N={n}", rounds) if n > COARSE \
+            else problem.initial_guess()
+    x, started = x0, bool(rounds)
     for r in range(1, max_rounds + 1):
         progress(f"hybrid round {r}: optimising on {n} instants")
         upper = (-_margin_at(margin, tau, n_g) - v).ravel()
-        res = _solve(problem, _InstantsRows(problem, tau), n * n_g, upper, x, r > 1, max_iter,
-                     previous=rounds[-1]["_nlp"] if rounds else None)
+        res = _solve(problem, _InstantsRows(problem, tau), n * n_g, upper, x, r > 1 or started, max_iter,
+                     previous=rounds[-1]["_nlp"] if r > 1 else None)
         x = res.x
         cert = _certify(problem, x, n - 1)
         sup = np.maximum(cert.upper / problem.scales[:, None], 0).T  # (n − 1 intervals, rows)
@@ -412,8 +417,9 @@ class _SupremumRows:
     rigorous point value) + tightness; (2) the local maxima of g_i over each interval are located (a
     grid of GRID points per interval and every knot; knots are where q⃛ jumps) and polished by Newton
     steps in τ between neighbouring grid points; (3) the row handed to IPOPT is their log-sum-exp
-    V = β⁻¹ log Σ_c exp(β g_c) ≥ max_c g_c ≥ the branch and bound's point value, so V ≤ −margin with
-    tightness < margin proves the bound (the final certificate checks it independently).
+    V = β⁻¹ log Σ_c exp(β g_c) ≥ max_c g_c ≥ (the branch and bound's point value) − SLACK (a maximum
+    the grid missed joins the candidates), so V ≤ −margin with tightness + SLACK < margin proves
+    Sup ≤ 0 (the final certificate checks it independently).
 
     Why not the plain maximum: when two local maxima of one interval trade places the maximum has a
     kink (and the best of the dyadic points a bisection happens to evaluate jumps with X), and IPOPT's
@@ -513,10 +519,11 @@ class _SupremumRows:
             bb_value = (cert.lower / self.problem.scales[:, None]).T.ravel()
             group, tau, value, interior = self._candidates(x, bb_tau, bb_value)
             starts = np.r_[0, np.flatnonzero(np.diff(group)) + 1]
+            counts = np.diff(np.r_[starts, value.size])
             top = np.maximum.reduceat(value, starts)
-            e = np.exp(self.BETA * (value - np.repeat(top, np.diff(np.r_[starts, value.size]))))
+            e = np.exp(self.BETA * (value - np.repeat(top, counts)))
             total = np.add.reduceat(e, starts)
-            self._c = (group, tau, interior, e / np.repeat(total, np.diff(np.r_[starts, value.size])), starts)
+            self._c = (group, tau, interior, e / np.repeat(total, counts), starts)  # weights: softmax per row
             self._value = top + np.log(total) / self.BETA
             self._key = key
             self.seconds += time.perf_counter() - start
