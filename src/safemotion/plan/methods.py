@@ -432,9 +432,9 @@ class _SupremumRows:
     BETA = 2e4  # log-sum-exp sharpness, per unit of each constraint's range: V − max ≤ log(n)/β
     SLACK = 1e-7  # of each range: a branch-and-bound point above the polished maxima by more is a missed maximum
 
-    def __init__(self, problem: Problem, intervals: int, tightness: float):
-        self.problem, self.intervals, self.tightness = problem, intervals, tightness
-        self.seconds, self.fallbacks, self._key = 0.0, 0, None
+    def __init__(self, problem: Problem, intervals: int, tightness: float, progress: Progress = _quiet):
+        self.problem, self.intervals, self.tightness, self.progress = problem, intervals, tightness, progress
+        self.seconds, self.fallbacks, self.evaluations, self._key = 0.0, 0, 0, None
         k, knots = intervals, problem.basis.breakpoints
         grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
                                            knots[(knots > j / k) & (knots < (j + 1) / k)]])) for j in range(k)]
@@ -527,6 +527,10 @@ class _SupremumRows:
             self._value = top + np.log(total) / self.BETA
             self._key = key
             self.seconds += time.perf_counter() - start
+            self.evaluations += 1
+            if self.evaluations % 10 == 0:
+                self.progress(f"guaranteed: {self.evaluations} evaluations of the suprema ({self.seconds:.0f} s of "
+                              f"interval analysis), T = {x[-1]:.5g} s, worst row {self._value.max():+.2e}")
         return self._value
 
     def _candidate_gradients(self, x):
@@ -594,7 +598,7 @@ def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MA
     if x0 is None:
         x0 = _coarse_start(problem, margin, max_iter, progress, "guaranteed", rounds)
     progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
-    sup = _SupremumRows(problem, intervals, margin / 4)
+    sup = _SupremumRows(problem, intervals, margin / 4, progress)
     res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter)
     cert = _certify(problem, res.x, intervals)
     rounds.append(_round(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
