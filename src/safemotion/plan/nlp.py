@@ -59,19 +59,22 @@ class _Timed:
         return self._value, self._jac
 
 
+def _sparsity(pattern: np.ndarray | None, shape: tuple[int, int]) -> ca.Sparsity:
+    """CasADi sparsity of an (m, n) bool pattern (dense when None)."""
+    if pattern is None:
+        return ca.Sparsity.dense(*shape)
+    col, row = np.nonzero(pattern.T)  # column-major order of the nonzeros
+    return ca.Sparsity.triplet(*shape, row.tolist(), col.tolist())
+
+
 class _Jacobian(ca.Callback):
     """The constraints' Jacobian, dense or with a declared sparsity `pattern` (m, n) bool."""
 
-    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts, pattern: np.ndarray | None = None):
+    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts, pattern: np.ndarray | None,
+                 sparsity: ca.Sparsity):
         ca.Callback.__init__(self)
-        self.timed, self.n_x, self.n_out = timed, n_x, n_out
-        self.pattern = pattern
-        if pattern is None:
-            self.sparsity = ca.Sparsity.dense(n_out, n_x)
-        else:
-            col, row = np.nonzero(pattern.T)  # column-major order of the nonzeros
-            self.sparsity = ca.Sparsity.triplet(n_out, n_x, row.tolist(), col.tolist())
-            self.pattern_t = pattern.T
+        self.timed, self.n_x, self.n_out, self.sparsity = timed, n_x, n_out, sparsity
+        self.pattern_t = None if pattern is None else pattern.T
         self.construct(name, opts)
 
     def get_n_in(self):
@@ -92,7 +95,7 @@ class _Jacobian(ca.Callback):
     def eval_buffer(self, arg, res):  # copy-free: writes the column-major nonzeros in place
         jac = self.timed.get(np.frombuffer(arg[0], dtype=np.float64).copy(), True)[1]
         out = np.frombuffer(res[0], dtype=np.float64)
-        out[:] = jac.ravel(order="F") if self.pattern is None else jac.T[self.pattern_t]
+        out[:] = jac.ravel(order="F") if self.pattern_t is None else jac.T[self.pattern_t]
         return 0
 
 
@@ -100,6 +103,7 @@ class _Function(ca.Callback):
     def __init__(self, name, rows: Rows, n_x: int, n_out: int, pattern: np.ndarray | None = None):
         ca.Callback.__init__(self)
         self.timed, self.n_x, self.n_out, self.pattern = _Timed(rows), n_x, n_out, pattern
+        self.sparsity = _sparsity(pattern, (n_out, n_x))
         self._jacobian = None
         self.construct(name, {})
 
@@ -130,11 +134,10 @@ class _Function(ca.Callback):
         return self.pattern is not None
 
     def get_jac_sparsity(self, oind, iind, symmetric):
-        col, row = np.nonzero(self.pattern.T)
-        return ca.Sparsity.triplet(self.n_out, self.n_x, row.tolist(), col.tolist())
+        return self.sparsity
 
     def get_jacobian(self, name, inames, onames, opts):
-        self._jacobian = _Jacobian(name, self.timed, self.n_x, self.n_out, opts, self.pattern)
+        self._jacobian = _Jacobian(name, self.timed, self.n_x, self.n_out, opts, self.pattern, self.sparsity)
         return self._jacobian
 
 
