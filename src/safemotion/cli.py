@@ -223,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="default: duration for the step, energy for the kick")
     p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
     p.add_argument("--intervals", type=int, default=48,
-                   help="intervals K of the guaranteed method (default 48; K ≤ 36 stalls on the HOAP-3 step)")
+                   help="intervals K of the guaranteed method (default 48; K = 6 stalls on the HOAP-3 step)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")

@@ -581,10 +581,11 @@ def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MA
     each evaluation an interval branch and bound (to a quarter of the margin), as smooth rows
     (`_SupremumRows`). Starts from the COARSE-grid optimum (counted in the result).
 
-    K = 48 by default. Measured on the HOAP-3 step (duration): K = 48 and 96 converge (96 and 109
-    iterations); K = 6, 24, 36 stall at T ≈ 0.16–0.17 s with IPOPT's barrier parameter stuck at 1e-4:
-    with long intervals a row often holds two separated maxima (e.g. a torque peaking at both ends
-    of its interval, at two knots), and the supremum has a kink wherever they trade places."""
+    K = 48 by default. Measured on the HOAP-3 step (duration): K = 12, 24, 36, 48 converge (68, 53, 60,
+    60 iterations after the start point, 1–1.5 min); K = 6 (the thesis's) stalls, IPOPT's barrier
+    parameter stuck near 1e-4 at T ≈ 0.155 s (150 iterations, 4.5 min): with long intervals a row often
+    holds two separated maxima (e.g. a torque peaking at both ends of its interval, at two knots), and
+    even the smoothed supremum is nearly kinked wherever they trade places."""
     margin = _check_margin(margin)
     if not isinstance(margin, float):
         raise InvalidInput("the guaranteed method takes one margin (a number), not a profile")
