@@ -111,7 +111,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_kick_plan(args) -> int:
-    args.task, args.grid, args.margin, args.intervals = "kick", None, 1e-3, 48
+    args.task, args.grid, args.margin, args.intervals = "kick", None, 1e-3, None  # no guaranteed here
     return cmd_plan(args)
 
 
@@ -157,7 +157,6 @@ def cmd_kick_box(args) -> int:
 def cmd_kick_replan(args) -> int:
     from pathlib import Path
 
-
     from safemotion.model.evaluate import electric_energy
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
     from safemotion.report.kick import plot_replan
@@ -193,7 +192,7 @@ def cmd_kick_replan(args) -> int:
 
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
-    args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, 48
+    args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis.")
     return cmd_plan(args)

@@ -176,25 +176,6 @@ class _InstantsRows:
         return self.problem.continuous.hessian(x, self.tau, w.reshape(self.tau.size, -1) / self.problem.scales[None, :])
 
 
-
-
-def twin_rows(problem: Problem) -> np.ndarray:
-    """For each continuous row, the row that is its mirror image (g_twin = −g − scale: the two sides of
-    one bound, e.g. dq_max[j] / dq_min[j]), or −1. Checked numerically on the problem's own rows."""
-    names = [c.name for c in problem.infos]
-    twin = np.full(len(names), -1)
-    for i, c in enumerate(problem.infos):
-        if c.kind in ("dq", "tau") and "_max[" in c.name and c.name.replace("_max[", "_min[") in names:
-            twin[i] = names.index(c.name.replace("_max[", "_min["))
-    i = np.flatnonzero(twin >= 0)
-    rng = np.random.default_rng(0)
-    x = problem.initial_guess() + np.r_[rng.normal(scale=0.1, size=problem.n_x - 1), 0.0]
-    g, _ = problem.continuous(x, rng.uniform(size=5), False)
-    if not np.allclose(g[:, i] + g[:, twin[i]] + problem.scales[i], 0.0, atol=1e-9 * problem.scales[i].max()):
-        raise AssertionError("rows named as the two sides of one bound are not mirror images")
-    return twin
-
-
 def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
            max_iter: int, options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
     """IPOPT on the task's conditions and the continuous rows (≤ `upper`), exact Hessian. `previous`:
@@ -213,9 +194,9 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
     at_instants = isinstance(continuous_rows, _InstantsRows)
     flat = continuous_rows.flat if at_instants else np.arange(n_continuous)
     idx = np.flatnonzero(kinds[flat % n_g] != "q")
-    lower = np.full(idx.size, -np.inf)
+    lower, pattern = np.full(idx.size, -np.inf), None
     if at_instants:  # flat is increasing: find each max row's mirror at the same instant
-        twin = twin_rows(problem)[flat[idx] % n_g]
+        twin = problem.twins[flat[idx] % n_g]
         partner = np.where(twin >= 0, flat[idx] - flat[idx] % n_g + twin, -1)
         where = np.clip(np.searchsorted(flat[idx], partner), 0, idx.size - 1)
         paired = (twin >= 0) & (flat[idx][where] == partner)
@@ -223,9 +204,7 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         keep = np.ones(idx.size, bool)
         keep[where[paired]] = False
         idx, lower = idx[keep], lower[keep]
-
-    pattern = None
-    if at_instants:  # declared Jacobian sparsity (B-spline support): a smaller KKT system for MUMPS
+        # declared Jacobian sparsity (B-spline support): a smaller KKT system for MUMPS
         pattern = np.vstack([np.ones((cond.lower.size, problem.n_x), bool), continuous_rows.pattern()[idx]])
 
     def rows(x, gradient):
@@ -434,7 +413,7 @@ class _SupremumRows:
 
     def __init__(self, problem: Problem, intervals: int, tightness: float, progress: Progress = _quiet):
         self.problem, self.intervals, self.tightness, self.progress = problem, intervals, tightness, progress
-        self.seconds, self.fallbacks, self.evaluations, self._key = 0.0, 0, 0, None
+        self.seconds, self.fallbacks, self.evaluations, self._key, self._grads = 0.0, 0, 0, None, None
         k, knots = intervals, problem.basis.breakpoints
         grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
                                            knots[(knots > j / k) & (knots < (j + 1) / k)]])) for j in range(k)]
@@ -525,7 +504,7 @@ class _SupremumRows:
             total = np.add.reduceat(e, starts)
             self._c = (group, tau, interior, e / np.repeat(total, counts), starts)  # weights: softmax per row
             self._value = top + np.log(total) / self.BETA
-            self._key = key
+            self._key, self._grads = key, None
             self.seconds += time.perf_counter() - start
             self.evaluations += 1
             if self.evaluations % 10 == 0:
@@ -534,11 +513,14 @@ class _SupremumRows:
         return self._value
 
     def _candidate_gradients(self, x):
-        group, tau, _, _, _ = self._c
-        rows = group % len(self.problem.infos)
-        unique, index = np.unique(tau, return_inverse=True)
-        _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
-        return jac[index, rows] / self.problem.scales[rows, None]
+        """∂(g/scale)/∂X at every candidate (C, n_x), for the X of the last `_bounds` (cached)."""
+        if self._grads is None:
+            group, tau, _, _, _ = self._c
+            rows = group % len(self.problem.infos)
+            unique, index = np.unique(tau, return_inverse=True)
+            _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
+            self._grads = jac[index, rows] / self.problem.scales[rows, None]
+        return self._grads
 
     def __call__(self, x, gradient):
         value = self._bounds(x).copy()

@@ -9,6 +9,7 @@ vectorised over all instants. Instants are fixed in τ: a grid stretches with T.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -195,6 +196,23 @@ class Problem:
     @property
     def n_x(self) -> int:
         return len(self.robot.leg_joints) * self.basis.n_coefficients + 1
+
+    @cached_property
+    def twins(self) -> np.ndarray:
+        """For each continuous row, the row that is its mirror image (g_twin = −g − scale: the two sides
+        of one bound, e.g. dq_max[j] / dq_min[j]), or −1. Checked numerically on the problem's rows."""
+        names = [c.name for c in self.infos]
+        twin = np.full(len(names), -1)
+        for i, c in enumerate(self.infos):
+            if c.kind in ("dq", "tau") and "_max[" in c.name and c.name.replace("_max[", "_min[") in names:
+                twin[i] = names.index(c.name.replace("_max[", "_min["))
+        i = np.flatnonzero(twin >= 0)
+        rng = np.random.default_rng(0)
+        x = self.initial_guess() + np.r_[rng.normal(scale=0.1, size=self.n_x - 1), 0.0]
+        g, _ = self.continuous(x, rng.uniform(size=5), False)
+        if not np.allclose(g[:, i] + g[:, twin[i]] + self.scales[i], 0.0, atol=1e-9 * self.scales[i].max()):
+            raise AssertionError("rows named as the two sides of one bound are not mirror images")
+        return twin
 
     def cost(self, x: np.ndarray, gradient: bool = True):
         """(cost, dcost/dX): T (s) or electric energy (J)."""
