@@ -17,7 +17,7 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, constraint_expressions
+from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, Safety, constraint_expressions
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape
@@ -138,24 +138,25 @@ class Certifier:
     span_lo: np.ndarray  # (n_spans, 4·Ns) enclosure of the exact span polynomials
     span_hi: np.ndarray
     symbols: tuple = field(default=(), repr=False)  # (X, s, span, g): the SX graph behind the tape
+    safety: Safety = Safety()
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
-              model: SymbolicModel | None = None, rows=None) -> "Certifier":
+              model: SymbolicModel | None = None, rows=None, safety: Safety = Safety()) -> "Certifier":
         """`rows(model, values) → (g, infos)` replaces the constraints of `kinds` (to enclose other
-        quantities, e.g. the ZMP itself for a plot)."""
+        quantities, e.g. the ZMP itself for a plot); `safety` shrinks the limits."""
         model = model or build_model(robot, support)
         basis = SplineBasis(n_coefficients)
         x = ca.SX.sym("X", len(robot.leg_joints) * n_coefficients + 1)
         s = ca.SX.sym("s")
         span = ca.SX.sym("span", 4 * n_coefficients)
         values = model.span_expressions(basis, x, s, span)
-        g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds)
+        g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
         f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[_up(v) for row in sp for v in row] for sp in exact])
-        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g))
+        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety)
 
     def _evaluate(self, x: np.ndarray):
         def run(a, b, ctx, points, pctx):
@@ -233,6 +234,7 @@ class Certifier:
         arg_hi = T * (res.argmax_context / n_spans + res.argmax_hi)
         stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
                  "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
+                 "safety": self.safety.to_dict(),
                  "method": "interval tape; endpoint mean-value + monotonicity ∩ natural; branch and bound"}
         return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
                            scales=np.array([c.scale for c in self.infos]),
@@ -242,13 +244,15 @@ class Certifier:
 
 
 def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
-            tightness: float = DEFAULT_TIGHTNESS) -> Certificate:
+            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety()) -> Certificate:
     """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
-    (q, dq, tau, zmp, friction, fz, collision; default all) plus task kinds ("ground") — over a cover
-    of [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the
-    build across motions."""
+    (default: q, dq, tau, the contact wrench cone, fz, collision; "zmp" and "friction" are the thesis's
+    contact rows) plus task kinds ("ground") — against the limits shrunk by `safety`, over a cover of
+    [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the build
+    across motions."""
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
-    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints))
+    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints),
+                                safety=safety)
     return certifier.certify(motion, intervals, tightness)

@@ -1,35 +1,121 @@
 """The continuous constraints of SPEC §3 as one SX vector g ≤ 0, with names, limits and scales.
 
-Two-sided bounds are split in two. ZMP-in-sole is written as four inequalities linear in
-(F_z, M_x, M_y) (SPEC §3), e.g. p_x ≤ x_max ⟺ −M_y − x_max F_z ≤ 0 (valid while F_z > 0, which is
-itself a constraint). `scale` is the constraint's range, used to report margins in % and to set the
-bisection tolerance: 2·limit for q (range), q̇ and Γ; m·g·(sole length or width) for the ZMP forms;
-(μ m g)² for friction; m·g for F_z; 0.1 m for the collision distance; 0.01 m for ground clearance.
+Two-sided bounds are split in two. `scale` is the constraint's range, used to report margins in % and
+to set the bisection tolerance: 2·limit for q (range), q̇ and Γ; m·g·(sole length or width) for the CoP
+forms; m·g·μ' and m·g·μ'·(X+Y) for the cone's friction and yaw rows; (μ m g)² for the thesis's friction;
+m·g for F_z; 0.1 m for the collision distance; 0.01 m for ground clearance.
 
-"ground" (a task constraint, not in KINDS): the four corners of the swing sole stay above the floor,
-z ≥ −CONTACT_TOLERANCE. The tolerance exists because a swing foot that starts and ends flat on the
-floor has z = 0 exactly at t = 0 and t = T, where no bound can prove z ≥ 0 strictly; 0.5 mm is far
-below the compliance of a rubber sole.
+Contact models (`CONTACT_MODELS`):
+- "cone" (default): the contact wrench cone of the rectangular support sole (Caron, Pham, Nakamura,
+  ICRA 2015): the 6-D ground wrench is a sum of four corner forces, each in the 4-sided friction pyramid
+  |f_x|, |f_y| ≤ μ' f_z. μ' = μ·mu_scale/√2 inscribes the pyramid in the circular cone of coefficient μ,
+  so the rows are conservative. Closed form, 16 rows linear in the wrench taken at the sole's centre:
+  |f_x|, |f_y| ≤ μ' f_z, |τ_x| ≤ Y f_z, |τ_y| ≤ X f_z and τ_min ≤ τ_z ≤ τ_max with
+  τ_min = −μ'(X+Y)f_z + |Y f_x − μ'τ_x| + |X f_y − μ'τ_y|, τ_max = μ'(X+Y)f_z − |Y f_x + μ'τ_x| − |X f_y + μ'τ_y|
+  (X, Y: the sole's half-length and half-width, each reduced by the CoP inset). It covers CoP-in-sole,
+  sliding and the yaw moment a flat sole can carry.
+- "thesis": the thesis's rows — ZMP in the sole (four forms linear in F_z, M_x, M_y) and
+  F_x² + F_y² ≤ μ² F_z², which ignores the yaw moment. Kept for the reproduction of Tables 4.1–4.4.
+
+`Safety` shrinks limits for the tracking controller and the unmodelled: a fraction of each torque
+(and speed) limit kept free, the CoP kept an inset away from the sole edges, a friction scale.
+
+"ground" (a task constraint, not in the contact kinds): the four corners of the swing sole stay above the
+floor over the whole motion, z ≥ −GROUND_TOLERANCE. The tolerance exists only because a swing foot that
+starts and ends flat on the floor has z = 0 exactly at t = 0 and t = T (to the solver's precision), where no
+bound can prove z ≥ 0 strictly; 0.02 mm is below what any contact model resolves, so the optimiser cannot
+use it to skim the floor (0.5 mm, the old value, let a kick drag its heel).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+import re
+from dataclasses import asdict, dataclass
 
 import casadi as ca
 
+from safemotion.errors import InvalidInput
 from safemotion.model.quantities import SymbolicModel
 
-KINDS = ("q", "dq", "tau", "zmp", "friction", "fz", "collision")  # SPEC §3, every motion
+THESIS_KINDS = ("q", "dq", "tau", "zmp", "friction", "fz", "collision")  # SPEC §3 as in the thesis
+CONE_KINDS = ("q", "dq", "tau", "cone", "fz", "collision")  # the full contact wrench cone
+CONTACT_MODELS = {"cone": CONE_KINDS, "thesis": THESIS_KINDS}
+KINDS = CONE_KINDS  # the default for every motion
 TASK_KINDS = ("ground",)  # added by tasks that lift a foot off the floor
-ALL_KINDS = KINDS + TASK_KINDS
-CONTACT_TOLERANCE = 5e-4  # m
+ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS
+GROUND_TOLERANCE = 2e-5  # m
+PYRAMID_FACES = 4
+
+
+def contact_kinds(contact: str) -> tuple[str, ...]:
+    """The continuous kinds of contact model `contact` ("cone" or "thesis")."""
+    if contact not in CONTACT_MODELS:
+        raise InvalidInput(f"contact model must be one of {sorted(CONTACT_MODELS)}, got {contact!r}")
+    return CONTACT_MODELS[contact]
+
+
+def contact_of(kinds) -> str:
+    """The contact model a set of kinds uses."""
+    return "cone" if "cone" in kinds else "thesis"
+
+
+@dataclass(frozen=True)
+class Safety:
+    """Limits shrunk for robustness. `tau`, `dq`: fraction of each joint's torque / speed limit kept
+    free (the certificate proves |Γ| ≤ (1 − tau)·Γ_max); `cop_m`: the centre of pressure kept this far (m)
+    inside every sole edge; `mu_scale`: the friction coefficient used is mu_scale·μ."""
+
+    tau: float = 0.0
+    dq: float = 0.0
+    cop_m: float = 0.0
+    mu_scale: float = 1.0
+
+    def __post_init__(self):
+        for name in ("tau", "dq"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 <= v < 1):
+                raise InvalidInput(f"safety {name} headroom must be a fraction in [0, 1), got {v!r}")
+        if not (math.isfinite(self.cop_m) and 0 <= self.cop_m < 0.05):
+            raise InvalidInput(f"safety CoP inset must be in [0, 0.05) m, got {self.cop_m!r}")
+        if not (math.isfinite(self.mu_scale) and 0 < self.mu_scale <= 1):
+            raise InvalidInput(f"safety mu_scale must be in (0, 1], got {self.mu_scale!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict | None) -> "Safety":
+        d = d or {}
+        unknown = set(d) - {"tau", "dq", "cop_m", "mu_scale"}
+        if unknown:
+            raise InvalidInput(f"unknown safety fields {sorted(unknown)}; expected tau, dq, cop_m, mu_scale")
+        return Safety(**{k: float(v) for k, v in d.items()})
+
+    @staticmethod
+    def parse(text: str) -> "Safety":
+        """From e.g. "tau=10%,dq=5%,cop=5mm,mu=90%" (percent or fractions; the inset in mm or m)."""
+        values: dict = {}
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            m = re.fullmatch(r"(tau|dq|cop|zmp|mu)\s*=\s*([0-9.eE+-]+)\s*(%|mm|m)?", part)
+            if not m:
+                raise InvalidInput(f"bad safety margin {part!r}; expected e.g. tau=10%, dq=5%, cop=5mm, mu=90%")
+            key, number, unit = m.group(1), float(m.group(2)), m.group(3)
+            if key in ("cop", "zmp"):
+                values["cop_m"] = number / 1000 if unit == "mm" else number
+            else:
+                v = number / 100 if unit == "%" else number
+                values["mu_scale" if key == "mu" else key] = v
+        return Safety(**values)
+
+
+DEFAULT_SAFETY = Safety(tau=0.10, cop_m=0.005)
 
 
 @dataclass(frozen=True)
 class ConstraintInfo:
     name: str  # e.g. "tau_max[r_knee]", "zmp_x_max"
-    kind: str  # one of KINDS
+    kind: str  # one of ALL_KINDS
     scale: float  # range of the constraint, in g's units
 
 
@@ -45,8 +131,38 @@ def corner_height(values: dict, cx: float, cy: float):
     return values["swing_position"][2] + r[6] * cx + r[7] * cy
 
 
-def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS):
-    """(g, infos): g stacked so that every entry must be ≤ 0, built from model quantities `values`."""
+def cone_rows(wrench, sole: dict, mu: float, inset: float = 0.0) -> list[tuple[object, str, float]]:
+    """The 16 contact-wrench-cone rows (expr ≤ 0, name, scale per unit F_z) of a rectangular sole.
+
+    `wrench` = (F, M) of the ground on the foot at the sole frame's origin, in the sole frame; `sole` =
+    {"x": (min, max), "y": (min, max)} (m); `mu` the circular-cone coefficient (the pyramid inscribed in
+    it is used). Works on SX and on NumPy arrays (last axis of length 6)."""
+    (x0, x1), (y0, y1) = sole["x"], sole["y"]
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    half_x, half_y = (x1 - x0) / 2 - inset, (y1 - y0) / 2 - inset
+    if half_x <= 0 or half_y <= 0:
+        raise InvalidInput(f"CoP inset {inset} m leaves no sole (half sizes {half_x + inset}, {half_y + inset} m)")
+    m = mu / math.sqrt(2)
+    fx, fy, fz, mx, my, mz = (wrench[..., i] if hasattr(wrench, "ndim") else wrench[i] for i in range(6))
+    tx, ty, tz = mx - cy * fz, my + cx * fz, mz - cx * fy + cy * fx  # moment about the sole centre
+    xy = half_x + half_y
+    rows = [(fx - m * fz, "cone_fx_max", m), (-fx - m * fz, "cone_fx_min", m),
+            (fy - m * fz, "cone_fy_max", m), (-fy - m * fz, "cone_fy_min", m),
+            (tx - half_y * fz, "cone_cop_y_max", 2 * half_y), (-tx - half_y * fz, "cone_cop_y_min", 2 * half_y),
+            (-ty - half_x * fz, "cone_cop_x_max", 2 * half_x), (ty - half_x * fz, "cone_cop_x_min", 2 * half_x)]
+    for s1 in (1, -1):
+        for s2 in (1, -1):
+            tag = f"{'+' if s1 > 0 else '-'}{'+' if s2 > 0 else '-'}"
+            rows.append((tz - m * xy * fz + s1 * (half_y * fx + m * tx) + s2 * (half_x * fy + m * ty),
+                         f"cone_yaw_max[{tag}]", m * xy))
+            rows.append((-tz - m * xy * fz + s1 * (half_y * fx - m * tx) + s2 * (half_x * fy - m * ty),
+                         f"cone_yaw_min[{tag}]", m * xy))
+    return rows
+
+
+def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS, safety: Safety = Safety()):
+    """(g, infos): g stacked so that every entry must be ≤ 0, built from model quantities `values`,
+    against the limits shrunk by `safety`."""
     robot = model.robot
     weight = robot.mass * float(abs(model.tree.gravity[2]))
     rows, infos = [], []
@@ -62,26 +178,34 @@ def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds
             add(values["q"][i] - lim["q_max"], f"q_max[{joint}]", "q", span)
             add(lim["q_min"] - values["q"][i], f"q_min[{joint}]", "q", span)
         if "dq" in kinds:
-            add(values["dq"][i] - lim["dq_max"], f"dq_max[{joint}]", "dq", 2 * lim["dq_max"])
-            add(-lim["dq_max"] - values["dq"][i], f"dq_min[{joint}]", "dq", 2 * lim["dq_max"])
+            dq_lim = (1 - safety.dq) * lim["dq_max"]
+            add(values["dq"][i] - dq_lim, f"dq_max[{joint}]", "dq", 2 * lim["dq_max"])
+            add(-dq_lim - values["dq"][i], f"dq_min[{joint}]", "dq", 2 * lim["dq_max"])
         if "tau" in kinds:
-            add(values["tau"][i] - lim["tau_max"], f"tau_max[{joint}]", "tau", 2 * lim["tau_max"])
-            add(-lim["tau_max"] - values["tau"][i], f"tau_min[{joint}]", "tau", 2 * lim["tau_max"])
+            tau_lim = (1 - safety.tau) * lim["tau_max"]
+            add(values["tau"][i] - tau_lim, f"tau_max[{joint}]", "tau", 2 * lim["tau_max"])
+            add(-tau_lim - values["tau"][i], f"tau_min[{joint}]", "tau", 2 * lim["tau_max"])
     w = values["wrench"]
     fz, mx, my = w[2], w[3], w[4]
-    (x0, x1), (y0, y1) = robot.soles[model.support]["x"], robot.soles[model.support]["y"]
+    sole = robot.soles[model.support]
+    (x0, x1), (y0, y1) = sole["x"], sole["y"]
     if "zmp" in kinds:
-        add(-my - x1 * fz, "zmp_x_max", "zmp", weight * (x1 - x0))
-        add(my + x0 * fz, "zmp_x_min", "zmp", weight * (x1 - x0))
-        add(mx - y1 * fz, "zmp_y_max", "zmp", weight * (y1 - y0))
-        add(y0 * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0))
+        d = safety.cop_m
+        add(-my - (x1 - d) * fz, "zmp_x_max", "zmp", weight * (x1 - x0))
+        add(my + (x0 + d) * fz, "zmp_x_min", "zmp", weight * (x1 - x0))
+        add(mx - (y1 - d) * fz, "zmp_y_max", "zmp", weight * (y1 - y0))
+        add((y0 + d) * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0))
     if "friction" in kinds:
-        add(values["friction"], "friction", "friction", (robot.mu * weight) ** 2)
+        mu = safety.mu_scale * robot.mu
+        add(w[0] ** 2 + w[1] ** 2 - mu**2 * fz**2, "friction", "friction", (robot.mu * weight) ** 2)
+    if "cone" in kinds:
+        for expr, name, unit in cone_rows(w, sole, safety.mu_scale * robot.mu, safety.cop_m):
+            add(expr, name, "cone", weight * unit)
     if "fz" in kinds:
         add(-fz, "fz_min", "fz", weight)
     if "collision" in kinds:
         add(-values["collision_distance"], "self_collision", "collision", 0.1)
     if "ground" in kinds:
         for name, (cx, cy) in sole_corners(robot, model.swing).items():
-            add(-corner_height(values, cx, cy) - CONTACT_TOLERANCE, f"ground[{name}]", "ground", 0.01)
+            add(-corner_height(values, cx, cy) - GROUND_TOLERANCE, f"ground[{name}]", "ground", 0.01)
     return ca.vertcat(*rows), infos

@@ -180,7 +180,7 @@ class Problem:
         basis = SplineBasis(task.n_coefficients)
         values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
         values.update(q=model.q, dq=model.dq, ddq=model.ddq)
-        g, infos = constraint_expressions(model, values, task.continuous)
+        g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)
         conditions = [StateRows.build(f"condition_{i}", model, c.quantity(values), basis, False)
@@ -189,7 +189,8 @@ class Problem:
         u = basis.breakpoints
         tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         w = np.concatenate([weights / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
-        certifier = Certifier.build(robot, task.support, task.n_coefficients, task.continuous, model=model)
+        certifier = Certifier.build(robot, task.support, task.n_coefficients, task.continuous, model=model,
+                                    safety=task.safety)
         return Problem(robot, task, model, basis, infos, np.array([c.scale for c in infos]), continuous, power,
                        conditions, certifier, (tau, w))
 

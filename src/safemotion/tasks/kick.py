@@ -15,7 +15,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import ALL_KINDS
+from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds
 from safemotion.errors import InvalidInput
 from safemotion.robot.load import Robot, check_foot
 from safemotion.tasks.step import hoap3_lean, lateral_offset, swing_pose
@@ -59,9 +59,10 @@ def kick_target(robot: Robot, x: float, h: float, support: str = "right", ball_d
 
 def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "right", cost: str = "energy",
               speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5,
-              duration: float | None = None) -> Task:
+              duration: float | None = None, contact: str = "cone", safety: Safety = DEFAULT_SAFETY) -> Task:
     """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at
-    `speed` (m/s). `duration` (s) fixes T (default: T is optimised)."""
+    `speed` (m/s). `duration` (s) fixes T (default: T is optimised). `contact` model "cone" (default) or
+    "thesis"; limits shrunk by `safety`."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
     if not math.isfinite(speed):
@@ -76,7 +77,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
     )
     impact = {"tau": 0.5, "contact_point_swing_sole_m": contact.tolist(), "target_support_sole_m": target.tolist(),
               "velocity_m_s": [speed, 0.0, 0.0]}
-    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=ALL_KINDS,
+    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
                 n_coefficients=n_coefficients, initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
                 initial_duration=duration or 1.0, periodic=True, impact=impact,
                 **({"duration_bounds": (duration, duration)} if duration else {}),

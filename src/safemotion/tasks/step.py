@@ -6,7 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import ALL_KINDS, corner_height, sole_corners
+from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds, corner_height, sole_corners
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.robot.load import Robot, check_foot
@@ -50,10 +50,11 @@ def hoap3_lean(support: str) -> tuple[float, ...]:
 
 
 def step_task(robot: Robot, support: str = "right", cost: str = "duration", length: float = STEP_LENGTH,
-              clearance: float = CLEARANCE, n_coefficients: int = 5, width: float | None = None) -> Task:
+              clearance: float = CLEARANCE, n_coefficients: int = 5, width: float | None = None,
+              contact: str = "cone", safety: Safety = DEFAULT_SAFETY) -> Task:
     """A forward step of the swing foot from −length to +length (m, support sole frame x), at lateral
     offset `width` (m; default: the feet's offset at the zero posture), lifting every sole corner
-    `clearance` (m) at mid-step."""
+    `clearance` (m) at mid-step; `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
     for name, value in (("length", length), ("clearance", clearance)):
@@ -77,5 +78,5 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         com_z = lambda values: values["com"][2]  # noqa: E731
         conditions += [equal("com_height_start", 0.0, com_z, height), equal("com_height_end", 1.0, com_z, height)]
         parameters["com_height_m"] = height
-    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost, continuous=ALL_KINDS,
+    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost, continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
                 n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters)

@@ -16,7 +16,7 @@ from typing import Any, Callable
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import ALL_KINDS, KINDS
+from safemotion.certify.constraints import ALL_KINDS, KINDS, Safety, contact_of
 from safemotion.errors import InvalidInput
 
 COSTS = ("duration", "energy")
@@ -74,8 +74,11 @@ class Task:
     periodic: bool = False  # end in the start posture: q(T) = q(0) for every joint
     impact: dict[str, Any] | None = None  # time (s fraction), contact point (swing sole frame), target (support sole frame)
     parameters: dict[str, Any] = field(default_factory=dict)  # what the task was built from (for the file)
+    safety: Safety = Safety()  # limits shrunk for the controller: torque headroom, CoP inset, friction scale
 
     def __post_init__(self):
+        if not isinstance(self.safety, Safety):
+            raise InvalidInput(f"safety must be a Safety, got {self.safety!r}")
         if self.support not in ("right", "left"):
             raise InvalidInput(f"support must be 'right' or 'left', got {self.support!r}")
         if self.cost not in COSTS:
@@ -97,7 +100,8 @@ class Task:
     def describe(self) -> dict[str, Any]:
         """The task as stored in a motion file's `task` field."""
         return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
-                "continuous": list(self.continuous), "periodic": self.periodic,
+                "continuous": list(self.continuous), "contact": contact_of(self.continuous),
+                "safety": self.safety.to_dict(), "periodic": self.periodic,
                 **({"impact": self.impact} if self.impact else {}),
                 "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
                                for c in self.conditions]}
