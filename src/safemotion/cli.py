@@ -9,6 +9,18 @@ import sys
 from safemotion.errors import SafeMotionError
 
 
+DEFAULT_SAFETY_TEXT = "tau=10%,cop=5mm"  # = safemotion.certify.constraints.DEFAULT_SAFETY
+
+
+def _contact_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--contact", choices=["cone", "thesis"], default="cone",
+                   help="contact model: cone (default: the sole's full contact wrench cone) or thesis "
+                        "(ZMP in the sole + F_x²+F_y² ≤ μ²F_z², no yaw moment)")
+    p.add_argument("--safety", default=DEFAULT_SAFETY_TEXT,
+                   help=f"limits kept free for the controller, e.g. 'tau=10%%,cop=5mm' (default "
+                        f"{DEFAULT_SAFETY_TEXT.replace('%', '%%')}; 'none' for the bare limits)")
+
+
 def _robot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", nargs="?", default="hoap3", help="bundled robot name or URDF path (default hoap3)")
 
@@ -51,9 +63,13 @@ def cmd_verify(args) -> int:
         raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)}); "
                               "certify it from Python with safemotion.certify.certify(robot, motion)")
     robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
-    from safemotion.certify.constraints import KINDS
+    from safemotion.certify.constraints import KINDS, TASK_KINDS, Safety, contact_kinds
     kinds = tuple(motion.task.get("continuous", KINDS)) if motion.task else KINDS
-    cert = certify(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness)
+    if args.contact is not None:
+        kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
+    safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict((motion.task or {}).get("safety"))
+    cert = certify(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness,
+                   safety=safety)
     rows = cert.worst()
     if not args.all:
         rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
@@ -79,8 +95,11 @@ def cmd_plan(args) -> int:
     from safemotion.robot.load import load_robot
     from safemotion.tasks.step import step_task
 
+    from safemotion.certify.constraints import Safety
+
     console = Console(stderr=True)
     robot = load_robot(args.robot)
+    safety = Safety.parse(args.safety)
     options = {"margin": args.margin}
     if args.grid is not None:
         if args.method == "guaranteed":
@@ -92,10 +111,11 @@ def cmd_plan(args) -> int:
         if args.task == "kick":
             from safemotion.tasks.kick import kick_task
             task = kick_task(robot, x=args.x_cm / 100, h=args.h_cm / 100, support=args.support,
-                             cost=args.cost or "energy", duration=getattr(args, "duration_s", None))
+                             cost=args.cost or "energy", duration=getattr(args, "duration_s", None),
+                             contact=args.contact, safety=safety)
         else:
             task = step_task(robot, support=args.support, cost=args.cost or "duration", length=args.length_cm / 100,
-                             clearance=args.clearance_cm / 100)
+                             clearance=args.clearance_cm / 100, contact=args.contact, safety=safety)
         problem = Problem.build(robot, task)
 
         def progress(message: str) -> None:
@@ -193,9 +213,48 @@ def cmd_kick_replan(args) -> int:
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
+    args.contact, args.safety = "cone", DEFAULT_SAFETY_TEXT
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis.")
     return cmd_plan(args)
+
+
+def cmd_simulate(args) -> int:
+    from pathlib import Path
+
+    from safemotion.report.simulation import plot_simulation
+    from safemotion.robot.load import ROBOTS, load_robot
+    from safemotion.simulate.mjcf import PhysicsOptions
+    from safemotion.simulate.replay import Controller, Replay
+    from safemotion.trajectory.motion import Motion, write_json
+
+    motion = Motion.load(args.motion)
+    if motion.robot not in ROBOTS:
+        raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)})")
+    robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
+    for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
+        if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
+            raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")
+    options = PhysicsOptions(timestep_s=args.timestep_ms / 1000, mu_scale=args.mu_scale)
+    controller = Controller(kp=args.kp, kd=args.kd, clip=not args.no_clip)
+    sim = Replay(robot, options).run(motion, controller, hold_s=args.hold_s)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    path = write_json(out / "simulation.json", {"motion": str(args.motion), **sim.to_dict()})
+    plot = plot_simulation(robot, motion, sim, out / "simulation.png")
+    verdict = "FELL" if sim.fell else "stayed up"
+    print(f"physics replay  {verdict} ({sim.duration_s:.3f} s motion + {sim.hold_s:.1f} s hold, MuJoCo, "
+          f"{sim.model['timestep_s'] * 1000:.2f} ms steps, torques {'clipped at' if controller.clip else 'not clipped to'} "
+          f"the limits; {sim.seconds:.2f} s wall)")
+    print(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_max_mm:.3f} mm, "
+          f"yaw {sim.support_yaw_max_deg:.3f}°")
+    print(f"tracking        max {sim.tracking_error_max_deg:.3f}°, CoP vs planned ZMP {sim.cop_vs_zmp_rms_mm:.2f} mm RMS, "
+          f"peak torque demand {sim.torque_ratio_max:.3f} × limit")
+    if sim.impact_error_mm is not None:
+        print(f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
+              f"forward speed {sim.impact_speed_m_s:.3f} m/s")
+    print(f"report          {path}\nplot            {plot}")
+    return 1 if sim.fell else 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -211,6 +270,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--top", type=int, default=15, help="rows to show, tightest first (default 15)")
     p.add_argument("--all", action="store_true", help="show every constraint")
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
+    p.add_argument("--safety", default=None,
+                   help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
+                        "(default: the motion's own task safety)")
+    p.add_argument("--contact", choices=["cone", "thesis"], default=None,
+                   help="contact model to certify (default: the motion's own)")
     p.set_defaults(func=cmd_verify)
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
     p.add_argument("task", choices=["step", "kick"], help="the task to plan")
@@ -224,6 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--intervals", type=int, default=48,
                    help="intervals K of the guaranteed method (default 48; K = 6 stalls on the HOAP-3 step)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
+    _contact_args(p)
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
     p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")
@@ -242,6 +307,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm)")
     p.add_argument("--duration-s", type=float, default=None,
                    help="fix T (s), e.g. 1.5 as the atlas's box kicks (default: T optimised)")
+    _contact_args(p)
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_plan)
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
@@ -257,6 +323,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_replan)
+    p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")
+    p.add_argument("motion", help="motion JSON file")
+    p.add_argument("--kp", type=float, default=100.0, help="joint PD stiffness (N·m/rad, default 100)")
+    p.add_argument("--kd", type=float, default=2.0, help="joint PD damping (N·m·s/rad, default 2)")
+    p.add_argument("--timestep-ms", type=float, default=0.1, help="physics step (ms, default 0.1)")
+    p.add_argument("--mu-scale", type=float, default=1.0, help="floor friction = this × the robot's mu")
+    p.add_argument("--hold-s", type=float, default=1.0, help="hold the final posture this long (s, default 1)")
+    p.add_argument("--no-clip", action="store_true", help="do not clip torques at the robot's limits")
+    p.add_argument("-o", "--output", required=True, help="output folder (simulation.json, simulation.png)")
+    p.set_defaults(func=cmd_simulate)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
     p.set_defaults(func=cmd_demo)

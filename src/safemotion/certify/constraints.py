@@ -96,6 +96,8 @@ class Safety:
     def parse(text: str) -> "Safety":
         """From e.g. "tau=10%,dq=5%,cop=5mm,mu=90%" (percent or fractions; the inset in mm or m)."""
         values: dict = {}
+        if text.strip().lower() == "none":
+            return Safety()
         for part in filter(None, (p.strip() for p in text.split(","))):
             m = re.fullmatch(r"(tau|dq|cop|zmp|mu)\s*=\s*([0-9.eE+-]+)\s*(%|mm|m)?", part)
             if not m:

@@ -183,7 +183,8 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
 
     Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull). Rows at
     instants (not suprema) that are the two sides of one bound at one instant (dq_max/dq_min, ...) go
-    to IPOPT as one two-sided row, −1 − upper_min ≤ g_max/scale ≤ upper_max: the same NLP with ~40 %
+    to IPOPT as one two-sided row, −w − upper_min ≤ g_max/scale ≤ upper_max (w = 2·limit/scale, 1 without
+    headroom): the same NLP with ~40 %
     fewer rows. (Handing IPOPT only the near-active rows was tried: slower here, restarts land in other
     local optima.)
     """
@@ -196,11 +197,12 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
     idx = np.flatnonzero(kinds[flat % n_g] != "q")
     lower, pattern = np.full(idx.size, -np.inf), None
     if at_instants:  # flat is increasing: find each max row's mirror at the same instant
-        twin = problem.twins[flat[idx] % n_g]
+        twins, width = problem.twins
+        twin = twins[flat[idx] % n_g]
         partner = np.where(twin >= 0, flat[idx] - flat[idx] % n_g + twin, -1)
         where = np.clip(np.searchsorted(flat[idx], partner), 0, idx.size - 1)
         paired = (twin >= 0) & (flat[idx][where] == partner)
-        lower[paired] = -1.0 - upper[idx[where[paired]]]
+        lower[paired] = -width[flat[idx][paired] % n_g] - upper[idx[where[paired]]]
         keep = np.ones(idx.size, bool)
         keep[where[paired]] = False
         idx, lower = idx[keep], lower[keep]

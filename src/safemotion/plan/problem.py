@@ -199,9 +199,10 @@ class Problem:
         return len(self.robot.leg_joints) * self.basis.n_coefficients + 1
 
     @cached_property
-    def twins(self) -> np.ndarray:
-        """For each continuous row, the row that is its mirror image (g_twin = −g − scale: the two sides
-        of one bound, e.g. dq_max[j] / dq_min[j]), or −1. Checked numerically on the problem's rows."""
+    def twins(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each continuous row, the row that is its mirror image (g_twin = −g − width·scale: the two
+        sides of one bound, e.g. dq_max[j] / dq_min[j], width = 2·limit/scale), or −1; and that width.
+        Checked numerically on the problem's rows."""
         names = [c.name for c in self.infos]
         twin = np.full(len(names), -1)
         for i, c in enumerate(self.infos):
@@ -211,9 +212,11 @@ class Problem:
         rng = np.random.default_rng(0)
         x = self.initial_guess() + np.r_[rng.normal(scale=0.1, size=self.n_x - 1), 0.0]
         g, _ = self.continuous(x, rng.uniform(size=5), False)
-        if not np.allclose(g[:, i] + g[:, twin[i]] + self.scales[i], 0.0, atol=1e-9 * self.scales[i].max()):
+        width = np.zeros(len(names))
+        width[i] = -(g[0, i] + g[0, twin[i]]) / self.scales[i]
+        if not np.allclose(g[:, i] + g[:, twin[i]] + width[i] * self.scales[i], 0.0, atol=1e-9 * self.scales[i].max()):
             raise AssertionError("rows named as the two sides of one bound are not mirror images")
-        return twin
+        return twin, width
 
     def cost(self, x: np.ndarray, gradient: bool = True):
         """(cost, dcost/dX): T (s) or electric energy (J)."""

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.model.quantities import QUANTITIES, build_model
 from safemotion.plan.methods import exchange
@@ -106,6 +107,7 @@ class Atlas:
     def save(self, path: str | Path) -> Path:
         return write_json(path, {"format": ATLAS_FORMAT, "robot": self.robot, "support": self.support,
                                  "duration_s": self.duration, "impact_speed_m_s": self.speed,
+                                 "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
                                  "entries": [e.to_dict() for e in self.entries]})
 
     @staticmethod
@@ -116,6 +118,11 @@ class Atlas:
             raise InvalidInput(f"cannot read the kick atlas {path}: {e}") from None
         if d.get("format") != ATLAS_FORMAT:
             raise InvalidInput(f"{path} is not a kick atlas (format {d.get('format')!r}, expected {ATLAS_FORMAT!r})")
+        if d.get("contact") != "cone" or Safety.from_dict(d.get("safety")) != DEFAULT_SAFETY:
+            raise InvalidInput(f"{path} was built under another contact model or safety margins "
+                               f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "
+                               f"today's kick (cone, {DEFAULT_SAFETY.to_dict()}): rebuild it with "
+                               "`safemotion kick box --atlas --install`")
         return Atlas(d["robot"], d["support"], float(d["duration_s"]), float(d["impact_speed_m_s"]),
                      [AtlasEntry.from_dict(e) for e in d["entries"]])
 

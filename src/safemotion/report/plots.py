@@ -86,12 +86,16 @@ def plot_limits(robot: Robot, motion: Motion, certificate: Certificate, path: Pa
         _certified_envelope(ax, certificate, kind, robot)
         ax.axhline(1, color="tab:red", lw=1)
         ax.axhline(-1, color="tab:red", lw=1)
+        kept = 1 - float((certificate.stats.get("safety") or {}).get(kind, 0.0))
+        if kept < 1:
+            for sign in (1, -1):
+                ax.axhline(sign * kept, color="tab:red", lw=1, ls="--")
         ax.set_ylabel({"tau": "torque / limit", "dq": "joint speed / limit"}[kind])
         ax.grid(alpha=0.3)
     axes[0].legend(ncol=4, fontsize=7, loc="lower left")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"Torques and joint speeds against their limits; black: certified worst bound per interval "
-                 f"({certificate.status})")
+    fig.suptitle(f"Torques and joint speeds against their limits (dashed: with the headroom kept); black: "
+                 f"certified worst bound per interval ({certificate.status})", fontsize=10)
     return _save(fig, path)
 
 
@@ -100,15 +104,16 @@ def _certified_envelope(ax, cert: Certificate, kind: str, robot: Robot):
     cover = cert.cover
     up, down = np.full(cover.size - 1, -np.inf), np.full(cover.size - 1, np.inf)
     key = "tau_max" if kind == "tau" else "dq_max"
+    kept = 1 - float((cert.stats.get("safety") or {}).get(kind, 0.0))  # rows are v − kept·lim ≤ 0
     for i, name in enumerate(cert.constraints):
         if cert.kinds[i] != kind:
             continue
         joint = name[name.index("[") + 1:-1]
         lim = robot.limits[joint][key]
         if name.startswith(f"{kind}_max"):
-            up = np.maximum(up, 1 + cert.upper[i] / lim)  # g = v − lim ≤ u  ⇒  v/lim ≤ 1 + u/lim
+            up = np.maximum(up, kept + cert.upper[i] / lim)  # g = v − kept·lim ≤ u ⇒ v/lim ≤ kept + u/lim
         else:
-            down = np.minimum(down, -1 - cert.upper[i] / lim)
+            down = np.minimum(down, -kept - cert.upper[i] / lim)
     for k in range(cover.size - 1):
         ax.plot(cover[k:k + 2], [up[k]] * 2, color="black", lw=1.5)
         ax.plot(cover[k:k + 2], [down[k]] * 2, color="black", lw=1.5)

@@ -65,6 +65,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
     "thesis"; limits shrunk by `safety`."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
+    kinds = contact_kinds(contact) + TASK_KINDS
     if not math.isfinite(speed):
         raise InvalidInput(f"kick speed must be finite, got {speed!r}")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
@@ -77,7 +78,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
     )
     impact = {"tau": 0.5, "contact_point_swing_sole_m": contact.tolist(), "target_support_sole_m": target.tolist(),
               "velocity_m_s": [speed, 0.0, 0.0]}
-    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
+    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=kinds, safety=safety,
                 n_coefficients=n_coefficients, initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
                 initial_duration=duration or 1.0, periodic=True, impact=impact,
                 **({"duration_bounds": (duration, duration)} if duration else {}),

@@ -6,7 +6,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds, corner_height, sole_corners
+from safemotion.certify.constraints import (DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds, corner_height,
+                                            sole_corners)
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.robot.load import Robot, check_foot
@@ -78,5 +79,6 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         com_z = lambda values: values["com"][2]  # noqa: E731
         conditions += [equal("com_height_start", 0.0, com_z, height), equal("com_height_end", 1.0, com_z, height)]
         parameters["com_height_m"] = height
-    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost, continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
+    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost,
+                continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
                 n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters)

@@ -1,0 +1,240 @@
+"""Physics replay of a motion in MuJoCo: does the robot stay up when it really executes the plan?
+
+The robot starts in the motion's first posture with its support sole flat on the floor at the origin
+(world = the support sole frame at t = 0). Each leg joint gets torque = feed-forward (the planner's
+single-support inverse dynamics on the planned q, q̇, q̈) + PD on the planned q, q̇, **clipped to ±tau_max**;
+after T the final posture is held (static feed-forward) for `hold_s`. Everything the planner assumed
+(the support foot fixed, no slip, no yaw) is measured instead: the support sole's tilt, slip and yaw,
+the measured centre of pressure against the planned ZMP, tracking errors, the torque demanded against
+the limits, and for a kick the contact point at the impact time against its target.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from safemotion.errors import InvalidInput
+from safemotion.model.evaluate import Evaluator
+from safemotion.robot.load import Robot
+from safemotion.simulate.mjcf import PhysicsOptions, mjcf
+from safemotion.trajectory.motion import Motion
+
+FALL_DROP_M = 0.03  # base lower than this below its start: fallen
+FALL_TILT_DEG = 20.0  # base tilted more than this: fallen
+LIFTED_M = 0.001  # swing sole origin this high: lifted off (touch-down is the next contact after it)
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Joint PD around the plan plus feed-forward: Γ = clip(Γ_ff + kp (q_ref − q) + kd (q̇_ref − q̇), ±tau_max)
+    (kp N·m/rad, kd N·m·s/rad; the same for every joint)."""
+
+    kp: float = 100.0
+    kd: float = 2.0
+    clip: bool = True
+    feed_forward: bool = True
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
+
+
+@dataclass
+class Simulation:
+    """What the replay measured (SI units unless the name says otherwise) and its time series."""
+
+    fell: bool
+    support_tilt_max_deg: float
+    support_slip_max_mm: float
+    support_yaw_max_deg: float
+    cop_vs_zmp_rms_mm: float
+    tracking_error_max_deg: float
+    torque_ratio_max: float  # demanded (before clipping) / limit, worst joint and instant
+    saturated_fraction: float  # of control steps with some joint clipped
+    base_drop_max_mm: float
+    base_tilt_max_deg: float
+    swing_touchdown_s: float | None  # first instant after lift-off at which the swing sole touches the floor
+    impact_error_mm: float | None
+    impact_speed_m_s: float | None
+    duration_s: float
+    hold_s: float
+    controller: dict
+    model: dict
+    seconds: float
+    series: dict = field(repr=False, default_factory=dict)
+
+    def to_dict(self) -> dict:
+        out = {k: v for k, v in asdict(self).items() if k != "series"}
+        return out
+
+
+def _base_placement(robot: Robot, motion: Motion, q0: np.ndarray) -> pin.SE3:
+    """The free base's placement that puts the support sole frame at the world origin, axes aligned."""
+    model = robot.pin_model
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, value in zip(robot.leg_joints, q0):
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId(robot.sole_frame(motion.support))].inverse()
+
+
+class Replay:
+    """A MuJoCo model of `robot` (built once) that replays motions."""
+
+    def __init__(self, robot: Robot, options: PhysicsOptions = PhysicsOptions()):
+        self.robot, self.options = robot, options
+        self.model = mujoco.MjModel.from_xml_string(mjcf(robot, options))
+        m = self.model
+        self.qpos = np.array([m.joint(j).qposadr[0] for j in robot.leg_joints])
+        self.qvel = np.array([m.joint(j).dofadr[0] for j in robot.leg_joints])
+        self.actuators = np.array([m.actuator(j).id for j in robot.leg_joints])
+        self.tau_max = robot.limit_array("tau_max")
+        self.base_body = m.body(robot.pin_model.names[1]).id
+        self.sole_site = {f: m.site(f"{f}_sole").id for f in ("right", "left")}
+        self.sole_geom = {f: m.geom(f"{f}_sole").id for f in ("right", "left")}
+        self.floor = m.geom("floor").id
+        self._evaluators: dict[str, Evaluator] = {}
+
+    def evaluator(self, support: str) -> Evaluator:
+        if support not in self._evaluators:
+            self._evaluators[support] = Evaluator.build(self.robot, support)
+        return self._evaluators[support]
+
+    def start(self, motion: Motion, q0: np.ndarray) -> mujoco.MjData:
+        data = mujoco.MjData(self.model)
+        base = _base_placement(self.robot, motion, q0)
+        q = pin.Quaternion(base.rotation)
+        data.qpos[:7] = np.r_[base.translation, q.w, q.x, q.y, q.z]
+        data.qpos[self.qpos] = q0
+        mujoco.mj_forward(self.model, data)
+        return data
+
+    def _sole_wrench(self, data: mujoco.MjData, foot: str) -> tuple[float, np.ndarray]:
+        """(normal force N, centre of pressure (x, y) m, world) of the floor on `foot`'s sole box."""
+        geom, force = self.sole_geom[foot], np.zeros(6)
+        fz, moment = 0.0, np.zeros(2)
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if geom not in (c.geom1, c.geom2):
+                continue
+            mujoco.mj_contactForce(self.model, data, i, force)
+            f_world = c.frame.reshape(3, 3).T @ force[:3]  # contact frame → world
+            f_up = abs(f_world[2])
+            fz += f_up
+            moment += f_up * c.pos[:2]
+        return fz, (moment / fz if fz > 1e-9 else np.full(2, np.nan))
+
+    def run(self, motion: Motion, controller: Controller = Controller(), hold_s: float = 1.0,
+            record_every: int = 10) -> Simulation:
+        """Replay `motion` then hold its last posture for `hold_s` seconds."""
+        start = time.perf_counter()
+        robot, m, dt = self.robot, self.model, self.options.timestep_s
+        if tuple(motion.joints) != tuple(robot.leg_joints):
+            raise InvalidInput("motion joints must be the robot's leg_joints, in that order (map them by name first)")
+        if not (math.isfinite(hold_s) and hold_s >= 0):
+            raise InvalidInput(f"hold_s must be a number of seconds ≥ 0, got {hold_s!r}")
+        ev = self.evaluator(motion.support)
+        T = motion.duration
+        n_motion = int(math.floor(T / dt + 1e-9)) + 1
+        t_motion = np.minimum(np.arange(n_motion) * dt, T)
+        plan = ev.at_times(motion, t_motion)
+        n_total = n_motion + int(round(hold_s / dt))
+        q_end = plan["q"][-1]
+        static = ev.pointwise(q_end, np.zeros_like(q_end), np.zeros_like(q_end))["tau"][0]
+        data = self.start(motion, plan["q"][0])
+        base0, sole0 = data.xpos[self.base_body].copy(), data.site_xpos[self.sole_site[motion.support]].copy()
+        self._base_axis0 = data.xmat[self.base_body].reshape(3, 3)[:, 2].copy()
+        swing = "left" if motion.support == "right" else "right"
+        impact = motion.task.get("impact") if motion.task else None
+        k_impact = int(round(impact["tau"] * T / dt)) if impact else -1
+
+        rec = {k: [] for k in ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop",
+                               "base_tilt", "swing_fz")}
+        saturated, touchdown, lifted = 0, None, False
+        impact_point = impact_velocity = None
+        for k in range(n_total):
+            if k < n_motion:
+                q_ref, dq_ref, ff = plan["q"][k], plan["dq"][k], plan["tau"][k]
+            else:
+                q_ref, dq_ref, ff = q_end, 0.0, static
+            q, dq = data.qpos[self.qpos], data.qvel[self.qvel]
+            tau = (ff if controller.feed_forward else 0.0) + controller.kp * (q_ref - q) + controller.kd * (dq_ref - dq)
+            ratio = np.abs(tau) / self.tau_max
+            if controller.clip:
+                saturated += bool(np.any(ratio > 1))
+                tau = np.clip(tau, -self.tau_max, self.tau_max)
+            data.ctrl[self.actuators] = tau
+            if k == k_impact:
+                impact_point, impact_velocity = self._point_state(data, swing, impact)
+            if k % record_every == 0 or k == n_total - 1:
+                self._record(rec, data, k * dt, q_ref, q, ratio, motion.support, sole0, base0, plan, k, n_motion)
+                fz_swing = rec["swing_fz"][-1]
+                if data.site_xpos[self.sole_site[swing]][2] > LIFTED_M:
+                    lifted = True
+                elif lifted and touchdown is None and fz_swing > 0:
+                    touchdown = k * dt
+            mujoco.mj_step(m, data)
+        s = {k: np.array(v) for k, v in rec.items()}
+        in_motion = s["t"] <= T
+        cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
+        cop_err = cop_err[np.isfinite(cop_err)]
+        fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
+        impact_error = impact_speed = None
+        if impact_point is not None:
+            target = np.asarray(impact["target_support_sole_m"])  # support sole frame at t = 0 = world
+            impact_error = float(np.linalg.norm(impact_point - target) * 1e3)
+            impact_speed = float(impact_velocity[0])
+        return Simulation(
+            fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])), support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
+            support_yaw_max_deg=float(np.max(np.abs(s["yaw"]))),
+            cop_vs_zmp_rms_mm=float(np.sqrt(np.mean(cop_err**2)) * 1e3) if cop_err.size else math.nan,
+            tracking_error_max_deg=float(np.degrees(np.max(np.abs(s["q_err"])))),
+            torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=saturated / n_total,
+            base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
+            swing_touchdown_s=touchdown, impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
+            duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
+            model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
+                   "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
+                   "free_base": True, "collision": "one box per sole, floor plane"},
+            seconds=time.perf_counter() - start, series=s)
+
+    def _point_state(self, data, swing: str, impact: dict) -> tuple[np.ndarray, np.ndarray]:
+        """World position and velocity of the impact contact point (swing sole frame) now."""
+        site = self.sole_site[swing]
+        r = data.site_xmat[site].reshape(3, 3)
+        p = data.site_xpos[site] + r @ np.asarray(impact["contact_point_swing_sole_m"])
+        vel = np.zeros(6)
+        body = self.model.site_bodyid[site]
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        com = data.xipos[body]  # mj_objectVelocity is taken at the body's centre of mass, world axes
+        v = vel[3:] + np.cross(vel[:3], p - com)
+        return p, v
+
+    def _record(self, rec, data, t, q_ref, q, ratio, support, sole0, base0, plan, k, n_motion):
+        site = self.sole_site[support]
+        r = data.site_xmat[site].reshape(3, 3)
+        rec["t"].append(t)
+        rec["q_err"].append(q - q_ref)
+        rec["ratio"].append(ratio.max())
+        rec["tilt"].append(math.degrees(math.acos(min(1.0, abs(r[2, 2])))))
+        rec["slip"].append(float(np.linalg.norm(data.site_xpos[site][:2] - sole0[:2])))
+        rec["yaw"].append(math.degrees(math.atan2(r[1, 0], r[0, 0])))
+        rec["cop"].append(self._sole_wrench(data, support)[1])
+        rec["zmp"].append(plan["zmp"][k] if k < n_motion else np.full(2, np.nan))
+        base = data.xpos[self.base_body]
+        rec["base_drop"].append(float(base0[2] - base[2]))
+        axis = data.xmat[self.base_body].reshape(3, 3)[:, 2]
+        rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self._base_axis0)))))
+        rec["swing_fz"].append(self._sole_wrench(data, "left" if support == "right" else "right")[0])
+
+
+def simulate(robot: Robot, motion: Motion, controller: Controller = Controller(),
+             options: PhysicsOptions = PhysicsOptions(), hold_s: float = 1.0) -> Simulation:
+    """Replay `motion` on `robot` in MuJoCo (see module); build a `Replay` to reuse the model."""
+    return Replay(robot, options).run(motion, controller, hold_s)
