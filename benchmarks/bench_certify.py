@@ -18,7 +18,7 @@ import numpy as np
 import safemotion as sm
 from _results import write_result
 from safemotion.certify.certificate import Certifier
-from safemotion.certify.constraints import constraint_expressions
+from safemotion.certify.constraints import CONTACT_MODELS, TASK_KINDS, Safety, constraint_expressions
 from safemotion.interval.enclose import endpoint_upper
 from safemotion.interval.tape import IntervalTape
 from safemotion.trajectory.bspline import SplineBasis
@@ -71,6 +71,34 @@ def natural_tape(certifier):
     return _natural["tape"]
 
 
+def contact_models(robot, motions) -> str:
+    """Certification time under the thesis's contact rows and under the contact wrench cone (+16 rows)."""
+    from safemotion.plan.methods import exchange
+    from safemotion.plan.problem import Problem
+    from safemotion.tasks.step import step_task
+    step = exchange(Problem.build(robot, step_task(robot))).motion  # active constraints: the hard case
+    cases = [(f"random motion {i} (T = {m.duration} s)", m) for i, m in enumerate(motions)]
+    cases.append((f"certified minimum-time step (T = {step.duration:.4f} s, constraints active)", step))
+    lines = ["| motion | thesis rows: time (s) | cone rows: time (s) | cone / thesis | thesis verdict | cone verdict |",
+             "|---|---|---|---|---|---|"]
+    builds = {c: Certifier.build(robot, "right", 5, CONTACT_MODELS[c] + TASK_KINDS, safety=Safety.from_dict(
+        step.task["safety"])) for c in ("thesis", "cone")}
+    for label, motion in cases:
+        cells = {}
+        for contact, certifier in builds.items():
+            certifier.certify(motion)
+            times = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                cert = certifier.certify(motion)
+                times.append(time.perf_counter() - t0)
+            cells[contact] = (min(times), cert.status)
+        ratio = cells["cone"][0] / cells["thesis"][0]
+        lines.append(f"| {label} | {cells['thesis'][0]:.3f} | {cells['cone'][0]:.3f} | {ratio:.2f} | "
+                     f"{cells['thesis'][1]} | {cells['cone'][1]} |")
+    return "\n".join(lines)
+
+
 def main() -> str:
     robot = sm.load_robot("hoap3")
     t0 = time.perf_counter()
@@ -107,6 +135,7 @@ def main() -> str:
             name = "uniform, endpoint mean-value ∩ natural" if mv else "uniform, natural extension (thesis)"
             lines.append(f"| {name} (motion 0) | {p - p % 6} pieces | {t:.3f} | {tight:.3f} | {ok} |")
     table = "\n".join(lines)
+    table += "\n\nContact models (both with the step's safety margins and the ground rows):\n\n" + contact_models(robot, motions)
     table += (f"\n\nCertifier build (SX constraints + Jacobian, tape compile): {t_build:.2f} s. "
               f"Tape: {certifier.tape.function.n_instructions()} instructions, {len(certifier.infos)} constraints.")
     return write_result("certify", table)

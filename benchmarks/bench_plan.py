@@ -17,6 +17,8 @@ import numpy as np
 
 import safemotion as sm
 from _results import write_result
+from safemotion.certify.certificate import Certifier
+from safemotion.certify.constraints import CONE_KINDS, TASK_KINDS, Safety
 from safemotion.errors import SafeMotionError
 from safemotion.plan import methods
 from safemotion.plan.problem import Problem
@@ -24,7 +26,7 @@ from safemotion.tasks.step import step_task
 
 GRIDS = (7, 13, 31, 61, 121, 301, 601)
 KIND_LABEL = {"dq": "q̇", "tau": "Γ", "zmp": "ZMP", "friction": "friction", "fz": "F_z", "collision": "collision",
-              "ground": "ground", "q": "q"}
+              "ground": "ground", "q": "q", "cone": "cone"}
 
 
 def row(label: str, result) -> str:
@@ -35,33 +37,54 @@ def row(label: str, result) -> str:
     s = result.seconds
     cpu = f"{s['total']:.1f} s ({s['solver']:.1f} + {s['evaluations']:.1f} + {s['certification']:.1f})"
     return (f"| {label} | {result.n_constraints} | {result.iterations} | {len(result.rounds)} | {result.cost:.6g} | "
-            f"{result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | {cert.status} |")
+            f"{result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | {cert.status} |")  # open end
 
 
 def run(cost: str, quick: bool) -> str:
+    """The thesis's table (its contact rows, no headroom), each motion re-certified under the contact wrench
+    cone, and the same method planned under the cone with the default safety margins."""
     robot = sm.load_robot("hoap3")
-    problem = Problem.build(robot, step_task(robot, cost=cost))
+    thesis = Problem.build(robot, step_task(robot, cost=cost, contact="thesis", safety=Safety()))
+    cone = Problem.build(robot, step_task(robot, cost=cost))
+    cone_check = Certifier.build(robot, "right", 5, CONE_KINDS + TASK_KINDS)
     unit = "s" if cost == "duration" else "J"
     lines = [f"HOAP-3 step (left foot −5 → +5 cm, right support), cost = {cost} ({unit}); this machine, 2 cores.",
              "CPU = wall total (IPOPT + our evaluations + interval verification). Violations: limits proven "
-             "exceeded by interval analysis, worst per kind in % of the constraint's range.", "",
+             "exceeded by interval analysis, worst per kind in % of the constraint's range. Left: the thesis's "
+             "contact rows (ZMP + F_x²+F_y² ≤ μ²F_z²), no headroom; *under the cone*: that motion certified "
+             "against the contact wrench cone (no headroom); right: the same method planned under the cone "
+             f"with {cone.task.safety.tau:.0%} torque headroom and a {cone.task.safety.cop_m * 1000:.0f} mm CoP "
+             "inset (the default).", "",
              f"| method | constraints | iterations | rounds | cost ({unit}) | T (s) | CPU | limits violated | "
-             "worst violations | certificate |", "|---|---|---|---|---|---|---|---|---|---|"]
-    plans = [(f"grid N={n}", lambda n=n: methods.grid(problem, n)) for n in (GRIDS[:4] if quick else GRIDS)]
-    plans += [("guaranteed K=48", lambda: methods.guaranteed(problem)),
-              ("hybrid N=61", lambda: methods.hybrid(problem)),
-              ("exchange N=13", lambda: methods.exchange(problem))]
+             "worst violations | certificate | under the cone | cone: cost | cone: CPU | cone: violated | "
+             "cone: certificate |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    grids = GRIDS[:4] if quick else GRIDS
+    plans = [(f"grid N={n}", lambda p, n=n: methods.grid(p, n)) for n in grids]
+    plans += [("guaranteed K=48", methods.guaranteed), ("hybrid N=61", methods.hybrid),
+              ("exchange N=13", methods.exchange)]
     for label, plan in plans:
-        start = time.perf_counter()
-        try:
-            lines.append(row(label, plan()))
-        except SafeMotionError as exc:
-            last = ""
-            if getattr(exc, "x", None) is not None:  # diagnosis only: where the solver stopped
-                cert = problem.certifier.certify(problem.motion(exc.x))
-                last = f"last iterate: cost {problem.cost(exc.x, False)[0]:.6g}, {cert.status}"
-            lines.append(f"| {label} | | {getattr(exc, 'iterations', '') or ''} | | | | "
-                         f"{time.perf_counter() - start:.1f} s | | **failed**: {exc}; {last} | failed |")
+        cells = []
+        for problem in (thesis, cone):
+            start = time.perf_counter()
+            try:
+                result = plan(problem)
+                cells.append((result, None))
+            except SafeMotionError as exc:
+                last = ""
+                if getattr(exc, "x", None) is not None:  # diagnosis only: where the solver stopped
+                    c = problem.certifier.certify(problem.motion(exc.x))
+                    last = f"last iterate: cost {problem.cost(exc.x, False)[0]:.6g}, {c.status}"
+                cells.append((None, f"**failed** after {time.perf_counter() - start:.1f} s: {exc}; {last}"))
+        (r0, e0), (r1, e1) = cells
+        left = row(label, r0) if r0 else f"| {label} | | | | | | | | {e0} | failed"
+        under = cone_check.certify(r0.motion).status if r0 else ""
+        if r1:
+            s1 = r1.seconds
+            right = (f"{r1.cost:.6g} | {s1['total']:.1f} s | {len(r1.certificate.violations(proven=True))} | "
+                     f"{r1.certificate.status}")
+        else:
+            right = f"| | | {e1}"
+        lines.append(f"{left} {under} | {right} |".replace("| |  ", "| | "))
         print(lines[-1], flush=True)
     return "\n".join(lines)
 

@@ -127,3 +127,44 @@ def test_box_certificate_bounds_every_motion_in_the_box(hoap3, certifier, dense_
         assert np.all(box.upper.max(axis=1) >= dense.max(axis=1)), "a motion in the box exceeds the box bound"
     with pytest.raises(sm.SafeMotionError, match="box"):
         certifier.certify_box(hi, lo)
+
+
+def test_joints_are_read_by_name_not_position(certifier, hoap3, tmp_path, capsys):
+    """A file's `joints` decide which trajectory drives which joint: any order of joints with their
+    splines gives the same certificate; names swapped without their data describe another motion."""
+    motion = random_motion(hoap3, 11, scale=0.03)
+    base = certifier.certify(motion)
+    rng = np.random.default_rng(0)
+    names, coeffs = list(motion.joints), motion.trajectory.coefficients
+    order = rng.permutation(12)
+    shuffled = motion.with_(joints=tuple(names[i] for i in order),
+                            trajectory=JointTrajectory(coeffs[order], motion.duration))
+    assert np.array_equal(certifier.certify(shuffled).upper, base.upper)
+    i, j = names.index("r_knee"), names.index("l_knee")
+    swapped_names = list(names)
+    swapped_names[i], swapped_names[j] = names[j], names[i]
+    renamed = motion.with_(joints=tuple(swapped_names))  # the right knee's data now drives the left knee
+    swapped_data = coeffs.copy()
+    swapped_data[[i, j]] = coeffs[[j, i]]
+    described = motion.with_(trajectory=JointTrajectory(swapped_data, motion.duration))
+    assert np.array_equal(certifier.certify(renamed).upper, certifier.certify(described).upper)
+    assert not np.array_equal(certifier.certify(renamed).upper, base.upper)
+    # the same through files and the CLI
+    path = tmp_path / "shuffled.json"
+    shuffled.save(path)
+    data = json.loads(path.read_text())
+    assert sm.Motion.load(path).joints == tuple(names[i] for i in order)
+    code_shuffled = main(["verify", str(path)])
+    motion.save(tmp_path / "base.json")
+    assert code_shuffled == main(["verify", str(tmp_path / "base.json")])
+    for bad, message in (("r_hip_yawz", "not a leg joint"), (None, "no trajectory")):
+        broken = dict(data, joints=list(data["joints"]))
+        if bad:
+            broken["joints"][0] = bad
+        else:
+            broken["joints"][0] = broken["joints"][1]
+        (tmp_path / "bad.json").write_text(json.dumps(broken))
+        capsys.readouterr()
+        assert main(["verify", str(tmp_path / "bad.json")]) == 3
+        err = capsys.readouterr().err
+        assert "error:" in err and ("more than once" in err or message in err)

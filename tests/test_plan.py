@@ -8,7 +8,7 @@ import pytest
 from reference import pinocchio_dynamics
 
 import safemotion as sm
-from safemotion.certify.constraints import CONTACT_TOLERANCE, sole_corners
+from safemotion.certify.constraints import DEFAULT_SAFETY, GROUND_TOLERANCE, cone_rows, sole_corners
 from safemotion.cli import main
 from safemotion.errors import InfeasibleTask, InvalidInput, SolverFailed
 from safemotion.plan import methods
@@ -103,22 +103,27 @@ def test_certified_methods_hold_on_dense_instants_with_pinocchio(hoap3, problem,
     t = np.linspace(0, motion.duration, 100_000)
     out = ev.at_times(motion, t)
     lim = {k: hoap3.limit_array(k) for k in ("q_min", "q_max", "dq_max", "tau_max")}
+    kept = (1 - DEFAULT_SAFETY.tau) * lim["tau_max"]  # the torque headroom is certified too
     assert np.all(out["q"] <= lim["q_max"]) and np.all(out["q"] >= lim["q_min"])
     assert np.all(np.abs(out["dq"]) <= lim["dq_max"])
-    assert np.all(np.abs(out["tau"]) <= lim["tau_max"])
-    (x0, x1), (y0, y1) = hoap3.soles["right"]["x"], hoap3.soles["right"]["y"]
+    assert np.all(np.abs(out["tau"]) <= kept)
+    sole, inset = hoap3.soles["right"], DEFAULT_SAFETY.cop_m
+    (x0, x1), (y0, y1) = sole["x"], sole["y"]
     zmp = out["zmp"]
-    assert np.all((zmp[:, 0] >= x0) & (zmp[:, 0] <= x1) & (zmp[:, 1] >= y0) & (zmp[:, 1] <= y1))
+    assert np.all((zmp[:, 0] >= x0 + inset) & (zmp[:, 0] <= x1 - inset))
+    assert np.all((zmp[:, 1] >= y0 + inset) & (zmp[:, 1] <= y1 - inset))
     assert np.all(out["fz"] > 0) and np.all(out["friction"] <= 0)
+    cone = np.stack([e for e, _, _ in cone_rows(out["wrench"], sole, hoap3.mu, inset)], axis=1)
+    assert np.all(cone <= 0)  # the yaw moment too
     assert np.all(out["collision_distance"] >= 0)
     p, r = out["swing_position"], out["swing_rotation"]
     for cx, cy in sole_corners(hoap3, "left").values():
-        assert np.all(p[:, 2] + r[:, 6] * cx + r[:, 7] * cy >= -CONTACT_TOLERANCE)
+        assert np.all(p[:, 2] + r[:, 6] * cx + r[:, 7] * cy >= -GROUND_TOLERANCE)
     # Torques and ground wrench from Pinocchio's own RNEA on 2,000 of those instants (every 50th)
     for k in range(0, t.size, 50):
         tau, wrench = pinocchio_dynamics(hoap3, "right", out["q"][k], out["dq"][k], out["ddq"][k])
-        assert np.all(np.abs(tau) <= lim["tau_max"])
-        assert wrench[2] > 0 and wrench[0] ** 2 + wrench[1] ** 2 <= (hoap3.mu * wrench[2]) ** 2
+        assert np.all(np.abs(tau) <= kept)
+        assert all(e <= 0 for e, _, _ in cone_rows(np.asarray(wrench), sole, hoap3.mu, inset))
         px, py = -wrench[4] / wrench[2], wrench[3] / wrench[2]
         assert x0 <= px <= x1 and y0 <= py <= y1
         assert np.allclose(tau, out["tau"][k], atol=1e-9) and np.allclose(wrench, out["wrench"][k], atol=1e-9)

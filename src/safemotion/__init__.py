@@ -1,11 +1,19 @@
 """safemotion: humanoid motions proven safe at every instant (Lengagne 2009)."""
 
+from safemotion.certify.certificate import certify
 from safemotion.errors import SafeMotionError
 from safemotion.model.evaluate import Evaluator, electric_energy, evaluate, inverse_dynamics
 from safemotion.robot.load import Robot, load_robot
 from safemotion.trajectory.bspline import JointTrajectory
 from safemotion.trajectory.motion import Motion
 
-__all__ = ["Evaluator", "JointTrajectory", "Motion", "Robot", "SafeMotionError", "electric_energy", "evaluate",
-           "inverse_dynamics", "load_robot"]
+
+def simulate(robot, motion, **options):
+    """Replay `motion` in MuJoCo physics (see `safemotion.simulate.replay.simulate`)."""
+    from safemotion.simulate.replay import simulate as run
+    return run(robot, motion, **options)
+
+
+__all__ = ["Evaluator", "JointTrajectory", "Motion", "Robot", "SafeMotionError", "certify", "electric_energy",
+           "evaluate", "inverse_dynamics", "load_robot", "simulate"]
 __version__ = "0.1.0"

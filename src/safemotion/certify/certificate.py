@@ -173,6 +173,7 @@ class Certifier:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
         (the guaranteed planner's inner evaluations)."""
+        motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:

@@ -21,10 +21,12 @@ Contact models (`CONTACT_MODELS`):
 (and speed) limit kept free, the CoP kept an inset away from the sole edges, a friction scale.
 
 "ground" (a task constraint, not in the contact kinds): the four corners of the swing sole stay above the
-floor over the whole motion, z ≥ −GROUND_TOLERANCE. The tolerance exists only because a swing foot that
-starts and ends flat on the floor has z = 0 exactly at t = 0 and t = T (to the solver's precision), where no
-bound can prove z ≥ 0 strictly; 0.02 mm is below what any contact model resolves, so the optimiser cannot
-use it to skim the floor (0.5 mm, the old value, let a kick drag its heel).
+floor, z ≥ SWING_CLEARANCE·w(τ) − GROUND_TOLERANCE·(1 − w(τ)), with w the swing window of the spline
+basis (`SplineBasis.window`: 0 at both ends, 1 in the middle spans; for Ns = 5, w ≥ 0.67 on the middle
+third of the motion). The tolerance exists only because a swing foot that starts and ends flat on the
+floor has z = 0 at t = 0 and t = T (to the solver's precision), where no bound can prove z ≥ 0 strictly;
+it fades out as the window opens, and mid-swing the corners must be a clearance above the floor, so the
+optimiser can neither skim nor drag the foot (the old constant −0.5 mm let a kick drag its heel).
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ CONTACT_MODELS = {"cone": CONE_KINDS, "thesis": THESIS_KINDS}
 KINDS = CONE_KINDS  # the default for every motion
 TASK_KINDS = ("ground",)  # added by tasks that lift a foot off the floor
 ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS
-GROUND_TOLERANCE = 2e-5  # m
+GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
+SWING_CLEARANCE = 1e-3  # m, required above the floor where the swing window is open (mid-swing)
 PYRAMID_FACES = 4
 
 
@@ -209,5 +212,7 @@ def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds
         add(-values["collision_distance"], "self_collision", "collision", 0.1)
     if "ground" in kinds:
         for name, (cx, cy) in sole_corners(robot, model.swing).items():
-            add(-corner_height(values, cx, cy) - GROUND_TOLERANCE, f"ground[{name}]", "ground", 0.01)
+            w = values["window"]
+            allowed = SWING_CLEARANCE * w - GROUND_TOLERANCE * (1 - w)
+            add(allowed - corner_height(values, cx, cy), f"ground[{name}]", "ground", 0.01)
     return ca.vertcat(*rows), infos

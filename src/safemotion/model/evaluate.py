@@ -76,8 +76,7 @@ class Evaluator:
         """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size)."""
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, this evaluator on the {self.model.support}")
-        if tuple(motion.joints) != tuple(self.model.robot.leg_joints):
-            raise InvalidInput("motion joints differ from the robot's leg_joints")
+        motion = motion.for_robot(self.model.robot)  # joints mapped by name
         t = motion.trajectory._times(times)
         f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
         return _split(f(motion.parameters, t[None, :]), {**QUANTITIES, **TRAJECTORY})
@@ -86,6 +85,7 @@ class Evaluator:
 def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = None) -> float:
     """Electric energy of `motion` (J): ∫₀ᵀ Σ_i (k Γ_i² + Γ_i q̇_i) dt, Gauss–Legendre on each knot span."""
     evaluator = evaluator or Evaluator.build(robot, motion.support, native=False)
+    motion = motion.for_robot(robot)
     f = evaluator.model.energy_function(motion.trajectory.coefficients.shape[1])
     return float(f(motion.parameters))
 

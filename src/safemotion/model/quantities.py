@@ -59,6 +59,7 @@ class SymbolicModel:
     ddq: ca.SX
     outputs: dict[str, ca.SX]
     pointwise: ca.Function = field(repr=False)
+    window: ca.SX = field(default_factory=lambda: ca.SX.sym("window"), repr=False)  # w(τ), see SplineBasis.window
 
     @property
     def swing(self) -> str:
@@ -89,10 +90,13 @@ class SymbolicModel:
             q.append(select(lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]))
             dq.append(select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration)
             ddq.append(select(lambda k: 6 * coeff[k][3] * s(k) + 2 * coeff[k][2]) / duration**2)
+        pw = ca.DM(basis.window_coefficients)
+        wc = [[float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)] for k in range(basis.n_spans)]
+        window = select(lambda k: ((wc[k][3] * s(k) + wc[k][2]) * s(k) + wc[k][1]) * s(k) + wc[k][0])
         q, dq, ddq = ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq)
         values = self.pointwise(q, dq, ddq)
         out = dict(zip(QUANTITIES, values))
-        out.update(q=q, dq=dq, ddq=ddq)
+        out.update(q=q, dq=dq, ddq=ddq, window=window)
         return out
 
     def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX) -> dict[str, ca.SX]:
@@ -109,8 +113,9 @@ class SymbolicModel:
         q = ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
         dq = ((3 * c[3] * s + 2 * c[2]) * s + c[1]) / duration
         ddq = (6 * c[3] * s + 2 * c[2]) / duration**2
+        w = [ca.mtimes(a[d, :], ca.DM(basis.window_coefficients)) for d in range(4)]
         out = dict(zip(QUANTITIES, self.pointwise(q, dq, ddq)))
-        out.update(q=q, dq=dq, ddq=ddq)
+        out.update(q=q, dq=dq, ddq=ddq, window=((w[3] * s + w[2]) * s + w[1]) * s + w[0])
         return out
 
     def energy_expression(self, basis: SplineBasis, x: ca.SX, nodes_per_span: int = 8) -> ca.SX:

@@ -25,11 +25,12 @@ from safemotion.trajectory.motion import Motion
 
 
 def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool) -> tuple[ca.Function, ca.Function]:
-    """(q, q̇, q̈) → (rows, d rows/ds) and (q, q̇, q̈, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈); compiled."""
+    """(q, q̇, q̈, window) → (rows, d rows/ds) and (q, q̇, q̈, window, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈);
+    compiled. `window` is the swing window w(τ), a known function of the instant (not of X)."""
     state = ca.vertcat(model.q, model.dq, model.ddq)
     w = ca.SX.sym("w", rows.shape[0])
-    f = ca.Function(name, [model.q, model.dq, model.ddq], [rows, ca.jacobian(rows, state)])
-    h = ca.Function(f"{name}_hessian", [model.q, model.dq, model.ddq, w],
+    f = ca.Function(name, [model.q, model.dq, model.ddq, model.window], [rows, ca.jacobian(rows, state)])
+    h = ca.Function(f"{name}_hessian", [model.q, model.dq, model.ddq, model.window, w],
                     [ca.densify(ca.hessian(ca.dot(w, rows), state)[0])])
     return (compiled(f), compiled(h)) if native else (f, h)
 
@@ -83,7 +84,8 @@ class StateRows:
         p = x[:-1].reshape(-1, ns)
         duration = x[-1]
         b = [self.basis.matrix(tau, d) for d in range(3)]
-        return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2)
+        window = (b[0] @ self.basis.window_coefficients)[None, :]
+        return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2, window)
 
     def _map(self, f: ca.Function, n: int) -> _Numeric:
         key = (f.name(), n)
@@ -113,13 +115,13 @@ class StateRows:
         n = tau.size
         if n == 0:
             return np.zeros((x.size, x.size))
-        p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
+        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
         nj, ns = p.shape
         n_x = nj * ns + 1
-        _, jac = self._map(self.function, n)(q, dq, ddq)
+        _, jac = self._map(self.function, n)(q, dq, ddq, window)
         jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
         gamma = np.einsum("nr,nrs->ns", weights, jac)  # dφ/ds per instant
-        hs = self._map(self.hessian_function, n)(q, dq, ddq, weights.T)[0]
+        hs = self._map(self.hessian_function, n)(q, dq, ddq, window, weights.T)[0]
         hs = hs.reshape(3 * nj, n, 3 * nj).transpose(1, 0, 2)  # (N, 36, 36)
         js = np.zeros((n, 3 * nj, n_x))  # ds/dX per instant
         for j in range(nj):
@@ -142,9 +144,9 @@ class StateRows:
         """values (N, R) and, with `gradient`, dX (N, R, n_x) at τ (N,) for parameters X."""
         tau = np.asarray(tau, float)
         n = tau.size
-        p, duration, (b0, b1, b2), (q, dq, ddq) = self._states(x, tau)
+        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
         ns = self.basis.n_coefficients
-        values, jac = self._map(self.function, n)(q, dq, ddq)
+        values, jac = self._map(self.function, n)(q, dq, ddq, window)
         values = values.T  # (N, R)
         if not gradient:
             return values, None
@@ -179,7 +181,7 @@ class Problem:
         model = build_model(robot, task.support)
         basis = SplineBasis(task.n_coefficients)
         values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
-        values.update(q=model.q, dq=model.dq, ddq=model.ddq)
+        values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=model.window)
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)

@@ -59,6 +59,8 @@ class Simulation:
     base_drop_max_mm: float
     base_tilt_max_deg: float
     swing_touchdown_s: float | None  # first instant after lift-off at which the swing sole touches the floor
+    touchdown_early_ms: float | None  # planned touch-down (T) minus the simulated one
+    touchdown_force_max_n: float | None  # peak normal force on the swing sole within 50 ms of touch-down
     impact_error_mm: float | None
     impact_speed_m_s: float | None
     duration_s: float
@@ -135,8 +137,7 @@ class Replay:
         """Replay `motion` then hold its last posture for `hold_s` seconds."""
         start = time.perf_counter()
         robot, m, dt = self.robot, self.model, self.options.timestep_s
-        if tuple(motion.joints) != tuple(robot.leg_joints):
-            raise InvalidInput("motion joints must be the robot's leg_joints, in that order (map them by name first)")
+        motion = motion.for_robot(robot)  # joints mapped by name
         if not (math.isfinite(hold_s) and hold_s >= 0):
             raise InvalidInput(f"hold_s must be a number of seconds ≥ 0, got {hold_s!r}")
         ev = self.evaluator(motion.support)
@@ -185,6 +186,11 @@ class Replay:
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
         fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
+        early = force = None
+        if touchdown is not None:
+            early = (T - touchdown) * 1e3
+            near = (s["t"] >= touchdown) & (s["t"] <= touchdown + 0.05)
+            force = float(np.max(s["swing_fz"][near]))
         impact_error = impact_speed = None
         if impact_point is not None:
             target = np.asarray(impact["target_support_sole_m"])  # support sole frame at t = 0 = world
@@ -197,7 +203,7 @@ class Replay:
             tracking_error_max_deg=float(np.degrees(np.max(np.abs(s["q_err"])))),
             torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=saturated / n_total,
             base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
-            swing_touchdown_s=touchdown, impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
+            swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force, impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
             duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),

@@ -78,6 +78,18 @@ class SplineBasis:
                            for d in range(4)], axis=1)  # (n_spans, 4, n_control)
         return coeffs @ self.expansion
 
+    @cached_property
+    def window_coefficients(self) -> np.ndarray:
+        """(Ns,) coefficients (0, 1, …, 1, 0) of the swing window w(τ): 0 with zero slope at τ = 0 and 1,
+        rising to 1 in the middle spans (the narrowest such curve of this family; exact on its spans)."""
+        w = np.ones(self.n_coefficients)
+        w[0] = w[-1] = 0.0
+        return w
+
+    def window(self, tau: np.ndarray) -> np.ndarray:
+        """The swing window w(τ) ∈ [0, 1] at τ (see `window_coefficients`)."""
+        return self.matrix(tau) @ self.window_coefficients
+
     def span_of(self, tau: np.ndarray) -> np.ndarray:
         """Index of the span holding each τ (the last span holds τ = 1)."""
         k = np.searchsorted(self.breakpoints, np.asarray(tau, dtype=float), side="right") - 1

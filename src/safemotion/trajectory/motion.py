@@ -40,6 +40,26 @@ class Motion:
             raise InvalidInput(f"support must be 'right' or 'left', got {self.support!r}")
         if len(self.joints) != self.trajectory.coefficients.shape[0]:
             raise InvalidInput(f"{len(self.joints)} joint names for {self.trajectory.coefficients.shape[0]} trajectories")
+        repeated = sorted({j for j in self.joints if list(self.joints).count(j) > 1})
+        if repeated:
+            raise InvalidInput(f"motion names joint(s) {repeated} more than once")
+
+    def for_robot(self, robot) -> "Motion":
+        """The same motion with its joints in `robot.leg_joints` order, mapped by name (DESIGN decision 9):
+        a name that is no leg joint of the robot, or a leg joint the motion leaves out, is an error."""
+        names = list(robot.leg_joints)
+        unknown = [j for j in self.joints if j not in names]
+        if unknown:
+            raise InvalidInput(f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
+                               f"(expected the names {names})")
+        missing = [j for j in names if j not in self.joints]
+        if missing:
+            raise InvalidInput(f"motion has no trajectory for leg joint(s) {missing} of robot {robot.name!r}")
+        if tuple(self.joints) == tuple(names):
+            return self
+        order = [self.joints.index(j) for j in names]
+        traj = JointTrajectory(self.trajectory.coefficients[order], self.duration)
+        return replace(self, joints=tuple(names), trajectory=traj)
 
     @property
     def duration(self) -> float:
