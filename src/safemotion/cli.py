@@ -53,23 +53,35 @@ def cmd_model(args) -> int:
     return 0
 
 
-def cmd_verify(args) -> int:
-    from safemotion.certify.certificate import certify
-    from safemotion.robot.load import ROBOTS, load_robot
-    from safemotion.trajectory.motion import Motion
+def _motion_robot(args, motion_robot, motion_path, fixed_joints):
+    """The robot a motion file names (or --robot robot.json), relative paths against the file's folder."""
+    from pathlib import Path
 
-    motion = Motion.load(args.motion)
-    if motion.robot not in ROBOTS:
-        raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)}); "
-                              "certify it from Python with safemotion.certify.certify(robot, motion)")
-    robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
+    from safemotion.robot.load import robot_from_description
+    from safemotion.trajectory.motion import read_json
+
+    if getattr(args, "robot", None):
+        return robot_from_description(read_json(args.robot), Path(args.robot).parent, fixed_joints)
+    if motion_robot is None:
+        raise SafeMotionError("the motion file names no robot: give it a 'robot' field or --robot robot.json")
+    return robot_from_description(motion_robot, Path(motion_path).parent, fixed_joints)
+
+
+def cmd_verify(args) -> int:
+    from safemotion.certify.certificate import certify, certify_splines
     from safemotion.certify.constraints import KINDS, TASK_KINDS, Safety, contact_kinds
-    kinds = tuple(motion.task.get("continuous", KINDS)) if motion.task else KINDS
+    from safemotion.trajectory.motion import Motion, read_json, read_motion, write_json
+
+    motion = read_motion(args.motion)
+    fixed = getattr(motion, "fixed_joints", None) or read_json(args.motion).get("fixed_joints") or None
+    robot = _motion_robot(args, motion.robot, args.motion, fixed)
+    task = motion.task or {}
+    kinds = tuple(task.get("continuous", KINDS))
     if args.contact is not None:
         kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
-    safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict((motion.task or {}).get("safety"))
-    cert = certify(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness,
-                   safety=safety)
+    safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(task.get("safety"))
+    run = certify if isinstance(motion, Motion) else certify_splines
+    cert = run(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness, safety=safety)
     rows = cert.worst()
     if not args.all:
         rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
@@ -78,10 +90,20 @@ def cmd_verify(args) -> int:
         lo, hi = r["argmax"]
         print(f"{r['constraint']:<24}{r['margin_pct']:>15.3f}{r['upper']:>14.5g}   [{lo:.5f}, {hi:.5f}]")
     st = cert.stats
-    print(f"\n{len(cert.constraints)} constraints x {cert.upper.shape[1]} intervals: {cert.status.upper()} "
-          f"({st['boxes']} interval boxes, {st['points']} points, {st['seconds']:.3f} s)")
+    shape = "its own B-spline family" if isinstance(motion, Motion) else (
+        f"{st['pieces']} exact spline pieces of degree ≤ {st['degree']}")
+    print(f"\n{len(cert.constraints)} constraints x {cert.upper.shape[1]} intervals ({shape}; safety "
+          f"{safety.to_dict()}): {cert.status.upper()} ({st['boxes']} interval boxes, {st['points']} points, "
+          f"{st['seconds']:.3f} s)")
+    if cert.violated:
+        worst = max(cert.violations(proven=True), key=lambda r: r["lower"] / cert.scales[cert.constraints.index(
+            r["constraint"])])
+        print(f"proven excess: {worst['constraint']} exceeds its limit by at least {worst['lower']:.5g} "
+              f"({worst['lower'] / cert.scales[cert.constraints.index(worst['constraint'])] * 100:.3g} % of range)")
     if args.write:
-        motion.with_(certified=cert.certified, certificate=cert.to_dict()).save(args.motion)
+        data = read_json(args.motion)
+        data.update(certified=cert.certified, certificate=cert.to_dict())
+        write_json(args.motion, data)
         print(f"certificate written into {args.motion}")
     return {"certified": 0, "violated": 1, "undecided": 2}[cert.status]
 
@@ -223,15 +245,12 @@ def cmd_simulate(args) -> int:
     from pathlib import Path
 
     from safemotion.report.simulation import plot_simulation
-    from safemotion.robot.load import ROBOTS, load_robot
     from safemotion.simulate.mjcf import PhysicsOptions
     from safemotion.simulate.replay import Controller, Replay
     from safemotion.trajectory.motion import Motion, write_json
 
     motion = Motion.load(args.motion)
-    if motion.robot not in ROBOTS:
-        raise SafeMotionError(f"motion robot {motion.robot!r} is not a bundled robot ({', '.join(ROBOTS)})")
-    robot = load_robot(motion.robot, fixed_joints=motion.fixed_joints or None)
+    robot = _motion_robot(args, motion.robot, args.motion, motion.fixed_joints or None)
     for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
         if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
             raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")
@@ -270,9 +289,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--top", type=int, default=15, help="rows to show, tightest first (default 15)")
     p.add_argument("--all", action="store_true", help="show every constraint")
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
-    p.add_argument("--safety", default=None,
+    p.add_argument("--safety", "--margin", dest="safety", default=None,
                    help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
-                        "(default: the motion's own task safety)")
+                        "(default: the motion's own task safety; 'none' for the bare limits)")
+    p.add_argument("--robot", default=None,
+                   help="robot description JSON ({\"urdf\": …, \"leg_joints\": […], \"soles\": {…}, …}) "
+                        "instead of the file's own 'robot'")
     p.add_argument("--contact", choices=["cone", "thesis"], default=None,
                    help="contact model to certify (default: the motion's own)")
     p.set_defaults(func=cmd_verify)

@@ -21,10 +21,11 @@ from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, Saf
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape
-from safemotion.model.quantities import SymbolicModel, build_model
+from safemotion.model.quantities import QUANTITIES, SymbolicModel, build_model
 from safemotion.robot.load import Robot
 from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
 from safemotion.trajectory.motion import Motion
+from safemotion.trajectory.spline import SplineMotion
 
 DEFAULT_TIGHTNESS = 0.005  # bisect until upper − lower ≤ 0.5 % of each constraint's range
 DEFAULT_PIECES = 16  # initial boxes per (span ∩ cover interval)
@@ -250,10 +251,124 @@ def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | No
     (default: q, dq, tau, the contact wrench cone, fz, collision; "zmp" and "friction" are the thesis's
     contact rows) plus task kinds ("ground") — against the limits shrunk by `safety`, over a cover of
     [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the build
-    across motions."""
+    across motions. A `SplineMotion` (any per-joint B-splines) goes to `certify_splines`."""
+    if isinstance(motion, SplineMotion):
+        return certify_splines(robot, motion, constraints, intervals, tightness, safety)
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints),
                                 safety=safety)
+    return certifier.certify(motion, intervals, tightness)
+
+
+@dataclass
+class SplineCertifier:
+    """Interval program of every constraint for motions given as any per-joint B-splines (trajectory.spline):
+    on each piece the state is q = Σ a_k s^k, q̇ = Σ k a_k s^(k−1)/h, q̈ = Σ k(k−1) a_k s^(k−2)/h², with the
+    piece's coefficient enclosures and 1/h as the per-box input. Ground rows, when asked for, hold the
+    swing sole at z ≥ −GROUND_TOLERANCE throughout (a general motion has no swing window)."""
+
+    model: SymbolicModel
+    degree: int
+    infos: list[ConstraintInfo]
+    tape: IntervalTape
+    safety: Safety = Safety()
+
+    @staticmethod
+    def build(robot: Robot, support: str, degree: int, kinds=KINDS, safety: Safety = Safety(),
+              model: SymbolicModel | None = None) -> "SplineCertifier":
+        model = model or build_model(robot, support)
+        n, width = len(robot.leg_joints), degree + 1
+        x = ca.SX.sym("X", 1)  # nothing is shared by every box
+        s = ca.SX.sym("s")
+        piece = ca.SX.sym("piece", n * width + 1)
+        a = ca.reshape(piece[: n * width], width, n)  # column j = joint j's coefficients by power
+        inv_h = piece[n * width]
+        powers = [s**k for k in range(width)]
+        q = ca.vertcat(*[sum(a[k, j] * powers[k] for k in range(width)) for j in range(n)])
+        dq = ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
+        ddq = ca.vertcat(*[sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
+                           for j in range(n)]) * inv_h**2
+        values = dict(zip(QUANTITIES, model.pointwise(q, dq, ddq)))
+        values.update(q=q, dq=dq, ddq=ddq, window=ca.SX(0))
+        g, infos = constraint_expressions(model, values, kinds, safety)
+        f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, ca.jacobian(g, s)])
+        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety)
+
+    def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
+                pieces: int = DEFAULT_PIECES) -> Certificate:
+        """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
+        (default: the pieces between knots)."""
+        start = time.perf_counter()
+        motion = motion.for_robot(self.model.robot)
+        if motion.support != self.model.support:
+            raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+        if motion.degree > self.degree:
+            raise InvalidInput(f"motion has degree {motion.degree}, certifier {self.degree}")
+        if not (0 < tightness < 1):
+            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
+        p_lo, p_hi = motion.piece_enclosures()
+        n, width = len(motion.joints), self.degree + 1
+        if motion.degree < self.degree:  # pad each joint's coefficients with zeros
+            pad = lambda a: np.concatenate([np.pad(a[:, :-1].reshape(len(a), n, -1), ((0, 0), (0, 0), (  # noqa: E731
+                0, width - motion.degree - 1))).reshape(len(a), -1), a[:, -1:]], axis=1)
+            p_lo, p_hi = pad(p_lo), pad(p_hi)
+        bp = motion.breakpoints
+        T = bp[-1]
+        exact_cover = [T * Fraction(j, intervals) for j in range(intervals + 1)] if intervals else bp
+        if intervals is not None and (not isinstance(intervals, int) or intervals < 1):
+            raise InvalidInput(f"intervals must be an integer ≥ 1, got {intervals!r}")
+        lo, hi, ctx, grp = [], [], [], []
+        for i in range(len(bp) - 1):
+            for j in range(len(exact_cover) - 1):
+                c0, c1 = max(bp[i], exact_cover[j]), min(bp[i + 1], exact_cover[j + 1])
+                if c1 <= c0:
+                    continue
+                h = bp[i + 1] - bp[i]
+                a, b = _down((c0 - bp[i]) / h), _up((c1 - bp[i]) / h)
+                edges = np.linspace(a, b, pieces + 1)
+                edges[0], edges[-1] = a, b
+                lo.append(edges[:-1])
+                hi.append(edges[1:])
+                ctx.append(np.full(pieces, i))
+                grp.append(np.full(pieces, j))
+        lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
+        ctx, grp = ctx.astype(int), grp.astype(int)
+
+        def run(a, b, c, points, pctx):
+            s_lo = np.concatenate([a, points])[None, :]
+            s_hi = np.concatenate([b, points])[None, :]
+            k = np.concatenate([c, pctx])
+            (g_lo, g_hi), (d_lo, d_hi) = self.tape(np.zeros(1), (s_lo, s_hi), (p_lo[k].T, p_hi[k].T))
+            m = a.size
+            return g_lo[:, :m], g_hi[:, :m], d_lo[:, :m], d_hi[:, :m], g_lo[:, m:], g_hi[:, m:]
+
+        k_cover = len(exact_cover) - 1
+        tol = tightness * np.array([c.scale for c in self.infos])
+        res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True)
+        u0 = np.array([float(v) for v in bp[:-1]])
+        h = np.array([float(bp[i + 1] - bp[i]) for i in range(len(bp) - 1)])
+        seconds = lambda c, s: np.where(c >= 0, u0[np.maximum(c, 0)] + s * h[np.maximum(c, 0)], np.nan)  # noqa: E731
+        stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
+                 "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
+                 "safety": self.safety.to_dict(), "pieces": len(bp) - 1, "degree": motion.degree,
+                 "method": "exact spline pieces (rational), interval tape; endpoint mean-value + monotonicity ∩ "
+                           "natural; branch and bound"}
+        return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
+                           scales=np.array([c.scale for c in self.infos]),
+                           cover=np.array([float(v) for v in exact_cover]), upper=res.upper, lower=res.lower,
+                           at=seconds(res.at_context, res.at),
+                           argmax=np.stack([seconds(res.argmax_context, res.argmax_lo),
+                                            seconds(res.argmax_context, res.argmax_hi)], axis=-1),
+                           converged=res.converged, stats=stats)
+
+
+def certify_splines(robot: Robot, motion: SplineMotion, constraints=KINDS, intervals: int | None = None,
+                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety()) -> Certificate:
+    """Certificate of a motion given as any per-joint B-splines (see `SplineCertifier`)."""
+    unknown = set(constraints) - set(ALL_KINDS)
+    if unknown:
+        raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
+    certifier = SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety)
     return certifier.certify(motion, intervals, tightness)

@@ -267,6 +267,7 @@ class Problem:
         return np.concatenate([np.repeat(posture, self.basis.n_coefficients), [self.task.initial_duration]])
 
     def motion(self, x: np.ndarray, **fields) -> Motion:
-        return Motion.from_parameters(x, self.basis.n_coefficients, robot=self.robot.name, support=self.task.support,
+        return Motion.from_parameters(x, self.basis.n_coefficients, robot=self.robot.description,
+                                      support=self.task.support,
                                       joints=tuple(self.robot.leg_joints), fixed_joints=dict(self.robot.fixed_joints),
                                       task=self.task.describe(), **fields)

@@ -232,7 +232,7 @@ class Replanner:
         ns = self.basis.n_coefficients
         box = result.entry.box
         return Motion.from_parameters(
-            result.x, ns, robot=self.robot.name, support=self.atlas.support, joints=tuple(self.robot.leg_joints),
+            result.x, ns, robot=self.robot.description, support=self.atlas.support, joints=tuple(self.robot.leg_joints),
             fixed_joints=dict(self.robot.fixed_joints), task=task.describe(), certified=box.certified,
             certificate=box.certificate.to_dict() if box.certificate is not None else None,
             solver={"method": "replan (kinematics only, inside a proven box)", "iterations": result.iterations,

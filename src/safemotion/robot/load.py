@@ -38,6 +38,21 @@ class Robot:
     motor_coefficient: float  # R/(K_em K_r)^2 of the electric power model, SPEC §3 (V²·s/N²·m²… = 1/Ω·(A/N·m)²)
     collision_radius: float  # m, radius of each foot's self-collision cylinder (SPEC §3)
     pin_model: pin.Model = field(repr=False, compare=False)
+    options: Mapping[str, object] = field(default_factory=dict, repr=False, compare=False)  # load_robot keywords given
+
+    @property
+    def description(self) -> str | dict:
+        """What a motion file records as its `robot`: the bundled name alone, or everything `load_robot` needs
+        (`{"urdf": absolute path, "leg_joints", "soles", "mu", "dq_max", "tau_max", …}` or `{"name", …}`)."""
+        bundled = self.name in ROBOTS and Path(self.urdf_path) == bundled_urdf(self.name)
+        if bundled and not self.options:
+            return self.name
+        head = {"name": self.name} if bundled else {"urdf": str(Path(self.urdf_path).resolve())}
+        if not bundled:
+            head.update(leg_joints=list(self.leg_joints),
+                        soles={f: {"frame": v["frame"], "x": list(v["x"]), "y": list(v["y"])} for f, v in self.soles.items()})
+        return {**head, **{k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, tuple) else v)
+                           for k, v in self.options.items() if k not in ("leg_joints", "soles")}}
 
     @property
     def mass(self) -> float:
@@ -73,6 +88,43 @@ HOAP3_DEFAULTS = {
 ROBOTS = {"hoap3": ("hoap3.urdf", HOAP3_DEFAULTS)}
 
 
+def robot_from_description(description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None):
+    """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
+    {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
+    "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's folder)."""
+    if isinstance(description, str):
+        if description in ROBOTS:
+            return load_robot(description, fixed_joints=fixed_joints or None)
+        path = Path(description)
+        return load_robot(path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None)
+    if not isinstance(description, Mapping):
+        raise InvalidInput(f"robot must be a bundled name, a URDF path or a description object, got {description!r}")
+    allowed = {"name", "urdf", "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
+               "collision_radius", "fixed_joints"}
+    unknown = set(description) - allowed
+    if unknown:
+        raise InvalidInput(f"robot description has unknown fields {sorted(unknown)}; expected some of {sorted(allowed)}")
+    if ("urdf" in description) == ("name" in description):
+        raise InvalidInput("robot description needs exactly one of 'urdf' (a path) or 'name' (a bundled robot)")
+    if "urdf" in description:
+        path = Path(str(description["urdf"]))
+        target = path if path.is_absolute() else Path(base_dir) / path
+        if not target.is_file():
+            raise InvalidInput(f"robot description: URDF {str(target)!r} not found")
+    else:
+        target = str(description["name"])
+        if target not in ROBOTS:
+            raise InvalidInput(f"robot description: {target!r} is not a bundled robot ({', '.join(ROBOTS)})")
+    kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
+    if fixed_joints:
+        kwargs["fixed_joints"] = {**kwargs.get("fixed_joints", {}), **fixed_joints}
+    soles = kwargs.get("soles")
+    if soles is not None:
+        kwargs["soles"] = {f: {**v, "x": tuple(v["x"]), "y": tuple(v["y"])} if isinstance(v, Mapping) else v
+                           for f, v in soles.items()}
+    return load_robot(target, **kwargs)
+
+
 def bundled_urdf(name: str) -> Path:
     return Path(str(resources.files("safemotion.robot") / "data" / ROBOTS[name][0]))
 
@@ -90,6 +142,8 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
     required. Joints other than the legs are held at `fixed_joints` (rad; default 0 clipped into
     their limits). `dq_max`/`tau_max` override the URDF's speed (rad/s) and torque (N·m) limits.
     """
+    given = {"leg_joints": leg_joints, "soles": soles, "mu": mu, "dq_max": dq_max, "tau_max": tau_max,
+             "motor_coefficient": motor_coefficient, "collision_radius": collision_radius}
     key = str(name_or_path)
     defaults: dict = {}
     if key in ROBOTS:
@@ -132,7 +186,8 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
     return Robot(name=name, urdf_path=str(path), leg_joints=leg_joints,
                  limits=MappingProxyType(limits), soles=MappingProxyType(soles_checked),
                  fixed_joints=MappingProxyType(fixed), mu=mu, motor_coefficient=motor,
-                 collision_radius=radius, pin_model=model)
+                 collision_radius=radius, pin_model=model,
+                 options=MappingProxyType({k: v for k, v in given.items() if v is not None}))
 
 
 def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, float]):

@@ -23,7 +23,7 @@ FORMAT = "safemotion.motion/1"
 class Motion:
     """Joint trajectories of the leg joints (`joints` order) while standing on `support`."""
 
-    robot: str
+    robot: str | dict  # a bundled name or a robot description (robot.load.Robot.description)
     support: str
     joints: tuple[str, ...]
     trajectory: JointTrajectory
@@ -121,12 +121,30 @@ class Motion:
 
     @staticmethod
     def load(path: str | Path) -> "Motion":
-        try:
-            with open(path) as f:
-                data = json.load(f)
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InvalidInput(f"cannot read motion file {str(path)!r}: {exc}") from exc
-        return Motion.from_dict(data)
+        return Motion.from_dict(read_json(path))
+
+
+def read_json(path: str | Path) -> dict:
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InvalidInput(f"cannot read motion file {str(path)!r}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise InvalidInput(f"motion file {str(path)!r} must hold a JSON object")
+    return data
+
+
+def read_motion(path: str | Path):
+    """A motion file as a `Motion` (written by safemotion: it has `parametrisation`) or, from its portable
+    `splines` field alone, as a `trajectory.spline.SplineMotion` (any planner's B-splines)."""
+    from safemotion.trajectory.spline import SplineMotion
+    data = read_json(path)
+    if data.get("format", FORMAT) != FORMAT:
+        raise InvalidInput(f"not a motion file: format is {data.get('format')!r}, expected {FORMAT!r}")
+    if "parametrisation" in data:
+        return Motion.from_dict({**data, "format": FORMAT})
+    return SplineMotion.from_dict(data)
 
 
 def _clean(obj):
@@ -163,5 +181,5 @@ def rest_motion(robot, support: str, duration: float, n_coefficients: int = 5, p
     posture = np.zeros(len(robot.leg_joints)) if posture is None else np.asarray(posture, dtype=float)
     SplineBasis(n_coefficients)
     coeffs = np.repeat(posture[:, None], n_coefficients, axis=1)
-    return Motion(robot=robot.name, support=support, joints=tuple(robot.leg_joints),
+    return Motion(robot=robot.description, support=support, joints=tuple(robot.leg_joints),
                   trajectory=JointTrajectory(coeffs, duration), fixed_joints=dict(robot.fixed_joints))
