@@ -81,7 +81,8 @@ def cmd_verify(args) -> int:
         kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
     safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(task.get("safety"))
     run = certify if isinstance(motion, Motion) else certify_splines
-    cert = run(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness, safety=safety)
+    cert = run(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness, safety=safety,
+               verdict=not args.full)
     rows = cert.worst()
     if not args.all:
         rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
@@ -288,6 +289,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tightness", type=float, default=0.005, help="bisect until within this fraction of each range")
     p.add_argument("--top", type=int, default=15, help="rows to show, tightest first (default 15)")
     p.add_argument("--all", action="store_true", help="show every constraint")
+    p.add_argument("--full", action="store_true",
+                   help="settle every constraint's sign even after a violation is proven (slower on violated motions)")
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
     p.add_argument("--safety", "--margin", dest="safety", default=None,
                    help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "

@@ -170,16 +170,17 @@ class Certifier:
         return run
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES, decide: bool = True) -> Certificate:
+                pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
-        (the guaranteed planner's inner evaluations)."""
+        (the guaranteed planner's inner evaluations); `verdict=True` stops settling signs once one
+        violation is proven (a fast verdict; other constraints may stay undecided)."""
         motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
-        return self._certify(motion.parameters, motion.duration, intervals, tightness, pieces, decide)
+        return self._certify(motion.parameters, motion.duration, intervals, tightness, pieces, decide, verdict=verdict)
 
     def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
                     tightness: float = DEFAULT_TIGHTNESS, pieces: int = DEFAULT_PIECES,
@@ -220,7 +221,8 @@ class Certifier:
         lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
         return lo, hi, ctx.astype(int), grp.astype(int)
 
-    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40) -> Certificate:
+    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40,
+                 verdict: bool = False) -> Certificate:
         start = time.perf_counter()
         n_spans = self.n_coefficients + 1
         k_cover = int(intervals or n_spans)
@@ -229,7 +231,7 @@ class Certifier:
         lo, hi, ctx, grp = self.partition(k_cover, pieces)
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(self._evaluate(x), lo, hi, ctx, grp, k_cover, tol,
-                       decide=decide, max_rounds=max_rounds)
+                       decide=decide, max_rounds=max_rounds, verdict=verdict)
         T = duration
         at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
         arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
@@ -246,20 +248,20 @@ class Certifier:
 
 
 def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
-            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety()) -> Certificate:
+            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False) -> Certificate:
     """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
     (default: q, dq, tau, the contact wrench cone, fz, collision; "zmp" and "friction" are the thesis's
     contact rows) plus task kinds ("ground") — against the limits shrunk by `safety`, over a cover of
     [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the build
     across motions. A `SplineMotion` (any per-joint B-splines) goes to `certify_splines`."""
     if isinstance(motion, SplineMotion):
-        return certify_splines(robot, motion, constraints, intervals, tightness, safety)
+        return certify_splines(robot, motion, constraints, intervals, tightness, safety, verdict)
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints),
                                 safety=safety)
-    return certifier.certify(motion, intervals, tightness)
+    return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
 @dataclass
@@ -297,7 +299,7 @@ class SplineCertifier:
         return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety)
 
     def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES) -> Certificate:
+                pieces: int = DEFAULT_PIECES, verdict: bool = False) -> Certificate:
         """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
         (default: the pieces between knots)."""
         start = time.perf_counter()
@@ -346,7 +348,7 @@ class SplineCertifier:
 
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
-        res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True)
+        res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)
         u0 = np.array([float(v) for v in bp[:-1]])
         h = np.array([float(bp[i + 1] - bp[i]) for i in range(len(bp) - 1)])
         seconds = lambda c, s: np.where(c >= 0, u0[np.maximum(c, 0)] + s * h[np.maximum(c, 0)], np.nan)  # noqa: E731
@@ -365,10 +367,11 @@ class SplineCertifier:
 
 
 def certify_splines(robot: Robot, motion: SplineMotion, constraints=KINDS, intervals: int | None = None,
-                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety()) -> Certificate:
+                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(),
+                    verdict: bool = False) -> Certificate:
     """Certificate of a motion given as any per-joint B-splines (see `SplineCertifier`)."""
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     certifier = SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety)
-    return certifier.certify(motion, intervals, tightness)
+    return certifier.certify(motion, intervals, tightness, verdict=verdict)

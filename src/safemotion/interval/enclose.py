@@ -64,7 +64,7 @@ Evaluate = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.ndarray, groups: np.ndarray,
              n_groups: int, tolerance: np.ndarray, *, decide: bool = False, max_rounds: int = 40,
-             max_boxes: int = 200_000, min_width: float = 1e-13) -> Maximum:
+             max_boxes: int = 200_000, min_width: float = 1e-13, verdict: bool = False) -> Maximum:
     """Branch and bound for Sup over each group of the boxes [lo, hi] (one variable) of every output.
 
     `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (g_lo, g_hi, d_lo, d_hi)
@@ -73,6 +73,10 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     e.g. the knot span) is passed through and inherited by the halves of a box. With `decide`, a box
     whose upper bound is > 0 is also split until the sign is settled (bound ≤ 0, or a point value > 0
     proves a violation in its group), so that constraints g ≤ 0 are certified or refuted, not undecided.
+    With `verdict` as well, sign-settling stops as soon as any point value proves a violation (the motion's
+    verdict is then known; every bound stays rigorous and within the tolerance). A bound within rounding
+    of its point value (upper − lower ≤ 1e-12 of the tolerance scale: g constant, e.g. a joint resting exactly
+    at its limit) is settled: bisection cannot decide its sign.
     """
     tol = np.asarray(tolerance, dtype=float)[:, None]
     n_out = tol.shape[0]
@@ -117,8 +121,8 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
             at[better, g] = where[:, sel][np.arange(n_out), k][better]
             at_ctx[better, g] = ctx[sel][k][better]
         settled = ub <= lower[:, grp] + tol
-        if decide:
-            settled &= (ub <= 0) | (lower[:, grp] > 0)
+        if decide and not (verdict and np.any(lower > 0)):
+            settled &= (ub <= 0) | (lower[:, grp] > 0) | (ub <= lower[:, grp] + 1e-12 * tol)
         done = np.all(settled, axis=0) | ((b - a) <= min_width)
         last = rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
         finish = np.ones_like(done) if last else done
