@@ -142,3 +142,17 @@ def test_simulate_refuses_bad_options(tmp_path, demo_step, capsys):
     assert "timestep" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
     assert mujoco.__version__  # the engine the replay reports
+
+
+def test_urdf_carries_simple_geometry_with_the_documented_soles(hoap3):
+    geometry = pin.buildGeomFromUrdf(hoap3.pin_model, hoap3.urdf_path, pin.GeometryType.COLLISION)
+    assert geometry.ngeoms >= 20  # every link has a shape
+    for foot in ("right", "left"):
+        frame = hoap3.pin_model.getFrameId(hoap3.soles[foot]["frame"])
+        plates = [g for g in geometry.geometryObjects if g.parentFrame == frame]
+        assert len(plates) == 1
+        half = np.asarray(plates[0].geometry.halfSide)
+        centre = plates[0].placement.translation - hoap3.pin_model.frames[frame].placement.translation
+        (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
+        assert np.allclose(2 * half[:2], [x1 - x0, y1 - y0]) and np.allclose(centre[:2], [(x0 + x1) / 2, (y0 + y1) / 2])
+        assert np.isclose(centre[2] - half[2], 0.0)  # bottom face on the sole plane

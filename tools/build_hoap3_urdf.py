@@ -77,8 +77,32 @@ def inertial(mass, com_m, inertia_kgm2):
             f'iyy="{i[1, 1]:.9g}" iyz="{i[1, 2]:.9g}" izz="{i[2, 2]:.9g}"/>\n    </inertial>\n')
 
 
-def link(name, mass=None, com_m=None, inertia_kgm2=None, comment=""):
+def shape(kind, xyz_m, size_m):
+    """Visual and collision elements of one simple shape: ("box", centre, (x, y, z) sizes),
+    ("cylinder", centre, (radius, length)) along z, or ("sphere", centre, (radius,)) — metres."""
+    if kind == "box":
+        geometry = f'<box size="{fmt(size_m)}"/>'
+    elif kind == "cylinder":
+        geometry = f'<cylinder radius="{size_m[0]:.9g}" length="{size_m[1]:.9g}"/>'
+    else:
+        geometry = f'<sphere radius="{size_m[0]:.9g}"/>'
+    origin = f'<origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>'
+    return "".join(f"    <{tag}>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </{tag}>\n"
+                   for tag in ("visual", "collision"))
+
+
+def segment(child_offset_m, radius=0.022):
+    """A cylinder from a link's origin to its child joint (a sphere when they coincide)."""
+    offset = np.asarray(child_offset_m, float)
+    length = float(np.linalg.norm(offset))
+    if length < 1e-9:
+        return [("sphere", (0, 0, 0), (radius,))]
+    return [("cylinder", offset / 2, (radius, length))]  # every offset here is vertical
+
+
+def link(name, mass=None, com_m=None, inertia_kgm2=None, comment="", shapes=()):
     body = inertial(mass, com_m, inertia_kgm2) if mass is not None else ""
+    body += "".join(shape(*sh) for sh in shapes)
     note = f"  <!-- {comment} -->\n" if comment else ""
     return f'{note}  <link name="{name}">\n{body}  </link>\n'
 
@@ -105,7 +129,8 @@ def leg(side: str) -> str:
     sign = -1 if right else 1
     out = []
     parent = "base_link"
-    for name, jname, axis, o, r, mass, c_right, c_left, inertia in LEG_LINKS:
+    names = [row[1] for row in LEG_LINKS]
+    for index, (name, jname, axis, o, r, mass, c_right, c_left, inertia) in enumerate(LEG_LINKS):
         c = np.array(c_right if right else c_left)
         rot = o @ r
         com = rot @ c * MM
@@ -117,10 +142,16 @@ def leg(side: str) -> str:
         lim_r, lim_l, tau = LEG_LIMITS[jname]
         lo, hi = lim_r if right else lim_l
         child = f"{side}_{name}"
-        out.append(link(child, mass, com, inertia_world))
+        if index + 1 < len(names):
+            shapes = segment(np.array(LEG_OFFSETS[names[index + 1]]) * MM)
+        else:  # the foot: a block from the ankle axes down to the sole
+            shapes = [("box", (0.014, sign * 0.005, -0.020), (0.108, 0.073, 0.040))]
+        out.append(link(child, mass, com, inertia_world, shapes=shapes))
         out.append(joint(f"{side}_{jname}", parent, child, xyz, axis, lo * DEG, hi * DEG, tau, SPEED_LIMIT))
         parent = child
-    out.append(link(f"{side}_sole", comment="sole frame: on the ground, below the ankle axes (40 mm)"))
+    out.append(link(f"{side}_sole", comment="sole frame: on the ground, below the ankle axes (40 mm); "
+                    "the sole plate (108 x 73 mm, 4 mm thick) above it",
+                    shapes=[("box", (0.014, sign * 0.005, 0.002), (0.108, 0.073, 0.004))]))
     out.append(joint(f"{side}_sole_joint", parent, f"{side}_sole", np.array((0, 0, -40)) * MM))
     return "".join(out)
 
@@ -136,7 +167,8 @@ def arm(side: str) -> str:
     out, parent = [], "torso"
     for jname, axis, xyz, lname, mass, com, length, lim in pieces:
         child = f"{side}_{lname}"
-        out.append(link(child, mass, np.array(com) * MM, rod(mass, length * MM)))
+        out.append(link(child, mass, np.array(com) * MM, rod(mass, length * MM),
+                        shapes=[("cylinder", (0, 0, -length * MM / 2), (0.02, length * MM))]))
         lo, hi = (lim if lim else (0, 0))
         out.append(joint(f"{side}_{jname}", parent, child, np.array(xyz) * MM, axis,
                          lo * DEG, hi * DEG, 3.0, SPEED_LIMIT))
@@ -179,6 +211,10 @@ HEADER = """<?xml version="1.0"?>
   0.071 + 0.412 kg [S]; pan axis at (-35, 0, 125) mm, tilt 103 mm above it and 15 mm forward [CH];
   ASSUMPTION: CoMs 50 and 40 mm above these axes.  Total 8.8024 kg.
   Upper-body joints are revolute here; safemotion holds them fixed at robot.fixed_joints (default 0).
+  Geometry (visual = collision, for viewers and other simulators; safemotion's own physics replay uses only
+  the sole boxes): ASSUMPTION, simple shapes sized from the link data — leg segments as 22 mm cylinders
+  between joints, feet as 108 x 73 x 40 mm blocks, a 4 mm sole plate on each sole frame (the documented
+  sole rectangle), arms as 20 mm rods, boxes for pelvis, torso and head.
 -->
 <robot name="hoap3">
 """
@@ -190,14 +226,18 @@ def main() -> str:
     body_i = inertia_matrix(12195, 295.479, 684.001, 17564, 145.795, 15671)
     parts = [HEADER]
     parts.append(link("base_link", 0.417, pelvis_r @ np.array((-32.2707, 11.1375, -0.329172)) * MM,
-                      pelvis_i * KGMM2, "pelvis; frame at the waist-pitch joint, 305 mm above the soles"))
-    parts.append(link("torso", 3.26, np.array((-49.489, 0.892912, 84.1741)) * MM, body_i * KGMM2))
+                      pelvis_i * KGMM2, "pelvis; frame at the waist-pitch joint, 305 mm above the soles",
+                      shapes=[("box", (-0.035, 0, -0.030), (0.070, 0.130, 0.060))]))
+    parts.append(link("torso", 3.26, np.array((-49.489, 0.892912, 84.1741)) * MM, body_i * KGMM2,
+                      shapes=[("box", (-0.045, 0, 0.070), (0.090, 0.180, 0.140))]))
     parts.append(joint("waist_pitch", "base_link", "torso", (0, 0, 0), "0 1 0", -1 * DEG, 90 * DEG, 4.5,
                        SPEED_LIMIT))
-    parts.append(link("neck", 0.071, np.array((0, 0, 50)) * MM, rod(0.071, 0.05)))
+    parts.append(link("neck", 0.071, np.array((0, 0, 50)) * MM, rod(0.071, 0.05),
+                      shapes=[("cylinder", (0, 0, 0.05), (0.015, 0.10))]))
     parts.append(joint("head_pan", "torso", "neck", np.array((-35, 0, 125)) * MM, "0 0 1",
                        -60 * DEG, 60 * DEG, 1.0, SPEED_LIMIT))
-    parts.append(link("head", 0.412, np.array((0, 0, 40)) * MM, rod(0.412, 0.08, 0.04)))
+    parts.append(link("head", 0.412, np.array((0, 0, 40)) * MM, rod(0.412, 0.08, 0.04),
+                      shapes=[("box", (0, 0, 0.040), (0.090, 0.090, 0.080))]))
     parts.append(joint("head_tilt", "neck", "head", np.array((15, 0, 103)) * MM, "0 1 0",
                        -15 * DEG, 45 * DEG, 1.0, SPEED_LIMIT))
     parts += [arm("r"), arm("l"), leg("r"), leg("l"), "</robot>\n"]

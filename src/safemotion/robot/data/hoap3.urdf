@@ -33,6 +33,10 @@
   0.071 + 0.412 kg [S]; pan axis at (-35, 0, 125) mm, tilt 103 mm above it and 15 mm forward [CH];
   ASSUMPTION: CoMs 50 and 40 mm above these axes.  Total 8.8024 kg.
   Upper-body joints are revolute here; safemotion holds them fixed at robot.fixed_joints (default 0).
+  Geometry (visual = collision, for viewers and other simulators; safemotion's own physics replay uses only
+  the sole boxes): ASSUMPTION, simple shapes sized from the link data — leg segments as 22 mm cylinders
+  between joints, feet as 108 x 73 x 40 mm blocks, a 4 mm sole plate on each sole frame (the documented
+  sole rectangle), arms as 20 mm rods, boxes for pelvis, torso and head.
 -->
 <robot name="hoap3">
   <!-- pelvis; frame at the waist-pitch joint, 305 mm above the soles -->
@@ -42,6 +46,14 @@
       <mass value="0.417"/>
       <inertia ixx="0.000660777" ixy="-6.74647e-06" ixz="-4.93444e-06" iyy="0.000642117" iyz="-1.51777e-06" izz="0.000170178"/>
     </inertial>
+    <visual>
+      <origin xyz="-0.035 0 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.13 0.06"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="-0.035 0 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.07 0.13 0.06"/></geometry>
+    </collision>
   </link>
   <link name="torso">
     <inertial>
@@ -49,6 +61,14 @@
       <mass value="3.26"/>
       <inertia ixx="0.012195" ixy="0.000295479" ixz="0.000684001" iyy="0.017564" iyz="0.000145795" izz="0.015671"/>
     </inertial>
+    <visual>
+      <origin xyz="-0.045 0 0.07" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.18 0.14"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="-0.045 0 0.07" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.18 0.14"/></geometry>
+    </collision>
   </link>
   <joint name="waist_pitch" type="revolute">
     <parent link="base_link"/>
@@ -63,6 +83,14 @@
       <mass value="0.071"/>
       <inertia ixx="2.18916667e-05" ixy="0" ixz="0" iyy="2.18916667e-05" iyz="0" izz="1.42e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.1"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.1"/></geometry>
+    </collision>
   </link>
   <joint name="head_pan" type="revolute">
     <parent link="torso"/>
@@ -77,6 +105,14 @@
       <mass value="0.412"/>
       <inertia ixx="0.000384533333" ixy="0" ixz="0" iyy="0.000384533333" iyz="0" izz="0.0003296"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.09 0.08"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.04" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.09 0.08"/></geometry>
+    </collision>
   </link>
   <joint name="head_tilt" type="revolute">
     <parent link="neck"/>
@@ -91,6 +127,14 @@
       <mass value="0.21"/>
       <inertia ixx="4.9e-05" ixy="0" ixz="0" iyy="4.9e-05" iyz="0" izz="4.2e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.04"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.04"/></geometry>
+    </collision>
   </link>
   <joint name="r_shoulder_pitch" type="revolute">
     <parent link="torso"/>
@@ -105,6 +149,14 @@
       <mass value="0.234"/>
       <inertia ixx="0.0002636595" ixy="0" ixz="0" iyy="0.0002636595" iyz="0" izz="4.68e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </collision>
   </link>
   <joint name="r_shoulder_roll" type="revolute">
     <parent link="r_shoulder"/>
@@ -119,6 +171,14 @@
       <mass value="0.1965"/>
       <inertia ixx="0.000221406375" ixy="0" ixz="0" iyy="0.000221406375" iyz="0" izz="3.93e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </collision>
   </link>
   <joint name="r_elbow" type="revolute">
     <parent link="r_upper_arm"/>
@@ -133,6 +193,14 @@
       <mass value="0.216"/>
       <inertia ixx="0.0002016" ixy="0" ixz="0" iyy="0.0002016" iyz="0" izz="4.32e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.1"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.1"/></geometry>
+    </collision>
   </link>
   <joint name="r_wrist" type="fixed">
     <parent link="r_forearm"/>
@@ -145,6 +213,14 @@
       <mass value="0.21"/>
       <inertia ixx="4.9e-05" ixy="0" ixz="0" iyy="4.9e-05" iyz="0" izz="4.2e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.04"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.04"/></geometry>
+    </collision>
   </link>
   <joint name="l_shoulder_pitch" type="revolute">
     <parent link="torso"/>
@@ -159,6 +235,14 @@
       <mass value="0.234"/>
       <inertia ixx="0.0002636595" ixy="0" ixz="0" iyy="0.0002636595" iyz="0" izz="4.68e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </collision>
   </link>
   <joint name="l_shoulder_roll" type="revolute">
     <parent link="l_shoulder"/>
@@ -173,6 +257,14 @@
       <mass value="0.1965"/>
       <inertia ixx="0.000221406375" ixy="0" ixz="0" iyy="0.000221406375" iyz="0" izz="3.93e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0555" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.111"/></geometry>
+    </collision>
   </link>
   <joint name="l_elbow" type="revolute">
     <parent link="l_upper_arm"/>
@@ -187,6 +279,14 @@
       <mass value="0.216"/>
       <inertia ixx="0.0002016" ixy="0" ixz="0" iyy="0.0002016" iyz="0" izz="4.32e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.1"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.1"/></geometry>
+    </collision>
   </link>
   <joint name="l_wrist" type="fixed">
     <parent link="l_forearm"/>
@@ -199,6 +299,14 @@
       <mass value="0.0587"/>
       <inertia ixx="4.32046e-05" ixy="-4.07692e-07" ixz="2.93763e-06" iyy="5.98251e-05" iyz="5.70458e-06" izz="2.95761e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="r_hip_yaw" type="revolute">
     <parent link="base_link"/>
@@ -213,6 +321,14 @@
       <mass value="0.21"/>
       <inertia ixx="5.47365e-05" ixy="-5.13879e-07" ixz="4.50011e-07" iyy="5.87096e-05" iyz="8.93597e-07" izz="6.94143e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="r_hip_roll" type="revolute">
     <parent link="r_hip_yaw_link"/>
@@ -227,6 +343,14 @@
       <mass value="0.519"/>
       <inertia ixx="0.000715435" ixy="-1.85334e-05" ixz="-1.0466e-05" iyy="0.000669659" iyz="2.86176e-05" izz="0.000333437"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </collision>
   </link>
   <joint name="r_hip_pitch" type="revolute">
     <parent link="r_hip_roll_link"/>
@@ -241,6 +365,14 @@
       <mass value="0.328"/>
       <inertia ixx="0.000334738" ixy="-9.48167e-06" ixz="-2.63054e-05" iyy="0.000273483" iyz="-1.52711e-05" izz="0.000214004"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </collision>
   </link>
   <joint name="r_knee" type="revolute">
     <parent link="r_thigh"/>
@@ -255,6 +387,14 @@
       <mass value="0.195"/>
       <inertia ixx="5.2975e-05" ixy="-9.54911e-07" ixz="2.9698e-07" iyy="5.27906e-05" iyz="-5.8574e-07" izz="6.35459e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="r_ankle_pitch" type="revolute">
     <parent link="r_shin"/>
@@ -269,6 +409,14 @@
       <mass value="0.154"/>
       <inertia ixx="8.20349e-05" ixy="3.47988e-06" ixz="1.63411e-05" iyy="0.00017831" iyz="-3.30179e-06" izz="0.000219262"/>
     </inertial>
+    <visual>
+      <origin xyz="0.014 -0.005 -0.02" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.04"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0.014 -0.005 -0.02" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.04"/></geometry>
+    </collision>
   </link>
   <joint name="r_ankle_roll" type="revolute">
     <parent link="r_ankle_pitch_link"/>
@@ -277,8 +425,16 @@
     <axis xyz="1 0 0"/>
     <limit lower="-0.436332313" upper="0.436332313" effort="3" velocity="5"/>
   </joint>
-  <!-- sole frame: on the ground, below the ankle axes (40 mm) -->
+  <!-- sole frame: on the ground, below the ankle axes (40 mm); the sole plate (108 x 73 mm, 4 mm thick) above it -->
   <link name="r_sole">
+    <visual>
+      <origin xyz="0.014 -0.005 0.002" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.004"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0.014 -0.005 0.002" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.004"/></geometry>
+    </collision>
   </link>
   <joint name="r_sole_joint" type="fixed">
     <parent link="r_foot"/>
@@ -291,6 +447,14 @@
       <mass value="0.0587"/>
       <inertia ixx="4.32046e-05" ixy="4.07692e-07" ixz="2.93763e-06" iyy="5.98251e-05" iyz="-5.70458e-06" izz="2.95761e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="l_hip_yaw" type="revolute">
     <parent link="base_link"/>
@@ -305,6 +469,14 @@
       <mass value="0.21"/>
       <inertia ixx="5.47365e-05" ixy="5.13879e-07" ixz="4.50011e-07" iyy="5.87096e-05" iyz="-8.93597e-07" izz="6.94143e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="l_hip_roll" type="revolute">
     <parent link="l_hip_yaw_link"/>
@@ -319,6 +491,14 @@
       <mass value="0.519"/>
       <inertia ixx="0.000715435" ixy="1.85334e-05" ixz="-1.0466e-05" iyy="0.000669659" iyz="-2.86176e-05" izz="0.000333437"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </collision>
   </link>
   <joint name="l_hip_pitch" type="revolute">
     <parent link="l_hip_roll_link"/>
@@ -333,6 +513,14 @@
       <mass value="0.328"/>
       <inertia ixx="0.000334738" ixy="9.48167e-06" ixz="-2.63054e-05" iyy="0.000273483" iyz="1.52711e-05" izz="0.000214004"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 -0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.022" length="0.105"/></geometry>
+    </collision>
   </link>
   <joint name="l_knee" type="revolute">
     <parent link="l_thigh"/>
@@ -347,6 +535,14 @@
       <mass value="0.195"/>
       <inertia ixx="5.2975e-05" ixy="9.54911e-07" ixz="2.9698e-07" iyy="5.27906e-05" iyz="5.8574e-07" izz="6.35459e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.022"/></geometry>
+    </collision>
   </link>
   <joint name="l_ankle_pitch" type="revolute">
     <parent link="l_shin"/>
@@ -361,6 +557,14 @@
       <mass value="0.154"/>
       <inertia ixx="8.20349e-05" ixy="-3.47988e-06" ixz="1.63411e-05" iyy="0.00017831" iyz="3.30179e-06" izz="0.000219262"/>
     </inertial>
+    <visual>
+      <origin xyz="0.014 0.005 -0.02" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.04"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0.014 0.005 -0.02" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.04"/></geometry>
+    </collision>
   </link>
   <joint name="l_ankle_roll" type="revolute">
     <parent link="l_ankle_pitch_link"/>
@@ -369,8 +573,16 @@
     <axis xyz="1 0 0"/>
     <limit lower="-0.436332313" upper="0.436332313" effort="3" velocity="5"/>
   </joint>
-  <!-- sole frame: on the ground, below the ankle axes (40 mm) -->
+  <!-- sole frame: on the ground, below the ankle axes (40 mm); the sole plate (108 x 73 mm, 4 mm thick) above it -->
   <link name="l_sole">
+    <visual>
+      <origin xyz="0.014 0.005 0.002" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.004"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0.014 0.005 0.002" rpy="0 0 0"/>
+      <geometry><box size="0.108 0.073 0.004"/></geometry>
+    </collision>
   </link>
   <joint name="l_sole_joint" type="fixed">
     <parent link="l_foot"/>
