@@ -25,20 +25,10 @@ from safemotion.model.quantities import QUANTITIES, SymbolicModel, build_model
 from safemotion.robot.load import Robot
 from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
 from safemotion.trajectory.motion import Motion
-from safemotion.trajectory.spline import SplineMotion
+from safemotion.trajectory.spline import SplineMotion, round_down, round_up
 
 DEFAULT_TIGHTNESS = 0.005  # bisect until upper − lower ≤ 0.5 % of each constraint's range
 DEFAULT_PIECES = 16  # initial boxes per (span ∩ cover interval)
-
-
-def _down(fr: Fraction) -> float:
-    f = float(fr)
-    return float(np.nextafter(f, -np.inf)) if Fraction(f) > fr else f
-
-
-def _up(fr: Fraction) -> float:
-    f = float(fr)
-    return float(np.nextafter(f, np.inf)) if Fraction(f) < fr else f
 
 
 @dataclass
@@ -128,6 +118,41 @@ class Certificate:
                            converged=np.array([c["converged"] for c in cs]), stats=d.get("stats", {}))
 
 
+def local_boxes(breakpoints: list[Fraction], cover: list[Fraction], pieces: int, normalise: bool):
+    """Boxes of local time: `pieces` equal ones per (piece between breakpoints ∩ cover interval), as outward
+    rounded offsets from the piece's start (divided by its length when `normalise`), with their piece
+    (context) and cover interval (group). Breakpoints and cover are exact fractions."""
+    lo, hi, ctx, grp = [], [], [], []
+    for i in range(len(breakpoints) - 1):
+        u0, u1 = breakpoints[i], breakpoints[i + 1]
+        scale = (u1 - u0) if normalise else 1
+        for j in range(len(cover) - 1):
+            c0, c1 = max(u0, cover[j]), min(u1, cover[j + 1])
+            if c1 <= c0:
+                continue
+            a, b = round_down((c0 - u0) / scale), round_up((c1 - u0) / scale)
+            edges = np.linspace(a, b, pieces + 1)
+            edges[0], edges[-1] = a, b
+            lo.append(edges[:-1])
+            hi.append(edges[1:])
+            ctx.append(np.full(pieces, i))
+            grp.append(np.full(pieces, j))
+    lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
+    return lo, hi, ctx.astype(int), grp.astype(int)
+
+
+def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarray):
+    """`maximise`'s evaluate: the tape on boxes and points of local time s, each with its context's inputs."""
+    def run(a, b, ctx, points, pctx):
+        s_lo = np.concatenate([a, points])[None, :]
+        s_hi = np.concatenate([b, points])[None, :]
+        k = np.concatenate([ctx, pctx])
+        (g_lo, g_hi), (d_lo, d_hi) = tape(x, (s_lo, s_hi), (span_lo[k].T, span_hi[k].T))
+        n = a.size
+        return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
+    return run
+
+
 @dataclass
 class Certifier:
     """Interval program of every constraint for one robot, support foot and Ns (build once, reuse)."""
@@ -155,19 +180,12 @@ class Certifier:
         g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
         f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
         exact = exact_span_polynomials(n_coefficients)
-        lo = np.array([[_down(v) for row in sp for v in row] for sp in exact])
-        hi = np.array([[_up(v) for row in sp for v in row] for sp in exact])
+        lo = np.array([[round_down(v) for row in sp for v in row] for sp in exact])
+        hi = np.array([[round_up(v) for row in sp for v in row] for sp in exact])
         return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety)
 
     def _evaluate(self, x: np.ndarray):
-        def run(a, b, ctx, points, pctx):
-            s_lo = np.concatenate([a, points])[None, :]
-            s_hi = np.concatenate([b, points])[None, :]
-            k = np.concatenate([ctx, pctx])
-            (g_lo, g_hi), (d_lo, d_hi) = self.tape(x, (s_lo, s_hi), (self.span_lo[k].T, self.span_hi[k].T))
-            n = a.size
-            return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
-        return run
+        return box_evaluator(self.tape, x, self.span_lo, self.span_hi)
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
                 pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False) -> Certificate:
@@ -204,22 +222,8 @@ class Certifier:
         if not isinstance(pieces, (int, np.integer)) or pieces < 1:
             raise InvalidInput(f"pieces must be an integer ≥ 1, got {pieces!r}")
         n_spans = self.n_coefficients + 1
-        lo, hi, ctx, grp = [], [], [], []
-        for k in range(n_spans):
-            u0, u1 = Fraction(k, n_spans), Fraction(k + 1, n_spans)
-            for j in range(k_cover):
-                c0, c1 = max(u0, Fraction(j, k_cover)), min(u1, Fraction(j + 1, k_cover))
-                if c1 <= c0:
-                    continue
-                a, b = _down(c0 - u0), _up(c1 - u0)
-                edges = np.linspace(a, b, pieces + 1)
-                edges[0], edges[-1] = a, b
-                lo.append(edges[:-1])
-                hi.append(edges[1:])
-                ctx.append(np.full(pieces, k))
-                grp.append(np.full(pieces, j))
-        lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
-        return lo, hi, ctx.astype(int), grp.astype(int)
+        return local_boxes([Fraction(k, n_spans) for k in range(n_spans + 1)],
+                           [Fraction(j, k_cover) for j in range(k_cover + 1)], pieces, normalise=False)
 
     def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40,
                  verdict: bool = False) -> Certificate:
@@ -321,31 +325,8 @@ class SplineCertifier:
         exact_cover = [T * Fraction(j, intervals) for j in range(intervals + 1)] if intervals else bp
         if intervals is not None and (not isinstance(intervals, int) or intervals < 1):
             raise InvalidInput(f"intervals must be an integer ≥ 1, got {intervals!r}")
-        lo, hi, ctx, grp = [], [], [], []
-        for i in range(len(bp) - 1):
-            for j in range(len(exact_cover) - 1):
-                c0, c1 = max(bp[i], exact_cover[j]), min(bp[i + 1], exact_cover[j + 1])
-                if c1 <= c0:
-                    continue
-                h = bp[i + 1] - bp[i]
-                a, b = _down((c0 - bp[i]) / h), _up((c1 - bp[i]) / h)
-                edges = np.linspace(a, b, pieces + 1)
-                edges[0], edges[-1] = a, b
-                lo.append(edges[:-1])
-                hi.append(edges[1:])
-                ctx.append(np.full(pieces, i))
-                grp.append(np.full(pieces, j))
-        lo, hi, ctx, grp = map(np.concatenate, (lo, hi, ctx, grp))
-        ctx, grp = ctx.astype(int), grp.astype(int)
-
-        def run(a, b, c, points, pctx):
-            s_lo = np.concatenate([a, points])[None, :]
-            s_hi = np.concatenate([b, points])[None, :]
-            k = np.concatenate([c, pctx])
-            (g_lo, g_hi), (d_lo, d_hi) = self.tape(np.zeros(1), (s_lo, s_hi), (p_lo[k].T, p_hi[k].T))
-            m = a.size
-            return g_lo[:, :m], g_hi[:, :m], d_lo[:, :m], d_hi[:, :m], g_lo[:, m:], g_hi[:, m:]
-
+        lo, hi, ctx, grp = local_boxes(bp, exact_cover, pieces, normalise=True)
+        run = box_evaluator(self.tape, np.zeros(1), p_lo, p_hi)
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)

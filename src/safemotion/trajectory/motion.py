@@ -47,17 +47,11 @@ class Motion:
     def for_robot(self, robot) -> "Motion":
         """The same motion with its joints in `robot.leg_joints` order, mapped by name (DESIGN decision 9):
         a name that is no leg joint of the robot, or a leg joint the motion leaves out, is an error."""
+        from safemotion.trajectory.spline import joint_order
+        order = joint_order(self.joints, robot)
         names = list(robot.leg_joints)
-        unknown = [j for j in self.joints if j not in names]
-        if unknown:
-            raise InvalidInput(f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
-                               f"(expected the names {names})")
-        missing = [j for j in names if j not in self.joints]
-        if missing:
-            raise InvalidInput(f"motion has no trajectory for leg joint(s) {missing} of robot {robot.name!r}")
         if tuple(self.joints) == tuple(names):
             return self
-        order = [self.joints.index(j) for j in names]
         traj = JointTrajectory(self.trajectory.coefficients[order], self.duration)
         return replace(self, joints=tuple(names), trajectory=traj)
 

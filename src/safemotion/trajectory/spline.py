@@ -24,12 +24,14 @@ from scipy.interpolate import BSpline
 from safemotion.errors import InvalidInput
 
 
-def _down(fr: Fraction) -> float:
+def round_down(fr: Fraction) -> float:
+    """The largest float ≤ fr."""
     f = float(fr)
     return float(np.nextafter(f, -np.inf)) if Fraction(f) > fr else f
 
 
-def _up(fr: Fraction) -> float:
+def round_up(fr: Fraction) -> float:
+    """The smallest float ≥ fr."""
     f = float(fr)
     return float(np.nextafter(f, np.inf)) if Fraction(f) < fr else f
 
@@ -58,6 +60,20 @@ def _power_coefficients(values: list[Fraction], nodes: list[Fraction]) -> list[F
         poly = [shifted[k] - nodes[i] * poly[k] for k in range(n)]
         poly[0] += dd[i]
     return poly
+
+
+def joint_order(joints, robot) -> list[int]:
+    """Indices into `joints` of each of `robot.leg_joints` (DESIGN decision 9: names, never positions);
+    a name that is no leg joint of the robot, or a leg joint left out, is an error."""
+    names = list(robot.leg_joints)
+    unknown = [j for j in joints if j not in names]
+    if unknown:
+        raise InvalidInput(f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
+                           f"(expected the names {names})")
+    missing = [j for j in names if j not in joints]
+    if missing:
+        raise InvalidInput(f"motion has no trajectory for leg joint(s) {missing} of robot {robot.name!r}")
+    return [list(joints).index(j) for j in names]
 
 
 @dataclass(frozen=True)
@@ -145,15 +161,8 @@ class SplineMotion:
 
     def for_robot(self, robot) -> "SplineMotion":
         """Joints in `robot.leg_joints` order, mapped by name; unknown or missing names are errors."""
+        order = joint_order(self.joints, robot)
         names = list(robot.leg_joints)
-        unknown = [j for j in self.joints if j not in names]
-        if unknown:
-            raise InvalidInput(f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
-                               f"(expected the names {names})")
-        missing = [j for j in names if j not in self.joints]
-        if missing:
-            raise InvalidInput(f"motion has no trajectory for leg joint(s) {missing} of robot {robot.name!r}")
-        order = [self.joints.index(j) for j in names]
         return replace(self, joints=tuple(names), splines=tuple(self.splines[i] for i in order))
 
     @property
@@ -209,8 +218,8 @@ class SplineMotion:
         lo, hi = [], []
         for i, piece in enumerate(self.exact_pieces):
             flat = [a for joint in piece for a in joint] + [1 / (bp[i + 1] - bp[i])]
-            lo.append([_down(a) for a in flat])
-            hi.append([_up(a) for a in flat])
+            lo.append([round_down(a) for a in flat])
+            hi.append([round_up(a) for a in flat])
         return np.array(lo), np.array(hi)
 
     def evaluate(self, t, derivative: int = 0) -> np.ndarray:
