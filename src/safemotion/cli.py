@@ -80,9 +80,18 @@ def cmd_verify(args) -> int:
     if args.contact is not None:
         kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
     safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(task.get("safety"))
-    run = certify if isinstance(motion, Motion) else certify_splines
-    cert = run(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness, safety=safety,
-               verdict=not args.full)
+    sensitivity = None
+    if args.uncertain:
+        from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
+        if not isinstance(motion, Motion):
+            raise SafeMotionError("--uncertain certifies motions in safemotion's own B-spline family for now "
+                                  "(the file has no 'parametrisation')")
+        cert, sensitivity = certify_uncertain(robot, motion, Uncertainty.parse(args.uncertain), kinds,
+                                              args.intervals or 48, args.tightness, safety, verdict=not args.full)
+    else:
+        run = certify if isinstance(motion, Motion) else certify_splines
+        cert = run(robot, motion, constraints=kinds, intervals=args.intervals, tightness=args.tightness,
+                   safety=safety, verdict=not args.full)
     rows = cert.worst()
     if not args.all:
         rows = sorted(rows, key=lambda r: r["margin_pct"])[: args.top]
@@ -101,6 +110,11 @@ def cmd_verify(args) -> int:
             r["constraint"])])
         print(f"proven excess: {worst['constraint']} exceeds its limit by at least {worst['lower']:.5g} "
               f"({worst['lower'] / cert.scales[cert.constraints.index(worst['constraint'])] * 100:.3g} % of range)")
+    if sensitivity:
+        print(f"uncertainty {cert.stats['uncertainty']}: what hurts most (first order, at the nominal maximum):")
+        for r in sensitivity:
+            print(f"  {r['constraint']:<22} robust margin {r['robust_margin_pct']:8.3f} %   hurts most: "
+                  f"{r['parameter']} ({r['effect_pct']:.3f} % of range; all parameters {r['all_parameters_pct']:.3f} %)")
     if args.write:
         data = read_json(args.motion)
         data.update(certified=cert.certified, certificate=cert.to_dict())
@@ -135,10 +149,11 @@ def cmd_plan(args) -> int:
             from safemotion.tasks.kick import kick_task
             task = kick_task(robot, x=args.x_cm / 100, h=args.h_cm / 100, support=args.support,
                              cost=args.cost or "energy", duration=getattr(args, "duration_s", None),
-                             contact=args.contact, safety=safety)
+                             contact=args.contact, safety=safety, n_coefficients=args.coefficients)
         else:
             task = step_task(robot, support=args.support, cost=args.cost or "duration", length=args.length_cm / 100,
-                             clearance=args.clearance_cm / 100, contact=args.contact, safety=safety)
+                             clearance=args.clearance_cm / 100, contact=args.contact, safety=safety,
+                             n_coefficients=args.coefficients, duration=args.duration_s)
         problem = Problem.build(robot, task)
 
         def progress(message: str) -> None:
@@ -236,7 +251,7 @@ def cmd_kick_replan(args) -> int:
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
-    args.contact, args.safety = "cone", DEFAULT_SAFETY_TEXT
+    args.contact, args.safety, args.coefficients, args.duration_s = "cone", DEFAULT_SAFETY_TEXT, 5, None
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis.")
     return cmd_plan(args)
@@ -295,6 +310,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--safety", "--margin", dest="safety", default=None,
                    help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
                         "(default: the motion's own task safety; 'none' for the bare limits)")
+    p.add_argument("--uncertain", default=None,
+                   help="certify for every robot in e.g. 'mass=5%%,com=5mm,mu=0.4..0.6' (each body's mass and "
+                        "CoM; the friction range)")
     p.add_argument("--robot", default=None,
                    help="robot description JSON ({\"urdf\": …, \"leg_joints\": […], \"soles\": {…}, …}) "
                         "instead of the file's own 'robot'")
@@ -317,6 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
     p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")
+    p.add_argument("--coefficients", type=int, default=5,
+                   help="B-spline coefficients per joint, Ns ≥ 4 (default 5: 6 knot spans)")
+    p.add_argument("--duration-s", type=float, default=None, help="fix T (s) instead of optimising it")
     p.add_argument("--x-cm", type=float, default=1.0, help="kick: ball this far ahead of the support toe (cm)")
     p.add_argument("--h-cm", type=float, default=3.0, help="kick: impact height on the ball (cm)")
     p.add_argument("-o", "--output", required=True, help="output folder")
@@ -332,6 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm)")
     p.add_argument("--duration-s", type=float, default=None,
                    help="fix T (s), e.g. 1.5 as the atlas's box kicks (default: T optimised)")
+    p.add_argument("--coefficients", type=int, default=5, help="B-spline coefficients per joint (default 5)")
     _contact_args(p)
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_plan)

@@ -168,15 +168,20 @@ class Certifier:
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
-              model: SymbolicModel | None = None, rows=None, safety: Safety = Safety()) -> "Certifier":
+              model: SymbolicModel | None = None, rows=None, safety: Safety = Safety(),
+              uncertain: bool = False) -> "Certifier":
         """`rows(model, values) → (g, infos)` replaces the constraints of `kinds` (to enclose other
-        quantities, e.g. the ZMP itself for a plot); `safety` shrinks the limits."""
-        model = model or build_model(robot, support)
+        quantities, e.g. the ZMP itself for a plot); `safety` shrinks the limits. With `uncertain`, the
+        bodies' masses and CoMs θ (`model.quantities.inertial_parameters`) follow X in the tape's first
+        input, so that `certify(…, theta=(lo, hi))` holds for every robot of that box."""
+        model = model or build_model(robot, support, uncertain=uncertain)
         basis = SplineBasis(n_coefficients)
-        x = ca.SX.sym("X", len(robot.leg_joints) * n_coefficients + 1)
+        n_x = len(robot.leg_joints) * n_coefficients + 1
+        n_theta = 0 if model.theta is None else model.theta.numel()
+        x = ca.SX.sym("X", n_x + n_theta)
         s = ca.SX.sym("s")
         span = ca.SX.sym("span", 4 * n_coefficients)
-        values = model.span_expressions(basis, x, s, span)
+        values = model.span_expressions(basis, x[:n_x], s, span, x[n_x:] if n_theta else None)
         g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
         f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
         exact = exact_span_polynomials(n_coefficients)
@@ -188,17 +193,27 @@ class Certifier:
         return box_evaluator(self.tape, x, self.span_lo, self.span_hi)
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False) -> Certificate:
+                pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False,
+                theta: tuple[np.ndarray, np.ndarray] | None = None) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
         (the guaranteed planner's inner evaluations); `verdict=True` stops settling signs once one
-        violation is proven (a fast verdict; other constraints may stay undecided)."""
+        violation is proven (a fast verdict; other constraints may stay undecided). An uncertain
+        certifier needs `theta` = (lo, hi), the box of inertial parameters to certify for."""
         motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
-        return self._certify(motion.parameters, motion.duration, intervals, tightness, pieces, decide, verdict=verdict)
+        x = motion.parameters
+        if self.model.theta is not None:
+            if theta is None:
+                raise InvalidInput("an uncertain certifier needs the parameter box theta = (lo, hi)")
+            lo, hi = (np.asarray(v, float) for v in theta)
+            if lo.shape != (self.model.theta.numel(),) or hi.shape != lo.shape or np.any(lo > hi):
+                raise InvalidInput(f"theta must be two arrays of {self.model.theta.numel()} entries with lo ≤ hi")
+            x = (np.r_[x, lo], np.r_[x, hi])
+        return self._certify(x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict)
 
     def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
                     tightness: float = DEFAULT_TIGHTNESS, pieces: int = DEFAULT_PIECES,

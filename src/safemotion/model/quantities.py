@@ -60,6 +60,14 @@ class SymbolicModel:
     outputs: dict[str, ca.SX]
     pointwise: ca.Function = field(repr=False)
     window: ca.SX = field(default_factory=lambda: ca.SX.sym("window"), repr=False)  # w(τ), see SplineBasis.window
+    theta: ca.SX | None = field(default=None, repr=False)  # uncertain inertial parameters (inputs of pointwise)
+    theta_names: tuple[str, ...] = ()
+
+    def state_quantities(self, q, dq, ddq, theta=None) -> list:
+        """pointwise(q, q̇, q̈[, θ]): every quantity, with the uncertain model's parameters when it has them."""
+        if self.theta is None:
+            return self.pointwise(q, dq, ddq)
+        return self.pointwise(q, dq, ddq, self.theta if theta is None else theta)
 
     @property
     def swing(self) -> str:
@@ -94,12 +102,12 @@ class SymbolicModel:
         wc = [[float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)] for k in range(basis.n_spans)]
         window = select(lambda k: ((wc[k][3] * s(k) + wc[k][2]) * s(k) + wc[k][1]) * s(k) + wc[k][0])
         q, dq, ddq = ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq)
-        values = self.pointwise(q, dq, ddq)
+        values = self.state_quantities(q, dq, ddq)
         out = dict(zip(QUANTITIES, values))
         out.update(q=q, dq=dq, ddq=ddq, window=window)
         return out
 
-    def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX) -> dict[str, ca.SX]:
+    def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX, theta=None) -> dict[str, ca.SX]:
         """Every quantity on one knot span, without branches (for interval analysis).
 
         `span` (4·Ns,) holds that span's polynomial matrix `basis.span_polynomials[k]` row-major, `s` is
@@ -114,7 +122,7 @@ class SymbolicModel:
         dq = ((3 * c[3] * s + 2 * c[2]) * s + c[1]) / duration
         ddq = (6 * c[3] * s + 2 * c[2]) / duration**2
         w = [ca.mtimes(a[d, :], ca.DM(basis.window_coefficients)) for d in range(4)]
-        out = dict(zip(QUANTITIES, self.pointwise(q, dq, ddq)))
+        out = dict(zip(QUANTITIES, self.state_quantities(q, dq, ddq, theta)))
         out.update(q=q, dq=dq, ddq=ddq, window=((w[3] * s + w[2]) * s + w[1]) * s + w[0])
         return out
 
@@ -149,12 +157,29 @@ class SymbolicModel:
         return ca.Function("at_time", [x, t], [out[k] for k in names], ["X", "t"], names)
 
 
-def build_model(robot: Robot, support: str = "right") -> SymbolicModel:
-    """Build the SX model of `robot` standing on its `support` foot ("right" or "left")."""
+def inertial_parameters(tree: SupportTree) -> tuple[ca.SX, tuple[str, ...], dict]:
+    """θ = per body (tree bodies, then the root): relative mass change δm and CoM offset δc (m, body frame);
+    returns (θ, names, inertial) with inertial[body] = (m (1 + δm), c + δc, I_c (1 + δm)) — a body whose
+    mass changes uniformly keeps its shape: its inertia about the CoM scales with it."""
+    bodies = [(b.name, b.mass, b.com, b.inertia) for b in tree.bodies]
+    bodies.append((tree.root_name, tree.root_mass, tree.root_com, tree.root_inertia))
+    theta = ca.SX.sym("theta", 4 * len(bodies))
+    names, inertial = [], {}
+    for k, (name, mass, com, inertia) in enumerate(bodies):
+        dm, dc = theta[4 * k], theta[4 * k + 1: 4 * k + 4]
+        inertial[name] = (mass * (1 + dm), ca.SX(ca.DM(com)) + dc, ca.SX(ca.DM(inertia)) * (1 + dm))
+        names += [f"mass[{name}]", f"com_x[{name}]", f"com_y[{name}]", f"com_z[{name}]"]
+    return theta, tuple(names), inertial
+
+
+def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -> SymbolicModel:
+    """Build the SX model of `robot` standing on its `support` foot ("right" or "left"). With `uncertain`,
+    every body's mass and CoM are parameters θ (`inertial_parameters`), a fourth input of `pointwise`."""
     tree = support_tree(robot, support)
     n = len(robot.leg_joints)
     q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
-    res = rnea(tree, q, dq, ddq)
+    theta, theta_names, inertial = inertial_parameters(tree) if uncertain else (None, (), {})
+    res = rnea(tree, q, dq, ddq, inertial)
     tau = ca.vertcat(*res.tau)
     force, moment = res.root_force, res.root_moment
     fz = force[2]
@@ -178,20 +203,27 @@ def build_model(robot: Robot, support: str = "right") -> SymbolicModel:
 
     power = ca.sum1(robot.motor_coefficient * tau**2 + tau * dq)
 
-    total = tree.root_mass
+    def mass_com(name, mass, c):
+        return inertial[name][:2] if name in inertial else (mass, ca.DM(c))
+
     root = tree.world_from_root
-    com = tree.root_mass * (ca.DM(root.rotation @ tree.root_com + root.translation))
+    m_root, c_root = mass_com(tree.root_name, tree.root_mass, tree.root_com)
+    total = m_root
+    com = m_root * (ca.mtimes(ca.DM(root.rotation), c_root) + ca.DM(root.translation))
     for i, body in enumerate(tree.bodies):
-        com += body.mass * (ca.mtimes(res.world[i].R, ca.DM(body.com)) + res.world[i].p)
-        total += body.mass
+        m_b, c_b = mass_com(body.name, body.mass, body.com)
+        com += m_b * (ca.mtimes(res.world[i].R, c_b) + res.world[i].p)
+        total += m_b
     com = com / total
 
     outputs = {"tau": tau, "wrench": ca.vertcat(force, moment), "zmp": zmp, "friction": friction, "fz": fz,
                "swing_position": p_sole, "swing_rotation": ca.reshape(r_sole.T, 9, 1),
                "swing_velocity": v_sole, "swing_angular_velocity": w_sole, "collision_distance": distance,
                "power": power, "com": com}
-    pointwise = ca.Function("pointwise", [q, dq, ddq], [outputs[k] for k in QUANTITIES], ["q", "dq", "ddq"],
-                            list(QUANTITIES))
+    inputs, names = [q, dq, ddq], ["q", "dq", "ddq"]
+    if uncertain:
+        inputs, names = inputs + [theta], names + ["theta"]
+    pointwise = ca.Function("pointwise", inputs, [outputs[k] for k in QUANTITIES], names, list(QUANTITIES))
     return SymbolicModel(robot=robot, support=support, tree=tree, q=q, dq=dq, ddq=ddq, outputs=outputs,
-                         pointwise=pointwise)
+                         pointwise=pointwise, theta=theta, theta_names=theta_names)
 

@@ -60,11 +60,13 @@ def _force_to_parent(f: Frame, force: ca.SX, moment: ca.SX):
     return fp, ca.mtimes(f.R, moment) + ca.cross(f.p, fp)
 
 
-def _inertia_times(mass: float, com: np.ndarray, inertia: np.ndarray, v: ca.SX, w: ca.SX):
-    """Spatial inertia (at the body origin) times a motion (v, ω): momentum-like force (f, n)."""
-    c = _const(com)
+def _inertia_times(mass, com, inertia, v: ca.SX, w: ca.SX):
+    """Spatial inertia (at the body origin) times a motion (v, ω): momentum-like force (f, n). mass, com
+    (body frame) and inertia (about the CoM) are numbers or SX (an uncertain model's parameters)."""
+    c = com if isinstance(com, ca.SX) else _const(com)
+    i = inertia if isinstance(inertia, ca.SX) else _const(inertia)
     lin = mass * (v + ca.cross(w, c))
-    return lin, ca.mtimes(_const(inertia), w) + ca.cross(c, lin)
+    return lin, ca.mtimes(i, w) + ca.cross(c, lin)
 
 
 @dataclass
@@ -76,8 +78,13 @@ class RneaResult:
     velocity: list  # per body: (v, ω) spatial velocity in body frame
 
 
-def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> RneaResult:
-    """Joint torques and ground wrench for the fixed-support tree; q, dq, ddq are (12,) SX in leg order."""
+def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | None = None) -> RneaResult:
+    """Joint torques and ground wrench for the fixed-support tree; q, dq, ddq are (12,) SX in leg order.
+    `inertial` maps body names (and the root's) to (mass, com, inertia) replacing the tree's own."""
+    inertial = inertial or {}
+    own = {b.name: (b.mass, b.com, b.inertia) for b in tree.bodies}
+    own[tree.root_name] = (tree.root_mass, tree.root_com, tree.root_inertia)
+    params = {name: inertial.get(name, value) for name, value in own.items()}
     world_root = Frame.const(tree.world_from_root)
     g_root = ca.mtimes(world_root.R.T, _const(-tree.gravity))  # root acceleration = −g (fixed base trick)
     zero = ca.SX.zeros(3)
@@ -103,13 +110,13 @@ def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX) -> RneaResult:
         world.append(wparent * f)
         vel.append((v, w))
         acc.append((a, al))
-        fl, fa = _inertia_times(body.mass, body.com, body.inertia, a, al)
-        hl, ha = _inertia_times(body.mass, body.com, body.inertia, v, w)
+        fl, fa = _inertia_times(*params[body.name], a, al)
+        hl, ha = _inertia_times(*params[body.name], v, w)
         # force cross product v ×* h = [ω × h_l; ω × h_a + v × h_l]
         forces.append([fl + ca.cross(w, hl), fa + ca.cross(w, ha) + ca.cross(v, hl)])
 
     tau = [None] * len(tree.bodies)
-    root_f, root_n = _inertia_times(tree.root_mass, tree.root_com, tree.root_inertia, g_root, zero)
+    root_f, root_n = _inertia_times(*params[tree.root_name], g_root, zero)
     for i in range(len(tree.bodies) - 1, -1, -1):
         body = tree.bodies[i]
         fl, fa = forces[i]

@@ -197,13 +197,15 @@ class Replay:
             impact_error = float(np.linalg.norm(impact_point - target) * 1e3)
             impact_speed = float(impact_velocity[0])
         return Simulation(
-            fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])), support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
+            fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])),
+            support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
             support_yaw_max_deg=float(np.max(np.abs(s["yaw"]))),
             cop_vs_zmp_rms_mm=float(np.sqrt(np.mean(cop_err**2)) * 1e3) if cop_err.size else math.nan,
             tracking_error_max_deg=float(np.degrees(np.max(np.abs(s["q_err"])))),
             torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=saturated / n_total,
             base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
-            swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force, impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
+            swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
+            impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
             duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),

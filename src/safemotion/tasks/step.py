@@ -52,15 +52,18 @@ def hoap3_lean(support: str) -> tuple[float, ...]:
 
 def step_task(robot: Robot, support: str = "right", cost: str = "duration", length: float = STEP_LENGTH,
               clearance: float = CLEARANCE, n_coefficients: int = 5, width: float | None = None,
-              contact: str = "cone", safety: Safety = DEFAULT_SAFETY) -> Task:
+              contact: str = "cone", safety: Safety = DEFAULT_SAFETY, duration: float | None = None) -> Task:
     """A forward step of the swing foot from −length to +length (m, support sole frame x), at lateral
     offset `width` (m; default: the feet's offset at the zero posture), lifting every sole corner
-    `clearance` (m) at mid-step; `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`."""
+    `clearance` (m) at mid-step; `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`;
+    `duration` (s) fixes T (default: T is optimised)."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
     for name, value in (("length", length), ("clearance", clearance)):
         if not (np.isfinite(value) and value >= 0):
             raise InvalidInput(f"step {name} must be a finite number ≥ 0 (m), got {value!r}")
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise InvalidInput(f"step duration must be a positive number of seconds, got {duration!r}")
     y = lateral_offset(robot, support) if width is None else float(width)
     heights = swing_corner_heights(robot, swing)
     conditions: list[Condition] = [
@@ -71,7 +74,7 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
     ]
     posture = hoap3_lean(support) if robot.name == "hoap3" else None
-    parameters = {"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing}
+    parameters = {"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing, "duration_s": duration}
     if cost == "energy":
         # The ground does no work: ∫ Σ Γ q̇ dt = m g Δz_CoM. Fixing the CoM height at both ends (to the
         # first guess's) makes that term vanish, so the optimiser cannot "earn" energy by crouching.
@@ -81,4 +84,5 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         parameters["com_height_m"] = height
     return Task(name="step", support=support, conditions=tuple(conditions), cost=cost,
                 continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
-                n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters)
+                n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters,
+                **({"duration_bounds": (duration, duration), "initial_duration": duration} if duration else {}))
