@@ -90,3 +90,25 @@ def test_verify_uncertain_from_the_command_line(motion, tmp_path, capsys):
     assert main(["verify", str(path), "--uncertain", "mass=5"]) == 3
     with pytest.raises(InvalidInput):
         Uncertainty.parse("inertia=3%")
+
+
+@pytest.mark.slow
+def test_plan_uncertain_gives_a_motion_certified_for_the_family(hoap3, tmp_path, capsys):
+    out = tmp_path / "robust"
+    assert main(["plan", "step", "--cost", "energy", "--uncertain", "mass=2%,com=2mm,mu=0.45..0.55",
+                 "-o", str(out)]) == 0
+    motion = sm.Motion.load(out / "motion.json")
+    assert motion.certified and motion.task["uncertainty"]["mass"] == 0.02
+    assert main(["verify", str(out / "motion.json")]) == 0  # re-verified for the family it was planned for
+    assert "hurts most" in capsys.readouterr().out
+    rng = np.random.default_rng(2)
+    radius = np.tile([0.02, 0.002, 0.002, 0.002], 13)
+    t = np.linspace(0, motion.duration, 120)
+    state = [motion.trajectory.evaluate(t, d) for d in range(3)]
+    limits = 0.9 * hoap3.limit_array("tau_max")  # the default 10 % headroom
+    for _ in range(50):
+        robot = perturbed(hoap3, rng.uniform(-radius, radius))
+        for k in range(t.size):
+            tau, wrench = pinocchio_dynamics(robot, "right", state[0][k], state[1][k], state[2][k])
+            assert np.all(np.abs(tau) <= limits)
+            assert all(e <= 0 for e, _, _ in cone_rows(np.asarray(wrench), hoap3.soles["right"], 0.45, 0.005))

@@ -81,6 +81,10 @@ def cmd_verify(args) -> int:
         kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
     safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(task.get("safety"))
     sensitivity = None
+    if args.uncertain is None and task.get("uncertainty"):  # planned for a family: verify it for that family
+        u = task["uncertainty"]
+        mu = f",mu={u['mu'][0]}..{u['mu'][1]}" if u.get("mu") else ""
+        args.uncertain = f"mass={u['mass']},com={u['com_m']}{mu}"
     if args.uncertain:
         from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
         if not isinstance(motion, Motion):
@@ -159,7 +163,15 @@ def cmd_plan(args) -> int:
         def progress(message: str) -> None:
             status.update(message)
             console.log(message)
-        result = plan(problem, args.method, progress=progress, **options)
+        if getattr(args, "uncertain", None):
+            from safemotion.certify.uncertainty import Uncertainty
+            from safemotion.plan.robust import robust_exchange
+            if args.method != "exchange":
+                raise SafeMotionError("--uncertain plans with the exchange method (--method exchange)")
+            options.pop("intervals", None)
+            result = robust_exchange(problem, Uncertainty.parse(args.uncertain), progress=progress, **options)
+        else:
+            result = plan(problem, args.method, progress=progress, **options)
         status.update("writing the report")
         files = write_report(robot, result, args.output)
     print("\n".join(summary_lines(result)))
@@ -332,6 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="intervals K of the guaranteed method (default 48; K = 6 stalls on the HOAP-3 step)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     _contact_args(p)
+    p.add_argument("--uncertain", default=None,
+                   help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
+                        "(exchange method with room for it)")
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
     p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")

@@ -104,10 +104,12 @@ def sensitivities(certifier: Certifier, motion: Motion, certificate: Certificate
     radius = (hi - lo) / 2
     out = []
     margins = certificate.margins()
-    for i in np.argsort(margins)[:top]:
+    for i in np.argsort(margins):
         name = certificate.constraints[i]
-        if name not in names or certificate.kinds[i] == "ground":
-            continue
+        if len(out) == top:
+            break
+        if name not in names or certificate.kinds[i] in ("q", "dq", "ground", "collision"):
+            continue  # kinematic rows: the inertial parameters do not move them
         k = int(np.argmax(certificate.upper[i]))
         t = float(np.clip(np.mean(certificate.argmax[i, k]), 0, motion.duration))
         state = [motion.trajectory.evaluate([t], d)[0] for d in range(3)]
