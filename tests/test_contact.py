@@ -83,7 +83,7 @@ def test_cone_with_inset_is_the_cone_of_the_smaller_sole():
 
 def test_a_yaw_moment_at_a_corner_cop_is_outside():
     """The case the thesis's friction row misses: CoP in a sole corner, no tangential force, a yaw moment."""
-    (x0, x1), (y0, y1) = SOLE["x"], SOLE["y"]
+    x1, y1 = SOLE["x"][1], SOLE["y"][1]
     fz = 20.0
     w = np.array([0, 0, fz, y1 * fz * 0.999, -x1 * fz * 0.999, 0.5])  # CoP at the toe-left corner
     assert any(expr > 0 for expr, _, _ in cone_rows(w, SOLE, MU))

@@ -112,6 +112,7 @@ def test_kick_heel_stays_above_the_floor_and_meets_the_ball_in_physics(hoap3, re
         assert np.all(z[w >= 0.66] >= 0.66 * SWING_CLEARANCE - 0.34 * GROUND_TOLERANCE)  # mid-swing: off the floor
     sim = replay.run(motion)
     assert_stays_up(sim)
+    assert sim.swing_floor_force_mid_max_n == 0.0  # mid-swing the heel does not touch the floor in physics
     assert abs(sim.impact_speed_m_s - motion.task["impact"]["velocity_m_s"][0]) <= 0.05
     assert sim.impact_error_mm < 1.0
 

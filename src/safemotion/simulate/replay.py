@@ -61,6 +61,7 @@ class Simulation:
     swing_touchdown_s: float | None  # first instant after lift-off at which the swing sole touches the floor
     touchdown_early_ms: float | None  # planned touch-down (T) minus the simulated one
     touchdown_force_max_n: float | None  # peak normal force on the swing sole within 50 ms of touch-down
+    swing_floor_force_mid_max_n: float  # peak normal force of the floor on the swing sole in [T/3, 2T/3]
     impact_error_mm: float | None
     impact_speed_m_s: float | None
     duration_s: float
@@ -186,6 +187,8 @@ class Replay:
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
         fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
+        middle = (s["t"] >= T / 3) & (s["t"] <= 2 * T / 3)
+        mid_force = float(np.max(s["swing_fz"][middle])) if np.any(middle) else 0.0
         early = force = None
         if touchdown is not None:
             early = (T - touchdown) * 1e3
@@ -205,6 +208,7 @@ class Replay:
             torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=saturated / n_total,
             base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
             swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
+            swing_floor_force_mid_max_n=mid_force,
             impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
             duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
