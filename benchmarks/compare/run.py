@@ -1,0 +1,97 @@
+"""Other planners' motions through our verifier: the HOAP-3 step by Drake's KinematicTrajectoryOptimization
+(`drake_step.py`, run in its own environment), verified from the splines it wrote and checked densely,
+side by side with our own certified steps — in one run.
+
+    python -m venv .venv-compare && .venv-compare/bin/pip install drake     # once (≈ 430 MB)
+    .venv/bin/python benchmarks/compare/run.py [--python .venv-compare/bin/python] [N ...]
+
+Writes benchmarks/results/compare.md. Verification is `safemotion.certify.certify_splines` on the exact
+splines in each file (thesis rows and the contact wrench cone, no safety margins); the dense check samples
+10⁵ instants: worst |Γ|/Γ_max and how far the ZMP leaves the sole (1 = on its edge).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+import safemotion as sm  # noqa: E402
+from _results import write_result  # noqa: E402
+from safemotion.certify.certificate import certify_splines  # noqa: E402
+from safemotion.certify.constraints import CONE_KINDS, THESIS_KINDS  # noqa: E402
+from safemotion.plan.methods import exchange  # noqa: E402
+from safemotion.plan.problem import Problem  # noqa: E402
+from safemotion.certify.constraints import Safety  # noqa: E402
+from safemotion.tasks.step import step_task  # noqa: E402
+from safemotion.trajectory.spline import SplineMotion  # noqa: E402
+
+LABEL = {"dq": "q̇", "tau": "Γ", "zmp": "ZMP", "friction": "friction", "cone": "cone", "fz": "F_z",
+         "collision": "collision", "q": "q", "ground": "ground"}
+
+
+def dense(robot, motion: SplineMotion, evaluator) -> tuple[float, float]:
+    t = np.linspace(0, motion.duration, 100_000)
+    out = evaluator.pointwise(*(motion.evaluate(t, d) for d in range(3)))
+    tau = float(np.max(np.abs(out["tau"]) / robot.limit_array("tau_max")))
+    (x0, x1), (y0, y1) = robot.soles["right"]["x"], robot.soles["right"]["y"]
+    zmp = out["zmp"]
+    outside = np.maximum(np.abs(zmp[:, 0] - (x0 + x1) / 2) / ((x1 - x0) / 2),
+                         np.abs(zmp[:, 1] - (y0 + y1) / 2) / ((y1 - y0) / 2))
+    return tau, float(np.max(outside))
+
+
+def verdicts(robot, motion: SplineMotion) -> tuple[str, str, float]:
+    cells, seconds = [], 0.0
+    for kinds in (THESIS_KINDS, CONE_KINDS):
+        cert = certify_splines(robot, motion, kinds, verdict=True)
+        seconds += cert.stats["seconds"]
+        worst = ", ".join(f"{LABEL[k]} {v:.3g} %" for k, v in cert.worst_violation_by_kind().items())
+        cells.append(f"{cert.status}" + (f" ({worst})" if worst else ""))
+    return cells[0], cells[1], seconds
+
+
+def main(argv: list[str]) -> str:
+    python = argv[argv.index("--python") + 1] if "--python" in argv else str(HERE.parents[1] / ".venv-compare/bin/python")
+    grids = [a for a in argv if a.isdigit()] or ["7", "13", "31", "61"]
+    out = HERE.parents[1] / ".compare"
+    robot = sm.load_robot("hoap3")
+    evaluator = sm.Evaluator.build(robot, "right")
+    lines = ["| planner | solve (s) | T (s) | verify (s) | thesis rows (ZMP, friction) | contact wrench cone | "
+             "max \\|Γ\\|/Γ_max (10⁵ samples) | ZMP / sole half-size (10⁵ samples) |", "|---|---|---|---|---|---|---|---|"]
+    proc = subprocess.run([python, str(HERE / "drake_step.py"), str(out), *grids], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"drake_step.py failed (is drake installed in {python}?):\n{proc.stderr[-2000:]}")
+    for line in proc.stdout.splitlines():
+        record = json.loads(line)
+        motion = SplineMotion.from_dict(json.loads(Path(record["file"]).read_text()))
+        thesis, cone, seconds = verdicts(robot, motion)
+        tau, zmp = dense(robot, motion, evaluator)
+        lines.append(f"| Drake KTO ({record['solver']}), limits at N = {record['N']} | {record['seconds']:.1f} | "
+                     f"{record['duration_s']:.4f} | {seconds:.2f} | {thesis} | {cone} | {tau:.3f} | {zmp:.2f} |")
+        print(lines[-1], flush=True)
+    for label, task in (("safemotion exchange, thesis rows, no headroom", step_task(robot, contact="thesis",
+                                                                                    safety=Safety())),
+                        ("safemotion exchange, cone, 10 % headroom (default)", step_task(robot))):
+        start = time.perf_counter()
+        result = exchange(Problem.build(robot, task))
+        solve = time.perf_counter() - start
+        d = result.motion.to_dict()
+        motion = SplineMotion.from_dict({k: d[k] for k in ("robot", "support", "joints", "splines")})
+        thesis, cone, seconds = verdicts(robot, motion)
+        tau, zmp = dense(robot, motion, evaluator)
+        lines.append(f"| {label} | {solve:.1f} | {result.motion.duration:.4f} | {seconds:.2f} | {thesis} | {cone} | "
+                     f"{tau:.3f} | {zmp:.2f} |")
+        print(lines[-1], flush=True)
+    return write_result("compare", "\n".join(lines))
+
+
+if __name__ == "__main__":
+    print(main(sys.argv[1:]))
