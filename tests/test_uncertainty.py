@@ -112,3 +112,16 @@ def test_plan_uncertain_gives_a_motion_certified_for_the_family(hoap3, tmp_path,
             tau, wrench = pinocchio_dynamics(robot, "right", state[0][k], state[1][k], state[2][k])
             assert np.all(np.abs(tau) <= limits)
             assert all(e <= 0 for e, _, _ in cone_rows(np.asarray(wrench), hoap3.soles["right"], 0.45, 0.005))
+
+
+def test_uncertain_certificate_of_a_splines_only_file_matches_the_family_one(hoap3, motion, robust, tmp_path):
+    from safemotion.trajectory.spline import SplineMotion
+    d = motion.to_dict()
+    splines = SplineMotion.from_dict({k: d[k] for k in ("robot", "support", "joints", "splines")})
+    cert, sensitivity = certify_uncertain(hoap3, splines, BOX)
+    family, _ = robust
+    assert cert.status == family.status == "certified" and sensitivity
+    assert np.allclose(cert.upper.max(axis=1), family.upper.max(axis=1), atol=0.01 * cert.scales.max())
+    (tmp_path / "s.json").write_text(__import__("json").dumps({k: d[k] for k in ("robot", "support", "joints",
+                                                                                 "splines")}))
+    assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 0

@@ -87,9 +87,6 @@ def cmd_verify(args) -> int:
         args.uncertain = f"mass={u['mass']},com={u['com_m']}{mu}"
     if args.uncertain:
         from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
-        if not isinstance(motion, Motion):
-            raise SafeMotionError("--uncertain certifies motions in safemotion's own B-spline family for now "
-                                  "(the file has no 'parametrisation')")
         cert, sensitivity = certify_uncertain(robot, motion, Uncertainty.parse(args.uncertain), kinds,
                                               args.intervals or 48, args.tightness, safety, verdict=not args.full)
     else:

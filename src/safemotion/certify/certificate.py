@@ -295,13 +295,17 @@ class SplineCertifier:
     infos: list[ConstraintInfo]
     tape: IntervalTape
     safety: Safety = Safety()
+    symbols: tuple = field(default=(), repr=False)  # (X, s, piece, g): the SX graph behind the tape
 
     @staticmethod
     def build(robot: Robot, support: str, degree: int, kinds=KINDS, safety: Safety = Safety(),
-              model: SymbolicModel | None = None) -> "SplineCertifier":
-        model = model or build_model(robot, support)
+              model: SymbolicModel | None = None, uncertain: bool = False) -> "SplineCertifier":
+        """With `uncertain`, the bodies' masses and CoMs θ follow a placeholder entry in the tape's first
+        input (as `Certifier.build`), for `certify(…, theta=(lo, hi))`."""
+        model = model or build_model(robot, support, uncertain=uncertain)
         n, width = len(robot.leg_joints), degree + 1
-        x = ca.SX.sym("X", 1)  # nothing is shared by every box
+        n_theta = 0 if model.theta is None else model.theta.numel()
+        x = ca.SX.sym("X", 1 + n_theta)  # X[0] unused: nothing else is shared by every box
         s = ca.SX.sym("s")
         piece = ca.SX.sym("piece", n * width + 1)
         a = ca.reshape(piece[: n * width], width, n)  # column j = joint j's coefficients by power
@@ -311,24 +315,19 @@ class SplineCertifier:
         dq = ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
         ddq = ca.vertcat(*[sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
                            for j in range(n)]) * inv_h**2
-        values = dict(zip(QUANTITIES, model.pointwise(q, dq, ddq)))
+        values = dict(zip(QUANTITIES, model.state_quantities(q, dq, ddq, x[1:] if n_theta else None)))
         values.update(q=q, dq=dq, ddq=ddq, window=ca.SX(0))
         g, infos = constraint_expressions(model, values, kinds, safety)
         f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, ca.jacobian(g, s)])
-        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety)
+        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety, (x, s, piece, g))
 
-    def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES, verdict: bool = False) -> Certificate:
-        """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
-        (default: the pieces between knots)."""
-        start = time.perf_counter()
+    def boxes(self, motion: SplineMotion, intervals: int | None, pieces: int):
+        """(box lo, hi, piece, cover interval, per-piece input lo, hi, exact cover) for `motion`."""
         motion = motion.for_robot(self.model.robot)
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
         if motion.degree > self.degree:
             raise InvalidInput(f"motion has degree {motion.degree}, certifier {self.degree}")
-        if not (0 < tightness < 1):
-            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         p_lo, p_hi = motion.piece_enclosures()
         n, width = len(motion.joints), self.degree + 1
         if motion.degree < self.degree:  # pad each joint's coefficients with zeros
@@ -340,8 +339,25 @@ class SplineCertifier:
         exact_cover = [T * Fraction(j, intervals) for j in range(intervals + 1)] if intervals else bp
         if intervals is not None and (not isinstance(intervals, int) or intervals < 1):
             raise InvalidInput(f"intervals must be an integer ≥ 1, got {intervals!r}")
-        lo, hi, ctx, grp = local_boxes(bp, exact_cover, pieces, normalise=True)
-        run = box_evaluator(self.tape, np.zeros(1), p_lo, p_hi)
+        return (*local_boxes(bp, exact_cover, pieces, normalise=True), p_lo, p_hi, exact_cover)
+
+    def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
+                pieces: int = DEFAULT_PIECES, verdict: bool = False,
+                theta: tuple[np.ndarray, np.ndarray] | None = None) -> Certificate:
+        """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
+        (default: the pieces between knots); an uncertain certifier needs the box `theta` = (lo, hi)."""
+        start = time.perf_counter()
+        motion = motion.for_robot(self.model.robot)
+        if not (0 < tightness < 1):
+            raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
+        lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)
+        bp = motion.breakpoints
+        x = np.zeros(1)
+        if self.model.theta is not None:
+            if theta is None:
+                raise InvalidInput("an uncertain certifier needs the parameter box theta = (lo, hi)")
+            x = (np.r_[0.0, theta[0]], np.r_[0.0, theta[1]])
+        run = box_evaluator(self.tape, x, p_lo, p_hi)
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)

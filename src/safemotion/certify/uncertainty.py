@@ -25,13 +25,14 @@ from dataclasses import asdict, dataclass, replace
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.certificate import Certificate, Certifier
+from safemotion.certify.certificate import Certificate, Certifier, SplineCertifier
 from safemotion.interval.tape import IntervalTape
 from safemotion.certify.constraints import KINDS, Safety, constraint_expressions
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import QUANTITIES, SymbolicModel
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion
+from safemotion.trajectory.spline import SplineMotion
 
 
 @dataclass(frozen=True)
@@ -89,7 +90,7 @@ class Uncertainty:
         return replace(base, mu_scale=min(1.0, self.mu[0] / robot.mu))
 
 
-def sensitivities(certifier: Certifier, motion: Motion, certificate: Certificate, uncertainty: Uncertainty,
+def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certificate, uncertainty: Uncertainty,
                   top: int = 3) -> list[dict]:
     """For the constraints with the smallest robust margins: which parameters hurt most — |∂g/∂θ_i|·r_i at
     the instant of the nominal maximum, in % of the constraint's range (first order)."""
@@ -112,7 +113,8 @@ def sensitivities(certifier: Certifier, motion: Motion, certificate: Certificate
             continue  # kinematic rows: the inertial parameters do not move them
         k = int(np.argmax(certificate.upper[i]))
         t = float(np.clip(np.mean(certificate.argmax[i, k]), 0, motion.duration))
-        state = [motion.trajectory.evaluate([t], d)[0] for d in range(3)]
+        state = [(motion.evaluate([t], d) if isinstance(motion, SplineMotion) else
+                  motion.trajectory.evaluate([t], d))[0] for d in range(3)]
         d = np.abs(np.array(jac(*state, np.zeros(model.theta.numel())))[names.index(name)]) * radius
         j = int(np.argmax(d))
         out.append({"constraint": name, "robust_margin_pct": float(margins[i]), "at_s": t,
@@ -121,24 +123,36 @@ def sensitivities(certifier: Certifier, motion: Motion, certificate: Certificate
     return out
 
 
-def certifier_kinds(certifier: Certifier) -> list[str]:
+def certifier_kinds(certifier) -> list[str]:
     return [c.kind for c in certifier.infos]
 
 
-def certify_uncertain(robot: Robot, motion: Motion, uncertainty: Uncertainty, constraints=KINDS,
+def certify_uncertain(robot: Robot, motion: Motion | SplineMotion, uncertainty: Uncertainty, constraints=KINDS,
                       intervals: int = 48, tightness: float = 0.005, safety: Safety = Safety(),
                       pieces: int = 8, verdict: bool = False) -> tuple[Certificate, list[dict]]:
-    """One certificate of `motion` for every robot within `uncertainty` (see module) over a cover of [0, T]
-    by `intervals` equal intervals, and the parameters that hurt most (`sensitivities`)."""
+    """One certificate of `motion` (our family or any spline motion) for every robot within `uncertainty` (see
+    module) over a cover of [0, T] by `intervals` equal intervals, and the parameters that hurt most."""
     start = time.perf_counter()
     motion = motion.for_robot(robot)
     safety = uncertainty.safety(safety, robot)
-    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints),
-                                safety=safety, uncertain=True)
+    general = isinstance(motion, SplineMotion)
+    if general:
+        certifier = SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety,
+                                          uncertain=True)
+    else:
+        certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1],
+                                    tuple(constraints), safety=safety, uncertain=True)
     theta_lo, theta_hi = uncertainty.box(certifier.model)
     zero = np.zeros_like(theta_lo)
     nominal = certifier.certify(motion, intervals, tightness, verdict=verdict, theta=(zero, zero))
-    increments = _theta_increments(certifier, motion, intervals, pieces, theta_lo, theta_hi)
+    if general:
+        lo, hi, ctx, groups, span_lo, span_hi, _ = certifier.boxes(motion, intervals, pieces)
+        x = np.zeros(1)
+    else:
+        lo, hi, ctx, groups = certifier.partition(intervals, pieces)
+        span_lo, span_hi, x = certifier.span_lo, certifier.span_hi, motion.parameters
+    increments = _theta_increments(certifier.symbols, x, (lo, hi, ctx, groups), span_lo, span_hi, intervals,
+                                   theta_lo, theta_hi)
     upper = np.nextafter(nominal.upper + increments, np.inf)
     stats = {**nominal.stats, "seconds": time.perf_counter() - start, "uncertainty": uncertainty.to_dict(),
              "safety": safety.to_dict(), "method": "nominal certificate + first-order slope enclosure over "
@@ -148,23 +162,24 @@ def certify_uncertain(robot: Robot, motion: Motion, uncertainty: Uncertainty, co
     return cert, sensitivities(certifier, motion, cert, uncertainty)
 
 
-def _theta_increments(certifier: Certifier, motion: Motion, intervals: int, pieces: int, theta_lo: np.ndarray,
-                      theta_hi: np.ndarray, chunk: int = 256) -> np.ndarray:
+def _theta_increments(symbols, x_shared: np.ndarray, boxes, span_lo: np.ndarray, span_hi: np.ndarray,
+                      intervals: int, theta_lo: np.ndarray, theta_hi: np.ndarray, chunk: int = 256) -> np.ndarray:
     """Rigorous upper bound of g(θ, t) − g(0, t) over θ ∈ [theta_lo, theta_hi] (containing 0), per
-    (constraint, cover interval): Σ_i max(J̄_i·hi_i, −J̲_i·lo_i)… with [J̲, J̄] ∋ ∂g/∂θ over (Θ × piece)."""
-    x, s, span, g = certifier.symbols
+    (constraint, cover interval): Σ_i max(J̄_i·hi_i, J̲_i·lo_i) with [J̲, J̄] ∋ ∂g/∂θ over (Θ × time box).
+    `symbols` = (X, s, per-box input, g) of the certifier's tape, θ the last entries of X."""
+    x, s, span, g = symbols
     n_theta = theta_lo.size
     n_x = x.numel() - n_theta
     jac = ca.densify(ca.jacobian(g, x[n_x:]))
     tape = IntervalTape.of(ca.Function("theta_slopes", [x, s, span], [jac]))
-    lo, hi, ctx, groups = certifier.partition(intervals, pieces)
-    xs = (np.r_[motion.parameters, theta_lo], np.r_[motion.parameters, theta_hi])
+    lo, hi, ctx, groups = boxes
+    xs = (np.r_[x_shared, theta_lo], np.r_[x_shared, theta_hi])
     n_g = g.numel()
     inc = np.zeros((n_g, lo.size))
     for a in range(0, lo.size, chunk):
         b = min(lo.size, a + chunk)
         k = ctx[a:b]
-        (j_lo, j_hi), = tape(xs, (lo[None, a:b], hi[None, a:b]), (certifier.span_lo[k].T, certifier.span_hi[k].T))
+        (j_lo, j_hi), = tape(xs, (lo[None, a:b], hi[None, a:b]), (span_lo[k].T, span_hi[k].T))
         j_lo = j_lo.reshape(n_theta, n_g, b - a)  # dense column-major: entry (row, θ_i) at i·n_g + row
         j_hi = j_hi.reshape(n_theta, n_g, b - a)
         terms = np.maximum(j_hi * theta_hi[:, None, None], j_lo * theta_lo[:, None, None])  # θ_lo ≤ 0 ≤ θ_hi
