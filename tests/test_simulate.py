@@ -157,3 +157,12 @@ def test_urdf_carries_simple_geometry_with_the_documented_soles(hoap3):
         (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
         assert np.allclose(2 * half[:2], [x1 - x0, y1 - y0]) and np.allclose(centre[:2], [(x0 + x1) / 2, (y0 + y1) / 2])
         assert np.isclose(centre[2] - half[2], 0.0)  # bottom face on the sole plane
+
+
+def test_a_splines_only_file_replays_like_the_same_motion(demo_step, replay):
+    from safemotion.trajectory.spline import SplineMotion
+    d = demo_step.to_dict()
+    splines = SplineMotion.from_dict({k: d[k] for k in ("robot", "support", "joints", "splines")})
+    a, b = replay.run(demo_step), replay.run(splines)
+    assert a.fell == b.fell and abs(a.support_yaw_max_deg - b.support_yaw_max_deg) < 1e-6
+    assert abs(a.torque_ratio_max - b.torque_ratio_max) < 1e-6

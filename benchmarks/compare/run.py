@@ -8,7 +8,8 @@ the splines they wrote and checked densely, side by side with our own certified 
 
 Writes benchmarks/results/compare.md. Verification is `safemotion.certify.certify_splines` on the exact
 splines in each file (thesis rows and the contact wrench cone, no safety margins); the dense check samples
-10⁵ instants: worst |Γ|/Γ_max and how far the ZMP leaves the sole (1 = on its edge).
+10⁵ instants: worst |Γ|/Γ_max and how far the ZMP leaves the sole (1 = on its edge); then each motion is
+replayed in MuJoCo (`safemotion.simulate`, torques clipped at the limits, 1 s hold).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from safemotion.certify.certificate import certify_splines  # noqa: E402
 from safemotion.certify.constraints import CONE_KINDS, THESIS_KINDS  # noqa: E402
 from safemotion.plan.methods import exchange  # noqa: E402
 from safemotion.plan.problem import Problem  # noqa: E402
+from safemotion.simulate.replay import Replay  # noqa: E402
 from safemotion.certify.constraints import Safety  # noqa: E402
 from safemotion.tasks.step import step_task  # noqa: E402
 from safemotion.trajectory.spline import SplineMotion  # noqa: E402
@@ -63,7 +65,14 @@ def row(robot, evaluator, label: str, motion: SplineMotion, solve: float, energy
     thesis, cone, seconds = verdicts(robot, motion)
     tau, zmp = dense(robot, motion, evaluator)
     cost = f"{electric_energy(robot, motion):.4f} J" if energy else f"{motion.duration:.4f} s"
-    return f"| {label} | {solve:.1f} | {cost} | {seconds:.2f} | {thesis} | {cone} | {tau:.3f} | {zmp:.2f} |"
+    sim = REPLAY.setdefault("replay", Replay(robot)).run(motion)
+    physics = (f"{'**fell**' if sim.fell else 'up'}, yaw {sim.support_yaw_max_deg:.2f}°, slip "
+               f"{sim.support_slip_max_mm:.2f} mm, demand {sim.torque_ratio_max:.2f}×")
+    return (f"| {label} | {solve:.1f} | {cost} | {seconds:.2f} | {thesis} | {cone} | {tau:.3f} | {zmp:.2f} | "
+            f"{physics} |")
+
+
+REPLAY: dict = {}
 
 
 def electric_energy(robot, motion: SplineMotion) -> float:
@@ -93,7 +102,8 @@ def main(argv: list[str]) -> str:
     robot = sm.load_robot("hoap3")
     evaluator = sm.Evaluator.build(robot, "right")
     lines = ["| planner (minimum time) | solve (s) | T | verify (s) | thesis rows (ZMP, friction) | contact wrench cone | "
-             "max \\|Γ\\|/Γ_max (10⁵ samples) | ZMP / sole half-size (10⁵ samples) |", "|---|---|---|---|---|---|---|---|"]
+             "max \\|Γ\\|/Γ_max (10⁵ samples) | ZMP / sole half-size (10⁵ samples) | MuJoCo, torques clipped |",
+             "|---|---|---|---|---|---|---|---|---|"]
     proc = subprocess.run([python, str(HERE / "drake_step.py"), str(out), *grids], capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"drake_step.py failed (is drake installed in {python}?):\n{proc.stderr[-2000:]}")
@@ -111,8 +121,8 @@ def main(argv: list[str]) -> str:
         print(lines[-1], flush=True)
     # Minimum energy on a fixed horizon: our certified energy step, then Crocoddyl on its T and start posture.
     lines += ["", "| planner (minimum energy, same T and start posture) | solve (s) | electric energy | verify (s) | "
-              "thesis rows (ZMP, friction) | contact wrench cone | max \\|Γ\\|/Γ_max | ZMP / sole half-size |",
-              "|---|---|---|---|---|---|---|---|"]
+              "thesis rows (ZMP, friction) | contact wrench cone | max \\|Γ\\|/Γ_max | ZMP / sole half-size | "
+              "MuJoCo, torques clipped |", "|---|---|---|---|---|---|---|---|---|"]
     motion, solve, result = ours(robot, step_task(robot, cost="energy"))
     lines.append(row(robot, evaluator, "safemotion exchange, cone, 10 % headroom (default)", motion, solve, True))
     print(lines[-1], flush=True)

@@ -272,10 +272,11 @@ def cmd_simulate(args) -> int:
     from safemotion.report.simulation import plot_simulation
     from safemotion.simulate.mjcf import PhysicsOptions
     from safemotion.simulate.replay import Controller, Replay
-    from safemotion.trajectory.motion import Motion, write_json
+    from safemotion.trajectory.motion import read_json, read_motion, write_json
 
-    motion = Motion.load(args.motion)
-    robot = _motion_robot(args, motion.robot, args.motion, motion.fixed_joints or None)
+    motion = read_motion(args.motion)
+    fixed = getattr(motion, "fixed_joints", None) or read_json(args.motion).get("fixed_joints") or None
+    robot = _motion_robot(args, motion.robot, args.motion, fixed)
     for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
         if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
             raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")

@@ -46,6 +46,6 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     verdict = "FELL" if sim.fell else "stayed up"
-    fig.suptitle(f"MuJoCo replay of {motion.task.get('name', 'motion')} (T = {motion.duration:.3f} s, then "
+    fig.suptitle(f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')} (T = {motion.duration:.3f} s, then "
                  f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}")
     return _save(fig, path)

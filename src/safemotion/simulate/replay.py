@@ -24,6 +24,7 @@ from safemotion.model.evaluate import Evaluator
 from safemotion.robot.load import Robot
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
 from safemotion.trajectory.motion import Motion
+from safemotion.trajectory.spline import SplineMotion
 
 FALL_DROP_M = 0.03  # base lower than this below its start: fallen
 FALL_TILT_DEG = 20.0  # base tilted more than this: fallen
@@ -133,7 +134,7 @@ class Replay:
             moment += f_up * c.pos[:2]
         return fz, (moment / fz if fz > 1e-9 else np.full(2, np.nan))
 
-    def run(self, motion: Motion, controller: Controller = Controller(), hold_s: float = 1.0,
+    def run(self, motion: Motion | SplineMotion, controller: Controller = Controller(), hold_s: float = 1.0,
             record_every: int = 10) -> Simulation:
         """Replay `motion` then hold its last posture for `hold_s` seconds."""
         start = time.perf_counter()
@@ -145,7 +146,11 @@ class Replay:
         T = motion.duration
         n_motion = int(math.floor(T / dt + 1e-9)) + 1
         t_motion = np.minimum(np.arange(n_motion) * dt, T)
-        plan = ev.at_times(motion, t_motion)
+        if isinstance(motion, SplineMotion):  # any planner's splines: the state from them, then the model
+            state = [motion.evaluate(t_motion, d) for d in range(3)]
+            plan = {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
+        else:
+            plan = ev.at_times(motion, t_motion)
         n_total = n_motion + int(round(hold_s / dt))
         q_end = plan["q"][-1]
         static = ev.pointwise(q_end, np.zeros_like(q_end), np.zeros_like(q_end))["tau"][0]
