@@ -262,8 +262,19 @@ def cmd_demo(args) -> int:
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
     args.contact, args.safety, args.coefficients, args.duration_s = "cone", DEFAULT_SAFETY_TEXT, 5, None
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
-          "support), minimum time, planned by the exchange method and certified by interval analysis.")
-    return cmd_plan(args)
+          "support), minimum time, planned by the exchange method and certified by interval analysis, then "
+          "replayed in MuJoCo physics.")
+    code = cmd_plan(args)
+    if code != 0:
+        return code
+    from pathlib import Path
+    replay = argparse.Namespace(motion=str(Path(args.output) / "motion.json"), output=args.output, kp=100.0, kd=2.0,
+                                timestep_ms=0.1, mu_scale=1.0, hold_s=1.0, no_clip=False)
+    code = cmd_simulate(replay)
+    with open(Path(args.output) / "summary.md", "a") as f:
+        f.write("\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
+                "`simulation.json`\n\n![physics replay](simulation.png)\n")
+    return code
 
 
 def cmd_simulate(args) -> int:
