@@ -78,9 +78,13 @@ class RneaResult:
     velocity: list  # per body: (v, ω) spatial velocity in body frame
 
 
-def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | None = None) -> RneaResult:
+def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | None = None,
+         external: dict | None = None) -> RneaResult:
     """Joint torques and ground wrench for the fixed-support tree; q, dq, ddq are (12,) SX in leg order.
-    `inertial` maps body names (and the root's) to (mass, com, inertia) replacing the tree's own."""
+    `inertial` maps body names (and the root's) to (mass, com, inertia) replacing the tree's own;
+    `external` maps body indices to a force and moment (body frame, at its origin) applied *on* the body
+    (e.g. the ground on the other foot in double support)."""
+    external = external or {}
     inertial = inertial or {}
     own = {b.name: (b.mass, b.com, b.inertia) for b in tree.bodies}
     own[tree.root_name] = (tree.root_mass, tree.root_com, tree.root_inertia)
@@ -113,7 +117,8 @@ def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | No
         fl, fa = _inertia_times(*params[body.name], a, al)
         hl, ha = _inertia_times(*params[body.name], v, w)
         # force cross product v ×* h = [ω × h_l; ω × h_a + v × h_l]
-        forces.append([fl + ca.cross(w, hl), fa + ca.cross(w, ha) + ca.cross(v, hl)])
+        fe, me = external.get(len(forces), (zero, zero))
+        forces.append([fl + ca.cross(w, hl) - fe, fa + ca.cross(w, ha) + ca.cross(v, hl) - me])
 
     tau = [None] * len(tree.bodies)
     root_f, root_n = _inertia_times(*params[tree.root_name], g_root, zero)
