@@ -22,12 +22,17 @@ def random_state(robot, rng):
     return q, rng.normal(scale=1.0, size=12), rng.normal(scale=5.0, size=12)
 
 
+def random_cases(model, robot, seed: int, n: int, loads=(0.0, 1.0)):
+    """n random states and load fractions, with the model's quantities at each: (q, q̇, q̈, K, out)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        q, dq, ddq = random_state(robot, rng)
+        k = rng.uniform(*loads)
+        yield q, dq, ddq, k, evaluate_double_support(model, q, dq, ddq, k)
+
+
 def test_split_sums_to_the_total_wrench_with_the_combined_cop_at_the_zmp(hoap3, model):
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        q, dq, ddq = random_state(hoap3, rng)
-        k = rng.uniform()
-        out = evaluate_double_support(model, q, dq, ddq, k)
+    for _, _, _, k, out in random_cases(model, hoap3, 0, 50):
         total, dep, arr = out["wrench_total"], out["wrench_departing"], out["wrench_arriving"]
         r = out["arriving_rotation"].reshape(3, 3)
         p = out["arriving_position"]
@@ -43,11 +48,7 @@ def test_split_sums_to_the_total_wrench_with_the_combined_cop_at_the_zmp(hoap3, 
 
 
 def test_corner_forces_reproduce_each_foot_load_and_are_nonnegative_iff_its_cop_is_in_its_sole(hoap3, model):
-    rng = np.random.default_rng(1)
-    for _ in range(200):
-        q, dq, ddq = random_state(hoap3, rng)
-        k = rng.uniform(0.05, 0.95)
-        out = evaluate_double_support(model, q, dq, ddq, k)
+    for _, _, _, k, out in random_cases(model, hoap3, 1, 200, (0.05, 0.95)):
         fz = out["wrench_total"][2]
         for foot, share in ((model.departing, 1 - k), (model.arriving, k)):
             corners = out[f"corners_{'departing' if foot == model.departing else 'arriving'}"]
@@ -63,11 +64,7 @@ def test_corner_forces_reproduce_each_foot_load_and_are_nonnegative_iff_its_cop_
 
 
 def test_torques_equal_pinocchio_with_both_feet_wrenches(hoap3, model):
-    rng = np.random.default_rng(2)
-    for _ in range(30):
-        q, dq, ddq = random_state(hoap3, rng)
-        k = rng.uniform()
-        out = evaluate_double_support(model, q, dq, ddq, k)
+    for q, dq, ddq, k, out in random_cases(model, hoap3, 2, 30):
         pm, data, qf, vf, af, fid, idx = floating_state(hoap3, model.departing, q, dq, ddq)
         fext = [pin.Force.Zero() for _ in range(pm.njoints)]
         for foot, key in ((model.departing, "wrench_departing"), (model.arriving, "wrench_arriving")):

@@ -118,6 +118,18 @@ class Certificate:
                            converged=np.array([c["converged"] for c in cs]), stats=d.get("stats", {}))
 
 
+def with_theta(model: SymbolicModel, x: np.ndarray, theta) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    """The tape's shared input: `x` alone, or (x ‖ θ_lo, x ‖ θ_hi) for a model with uncertain parameters θ."""
+    if model.theta is None:
+        return x
+    if theta is None:
+        raise InvalidInput("an uncertain certifier needs the parameter box theta = (lo, hi)")
+    lo, hi = (np.asarray(v, float) for v in theta)
+    if lo.shape != (model.theta.numel(),) or hi.shape != lo.shape or np.any(lo > hi):
+        raise InvalidInput(f"theta must be two arrays of {model.theta.numel()} entries with lo ≤ hi")
+    return np.r_[x, lo], np.r_[x, hi]
+
+
 def local_boxes(breakpoints: list[Fraction], cover: list[Fraction], pieces: int, normalise: bool):
     """Boxes of local time: `pieces` equal ones per (piece between breakpoints ∩ cover interval), as outward
     rounded offsets from the piece's start (divided by its length when `normalise`), with their piece
@@ -205,14 +217,7 @@ class Certifier:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
-        x = motion.parameters
-        if self.model.theta is not None:
-            if theta is None:
-                raise InvalidInput("an uncertain certifier needs the parameter box theta = (lo, hi)")
-            lo, hi = (np.asarray(v, float) for v in theta)
-            if lo.shape != (self.model.theta.numel(),) or hi.shape != lo.shape or np.any(lo > hi):
-                raise InvalidInput(f"theta must be two arrays of {self.model.theta.numel()} entries with lo ≤ hi")
-            x = (np.r_[x, lo], np.r_[x, hi])
+        x = with_theta(self.model, motion.parameters, theta)
         return self._certify(x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict)
 
     def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
@@ -352,12 +357,7 @@ class SplineCertifier:
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)
         bp = motion.breakpoints
-        x = np.zeros(1)
-        if self.model.theta is not None:
-            if theta is None:
-                raise InvalidInput("an uncertain certifier needs the parameter box theta = (lo, hi)")
-            x = (np.r_[0.0, theta[0]], np.r_[0.0, theta[1]])
-        run = box_evaluator(self.tape, x, p_lo, p_hi)
+        run = box_evaluator(self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi)
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)

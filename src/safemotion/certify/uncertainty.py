@@ -9,9 +9,10 @@ kick's parameter boxes): for every constraint g, cover interval [t]_k and θ in 
 
 with Sup g(0, ·) the nominal certificate on the same cover and [J̲_ib, J̄_ib] the interval enclosure of
 ∂g/∂θ_i over (Θ × time piece b), by the interval tape of the same graph (mean value theorem in θ). Taking
-θ as plain interval inputs instead (the natural extension over 52 parameters) overestimated ×30 here. The friction coefficient in a range [μ_min, μ_max] needs no interval: every
-contact row is monotone in μ (a larger cone contains a smaller one), so certifying at μ_min covers the
-range — it becomes the safety's friction scale. Joint limits in ranges are the same: certify at the lowest
+θ as plain interval inputs instead (the natural extension over 52 parameters) overestimated ×30 here.
+The friction coefficient in a range [μ_min, μ_max] needs no interval: every contact row is monotone in μ
+(a larger cone contains a smaller one), so certifying at μ_min covers the range — it becomes the safety's
+friction scale. Joint limits in ranges are the same: certify at the lowest
 (the safety's headroom, `--margin tau=…`).
 """
 
@@ -26,9 +27,9 @@ import casadi as ca
 import numpy as np
 
 from safemotion.certify.certificate import Certificate, Certifier, SplineCertifier
-from safemotion.interval.tape import IntervalTape
 from safemotion.certify.constraints import KINDS, Safety, constraint_expressions
 from safemotion.errors import InvalidInput
+from safemotion.interval.tape import IntervalTape
 from safemotion.model.quantities import QUANTITIES, SymbolicModel
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion
@@ -97,8 +98,8 @@ def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certifi
     model = certifier.model
     values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq, model.theta)))
     values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=ca.SX(0))
-    g, infos = constraint_expressions(model, values, tuple(dict.fromkeys(certifier_kinds(certifier))),
-                                      certifier.safety)
+    kinds = tuple(dict.fromkeys(c.kind for c in certifier.infos))
+    g, infos = constraint_expressions(model, values, kinds, certifier.safety)
     names = [c.name for c in infos]
     jac = ca.Function("dg_dtheta", [model.q, model.dq, model.ddq, model.theta], [ca.jacobian(g, model.theta)])
     lo, hi = uncertainty.box(model)
@@ -121,10 +122,6 @@ def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certifi
                     "parameter": model.theta_names[j], "effect_pct": float(d[j] / certificate.scales[i] * 100),
                     "all_parameters_pct": float(d.sum() / certificate.scales[i] * 100)})
     return out
-
-
-def certifier_kinds(certifier) -> list[str]:
-    return [c.kind for c in certifier.infos]
 
 
 def certify_uncertain(robot: Robot, motion: Motion | SplineMotion, uncertainty: Uncertainty, constraints=KINDS,

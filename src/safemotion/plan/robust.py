@@ -26,25 +26,30 @@ from safemotion.plan.problem import Problem
 INSTANTS = 241  # where the room is tabulated (fractions of T), interpolated linearly in between
 
 
-def uncertainty_room(problem: Problem, uncertainty: Uncertainty, x: np.ndarray) -> np.ndarray:
-    """(INSTANTS, rows) first-order change Σ_i |∂g/∂θ_i| r_i of every continuous row over the parameter box,
-    at X, in fractions of each row's range."""
+def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
+    """A function X → (INSTANTS, rows) first-order change Σ_i |∂g/∂θ_i| r_i of every continuous row over the
+    parameter box, at X, in fractions of each row's range (the θ-Jacobian is built once)."""
     task = problem.task
     model = build_model(problem.robot, task.support, uncertain=True)
     values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq, model.theta)))
     values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=model.window)
     g, _ = constraint_expressions(model, values, task.continuous, task.safety)
     f = ca.Function("dg_dtheta", [model.q, model.dq, model.ddq, model.window, model.theta],
-                    [ca.densify(ca.jacobian(g, model.theta))])
+                    [ca.densify(ca.jacobian(g, model.theta))]).map(INSTANTS)
     lo, hi = uncertainty.box(model)
     radius = (hi - lo) / 2
     tau = np.linspace(0.0, 1.0, INSTANTS)
     basis, ns = problem.basis, problem.basis.n_coefficients
-    p, duration = x[:-1].reshape(-1, ns), x[-1]
-    states = [p @ basis.matrix(tau, d).T / duration**d for d in range(3)]
-    jac = np.array(f.map(INSTANTS)(*states, basis.window(tau)[None, :], np.zeros((radius.size, INSTANTS))))
-    jac = jac.reshape(g.numel(), INSTANTS, radius.size)  # mapped: columns [J(τ_0) | J(τ_1) | …], (rows, instants, θ)
-    return (np.abs(jac) @ radius).T / problem.scales[None, :]
+    matrices = [basis.matrix(tau, d) for d in range(3)]
+    window = basis.window(tau)[None, :]
+
+    def room(x: np.ndarray) -> np.ndarray:
+        p, duration = x[:-1].reshape(-1, ns), x[-1]
+        states = [p @ m.T / duration**d for d, m in enumerate(matrices)]
+        jac = np.array(f(*states, window, np.zeros((radius.size, INSTANTS))))
+        jac = jac.reshape(g.numel(), INSTANTS, radius.size)  # mapped: columns [J(τ_0) | J(τ_1) | …]
+        return (np.abs(jac) @ radius).T / problem.scales[None, :]
+    return room
 
 
 def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, margin: float = DEFAULT_MARGIN,
@@ -54,9 +59,10 @@ def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, mar
     if safety != problem.task.safety:
         problem = Problem.build(problem.robot, replace(problem.task, safety=safety))
     result = exchange(problem, n, margin, progress=progress)
+    room_at = uncertainty_room(problem, uncertainty)
     factor = 1.0
     for r in range(1, max_rounds + 1):
-        room = np.minimum(factor * uncertainty_room(problem, uncertainty, result.motion.parameters), 0.45 - margin)
+        room = np.minimum(factor * room_at(result.motion.parameters), 0.45 - margin)
         progress(f"robust round {r}: room ×{factor:g} for {uncertainty.to_dict()} (up to {room.max() * 100:.2g} % "
                  "of a range)")
         try:
