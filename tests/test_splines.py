@@ -16,7 +16,6 @@ from safemotion.certify.certificate import Certifier, SplineCertifier
 from safemotion.certify.constraints import KINDS, constraint_expressions
 from safemotion.cli import main
 from safemotion.errors import InvalidInput
-from safemotion.model.quantities import QUANTITIES
 from safemotion.trajectory.spline import SplineMotion
 
 
@@ -34,8 +33,7 @@ def certifiers(hoap3):
 @pytest.fixture(scope="module")
 def dense_rows(hoap3):
     model = sm.Evaluator.build(hoap3, "right").model
-    values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
-    values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=ca.SX(0))
+    values = model.values(window=model.window_of(0))
     g, _ = constraint_expressions(model, values, KINDS)
     return ca.Function("g", [model.q, model.dq, model.ddq], [g])
 

@@ -313,6 +313,82 @@ def cmd_simulate(args) -> int:
     return 1 if sim.fell else 0
 
 
+def default_library_path():
+    from importlib.resources import files
+    return files("safemotion") / "data" / "step_library_hoap3"
+
+
+def cmd_library_build(args) -> int:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from safemotion.certify.constraints import Safety
+    from safemotion.library.build import build_library
+    from safemotion.robot.load import load_robot
+
+    robot = load_robot(args.robot)
+    steps = args.steps.split(",") if args.steps else None
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+               TextColumn("certified {task.fields[certified]} failed {task.fields[failed]}"),
+               TimeElapsedColumn(), TimeRemainingColumn())
+    failures = []
+    with Progress(*columns, transient=False) as bar:
+        task = bar.add_task("planning", total=None, certified=0, failed=0)
+
+        def progress(e):
+            bar.update(task, completed=e["done"], total=e["total"], certified=e["certified"], failed=e["failed"],
+                       description=f"{e['job']}: {e['status']}")
+            if e["status"] != "certified":
+                failures.append(e["job"])
+        lib = build_library(robot, args.output, steps, cost=args.cost, safety=Safety.parse(args.safety),
+                            workers=args.workers, scheduler=args.scheduler, progress=progress)
+    good = sum(1 for s in lib.steps.values() if s["certified"])
+    print(f"library  {lib.folder} ({good}/{len(lib.steps)} steps certified, model {lib.index['model_hash']})")
+    for name, entry in lib.steps.items():
+        if not entry["certified"]:
+            print(f"failed   {name}: {entry.get('reason')}")
+    return 0 if good == len(lib.steps) else 1
+
+
+def _library(args):
+    from safemotion.library.store import Library
+    from safemotion.robot.load import robot_from_description
+    folder = args.library or default_library_path()
+    lib = Library.load(folder)
+    return lib, robot_from_description(lib.index["robot"])
+
+
+def cmd_library_list(args) -> int:
+    from safemotion.library.store import Library
+    lib, robot = _library(args)
+    Library.load(lib.folder, robot)  # refused if built for another model
+    print(f"# Step library {lib.folder} — robot {lib.index['robot']}, model {lib.index['model_hash']}, "
+          f"contact {lib.index['contact']}, cost {lib.index['cost']}\n")
+    print("| step | from | to | support | swing (s) | transfer (s) | total (s) | certified |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, e in sorted(lib.steps.items()):
+        if e["certified"]:
+            print(f"| {name} | {e['from']} | {e['to']} | {e['support']} | {e['swing_duration_s']:.4f} | "
+                  f"{e['transfer_duration_s']:.4f} | {e['duration_s']:.4f} | yes |")
+        else:
+            print(f"| {name} | {e['from']} | {e['to']} | {e['support']} | – | – | – | no: {e.get('reason')} |")
+    return 0
+
+
+def cmd_library_show(args) -> int:
+    from pathlib import Path
+
+    from safemotion.library.store import Library
+    from safemotion.report.library import plot_step
+    lib, robot = _library(args)
+    Library.load(lib.folder, robot)
+    lib.step(args.step)
+    out = Path(args.output)
+    paths = plot_step(robot, lib, args.step, out)
+    for p in paths:
+        print(f"plot     {p}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -404,6 +480,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-clip", action="store_true", help="do not clip torques at the robot's limits")
     p.add_argument("-o", "--output", required=True, help="output folder (simulation.json, simulation.png)")
     p.set_defaults(func=cmd_simulate)
+    library = sub.add_parser("library", help="the library of certified steps (SPEC §6): build, list, show")
+    ls = library.add_subparsers(dest="library_command", required=True)
+    p = ls.add_parser("build", help="plan every step of the graph into a library folder (resumable)")
+    p.add_argument("-o", "--output", required=True, help="library folder (new, empty, or a build to resume)")
+    p.add_argument("--robot", default="hoap3", help="bundled robot (default hoap3)")
+    p.add_argument("--steps", default=None, help="comma-separated step names (default: all 24)")
+    p.add_argument("--cost", choices=["duration", "energy"], default="duration")
+    p.add_argument("--safety", default=DEFAULT_SAFETY_TEXT, help="limits kept free (default tau=10%%,cop=5mm)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: the machine's cores)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (e.g. tcp://host:8786): run there")
+    p.set_defaults(func=cmd_library_build)
+    p = ls.add_parser("list", help="print the library's steps as a Markdown table")
+    p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.set_defaults(func=cmd_library_list)
+    p = ls.add_parser("show", help="write a step's plots (swing + transfer)")
+    p.add_argument("step", help="step name, e.g. R1-L1")
+    p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.set_defaults(func=cmd_library_show)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
     p.set_defaults(func=cmd_demo)

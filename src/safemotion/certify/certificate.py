@@ -21,7 +21,8 @@ from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, Saf
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape
-from safemotion.model.quantities import QUANTITIES, SymbolicModel, build_model
+from safemotion.model.double_support import model_for
+from safemotion.model.quantities import SymbolicModel, build_model
 from safemotion.robot.load import Robot
 from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
 from safemotion.trajectory.motion import Motion
@@ -283,8 +284,9 @@ def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | No
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
-    certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], tuple(constraints),
-                                safety=safety)
+    n_coefficients = motion.trajectory.coefficients.shape[1]
+    model = model_for(robot, motion.support, n_coefficients, motion.task)
+    certifier = Certifier.build(robot, motion.support, n_coefficients, tuple(constraints), model=model, safety=safety)
     return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
@@ -320,8 +322,10 @@ class SplineCertifier:
         dq = ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
         ddq = ca.vertcat(*[sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
                            for j in range(n)]) * inv_h**2
-        values = dict(zip(QUANTITIES, model.state_quantities(q, dq, ddq, x[1:] if n_theta else None)))
-        values.update(q=q, dq=dq, ddq=ddq, window=ca.SX(0))
+        if model.window_input:
+            raise InvalidInput("a double-support motion is certified from its safemotion motion file (its load "
+                               "ramp K(τ) is part of the task), not from general splines")
+        values = model.values(q, dq, ddq, model.window_of(0), x[1:] if n_theta else None)
         g, infos = constraint_expressions(model, values, kinds, safety)
         f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, ca.jacobian(g, s)])
         return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety, (x, s, piece, g))

@@ -45,7 +45,12 @@ CONE_KINDS = ("q", "dq", "tau", "cone", "fz", "collision")  # the full contact w
 CONTACT_MODELS = {"cone": CONE_KINDS, "thesis": THESIS_KINDS}
 KINDS = CONE_KINDS  # the default for every motion
 TASK_KINDS = ("ground",)  # added by tasks that lift a foot off the floor
-ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS
+# double support (a model.double_support model): both feet's cones and the closed chain; the feet cannot
+# collide (the chain holds them within CHAIN_POSITION_M of a collision-free posture)
+TRANSFER_KINDS = ("q", "dq", "tau", "cone", "cone_arriving", "fz", "chain")
+ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS + ("cone_arriving", "chain")
+CHAIN_POSITION_M = 5e-4  # the arriving sole's origin stays this close (Euclidean) to its target
+CHAIN_ROTATION_RAD = 5e-3  # and its orientation within this angle of the target's
 GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
 SWING_CLEARANCE = 1e-3  # m, required above the floor where the swing window is open (mid-swing)
 PYRAMID_FACES = 4
@@ -210,6 +215,18 @@ def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds
         add(-fz, "fz_min", "fz", weight)
     if "collision" in kinds:
         add(-values["collision_distance"], "self_collision", "collision", 0.1)
+    if "cone_arriving" in kinds:  # the arriving foot's wrench per unit load, its sole frame
+        for expr, name, unit in cone_rows(values["unit_arriving"], robot.soles[model.swing],
+                                          safety.mu_scale * robot.mu, safety.cop_m):
+            add(expr, name.replace("cone_", "cone_arriving_"), "cone_arriving", weight * unit)
+    if "chain" in kinds:
+        target = values["constants"]
+        dp = values["swing_position"] - target[:3]
+        add(ca.dot(dp, dp) - CHAIN_POSITION_M**2, "chain_position", "chain", CHAIN_POSITION_M**2)
+        e = ca.mtimes(ca.reshape(target[3:12], 3, 3), ca.reshape(values["swing_rotation"], 3, 3).T)  # R*ᵀ R
+        vee = ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]) / 2  # sin θ · axis
+        add(ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2, "chain_rotation", "chain",
+            math.sin(CHAIN_ROTATION_RAD) ** 2)
     if "ground" in kinds:
         for name, (cx, cy) in sole_corners(robot, model.swing).items():
             w = values["window"]

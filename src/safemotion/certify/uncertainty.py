@@ -96,8 +96,7 @@ def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certifi
     """For the constraints with the smallest robust margins: which parameters hurt most — |∂g/∂θ_i|·r_i at
     the instant of the nominal maximum, in % of the constraint's range (first order)."""
     model = certifier.model
-    values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq, model.theta)))
-    values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=ca.SX(0))
+    values = model.values(window=model.window_of(0))
     kinds = tuple(dict.fromkeys(c.kind for c in certifier.infos))
     g, infos = constraint_expressions(model, values, kinds, certifier.safety)
     names = [c.name for c in infos]

@@ -13,6 +13,10 @@ one that was swinging; K(t) is the task's ramp), all in the world = support sole
 The torques come from the support-rooted RNEA with the arriving foot's wrench as an external force on it,
 so the support foot's wrench from that RNEA equals the departing foot's share (a check, in the tests).
 The closed chain (the arriving foot must not move) is a constraint on the motion, not built in here.
+
+For the constraints, each foot's wrench is also given per unit of its load share (its wrench divided by
+(1 − K) or K): the same cone membership where the share is positive, defined where it vanishes, so the
+contact rows of a foot that carries nothing still ask its CoP to lie in its sole (conservative).
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from safemotion.model.quantities import QUANTITIES as SINGLE
+from safemotion.model.quantities import SymbolicModel, build_model, swing_kinematics
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot, check_foot
 from safemotion.robot.tree import support_tree
@@ -69,13 +75,9 @@ class DoubleSupportModel:
         return "left" if self.departing == "right" else "right"
 
 
-def build_double_support(robot: Robot, departing: str = "right") -> DoubleSupportModel:
-    """SX model of double support with the tree rooted at the `departing` sole (see module)."""
-    departing = check_foot(departing)
+def _split(robot: Robot, tree, departing: str, q, dq, ddq, k) -> dict:
+    """Every double-support quantity (module docstring) as SX, for load fraction `k` on the arriving foot."""
     arriving = "left" if departing == "right" else "right"
-    tree = support_tree(robot, departing)
-    n = len(robot.leg_joints)
-    q, dq, ddq, k = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n), ca.SX.sym("K")
     free = rnea(tree, q, dq, ddq)
     force, moment = free.root_force, free.root_moment  # total ground wrench, world, at the origin
     fz = force[2]
@@ -91,14 +93,15 @@ def build_double_support(robot: Robot, departing: str = "right") -> DoubleSuppor
     centre = (1 - k) * c_dep[:2] + k * c_arr[:2]
     delta = zmp - centre
     cop_dep, cop_arr = c_dep[:2] + delta, c_arr[:2] + delta
-
-    f_dep, f_arr = (1 - k) * force, k * force
     p3_dep, p3_arr = ca.vertcat(cop_dep, 0), ca.vertcat(cop_arr, 0)
-    rest = moment[2] - ca.cross(p3_dep, f_dep)[2] - ca.cross(p3_arr, f_arr)[2]  # free yaw moments, shared
-    m_dep = ca.cross(p3_dep, f_dep) + ca.vertcat(0, 0, (1 - k) * rest)  # about the world origin
-    m_arr_world = ca.cross(p3_arr - p_arr, f_arr) + ca.vertcat(0, 0, k * rest)  # about the arriving sole origin
-    f_arr_sole = ca.mtimes(r_arr.T, f_arr)
-    m_arr_sole = ca.mtimes(r_arr.T, m_arr_world)
+    # free yaw moment left once both feet's forces act at their CoPs, shared in proportion to the loads
+    rest = moment[2] - ca.cross((1 - k) * p3_dep + k * p3_arr, force)[2]
+    yaw = ca.vertcat(0, 0, rest)
+    # each foot's wrench per unit of its load share (defined at K = 0 and 1; the same cone membership)
+    unit_dep = ca.vertcat(force, ca.cross(p3_dep, force) + yaw)  # departing sole frame = world
+    f_arr_unit = ca.mtimes(r_arr.T, force)
+    m_arr_unit = ca.mtimes(r_arr.T, ca.cross(p3_arr - p_arr, force) + yaw)  # about the arriving sole origin
+    f_arr_sole, m_arr_sole = k * f_arr_unit, k * m_arr_unit
 
     # The arriving foot's wrench on its body (body frame, at the body origin), then the RNEA with it.
     r_s, p_s = ca.DM(tree.swing_sole.rotation), ca.DM(tree.swing_sole.translation)
@@ -108,15 +111,24 @@ def build_double_support(robot: Robot, departing: str = "right") -> DoubleSuppor
     tau = ca.vertcat(*loaded.tau)
 
     # the arriving foot's CoP on its own sole plane, from its wrench (= R_arrᵀ (CoP − p_arr) when it is flat)
-    cop_arr_local = ca.vertcat(-m_arr_sole[1], m_arr_sole[0]) / f_arr_sole[2]
-    outputs = {"tau": tau, "wrench_total": ca.vertcat(force, moment),
-               "wrench_departing": ca.vertcat(f_dep, m_dep),  # departing sole frame = world
-               "wrench_arriving": ca.vertcat(f_arr_sole, m_arr_sole),
-               "cop_departing": cop_dep, "cop_arriving": cop_arr, "zmp": zmp,
-               "corners_departing": _bilinear(cop_dep, sole_d, (1 - k) * fz),
-               "corners_arriving": _bilinear(cop_arr_local, sole_a, k * fz),
-               "arriving_position": p_arr, "arriving_rotation": ca.reshape(r_arr.T, 9, 1),
-               "departing_from_rnea": ca.vertcat(loaded.root_force, loaded.root_moment)}
+    cop_arr_local = ca.vertcat(-m_arr_unit[1], m_arr_unit[0]) / f_arr_unit[2]
+    return {"tau": tau, "wrench_total": ca.vertcat(force, moment),
+            "wrench_departing": (1 - k) * unit_dep, "wrench_arriving": ca.vertcat(f_arr_sole, m_arr_sole),
+            "cop_departing": cop_dep, "cop_arriving": cop_arr, "zmp": zmp,
+            "corners_departing": _bilinear(cop_dep, sole_d, (1 - k) * fz),
+            "corners_arriving": _bilinear(cop_arr_local, sole_a, k * fz),
+            "arriving_position": p_arr, "arriving_rotation": ca.reshape(r_arr.T, 9, 1),
+            "departing_from_rnea": ca.vertcat(loaded.root_force, loaded.root_moment),
+            "unit_departing": unit_dep, "unit_arriving": ca.vertcat(f_arr_unit, m_arr_unit), "_free": free}
+
+
+def build_double_support(robot: Robot, departing: str = "right") -> DoubleSupportModel:
+    """SX model of double support with the tree rooted at the `departing` sole, K a plain input (see module)."""
+    departing = check_foot(departing)
+    tree = support_tree(robot, departing)
+    n = len(robot.leg_joints)
+    q, dq, ddq, k = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n), ca.SX.sym("K")
+    outputs = _split(robot, tree, departing, q, dq, ddq, k)
     names = list(QUANTITIES) + ["departing_from_rnea"]
     pointwise = ca.Function("double_support", [q, dq, ddq, k], [outputs[n] for n in names],
                             ["q", "dq", "ddq", "K"], names)
@@ -128,3 +140,57 @@ def evaluate_double_support(model: DoubleSupportModel, q, dq, ddq, load) -> dict
     values = model.pointwise(q, dq, ddq, load)
     names = list(QUANTITIES) + ["departing_from_rnea"]
     return {n: np.asarray(v).ravel() for n, v in zip(names, values)}
+
+
+# the double-support outputs of a SymbolicModel beyond single support's names
+EXTRA = ("load", "unit_arriving", "wrench_departing", "wrench_arriving", "cop_departing", "cop_arriving",
+         "corners_departing", "corners_arriving")
+
+
+def ramp_coefficients(n_coefficients: int) -> np.ndarray:
+    """(Ns,) B-spline coefficients of the load ramp K(τ): (0, 0, …, 1, 1), evenly spaced in between — 0 → 1,
+    nondecreasing (the coefficients are), zero slope at both ends (the load moves at rest), exact on the
+    spline's spans like every trajectory of the family. For Ns = 5: (0, 0, ½, 1, 1)."""
+    if n_coefficients < 4:
+        raise ValueError("a load ramp with zero end slopes needs Ns ≥ 4")
+    return np.r_[0.0, np.linspace(0.0, 1.0, n_coefficients - 2), 1.0]
+
+
+def double_support_model(robot: Robot, departing: str, chain_target, n_coefficients: int) -> SymbolicModel:
+    """The double-support model as a `SymbolicModel` for planning and certification: its window input is
+    (K(τ), target of the arriving sole: position (3, m) then rotation row-major (9), departing sole frame);
+    K is the load ramp (`ramp_coefficients`). Outputs: single support's names with "wrench" the departing
+    foot's wrench per unit load share (world = departing sole frame), "swing_*" the arriving sole, "fz",
+    "friction", "zmp" of the total wrench, torques from the split; then `EXTRA`."""
+    departing = check_foot(departing)
+    target = np.asarray(chain_target, float).ravel()
+    if target.shape != (12,) or not np.all(np.isfinite(target)):
+        raise ValueError(f"chain target must be 12 finite numbers (position, rotation row-major), got {chain_target!r}")
+    tree = support_tree(robot, departing)
+    n = len(robot.leg_joints)
+    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    window = ca.SX.sym("window", 13)
+    k = window[0]
+    out = _split(robot, tree, departing, q, dq, ddq, k)
+    force = out["wrench_total"][:3]
+    kin = swing_kinematics(robot, tree, out["_free"], departing)
+    outputs = {"tau": out["tau"], "wrench": out["unit_departing"], "zmp": out["zmp"],
+               "friction": force[0] ** 2 + force[1] ** 2 - robot.mu**2 * force[2] ** 2, "fz": force[2], **kin,
+               "power": ca.sum1(robot.motor_coefficient * out["tau"] ** 2 + out["tau"] * dq), "load": k,
+               **{name: out[name] for name in EXTRA[1:]}}
+    names = tuple(SINGLE) + EXTRA
+    pointwise = ca.Function("double_support_pointwise", [q, dq, ddq, window], [outputs[m] for m in names],
+                            ["q", "dq", "ddq", "window"], list(names))
+    return SymbolicModel(robot=robot, support=departing, tree=tree, q=q, dq=dq, ddq=ddq, outputs=outputs,
+                         pointwise=pointwise, window=window, names=names,
+                         window_coefficients=ramp_coefficients(n_coefficients), constants=target, window_input=True)
+
+
+def model_for(robot: Robot, support: str, n_coefficients: int, task: dict | None = None) -> SymbolicModel:
+    """The model a motion (or task) with description `task` is planned and certified with: single support
+    on `support`, or double support moving the weight off `support` when `task["phase"] == "double"`."""
+    if task and task.get("phase", "single") == "double":
+        if "chain_target" not in task:
+            raise ValueError("a double-support task description needs its 'chain_target'")
+        return double_support_model(robot, support, task["chain_target"], n_coefficients)
+    return build_model(robot, support)

@@ -9,7 +9,7 @@ import numpy as np
 
 from safemotion.errors import InvalidInput
 from safemotion.model.compiled import compiled
-from safemotion.model.quantities import QUANTITIES, TRAJECTORY, SymbolicModel, build_model
+from safemotion.model.quantities import TRAJECTORY, SymbolicModel, build_model
 from safemotion.robot.load import Robot, check_foot
 from safemotion.trajectory.motion import Motion
 
@@ -56,15 +56,21 @@ class Evaluator:
     def _compile(self, f: ca.Function) -> ca.Function:
         return compiled(f) if self.native else f
 
-    def pointwise(self, q, dq, ddq) -> dict[str, np.ndarray]:
-        """Every quantity of QUANTITIES at rows of (q, q̇, q̈), arrays (n, 12)."""
+    def pointwise(self, q, dq, ddq, window=None) -> dict[str, np.ndarray]:
+        """Every quantity of the model at rows of (q, q̇, q̈), arrays (n, 12); a double-support model also
+        needs `window` (n, 1 + constants): the load K and the task's constants (`SymbolicModel.window_values`)."""
         n_joints = len(self.model.robot.leg_joints)
         q, dq, ddq = (_as_rows(k, v, n_joints) for k, v in (("q", q), ("dq", dq), ("ddq", ddq)))
         if not (q.shape == dq.shape == ddq.shape):
             raise InvalidInput(f"q, dq, ddq must have the same shape, got {q.shape}, {dq.shape}, {ddq.shape}")
         if self._pointwise is None:
             self._pointwise = self._compile(_stacked(self.model.pointwise))
-        return _split(self._pointwise(q.T, dq.T, ddq.T), QUANTITIES)
+        args = [q.T, dq.T, ddq.T]
+        if self.model.window_input:
+            if window is None:
+                raise InvalidInput("a double-support model needs the window input (load K, constants)")
+            args.append(_as_rows("window", window, self.model.window.numel()).T)
+        return _split(self._pointwise(*args), self.model.sizes)
 
     def trajectory_function(self, n_coefficients: int) -> ca.Function:
         if n_coefficients not in self._trajectory:
@@ -79,7 +85,7 @@ class Evaluator:
         motion = motion.for_robot(self.model.robot)  # joints mapped by name
         t = motion.trajectory._times(times)
         f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
-        return _split(f(motion.parameters, t[None, :]), {**QUANTITIES, **TRAJECTORY})
+        return _split(f(motion.parameters, t[None, :]), {**self.model.sizes, **TRAJECTORY})
 
 
 def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = None) -> float:

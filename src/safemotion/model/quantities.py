@@ -59,15 +59,50 @@ class SymbolicModel:
     ddq: ca.SX
     outputs: dict[str, ca.SX]
     pointwise: ca.Function = field(repr=False)
-    window: ca.SX = field(default_factory=lambda: ca.SX.sym("window"), repr=False)  # w(τ), see SplineBasis.window
+    window: ca.SX = field(default_factory=lambda: ca.SX.sym("window"), repr=False)  # (w(τ), constants…)
     theta: ca.SX | None = field(default=None, repr=False)  # uncertain inertial parameters (inputs of pointwise)
     theta_names: tuple[str, ...] = ()
+    names: tuple[str, ...] = tuple(QUANTITIES)  # the outputs of pointwise, in order
+    window_coefficients: np.ndarray | None = None  # B-spline coefficients of w(τ); None: the swing window
+    constants: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the task's numbers after w in `window`
+    window_input: bool = False  # pointwise takes `window` as its last input (double support: w = the load K)
 
-    def state_quantities(self, q, dq, ddq, theta=None) -> list:
-        """pointwise(q, q̇, q̈[, θ]): every quantity, with the uncertain model's parameters when it has them."""
-        if self.theta is None:
-            return self.pointwise(q, dq, ddq)
-        return self.pointwise(q, dq, ddq, self.theta if theta is None else theta)
+    @property
+    def sizes(self) -> dict[str, int]:
+        return {n: self.pointwise.size1_out(i) for i, n in enumerate(self.names)}
+
+    def state_quantities(self, q, dq, ddq, theta=None, window=None) -> list:
+        """pointwise(q, q̇, q̈[, θ][, window]): every quantity, with the uncertain model's parameters when it
+        has them and the window vector when it takes it."""
+        args = [q, dq, ddq]
+        if self.theta is not None:
+            args.append(self.theta if theta is None else theta)
+        if self.window_input:
+            args.append(self.window if window is None else window)
+        return self.pointwise(*args)
+
+    def values(self, q=None, dq=None, ddq=None, window=None, theta=None) -> dict:
+        """Every quantity by name, plus q, dq, ddq, window (w(τ), a scalar) and constants (default: the
+        model's own symbols)."""
+        q, dq, ddq = (self.q if q is None else q), (self.dq if dq is None else dq), (self.ddq if ddq is None else ddq)
+        window = self.window if window is None else window
+        out = dict(zip(self.names, self.state_quantities(q, dq, ddq, theta, window)))
+        out.update(q=q, dq=dq, ddq=ddq, window=window[0], constants=window[1:])
+        return out
+
+    def window_spline(self, basis: SplineBasis) -> np.ndarray:
+        """(Ns,) coefficients of w(τ) in `basis`."""
+        return basis.window_coefficients if self.window_coefficients is None else np.asarray(self.window_coefficients)
+
+    def window_values(self, basis: SplineBasis, tau: np.ndarray) -> np.ndarray:
+        """(1 + constants, N) numeric window input at τ (N,)."""
+        tau = np.atleast_1d(np.asarray(tau, float))
+        return np.vstack([basis.matrix(tau) @ self.window_spline(basis),
+                          np.repeat(self.constants[:, None], tau.size, axis=1)])
+
+    def window_of(self, w) -> ca.SX:
+        """The window input for a value (SX or number) of w(τ)."""
+        return ca.vertcat(w, ca.DM(self.constants)) if self.constants.size else ca.vertcat(w)
 
     @property
     def swing(self) -> str:
@@ -98,14 +133,10 @@ class SymbolicModel:
             q.append(select(lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]))
             dq.append(select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration)
             ddq.append(select(lambda k: 6 * coeff[k][3] * s(k) + 2 * coeff[k][2]) / duration**2)
-        pw = ca.DM(basis.window_coefficients)
+        pw = ca.DM(self.window_spline(basis))
         wc = [[float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)] for k in range(basis.n_spans)]
         window = select(lambda k: ((wc[k][3] * s(k) + wc[k][2]) * s(k) + wc[k][1]) * s(k) + wc[k][0])
-        q, dq, ddq = ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq)
-        values = self.state_quantities(q, dq, ddq)
-        out = dict(zip(QUANTITIES, values))
-        out.update(q=q, dq=dq, ddq=ddq, window=window)
-        return out
+        return self.values(ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq), self.window_of(window))
 
     def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX, theta=None) -> dict[str, ca.SX]:
         """Every quantity on one knot span, without branches (for interval analysis).
@@ -121,10 +152,8 @@ class SymbolicModel:
         q = ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
         dq = ((3 * c[3] * s + 2 * c[2]) * s + c[1]) / duration
         ddq = (6 * c[3] * s + 2 * c[2]) / duration**2
-        w = [ca.mtimes(a[d, :], ca.DM(basis.window_coefficients)) for d in range(4)]
-        out = dict(zip(QUANTITIES, self.state_quantities(q, dq, ddq, theta)))
-        out.update(q=q, dq=dq, ddq=ddq, window=((w[3] * s + w[2]) * s + w[1]) * s + w[0])
-        return out
+        w = [ca.mtimes(a[d, :], ca.DM(self.window_spline(basis))) for d in range(4)]
+        return self.values(q, dq, ddq, self.window_of(((w[3] * s + w[2]) * s + w[1]) * s + w[0]), theta)
 
     def energy_expression(self, basis: SplineBasis, x: ca.SX, nodes_per_span: int = 8) -> ca.SX:
         """Electric energy E = ∫₀ᵀ Σ (k Γ² + Γ q̇) dt (J) by Gauss–Legendre quadrature on each knot span
@@ -153,7 +182,7 @@ class SymbolicModel:
         x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
         t = ca.SX.sym("t")
         out = self.trajectory_expressions(basis, x, t)
-        names = list(QUANTITIES) + list(TRAJECTORY)
+        names = list(self.names) + list(TRAJECTORY)
         return ca.Function("at_time", [x, t], [out[k] for k in names], ["X", "t"], names)
 
 
@@ -172,20 +201,10 @@ def inertial_parameters(tree: SupportTree) -> tuple[ca.SX, tuple[str, ...], dict
     return theta, tuple(names), inertial
 
 
-def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -> SymbolicModel:
-    """Build the SX model of `robot` standing on its `support` foot ("right" or "left"). With `uncertain`,
-    every body's mass and CoM are parameters θ (`inertial_parameters`), a fourth input of `pointwise`."""
-    tree = support_tree(robot, support)
-    n = len(robot.leg_joints)
-    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
-    theta, theta_names, inertial = inertial_parameters(tree) if uncertain else (None, (), {})
-    res = rnea(tree, q, dq, ddq, inertial)
-    tau = ca.vertcat(*res.tau)
-    force, moment = res.root_force, res.root_moment
-    fz = force[2]
-    zmp = ca.vertcat(-moment[1] / fz, moment[0] / fz)
-    friction = force[0] ** 2 + force[1] ** 2 - robot.mu**2 * fz**2
-
+def swing_kinematics(robot: Robot, tree: SupportTree, res, support: str, inertial: dict | None = None) -> dict:
+    """The swing sole's pose and velocity, the feet's self-collision distance and the CoM (QUANTITIES'
+    names) from an RNEA pass `res` over the support-rooted `tree`."""
+    inertial = inertial or {}
     swing = tree.swing_body
     world_swing = res.world[swing]
     sole = tree.swing_sole
@@ -201,8 +220,6 @@ def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -
     gap = c_swing[:2] - c_support[:2]
     distance = ca.sqrt(gap[0] ** 2 + gap[1] ** 2) - 2 * robot.collision_radius
 
-    power = ca.sum1(robot.motor_coefficient * tau**2 + tau * dq)
-
     def mass_com(name, mass, c):
         return inertial[name][:2] if name in inertial else (mass, ca.DM(c))
 
@@ -214,12 +231,28 @@ def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -
         m_b, c_b = mass_com(body.name, body.mass, body.com)
         com += m_b * (ca.mtimes(res.world[i].R, c_b) + res.world[i].p)
         total += m_b
-    com = com / total
+    return {"swing_position": p_sole, "swing_rotation": ca.reshape(r_sole.T, 9, 1), "swing_velocity": v_sole,
+            "swing_angular_velocity": w_sole, "collision_distance": distance, "com": com / total}
 
+
+def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -> SymbolicModel:
+    """Build the SX model of `robot` standing on its `support` foot ("right" or "left"). With `uncertain`,
+    every body's mass and CoM are parameters θ (`inertial_parameters`), a fourth input of `pointwise`."""
+    tree = support_tree(robot, support)
+    n = len(robot.leg_joints)
+    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    theta, theta_names, inertial = inertial_parameters(tree) if uncertain else (None, (), {})
+    res = rnea(tree, q, dq, ddq, inertial)
+    tau = ca.vertcat(*res.tau)
+    force, moment = res.root_force, res.root_moment
+    fz = force[2]
+    zmp = ca.vertcat(-moment[1] / fz, moment[0] / fz)
+    friction = force[0] ** 2 + force[1] ** 2 - robot.mu**2 * fz**2
+
+    kin = swing_kinematics(robot, tree, res, support, inertial)
+    power = ca.sum1(robot.motor_coefficient * tau**2 + tau * dq)
     outputs = {"tau": tau, "wrench": ca.vertcat(force, moment), "zmp": zmp, "friction": friction, "fz": fz,
-               "swing_position": p_sole, "swing_rotation": ca.reshape(r_sole.T, 9, 1),
-               "swing_velocity": v_sole, "swing_angular_velocity": w_sole, "collision_distance": distance,
-               "power": power, "com": com}
+               **kin, "power": power}
     inputs, names = [q, dq, ddq], ["q", "dq", "ddq"]
     if uncertain:
         inputs, names = inputs + [theta], names + ["theta"]

@@ -16,8 +16,10 @@ import numpy as np
 
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import ConstraintInfo, constraint_expressions
+from safemotion.errors import InvalidInput
 from safemotion.model.compiled import compiled
-from safemotion.model.quantities import QUANTITIES, SymbolicModel, build_model
+from safemotion.model.double_support import model_for
+from safemotion.model.quantities import SymbolicModel
 from safemotion.robot.load import Robot
 from safemotion.tasks.task import Task
 from safemotion.trajectory.bspline import SplineBasis
@@ -72,19 +74,20 @@ class StateRows:
     hessian_function: ca.Function
     n_rows: int
     basis: SplineBasis
+    model: SymbolicModel = field(repr=False, default=None)  # for the window input w(τ) and the constants
     _maps: dict = field(default_factory=dict, repr=False)
 
     @staticmethod
     def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
         f, h = _state_functions(name, model, rows, native)
-        return StateRows(f, h, rows.shape[0], basis)
+        return StateRows(f, h, rows.shape[0], basis, model)
 
     def _states(self, x: np.ndarray, tau: np.ndarray):
         ns = self.basis.n_coefficients
         p = x[:-1].reshape(-1, ns)
         duration = x[-1]
         b = [self.basis.matrix(tau, d) for d in range(3)]
-        window = (b[0] @ self.basis.window_coefficients)[None, :]
+        window = self.model.window_values(self.basis, tau)
         return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2, window)
 
     def _map(self, f: ca.Function, n: int) -> _Numeric:
@@ -178,10 +181,9 @@ class Problem:
 
     @staticmethod
     def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
-        model = build_model(robot, task.support)
+        model = model_for(robot, task.support, task.n_coefficients, task.describe())
         basis = SplineBasis(task.n_coefficients)
-        values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
-        values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=model.window)
+        values = model.values()
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)
@@ -257,6 +259,12 @@ class Problem:
         if self.room is not None:
             room = np.minimum(self.room, (hi - lo) / 2)
             lo, hi = lo + room, hi - room
+        if self.task.fixed_ends is not None:  # q(0), q(T): the first and last coefficient of every joint
+            for end, column in zip(self.task.fixed_ends, (0, ns - 1)):
+                idx = np.arange(len(end)) * ns + column
+                if np.any(np.asarray(end) < lo[idx] - 1e-12) or np.any(np.asarray(end) > hi[idx] + 1e-12):
+                    raise InvalidInput(f"fixed end posture {np.round(end, 4).tolist()} rad is outside the joint limits")
+                lo[idx] = hi[idx] = end
         return lo, hi
 
     def initial_guess(self) -> np.ndarray:
@@ -264,6 +272,19 @@ class Problem:
         posture = np.zeros(n) if self.task.initial_posture is None else np.asarray(self.task.initial_posture, float)
         lo, hi = self.robot.limit_array("q_min"), self.robot.limit_array("q_max")
         posture = np.clip(posture, lo, hi)
+        if self.task.initial_path is not None:  # least-squares fit of the path, the ends kept exact
+            path = np.asarray(self.task.initial_path, float)  # (K, n) at τ = 0 … 1
+            m = self.basis.matrix(np.linspace(0.0, 1.0, len(path)))
+            p = np.linalg.lstsq(m, path, rcond=None)[0].T  # (n, Ns)
+            if self.task.fixed_ends is not None:
+                p[:, 0], p[:, -1] = self.task.fixed_ends
+                p[:, 1:-1] = np.linalg.lstsq(m[:, 1:-1], path - np.outer(m[:, 0], p[:, 0]) - np.outer(m[:, -1], p[:, -1]),
+                                             rcond=None)[0].T
+            return np.concatenate([np.clip(p, lo[:, None], hi[:, None]).ravel(), [self.task.initial_duration]])
+        if self.task.fixed_ends is not None:  # straight from one end to the other
+            a, b = (np.asarray(e, float) for e in self.task.fixed_ends)
+            s = np.linspace(0.0, 1.0, self.basis.n_coefficients)
+            return np.concatenate([(a[:, None] + (b - a)[:, None] * s[None, :]).ravel(), [self.task.initial_duration]])
         return np.concatenate([np.repeat(posture, self.basis.n_coefficients), [self.task.initial_duration]])
 
     def motion(self, x: np.ndarray, **fields) -> Motion:

@@ -19,7 +19,7 @@ import numpy as np
 from safemotion.certify.constraints import constraint_expressions
 from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
 from safemotion.errors import InfeasibleTask, SafeMotionError
-from safemotion.model.quantities import QUANTITIES, build_model
+from safemotion.model.quantities import build_model
 from safemotion.plan.methods import DEFAULT_MARGIN, PlanResult, Progress, RowMargins, _quiet, exchange
 from safemotion.plan.problem import Problem
 
@@ -31,8 +31,7 @@ def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
     parameter box, at X, in fractions of each row's range (the θ-Jacobian is built once)."""
     task = problem.task
     model = build_model(problem.robot, task.support, uncertain=True)
-    values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq, model.theta)))
-    values.update(q=model.q, dq=model.dq, ddq=model.ddq, window=model.window)
+    values = model.values()
     g, _ = constraint_expressions(model, values, task.continuous, task.safety)
     f = ca.Function("dg_dtheta", [model.q, model.dq, model.ddq, model.window, model.theta],
                     [ca.densify(ca.jacobian(g, model.theta))]).map(INSTANTS)
@@ -41,7 +40,7 @@ def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
     tau = np.linspace(0.0, 1.0, INSTANTS)
     basis, ns = problem.basis, problem.basis.n_coefficients
     matrices = [basis.matrix(tau, d) for d in range(3)]
-    window = basis.window(tau)[None, :]
+    window = model.window_values(basis, tau)
 
     def room(x: np.ndarray) -> np.ndarray:
         p, duration = x[:-1].reshape(-1, ns), x[-1]

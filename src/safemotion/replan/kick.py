@@ -26,7 +26,7 @@ from scipy.optimize import lsq_linear
 
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
-from safemotion.model.quantities import QUANTITIES, build_model
+from safemotion.model.quantities import build_model
 from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
 from safemotion.replan.box import ParameterBox, box_margins, feasible_box, sagittal_parameters
@@ -160,7 +160,7 @@ class Replanner:
             raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
         self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
         model = build_model(robot, atlas.support)
-        values = dict(zip(QUANTITIES, model.pointwise(model.q, model.dq, model.ddq)))
+        values = model.values()
         self.lateral = lateral_offset(robot, atlas.support)
         contact, _ = kick_target(robot, 0.01, 0.03, atlas.support, ball_diameter, self.lateral)
         state = point_state(contact)(values)

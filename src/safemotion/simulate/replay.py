@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput
+from safemotion.model.double_support import model_for
 from safemotion.model.evaluate import Evaluator
 from safemotion.robot.load import Robot
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
@@ -65,6 +66,10 @@ class Simulation:
     swing_floor_force_mid_max_n: float  # peak normal force of the floor on the swing sole in [T/3, 2T/3]
     impact_error_mm: float | None
     impact_speed_m_s: float | None
+    landing_error_mm: float  # swing sole origin at the end of the first motion vs where it was planned
+    landing_yaw_error_deg: float
+    placed_slip_max_mm: float  # the swing sole, after the first motion: drift from where it landed
+    placed_yaw_max_deg: float
     duration_s: float
     hold_s: float
     controller: dict
@@ -105,10 +110,24 @@ class Replay:
         self.floor = m.geom("floor").id
         self._evaluators: dict[str, Evaluator] = {}
 
-    def evaluator(self, support: str) -> Evaluator:
-        if support not in self._evaluators:
-            self._evaluators[support] = Evaluator.build(self.robot, support)
-        return self._evaluators[support]
+    def evaluator(self, support: str, task: dict | None = None, n_coefficients: int = 5) -> Evaluator:
+        """The planner's model of a motion: single support on `support`, or the double support of `task`."""
+        double = bool(task) and task.get("phase") == "double"
+        key = (support, tuple(task["chain_target"]), n_coefficients) if double else support
+        if key not in self._evaluators:
+            self._evaluators[key] = Evaluator(model_for(self.robot, support, n_coefficients, task), native=False) \
+                if double \
+                else Evaluator.build(self.robot, support)
+        return self._evaluators[key]
+
+    def _plan(self, motion, times: np.ndarray) -> dict[str, np.ndarray]:
+        """q, dq, planned feed-forward torques, ZMP and swing sole pose of one motion at `times` (s)."""
+        if isinstance(motion, SplineMotion):  # any planner's splines: the state from them, then the model
+            ev = self.evaluator(motion.support)
+            state = [motion.evaluate(times, d) for d in range(3)]
+            return {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
+        task = motion.task or {}
+        return self.evaluator(motion.support, task, motion.trajectory.coefficients.shape[1]).at_times(motion, times)
 
     def start(self, motion: Motion, q0: np.ndarray) -> mujoco.MjData:
         data = mujoco.MjData(self.model)
@@ -134,26 +153,50 @@ class Replay:
             moment += f_up * c.pos[:2]
         return fz, (moment / fz if fz > 1e-9 else np.full(2, np.nan))
 
-    def run(self, motion: Motion | SplineMotion, controller: Controller = Controller(), hold_s: float = 1.0,
+    def _combined_cop(self, data: mujoco.MjData) -> np.ndarray:
+        """Centre of pressure (x, y) m, world, of the floor on both soles together."""
+        (fa, ca_), (fb, cb) = (self._sole_wrench(data, f) for f in ("right", "left"))
+        total = fa + fb
+        if total <= 1e-9:
+            return np.full(2, np.nan)
+        return (fa * np.nan_to_num(ca_) + fb * np.nan_to_num(cb)) / total
+
+    def run(self, motion, controller: Controller = Controller(), hold_s: float = 1.0,
             record_every: int = 10) -> Simulation:
-        """Replay `motion` then hold its last posture for `hold_s` seconds."""
+        """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; each
+        starts where the previous one ends, on the first one's support foot frame) — then hold the last
+        posture for `hold_s` seconds (static feed-forward: the plan's torques at rest at its end)."""
         start = time.perf_counter()
         robot, m, dt = self.robot, self.model, self.options.timestep_s
-        motion = motion.for_robot(robot)  # joints mapped by name
+        motions = [x.for_robot(robot) for x in (motion if isinstance(motion, (list, tuple)) else [motion])]
+        if not motions:
+            raise InvalidInput("nothing to replay: no motion given")
         if not (math.isfinite(hold_s) and hold_s >= 0):
             raise InvalidInput(f"hold_s must be a number of seconds ≥ 0, got {hold_s!r}")
-        ev = self.evaluator(motion.support)
-        T = motion.duration
-        n_motion = int(math.floor(T / dt + 1e-9)) + 1
-        t_motion = np.minimum(np.arange(n_motion) * dt, T)
-        if isinstance(motion, SplineMotion):  # any planner's splines: the state from them, then the model
-            state = [motion.evaluate(t_motion, d) for d in range(3)]
-            plan = {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
-        else:
-            plan = ev.at_times(motion, t_motion)
+        motion = motions[0]
+        pieces, offset = [], 0.0
+        for i, mo in enumerate(motions):
+            n_i = int(math.floor(mo.duration / dt + 1e-9)) + 1
+            t_i = np.minimum(np.arange(n_i) * dt, mo.duration)
+            piece = self._plan(mo, t_i)
+            if i:
+                if mo.support != motion.support:
+                    raise InvalidInput(f"motion {i + 1} stands on the {mo.support} foot, the first on the "
+                                       f"{motion.support}: a sequence is replayed in one support frame")
+                gap = np.abs(piece["q"][0] - pieces[-1]["q"][-1]).max()
+                if gap > 1e-6:
+                    raise InvalidInput(f"motion {i + 1} does not start where motion {i} ends ({gap:.2e} rad apart)")
+                piece = {k: v[1:] for k, v in piece.items()}
+            pieces.append(piece)
+            offset += mo.duration
+        keys = ("q", "dq", "tau", "zmp", "swing_position", "swing_rotation")
+        plan = {k: np.concatenate([p[k] for p in pieces]) for k in keys}
+        T, T0 = offset, motion.duration
+        n_motion = len(plan["q"])
+        n_first = len(pieces[0]["q"])
         n_total = n_motion + int(round(hold_s / dt))
         q_end = plan["q"][-1]
-        static = ev.pointwise(q_end, np.zeros_like(q_end), np.zeros_like(q_end))["tau"][0]
+        static = plan["tau"][-1]  # at rest at the end: the static feed-forward of the final load
         data = self.start(motion, plan["q"][0])
         base0, sole0 = data.xpos[self.base_body].copy(), data.site_xpos[self.sole_site[motion.support]].copy()
         self._base_axis0 = data.xmat[self.base_body].reshape(3, 3)[:, 2].copy()
@@ -165,6 +208,8 @@ class Replay:
                                "base_tilt", "swing_fz")}
         saturated, touchdown, lifted = 0, None, False
         impact_point = impact_velocity = None
+        landed = None  # (position, yaw) of the swing sole at the end of the first motion
+        placed_slip = placed_yaw = 0.0
         for k in range(n_total):
             if k < n_motion:
                 q_ref, dq_ref, ff = plan["q"][k], plan["dq"][k], plan["tau"][k]
@@ -179,6 +224,12 @@ class Replay:
             data.ctrl[self.actuators] = tau
             if k == k_impact:
                 impact_point, impact_velocity = self._point_state(data, swing, impact)
+            if k == n_first - 1:
+                landed = self._sole_pose(data, swing)
+            if landed is not None:
+                pos, yaw = self._sole_pose(data, swing)
+                placed_slip = max(placed_slip, float(np.linalg.norm(pos[:2] - landed[0][:2])))
+                placed_yaw = max(placed_yaw, abs(math.degrees(yaw - landed[1])))
             if k % record_every == 0 or k == n_total - 1:
                 self._record(rec, data, k * dt, q_ref, q, ratio, motion.support, sole0, base0, plan, k, n_motion)
                 fz_swing = rec["swing_fz"][-1]
@@ -192,11 +243,11 @@ class Replay:
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
         fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
-        middle = (s["t"] >= T / 3) & (s["t"] <= 2 * T / 3)
+        middle = (s["t"] >= T0 / 3) & (s["t"] <= 2 * T0 / 3)
         mid_force = float(np.max(s["swing_fz"][middle])) if np.any(middle) else 0.0
         early = force = None
         if touchdown is not None:
-            early = (T - touchdown) * 1e3
+            early = (T0 - touchdown) * 1e3
             near = (s["t"] >= touchdown) & (s["t"] <= touchdown + 0.05)
             force = float(np.max(s["swing_fz"][near]))
         impact_error = impact_speed = None
@@ -204,6 +255,10 @@ class Replay:
             target = np.asarray(impact["target_support_sole_m"])  # support sole frame at t = 0 = world
             impact_error = float(np.linalg.norm(impact_point - target) * 1e3)
             impact_speed = float(impact_velocity[0])
+        planned = plan["swing_position"][n_first - 1]
+        r_plan = plan["swing_rotation"][n_first - 1].reshape(3, 3)
+        landing = float(np.linalg.norm(landed[0] - planned) * 1e3)
+        landing_yaw = abs(math.degrees(landed[1] - math.atan2(r_plan[1, 0], r_plan[0, 0])))
         return Simulation(
             fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])),
             support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
@@ -215,11 +270,18 @@ class Replay:
             swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
             swing_floor_force_mid_max_n=mid_force,
             impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
-            duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
+            landing_error_mm=landing, landing_yaw_error_deg=landing_yaw, placed_slip_max_mm=placed_slip * 1e3,
+            placed_yaw_max_deg=placed_yaw, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
                    "free_base": True, "collision": "one box per sole, floor plane"},
             seconds=time.perf_counter() - start, series=s)
+
+    def _sole_pose(self, data, foot: str) -> tuple[np.ndarray, float]:
+        """World position (m) and yaw (rad) of `foot`'s sole frame now."""
+        site = self.sole_site[foot]
+        r = data.site_xmat[site].reshape(3, 3)
+        return data.site_xpos[site].copy(), math.atan2(r[1, 0], r[0, 0])
 
     def _point_state(self, data, swing: str, impact: dict) -> tuple[np.ndarray, np.ndarray]:
         """World position and velocity of the impact contact point (swing sole frame) now."""
@@ -242,7 +304,7 @@ class Replay:
         rec["tilt"].append(math.degrees(math.acos(min(1.0, abs(r[2, 2])))))
         rec["slip"].append(float(np.linalg.norm(data.site_xpos[site][:2] - sole0[:2])))
         rec["yaw"].append(math.degrees(math.atan2(r[1, 0], r[0, 0])))
-        rec["cop"].append(self._sole_wrench(data, support)[1])
+        rec["cop"].append(self._combined_cop(data))
         rec["zmp"].append(plan["zmp"][k] if k < n_motion else np.full(2, np.nan))
         base = data.xpos[self.base_body]
         rec["base_drop"].append(float(base0[2] - base[2]))

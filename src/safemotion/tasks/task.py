@@ -75,8 +75,20 @@ class Task:
     impact: dict[str, Any] | None = None  # time (s fraction), contact point (swing sole frame), target (support sole frame)
     parameters: dict[str, Any] = field(default_factory=dict)  # what the task was built from (for the file)
     safety: Safety = Safety()  # limits shrunk for the controller: torque headroom, CoP inset, friction scale
+    phase: str = "single"  # "single" support (rooted at `support`) or "double" (weight moves off `support`)
+    chain_target: tuple[float, ...] | None = None  # double: arriving sole position (m) + rotation row-major
+    fixed_ends: tuple[tuple[float, ...], tuple[float, ...]] | None = None  # q(0), q(T) (rad, leg_joints order)
+    initial_path: tuple[tuple[float, ...], ...] | None = None  # first guess: q at evenly spaced τ (rad), fitted
 
     def __post_init__(self):
+        if self.phase not in ("single", "double"):
+            raise InvalidInput(f"phase must be 'single' or 'double', got {self.phase!r}")
+        if (self.phase == "double") != (self.chain_target is not None):
+            raise InvalidInput("a double-support task needs its chain target (and only it has one)")
+        if self.fixed_ends is not None:
+            ends = np.asarray(self.fixed_ends, float)
+            if ends.ndim != 2 or ends.shape[0] != 2 or not np.all(np.isfinite(ends)):
+                raise InvalidInput(f"fixed ends must be two finite postures, got {self.fixed_ends!r}")
         if not isinstance(self.safety, Safety):
             raise InvalidInput(f"safety must be a Safety, got {self.safety!r}")
         if self.support not in ("right", "left"):
@@ -101,7 +113,8 @@ class Task:
         """The task as stored in a motion file's `task` field."""
         return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
                 "continuous": list(self.continuous), "contact": contact_of(self.continuous),
-                "safety": self.safety.to_dict(), "periodic": self.periodic,
+                "safety": self.safety.to_dict(), "periodic": self.periodic, "phase": self.phase,
+                **({"chain_target": list(self.chain_target)} if self.chain_target is not None else {}),
                 **({"impact": self.impact} if self.impact else {}),
                 "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
                                for c in self.conditions]}

@@ -1,0 +1,186 @@
+"""Build the step library: one certified swing per step of the graph and one certified transfer per posture
+a step ends in, planned in parallel (`library.executor`), written atomically, resumable.
+
+A job is plain data (robot description, what to plan, cost, safety); `plan_job` runs it in any process —
+a local worker or a Dask worker — and returns the motion as a dict, or the reason it failed. Only the
+calling process writes files: each motion file atomically, then the index. A restarted build skips every
+motion already certified on disk for the same robot model and settings.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
+from safemotion.errors import InvalidInput, SafeMotionError
+from safemotion.library.executor import run_jobs
+from safemotion.library.store import FORMAT, INDEX, Library, model_hash
+from safemotion.robot.load import Robot, robot_from_description
+from safemotion.tasks.postures import (COM_SHIFT_M, PELVIS_HEIGHT_M, configuration, placement, postures,
+                                       step as step_named, step_graph)
+from safemotion.trajectory.motion import Motion, write_json
+
+_ROBOTS: dict = {}
+
+
+def _robot(description) -> Robot:
+    key = repr(description)
+    if key not in _ROBOTS:
+        _ROBOTS[key] = robot_from_description(description)
+    return _ROBOTS[key]
+
+
+def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Safety = DEFAULT_SAFETY,
+             n_coefficients: int = 5) -> list[dict]:
+    """The swing of every step in `steps` and the transfer of every posture they end in."""
+    base = {"robot": robot.description, "cost": cost, "safety": safety.to_dict(), "n_coefficients": n_coefficients}
+    out, transfers = [], []
+    for name in steps:
+        s = step_named(name)
+        out.append({**base, "kind": "swing", "name": name, "file": f"motions/swing_{name}.json"})
+        if s.end.name not in transfers:
+            transfers.append(s.end.name)
+    out += [{**base, "kind": "transfer", "name": p, "file": f"motions/transfer_{p}.json"} for p in transfers]
+    return out
+
+
+def plan_job(job: dict) -> dict:
+    """Plan and certify one job (exchange method); {"status": "certified"|"failed", "motion", "reason", "seconds"}."""
+    from safemotion.plan.methods import exchange
+    from safemotion.plan.problem import Problem
+    from safemotion.tasks.walk import swing_task, transfer_task
+    start = time.perf_counter()
+    try:
+        robot = _robot(job["robot"])
+        make = swing_task if job["kind"] == "swing" else transfer_task
+        s = step_named(job["name"]) if job["kind"] == "swing" else \
+            next(v for v in step_graph().values() if v.end.name == job["name"])
+        task = make(robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
+                    safety=Safety.from_dict(job["safety"]))
+        # a transfer's first guess matters (local infeasibility): the closed-chain IK path, then a straight line
+        attempts = [task] + ([replace(task, initial_path=None)] if task.initial_path is not None else [])
+        for i, attempt in enumerate(attempts):
+            try:
+                result = exchange(Problem.build(robot, attempt))
+                if result.certified or i == len(attempts) - 1:
+                    break
+            except SafeMotionError:
+                if i == len(attempts) - 1:
+                    raise
+    except InvalidInput as exc:
+        return {"status": "failed", "motion": None, "reason": str(exc), "seconds": time.perf_counter() - start}
+    except Exception as exc:  # a solver failure in a worker: reported, never written as a result
+        return {"status": "failed", "motion": None, "reason": f"{type(exc).__name__}: {exc}",
+                "seconds": time.perf_counter() - start}
+    seconds = time.perf_counter() - start
+    if not result.certified:
+        worst = ", ".join(f"{v['constraint']} {v['margin_pct']:.3g} %" for v in result.certificate.violations()[:3])
+        return {"status": "failed", "motion": None, "reason": f"not certified ({worst})", "seconds": seconds}
+    return {"status": "certified", "motion": result.motion.to_dict(), "reason": "", "seconds": seconds}
+
+
+def _already_done(folder: Path, job: dict) -> bool:
+    path = folder / job["file"]
+    if not path.is_file():
+        return False
+    try:
+        m = Motion.load(path)
+    except InvalidInput:
+        return False
+    task = m.task or {}
+    key = "step" if job["kind"] == "swing" else "posture"
+    return bool(m.certified) and task.get("name") == job["kind"] and task.get(key) == job["name"] and \
+        task.get("cost") == job["cost"] and task.get("safety") == job["safety"] and \
+        m.trajectory.coefficients.shape[1] == job["n_coefficients"]
+
+
+def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler) -> dict:
+    table = postures()
+    graph = step_graph()
+    steps = {}
+    for name, s in graph.items():
+        swing, transfer = motions.get(f"motions/swing_{name}.json"), motions.get(f"motions/transfer_{s.end.name}.json")
+        if swing is None:  # not asked for (a subset build)
+            continue
+        ok = bool(swing and transfer and swing["status"] == transfer["status"] == "certified")
+        entry = {"from": s.start.name, "to": s.end.name, "support": s.support, "swing_foot": s.swing,
+                 "swing": swing["file"] if swing and swing["status"] == "certified" else None,
+                 "transfer": transfer["file"] if transfer and transfer["status"] == "certified" else None,
+                 "certified": ok}
+        if ok:
+            entry.update(cost=swing["cost"] + transfer["cost"], duration_s=swing["duration"] + transfer["duration"],
+                         swing_duration_s=swing["duration"], transfer_duration_s=transfer["duration"])
+        else:
+            entry["reason"] = "; ".join(m["reason"] for m in (swing, transfer) if m and m["status"] != "certified") \
+                or "not built yet"
+        steps[name] = entry
+    pose = {}
+    for name, p in table.items():
+        x, y, yaw = placement(robot, p)
+        pose[name] = {"number": p.number, "support": p.support, "L_m": p.length_m, "gap_m": p.gap_m,
+                      "alpha_rad": p.yaw_rad, "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw},
+                      "configurations": {loaded: dict(zip(robot.leg_joints, configuration(robot, name, loaded).tolist()))
+                                         for loaded in ("support", "placed")}}
+    return {"format": FORMAT, "robot": robot.description, "model_hash": model_hash(robot), "contact": "cone",
+            "safety": safety.to_dict(), "cost": cost,
+            "conventions": {"l": "gap between the two sole rectangles (m)", "frame": "support sole frame",
+                            "pelvis_height_m": PELVIS_HEIGHT_M, "com_shift_m": COM_SHIFT_M,
+                            "configurations": "support: CoM over the support sole centre moved com_shift_m towards "
+                                              "the other foot; placed: the same over the placed sole"},
+            "rules": ["the support foot changes every step", "no two turns in a row in opposite directions",
+                      "no two support changes in a row"],
+            "postures": pose, "steps": steps, "motions": motions,
+            "build": {"seconds": seconds, "workers": workers, "scheduler": scheduler}}
+
+
+def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = None, cost: str = "duration",
+                  safety: Safety = DEFAULT_SAFETY, n_coefficients: int = 5, workers: int | None = None,
+                  scheduler=None, progress: Callable[[dict], None] | None = None) -> Library:
+    """Plan every step of `steps` (default: the whole graph) into `folder` (see module). `progress` gets
+    {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job."""
+    folder = Path(folder)
+    names = list(step_graph()) if steps is None else list(steps)
+    for n in names:
+        step_named(n)  # unknown names: a clear error before anything is written
+    for p in postures():  # unreachable postures: a clear error before anything is written
+        configuration(robot, p, "support"), configuration(robot, p, "placed")
+    if (folder / INDEX).exists():
+        old = Library.load(folder)
+        if old.index.get("model_hash") != model_hash(robot):
+            raise InvalidInput(f"{str(folder)!r} holds a library for another robot model; build into a new folder")
+        motions = dict(old.index.get("motions", {}))
+    elif folder.exists() and any(folder.iterdir()):
+        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
+    else:
+        motions = {}
+    jobs = jobs_for(robot, names, cost, safety, n_coefficients)
+    todo = [j for j in jobs if not _already_done(folder, j)]
+    for j in jobs:
+        if j not in todo:
+            m = Motion.load(folder / j["file"])
+            motions[j["file"]] = motions.get(j["file"]) or {"file": j["file"], "status": "certified", "reason": "",
+                                                           "cost": m.cost["value"], "duration": m.duration}
+    start = time.perf_counter()
+    counts = {"certified": sum(1 for j in jobs if j not in todo), "failed": 0}
+    done = counts["certified"]
+    for job, result in run_jobs(plan_job, todo, workers, scheduler):
+        entry = {"file": job["file"], "status": result["status"], "reason": result["reason"],
+                 "seconds": result["seconds"]}
+        if result["status"] == "certified":
+            motion = Motion.from_dict(result["motion"])
+            motion.save(folder / job["file"])
+            entry.update(cost=motion.cost["value"], duration=motion.duration)
+        counts[result["status"]] += 1
+        done += 1
+        motions[job["file"]] = entry
+        write_json(folder / INDEX, _index(robot, safety, cost, motions, time.perf_counter() - start, workers,
+                                          None if scheduler is None else str(scheduler)))
+        if progress:
+            progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
+                      "status": result["status"], "elapsed_s": time.perf_counter() - start})
+    if not todo:
+        write_json(folder / INDEX, _index(robot, safety, cost, motions, 0.0, workers, None))
+    return Library.load(folder, robot)

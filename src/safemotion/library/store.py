@@ -1,0 +1,82 @@
+"""The step library on disk (`"format": "safemotion.library/1"`): a folder with `index.json` and one motion
+file per swing and per transfer (`motions/`), each with its certificate.
+
+index.json: `format`, `robot` (name or description), `model_hash` (of the robot model the motions were
+planned for: URDF text, leg joints, soles, limits, friction, fixed joints), `contact`, `safety`, `cost`,
+`conventions`, `postures` (per name: L, l, α, the placement (x, y, yaw) of the placed sole in the support
+sole frame, both IK configurations by joint name), `rules`, `steps` (per name: from, to, support, swing,
+files of its swing and transfer, cost, duration, certified), `motions` (per job: file, status, reason),
+`build` (seconds, workers).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from safemotion.errors import InvalidInput
+from safemotion.robot.load import Robot
+from safemotion.trajectory.motion import Motion, read_json, write_json
+
+FORMAT = "safemotion.library/1"
+INDEX = "index.json"
+
+
+def model_hash(robot: Robot) -> str:
+    """SHA-256 (hex, 16 digits) of everything the planned motions depend on in the robot model."""
+    urdf = Path(robot.urdf_path).read_bytes()
+    facts = {"leg_joints": list(robot.leg_joints), "fixed_joints": {k: float(v) for k, v in robot.fixed_joints.items()},
+             "soles": {f: {"frame": s["frame"], "x": list(s["x"]), "y": list(s["y"])} for f, s in robot.soles.items()},
+             "limits": {j: {k: float(v) for k, v in lim.items()} for j, lim in robot.limits.items()},
+             "mu": float(robot.mu), "motor": float(robot.motor_coefficient), "radius": float(robot.collision_radius)}
+    return hashlib.sha256(urdf + json.dumps(facts, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass
+class Library:
+    folder: Path
+    index: dict
+
+    @staticmethod
+    def load(folder: str | Path, robot: Robot | None = None) -> "Library":
+        """Read a library folder; with `robot`, refuse one built for another robot model."""
+        folder = Path(folder)
+        path = folder / INDEX
+        if not path.is_file():
+            raise InvalidInput(f"{str(folder)!r} is not a step library: no {INDEX} in it")
+        try:
+            index = read_json(path)
+        except InvalidInput as exc:
+            raise InvalidInput(f"{str(folder)!r} is not a step library: {exc}") from exc
+        if index.get("format") != FORMAT:
+            raise InvalidInput(f"{str(folder)!r} is not a step library: format {index.get('format')!r}, expected {FORMAT!r}")
+        lib = Library(folder, index)
+        if robot is not None and index.get("model_hash") != model_hash(robot):
+            raise InvalidInput(f"library {str(folder)!r} was built for robot model {index.get('model_hash')} "
+                               f"({index.get('robot')!r}), not for this {robot.name!r} model ({model_hash(robot)}): "
+                               "rebuild it with `safemotion library build`")
+        return lib
+
+    @property
+    def steps(self) -> dict[str, dict]:
+        return self.index.get("steps", {})
+
+    def step(self, name: str) -> dict:
+        if name not in self.steps:
+            raise InvalidInput(f"unknown step {name!r}; this library has {sorted(self.steps)}")
+        return self.steps[name]
+
+    def motion(self, name: str, part: str) -> Motion:
+        """The step's "swing" or "transfer" motion."""
+        if part not in ("swing", "transfer"):
+            raise InvalidInput(f"part must be 'swing' or 'transfer', got {part!r}")
+        entry = self.step(name)
+        if not entry.get(part):
+            raise InvalidInput(f"step {name!r} has no {part} motion in this library (failed: "
+                               f"{entry.get('reason', 'not built')})")
+        return Motion.load(self.folder / entry[part])
+
+    def save(self) -> Path:
+        return write_json(self.folder / INDEX, self.index)
