@@ -285,18 +285,21 @@ def cmd_simulate(args) -> int:
     from safemotion.simulate.replay import Controller, Replay
     from safemotion.trajectory.motion import read_json, read_motion, write_json
 
-    motion = read_motion(args.motion)
-    fixed = getattr(motion, "fixed_joints", None) or read_json(args.motion).get("fixed_joints") or None
-    robot = _motion_robot(args, motion.robot, args.motion, fixed)
+    files = args.motion
+    motions = [read_motion(f) for f in files]
+    motion = motions[0]
+    fixed = getattr(motion, "fixed_joints", None) or read_json(files[0]).get("fixed_joints") or None
+    robot = _motion_robot(args, motion.robot, files[0], fixed)
     for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
         if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
             raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")
     options = PhysicsOptions(timestep_s=args.timestep_ms / 1000, mu_scale=args.mu_scale)
     controller = Controller(kp=args.kp, kd=args.kd, clip=not args.no_clip)
-    sim = Replay(robot, options).run(motion, controller, hold_s=args.hold_s)
+    sim = Replay(robot, options).run(motions if len(motions) > 1 else motion, controller, hold_s=args.hold_s)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    path = write_json(out / "simulation.json", {"motion": str(args.motion), **sim.to_dict()})
+    path = write_json(out / "simulation.json", {"motion": [str(f) for f in files] if len(files) > 1 else str(files[0]),
+                                                **sim.to_dict()})
     plot = plot_simulation(robot, motion, sim, out / "simulation.png")
     verdict = "FELL" if sim.fell else "stayed up"
     print(f"physics replay  {verdict} ({sim.duration_s:.3f} s motion + {sim.hold_s:.1f} s hold, MuJoCo, "
@@ -471,7 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_replan)
     p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")
-    p.add_argument("motion", help="motion JSON file")
+    p.add_argument("motion", nargs="+", help="motion JSON file(s): several are replayed back to back (a step's "
+                                              "swing then its transfer)")
     p.add_argument("--kp", type=float, default=100.0, help="joint PD stiffness (N·m/rad, default 100)")
     p.add_argument("--kd", type=float, default=2.0, help="joint PD damping (N·m·s/rad, default 2)")
     p.add_argument("--timestep-ms", type=float, default=0.1, help="physics step (ms, default 0.1)")
