@@ -285,7 +285,7 @@ def cmd_simulate(args) -> int:
     from safemotion.simulate.replay import Controller, Replay
     from safemotion.trajectory.motion import read_json, read_motion, write_json
 
-    files = args.motion
+    files = [args.motion] if isinstance(args.motion, str) else list(args.motion)
     motions = [read_motion(f) for f in files]
     motion = motions[0]
     fixed = getattr(motion, "fixed_joints", None) or read_json(files[0]).get("fixed_joints") or None
