@@ -33,7 +33,7 @@ def _static(robot: Robot, support: str, posture) -> dict:
     model = build_model(robot, support)
     n = len(robot.leg_joints)
     q = np.zeros(n) if posture is None else np.asarray(posture, float)
-    return {k: np.asarray(v).ravel() for k, v in zip(model.outputs, model.pointwise(q, np.zeros(n), np.zeros(n)))}
+    return {k: np.asarray(v).ravel() for k, v in zip(model.names, model.pointwise(q, np.zeros(n), np.zeros(n)))}
 
 
 def lateral_offset(robot: Robot, support: str) -> float:
