@@ -12,7 +12,6 @@ import pytest
 from scipy.interpolate import BSpline
 
 import safemotion as sm
-from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import CHAIN_POSITION_M, CHAIN_ROTATION_RAD, Safety, constraint_expressions
 from safemotion.cli import default_library_path
 from safemotion.errors import InvalidInput

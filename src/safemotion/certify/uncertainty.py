@@ -30,7 +30,7 @@ from safemotion.certify.certificate import Certificate, Certifier, SplineCertifi
 from safemotion.certify.constraints import KINDS, Safety, constraint_expressions
 from safemotion.errors import InvalidInput
 from safemotion.interval.tape import IntervalTape
-from safemotion.model.quantities import QUANTITIES, SymbolicModel
+from safemotion.model.quantities import SymbolicModel
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion
 from safemotion.trajectory.spline import SplineMotion

@@ -94,11 +94,11 @@ class SymbolicModel:
         """(Ns,) coefficients of w(τ) in `basis`."""
         return basis.window_coefficients if self.window_coefficients is None else np.asarray(self.window_coefficients)
 
-    def window_values(self, basis: SplineBasis, tau: np.ndarray) -> np.ndarray:
-        """(1 + constants, N) numeric window input at τ (N,)."""
+    def window_values(self, basis: SplineBasis, tau: np.ndarray, matrix: np.ndarray | None = None) -> np.ndarray:
+        """(1 + constants, N) numeric window input at τ (N,); `matrix` = basis.matrix(τ) if already at hand."""
         tau = np.atleast_1d(np.asarray(tau, float))
-        return np.vstack([basis.matrix(tau) @ self.window_spline(basis),
-                          np.repeat(self.constants[:, None], tau.size, axis=1)])
+        m = basis.matrix(tau) if matrix is None else matrix
+        return np.vstack([m @ self.window_spline(basis), np.repeat(self.constants[:, None], tau.size, axis=1)])
 
     def window_of(self, w) -> ca.SX:
         """The window input for a value (SX or number) of w(τ)."""

@@ -87,7 +87,7 @@ class StateRows:
         p = x[:-1].reshape(-1, ns)
         duration = x[-1]
         b = [self.basis.matrix(tau, d) for d in range(3)]
-        window = self.model.window_values(self.basis, tau)
+        window = self.model.window_values(self.basis, tau, b[0])
         return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2, window)
 
     def _map(self, f: ca.Function, n: int) -> _Numeric:

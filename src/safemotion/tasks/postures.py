@@ -8,8 +8,9 @@ frames would put the soles through each other; the gap is what keeps the feet ap
 
 Each posture is solved (IK) as two full static configurations, both soles flat on the floor at the
 posture's placement, the pelvis upright at PELVIS_HEIGHT_M with its yaw halfway between the feet's:
-"support" — the CoM over the support sole's centre — and "placed" — the CoM over the placed foot's sole
-centre. A step A → B (`Step`) is the swing from A "placed" to B "support" (the foot A stands on — B's
+"support" — the CoM over the support sole's centre moved COM_SHIFT_M towards the other foot's — and
+"placed" — the same over the placed sole (the centres themselves are out of HOAP-3's reach for the turned
+postures). A step A → B (`Step`) is the swing from A "placed" to B "support" (the foot A stands on — B's
 support — carries the robot; the other foot moves from where A leaves it to B), then the double-support
 transfer from B "support" to B "placed". So the end of every step is exactly the start of the next.
 
@@ -30,7 +31,6 @@ from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot
-from safemotion.robot.tree import support_tree
 
 # Table 6.1: number → (L (m), l (m), α (rad), what the thesis calls it)
 TABLE_6_1 = {1: (0.05, 0.02, 0.0, "foot forward"), 2: (0.05, 0.02, math.radians(30), "foot forward, turned out"),
@@ -152,6 +152,10 @@ def sole_gap(robot: Robot, support: str, pose: tuple[float, float, float]) -> fl
 def placement(robot: Robot, p: Posture) -> tuple[float, float, float]:
     """(x, y, yaw) of the placed foot's sole frame in the support sole frame: x = L, the yaw outwards, y
     such that the gap between the soles is l (bisection on the lateral offset)."""
+    return _cached(("placement", _robot_key(robot), p), lambda: _placement(robot, p))
+
+
+def _placement(robot: Robot, p: Posture) -> tuple[float, float, float]:
     side = -1.0 if p.support == "left" else 1.0  # the right foot lies at −y of the left one
     yaw = side * p.yaw_rad  # outwards: the right foot turns right (−), the left foot left (+)
     lo, hi = 0.0, 0.5
@@ -184,14 +188,14 @@ def _cached(key, make):
 
 
 def _robot_key(robot: Robot) -> tuple:
-    return robot.name, str(robot.urdf_path), tuple(sorted(robot.fixed_joints.items()))
+    return repr(robot.description), tuple(sorted(robot.fixed_joints.items()))
 
 
 def _ik_function(robot: Robot, support: str) -> ca.Function:
     """q → (placed sole position, rotation row-major, CoM, pelvis position, rotation row-major) rooted at
     the `support` sole."""
     model = build_model(robot, support)
-    tree = support_tree(robot, support)
+    tree = model.tree
     q = model.q
     zero = ca.SX.zeros(len(robot.leg_joints))
     res = rnea(tree, q, zero, zero)
