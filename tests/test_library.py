@@ -12,7 +12,8 @@ import pytest
 from scipy.interpolate import BSpline
 
 import safemotion as sm
-from safemotion.certify.constraints import CHAIN_POSITION_M, CHAIN_ROTATION_RAD, Safety, constraint_expressions
+from safemotion.certify.constraints import (CHAIN_POSITION_M, CHAIN_ROTATION_RAD, DEFAULT_SAFETY, Safety,
+                                            constraint_expressions)
 from safemotion.cli import default_library_path
 from safemotion.errors import InvalidInput
 from safemotion.library.build import build_library
@@ -59,11 +60,20 @@ def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3):
             assert np.allclose(st["swing_position"], [x, y, 0.0], atol=1e-10)
             assert np.allclose(r, P._rot_z(yaw), atol=1e-10)  # flat, turned by the posture's yaw
             assert st["collision_distance"][0] > 0  # the feet's cylinders apart
+            stance = P.stance(hoap3, name, loaded)
+            foot = p.support if loaded == "support" else p.placed
+            (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
+            c = stance.com_m if loaded == "support" else P._rot_z(yaw)[:2, :2].T @ (stance.com_m - [x, y])
+            m = P.COM_MARGIN_M - 1e-9
+            assert x0 + m <= c[0] <= x1 - m and y0 + m <= c[1] <= y1 - m  # the CoM well inside the loaded sole
+            tau = _static(hoap3, foot, q)["tau"]
+            assert np.isclose(stance.torque_ratio, np.max(np.abs(tau) / hoap3.limit_array("tau_max")), atol=1e-9)
+            assert stance.torque_ratio < 1 - DEFAULT_SAFETY.tau  # room left under the planner's headroom
 
 
 def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_files(hoap3, library):
     steps = certified_steps(library)
-    assert len(steps) >= 13  # of 24: see the issue note for the 11 that fail (posture 2, two transfers)
+    assert len(steps) == 24
     checked = set()
     for name in steps:
         for part in ("swing", "transfer"):
@@ -136,21 +146,21 @@ def test_consecutive_steps_chain(library):
 
 @pytest.mark.slow
 def test_every_shipped_step_replays_in_physics_without_falling(hoap3, library):
-    """Requirement: no fall, support slip ≤ 1 mm, yaw ≤ 0.5°, landing ≤ 2 mm and 1°. Met for the swings and
-    the landings; NOT met in the transfers (measured: the departing foot slides 1.6–3.4 mm as it unloads and
-    turns ≤ 0.7°, the arriving one 1.1–1.9 mm — see the issue's note): those are asserted at the measured
-    envelope (4 mm, 1°) to catch regressions, not as the requirement."""
+    """No fall; each sole slips ≤ 1 mm while it supports the robot (carries ≥ LOADED_SHARE = 5 % of the
+    weight) and turns ≤ 0.5° at any load; the swing lands ≤ 2 mm and 1° from the plan. Measured besides: in
+    the replay the departing foot unloads ~0.1–0.2 s before the planned end of the transfer (the joint PD
+    does not control the split) and, carrying < 5 %, drifts up to 1.4 mm — asserted at 2 mm as that
+    envelope, not as the slip requirement."""
     replay = Replay(hoap3)
     for name in certified_steps(library):
         swing, transfer = library.motion(name, "swing"), library.motion(name, "transfer")
         sim = replay.run([swing, transfer])
-        s = sim.series
-        in_swing = s["t"] <= swing.duration
         assert not sim.fell, name
-        assert np.max(s["slip"][in_swing]) * 1e3 <= 1.0 and np.max(np.abs(s["yaw"][in_swing])) <= 0.5, name
+        assert sim.support_slip_loaded_max_mm <= 1.0 and sim.placed_slip_loaded_max_mm <= 1.0, name
+        assert sim.support_yaw_max_deg <= 0.5 and sim.placed_yaw_max_deg <= 0.5, name
         assert sim.landing_error_mm <= 2.0 and sim.landing_yaw_error_deg <= 1.0, name
-        assert sim.support_yaw_max_deg <= 1.0 and sim.placed_yaw_max_deg <= 1.0, name
-        assert sim.support_slip_max_mm <= 4.0 and sim.placed_slip_max_mm <= 4.0, name
+        assert sim.support_slip_max_mm <= 2.0 and sim.placed_slip_max_mm <= 2.0, name
+        assert sim.saturated_fraction == 0.0, name  # the torque limits are never reached
 
 
 @pytest.mark.slow
@@ -198,7 +208,7 @@ def test_bad_input_is_refused_clearly_and_writes_nothing(hoap3, tmp_path, librar
         Library.load(other, hoap3)
     with pytest.raises(InvalidInput, match="unknown step"):
         library.step("X1-Y2")
-    monkeypatch.setattr(P, "PELVIS_HEIGHT_M", 0.5)  # legs cannot reach: IK fails
+    monkeypatch.setattr(P, "PELVIS_HEIGHT_RANGE_M", (0.5, 0.6))  # legs cannot reach: no stance
     monkeypatch.setattr(P, "_CACHE", {})
     with pytest.raises(InvalidInput, match="unreachable"):
         P.configuration(hoap3, "L1", "support")

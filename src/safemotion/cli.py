@@ -282,7 +282,7 @@ def cmd_simulate(args) -> int:
 
     from safemotion.report.simulation import plot_simulation
     from safemotion.simulate.mjcf import PhysicsOptions
-    from safemotion.simulate.replay import Controller, Replay
+    from safemotion.simulate.replay import LOADED_SHARE, Controller, Replay
     from safemotion.trajectory.motion import read_json, read_motion, write_json
 
     files = [args.motion] if isinstance(args.motion, str) else list(args.motion)
@@ -305,8 +305,13 @@ def cmd_simulate(args) -> int:
     print(f"physics replay  {verdict} ({sim.duration_s:.3f} s motion + {sim.hold_s:.1f} s hold, MuJoCo, "
           f"{sim.model['timestep_s'] * 1000:.2f} ms steps, torques {'clipped at' if controller.clip else 'not clipped to'} "
           f"the limits; {sim.seconds:.2f} s wall)")
-    print(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_max_mm:.3f} mm, "
+    print(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f} mm while "
+          f"loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at any load), "
           f"yaw {sim.support_yaw_max_deg:.3f}°")
+    if len(motions) > 1:
+        print(f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from the plan; then "
+              f"slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded ({sim.placed_slip_max_mm:.3f} mm at any load), "
+              f"yaw {sim.placed_yaw_max_deg:.3f}°")
     print(f"tracking        max {sim.tracking_error_max_deg:.3f}°, CoP vs planned ZMP {sim.cop_vs_zmp_rms_mm:.2f} mm RMS, "
           f"peak torque demand {sim.torque_ratio_max:.3f} × limit")
     if sim.impact_error_mm is not None:

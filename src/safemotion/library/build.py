@@ -14,14 +14,16 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import FORMAT, INDEX, Library, model_hash
 from safemotion.robot.load import Robot, robot_from_description
-from safemotion.tasks.postures import (COM_SHIFT_M, PELVIS_HEIGHT_M, configuration, placement, postures,
-                                       step as step_named, step_graph)
-from safemotion.trajectory.motion import Motion, write_json
+from safemotion.tasks.postures import (COM_MARGIN_M, PELVIS_HEIGHT_RANGE_M, PELVIS_YAW_FRACTION, placement,
+                                       postures, stance, step as step_named, step_graph)
+from safemotion.trajectory.motion import Motion, json_ready, write_json
 
 _ROBOTS: dict = {}
 
@@ -47,19 +49,24 @@ def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Saf
     return out
 
 
+def job_task(job: dict):
+    """The task a job plans (swing of a step, or transfer of a posture)."""
+    from safemotion.tasks.walk import swing_task, transfer_task
+    robot = _robot(job["robot"])
+    make = swing_task if job["kind"] == "swing" else transfer_task
+    s = step_named(job["name"]) if job["kind"] == "swing" else \
+        next(v for v in step_graph().values() if v.end.name == job["name"])
+    return robot, make(robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
+                       safety=Safety.from_dict(job["safety"]))
+
+
 def plan_job(job: dict) -> dict:
     """Plan and certify one job (exchange method); {"status": "certified"|"failed", "motion", "reason", "seconds"}."""
     from safemotion.plan.methods import exchange
     from safemotion.plan.problem import Problem
-    from safemotion.tasks.walk import swing_task, transfer_task
     start = time.perf_counter()
     try:
-        robot = _robot(job["robot"])
-        make = swing_task if job["kind"] == "swing" else transfer_task
-        s = step_named(job["name"]) if job["kind"] == "swing" else \
-            next(v for v in step_graph().values() if v.end.name == job["name"])
-        task = make(robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
-                    safety=Safety.from_dict(job["safety"]))
+        robot, task = job_task(job)
         # a transfer's first guess matters (local infeasibility): the closed-chain IK path, then a straight line
         attempts = [task] + ([replace(task, initial_path=None)] if task.initial_path is not None else [])
         for i, attempt in enumerate(attempts):
@@ -83,6 +90,7 @@ def plan_job(job: dict) -> dict:
 
 
 def _already_done(folder: Path, job: dict) -> bool:
+    """A certified motion on disk for exactly the task this job would plan (same postures, bounds, safety)."""
     path = folder / job["file"]
     if not path.is_file():
         return False
@@ -90,11 +98,12 @@ def _already_done(folder: Path, job: dict) -> bool:
         m = Motion.load(path)
     except InvalidInput:
         return False
-    task = m.task or {}
-    key = "step" if job["kind"] == "swing" else "posture"
-    return bool(m.certified) and task.get("name") == job["kind"] and task.get(key) == job["name"] and \
-        task.get("cost") == job["cost"] and task.get("safety") == job["safety"] and \
-        m.trajectory.coefficients.shape[1] == job["n_coefficients"]
+    _, task = job_task(job)
+    c = m.trajectory.coefficients
+    ends = np.asarray(task.fixed_ends, float)
+    return bool(m.certified) and m.task == json_ready(task.describe()) and \
+        c.shape[1] == job["n_coefficients"] and c.shape[0] == ends.shape[1] and \
+        np.abs(c[:, 0] - ends[0]).max() <= 1e-9 and np.abs(c[:, -1] - ends[1]).max() <= 1e-9
 
 
 def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler) -> dict:
@@ -121,15 +130,19 @@ def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: floa
     for name, p in table.items():
         x, y, yaw = placement(robot, p)
         pose[name] = {"number": p.number, "support": p.support, "L_m": p.length_m, "gap_m": p.gap_m,
-                      "alpha_rad": p.yaw_rad, "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw},
-                      "configurations": {loaded: dict(zip(robot.leg_joints, configuration(robot, name, loaded).tolist()))
-                                         for loaded in ("support", "placed")}}
+                      "alpha_rad": p.yaw_rad, "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw}, "stances": {}}
+        for loaded in ("support", "placed"):
+            st = stance(robot, name, loaded)
+            pose[name]["stances"][loaded] = {"q": dict(zip(robot.leg_joints, st.q.tolist())),
+                                             "com_m": st.com_m.tolist(), "pelvis_height_m": st.pelvis_height_m,
+                                             "static_torque_ratio": st.torque_ratio}
     return {"format": FORMAT, "robot": robot.description, "model_hash": model_hash(robot), "contact": "cone",
             "safety": safety.to_dict(), "cost": cost,
             "conventions": {"l": "gap between the two sole rectangles (m)", "frame": "support sole frame",
-                            "pelvis_height_m": PELVIS_HEIGHT_M, "com_shift_m": COM_SHIFT_M,
-                            "configurations": "support: CoM over the support sole centre moved com_shift_m towards "
-                                              "the other foot; placed: the same over the placed sole"},
+                            "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
+                                       f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
+                                       f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
+                                       "sole; chosen to minimise the worst static torque / limit"},
             "rules": ["the support foot changes every step", "no two turns in a row in opposite directions",
                       "no two support changes in a row"],
             "postures": pose, "steps": steps, "motions": motions,
@@ -146,7 +159,7 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
     for n in names:
         step_named(n)  # unknown names: a clear error before anything is written
     for p in postures():  # unreachable postures: a clear error before anything is written
-        configuration(robot, p, "support"), configuration(robot, p, "placed")
+        stance(robot, p, "support"), stance(robot, p, "placed")
     if (folder / INDEX).exists():
         old = Library.load(folder)
         if old.index.get("model_hash") != model_hash(robot):

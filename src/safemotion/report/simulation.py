@@ -32,6 +32,10 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     axes[0, 0].legend(fontsize=8)
     ax = axes[1, 0]
     ax.plot(t, 1e3 * s["slip"], label="support slip (mm)")
+    if np.any(np.isfinite(s["placed_slip"])):
+        ax.plot(t, 1e3 * s["placed_slip"], label="landed sole slip (mm)")
+    weight = sim.model["mass_kg"] * 9.81  # N
+    ax.plot(t, s["support_fz"] / weight, color="k", lw=0.8, ls="--", label="support sole load / weight")
     ax.plot(t, np.abs(s["yaw"]), label="support yaw (°)")
     ax.plot(t, s["tilt"], label="support tilt (°)")
     ax.plot(t, 1e3 * s["base_drop"], label="base drop (mm)")
@@ -46,6 +50,6 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     verdict = "FELL" if sim.fell else "stayed up"
-    fig.suptitle(f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')} (T = {motion.duration:.3f} s, then "
+    fig.suptitle(f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}{' and what follows' if sim.duration_s > motion.duration else ''} (T = {sim.duration_s:.3f} s, then "
                  f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}")
     return _save(fig, path)

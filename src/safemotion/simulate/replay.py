@@ -5,6 +5,7 @@ The robot starts in the motion's first posture with its support sole flat on the
 single-support inverse dynamics on the planned q, q̇, q̈) + PD on the planned q, q̇, **clipped to ±tau_max**;
 after T the final posture is held (static feed-forward) for `hold_s`. Everything the planner assumed
 (the support foot fixed, no slip, no yaw) is measured instead: the support sole's tilt, slip and yaw,
+the slip of each sole while it carries ≥ LOADED_SHARE of the weight (and its drift at any load),
 the measured centre of pressure against the planned ZMP, tracking errors, the torque demanded against
 the limits, and for a kick the contact point at the impact time against its target.
 """
@@ -30,6 +31,9 @@ from safemotion.trajectory.spline import SplineMotion
 FALL_DROP_M = 0.03  # base lower than this below its start: fallen
 FALL_TILT_DEG = 20.0  # base tilted more than this: fallen
 LIFTED_M = 0.001  # swing sole origin this high: lifted off (touch-down is the next contact after it)
+# a sole carrying less than this share of the weight is not supporting the robot (the departing foot at the
+# end of a transfer: the next swing foot, resting on the floor): its drift is reported apart from the slip
+LOADED_SHARE = 0.05
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,8 @@ class Simulation:
     landing_yaw_error_deg: float
     placed_slip_max_mm: float  # the swing sole, after the first motion: drift from where it landed
     placed_yaw_max_deg: float
+    support_slip_loaded_max_mm: float  # support sole's slip while it carries ≥ LOADED_SHARE of the weight
+    placed_slip_loaded_max_mm: float  # the landed sole's slip while loaded, from where it took the load
     duration_s: float
     hold_s: float
     controller: dict
@@ -80,6 +86,15 @@ class Simulation:
     def to_dict(self) -> dict:
         out = {k: v for k, v in asdict(self).items() if k != "series"}
         return out
+
+
+def _loaded_slip(xy: np.ndarray, loaded: np.ndarray) -> float:
+    """Largest displacement (m) of a sole, at the instants it is loaded, from where it was when it first
+    became loaded (0 if it never is): how far it slid while it supported the robot."""
+    if not np.any(loaded):
+        return 0.0
+    ref = xy[np.argmax(loaded)]
+    return float(np.max(np.linalg.norm(xy[loaded] - ref, axis=1)))
 
 
 def _base_placement(robot: Robot, motion: Motion, q0: np.ndarray) -> pin.SE3:
@@ -205,7 +220,7 @@ class Replay:
         k_impact = int(round(impact["tau"] * T / dt)) if impact else -1
 
         rec = {k: [] for k in ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop",
-                               "base_tilt", "swing_fz")}
+                               "base_tilt", "swing_fz", "support_fz", "placed_slip", "support_xy", "placed_xy")}
         saturated, touchdown, lifted = 0, None, False
         impact_point = impact_velocity = None
         landed = None  # (position, yaw) of the swing sole at the end of the first motion
@@ -226,12 +241,17 @@ class Replay:
                 impact_point, impact_velocity = self._point_state(data, swing, impact)
             if k == n_first - 1:
                 landed = self._sole_pose(data, swing)
+            drift, placed_xy = math.nan, np.full(2, np.nan)
             if landed is not None:
                 pos, yaw = self._sole_pose(data, swing)
-                placed_slip = max(placed_slip, float(np.linalg.norm(pos[:2] - landed[0][:2])))
+                drift, placed_xy = float(np.linalg.norm(pos[:2] - landed[0][:2])), pos[:2]
+                placed_slip = max(placed_slip, drift)
                 placed_yaw = max(placed_yaw, abs(math.degrees(yaw - landed[1])))
             if k % record_every == 0 or k == n_total - 1:
                 self._record(rec, data, k * dt, q_ref, q, ratio, motion.support, sole0, base0, plan, k, n_motion)
+                rec["placed_slip"].append(drift)
+                rec["placed_xy"].append(placed_xy)
+                rec["support_xy"].append(data.site_xpos[self.sole_site[motion.support]][:2].copy())
                 fz_swing = rec["swing_fz"][-1]
                 if data.site_xpos[self.sole_site[swing]][2] > LIFTED_M:
                     lifted = True
@@ -239,6 +259,10 @@ class Replay:
                     touchdown = k * dt
             mujoco.mj_step(m, data)
         s = {k: np.array(v) for k, v in rec.items()}
+        weight = float(np.sum(m.body_mass)) * float(np.linalg.norm(m.opt.gravity))
+        slip_loaded = _loaded_slip(s["support_xy"], s["support_fz"] >= LOADED_SHARE * weight) * 1e3
+        placed_loaded = (s["swing_fz"] >= LOADED_SHARE * weight) & np.isfinite(s["placed_slip"])
+        placed_loaded_max = _loaded_slip(s["placed_xy"], placed_loaded) * 1e3
         in_motion = s["t"] <= T
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
@@ -271,7 +295,8 @@ class Replay:
             swing_floor_force_mid_max_n=mid_force,
             impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
             landing_error_mm=landing, landing_yaw_error_deg=landing_yaw, placed_slip_max_mm=placed_slip * 1e3,
-            placed_yaw_max_deg=placed_yaw, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
+            placed_yaw_max_deg=placed_yaw, support_slip_loaded_max_mm=slip_loaded,
+            placed_slip_loaded_max_mm=placed_loaded_max, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
                    "free_base": True, "collision": "one box per sole, floor plane"},
@@ -311,6 +336,7 @@ class Replay:
         axis = data.xmat[self.base_body].reshape(3, 3)[:, 2]
         rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self._base_axis0)))))
         rec["swing_fz"].append(self._sole_wrench(data, "left" if support == "right" else "right")[0])
+        rec["support_fz"].append(self._sole_wrench(data, support)[0])
 
 
 def simulate(robot: Robot, motion: Motion, controller: Controller = Controller(),

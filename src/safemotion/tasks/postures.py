@@ -6,11 +6,14 @@ soles*: the smallest distance between the sole rectangles on the floor (2 cm). T
 "between the feet frames", but on HOAP-3 the frames are 7.8 cm apart at the zero posture, so 2 cm between
 frames would put the soles through each other; the gap is what keeps the feet apart and collision-free.
 
-Each posture is solved (IK) as two full static configurations, both soles flat on the floor at the
-posture's placement, the pelvis upright at PELVIS_HEIGHT_M with its yaw halfway between the feet's:
-"support" — the CoM over the support sole's centre moved COM_SHIFT_M towards the other foot's — and
-"placed" — the same over the placed sole (the centres themselves are out of HOAP-3's reach for the turned
-postures). A step A → B (`Step`) is the swing from A "placed" to B "support" (the foot A stands on — B's
+Each posture is solved as two full static configurations (`stance`), both soles flat on the floor at the
+posture's placement, the pelvis upright with its yaw halfway between the feet's: "support" — the robot
+loaded on the support foot, its CoM above that sole — and "placed" — loaded on the placed foot. Of all
+such configurations, the one with the most torque headroom: the CoM (at least COM_MARGIN_M inside every
+edge of the loaded sole) and the pelvis height (within PELVIS_HEIGHT_RANGE_M) are chosen to minimise the
+worst static |Γ_i| / Γ_max,i. (With one fixed pelvis height and the CoM over the sole centre, HOAP-3's knee
+needs 95 % of its limit standing on the turned forward foot of posture 2 — more than the planner's
+10 % headroom leaves; minimised, every stance needs ≤ 83 %.) A step A → B (`Step`) is the swing from A "placed" to B "support" (the foot A stands on — B's
 support — carries the robot; the other foot moves from where A leaves it to B), then the double-support
 transfer from B "support" to B "placed". So the end of every step is exactly the start of the next.
 
@@ -35,9 +38,9 @@ from safemotion.robot.load import Robot
 # Table 6.1: number → (L (m), l (m), α (rad), what the thesis calls it)
 TABLE_6_1 = {1: (0.05, 0.02, 0.0, "foot forward"), 2: (0.05, 0.02, math.radians(30), "foot forward, turned out"),
              3: (0.0, 0.02, math.radians(30), "foot beside, turned out"), 4: (0.0, 0.02, 0.0, "foot beside")}
-PELVIS_HEIGHT_M = 0.28  # m above the floor (HOAP-3 at the zero posture: 0.305 m; knees bent 0.3–0.8 rad)
-PELVIS_YAW = {"support": 0.5, "placed": 0.5}  # pelvis yaw, fraction of the placed foot's yaw
-COM_SHIFT_M = 0.015  # the CoM over the loaded sole's centre moved this far towards the other foot's
+PELVIS_HEIGHT_RANGE_M = (0.24, 0.28)  # m above the floor (HOAP-3 at the zero posture: 0.305 m)
+PELVIS_YAW_FRACTION = 0.5  # the pelvis yaw, as a fraction of the placed foot's: halfway between the feet
+COM_MARGIN_M = 0.02  # the CoM above the loaded sole, at least this far inside each of its edges
 IK_TOLERANCE = 1e-11  # residual (m, rad) of a solved posture
 JOINT_ROOM = 0.02  # rad, every joint of a posture at least this far inside its limits
 
@@ -206,69 +209,146 @@ def _ik_function(robot: Robot, support: str) -> ca.Function:
                                            w.p, ca.reshape(w.R.T, 9, 1)])
 
 
+@dataclass(frozen=True)
+class Stance:
+    """A solved posture: joint angles (rad, leg_joints order), the CoM (x, y) and pelvis height (m) in the
+    posture's support sole frame, and the worst static torque |Γ_i| / Γ_max,i with the robot on the loaded foot."""
+
+    q: np.ndarray
+    com_m: np.ndarray
+    pelvis_height_m: float
+    torque_ratio: float
+
+
+def stance(robot: Robot, name: str, loaded: str) -> Stance:
+    """Posture `name` loaded on its "support" or its "placed" foot (module docstring); cached. Raises
+    `InvalidInput` if no static configuration meets the posture's constraints."""
+    return _cached(("stance", _robot_key(robot), name, loaded), lambda: _best_stance(robot, name, loaded))
+
+
 def configuration(robot: Robot, name: str, loaded: str) -> np.ndarray:
-    """Joint angles (rad, leg_joints order) of posture `name` with the CoM over the sole centre of its
-    "support" foot or of its "placed" foot (module docstring). Raises `InvalidInput` if IK fails."""
-    return _cached(("q", _robot_key(robot), name, loaded), lambda: _solve(robot, name, loaded)).copy()
+    """Joint angles (rad, leg_joints order) of `stance(robot, name, loaded)`."""
+    return stance(robot, name, loaded).q.copy()
 
 
 def transfer_path(robot: Robot, name: str, fractions) -> np.ndarray:
-    """(len(fractions), 12) static configurations of posture `name` with the CoM moved the given fractions
-    of the way from its "support" target to its "placed" one (the pelvis yaw likewise): a closed-chain
-    path the transfer's first guess is fitted to."""
-    return np.array([_solve(robot, name, "support", float(f)) for f in fractions])
+    """(len(fractions), 12) static configurations of posture `name` with the CoM, the pelvis height and yaw
+    moved the given fractions of the way from its "support" stance to its "placed" one (IK at each): a
+    closed-chain path the transfer's first guess is fitted to."""
+    a, b = stance(robot, name, "support"), stance(robot, name, "placed")
+    out, guess = [], a.q
+    for f in map(float, fractions):
+        guess = _ik(robot, name, (1 - f) * a.com_m + f * b.com_m,
+                    (1 - f) * a.pelvis_height_m + f * b.pelvis_height_m, guess)
+        out.append(guess)
+    return np.array(out)
 
 
-def _solve(robot: Robot, name: str, loaded: str, fraction: float | None = None) -> np.ndarray:
-    if loaded not in ("support", "placed"):
-        raise InvalidInput(f"loaded must be 'support' or 'placed', got {loaded!r}")
+def _targets(robot: Robot, name: str):
     p = posture(name)
     x, y, yaw = placement(robot, p)
-    target_r = _rot_z(yaw)
-    centres = {"support": sole_centre(robot, p.support),
-               "placed": np.array([x, y]) + target_r[:2, :2] @ sole_centre(robot, p.placed)}
-    other = centres["placed" if loaded == "support" else "support"]
-    toward = (other - centres[loaded]) / np.linalg.norm(other - centres[loaded])
-    com_target = centres[loaded] + COM_SHIFT_M * toward
-    pelvis_r = _rot_z(PELVIS_YAW[loaded] * yaw)
-    if fraction is not None:  # part of the way from the "support" configuration to the "placed" one
-        placed_target = centres["placed"] + COM_SHIFT_M * (centres["support"] - centres["placed"]) / \
-            np.linalg.norm(centres["support"] - centres["placed"])
-        com_target = (1 - fraction) * com_target + fraction * placed_target
-        pelvis_r = _rot_z(((1 - fraction) * PELVIS_YAW["support"] + fraction * PELVIS_YAW["placed"]) * yaw)
+    return p, (x, y, yaw), _rot_z(yaw), _rot_z(PELVIS_YAW_FRACTION * yaw)
+
+
+def _static_torque_function(robot: Robot, foot: str) -> ca.Function:
+    """q → static joint torques (N·m) with the robot standing on `foot` alone."""
+    model = build_model(robot, foot)
+    q, zero = model.q, ca.SX.zeros(len(robot.leg_joints))
+    return ca.Function("static_tau", [q], [dict(zip(model.names, model.pointwise(q, zero, zero)))["tau"]])
+
+
+def _best_stance(robot: Robot, name: str, loaded: str) -> Stance:
+    """The stance with the most torque headroom: IPOPT minimises t ≥ |Γ_i(q)| / Γ_max,i (static, on the
+    loaded foot) subject to the placed sole exactly at the placement, the pelvis upright at its yaw, its
+    height in PELVIS_HEIGHT_RANGE_M, the CoM at least COM_MARGIN_M inside every edge of the loaded sole and
+    every joint JOINT_ROOM inside its limits; plus 0.1 × the mean squared ratio (every joint's load, not
+    only the worst's) and 10·|CoM − sole centre|² (m²), so that the optimum is unique.
+    Then polished by the least-squares IK (`_ik`) to IK_TOLERANCE."""
+    if loaded not in ("support", "placed"):
+        raise InvalidInput(f"loaded must be 'support' or 'placed', got {loaded!r}")
+    p, (x, y, yaw), target_r, pelvis_r = _targets(robot, name)
+    foot = p.support if loaded == "support" else p.placed
     f = _cached(("ik", _robot_key(robot), p.support), lambda: _ik_function(robot, p.support))
+    tau_f = _cached(("tau", _robot_key(robot), foot), lambda: _static_torque_function(robot, foot))
     n = len(robot.leg_joints)
+    q, t = ca.SX.sym("q", n), ca.SX.sym("t")
+    pos, rot, com, pp, pr = f(q)
+    r, rp = ca.reshape(rot, 3, 3).T, ca.reshape(pr, 3, 3).T
+    flat_and_turned = ca.vertcat(r[0, 2], r[1, 2], r[1, 0] * target_r[0, 0] - r[0, 0] * target_r[1, 0])
+    upright = ca.vertcat(rp[0, 2], rp[1, 2], rp[1, 0] * pelvis_r[0, 0] - rp[0, 0] * pelvis_r[1, 0])
+    if loaded == "support":
+        com_sole = com[:2]
+    else:  # in the placed sole's frame
+        com_sole = ca.mtimes(ca.DM(target_r[:2, :2]).T, com[:2] - ca.DM([x, y]))
+    (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
+    ratio = tau_f(q) / ca.DM(robot.limit_array("tau_max"))
+    g = ca.vertcat(pos - ca.DM([x, y, 0.0]), flat_and_turned, upright, com_sole, pp[2], ratio - t, ratio + t)
+    m = COM_MARGIN_M + 1e-7  # IPOPT meets bounds to ~1e-8: a little inside, so the margin holds exactly
+    (h0, h1), inf = PELVIS_HEIGHT_RANGE_M, np.full(n, np.inf)
+    lbg = np.r_[np.zeros(9), x0 + m, y0 + m, h0, -inf, np.zeros(n)]
+    ubg = np.r_[np.zeros(9), x1 - m, y1 - m, h1, np.zeros(n), inf]
+    cost = t + 0.1 * ca.sumsqr(ratio) / n + 10.0 * ca.sumsqr(com_sole - ca.DM(sole_centre(robot, foot)))
+    solver = ca.nlpsol("stance", "ipopt", {"x": ca.vertcat(q, t), "f": cost, "g": g},
+                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10})
+    lo, hi = robot.limit_array("q_min") + JOINT_ROOM, robot.limit_array("q_max") - JOINT_ROOM
+    if np.any(lo >= hi):
+        raise InvalidInput(f"joints {[j for j, a, b in zip(robot.leg_joints, lo, hi) if a >= b]} have less than "
+                           f"2 × {JOINT_ROOM} rad of range: no posture keeps {JOINT_ROOM} rad inside their limits")
+    inner = 1e-4  # rad: room for the polish below to stay JOINT_ROOM inside
+    sol = solver(x0=np.r_[np.clip(_bent_knees(robot), lo, hi), 1.0], lbx=np.r_[lo + inner, 0.0],
+                 ubx=np.r_[hi - inner, np.inf],
+                 lbg=lbg, ubg=ubg)
+    status = solver.stats()["return_status"]
+    if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        raise InvalidInput(f"posture {name} ({loaded}) is unreachable by {robot.name}: no static configuration "
+                           f"with the CoM {COM_MARGIN_M} m inside the sole and the pelvis at {h0}–{h1} m ({status})")
+    q_best = np.asarray(sol["x"]).ravel()[:n]
+    _, _, com_v, pp_v, _ = (np.asarray(v).ravel() for v in f(q_best))
+    q_exact = _ik(robot, name, com_v[:2], float(pp_v[2]), q_best)
+    ratio_v = np.abs(np.asarray(tau_f(q_exact)).ravel()) / robot.limit_array("tau_max")
+    return Stance(q_exact, com_v[:2].copy(), float(pp_v[2]), float(ratio_v.max()))
 
-    def residual(q):
-        pos, rot, com, pp, pr = (np.asarray(v).ravel() for v in f(q))
-        return np.concatenate([pos - [x, y, 0.0], rot - target_r.ravel(), com[:2] - com_target,
-                               [pp[2] - PELVIS_HEIGHT_M], pr - pelvis_r.ravel()])
 
-    q_sym = ca.SX.sym("q", n)
-    out = ca.vertcat(*f(q_sym))
-    jf = ca.Function("posture_ik_jacobian", [q_sym], [ca.jacobian(out, q_sym)])
-    sel = np.r_[0:3, 3:12, 12:14, 17, 18:27]
-
-    def jacobian(q):
-        return np.asarray(jf(q))[sel]
-
-    lo, hi = robot.limit_array("q_min"), robot.limit_array("q_max")
-    guess = np.zeros(n)
+def _bent_knees(robot: Robot) -> np.ndarray:
+    guess = np.zeros(len(robot.leg_joints))
     idx = {j: i for i, j in enumerate(robot.leg_joints)}
     for side in ("r", "l"):
         guess[idx[f"{side}_hip_pitch"]], guess[idx[f"{side}_knee"]] = -0.25, 0.5
         guess[idx[f"{side}_ankle_pitch"]] = -0.25
-    sol = least_squares(residual, np.clip(guess, lo + 1e-3, hi - 1e-3), jac=jacobian, bounds=(lo, hi),
-                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+    return guess
+
+
+def _ik(robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, guess: np.ndarray) -> np.ndarray:
+    """Least-squares IK of posture `name`: both soles flat at the placement, the CoM (x, y) at `com_target`
+    and the pelvis upright at `pelvis_height` (m, support sole frame) and its yaw; raises `InvalidInput` if
+    the residual exceeds IK_TOLERANCE or a joint ends within JOINT_ROOM of its limits."""
+    p, (x, y, _), target_r, pelvis_r = _targets(robot, name)
+    f = _cached(("ik", _robot_key(robot), p.support), lambda: _ik_function(robot, p.support))
+    jf = _cached(("ik_jacobian", _robot_key(robot), p.support), lambda: _ik_jacobian(f, len(robot.leg_joints)))
+    sel = np.r_[0:3, 3:12, 12:14, 17, 18:27]
+
+    def residual(q):
+        pos, rot, com, pp, pr = (np.asarray(v).ravel() for v in f(q))
+        return np.concatenate([pos - [x, y, 0.0], rot - target_r.ravel(), com[:2] - com_target,
+                               [pp[2] - pelvis_height], pr - pelvis_r.ravel()])
+
+    lo, hi = robot.limit_array("q_min"), robot.limit_array("q_max")
+    sol = least_squares(residual, np.clip(guess, lo + 1e-6, hi - 1e-6), jac=lambda q: np.asarray(jf(q))[sel],
+                        bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
     q = sol.x
     err = np.abs(residual(q)).max()
     if not np.isfinite(err) or err > IK_TOLERANCE:
-        raise InvalidInput(f"posture {name} ({loaded}) is unreachable by {robot.name}: IK residual {err:.2e} "
-                           f"(m, rad) at pelvis height {PELVIS_HEIGHT_M} m")
+        raise InvalidInput(f"posture {name} is unreachable by {robot.name}: IK residual {err:.2e} (m, rad) "
+                           f"with the CoM at {np.round(com_target, 4).tolist()} m, pelvis at {pelvis_height:.4f} m")
     if np.any(q < lo + JOINT_ROOM) or np.any(q > hi - JOINT_ROOM):
         bad = [robot.leg_joints[i] for i in np.flatnonzero((q < lo + JOINT_ROOM) | (q > hi - JOINT_ROOM))]
-        raise InvalidInput(f"posture {name} ({loaded}) needs joints {bad} within {JOINT_ROOM} rad of their limits")
+        raise InvalidInput(f"posture {name} needs joints {bad} within {JOINT_ROOM} rad of their limits")
     return q
+
+
+def _ik_jacobian(f: ca.Function, n: int) -> ca.Function:
+    q = ca.SX.sym("q", n)
+    return ca.Function("posture_ik_jacobian", [q], [ca.jacobian(ca.vertcat(*f(q)), q)])
 
 
 def placement_pose(robot: Robot, name: str) -> np.ndarray:

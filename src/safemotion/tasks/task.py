@@ -114,6 +114,7 @@ class Task:
         return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
                 "continuous": list(self.continuous), "contact": contact_of(self.continuous),
                 "safety": self.safety.to_dict(), "periodic": self.periodic, "phase": self.phase,
+                "duration_bounds_s": list(self.duration_bounds),
                 **({"chain_target": list(self.chain_target)} if self.chain_target is not None else {}),
                 **({"impact": self.impact} if self.impact else {}),
                 "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}

@@ -13,6 +13,12 @@ from safemotion.trajectory.bspline import SplineBasis
 from safemotion.tasks.step import CLEARANCE, swing_corner_heights
 from safemotion.tasks.task import Task, at_least
 
+# s: the shortest weight transfer. The minimum-time transfers (0.48–0.55 s) move the whole weight in ≈ 0.15 s
+# with the ZMP at the soles' corners; certified for the model, but in MuJoCo (joint PD on the closed chain,
+# clipped torques) the departing foot slid 1.6–3.4 mm, turned up to 0.7°, and the torque demand reached
+# 1.36 × the limit. At ≥ 0.8 s the replay stays within 1 mm and 0.5° (see the library tests).
+TRANSFER_MIN_DURATION_S = 0.8
+
 
 def swing_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients: int = 5,
                safety: Safety = DEFAULT_SAFETY, clearance: float = CLEARANCE) -> Task:
@@ -36,7 +42,7 @@ def transfer_task(robot: Robot, step: Step, cost: str = "duration", n_coefficien
     """Double support in posture B: the weight moves from `step.support` (departing; the tree's root) onto
     the foot that just landed, from B loaded on the support to B loaded on the placed foot; the load ramp
     K(τ) on the arriving foot, both feet's wrench cones, torques, speeds, limits and the closed chain
-    (the arriving sole within 0.5 mm and 0.005 rad of where it landed)."""
+    (the arriving sole within 0.5 mm and 0.005 rad of where it landed); T ≥ TRANSFER_MIN_DURATION_S."""
     posture = step.end
     start, end = configuration(robot, posture.name, "support"), configuration(robot, posture.name, "placed")
     # first guess: a closed-chain path (IK with the CoM part of the way across) at the ramp's pace
@@ -44,7 +50,8 @@ def transfer_task(robot: Robot, step: Step, cost: str = "duration", n_coefficien
     fractions = SplineBasis(n_coefficients).matrix(basis_tau) @ ramp_coefficients(n_coefficients)
     path = transfer_path(robot, posture.name, fractions)
     return Task(name="transfer", support=posture.support, conditions=(), cost=cost, continuous=TRANSFER_KINDS,
-                safety=safety, n_coefficients=n_coefficients, initial_duration=0.6, phase="double",
+                safety=safety, n_coefficients=n_coefficients, phase="double",
+                duration_bounds=(TRANSFER_MIN_DURATION_S, 5.0), initial_duration=TRANSFER_MIN_DURATION_S,
                 chain_target=tuple(placement_pose(robot, posture.name)), fixed_ends=(tuple(start), tuple(end)),
                 initial_path=tuple(map(tuple, path)),
                 parameters={"posture": posture.name, "arriving": posture.placed,

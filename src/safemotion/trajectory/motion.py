@@ -141,15 +141,16 @@ def read_motion(path: str | Path):
     return SplineMotion.from_dict(data)
 
 
-def _clean(obj):
+def json_ready(obj):
+    """`obj` as written to JSON: non-finite floats as strings ("inf", "nan"), tuples as lists."""
     if isinstance(obj, float) and not math.isfinite(obj):
         return str(obj)
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {k: json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
+        return [json_ready(v) for v in obj]
     if isinstance(obj, np.generic):
-        return _clean(obj.item())
+        return json_ready(obj.item())
     return obj
 
 
@@ -162,7 +163,7 @@ def write_json(path: str | Path, data: dict[str, Any]) -> Path:
     os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; a motion file is for others to read too
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(_clean(data), f, indent=1)
+            json.dump(json_ready(data), f, indent=1)
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)
