@@ -397,6 +397,47 @@ def cmd_library_show(args) -> int:
     return 0
 
 
+def cmd_walk(args) -> int:
+    from pathlib import Path
+
+    from safemotion.navigate.footsteps import StepSet, astar, footsteps_dict, tree_search
+    from safemotion.navigate.scene import load_scene
+    from safemotion.report.footsteps import plot_footsteps
+    from safemotion.trajectory.motion import write_json
+
+    lib, robot = _library(args)
+    scene = load_scene(args.scene)
+    if scene.robot != robot.name:
+        raise SafeMotionError(f"the scene is for robot {scene.robot!r}, the library for {robot.name!r}")
+    steps = StepSet(robot, type(lib).load(lib.folder, robot))
+    if args.method == "tree":
+        plan = tree_search(steps, scene, depth=args.depth)
+    else:
+        plan = astar(steps, scene, weight=args.weight, max_expansions=args.max_expansions,
+                     deadline_s=args.deadline_s)
+    footsteps = footsteps_dict(steps, scene, plan)
+    lines = [f"# Footstep plan: {len(plan.moves)} steps, cost {plan.cost:.4f}", "",
+             f"method {plan.method}, {plan.expansions} nodes expanded, {plan.seconds * 1e3:.1f} ms; walking time "
+             f"{footsteps['duration_s']:.3f} s; scene {args.scene}", "",
+             "| # | step | support | landing x (m) | landing y (m) | yaw (°) | t_start (s) | t_end (s) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for i, st in enumerate(footsteps["steps"], 1):
+        x, y, yaw = st["landing_pose"]
+        lines.append(f"| {i} | {st['step']} | {st['support']} | {x:.4f} | {y:.4f} | {math.degrees(yaw):.1f} | "
+                     f"{st['t_start']:.3f} | {st['t_end']:.3f} |")
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "footsteps.json", footsteps)
+    plot = plot_footsteps(steps, scene, plan, out / "footsteps.png")
+    tmp = out / "summary.md.tmp"
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(out / "summary.md")
+    print(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} expansions, "
+          f"{plan.seconds * 1e3:.1f} ms)")
+    print(f"files      {out / 'footsteps.json'}, {plot}, {out / 'summary.md'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -508,6 +549,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_library_show)
+    p = sub.add_parser("walk", help="plan footsteps among obstacles with the step library (exit 0 planned, 3 refused)")
+    p.add_argument("scene", help="scene JSON (format safemotion.scene/1)")
+    p.add_argument("-o", "--output", required=True, help="output folder (footsteps.json, footsteps.png, summary.md)")
+    p.add_argument("--method", choices=["astar", "tree"], default="astar",
+                   help="astar (default: cheapest sequence) or tree (the thesis's exhaustive tree, --depth)")
+    p.add_argument("--weight", type=float, default=1.0, help="weighted A*: cost ≤ weight × optimal (default 1)")
+    p.add_argument("--depth", type=int, default=6, help="tree search depth limit (default 6)")
+    p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")
+    p.add_argument("--deadline-s", type=float, default=None, help="A* time limit (s; default none)")
+    p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.set_defaults(func=cmd_walk)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
     p.set_defaults(func=cmd_demo)

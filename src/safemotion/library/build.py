@@ -194,6 +194,7 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
         if progress:
             progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
                       "status": result["status"], "elapsed_s": time.perf_counter() - start})
-    if not todo:
-        write_json(folder / INDEX, _index(robot, safety, cost, motions, 0.0, workers, None))
+    if not todo:  # nothing to plan: the index of the build that made these files stays as it was
+        if not (folder / INDEX).exists():
+            write_json(folder / INDEX, _index(robot, safety, cost, motions, 0.0, workers, None))
     return Library.load(folder, robot)

@@ -1,0 +1,82 @@
+"""Footprint collision (SPEC §6.3): oriented rectangles on the floor, tested in batches.
+
+A rectangle is a row (x, y, yaw, half_length, half_width): centre (m, world), yaw (rad) of its own x
+axis, half extents (m) along its own axes. Two tests, as in the thesis:
+
+- `overlap_quick`: do the rectangles' projections on the world axes overlap? (their axis-aligned
+  bounding boxes). A "no" is a proof of no collision; a "yes" proves nothing.
+- `overlap_exact`: do the rectangles share a point (boundaries touching count)? By the separating-axis
+  theorem: two convex polygons are disjoint iff their projections on some edge normal of one of them are
+  disjoint; a rectangle has two edge normals, so four axes decide it.
+
+`collides` runs the quick test on every pair and the exact test only on the pairs it cannot clear.
+Everything broadcasts: (N, 5) against (M, 5) gives (N, M).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rectangle(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
+    """(5,) rectangle from its centre (m), yaw (rad) and *full* length and width (m)."""
+    return np.array([x, y, yaw, length / 2, width / 2], float)
+
+
+def inflate(rects: np.ndarray, margin: float) -> np.ndarray:
+    """The rectangles grown by `margin` (m) on every side (a rectangle, so it contains the Minkowski sum
+    with a disc of that radius)."""
+    out = np.array(rects, float, copy=True)
+    out[..., 3:5] += margin
+    return out
+
+
+def corners(rects: np.ndarray) -> np.ndarray:
+    """(..., 4, 2) corners (m, world), counter-clockwise."""
+    r = np.asarray(rects, float)
+    c, s = np.cos(r[..., 2]), np.sin(r[..., 2])
+    hl, hw = r[..., 3], r[..., 4]
+    local = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1)], float)
+    lx, ly = local[:, 0] * hl[..., None], local[:, 1] * hw[..., None]
+    return np.stack([r[..., 0, None] + c[..., None] * lx - s[..., None] * ly,
+                     r[..., 1, None] + s[..., None] * lx + c[..., None] * ly], axis=-1)
+
+
+def _half_extents_on(rects: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
+    """Half width of each rectangle's projection on the unit axis (ux, uy)."""
+    c, s = np.cos(rects[..., 2]), np.sin(rects[..., 2])
+    return rects[..., 3] * np.abs(c * ux + s * uy) + rects[..., 4] * np.abs(-s * ux + c * uy)
+
+
+def overlap_quick(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, M) bool: the world-axis projections of a[i] and b[j] overlap (True does not mean collision)."""
+    a, b = np.asarray(a, float)[:, None, :], np.asarray(b, float)[None, :, :]
+    ex_a, ey_a = _half_extents_on(a, 1.0, 0.0), _half_extents_on(a, 0.0, 1.0)
+    ex_b, ey_b = _half_extents_on(b, 1.0, 0.0), _half_extents_on(b, 0.0, 1.0)
+    return (np.abs(a[..., 0] - b[..., 0]) <= ex_a + ex_b) & (np.abs(a[..., 1] - b[..., 1]) <= ey_a + ey_b)
+
+
+def overlap_exact(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, M) bool: a[i] and b[j] share a point (separating axes: the four edge normals)."""
+    return _share_a_point(np.asarray(a, float)[:, None, :], np.asarray(b, float)[None, :, :])
+
+
+def _share_a_point(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Separating-axis test of broadcastable rectangle arrays (no axis separates them: they touch)."""
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    hit = np.ones(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), bool)
+    for r in (a, b):
+        c, s = np.cos(r[..., 2]), np.sin(r[..., 2])
+        for ux, uy in ((c, s), (-s, c)):
+            hit &= np.abs(dx * ux + dy * uy) <= _half_extents_on(a, ux, uy) + _half_extents_on(b, ux, uy)
+    return hit
+
+
+def collides(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, M) bool, exact: the quick test clears most pairs, the exact test decides the rest."""
+    a, b = np.asarray(a, float).reshape(-1, 5), np.asarray(b, float).reshape(-1, 5)
+    out = overlap_quick(a, b)
+    i, j = np.nonzero(out)
+    if i.size:
+        out[i, j] = _share_a_point(a[i], b[j])
+    return out

@@ -1,0 +1,315 @@
+"""Footstep planning among obstacles with the certified step library (SPEC §6.3).
+
+A state is (pose of the loaded sole frame in the world (x, y, yaw), the posture the robot stands in):
+after a step A → B and its transfer the robot stands in B loaded on B's placed foot, and the steps that may
+follow are the library's B → C. Step B → C lands C's placed foot at pose ∘ placement(C). A step is valid
+when neither its landing footprint nor the swing sole's **swept footprint** (a rigorous interval
+enclosure of the swing sole over the whole swing, `StepSet.swept`) touches an inflated obstacle.
+
+Two searches over the same states and step costs (the library's duration or energy, swing + transfer):
+- `tree_search`: the thesis's exhaustive breadth-first tree (no pruning) to a depth limit — the baseline,
+  exponential in the depth;
+- `astar`: A* with an admissible, consistent heuristic: c_min × the fewest steps that can bring a sole
+  origin within tolerance — each foot moves at most D₂ (the longest two-step move of one foot in the
+  library) every second step, so from the loaded sole at distance d₀ and the other at d₁ that is
+  min(2⌈(d₀ − tol)/D₂⌉, 2⌈(d₁ − tol)/D₂⌉ − 1); c_min the cheapest step. States already expanded (same
+  pose to 1 µm / 1 µrad and posture) are closed.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from safemotion.errors import InfeasibleTask, InvalidInput
+from safemotion.library.store import Library
+from safemotion.navigate.collision import collides, corners
+from safemotion.navigate.scene import Scene
+from safemotion.robot.load import Robot
+from safemotion.tasks.postures import placement, posture, step as graph_step
+
+FORMAT = "safemotion.footsteps/1"
+SWEPT_INTERVALS = 16  # time intervals of the swing whose sole enclosures make up the swept footprint
+
+
+def compose(pose, local) -> np.ndarray:
+    """World pose (x, y, yaw) of a frame at `local` (x, y, yaw) in the frame at `pose`; broadcasts."""
+    pose, local = np.asarray(pose, float), np.asarray(local, float)
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    return np.stack([pose[..., 0] + c * local[..., 0] - s * local[..., 1],
+                     pose[..., 1] + s * local[..., 0] + c * local[..., 1],
+                     _wrap(pose[..., 2] + local[..., 2])], axis=-1)
+
+
+def invert(local) -> np.ndarray:
+    x, y, yaw = (float(v) for v in local)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([-c * x - s * y, s * x - c * y, -yaw])
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class Move:
+    """One library step as a footstep move (poses in its support sole frame)."""
+
+    name: str
+    start: str  # posture A
+    end: str  # posture B
+    support: str  # foot that carries the robot during the swing
+    landed: str  # foot that lands (and carries the robot after the transfer)
+    placement: tuple[float, float, float]  # landed sole (x, y, yaw) in the support sole frame
+    cost: float
+    duration_s: float
+    swept: np.ndarray = field(repr=False)  # (K, 5) rectangles, support sole frame, enclosing the swing sole
+
+
+class StepSet:
+    """The certified steps of a library as moves, with the robot's sole rectangles."""
+
+    def __init__(self, robot: Robot, library: Library, cost: str = "library"):
+        self.robot, self.library = robot, library
+        self.soles = {f: _sole_rectangle(robot, f) for f in ("right", "left")}
+        self.moves: dict[str, list[Move]] = {}
+        from safemotion.navigate.swept import swept_footprint
+        for name, entry in sorted(library.steps.items()):
+            if not entry.get("certified"):
+                continue
+            s = graph_step(name)
+            swing = library.motion(name, "swing")
+            move = Move(name, s.start.name, s.end.name, s.support, s.swing, placement(robot, s.end),
+                        float(entry["cost"]) if cost == "library" else float(entry["duration_s"]),
+                        float(entry["duration_s"]), swept_footprint(robot, swing))
+            self.moves.setdefault(s.start.name, []).append(move)
+        if not self.moves:
+            raise InvalidInput(f"library {str(library.folder)!r} has no certified step to plan footsteps with")
+        every = [m for ms in self.moves.values() for m in ms]
+        self.cheapest, self.costliest = min(m.cost for m in every), max(m.cost for m in every)
+        # the other foot (the one the next step moves), in the loaded sole's frame, for each posture
+        self.other = {n: invert(placement(robot, posture(n))) for n in self.moves}
+        self.reach2_m = max(math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2]))
+                            for n, ms in self.moves.items() for m in ms)
+        self.bounds = {m.name: self._bounding_circle(m) for m in every}
+        # cost per metre: a foot's two-step move of length δ costs at least the two steps' cost
+        incoming = {n: min(m.cost for ms in self.moves.values() for m in ms if m.end == n) for n in self.moves}
+        moved = [(incoming[n] + m.cost, math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2])))
+                 for n, ms in self.moves.items() for m in ms]
+        self.cost_per_m = min(c / d for c, d in moved if d > 1e-9)
+
+    def _bounding_circle(self, move: Move) -> tuple[float, float, float]:
+        """(x, y, r), support sole frame: a circle holding the landing footprint and the swept footprint."""
+        shapes = np.vstack([self.footprint(move.landed, move.placement)[None], move.swept])
+        pts = corners(shapes).reshape(-1, 2)
+        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
+        return float(centre[0]), float(centre[1]), float(np.linalg.norm(pts - centre, axis=1).max()) + 1e-9
+
+    def footprint(self, foot: str, pose) -> np.ndarray:
+        """(…, 5) rectangle of `foot`'s sole at sole-frame pose(s) (x, y, yaw) in the world."""
+        cx, cy, hl, hw = self.soles[foot]
+        pose = np.asarray(pose, float)
+        centre = compose(pose, np.array([cx, cy, 0.0]))
+        return np.concatenate([centre, np.broadcast_to([hl, hw], pose.shape[:-1] + (2,))], axis=-1)
+
+    def swept_world(self, move: Move, support_pose) -> np.ndarray:
+        """(K, 5) world rectangles of `move`'s swept footprint from the support sole at `support_pose`."""
+        r = move.swept
+        centre = compose(np.broadcast_to(support_pose, (len(r), 3)), np.c_[r[:, :2], r[:, 2]])
+        return np.c_[centre, r[:, 3:]]
+
+
+def _sole_rectangle(robot: Robot, foot: str) -> tuple[float, float, float, float]:
+    (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
+    return (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
+
+
+def start_state(steps: StepSet, scene: Scene) -> tuple[np.ndarray, str]:
+    """(loaded sole pose, posture) at the start; refuses a start posture on the wrong foot or in collision."""
+    name = scene.start_posture or ("L4" if scene.support == "right" else "R4")
+    p = posture(name)
+    if p.placed != scene.support:
+        raise InvalidInput(f"start posture {name!r} has the weight on its {p.placed} foot, the scene's start is the "
+                           f"{scene.support} sole: use a posture whose placed foot is the {scene.support} one")
+    pose = np.asarray(scene.start, float)
+    other = compose(pose, invert(placement(steps.robot, p)))
+    feet = np.stack([steps.footprint(scene.support, pose), steps.footprint(p.support, other)])
+    if len(scene.obstacles) and np.any(collides(feet, scene.inflated)):
+        raise InfeasibleTask("the start is in collision: a foot touches an obstacle (inflated by the margin)")
+    return pose, name
+
+
+class Obstacles:
+    """The scene's inflated obstacles with their bounding circles (a cheap first filter)."""
+
+    def __init__(self, scene: Scene):
+        self.rects = scene.inflated
+        self.centres = self.rects[:, :2]
+        self.radii = np.hypot(self.rects[:, 3], self.rects[:, 4])
+
+
+def _valid(steps: StepSet, obstacles: Obstacles, move: Move, support_pose: np.ndarray, landing: np.ndarray) -> bool:
+    """Neither the landing footprint nor the swept footprint touches an obstacle."""
+    if not len(obstacles.rects):
+        return True
+    cx, cy, r = steps.bounds[move.name]
+    c, s = math.cos(support_pose[2]), math.sin(support_pose[2])
+    centre = (support_pose[0] + c * cx - s * cy, support_pose[1] + s * cx + c * cy)
+    near = np.hypot(obstacles.centres[:, 0] - centre[0], obstacles.centres[:, 1] - centre[1]) <= obstacles.radii + r
+    if not np.any(near):
+        return True
+    shapes = np.vstack([steps.footprint(move.landed, landing)[None], steps.swept_world(move, support_pose)])
+    return not np.any(collides(shapes, obstacles.rects[near]))
+
+
+def _key(pose: np.ndarray, name: str) -> tuple:
+    return (round(float(pose[0]) * 1e6), round(float(pose[1]) * 1e6), round(float(_wrap(pose[2])) * 1e6), name)
+
+
+@dataclass
+class Plan:
+    moves: list[Move]
+    poses: list[np.ndarray]  # loaded sole pose before each move, then after the last
+    cost: float
+    method: str
+    expansions: int
+    seconds: float
+
+
+def _goal_check(scene: Scene):
+    if scene.goal is None:
+        raise InvalidInput("footstep search needs a scene with a 'goal' (a moving 'target' is for `follow`)")
+    goal = np.asarray(scene.goal, float)
+    for rect in scene.inflated:
+        if np.any(collides(np.array([[goal[0], goal[1], 0.0, 0.0, 0.0]]), rect[None])):
+            raise InfeasibleTask(f"the goal ({goal[0]:.3f}, {goal[1]:.3f}) m lies inside an obstacle (inflated by "
+                                 f"the margin)")
+    return goal
+
+
+def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
+          deadline_s: float | None = None) -> Plan:
+    """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring); with
+    `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner."""
+    if not (math.isfinite(weight) and weight >= 1.0):
+        raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
+    t0 = time.perf_counter()
+    goal = _goal_check(scene)
+    pose, name = start_state(steps, scene)
+
+    obstacles = Obstacles(scene)
+    tol, d2 = scene.tolerance_m, steps.reach2_m
+
+    def reached(p):
+        return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
+
+    def h(p, n):
+        if reached(p):
+            return 0.0
+        o = compose(p, steps.other[n])
+        pairs_0 = math.ceil((math.hypot(p[0] - goal[0], p[1] - goal[1]) - tol) / d2 - 1e-12)
+        pairs_1 = max(1, math.ceil((math.hypot(o[0] - goal[0], o[1] - goal[1]) - tol) / d2 - 1e-12))
+        by_count = min(2 * pairs_0, 2 * pairs_1 - 1) * steps.cheapest
+        # each pair of steps moves the goal-reaching foot δ for ≥ cost_per_m · δ; the first pair may be a
+        # single step (the other foot's): one step's cost less
+        d = min(math.hypot(p[0] - goal[0], p[1] - goal[1]), math.hypot(o[0] - goal[0], o[1] - goal[1])) - tol
+        return max(by_count, steps.cost_per_m * d - steps.costliest)
+
+    if reached(pose):
+        return Plan([], [pose], 0.0, "astar", 0, time.perf_counter() - t0)
+    tie = 0
+    frontier = [(weight * h(pose, name), 0.0, tie, pose, name, None)]
+    parents: dict[tuple, tuple] = {}
+    best_g = {_key(pose, name): 0.0}
+    expansions = 0
+    while frontier:
+        f, g, _, p, n, via = heapq.heappop(frontier)
+        key = _key(p, n)
+        if key in parents:
+            continue
+        parents[key] = via
+        if reached(p):
+            return _unwind(parents, key, p, g, "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})",
+                           expansions, time.perf_counter() - t0)
+        expansions += 1
+        if expansions > max_expansions:
+            raise InfeasibleTask(f"no footstep sequence found within {max_expansions} expansions")
+        if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
+            raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
+        for move in steps.moves.get(n, []):
+            landing = compose(p, move.placement)
+            k2 = _key(landing, move.end)
+            g2 = g + move.cost
+            if k2 in parents or g2 >= best_g.get(k2, math.inf):
+                continue
+            if not _valid(steps, obstacles, move, p, landing):
+                continue
+            best_g[k2] = g2
+            tie += 1
+            heapq.heappush(frontier, (g2 + weight * h(landing, move.end), g2, tie, landing, move.end, (key, move, p)))
+    raise InfeasibleTask(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
+
+
+def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan:
+    moves, poses = [], [final_pose]
+    while parents[key] is not None:
+        prev, move, pose = parents[key]
+        moves.append(move)
+        poses.append(pose)
+        key = prev
+    moves.reverse()
+    poses.reverse()
+    return Plan(moves, poses, cost, method, expansions, seconds)
+
+
+def tree_search(steps: StepSet, scene: Scene, depth: int = 6) -> Plan:
+    """The thesis's tree search: every sequence of ≤ `depth` valid steps, breadth first, no pruning; the
+    cheapest one that reaches the goal (ties: the shortest). Exponential in `depth`."""
+    t0 = time.perf_counter()
+    goal = _goal_check(scene)
+    pose, name = start_state(steps, scene)
+    reached = lambda p: math.hypot(p[0] - goal[0], p[1] - goal[1]) <= scene.tolerance_m  # noqa: E731
+    if reached(pose):
+        return Plan([], [pose], 0.0, "tree", 0, time.perf_counter() - t0)
+    obstacles = Obstacles(scene)
+    level = [(pose, name, 0.0, [], [])]
+    best, expansions = None, 0
+    for _ in range(depth):
+        nxt = []
+        for p, n, g, moves, poses in level:
+            expansions += 1
+            for move in steps.moves.get(n, []):
+                landing = compose(p, move.placement)
+                if not _valid(steps, obstacles, move, p, landing):
+                    continue
+                item = (landing, move.end, g + move.cost, moves + [move], poses + [p])
+                if reached(landing):
+                    if best is None or item[2] < best[2] - 1e-12:
+                        best = item
+                else:
+                    nxt.append(item)
+        level = nxt
+    if best is None:
+        raise InfeasibleTask(f"no sequence of ≤ {depth} steps reaches the goal ({expansions} nodes expanded)")
+    return Plan(best[3], best[4] + [best[0]], best[2], "tree", expansions, time.perf_counter() - t0)
+
+
+def footsteps_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
+    """The `safemotion.footsteps/1` form of a plan: world poses of the sole frames, times, the soles."""
+    out, t = [], 0.0
+    for move, pose, landing in zip(plan.moves, plan.poses, plan.poses[1:]):
+        out.append({"step": move.name, "support": move.support, "support_pose": [float(v) for v in pose],
+                    "landing_pose": [float(v) for v in landing], "t_start": t, "t_end": t + move.duration_s})
+        t += move.duration_s
+    soles = {f: {"x": list(steps.robot.soles[f]["x"]), "y": list(steps.robot.soles[f]["y"])} for f in steps.soles}
+    return {"format": FORMAT, "robot": steps.robot.name, "library": str(steps.library.folder),
+            "start": {"support": scene.support, "pose": [float(v) for v in scene.start],
+                      "posture": scene.start_posture or ("L4" if scene.support == "right" else "R4")},
+            "goal": list(scene.goal) if scene.goal is not None else None, "tolerance_m": scene.tolerance_m,
+            "steps": out, "cost": plan.cost, "duration_s": t, "method": plan.method,
+            "expansions": plan.expansions, "seconds": plan.seconds,
+            "soles": {**soles, "frame": "sole frame: x forward, y left (m)"}}

@@ -1,0 +1,120 @@
+"""Scenes (`safemotion.scene/1`): where the robot starts, where it should go, what it must not step on.
+
+World frame: x forward, y left, z up, metres and degrees in the file (radians in code). `start` is the
+pose of the support sole frame; obstacles are oriented rectangles (centre, full length along their own x,
+full width, yaw); a goal is reached when a sole frame origin is within `tolerance_m` of it; a moving
+target is a piecewise-linear path [[t_s, x, y], …] instead of a goal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from safemotion.errors import InvalidInput
+from safemotion.navigate.collision import inflate, rectangle
+from safemotion.trajectory.motion import read_json
+
+FORMAT = "safemotion.scene/1"
+
+
+@dataclass(frozen=True)
+class Target:
+    """A moving target: positions (m) at times (s), linear in between, still after the last time."""
+
+    times: np.ndarray
+    points: np.ndarray  # (n, 2)
+
+    def at(self, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.times, self.points[:, i]) for i in range(2)])
+
+
+@dataclass(frozen=True)
+class Scene:
+    robot: str
+    support: str  # the foot whose sole frame is `start`
+    start: tuple[float, float, float]  # x (m), y (m), yaw (rad)
+    start_posture: str | None  # a library posture the robot stands in; None: feet side by side
+    goal: tuple[float, float] | None
+    tolerance_m: float
+    target: Target | None
+    obstacles: np.ndarray = field(repr=False)  # (K, 5) rectangles (x, y, yaw, half length, half width)
+    margin_m: float = 0.0
+
+    @property
+    def inflated(self) -> np.ndarray:
+        """The obstacles grown by the safety margin: what no footprint may touch."""
+        return inflate(self.obstacles, self.margin_m)
+
+
+def _number(d: dict, key: str, where: str, default=None, positive: bool = False, non_negative: bool = False):
+    if key not in d:
+        if default is None:
+            raise InvalidInput(f"scene: {where} needs {key!r}")
+        return default
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InvalidInput(f"scene: {where}.{key} must be a finite number, got {v!r}")
+    if positive and v <= 0:
+        raise InvalidInput(f"scene: {where}.{key} must be > 0, got {v!r}")
+    if non_negative and v < 0:
+        raise InvalidInput(f"scene: {where}.{key} must be ≥ 0, got {v!r}")
+    return float(v)
+
+
+def scene_from_dict(d: dict) -> Scene:
+    """Validate a scene dict (the file's JSON); every error names the bad field and what was expected."""
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        got = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise InvalidInput(f"not a scene: format is {got!r}, expected {FORMAT!r}")
+    start = d.get("start")
+    if not isinstance(start, dict):
+        raise InvalidInput("scene: 'start' must be an object {support, x, y, yaw_deg[, posture]}")
+    support = start.get("support", "right")
+    if support not in ("right", "left"):
+        raise InvalidInput(f"scene: start.support must be 'right' or 'left', got {support!r}")
+    pose = (_number(start, "x", "start"), _number(start, "y", "start"),
+            math.radians(_number(start, "yaw_deg", "start", default=0.0)))
+    posture = start.get("posture")
+    if posture is not None and not isinstance(posture, str):
+        raise InvalidInput(f"scene: start.posture must be a posture name, got {posture!r}")
+    goal = target = None
+    tolerance = 0.05
+    if ("goal" in d) == ("target" in d):
+        raise InvalidInput("scene: give exactly one of 'goal' {x, y, tolerance_m} and 'target' {path: [[t, x, y], …]}")
+    if "goal" in d:
+        g = d["goal"]
+        if not isinstance(g, dict):
+            raise InvalidInput("scene: 'goal' must be an object {x, y, tolerance_m}")
+        goal = (_number(g, "x", "goal"), _number(g, "y", "goal"))
+        tolerance = _number(g, "tolerance_m", "goal", default=0.05, positive=True)
+    else:
+        t = d["target"]
+        path = np.asarray(t.get("path") if isinstance(t, dict) else None, dtype=object)
+        try:
+            path = np.asarray(path, float)
+        except (TypeError, ValueError):
+            raise InvalidInput("scene: target.path must be a list of [t_s, x, y]") from None
+        if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1 or not np.all(np.isfinite(path)) or \
+                np.any(np.diff(path[:, 0]) <= 0):
+            raise InvalidInput("scene: target.path must be [[t_s, x, y], …], finite, times increasing")
+        target = Target(path[:, 0], path[:, 1:])
+        tolerance = _number(t, "tolerance_m", "target", default=0.05, positive=True)
+    obstacles = []
+    for i, o in enumerate(d.get("obstacles", [])):
+        if not isinstance(o, dict):
+            raise InvalidInput(f"scene: obstacles[{i}] must be an object {{x, y, length, width, yaw_deg}}")
+        w = f"obstacles[{i}]"
+        obstacles.append(rectangle(_number(o, "x", w), _number(o, "y", w),
+                                   math.radians(_number(o, "yaw_deg", w, default=0.0)),
+                                   _number(o, "length", w, positive=True), _number(o, "width", w, positive=True)))
+    return Scene(robot=str(d.get("robot", "hoap3")), support=support, start=pose, start_posture=posture, goal=goal,
+                 tolerance_m=tolerance, target=target, obstacles=np.array(obstacles).reshape(-1, 5),
+                 margin_m=_number(d, "margin_m", "scene", default=0.0, non_negative=True))
+
+
+def load_scene(path: str | Path) -> Scene:
+    return scene_from_dict(read_json(path))

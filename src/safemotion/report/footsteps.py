@@ -1,0 +1,59 @@
+"""Plot of a footstep plan (like the thesis's Figs 6.7, 6.9, 6.12): obstacles and their safety margin,
+each landing footprint, the swing soles' swept footprints, the start and the goal (world frame, m)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Polygon  # noqa: E402
+
+from safemotion.navigate.collision import corners  # noqa: E402
+from safemotion.report.plots import _save  # noqa: E402
+
+FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
+
+
+def plot_footsteps(steps, scene, plan, path: Path, title: str = "") -> Path:
+    """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`."""
+    from safemotion.navigate.footsteps import compose, invert
+    from safemotion.tasks.postures import placement, posture
+    fig, ax = plt.subplots(figsize=(9, 7))
+    for rect, grown in zip(scene.obstacles, scene.inflated):
+        ax.add_patch(Polygon(corners(grown), closed=True, fill=False, ls="--", ec="0.4", lw=0.8))
+        ax.add_patch(Polygon(corners(rect), closed=True, fc="0.55", ec="0.2"))
+    name = scene.start_posture or ("L4" if scene.support == "right" else "R4")
+    p = posture(name)
+    start = np.asarray(scene.start, float)
+    other = compose(start, invert(placement(steps.robot, p)))
+    for foot, pose in ((scene.support, start), (p.support, other)):
+        ax.add_patch(Polygon(corners(steps.footprint(foot, pose)), closed=True, fc="none",
+                             ec=FOOT_COLOURS[foot], lw=2))
+    for i, (move, pose, landing) in enumerate(zip(plan.moves, plan.poses, plan.poses[1:])):
+        for r in steps.swept_world(move, pose):
+            ax.add_patch(Polygon(corners(r), closed=True, fc=FOOT_COLOURS[move.landed], alpha=0.03, ec="none"))
+        ax.add_patch(Polygon(corners(steps.footprint(move.landed, landing)), closed=True,
+                             fc=FOOT_COLOURS[move.landed], alpha=0.35, ec=FOOT_COLOURS[move.landed]))
+        ax.text(landing[0], landing[1], str(i + 1), fontsize=7, ha="center", va="center")
+    if scene.goal is not None:
+        ax.add_patch(Circle(scene.goal, scene.tolerance_m, fc="tab:green", alpha=0.3, ec="tab:green"))
+        ax.plot(*scene.goal, "x", color="tab:green")
+    if scene.target is not None:
+        ax.plot(scene.target.points[:, 0], scene.target.points[:, 1], "-", color="tab:green", lw=1,
+                label="target path")
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x (m, world)")
+    ax.set_ylabel("y (m, world)")
+    ax.grid(alpha=0.3)
+    ax.plot([], [], "s", color=FOOT_COLOURS["right"], alpha=0.5, label="right sole")
+    ax.plot([], [], "s", color=FOOT_COLOURS["left"], alpha=0.5, label="left sole")
+    ax.plot([], [], "s", color="0.55", label="obstacle (dashed: + margin)")
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(title or f"{len(plan.moves)} steps, cost {plan.cost:.2f} ({plan.method}, {plan.expansions} "
+                          f"expansions, {plan.seconds * 1e3:.0f} ms); shaded: certified swept footprints")
+    return _save(fig, path)

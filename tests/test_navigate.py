@@ -1,0 +1,163 @@
+"""Footstep planning (SPEC §6.3): the rectangle tests against shapely, the swept footprint against dense
+samples, A* against the exhaustive tree search, and every plan checked independently."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+from safemotion.cli import default_library_path, main
+from safemotion.errors import InfeasibleTask, InvalidInput
+from safemotion.library.store import Library
+from safemotion.model.evaluate import Evaluator
+from safemotion.navigate import collision as C
+from safemotion.navigate.footsteps import StepSet, astar, compose, footsteps_dict, tree_search
+from safemotion.navigate.scene import scene_from_dict
+from safemotion.navigate.swept import swept_footprint
+from safemotion.tasks.postures import step as graph_step, step_graph
+
+
+@pytest.fixture(scope="module")
+def steps(hoap3):
+    return StepSet(hoap3, Library.load(default_library_path(), hoap3))
+
+
+def random_rects(rng, n, spread=0.3):
+    return np.c_[rng.uniform(-spread, spread, (n, 2)), rng.uniform(-np.pi, np.pi, n), rng.uniform(0.005, 0.15, (n, 2))]
+
+
+def test_rectangle_tests_agree_with_shapely_on_100000_pairs():
+    rng = np.random.default_rng(1)
+    n = 100_000
+    a, b = random_rects(rng, n), random_rects(rng, n)
+    a[: n // 10, :2] = b[: n // 10, :2] + rng.normal(0, 0.002, (n // 10, 2))  # many near-touching pairs too
+    ca, cb = C.corners(a), C.corners(b)
+    reference = np.array([Polygon(ca[i]).intersects(Polygon(cb[i])) for i in range(n)])
+    exact = C._share_a_point(a, b)
+    quick = np.array([C.overlap_quick(a[i:i + 1], b[i:i + 1])[0, 0] for i in range(0, n, 50)])
+    assert np.array_equal(exact, reference)
+    assert not np.any(~quick & reference[::50])  # "clear" from the quick test is never wrong
+    assert np.array_equal(np.diag(C.collides(a[:300], b[:300])), reference[:300])
+    assert 0.2 < reference.mean() < 0.8  # both answers well represented
+
+
+def test_swept_footprint_holds_the_swing_sole_at_dense_instants(hoap3, steps):
+    lib = steps.library
+    for name in ("R1-L1", "L1-R2", "R4-L3"):
+        swing = lib.motion(name, "swing")
+        rects = swept_footprint(hoap3, swing)
+        k = len(rects)
+        t = np.linspace(0, swing.duration, 4001)
+        v = Evaluator.build(hoap3, swing.support).at_times(swing, t)
+        r = v["swing_rotation"].reshape(-1, 3, 3)
+        foot = graph_step(name).swing
+        (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
+        cells = np.minimum((t / swing.duration * k).astype(int), k - 1)
+        for cx, cy in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
+            p = v["swing_position"] + r @ np.array([cx, cy, 0.0])
+            lo, hi = rects[cells, :2] - rects[cells, 3:], rects[cells, :2] + rects[cells, 3:]
+            assert np.all(p[:, :2] >= lo - 1e-12) and np.all(p[:, :2] <= hi + 1e-12), name
+        # and not absurdly loose: within 5 mm of the sole's own extent
+        assert np.all(rects[:, 3] <= (x1 - x0) / 2 + 0.03) and np.all(rects[:, 4] <= (y1 - y0) / 2 + 0.03)
+
+
+def scene(goal, obstacles=(), margin=0.01, tolerance=0.03, support="right"):
+    return scene_from_dict({"format": "safemotion.scene/1", "start": {"support": support, "x": 0.0, "y": 0.0,
+                                                                      "yaw_deg": 0.0},
+                            "goal": {"x": goal[0], "y": goal[1], "tolerance_m": tolerance},
+                            "obstacles": [dict(zip(("x", "y", "length", "width", "yaw_deg"), o)) for o in obstacles],
+                            "margin_m": margin})
+
+
+def check_plan(steps, sc, plan):
+    """Independent check: graph edges, poses chained, footprints and swept footprints clear (shapely), goal."""
+    graph = step_graph()
+    obstacles = [Polygon(c) for c in C.corners(sc.inflated)]
+    name = sc.start_posture or ("L4" if sc.support == "right" else "R4")
+    for move, pose, landing in zip(plan.moves, plan.poses, plan.poses[1:]):
+        assert move.name in graph and graph[move.name].start.name == name
+        assert np.allclose(landing, compose(pose, move.placement))
+        shapes = np.vstack([steps.footprint(move.landed, landing)[None], steps.swept_world(move, pose)])
+        for poly in (Polygon(c) for c in C.corners(shapes)):
+            assert not any(poly.intersects(o) for o in obstacles), move.name
+        name = move.end
+    end = plan.poses[-1]
+    assert math.hypot(end[0] - sc.goal[0], end[1] - sc.goal[1]) <= sc.tolerance_m
+
+
+def test_astar_equals_the_exhaustive_tree_search_on_random_small_scenes(steps):
+    rng = np.random.default_rng(7)
+    compared = 0
+    while compared < 20:
+        goal = (rng.uniform(0.05, 0.25), rng.uniform(-0.15, 0.2))
+        obstacles = [(rng.uniform(0.05, 0.3), rng.uniform(-0.25, 0.3), rng.uniform(0.02, 0.08),
+                      rng.uniform(0.02, 0.08), rng.uniform(0, 90)) for _ in range(rng.integers(0, 3))]
+        try:
+            sc = scene(goal, obstacles)
+            best = astar(steps, sc)
+        except InfeasibleTask:
+            continue
+        if len(best.moves) > 5:
+            continue
+        tree = tree_search(steps, sc, depth=len(best.moves))
+        assert math.isclose(tree.cost, best.cost, rel_tol=1e-12), (goal, obstacles)
+        check_plan(steps, sc, best)
+        check_plan(steps, sc, tree)
+        compared += 1
+
+
+def test_a_plan_around_an_obstacle_is_clear_and_the_file_lists_the_soles(steps):
+    sc = scene((0.6, 0.0), [(0.3, 0.0, 0.05, 0.1, 20.0)], tolerance=0.05)
+    plan = astar(steps, sc)
+    check_plan(steps, sc, plan)
+    assert len(plan.moves) >= 10
+    d = footsteps_dict(steps, sc, plan)
+    assert d["format"] == "safemotion.footsteps/1" and len(d["steps"]) == len(plan.moves)
+    assert d["soles"]["right"]["x"] == list(steps.robot.soles["right"]["x"])
+    assert all(a["t_end"] == b["t_start"] for a, b in zip(d["steps"], d["steps"][1:]))
+    weighted = astar(steps, sc, weight=2.0)
+    check_plan(steps, sc, weighted)
+    assert plan.cost <= weighted.cost <= 2.0 * plan.cost
+
+
+def test_failures_are_clear(steps):
+    with pytest.raises(InfeasibleTask, match="start is in collision"):
+        astar(steps, scene((0.5, 0.0), [(0.0, 0.0, 0.05, 0.05, 0.0)]))
+    with pytest.raises(InfeasibleTask, match="inside an obstacle"):
+        astar(steps, scene((0.5, 0.0), [(0.5, 0.0, 0.2, 0.2, 0.0)]))
+    walled = [(0.2, 0.0, 0.02, 2.0, 0.0), (-0.2, 0.0, 0.02, 2.0, 0.0), (0.0, 0.3, 0.5, 0.02, 0.0),
+              (0.0, -0.3, 0.5, 0.02, 0.0)]
+    with pytest.raises(InfeasibleTask, match="no footstep sequence"):
+        astar(steps, scene((0.6, 0.0), walled))
+    with pytest.raises(InfeasibleTask, match="no sequence of"):
+        tree_search(steps, scene((0.6, 0.0)), depth=2)
+    with pytest.raises(InvalidInput, match="format"):
+        scene_from_dict({"format": "nope"})
+    with pytest.raises(InvalidInput, match="obstacles\\[0\\].length"):
+        scene_from_dict({"format": "safemotion.scene/1", "start": {"x": 0, "y": 0}, "goal": {"x": 1, "y": 0},
+                         "obstacles": [{"x": 0.5, "y": 0, "length": -1, "width": 0.1}]})
+    with pytest.raises(InvalidInput, match="start.x"):
+        scene_from_dict({"format": "safemotion.scene/1", "start": {"x": float("nan"), "y": 0}, "goal": {"x": 1, "y": 0}})
+    with pytest.raises(InvalidInput, match="posture"):
+        astar(steps, scene_from_dict({"format": "safemotion.scene/1", "start": {"x": 0, "y": 0, "posture": "R1"},
+                                      "goal": {"x": 1, "y": 0}}))
+
+
+def test_walk_command_writes_its_files_or_nothing(tmp_path):
+    sc = {"format": "safemotion.scene/1", "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+          "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+          "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}], "margin_m": 0.01}
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(sc))
+    out = tmp_path / "out"
+    assert main(["walk", str(path), "-o", str(out)]) == 0
+    for f in ("footsteps.json", "footsteps.png", "summary.md"):
+        assert (out / f).is_file(), f
+    d = json.loads((out / "footsteps.json").read_text())
+    assert d["steps"] and d["method"] == "astar"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**sc, "goal": {"x": 0.22, "y": -0.02}}))
+    assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
+    assert not (tmp_path / "refused").exists()
