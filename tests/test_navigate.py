@@ -153,7 +153,7 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     path.write_text(json.dumps(sc))
     out = tmp_path / "out"
     assert main(["walk", str(path), "-o", str(out)]) == 0
-    for f in ("footsteps.json", "footsteps.png", "summary.md"):
+    for f in ("footsteps.json", "walk.json", "footsteps.png", "summary.md"):
         assert (out / f).is_file(), f
     d = json.loads((out / "footsteps.json").read_text())
     assert d["steps"] and d["method"] == "astar"
@@ -161,3 +161,28 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     bad.write_text(json.dumps({**sc, "goal": {"x": 0.22, "y": -0.02}}))
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
     assert not (tmp_path / "refused").exists()
+
+
+@pytest.mark.slow
+def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, steps, tmp_path):
+    """The thesis's Fig. 6.16 experiment: a ≥ 10-step walk among obstacles, stitched from the library and
+    replayed in MuJoCo in one simulation (torques clipped): no fall, every landing within 1 cm and 3° of
+    its plan, the last foot within the goal's tolerance."""
+    from safemotion.navigate.scene import load_scene
+    from safemotion.navigate.walk import load_walk, walk_dict
+    from safemotion.simulate.replay import Replay
+    from safemotion.trajectory.motion import write_json
+    sc = load_scene("examples/scene_obstacles.json")
+    plan = astar(steps, sc)
+    assert len(plan.moves) >= 10
+    path = write_json(tmp_path / "walk.json", walk_dict(steps, sc, plan))
+    motions, origin = load_walk(path)
+    assert len(motions) == 2 * len(plan.moves) and np.allclose(origin, sc.start)
+    sim = Replay(hoap3).run(motions)
+    assert not sim.fell and sim.saturated_fraction == 0.0
+    assert len(sim.landings) == len(plan.moves)
+    assert max(x["error_mm"] for x in sim.landings) <= 10.0
+    assert max(x["yaw_error_deg"] for x in sim.landings) <= 3.0
+    last = plan.moves[-1].landed
+    end = compose(origin, np.r_[sim.series[f"xy_{last}"][-1], sim.series[f"yaw_{last}"][-1]])
+    assert math.hypot(end[0] - sc.goal[0], end[1] - sc.goal[1]) <= sc.tolerance_m

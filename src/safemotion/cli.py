@@ -280,13 +280,24 @@ def cmd_demo(args) -> int:
 def cmd_simulate(args) -> int:
     from pathlib import Path
 
+    import numpy as np
+
     from safemotion.report.simulation import plot_simulation
     from safemotion.simulate.mjcf import PhysicsOptions
     from safemotion.simulate.replay import LOADED_SHARE, Controller, Replay
     from safemotion.trajectory.motion import read_json, read_motion, write_json
 
+    from safemotion.navigate.walk import FORMAT as WALK, walk_motions
+
     files = [args.motion] if isinstance(args.motion, str) else list(args.motion)
-    motions = [read_motion(f) for f in files]
+    motions, walk = [], None
+    for f in files:  # a walk file holds a whole sequence
+        data = read_json(f)
+        if data.get("format") == WALK:
+            if len(files) > 1:
+                raise SafeMotionError("a walk file is replayed on its own, not with other motion files")
+            walk = data
+        motions += walk_motions(data)[0] if data.get("format") == WALK else [read_motion(f)]
     motion = motions[0]
     fixed = getattr(motion, "fixed_joints", None) or read_json(files[0]).get("fixed_joints") or None
     robot = _motion_robot(args, motion.robot, files[0], fixed)
@@ -305,10 +316,28 @@ def cmd_simulate(args) -> int:
     print(f"physics replay  {verdict} ({sim.duration_s:.3f} s motion + {sim.hold_s:.1f} s hold, MuJoCo, "
           f"{sim.model['timestep_s'] * 1000:.2f} ms steps, torques {'clipped at' if controller.clip else 'not clipped to'} "
           f"the limits; {sim.seconds:.2f} s wall)")
-    print(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f} mm while "
-          f"loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at any load), "
-          f"yaw {sim.support_yaw_max_deg:.3f}°")
-    if len(motions) > 1:
+    if len({m.support for m in motions}) == 1:
+        print(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f} mm while "
+              f"loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at any load), "
+              f"yaw {sim.support_yaw_max_deg:.3f}°")
+    if len(sim.landings) > 1:
+        worst = max(sim.landings, key=lambda x: x["error_mm"])
+        print(f"steps           {len(sim.landings)} landings, worst {worst['error_mm']:.2f} mm and "
+              f"{max(x['yaw_error_deg'] for x in sim.landings):.3f}° from the plan; soles slipped ≤ "
+              f"{sim.loaded_slip_max_mm:.3f} mm and turned ≤ {sim.loaded_yaw_max_deg:.3f}° while loaded")
+    if walk is not None:
+        from safemotion.navigate.footsteps import compose
+        origin = np.asarray(walk["steps"][0]["support_pose"], float)
+        goal, tol = walk["footsteps"].get("goal"), walk["footsteps"].get("tolerance_m")
+        last = walk["footsteps"]["steps"][-1]
+        foot = "left" if last["support"] == "right" else "right"
+        end = compose(origin, np.r_[sim.series[f"xy_{foot}"][-1], sim.series[f"yaw_{foot}"][-1]])
+        miss = float(np.hypot(*(end[:2] - np.asarray(last["landing_pose"][:2]))))
+        line = f"final foot      {foot} sole at ({end[0]:.4f}, {end[1]:.4f}) m, {miss * 1e3:.2f} mm from its plan"
+        if goal is not None:
+            line += f", {float(np.hypot(*(end[:2] - goal))):.4f} m from the goal (tolerance {tol} m)"
+        print(line)
+    elif len(motions) > 1:
         print(f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from the plan; then "
               f"slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded ({sim.placed_slip_max_mm:.3f} mm at any load), "
               f"yaw {sim.placed_yaw_max_deg:.3f}°")
@@ -402,6 +431,7 @@ def cmd_walk(args) -> int:
 
     from safemotion.navigate.footsteps import StepSet, astar, footsteps_dict, tree_search
     from safemotion.navigate.scene import load_scene
+    from safemotion.navigate.walk import ground_paths, walk_dict
     from safemotion.report.footsteps import plot_footsteps
     from safemotion.trajectory.motion import write_json
 
@@ -416,6 +446,8 @@ def cmd_walk(args) -> int:
         plan = astar(steps, scene, weight=args.weight, max_expansions=args.max_expansions,
                      deadline_s=args.deadline_s)
     footsteps = footsteps_dict(steps, scene, plan)
+    if not plan.moves:
+        print("footsteps  the start is already within the goal's tolerance: no step to take")
     lines = [f"# Footstep plan: {len(plan.moves)} steps, cost {plan.cost:.4f}", "",
              f"method {plan.method}, {plan.expansions} nodes expanded, {plan.seconds * 1e3:.1f} ms; walking time "
              f"{footsteps['duration_s']:.3f} s; scene {args.scene}", "",
@@ -428,13 +460,15 @@ def cmd_walk(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "footsteps.json", footsteps)
-    plot = plot_footsteps(steps, scene, plan, out / "footsteps.png")
+    walk = walk_dict(steps, scene, plan)
+    write_json(out / "walk.json", walk)
+    plot = plot_footsteps(steps, scene, plan, out / "footsteps.png", paths=ground_paths(robot, walk) if plan.moves else None)
     tmp = out / "summary.md.tmp"
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(out / "summary.md")
     print(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} expansions, "
           f"{plan.seconds * 1e3:.1f} ms)")
-    print(f"files      {out / 'footsteps.json'}, {plot}, {out / 'summary.md'}")
+    print(f"files      {out / 'footsteps.json'}, {out / 'walk.json'}, {plot}, {out / 'summary.md'}")
     return 0
 
 

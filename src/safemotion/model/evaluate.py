@@ -96,6 +96,21 @@ def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = 
     return float(f(motion.parameters))
 
 
+def motion_evaluator(robot: Robot, support: str, task: dict | None = None, n_coefficients: int = 5,
+                     cache: dict | None = None) -> Evaluator:
+    """The planner's model of a motion: single support on `support`, or the double support its `task`
+    describes (phase "double", its chain target). `cache` (a dict) keeps the built evaluators."""
+    from safemotion.model.double_support import model_for
+    task = task or {}
+    double = task.get("phase") == "double"
+    key = (support, tuple(task["chain_target"]), n_coefficients) if double else support
+    cache = {} if cache is None else cache
+    if key not in cache:
+        cache[key] = Evaluator(model_for(robot, support, n_coefficients, task), native=False) if double \
+            else Evaluator.build(robot, support)
+    return cache[key]
+
+
 def evaluate(robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
     """Every model quantity of `motion` at `times` (s). Pass an `Evaluator` to reuse compiled code."""
     evaluator = evaluator or Evaluator.build(robot, motion.support)

@@ -18,8 +18,9 @@ from safemotion.report.plots import _save  # noqa: E402
 FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
 
-def plot_footsteps(steps, scene, plan, path: Path, title: str = "") -> Path:
-    """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`."""
+def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict | None = None) -> Path:
+    """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`; `paths` ({"com", "zmp"}: (n, 2) m,
+    world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground."""
     from safemotion.navigate.footsteps import compose, invert
     from safemotion.tasks.postures import placement, posture
     fig, ax = plt.subplots(figsize=(9, 7))
@@ -45,6 +46,9 @@ def plot_footsteps(steps, scene, plan, path: Path, title: str = "") -> Path:
     if scene.target is not None:
         ax.plot(scene.target.points[:, 0], scene.target.points[:, 1], "-", color="tab:green", lw=1,
                 label="target path")
+    if paths is not None:
+        ax.plot(paths["zmp"][:, 0], paths["zmp"][:, 1], "-", color="tab:orange", lw=0.8, label="planned ZMP")
+        ax.plot(paths["com"][:, 0], paths["com"][:, 1], "-", color="k", lw=1.2, label="planned CoM")
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_xlabel("x (m, world)")

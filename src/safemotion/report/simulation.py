@@ -12,33 +12,38 @@ import numpy as np  # noqa: E402
 
 from safemotion.report.plots import _save  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
-from safemotion.simulate.replay import Simulation  # noqa: E402
+from safemotion.simulate.replay import LOADED_SHARE, Simulation, loaded_slip_series  # noqa: E402
 from safemotion.trajectory.motion import Motion  # noqa: E402
 
 
 def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -> Path:
     s = sim.series
     t = s["t"]
+    walk = len(sim.landings) > 1  # several supports: the world is the first support sole frame
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     sole = robot.soles[motion.support]
     for i, (ax, axis) in enumerate(zip(axes[0], "xy")):
         ax.plot(t, 1e3 * s["zmp"][:, i], color="tab:blue", lw=1.5, label="planned ZMP")
         ax.plot(t, 1e3 * s["cop"][:, i], color="tab:orange", lw=1, label="simulated CoP (support sole)")
-        for edge in sole[axis]:
-            ax.axhline(1e3 * edge, color="tab:red", lw=1)
-        ax.set_ylabel(f"{axis} (mm, support sole frame)")
+        if not walk:
+            for edge in sole[axis]:
+                ax.axhline(1e3 * edge, color="tab:red", lw=1)
+        ax.set_ylabel(f"{axis} (mm, {'world: first support sole frame' if walk else 'support sole frame'})")
         ax.axvline(motion.duration, color="gray", ls=":", lw=1)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     ax = axes[1, 0]
-    ax.plot(t, 1e3 * s["slip"], label="support slip (mm)")
-    if np.any(np.isfinite(s["placed_slip"])):
-        ax.plot(t, 1e3 * s["placed_slip"], label="landed sole slip (mm)")
     weight = sim.model["mass_kg"] * 9.81  # N
-    ax.plot(t, s["support_fz"] / weight, color="k", lw=0.8, ls="--", label="support sole load / weight")
-    ax.plot(t, np.abs(s["yaw"]), label="support yaw (°)")
-    ax.plot(t, s["tilt"], label="support tilt (°)")
-    ax.plot(t, 1e3 * s["base_drop"], label="base drop (mm)")
+    for foot, colour in (("right", "tab:red"), ("left", "tab:blue")):
+        loaded = s[f"fz_{foot}"] >= LOADED_SHARE * weight
+        ax.plot(t, 1e3 * loaded_slip_series(s[f"xy_{foot}"], loaded), color=colour,
+                label=f"{foot} sole slip while loaded (mm)")
+        ax.plot(t, s[f"fz_{foot}"] / weight, color=colour, lw=0.7, ls="--", label=f"{foot} sole load / weight")
+    if not walk:
+        ax.plot(t, np.abs(s["yaw"]), label="support yaw (°)")
+        ax.plot(t, s["tilt"], label="support tilt (°)")
+    if not walk:
+        ax.plot(t, 1e3 * s["base_drop"], label="base drop (mm)")
     ax.set_xlabel("time (s)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)

@@ -5,7 +5,8 @@ The robot starts in the motion's first posture with its support sole flat on the
 single-support inverse dynamics on the planned q, q̇, q̈) + PD on the planned q, q̇, **clipped to ±tau_max**;
 after T the final posture is held (static feed-forward) for `hold_s`. Everything the planner assumed
 (the support foot fixed, no slip, no yaw) is measured instead: the support sole's tilt, slip and yaw,
-the slip of each sole while it carries ≥ LOADED_SHARE of the weight (and its drift at any load),
+the slip of each sole while it carries ≥ LOADED_SHARE of the weight (and its drift at any load), each
+swing's landing against its plan,
 the measured centre of pressure against the planned ZMP, tracking errors, the torque demanded against
 the limits, and for a kick the contact point at the impact time against its target.
 """
@@ -21,8 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput
-from safemotion.model.double_support import model_for
-from safemotion.model.evaluate import Evaluator
+from safemotion.model.evaluate import Evaluator, motion_evaluator
 from safemotion.robot.load import Robot
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
 from safemotion.trajectory.motion import Motion
@@ -76,6 +76,9 @@ class Simulation:
     placed_yaw_max_deg: float
     support_slip_loaded_max_mm: float  # support sole's slip while it carries ≥ LOADED_SHARE of the weight
     placed_slip_loaded_max_mm: float  # the landed sole's slip while loaded, from where it took the load
+    loaded_slip_max_mm: float  # either sole, within any stretch it carries ≥ LOADED_SHARE, from that stretch's start
+    loaded_yaw_max_deg: float
+    landings: list  # per single-support motion: {"motion", "foot", "error_mm", "yaw_error_deg"} at its end
     duration_s: float
     hold_s: float
     controller: dict
@@ -88,13 +91,43 @@ class Simulation:
         return out
 
 
-def _loaded_slip(xy: np.ndarray, loaded: np.ndarray) -> float:
-    """Largest displacement (m) of a sole, at the instants it is loaded, from where it was when it first
-    became loaded (0 if it never is): how far it slid while it supported the robot."""
-    if not np.any(loaded):
-        return 0.0
-    ref = xy[np.argmax(loaded)]
-    return float(np.max(np.linalg.norm(xy[loaded] - ref, axis=1)))
+def _planar(position: np.ndarray, rotation_row_major: np.ndarray) -> np.ndarray:
+    """(x, y, yaw) of a frame lying flat on the floor, from its position and row-major rotation."""
+    r = np.asarray(rotation_row_major).reshape(3, 3)
+    return np.array([position[0], position[1], math.atan2(r[1, 0], r[0, 0])])
+
+
+def _to_world(piece: dict, placement: np.ndarray) -> dict:
+    """A motion's planned ZMP and swing sole pose, from its support sole frame to the replay's world
+    (the first motion's support sole frame at t = 0) through that sole's planned `placement` (x, y, yaw)."""
+    if not np.any(placement):
+        return piece
+    c, s = math.cos(placement[2]), math.sin(placement[2])
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    rot = piece["swing_rotation"].reshape(-1, 3, 3)
+    return {**piece, "zmp": piece["zmp"] @ rz[:2, :2].T + placement[:2],
+            "swing_position": piece["swing_position"] @ rz.T + np.r_[placement[:2], 0.0],
+            "swing_rotation": (rz @ rot).reshape(-1, 9)}
+
+
+def loaded_slip_series(xy: np.ndarray, loaded: np.ndarray) -> np.ndarray:
+    """(n,) displacement (m) of a sole from where its current loaded stretch began; NaN while unloaded."""
+    out = np.full(len(xy), np.nan)
+    edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(int), 0]))
+    for a, b in zip(edges[::2], edges[1::2]):
+        out[a:b] = np.linalg.norm(xy[a:b] - xy[a], axis=1)
+    return out
+
+
+def _episodes_slip(xy: np.ndarray, yaw: np.ndarray, loaded: np.ndarray) -> tuple[float, float]:
+    """Largest displacement (m) and turn (deg) of a sole, within each stretch of instants it is loaded,
+    from where it was when that stretch began: how far it slid while it supported the robot."""
+    slip = turn = 0.0
+    edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(int), 0]))
+    for a, b in zip(edges[::2], edges[1::2]):
+        slip = max(slip, float(np.max(np.linalg.norm(xy[a:b] - xy[a], axis=1))))
+        turn = max(turn, float(np.max(np.abs(np.degrees(np.angle(np.exp(1j * (yaw[a:b] - yaw[a]))))))))
+    return slip, turn
 
 
 def _base_placement(robot: Robot, motion: Motion, q0: np.ndarray) -> pin.SE3:
@@ -127,13 +160,7 @@ class Replay:
 
     def evaluator(self, support: str, task: dict | None = None, n_coefficients: int = 5) -> Evaluator:
         """The planner's model of a motion: single support on `support`, or the double support of `task`."""
-        double = bool(task) and task.get("phase") == "double"
-        key = (support, tuple(task["chain_target"]), n_coefficients) if double else support
-        if key not in self._evaluators:
-            self._evaluators[key] = Evaluator(model_for(self.robot, support, n_coefficients, task), native=False) \
-                if double \
-                else Evaluator.build(self.robot, support)
-        return self._evaluators[key]
+        return motion_evaluator(self.robot, support, task, n_coefficients, self._evaluators)
 
     def _plan(self, motion, times: np.ndarray) -> dict[str, np.ndarray]:
         """q, dq, planned feed-forward torques, ZMP and swing sole pose of one motion at `times` (s)."""
@@ -178,9 +205,11 @@ class Replay:
 
     def run(self, motion, controller: Controller = Controller(), hold_s: float = 1.0,
             record_every: int = 10) -> Simulation:
-        """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; each
-        starts where the previous one ends, on the first one's support foot frame) — then hold the last
-        posture for `hold_s` seconds (static feed-forward: the plan's torques at rest at its end)."""
+        """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
+        its steps), each starting in the joint posture the previous one ends in, a motion on the other foot
+        standing where the previous one planned that sole — then hold the last posture for `hold_s` seconds
+        (static feed-forward: the plan's torques at rest at its end). World: the first motion's support
+        sole frame at t = 0."""
         start = time.perf_counter()
         robot, m, dt = self.robot, self.model, self.options.timestep_s
         motions = [x.for_robot(robot) for x in (motion if isinstance(motion, (list, tuple)) else [motion])]
@@ -189,26 +218,29 @@ class Replay:
         if not (math.isfinite(hold_s) and hold_s >= 0):
             raise InvalidInput(f"hold_s must be a number of seconds ≥ 0, got {hold_s!r}")
         motion = motions[0]
-        pieces, offset = [], 0.0
+        pieces, offset, placements = [], 0.0, [np.zeros(3)]
         for i, mo in enumerate(motions):
             n_i = int(math.floor(mo.duration / dt + 1e-9)) + 1
             t_i = np.minimum(np.arange(n_i) * dt, mo.duration)
             piece = self._plan(mo, t_i)
             if i:
-                if mo.support != motion.support:
-                    raise InvalidInput(f"motion {i + 1} stands on the {mo.support} foot, the first on the "
-                                       f"{motion.support}: a sequence is replayed in one support frame")
                 gap = np.abs(piece["q"][0] - pieces[-1]["q"][-1]).max()
                 if gap > 1e-6:
                     raise InvalidInput(f"motion {i + 1} does not start where motion {i} ends ({gap:.2e} rad apart)")
+                if mo.support == motions[i - 1].support:
+                    placements.append(placements[-1])
+                else:  # it stands on the other sole of the previous motion, where that one planned it (world)
+                    placements.append(_planar(pieces[-1]["swing_position"][-1], pieces[-1]["swing_rotation"][-1]))
                 piece = {k: v[1:] for k, v in piece.items()}
-            pieces.append(piece)
+            pieces.append(_to_world(piece, placements[-1]))
             offset += mo.duration
         keys = ("q", "dq", "tau", "zmp", "swing_position", "swing_rotation")
         plan = {k: np.concatenate([p[k] for p in pieces]) for k in keys}
         T, T0 = offset, motion.duration
         n_motion = len(plan["q"])
         n_first = len(pieces[0]["q"])
+        ends = np.cumsum([len(p["q"]) for p in pieces]) - 1  # sample index of each motion's end
+        single = [((mo.task or {}).get("phase", "single") == "single") for mo in motions]
         n_total = n_motion + int(round(hold_s / dt))
         q_end = plan["q"][-1]
         static = plan["tau"][-1]  # at rest at the end: the static feed-forward of the final load
@@ -220,7 +252,9 @@ class Replay:
         k_impact = int(round(impact["tau"] * T / dt)) if impact else -1
 
         rec = {k: [] for k in ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop",
-                               "base_tilt", "swing_fz", "support_fz", "placed_slip", "support_xy", "placed_xy")}
+                               "base_tilt", "swing_fz", "support_fz", "placed_slip", "xy_right", "xy_left", "yaw_right", "yaw_left",
+                               "fz_right", "fz_left")}
+        landings = []  # per single-support motion: its swing sole at its end against the plan
         saturated, touchdown, lifted = 0, None, False
         impact_point = impact_velocity = None
         landed = None  # (position, yaw) of the swing sole at the end of the first motion
@@ -241,17 +275,28 @@ class Replay:
                 impact_point, impact_velocity = self._point_state(data, swing, impact)
             if k == n_first - 1:
                 landed = self._sole_pose(data, swing)
-            drift, placed_xy = math.nan, np.full(2, np.nan)
+            if k in ends:
+                i = int(np.searchsorted(ends, k))
+                if single[i]:
+                    foot = "left" if motions[i].support == "right" else "right"
+                    pos, yaw = self._sole_pose(data, foot)
+                    want = _planar(plan["swing_position"][k], plan["swing_rotation"][k])
+                    landings.append({"motion": i, "foot": foot, "error_mm": float(np.linalg.norm(pos[:2] - want[:2]) * 1e3),
+                                     "yaw_error_deg": abs(math.degrees(math.remainder(yaw - want[2], 2 * math.pi)))})
+            drift = math.nan
             if landed is not None:
                 pos, yaw = self._sole_pose(data, swing)
-                drift, placed_xy = float(np.linalg.norm(pos[:2] - landed[0][:2])), pos[:2]
+                drift = float(np.linalg.norm(pos[:2] - landed[0][:2]))
                 placed_slip = max(placed_slip, drift)
                 placed_yaw = max(placed_yaw, abs(math.degrees(yaw - landed[1])))
             if k % record_every == 0 or k == n_total - 1:
                 self._record(rec, data, k * dt, q_ref, q, ratio, motion.support, sole0, base0, plan, k, n_motion)
                 rec["placed_slip"].append(drift)
-                rec["placed_xy"].append(placed_xy)
-                rec["support_xy"].append(data.site_xpos[self.sole_site[motion.support]][:2].copy())
+                for foot in ("right", "left"):
+                    pos, yaw = self._sole_pose(data, foot)
+                    rec[f"xy_{foot}"].append(pos[:2])
+                    rec[f"yaw_{foot}"].append(yaw)
+                    rec[f"fz_{foot}"].append(self._sole_wrench(data, foot)[0])
                 fz_swing = rec["swing_fz"][-1]
                 if data.site_xpos[self.sole_site[swing]][2] > LIFTED_M:
                     lifted = True
@@ -260,9 +305,9 @@ class Replay:
             mujoco.mj_step(m, data)
         s = {k: np.array(v) for k, v in rec.items()}
         weight = float(np.sum(m.body_mass)) * float(np.linalg.norm(m.opt.gravity))
-        slip_loaded = _loaded_slip(s["support_xy"], s["support_fz"] >= LOADED_SHARE * weight) * 1e3
-        placed_loaded = (s["swing_fz"] >= LOADED_SHARE * weight) & np.isfinite(s["placed_slip"])
-        placed_loaded_max = _loaded_slip(s["placed_xy"], placed_loaded) * 1e3
+        episodes = {f: _episodes_slip(s[f"xy_{f}"], s[f"yaw_{f}"], s[f"fz_{f}"] >= LOADED_SHARE * weight)
+                    for f in ("right", "left")}
+        slip_loaded, placed_loaded_max = episodes[motion.support][0] * 1e3, episodes[swing][0] * 1e3
         in_motion = s["t"] <= T
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
@@ -296,7 +341,9 @@ class Replay:
             impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
             landing_error_mm=landing, landing_yaw_error_deg=landing_yaw, placed_slip_max_mm=placed_slip * 1e3,
             placed_yaw_max_deg=placed_yaw, support_slip_loaded_max_mm=slip_loaded,
-            placed_slip_loaded_max_mm=placed_loaded_max, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
+            placed_slip_loaded_max_mm=placed_loaded_max,
+            loaded_slip_max_mm=max(v[0] for v in episodes.values()) * 1e3,
+            loaded_yaw_max_deg=max(v[1] for v in episodes.values()), landings=landings, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
                    "free_base": True, "collision": "one box per sole, floor plane"},

@@ -1,0 +1,89 @@
+"""The whole-body walk (`safemotion.walk/1`): a footstep plan turned into its sequence of library motions,
+each placed in the world.
+
+Each step is its swing then its transfer, both planned and certified in the step's support sole frame;
+`support_pose` (x, y, yaw: m, m, rad, world) places that frame. Consecutive motions chain exactly (the
+library's rest postures are shared coefficients), so the walk is one continuous joint trajectory. The file
+carries every motion's trajectory (without its certificate, to stay small) and, per motion, the certified
+library file it came from with that file's SHA-256, so its certificate can be re-checked.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from safemotion.errors import InvalidInput
+from safemotion.navigate.footsteps import Plan, StepSet, footsteps_dict
+from safemotion.navigate.scene import Scene
+from safemotion.trajectory.motion import Motion, read_json
+
+FORMAT = "safemotion.walk/1"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def walk_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
+    lib = steps.library
+    entries = []
+    for move, pose in zip(plan.moves, plan.poses):
+        entry = {"step": move.name, "support": move.support, "support_pose": [float(v) for v in pose]}
+        for part in ("swing", "transfer"):
+            rel = lib.step(move.name)[part]
+            motion = lib.motion(move.name, part).to_dict()
+            motion.pop("certificate", None)
+            motion.pop("solver", None)
+            entry[part] = {"library_file": rel, "sha256": _sha256(lib.folder / rel), "motion": motion}
+        entries.append(entry)
+    return {"format": FORMAT, "footsteps": footsteps_dict(steps, scene, plan), "library": str(lib.folder),
+            "library_model_hash": lib.index.get("model_hash"), "steps": entries,
+            "world": "x forward, y left (m); support_pose places each motion's support sole frame"}
+
+
+def walk_motions(d: dict) -> tuple[list[Motion], np.ndarray]:
+    """The walk's motions in order (swing, transfer, swing, …) and the world pose (x, y, yaw) of the first
+    motion's support sole (the replay's origin)."""
+    if d.get("format") != FORMAT:
+        raise InvalidInput(f"not a walk file: format is {d.get('format')!r}, expected {FORMAT!r}")
+    motions = []
+    try:
+        for entry in d["steps"]:
+            for part in ("swing", "transfer"):
+                motions.append(Motion.from_dict(entry[part]["motion"]))
+        origin = np.asarray(d["steps"][0]["support_pose"], float) if d["steps"] else None
+    except (KeyError, TypeError, IndexError) as exc:
+        raise InvalidInput(f"walk file is missing field {exc}") from exc
+    if not motions:
+        raise InvalidInput("walk file has no steps: nothing to replay")
+    return motions, origin
+
+
+def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray]:
+    """Planned CoM and ZMP of the whole walk on the ground: {"t" (n,) s, "com" (n, 2), "zmp" (n, 2)} m,
+    world — each motion evaluated by its own model (single or double support) and placed by its step's
+    `support_pose`."""
+    from safemotion.model.evaluate import motion_evaluator
+    from safemotion.navigate.footsteps import compose
+    cache: dict = {}
+    out = {"t": [], "com": [], "zmp": []}
+    t0 = 0.0
+    for entry in d["steps"]:
+        pose = np.asarray(entry["support_pose"], float)
+        for part in ("swing", "transfer"):
+            m = Motion.from_dict(entry[part]["motion"]).for_robot(robot)
+            t = np.linspace(0.0, m.duration, max(2, int(m.duration * rate_hz)))
+            v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1], cache).at_times(m, t)
+            for key in ("com", "zmp"):
+                xy = np.c_[v[key][:, :2], np.zeros(len(t))]
+                out[key].append(compose(np.broadcast_to(pose, xy.shape), xy)[:, :2])
+            out["t"].append(t0 + t)
+            t0 += m.duration
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def load_walk(path: str | Path) -> tuple[list[Motion], np.ndarray]:
+    return walk_motions(read_json(path))
