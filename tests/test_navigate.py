@@ -3,6 +3,7 @@ samples, A* against the exhaustive tree search, and every plan checked independe
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -161,6 +162,10 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     bad.write_text(json.dumps({**sc, "goal": {"x": 0.22, "y": -0.02}}))
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
     assert not (tmp_path / "refused").exists()
+    assert main(["follow", "examples/scene_follow.json", "-o", str(tmp_path / "follow")]) == 0
+    assert json.loads((tmp_path / "follow" / "footsteps.json").read_text())["targets"]
+    assert main(["follow", "examples/scene_cluttered.json", "--plain", "-o", str(tmp_path / "plain")]) == 3
+    assert not (tmp_path / "plain").exists()
 
 
 @pytest.mark.slow
@@ -186,3 +191,40 @@ def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, s
     last = plan.moves[-1].landed
     end = compose(origin, np.r_[sim.series[f"xy_{last}"][-1], sim.series[f"yaw_{last}"][-1]])
     assert math.hypot(end[0] - sc.goal[0], end[1] - sc.goal[1]) <= sc.tolerance_m
+
+
+def test_following_a_moving_target_and_the_cluttered_scene(steps):
+    from safemotion.navigate.follow import follow
+    from safemotion.navigate.scene import load_scene
+    moving = load_scene("examples/scene_follow.json")
+    run = follow(steps, moving)
+    assert run.reached and len(run.plan.moves) >= 10
+    t_end = sum(m.duration_s for m in run.plan.moves)
+    assert np.allclose(run.targets[-1], moving.target.at(t_end))  # the target is re-read as time goes on
+    feet = [run.plan.poses[-1][:2], run.plan.poses[-2][:2]]
+    assert min(math.hypot(*(f - run.targets[-1])) for f in feet) <= moving.tolerance_m
+    cluttered = load_scene("examples/scene_cluttered.json")
+    plain = follow(steps, cluttered, fallback=False)
+    assert not plain.reached and "touches an obstacle" in plain.reason  # the thesis's Fig. 6.13 failure
+    fixed = follow(steps, cluttered)
+    assert fixed.reached and fixed.fallbacks >= 1
+    final = fixed.targets[-1]
+    check_plan(steps, replace(cluttered, goal=tuple(final), target=None, tolerance_m=math.inf), fixed.plan)
+    feet = [fixed.plan.poses[-1][:2], fixed.plan.poses[-2][:2]]
+    assert min(math.hypot(*(f - final)) for f in feet) <= cluttered.tolerance_m
+
+
+@pytest.mark.slow
+def test_a_followed_moving_target_replays_in_physics(hoap3, steps):
+    from safemotion.navigate.follow import follow
+    from safemotion.navigate.scene import load_scene
+    from safemotion.navigate.walk import walk_dict, walk_motions
+    from safemotion.simulate.replay import Replay
+    sc = load_scene("examples/scene_follow.json")
+    run = follow(steps, sc)
+    motions, origin = walk_motions(json.loads(json.dumps(walk_dict(steps, sc, run.plan))))
+    sim = Replay(hoap3).run(motions)
+    assert not sim.fell and len(sim.landings) == len(run.plan.moves)
+    assert max(x["error_mm"] for x in sim.landings) <= 10.0 and max(x["yaw_error_deg"] for x in sim.landings) <= 3.0
+    ends = [compose(origin, np.r_[sim.series[f"xy_{f}"][-1], sim.series[f"yaw_{f}"][-1]]) for f in ("right", "left")]
+    assert min(math.hypot(*(e[:2] - run.targets[-1])) for e in ends) <= sc.tolerance_m

@@ -426,26 +426,16 @@ def cmd_library_show(args) -> int:
     return 0
 
 
-def cmd_walk(args) -> int:
+def _write_footsteps(args, robot, steps, scene, plan, extra: dict | None = None) -> int:
+    """footsteps.json, walk.json, footsteps.png and summary.md of a plan, each written atomically."""
     from pathlib import Path
 
-    from safemotion.navigate.footsteps import StepSet, astar, footsteps_dict, tree_search
-    from safemotion.navigate.scene import load_scene
+    from safemotion.navigate.footsteps import footsteps_dict
     from safemotion.navigate.walk import ground_paths, walk_dict
     from safemotion.report.footsteps import plot_footsteps
     from safemotion.trajectory.motion import write_json
 
-    lib, robot = _library(args)
-    scene = load_scene(args.scene)
-    if scene.robot != robot.name:
-        raise SafeMotionError(f"the scene is for robot {scene.robot!r}, the library for {robot.name!r}")
-    steps = StepSet(robot, type(lib).load(lib.folder, robot))
-    if args.method == "tree":
-        plan = tree_search(steps, scene, depth=args.depth)
-    else:
-        plan = astar(steps, scene, weight=args.weight, max_expansions=args.max_expansions,
-                     deadline_s=args.deadline_s)
-    footsteps = footsteps_dict(steps, scene, plan)
+    footsteps = {**footsteps_dict(steps, scene, plan), **(extra or {})}
     if not plan.moves:
         print("footsteps  the start is already within the goal's tolerance: no step to take")
     lines = [f"# Footstep plan: {len(plan.moves)} steps, cost {plan.cost:.4f}", "",
@@ -457,12 +447,15 @@ def cmd_walk(args) -> int:
         x, y, yaw = st["landing_pose"]
         lines.append(f"| {i} | {st['step']} | {st['support']} | {x:.4f} | {y:.4f} | {math.degrees(yaw):.1f} | "
                      f"{st['t_start']:.3f} | {st['t_end']:.3f} |")
+    walk = walk_dict(steps, scene, plan)
+    walk["footsteps"] = footsteps
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "footsteps.json", footsteps)
-    walk = walk_dict(steps, scene, plan)
     write_json(out / "walk.json", walk)
-    plot = plot_footsteps(steps, scene, plan, out / "footsteps.png", paths=ground_paths(robot, walk) if plan.moves else None)
+    plot = plot_footsteps(steps, scene, plan, out / "footsteps.png",
+                          paths=ground_paths(robot, walk) if plan.moves else None,
+                          targets=(extra or {}).get("targets"))
     tmp = out / "summary.md.tmp"
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(out / "summary.md")
@@ -470,6 +463,42 @@ def cmd_walk(args) -> int:
           f"{plan.seconds * 1e3:.1f} ms)")
     print(f"files      {out / 'footsteps.json'}, {out / 'walk.json'}, {plot}, {out / 'summary.md'}")
     return 0
+
+
+def _scene_and_steps(args):
+    from safemotion.navigate.footsteps import StepSet
+    from safemotion.navigate.scene import load_scene
+    lib, robot = _library(args)
+    scene = load_scene(args.scene)
+    if scene.robot != robot.name:
+        raise SafeMotionError(f"the scene is for robot {scene.robot!r}, the library for {robot.name!r}")
+    return robot, scene, StepSet(robot, type(lib).load(lib.folder, robot))
+
+
+def cmd_walk(args) -> int:
+    from safemotion.navigate.footsteps import astar, tree_search
+
+    robot, scene, steps = _scene_and_steps(args)
+    if args.method == "tree":
+        plan = tree_search(steps, scene, depth=args.depth)
+    else:
+        plan = astar(steps, scene, weight=args.weight, max_expansions=args.max_expansions,
+                     deadline_s=args.deadline_s)
+    return _write_footsteps(args, robot, steps, scene, plan)
+
+
+def cmd_follow(args) -> int:
+    from safemotion.errors import InfeasibleTask
+    from safemotion.navigate.follow import follow
+
+    robot, scene, steps = _scene_and_steps(args)
+    run = follow(steps, scene, fallback=not args.plain, max_steps=args.max_steps)
+    if not run.reached:
+        raise InfeasibleTask(f"the target was not reached after {len(run.plan.moves)} steps: {run.reason}")
+    print(f"following  target reached in {len(run.plan.moves)} steps (the short-horizon search took over "
+          f"{run.fallbacks} times)")
+    return _write_footsteps(args, robot, steps, scene, run.plan,
+                            {"targets": [[float(v) for v in t] for t in run.targets], "fallbacks": run.fallbacks})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -594,6 +623,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--deadline-s", type=float, default=None, help="A* time limit (s; default none)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
     p.set_defaults(func=cmd_walk)
+    p = sub.add_parser("follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, 3 not)")
+    p.add_argument("scene", help="scene JSON (format safemotion.scene/1) with a 'target' path or a 'goal'")
+    p.add_argument("-o", "--output", required=True, help="output folder (footsteps.json, walk.json, footsteps.png, summary.md)")
+    p.add_argument("--plain", action="store_true", help="the thesis's rule alone: no short-horizon search when a "
+                                                        "chosen step would collide")
+    p.add_argument("--max-steps", type=int, default=200, help="give up after this many steps (default 200)")
+    p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.set_defaults(func=cmd_follow)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
     p.set_defaults(func=cmd_demo)

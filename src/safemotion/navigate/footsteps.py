@@ -192,9 +192,11 @@ def _goal_check(scene: Scene):
 
 
 def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
-          deadline_s: float | None = None) -> Plan:
+          deadline_s: float | None = None, partial: bool = False) -> Plan:
     """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring); with
-    `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner."""
+    `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
+    With `partial`, running out of expansions, time or states returns the path to the expanded state
+    nearest the goal by the heuristic (method "... (partial)") instead of raising."""
     if not (math.isfinite(weight) and weight >= 1.0):
         raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
     t0 = time.perf_counter()
@@ -226,6 +228,15 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
     parents: dict[tuple, tuple] = {}
     best_g = {_key(pose, name): 0.0}
     expansions = 0
+    method = "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})"
+    nearest = (math.inf, 0.0, None, None)  # (h, g, key, pose) of the expanded state nearest the goal
+
+    def give_up(why: str) -> Plan:
+        if partial and nearest[2] is not None:
+            return _unwind(parents, nearest[2], nearest[3], nearest[1], method + " (partial)", expansions,
+                           time.perf_counter() - t0)
+        raise InfeasibleTask(why)
+
     while frontier:
         f, g, _, p, n, via = heapq.heappop(frontier)
         key = _key(p, n)
@@ -233,13 +244,14 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
             continue
         parents[key] = via
         if reached(p):
-            return _unwind(parents, key, p, g, "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})",
-                           expansions, time.perf_counter() - t0)
+            return _unwind(parents, key, p, g, method, expansions, time.perf_counter() - t0)
+        if via is not None and (h(p, n), g) < nearest[:2]:
+            nearest = (h(p, n), g, key, p)
         expansions += 1
         if expansions > max_expansions:
-            raise InfeasibleTask(f"no footstep sequence found within {max_expansions} expansions")
+            return give_up(f"no footstep sequence found within {max_expansions} expansions")
         if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
-            raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
+            return give_up(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
         for move in steps.moves.get(n, []):
             landing = compose(p, move.placement)
             k2 = _key(landing, move.end)
@@ -251,7 +263,7 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
             best_g[k2] = g2
             tie += 1
             heapq.heappush(frontier, (g2 + weight * h(landing, move.end), g2, tie, landing, move.end, (key, move, p)))
-    raise InfeasibleTask(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
+    return give_up(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
 
 
 def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan:

@@ -18,9 +18,11 @@ from safemotion.report.plots import _save  # noqa: E402
 FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
 
-def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict | None = None) -> Path:
+def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict | None = None,
+                   targets=None) -> Path:
     """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`; `paths` ({"com", "zmp"}: (n, 2) m,
-    world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground."""
+    world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground; `targets` (n, 2) the
+positions a followed target had when each step was chosen."""
     from safemotion.navigate.footsteps import compose, invert
     from safemotion.tasks.postures import placement, posture
     fig, ax = plt.subplots(figsize=(9, 7))
@@ -46,6 +48,9 @@ def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict 
     if scene.target is not None:
         ax.plot(scene.target.points[:, 0], scene.target.points[:, 1], "-", color="tab:green", lw=1,
                 label="target path")
+    if targets is not None and len(targets):
+        tg = np.asarray(targets, float)
+        ax.plot(tg[:, 0], tg[:, 1], ".", color="tab:green", ms=4, label="target, read before each step")
     if paths is not None:
         ax.plot(paths["zmp"][:, 0], paths["zmp"][:, 1], "-", color="tab:orange", lw=0.8, label="planned ZMP")
         ax.plot(paths["com"][:, 0], paths["com"][:, 1], "-", color="k", lw=1.2, label="planned CoM")
@@ -59,5 +64,6 @@ def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict 
     ax.plot([], [], "s", color="0.55", label="obstacle (dashed: + margin)")
     ax.legend(fontsize=8, loc="best")
     ax.set_title(title or f"{len(plan.moves)} steps, cost {plan.cost:.2f} ({plan.method}, {plan.expansions} "
-                          f"expansions, {plan.seconds * 1e3:.0f} ms); shaded: certified swept footprints")
+                          f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
+                 fontsize=10)
     return _save(fig, path)
