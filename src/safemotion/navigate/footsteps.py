@@ -45,6 +45,13 @@ def compose(pose, local) -> np.ndarray:
                      _wrap(pose[..., 2] + local[..., 2])], axis=-1)
 
 
+def compose_one(pose, local) -> tuple[float, float, float]:
+    """`compose` of one pose, in plain floats (the search's inner loop)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return (pose[0] + c * local[0] - s * local[1], pose[1] + s * local[0] + c * local[1],
+            math.remainder(pose[2] + local[2], 2 * math.pi))
+
+
 def invert(local) -> np.ndarray:
     x, y, yaw = (float(v) for v in local)
     c, s = math.cos(yaw), math.sin(yaw)
@@ -166,8 +173,8 @@ def _valid(steps: StepSet, obstacles: Obstacles, move: Move, support_pose: np.nd
     return not np.any(collides(shapes, obstacles.rects[near]))
 
 
-def _key(pose: np.ndarray, name: str) -> tuple:
-    return (round(float(pose[0]) * 1e6), round(float(pose[1]) * 1e6), round(float(_wrap(pose[2])) * 1e6), name)
+def _key(pose, name: str) -> tuple:
+    return (round(pose[0] * 1e6), round(pose[1] * 1e6), round(math.remainder(pose[2], 2 * math.pi) * 1e6), name)
 
 
 @dataclass
@@ -212,7 +219,7 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
     def h(p, n):
         if reached(p):
             return 0.0
-        o = compose(p, steps.other[n])
+        o = compose_one(p, steps.other[n])
         pairs_0 = math.ceil((math.hypot(p[0] - goal[0], p[1] - goal[1]) - tol) / d2 - 1e-12)
         pairs_1 = max(1, math.ceil((math.hypot(o[0] - goal[0], o[1] - goal[1]) - tol) / d2 - 1e-12))
         by_count = min(2 * pairs_0, 2 * pairs_1 - 1) * steps.cheapest
@@ -253,7 +260,7 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
         if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
             return give_up(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
         for move in steps.moves.get(n, []):
-            landing = compose(p, move.placement)
+            landing = compose_one(p, move.placement)
             k2 = _key(landing, move.end)
             g2 = g + move.cost
             if k2 in parents or g2 >= best_g.get(k2, math.inf):
@@ -295,7 +302,7 @@ def tree_search(steps: StepSet, scene: Scene, depth: int = 6) -> Plan:
         for p, n, g, moves, poses in level:
             expansions += 1
             for move in steps.moves.get(n, []):
-                landing = compose(p, move.placement)
+                landing = compose_one(p, move.placement)
                 if not _valid(steps, obstacles, move, p, landing):
                     continue
                 item = (landing, move.end, g + move.cost, moves + [move], poses + [p])
