@@ -29,7 +29,7 @@ def per_pair_ns(f, a, b, repeat=5) -> float:
     return best / (a.shape[0] * (b.shape[0] if f is not C._share_a_point else 1)) * 1e9
 
 
-def random_scene(rng, near: int, far: int, goal=(1.2, 0.3)) -> dict:
+def random_scene(rng, near: int, far: int, goal=(1.2, 0.3), far_rng=None) -> dict:
     obstacles = []
     while len(obstacles) < near:  # in the walking area, clear of the start and the goal
         x, y = rng.uniform(0.15, 1.1), rng.uniform(-0.5, 0.8)
@@ -37,8 +37,9 @@ def random_scene(rng, near: int, far: int, goal=(1.2, 0.3)) -> dict:
             continue
         obstacles.append({"x": x, "y": y, "length": rng.uniform(0.04, 0.12), "width": rng.uniform(0.04, 0.12),
                           "yaw_deg": rng.uniform(0, 90)})
-    while len(obstacles) < near + far:  # elsewhere in a 20 m × 20 m room
-        x, y = rng.uniform(-10, 10, 2)
+    far_rng = far_rng or np.random.default_rng(99)
+    while len(obstacles) < near + far:  # elsewhere in a 20 m × 20 m room (own generator: same near layouts)
+        x, y = far_rng.uniform(-10, 10, 2)
         if -0.5 < x < 2.0 and -1.5 < y < 2.0:
             continue
         obstacles.append({"x": x, "y": y, "length": 0.1, "width": 0.1, "yaw_deg": 0.0})

@@ -64,12 +64,12 @@ def overlap_exact(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _share_a_point(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Separating-axis test of broadcastable rectangle arrays (no axis separates them: they touch)."""
     dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-    hit = np.ones(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), bool)
-    for r in (a, b):
-        c, s = np.cos(r[..., 2]), np.sin(r[..., 2])
-        for ux, uy in ((c, s), (-s, c)):
-            hit &= np.abs(dx * ux + dy * uy) <= _half_extents_on(a, ux, uy) + _half_extents_on(b, ux, uy)
-    return hit
+    ca, sa, cb, sb = np.cos(a[..., 2]), np.sin(a[..., 2]), np.cos(b[..., 2]), np.sin(b[..., 2])
+    c, s = np.abs(ca * cb + sa * sb), np.abs(sa * cb - ca * sb)  # |cos|, |sin| of the relative yaw
+    la, wa, lb, wb = a[..., 3], a[..., 4], b[..., 3], b[..., 4]
+    # on a's axes (b's half extents projected by the relative yaw), then on b's axes
+    return ((np.abs(dx * ca + dy * sa) <= la + lb * c + wb * s) & (np.abs(dy * ca - dx * sa) <= wa + lb * s + wb * c) &
+            (np.abs(dx * cb + dy * sb) <= lb + la * c + wa * s) & (np.abs(dy * cb - dx * sb) <= wb + la * s + wa * c))
 
 
 def collides(a: np.ndarray, b: np.ndarray) -> np.ndarray:
