@@ -78,13 +78,33 @@ def test_replanned_kicks_meet_the_ball_and_are_certified(hoap3, replanner, entry
         assert problem.certifier.certify(problem.motion(result.x)).certified
 
 
-def test_outside_request_is_refused_and_nothing_is_written(replanner, tmp_path, capsys):
+def test_outside_request_is_refused_fast_only_and_an_impossible_one_always(replanner, tmp_path, capsys):
     with pytest.raises(OutsideBoxes, match="outside every box"):
         replanner.solve(0.2, 0.03)
     out = tmp_path / "far"
-    assert main(["kick", "replan", "--x-cm", "20", "--h-cm", "3", "-o", str(out)]) == 3
+    assert main(["kick", "replan", "--x-cm", "20", "--h-cm", "3", "--fast-only", "-o", str(out)]) == 3
     assert "outside every box" in capsys.readouterr().err
     assert not out.exists()
+    # 60 cm ahead is beyond the leg's reach: the full re-optimisation proves it infeasible
+    assert main(["kick", "replan", "--x-cm", "60", "--h-cm", "3", "-o", str(out)]) == 3
+    assert "infeasible" in capsys.readouterr().err.lower()
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_ball_outside_every_box_gets_a_certified_kick_by_full_replanning(hoap3, replanner, tmp_path, capsys):
+    import safemotion as sm
+    with pytest.raises(OutsideBoxes):
+        replanner.solve(0.004, 0.027)  # between the atlas's two lines of boxes (a new user's first try)
+    out = tmp_path / "fallback"
+    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "-o", str(out)]) == 0
+    assert "full re-plan" in capsys.readouterr().out
+    motion = sm.Motion.load(out / "motion.json").for_robot(hoap3)
+    assert motion.certified and sm.certify(hoap3, motion).certified  # re-proven from the file
+    imp = motion.task["impact"]
+    v = sm.evaluate(hoap3, motion, [imp["tau"] * motion.duration])
+    point = v["swing_position"][0] + v["swing_rotation"][0].reshape(3, 3) @ np.array(imp["contact_point_swing_sole_m"])
+    assert np.linalg.norm(point - imp["target_support_sole_m"]) <= 1e-4
 
 
 def test_replan_cli_writes_a_certified_motion(tmp_path, entry, capsys):

@@ -225,7 +225,7 @@ def cmd_kick_replan(args) -> int:
     from pathlib import Path
 
     from safemotion.model.evaluate import electric_energy
-    from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+    from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, default_atlas_path
     from safemotion.report.kick import plot_replan
     from safemotion.robot.load import load_robot
     from safemotion.trajectory.motion import Motion
@@ -234,7 +234,12 @@ def cmd_kick_replan(args) -> int:
     robot = load_robot(atlas.robot)
     replanner = Replanner(robot, atlas)
     x, h = args.x_cm / 100, args.h_cm / 100
-    replanner.solve(x, h)  # first call warms caches; the second is timed
+    try:
+        replanner.solve(x, h)  # first call warms caches; the second is timed
+    except OutsideBoxes as exc:
+        if args.fast_only:
+            raise
+        return _kick_full_replan(args, robot, replanner, x, h, exc)
     result = replanner.solve(x, h)
     motion = replanner.motion(result, x, h)
     energy = electric_energy(robot, motion)
@@ -255,6 +260,24 @@ def cmd_kick_replan(args) -> int:
     print(f"motion         {path}")
     print(f"plot           {plot}")
     return 0
+
+
+def _kick_full_replan(args, robot, replanner, x: float, h: float, why) -> int:
+    """Outside every box: a full certified re-optimisation warm-started from the nearest box centre."""
+    import time
+
+    from safemotion.report.report import summary_lines, write_report
+    print(f"fast re-plan   {why}")
+    start = time.perf_counter()
+    result, entry = replanner.full_plan(x, h)
+    seconds = time.perf_counter() - start
+    files = write_report(robot, result, args.output)
+    print(f"full re-plan   {seconds:.1f} s (exchange, warm start from the box at x = {entry.x_m * 100:.2f} cm, "
+          f"h = {entry.h_m * 100:.2f} cm)")
+    print("\n".join(summary_lines(result)))
+    for key, path in files.items():
+        print(f"{key:<13} {path}")
+    return 0 if result.certified else 1
 
 
 def cmd_demo(args) -> int:
@@ -576,10 +599,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_box)
-    p = ks.add_parser("replan", help="re-plan the kick for a moved ball inside a proven box (milliseconds)")
+    p = ks.add_parser("replan", help="re-plan the kick for a moved ball inside a proven box (milliseconds); "
+                                     "outside every box, a full certified re-optimisation (seconds)")
     p.add_argument("--x-cm", type=float, required=True, help="ball this far ahead of the support toe (cm)")
     p.add_argument("--h-cm", type=float, required=True, help="impact height on the ball (cm)")
     p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
+    p.add_argument("--fast-only", action="store_true", help="refuse (exit 3) a ball outside every box instead of "
+                                                           "re-optimising in full")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_replan)
     p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")

@@ -225,6 +225,17 @@ class Replanner:
                            f"({len(order)} boxes; nearest reach misses by {best * 1000:.2f} mm); plan it in full "
                            "with `safemotion kick plan`")
 
+    def full_plan(self, x: float, h: float):
+        """The fallback outside every box: the atlas's kick task for (x, h) re-optimised in full and
+        certified (exchange method), warm-started from the nearest box centre. Returns (PlanResult, the
+        entry it started from); raises `InfeasibleTask` when IPOPT proves the task infeasible."""
+        if not self.atlas.entries:
+            raise OutsideBoxes("the atlas holds no box to start from")
+        nearest = min(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2)
+        task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
+                         speed=self.atlas.speed, ball_diameter=self.ball_diameter)
+        return exchange(Problem.build(self.robot, task), x0=nearest.box.centre), nearest
+
     def motion(self, result: Replan, x: float, h: float) -> Motion:
         """The re-planned motion, its task record (impact contract) and the box certificate's provenance."""
         task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
