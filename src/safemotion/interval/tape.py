@@ -53,9 +53,14 @@ class IntervalTape:
     function: ca.Function
     code: tuple  # (kind, out slot, args…)
     n_slots: int
+    native: object = None  # the same program compiled to C (`interval.native`), used when present
 
     @staticmethod
-    def of(function: ca.Function) -> "IntervalTape":
+    def of(function: ca.Function, native: bool | None = None) -> "IntervalTape":
+        """The tape of an SX Function; with `native`, also compiled to C (`interval.native`, cached on disk;
+        the NumPy walker stays the fallback without a compiler, and the reference). `native=None`: as the
+        environment says — SAFEMOTION_INTERVAL=native compiles (2.6× faster certificates, but gcc takes
+        10–20 s per new tape), anything else walks the tape in NumPy (the default)."""
         if not function.is_a("SXFunction"):
             raise InvalidInput(f"interval evaluation needs an SX Function, got {function.class_name()}")
         code = []
@@ -96,7 +101,18 @@ class IntervalTape:
                     f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
                     "rigorous interval rule in safemotion.interval")
             const_in.pop(outs[0], None)
-        return IntervalTape(function, tuple(code), function.sz_w())
+        compiled = None
+        if native is None:
+            import os
+            native = os.environ.get("SAFEMOTION_INTERVAL") == "native"
+        if native:
+            from safemotion.interval.native import native_tape
+            compiled = native_tape(function)
+        return IntervalTape(function, tuple(code), function.sz_w(), compiled)
+
+    def walker(self) -> "IntervalTape":
+        """This tape without its compiled program: the NumPy reference."""
+        return IntervalTape(self.function, self.code, self.n_slots, None)
 
     def __call__(self, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
         """Evaluate on interval inputs, one per Function input: each a pair (lo, hi) of arrays of shape
@@ -123,6 +139,8 @@ class IntervalTape:
                     raise InvalidInput(f"inputs disagree on the number of boxes ({n_boxes} vs {lo.shape[1]})")
                 n_boxes = lo.shape[1]
             rows.append((lo, hi))
+        if self.native is not None:
+            return self.native(rows, n_boxes)
         wl: list = [None] * self.n_slots
         wh: list = [None] * self.n_slots
         outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]

@@ -1,0 +1,65 @@
+"""The compiled interval tape (`interval.native`) against the NumPy walker, the reference: on random
+expressions over every supported operation it encloses 10⁴ sampled values per box and agrees with the
+walker to rounding; on shipped library motions it gives the same certificate."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from safemotion.certify.certificate import Certifier
+from safemotion.certify.constraints import Safety
+from safemotion.cli import default_library_path
+from safemotion.interval.tape import IntervalTape
+from safemotion.library.store import Library
+from safemotion.model.double_support import model_for
+from test_interval import X, boxes, expressions
+
+
+def close_or_inside(native, walker, upper: bool) -> np.ndarray:
+    """native within the walker's bound up to a few ulps (libm implementations differ by ulps)."""
+    tol = 1e-12 * (1.0 + np.abs(walker))
+    same_inf = native == walker
+    return same_inf | ((native <= walker + tol) if upper else (native >= walker - tol))
+
+
+@given(st.lists(expressions(), min_size=16, max_size=16), boxes, boxes)
+@settings(max_examples=10, deadline=None)
+def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, box1):
+    f = ca.Function("f", [X], [ca.vertcat(*exprs)])
+    tape = IntervalTape.of(f, native=True)
+    assert tape.native is not None  # a C compiler is part of the install (the model is compiled too)
+    width = np.array([box0[0], box1[0]])
+    lo = np.array([box0[1], box1[1]])[:, None] + np.array([[0.0, 0.3, -1.1], [0.0, -0.7, 0.4]])  # 3 boxes
+    hi = lo + width[:, None]
+    (nl, nh), = tape((lo, hi))
+    (wl, wh), = tape.walker()((lo, hi))
+    assert np.all(close_or_inside(nl, wl, upper=False)) and np.all(close_or_inside(nh, wh, upper=True))
+    rng = np.random.default_rng(0)
+    for b in range(lo.shape[1]):
+        pts = rng.uniform(lo[:, b], hi[:, b], (10_000, 2)).T
+        pts[:, :4] = np.array([[lo[0, b], hi[0, b], lo[0, b], hi[0, b]], [lo[1, b], hi[1, b], hi[1, b], lo[1, b]]])
+        vals = np.array(f(pts))
+        for k in range(vals.shape[0]):
+            v = vals[k][np.isfinite(vals[k])]
+            assert np.all(v >= nl[k, b]) and np.all(v <= nh[k, b]), (k, b)
+
+
+@pytest.mark.slow
+def test_shipped_library_motions_get_the_same_certificate_from_both(hoap3):
+    """One swing per support foot and one transfer (each a new tape to compile: ~10–20 s with gcc)."""
+    lib = Library.load(default_library_path(), hoap3)
+    for name, part in (("R1-L1", "swing"), ("L1-R2", "swing"), ("R1-L1", "transfer")):
+        m = lib.motion(name, part).for_robot(hoap3)
+        model = model_for(hoap3, m.support, 5, m.task)
+        walker = Certifier.build(hoap3, m.support, 5, tuple(m.task["continuous"]), model=model,
+                                 safety=Safety.from_dict(m.task["safety"]))
+        assert walker.tape.native is None  # the default: the NumPy walker
+        native = Certifier(walker.model, walker.n_coefficients, walker.infos,
+                           IntervalTape.of(walker.tape.function, native=True), walker.span_lo, walker.span_hi,
+                           walker.symbols, walker.safety)
+        assert native.tape.native is not None
+        a, b = native.certify(m), walker.certify(m)
+        assert a.status == b.status == "certified", (name, part)
+        assert np.allclose(a.upper, b.upper, rtol=0, atol=1e-9 * a.scales.max()), (name, part)
