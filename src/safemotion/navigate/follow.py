@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -145,7 +145,6 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
 def _short_horizon(steps: StepSet, scene: Scene, pose, name, target) -> list[Move]:
     """The steps of a weighted A* plan from here to `target`; of its best partial plan, the first
     COMMIT_STEPS."""
-    from dataclasses import replace
     local = replace(scene, start=tuple(float(v) for v in pose), start_posture=name,
                     support=posture(name).placed, goal=(float(target[0]), float(target[1])), target=None)
     try:

@@ -29,6 +29,7 @@ from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.library.store import Library
 from safemotion.navigate.collision import collides, corners
 from safemotion.navigate.scene import Scene
+from safemotion.navigate.swept import swept_footprint
 from safemotion.robot.load import Robot
 from safemotion.tasks.postures import placement, posture, step as graph_step
 
@@ -84,7 +85,6 @@ class StepSet:
         self.robot, self.library = robot, library
         self.soles = {f: _sole_rectangle(robot, f) for f in ("right", "left")}
         self.moves: dict[str, list[Move]] = {}
-        from safemotion.navigate.swept import swept_footprint
         for name, entry in sorted(library.steps.items()):
             if not entry.get("certified"):
                 continue

@@ -296,7 +296,7 @@ class Replay:
                     pos, yaw = self._sole_pose(data, foot)
                     rec[f"xy_{foot}"].append(pos[:2])
                     rec[f"yaw_{foot}"].append(yaw)
-                    rec[f"fz_{foot}"].append(self._sole_wrench(data, foot)[0])
+                    rec[f"fz_{foot}"].append(rec["support_fz" if foot == motion.support else "swing_fz"][-1])
                 fz_swing = rec["swing_fz"][-1]
                 if data.site_xpos[self.sole_site[swing]][2] > LIFTED_M:
                     lifted = True
