@@ -170,7 +170,7 @@ def cmd_plan(args) -> int:
         else:
             result = plan(problem, args.method, progress=progress, **options)
         status.update("writing the report")
-        files = write_report(robot, result, args.output)
+        files = write_report(robot, result, args.output, html=not getattr(args, "no_report", False))
     print("\n".join(summary_lines(result)))
     for key, path in files.items():
         print(f"{key:<13} {path}")
@@ -251,6 +251,15 @@ def cmd_kick_replan(args) -> int:
     centre = Motion.from_parameters(box.centre, replanner.basis.n_coefficients, robot=robot.name,
                                     support=atlas.support, joints=tuple(robot.leg_joints), task=motion.task)
     plot = plot_replan(robot, box, motion, centre, out / "replan.png")
+    report = None
+    if not args.no_report:
+        from safemotion.report.report import motion_plots, motion_summary, write_views
+        plots = {"replan": plot, **motion_plots(robot, motion, None, out)}
+        report = write_views(robot, motion, None, out, motion_summary(motion, None) + [
+            f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
+            f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm: certified by that box's "
+            "certificate (every motion in the box), not by a table of its own"], plots,
+            captions={"replan": "the re-planned kick (foot path, ZMP) inside the envelope of its box's motions"})["report"]
     print(f"solve          {result.seconds * 1000:.2f} ms ({result.iterations} Gauss-Newton iterations, "
           f"box of the ball at x = {result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm)")
     print(f"impact         contact point {result.position_error_m * 1000:.4f} mm from the target, velocity "
@@ -259,6 +268,8 @@ def cmd_kick_replan(args) -> int:
     print(f"certified      {motion.certified} (by the box's certificate: every motion in the box)")
     print(f"motion         {path}")
     print(f"plot           {plot}")
+    if report:
+        print(f"report         {report}")
     return 0
 
 
@@ -271,7 +282,7 @@ def _kick_full_replan(args, robot, replanner, x: float, h: float, why) -> int:
     start = time.perf_counter()
     result, entry = replanner.full_plan(x, h)
     seconds = time.perf_counter() - start
-    files = write_report(robot, result, args.output)
+    files = write_report(robot, result, args.output, html=not args.no_report)
     print(f"full re-plan   {seconds:.1f} s (exchange, warm start from the box at x = {entry.x_m * 100:.2f} cm, "
           f"h = {entry.h_m * 100:.2f} cm)")
     print("\n".join(summary_lines(result)))
@@ -284,6 +295,7 @@ def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
     args.contact, args.safety, args.coefficients, args.duration_s = "cone", DEFAULT_SAFETY_TEXT, 5, None
+    no_report, args.no_report = args.no_report, True  # the report is written after the replay, with it
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis, then "
           "replayed in MuJoCo physics.")
@@ -297,6 +309,9 @@ def cmd_demo(args) -> int:
     with open(Path(args.output) / "summary.md", "a") as f:
         f.write("\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
                 "`simulation.json`\n\n![physics replay](simulation.png)\n")
+    if not no_report:
+        files = _report_file(str(Path(args.output) / "motion.json"), args.output)
+        print(f"report          {files['report']}  (open it in a browser: the step in 3D, plots, certificate)")
     return code
 
 
@@ -371,6 +386,43 @@ def cmd_simulate(args) -> int:
               f"forward speed {sim.impact_speed_m_s:.3f} m/s")
     print(f"report          {path}\nplot            {plot}")
     return 1 if sim.fell else 0
+
+
+def _report_file(path: str, output: str, robot_file: str | None = None) -> dict:
+    """report.html (and plots, motion.gif) of a motion or walk file, into `output`."""
+    from pathlib import Path
+
+    from safemotion.navigate.walk import FORMAT as WALK
+    from safemotion.report.report import report_motion_file, report_walk_file
+    from safemotion.trajectory.motion import FORMAT as MOTION, Motion, read_json
+
+    data = read_json(path)
+    fmt = data.get("format", MOTION if ("parametrisation" in data or "splines" in data) else None)
+    if fmt not in (WALK, MOTION):
+        raise SafeMotionError(f"{path!r} is not a motion or walk file: format is {fmt!r}, expected {MOTION!r} or "
+                              f"{WALK!r}")
+    ns = argparse.Namespace(robot=robot_file)
+    try:
+        if fmt == WALK:
+            from safemotion.navigate.walk import walk_motions
+            first = walk_motions(data)[0][0]
+            robot = _motion_robot(ns, first.robot, path, None)
+            return report_walk_file(robot, data, output, Path(path).parent)
+        if "parametrisation" not in data:
+            raise SafeMotionError(f"{path!r} holds portable splines only: `verify` certifies it, the report needs "
+                                  "a safemotion motion file (with 'parametrisation')")
+        motion = Motion.from_dict(data)
+    except (KeyError, TypeError, IndexError) as exc:
+        raise SafeMotionError(f"{path!r} is not a valid {fmt} file: missing or malformed field {exc}") from exc
+    robot = _motion_robot(ns, motion.robot, path, data.get("fixed_joints") or None)
+    return report_motion_file(robot, motion.for_robot(robot), data, output, Path(path).parent)
+
+
+def cmd_report(args) -> int:
+    files = _report_file(args.file, args.output, args.robot)
+    for key, path in files.items():
+        print(f"{key:<13} {path}")
+    return 0
 
 
 def default_library_path():
@@ -485,6 +537,9 @@ def _write_footsteps(args, robot, steps, scene, plan, extra: dict | None = None)
     print(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} expansions, "
           f"{plan.seconds * 1e3:.1f} ms)")
     print(f"files      {out / 'footsteps.json'}, {out / 'walk.json'}, {plot}, {out / 'summary.md'}")
+    if plan.moves and not args.no_report:
+        from safemotion.report.report import report_walk_file
+        print(f"report     {report_walk_file(robot, walk, out, out)['report']}")
     return 0
 
 
@@ -576,6 +631,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--x-cm", type=float, default=1.0, help="kick: ball this far ahead of the support toe (cm)")
     p.add_argument("--h-cm", type=float, default=3.0, help="kick: impact height on the ball (cm)")
     p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_plan)
     kick = sub.add_parser("kick", help="the kick: plan, prove a box of safe motions, re-plan fast inside it")
     ks = kick.add_subparsers(dest="kick_command", required=True)
@@ -591,6 +647,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--coefficients", type=int, default=5, help="B-spline coefficients per joint (default 5)")
     _contact_args(p)
     p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_kick_plan)
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
     p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm, default 1)")
@@ -607,6 +664,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fast-only", action="store_true", help="refuse (exit 3) a ball outside every box instead of "
                                                            "re-optimising in full")
     p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_kick_replan)
     p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")
     p.add_argument("motion", nargs="+", help="motion JSON file(s): several are replayed back to back (a step's "
@@ -648,6 +706,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")
     p.add_argument("--deadline-s", type=float, default=None, help="A* time limit (s; default none)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_walk)
     p = sub.add_parser("follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, 3 not)")
     p.add_argument("scene", help="scene JSON (format safemotion.scene/1) with a 'target' path or a 'goal'")
@@ -656,9 +715,17 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "chosen step would collide")
     p.add_argument("--max-steps", type=int, default=200, help="give up after this many steps (default 200)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_follow)
+    p = sub.add_parser("report", help="write report.html of a motion or walk file: the robot in 3D, plots, the "
+                                      "certificate table, the solver record, the replay (if simulate ran there)")
+    p.add_argument("file", help="motion JSON (safemotion.motion/1) or walk JSON (safemotion.walk/1)")
+    p.add_argument("-o", "--output", required=True, help="output folder (report.html, motion.gif, plots)")
+    p.add_argument("--robot", default=None, help="robot description JSON instead of the file's own 'robot'")
+    p.set_defaults(func=cmd_report)
     p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
     p.add_argument("-o", "--output", default="safemotion-demo", help="output folder (default ./safemotion-demo)")
+    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_demo)
     return parser
 

@@ -41,6 +41,7 @@ def walk_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
         entries.append(entry)
     return {"format": FORMAT, "footsteps": footsteps_dict(steps, scene, plan), "library": str(lib.folder),
             "library_model_hash": lib.index.get("model_hash"), "steps": entries,
+            "obstacles": [[float(v) for v in r] for r in scene.obstacles], "margin_m": float(scene.margin_m),
             "world": "x forward, y left (m); support_pose places each motion's support sole frame"}
 
 

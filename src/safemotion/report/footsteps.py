@@ -67,3 +67,21 @@ positions a followed target had when each step was chosen."""
                           f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
                  fontsize=10)
     return _save(fig, path)
+
+
+def plot_walk_timeline(robot, walk: dict, path: Path) -> Path:
+    """The planned CoM and ZMP of a whole walk file against time (world x and y, m), step boundaries dashed."""
+    from safemotion.navigate.walk import ground_paths
+    g = ground_paths(robot, walk)
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    for k, (ax, axis) in enumerate(zip(axes, "xy")):
+        ax.plot(g["t"], g["zmp"][:, k], color="tab:orange", lw=0.8, label="planned ZMP")
+        ax.plot(g["t"], g["com"][:, k], color="k", lw=1.2, label="planned CoM")
+        for st in walk["footsteps"]["steps"]:
+            ax.axvline(st["t_end"], color="0.6", ls="--", lw=0.6)
+        ax.set_ylabel(f"{axis} (m, world)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time (s); dashed: end of each step (swing + transfer)")
+    fig.suptitle(f"walk of {len(walk['steps'])} steps: CoM and ZMP on the ground", fontsize=10)
+    return _save(fig, path)

@@ -30,30 +30,32 @@ def _outline(ax, poly, **kw):
     ax.plot(*np.vstack([poly, poly[:1]]).T, **kw)
 
 
-def plot_step(robot: Robot, library, name: str, out: str | Path) -> list[Path]:
-    """Write `out`/step_NAME.png (and return its path)."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    swing, transfer = library.motion(name, "swing"), library.motion(name, "transfer")
-    (ts, s), (tt, d) = _evaluate(robot, swing), _evaluate(robot, transfer)
-    support, arriving = swing.support, "left" if swing.support == "right" else "right"
+def _landed_yaw(transfer) -> tuple[np.ndarray, float]:
     target = np.asarray(transfer.task["chain_target"])
-    yaw = float(np.arctan2(target[6], target[3]))  # row-major rotation: R[1,0], R[0,0]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
-    ax = axes[0, 0]
+    return target, float(np.arctan2(target[6], target[3]))  # row-major rotation: R[1,0], R[0,0]
+
+
+def _panel_pressure(ax, robot: Robot, transfer, d: dict, swing_zmp: np.ndarray | None = None, name: str = ""):
+    """ZMP and each foot's centre of pressure against both soles (support sole frame)."""
+    support, arriving = transfer.support, "left" if transfer.support == "right" else "right"
+    target, yaw = _landed_yaw(transfer)
     _outline(ax, _sole_polygon(robot, support), color="k", label=f"{support} sole (support)")
     _outline(ax, _sole_polygon(robot, arriving, target[0], target[1], yaw), color="0.5", ls="--",
              label=f"{arriving} sole (landed)")
-    ax.plot(*s["zmp"].T, label="ZMP, swing", color="C0")
+    if swing_zmp is not None:
+        ax.plot(*swing_zmp.T, label="ZMP, swing", color="C0")
     ax.plot(*d["zmp"].T, label="ZMP, transfer", color="C1")
     ax.plot(*d["cop_departing"].T, label="CoP departing foot", color="C2", lw=0.8)
     ax.plot(*d["cop_arriving"].T, label="CoP arriving foot", color="C3", lw=0.8)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m, support sole frame)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"step {name}: ZMP and centres of pressure")
+    ax.set_title(f"{'step ' + name + ': ' if name else ''}ZMP and centres of pressure")
     ax.legend(fontsize=7)
-    ax = axes[0, 1]
+
+
+def _panel_corners(ax, tt: np.ndarray, d: dict):
+    """The 8 normal corner forces of the transfer and its load ramp K."""
     corners = ("toe_left", "toe_right", "heel_left", "heel_right")
     for i, c in enumerate(corners):
         ax.plot(tt, d["corners_departing"][:, i], color=f"C{i}", label=f"departing {c}")
@@ -66,6 +68,27 @@ def plot_step(robot: Robot, library, name: str, out: str | Path) -> list[Path]:
     ax.set_ylabel("normal corner force (N, ≥ 0 required)")
     ax.set_title("transfer: corner forces and load ramp")
     ax.legend(fontsize=6, ncol=2)
+
+
+def plot_double_support(robot: Robot, transfer, path: str | Path) -> Path:
+    """A double-support motion alone: ZMP and CoPs against both soles, corner forces and load ramp."""
+    from safemotion.report.plots import _save
+    tt, d = _evaluate(robot, transfer)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    _panel_pressure(axes[0], robot, transfer, d)
+    _panel_corners(axes[1], tt, d)
+    return _save(fig, Path(path))
+
+
+def plot_step(robot: Robot, library, name: str, out: str | Path) -> list[Path]:
+    """Write `out`/step_NAME.png (and return its path)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    swing, transfer = library.motion(name, "swing"), library.motion(name, "transfer")
+    (ts, s), (tt, d) = _evaluate(robot, swing), _evaluate(robot, transfer)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
+    _panel_pressure(axes[0, 0], robot, transfer, d, s["zmp"], name)
+    _panel_corners(axes[0, 1], tt, d)
     t_all = np.concatenate([ts, swing.duration + tt])
     for row, (key, lim) in enumerate((("tau", "tau_max"), ("dq", "dq_max"))):
         ax = axes[1, row]

@@ -1,4 +1,5 @@
-"""A planned motion's report folder: the motion file (with its certificate), plots and a summary."""
+"""A planned motion's report folder: the motion file (with its certificate), plots, a summary, and the
+page a person opens first — `report.html` (the robot moving in 3D beside all of it) — and `motion.gif`."""
 
 from __future__ import annotations
 
@@ -6,15 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
-from safemotion.model.evaluate import Evaluator
+from safemotion.certify.certificate import Certificate
+from safemotion.model.evaluate import motion_evaluator
+from safemotion.report.library import plot_double_support
 from safemotion.report.plots import plot_limits, plot_swing_foot, plot_zmp
 from safemotion.robot.load import Robot
-from safemotion.trajectory.motion import write_json
+from safemotion.trajectory.motion import Motion, write_json
 
 
 def planner_instants(result) -> np.ndarray | None:
-    """The instants (fractions of T) the planner constrained, when it used instants."""
-    solver = result.motion.solver or {}
+    """The instants (fractions of T) the planner constrained, when it used instants (`result`: a plan
+    result or a motion)."""
+    solver = getattr(result, "motion", result).solver or {}
     if "grid" not in solver:
         return None
     tau = np.linspace(0, 1, int(solver["grid"]))
@@ -41,20 +45,127 @@ def summary_lines(result) -> list[str]:
     return lines
 
 
-def write_report(robot: Robot, result, outdir: str | Path, name: str = "motion") -> dict[str, Path]:
-    """Write `name`.json, zmp.png, limits.png, swing_foot.png and summary.md into `outdir`."""
+CAPTIONS = {"zmp": "ZMP against the support sole: samples, the planner's instants and the certified interval "
+                   "bounds (boxes)",
+            "limits": "torques and joint speeds against their limits, with each constraint's certified worst bound "
+                      "per interval",
+            "swing_foot": "the swing sole's path (sagittal plane) and its lowest corner above the floor",
+            "double_support": "double support: ZMP and each foot's CoP against both soles; the 8 corner forces "
+                              "and the load ramp K"}
+
+
+def motion_plots(robot: Robot, motion: Motion, certificate: Certificate | None, out: Path,
+                 instants: np.ndarray | None = None) -> dict[str, Path]:
+    """The plots of one motion: single support — zmp, limits, swing_foot; double support —
+    double_support and limits (each evaluated by the motion's own model)."""
+    evaluator = motion_evaluator(robot, motion.support, motion.task, motion.trajectory.coefficients.shape[1])
+    files = {}
+    if (motion.task or {}).get("phase") == "double":
+        files["double_support"] = plot_double_support(robot, motion, out / "double_support.png")
+    else:
+        files["zmp"] = plot_zmp(robot, motion, out / "zmp.png", instants, evaluator=evaluator)
+        files["swing_foot"] = plot_swing_foot(robot, motion, out / "swing_foot.png", evaluator=evaluator)
+    if certificate is not None:
+        files["limits"] = plot_limits(robot, motion, certificate, out / "limits.png", evaluator=evaluator)
+    return files
+
+
+def write_views(robot: Robot, motion: Motion, certificate: Certificate | None, out: Path, summary: list[str],
+                plots: dict[str, Path], solver: dict | None = None, captions: dict[str, str] | None = None,
+                source: Path | None = None) -> dict[str, Path]:
+    """report.html (3D view, plots, certificate table, solver record, replay if any) and motion.gif."""
+    from safemotion.report.gif import write_gif
+    from safemotion.report.html_report import write_motion_html
+    from safemotion.report.viewer3d import Placed
+    from safemotion.tasks.postures import _sole_polygon
+    captions = {**CAPTIONS, **(captions or {})}
+    listed = [(path, captions.get(key, key)) for key, path in plots.items()]
+    html = write_motion_html(robot, motion, certificate, out, listed, summary, solver, source)
+    gif = write_gif(robot, [Placed(motion, np.zeros(3), 0.0)], out / "motion.gif",
+                    floor=[_sole_polygon(robot, motion.support)], title=(motion.task or {}).get("name", "motion"))
+    return {"report": html, "animation": gif}
+
+
+def write_report(robot: Robot, result, outdir: str | Path, name: str = "motion", html: bool = True,
+                 extra_plots: dict[str, Path] | None = None) -> dict[str, Path]:
+    """Write `name`.json, the plots, summary.md, rounds.json and (unless html=False) report.html and
+    motion.gif into `outdir`."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    evaluator = Evaluator.build(robot, result.motion.support)
-    files = {"motion": result.motion.save(out / f"{name}.json"),
-             "zmp": plot_zmp(robot, result.motion, out / "zmp.png", planner_instants(result), evaluator=evaluator),
-             "limits": plot_limits(robot, result.motion, result.certificate, out / "limits.png", evaluator=evaluator),
-             "swing_foot": plot_swing_foot(robot, result.motion, out / "swing_foot.png", evaluator=evaluator)}
+    files = {"motion": result.motion.save(out / f"{name}.json")}
+    plots = motion_plots(robot, result.motion, result.certificate, out, planner_instants(result))
+    files.update(plots)
     text = "# " + f"{result.motion.task.get('name', 'motion')} — {robot.name}\n\n```\n" + "\n".join(summary_lines(result))
-    text += "\n```\n\n![ZMP](zmp.png)\n\n![limits](limits.png)\n\n![swing foot](swing_foot.png)\n"
+    text += "\n```\n\n" + "\n\n".join(f"![{k}]({p.name})" for k, p in plots.items()) + "\n"
     tmp = out / "summary.md.tmp"
     tmp.write_text(text)
     tmp.replace(out / "summary.md")
     files["summary"] = out / "summary.md"
-    write_json(out / "rounds.json", {"method": result.method, "rounds": result.rounds})
+    record = {"method": result.method, "rounds": result.rounds}
+    write_json(out / "rounds.json", record)
+    if html:
+        files.update(write_views(robot, result.motion, result.certificate, out, summary_lines(result),
+                                 {**plots, **(extra_plots or {})}, {**record, "solver": result.motion.solver,
+                                                                    "seconds": result.seconds}))
     return files
+
+
+def motion_summary(motion: Motion, certificate: Certificate | None) -> list[str]:
+    """The summary of a motion read from its file (no planner run at hand)."""
+    cost = motion.cost or {}
+    lines = [f"task          {(motion.task or {}).get('name', 'motion')} ({(motion.task or {}).get('phase', 'single')} "
+             f"support on the {motion.support} sole)", f"duration      T = {motion.duration:.5f} s"]
+    if cost:
+        lines.append(f"cost          {cost.get('name')} = {cost.get('value', float('nan')):.6g} {cost.get('unit', '')}")
+    if certificate is not None:
+        lines.append(f"certificate   {certificate.status.upper()} — {len(certificate.constraints)} continuous "
+                     f"constraints × {certificate.upper.shape[1]} intervals, worst margin "
+                     f"{certificate.margins().min():.4g} % of range")
+    return lines
+
+
+def report_motion_file(robot: Robot, motion: Motion, data: dict, outdir: str | Path,
+                       source: Path | None = None) -> dict[str, Path]:
+    """Plots, report.html and motion.gif of a motion file; its embedded certificate, or one computed now."""
+    from safemotion.certify.certificate import certify
+    from safemotion.certify.constraints import KINDS, Safety
+    if data.get("certificate"):
+        cert, origin = Certificate.from_dict(data["certificate"]), "embedded in the file"
+    else:
+        task = motion.task or {}
+        cert = certify(robot, motion, constraints=tuple(task.get("continuous", KINDS)),
+                       safety=Safety.from_dict(task.get("safety")))
+        origin = "computed now (the file carries none)"
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    plots = motion_plots(robot, motion, cert, out, planner_instants(motion))
+    summary = motion_summary(motion, cert) + [f"              certificate {origin}"]
+    return {**plots, **write_views(robot, motion, cert, out, summary, plots, motion.solver, source=source)}
+
+
+def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path | None = None) -> dict[str, Path]:
+    """report.html and motion.gif of a walk file (its footsteps.png from `folder` if there)."""
+    from safemotion.report.footsteps import plot_walk_timeline
+    from safemotion.report.gif import write_gif
+    from safemotion.report.html_report import walk_pieces, write_walk_html
+    from safemotion.report.viewer3d import Placed, to_world
+    from safemotion.tasks.postures import _sole_polygon
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    fs = walk["footsteps"]
+    plots = [(out / "walk_timeline.png", "the planned CoM and ZMP of the whole walk against time")]
+    plot_walk_timeline(robot, walk, plots[0][0])
+    for where in (out, folder):
+        if where is not None and (Path(where) / "footsteps.png").exists():
+            plots.insert(0, (Path(where) / "footsteps.png", "top view: obstacles (+ margin), footprints, the swings' "
+                                                            "certified swept footprints, CoM and ZMP"))
+            break
+    summary = [f"walk          {len(walk['steps'])} steps, {fs.get('duration_s', 0):.3f} s, cost {fs.get('cost', 0):.4f} "
+               f"({fs.get('method')})", f"library       {walk.get('library')} (model {walk.get('library_model_hash')})",
+               "certificates  every swing and transfer is a certified library motion (see `safemotion library list`)"]
+    html = write_walk_html(robot, walk, out, plots, summary)
+    pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
+    floor = [to_world(st["landing_pose"], np.c_[_sole_polygon(robot, "left" if st["support"] == "right" else "right"),
+                                                np.zeros(4)])[:, :2] for st in fs["steps"]]
+    gif = write_gif(robot, pieces, out / "motion.gif", floor=floor, title="walk")
+    return {"timeline": plots[-1][0], "report": html, "animation": gif}
