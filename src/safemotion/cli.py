@@ -254,11 +254,11 @@ def cmd_kick_replan(args) -> int:
     report = None
     if not args.no_report:
         from safemotion.report.report import motion_plots, motion_summary, write_views
-        plots = {"replan": plot, **motion_plots(robot, motion, None, out)}
-        report = write_views(robot, motion, None, out, motion_summary(motion, None) + [
+        plots = {"replan": plot, **motion_plots(robot, motion, box.certificate, out)}
+        report = write_views(robot, motion, box.certificate, out, motion_summary(motion, box.certificate) + [
             f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
             f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm: certified by that box's "
-            "certificate (every motion in the box), not by a table of its own"], plots,
+            "certificate (the table: bounds over every motion in the box, over [0, T])"], plots,
             captions={"replan": "the re-planned kick (foot path, ZMP) inside the envelope of its box's motions"})["report"]
     print(f"solve          {result.seconds * 1000:.2f} ms ({result.iterations} Gauss-Newton iterations, "
           f"box of the ball at x = {result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm)")
@@ -295,7 +295,6 @@ def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
     args.contact, args.safety, args.coefficients, args.duration_s = "cone", DEFAULT_SAFETY_TEXT, 5, None
-    no_report, args.no_report = args.no_report, True  # the report is written after the replay, with it
     print("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
           "support), minimum time, planned by the exchange method and certified by interval analysis, then "
           "replayed in MuJoCo physics.")
@@ -309,8 +308,8 @@ def cmd_demo(args) -> int:
     with open(Path(args.output) / "summary.md", "a") as f:
         f.write("\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
                 "`simulation.json`\n\n![physics replay](simulation.png)\n")
-    if not no_report:
-        files = _report_file(str(Path(args.output) / "motion.json"), args.output)
+    if not args.no_report:  # again, now with the replay
+        files = _report_file(str(Path(args.output) / "motion.json"), args.output, refresh=True)
         print(f"report          {files['report']}  (open it in a browser: the step in 3D, plots, certificate)")
     return code
 
@@ -384,11 +383,11 @@ def cmd_simulate(args) -> int:
     if sim.impact_error_mm is not None:
         print(f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
               f"forward speed {sim.impact_speed_m_s:.3f} m/s")
-    print(f"report          {path}\nplot            {plot}")
+    print(f"replay          {path}\nplot            {plot}")
     return 1 if sim.fell else 0
 
 
-def _report_file(path: str, output: str, robot_file: str | None = None) -> dict:
+def _report_file(path: str, output: str, robot_file: str | None = None, refresh: bool = False) -> dict:
     """report.html (and plots, motion.gif) of a motion or walk file, into `output`."""
     from pathlib import Path
 
@@ -415,7 +414,7 @@ def _report_file(path: str, output: str, robot_file: str | None = None) -> dict:
     except (KeyError, TypeError, IndexError) as exc:
         raise SafeMotionError(f"{path!r} is not a valid {fmt} file: missing or malformed field {exc}") from exc
     robot = _motion_robot(ns, motion.robot, path, data.get("fixed_joints") or None)
-    return report_motion_file(robot, motion.for_robot(robot), data, output, Path(path).parent)
+    return report_motion_file(robot, motion.for_robot(robot), data, output, Path(path).parent, refresh)
 
 
 def cmd_report(args) -> int:

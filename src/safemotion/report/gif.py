@@ -20,6 +20,7 @@ import pinocchio as pin  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
+from safemotion.errors import InvalidInput  # noqa: E402
 from safemotion.report.viewer3d import Placed, base_placement  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
 
@@ -76,6 +77,8 @@ def write_gif(robot: Robot, pieces: list[Placed], path: Path, floor: list[np.nda
         return out
 
     first = polygons(0.0)
+    if not all(np.all(np.isfinite(f)) for f in first):
+        raise InvalidInput(f"the robot's visual geometry is not finite at t = 0 (joints {q[idx].tolist()})")
     pts = np.vstack(first + [np.c_[f, np.zeros(len(f))] for f in floor or []])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre, half = (lo + hi) / 2, max(0.3, float((hi - lo).max()) / 2 + 0.05)
@@ -86,7 +89,7 @@ def write_gif(robot: Robot, pieces: list[Placed], path: Path, floor: list[np.nda
     fig = plt.figure(figsize=(5, 5), dpi=80)
     ax = fig.add_subplot(projection="3d")
     body = Poly3DCollection(first, facecolor=(0.72, 0.74, 0.8), edgecolor=(0.3, 0.3, 0.35), linewidths=0.3)
-    ax.add_collection3d(body)
+    ax.add_collection3d(body, autolim=False)  # the limits are set below, from the whole scene
     for poly in floor or []:
         ring = np.vstack([poly, poly[:1]])
         ax.plot(ring[:, 0], ring[:, 1], np.zeros(len(ring)), color="tab:green", lw=1)

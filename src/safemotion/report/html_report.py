@@ -40,9 +40,11 @@ def playback_speed(duration: float) -> float:
     return 1.0
 
 
-def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed]) -> tuple[np.ndarray, np.ndarray]:
-    """Support polygons, footprints, swing paths and the ZMP line of every piece (world). Returns the
-    ZMP (times (n,) s, points (n, 3) m) for the animated marker."""
+def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed], polygons: bool = True
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Support polygons (unless `polygons` is False: a walk's would cover each other), footprints, swing
+    paths and the ZMP line of every piece (world). Returns the ZMP (times (n,) s, points (n, 3) m) for
+    the animated marker."""
     cache: dict = {}
     zmp_t, zmp_p = [], []
     for i, piece in enumerate(pieces):
@@ -64,7 +66,8 @@ def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed]) -> tuple[np
                               COLOURS[swing])
             scene.line(f"p{i}_swing_path", to_world(piece.pose, v["swing_position"]), COLOURS["swing"])
         world = to_world(piece.pose, np.c_[corners, np.zeros(len(corners))])[:, :2]
-        scene.polygon(f"p{i}_support", world, COLOURS["support"], z=2 * FLOOR_Z, opacity=0.35)
+        if polygons:
+            scene.polygon(f"p{i}_support", world, COLOURS["support"], z=2 * FLOOR_Z, opacity=0.35)
         zmp = to_world(piece.pose, np.c_[v["zmp"], np.full(len(t), 0.0)])
         zmp[:, 2] = 3 * FLOOR_Z
         zmp_t.append(piece.t0 + t)
@@ -76,7 +79,7 @@ def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed]) -> tuple[np
 
 def _kick_decor(scene: Scene3D, motion: Motion) -> list[tuple[str, str]]:
     task = motion.task or {}
-    impact, par = task.get("impact"), task.get("parameters") or {}
+    impact, par = task.get("impact"), task.get("parameters") or task  # a file's task keeps them at its top
     if not impact or "ball_diameter_m" not in par:
         return []
     r = par["ball_diameter_m"] / 2
@@ -113,7 +116,7 @@ def walk_scene(robot: Robot, walk: dict) -> tuple[Scene3D, list[tuple[str, str]]
     from safemotion.navigate.collision import corners, inflate
     scene = Scene3D(robot)
     pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
-    marker = _draw_pieces(scene, robot, pieces)
+    marker = _draw_pieces(scene, robot, pieces, polygons=False)
     obstacles = np.asarray(walk.get("obstacles") or np.zeros((0, 5)), float).reshape(-1, 5)
     for k, rect in enumerate(obstacles):
         scene.box(f"obstacle{k}", [rect[0], rect[1], 0.005], [2 * rect[3], 2 * rect[4], 0.01], rect[2],
@@ -129,15 +132,15 @@ def walk_scene(robot: Robot, walk: dict) -> tuple[Scene3D, list[tuple[str, str]]
     centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
     span = max(0.6, float(np.ptp(xy, axis=0).max()))
     scene.floor(centre, np.ptp(xy, axis=0) + 0.6)
-    scene.camera([centre[0], centre[1], 0.1], [centre[0] + 0.3 * span, centre[1] - 1.0 * span, 0.8 * span])
+    scene.camera([centre[0], centre[1], 0.1], [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span])
     notes = [("obstacles", f"{len(obstacles)} floor rectangles the feet avoid (grey, drawn 1 cm tall; dashed: "
               f"grown by the {walk.get('margin_m', 0.0)} m safety margin)")] if len(obstacles) else []
     return scene, notes
 
 
-LEGEND = ("green: support polygon (the support sole; in double support the hull of both soles); red line: the "
-          "planned ZMP, red dot: the ZMP now; blue: the swing sole's path; outlines: each sole where a swing "
-          "starts and lands")
+LEGEND = ("green: support polygon (the support sole; in double support the hull of both soles; not drawn for "
+          "a walk); red line: the planned ZMP, red dot: the ZMP now; blue: the swing sole's path; outlines: each "
+          "sole where a swing starts and lands (red right, blue left)")
 
 
 def _simulation_section(folders: list[Path]) -> tuple[str, str] | None:

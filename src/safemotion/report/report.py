@@ -72,7 +72,7 @@ def motion_plots(robot: Robot, motion: Motion, certificate: Certificate | None, 
 
 def write_views(robot: Robot, motion: Motion, certificate: Certificate | None, out: Path, summary: list[str],
                 plots: dict[str, Path], solver: dict | None = None, captions: dict[str, str] | None = None,
-                source: Path | None = None) -> dict[str, Path]:
+                source: Path | None = None, gif: bool = True) -> dict[str, Path]:
     """report.html (3D view, plots, certificate table, solver record, replay if any) and motion.gif."""
     from safemotion.report.gif import write_gif
     from safemotion.report.html_report import write_motion_html
@@ -80,10 +80,12 @@ def write_views(robot: Robot, motion: Motion, certificate: Certificate | None, o
     from safemotion.tasks.postures import _sole_polygon
     captions = {**CAPTIONS, **(captions or {})}
     listed = [(path, captions.get(key, key)) for key, path in plots.items()]
-    html = write_motion_html(robot, motion, certificate, out, listed, summary, solver, source)
-    gif = write_gif(robot, [Placed(motion, np.zeros(3), 0.0)], out / "motion.gif",
-                    floor=[_sole_polygon(robot, motion.support)], title=(motion.task or {}).get("name", "motion"))
-    return {"report": html, "animation": gif}
+    files = {"report": write_motion_html(robot, motion, certificate, out, listed, summary, solver, source)}
+    if gif:
+        files["animation"] = write_gif(robot, [Placed(motion, np.zeros(3), 0.0)], out / "motion.gif",
+                                       floor=[_sole_polygon(robot, motion.support)],
+                                       title=(motion.task or {}).get("name", "motion"))
+    return files
 
 
 def write_report(robot: Robot, result, outdir: str | Path, name: str = "motion", html: bool = True,
@@ -125,8 +127,10 @@ def motion_summary(motion: Motion, certificate: Certificate | None) -> list[str]
 
 
 def report_motion_file(robot: Robot, motion: Motion, data: dict, outdir: str | Path,
-                       source: Path | None = None) -> dict[str, Path]:
-    """Plots, report.html and motion.gif of a motion file; its embedded certificate, or one computed now."""
+                       source: Path | None = None, refresh: bool = False) -> dict[str, Path]:
+    """Plots, report.html and motion.gif of a motion file; its embedded certificate, or one computed now.
+    `refresh`: the plots and GIF in `outdir` are this motion's (written by `plan` just before): rewrite
+    report.html only (to add the replay)."""
     from safemotion.certify.certificate import certify
     from safemotion.certify.constraints import KINDS, Safety
     if data.get("certificate"):
@@ -138,9 +142,13 @@ def report_motion_file(robot: Robot, motion: Motion, data: dict, outdir: str | P
         origin = "computed now (the file carries none)"
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    plots = motion_plots(robot, motion, cert, out, planner_instants(motion))
+    if refresh:
+        plots = {k: out / f"{k}.png" for k in CAPTIONS if (out / f"{k}.png").exists()}
+    else:
+        plots = motion_plots(robot, motion, cert, out, planner_instants(motion))
     summary = motion_summary(motion, cert) + [f"              certificate {origin}"]
-    return {**plots, **write_views(robot, motion, cert, out, summary, plots, motion.solver, source=source)}
+    return {**plots, **write_views(robot, motion, cert, out, summary, plots, motion.solver, source=source,
+                                   gif=not refresh)}
 
 
 def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path | None = None) -> dict[str, Path]:
