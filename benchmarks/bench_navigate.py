@@ -1,6 +1,7 @@
-"""Footstep planning speed (SPEC §6.3): rectangle tests per pair (batched), A* on ~30-step plans among 10,
-100 and 1,000 obstacles (median, 95th percentile, nodes expanded), the thesis's tree search by depth
-(exponential growth). Prints Markdown tables and writes benchmarks/results/navigate.md. ~3 min here."""
+"""Footstep planning speed (SPEC §6.3): rectangle tests per pair (batched); A* on ~30-step plans among 10,
+100 and 1,000 obstacles, optimal and weighted (cost ≤ w × optimal; median, 95th percentile, nodes expanded,
+the cost against the optimum); following a moving target (time per decision); the thesis's tree search by
+depth (exponential growth). Prints Markdown tables and writes benchmarks/results/navigate.md. ~5 min here."""
 
 from __future__ import annotations
 
@@ -29,10 +30,13 @@ def per_pair_ns(f, a, b, repeat=5) -> float:
     return best / (a.shape[0] * (b.shape[0] if f is not C._share_a_point else 1)) * 1e9
 
 
-def random_scene(rng, near: int, far: int, goal=(1.2, 0.3), far_rng=None) -> dict:
+GOAL = (1.5, 0.3)  # ~30 steps
+
+
+def random_scene(rng, near: int, far: int, goal=GOAL, far_rng=None) -> dict:
     obstacles = []
     while len(obstacles) < near:  # in the walking area, clear of the start and the goal
-        x, y = rng.uniform(0.15, 1.1), rng.uniform(-0.5, 0.8)
+        x, y = rng.uniform(0.15, 1.4), rng.uniform(-0.5, 0.8)
         if math.hypot(x, y) < 0.25 or math.hypot(x - goal[0], y - goal[1]) < 0.2:
             continue
         obstacles.append({"x": x, "y": y, "length": rng.uniform(0.04, 0.12), "width": rng.uniform(0.04, 0.12),
@@ -59,27 +63,52 @@ def main() -> None:
              "| test | ns per pair | thesis |", "|---|---|---|",
              f"| exact (separating axes), 10⁶ pairs batched | {exact:.0f} | 40,000 |",
              f"| quick (world-axis projections), 1000 × 1000 | {quick:.1f} | 500 |", ""]
-    rows = ["| obstacles | scenes solved | steps (median) | nodes expanded (median) | time median (ms) | "
-            "time p95 (ms) |", "|---|---|---|---|---|---|"]
+    t = time.perf_counter()
+    steps.cost_to_go(0.05)
+    table_s = time.perf_counter() - t
+    rows = ["| obstacles | search | scenes solved | steps (median) | nodes expanded (median) | time median (ms) | "
+            "time p95 (ms) | cost / optimal (worst) |", "|---|---|---|---|---|---|---|---|"]
     for far in (0, 90, 990):
-        times, expanded, lengths, solved, tried = [], [], [], 0, 0
         rng = np.random.default_rng(1)
-        while solved < 10 and tried < 40:
-            tried += 1
-            sc = scene_from_dict(random_scene(rng, 10, far))
-            try:
-                plan = astar(steps, sc, max_expansions=100_000)
-            except InfeasibleTask:
-                continue
-            solved += 1
-            times.append(plan.seconds * 1e3)
-            expanded.append(plan.expansions)
-            lengths.append(len(plan.moves))
-        rows.append(f"| {10 + far} | {solved}/{tried} | {np.median(lengths):.0f} | {np.median(expanded):.0f} | "
-                    f"{np.median(times):.0f} | {np.percentile(times, 95):.0f} |")
+        scenes = [scene_from_dict(random_scene(rng, 10, far)) for _ in range(15)]
+        optimal = {}
+        for weight in (1.0, 1.25, 1.5, 2.0) if far == 0 else (1.0, 1.5):
+            times, expanded, lengths, ratios, solved = [], [], [], [], 0
+            for k, sc in enumerate(scenes):
+                try:
+                    plan = astar(steps, sc, weight=weight, max_expansions=100_000)
+                except InfeasibleTask:
+                    continue
+                solved += 1
+                times.append(plan.seconds * 1e3)
+                expanded.append(plan.expansions)
+                lengths.append(len(plan.moves))
+                if weight == 1.0:
+                    optimal[k] = plan.cost
+                elif k in optimal:
+                    ratios.append(plan.cost / optimal[k])
+            name = "A* (optimal)" if weight == 1.0 else f"weighted A*, w = {weight:g}"
+            worst = f"{max(ratios):.3f}" if ratios else "1"
+            rows.append(f"| {10 + far} | {name} | {solved}/{len(scenes)} | {np.median(lengths):.0f} | "
+                        f"{np.median(expanded):.0f} | {np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst} |")
+            print(rows[-1], flush=True)
+    lines += [f"Goal {GOAL} m, 10 random obstacles in the walking area (+ others far away), 15 scenes; the "
+              f"heuristic's free-space cost-to-go table (5 mm cells, ±1.6 m, 8 postures) built once in "
+              f"{table_s:.1f} s (then read from the cache):", "", *rows, ""]
+    from safemotion.navigate.follow import follow
+    from safemotion.navigate.scene import load_scene
+    rows = ["| scene | reached | steps | fallbacks | decision median (ms) | p95 (ms) | max (ms) |",
+            "|---|---|---|---|---|---|---|"]
+    examples = Path(__file__).parents[1] / "examples"
+    for name in ("scene_follow", "scene_cluttered"):
+        follow(steps, load_scene(examples / f"{name}.json"))  # warm
+        run = follow(steps, load_scene(examples / f"{name}.json"))
+        d = np.array(run.decisions_s) * 1e3
+        rows.append(f"| {name} | {run.reached} | {len(run.plan.moves)} | {run.fallbacks} | {np.median(d):.2f} | "
+                    f"{np.percentile(d, 95):.2f} | {d.max():.2f} |")
         print(rows[-1], flush=True)
-    lines += ["A* (optimal), goal (1.2, 0.3) m, 10 random obstacles in the walking area (+ others far away):", "",
-              *rows, ""]
+    lines += ["Following a moving target (`follow`; each decision: read the target, choose, check, and when it "
+              "collides the short-horizon weighted A*):", "", *rows, ""]
     rows = ["| depth | nodes expanded | seconds |", "|---|---|---|"]
     sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
                           "goal": {"x": 5.0, "y": 0.0}, "obstacles": []})

@@ -228,3 +228,47 @@ def test_a_followed_moving_target_replays_in_physics(hoap3, steps):
     assert max(x["error_mm"] for x in sim.landings) <= 10.0 and max(x["yaw_error_deg"] for x in sim.landings) <= 3.0
     ends = [compose(origin, np.r_[sim.series[f"xy_{f}"][-1], sim.series[f"yaw_{f}"][-1]]) for f in ("right", "left")]
     assert min(math.hypot(*(e[:2] - run.targets[-1])) for e in ends) <= sc.tolerance_m
+
+
+def test_node_validity_matches_per_move_checks_and_the_spatial_filter_drops_nothing(steps):
+    from safemotion.navigate.footsteps import Obstacles, _valid, valid_moves
+    rng = np.random.default_rng(3)
+    rects = [{"x": x, "y": y, "length": rng.uniform(0.02, 0.1), "width": rng.uniform(0.02, 0.1),
+              "yaw_deg": rng.uniform(0, 90)} for x, y in rng.uniform(-2, 2, (1000, 2))]
+    sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
+                          "goal": {"x": 3.0, "y": 3.0}, "obstacles": rects, "margin_m": 0.01})
+    bucketed, plain = Obstacles(sc, max(steps.local_reach.values())), Obstacles(sc)
+    plain.buckets = None
+    assert bucketed.buckets is not None
+    disagreements = 0
+    for _ in range(3000):
+        pose = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi)]
+        name = str(rng.choice(sorted(steps.moves)))
+        a, b = valid_moves(steps, bucketed, pose, name), valid_moves(steps, plain, pose, name)
+        reference = [_valid(steps, plain, m, pose, compose(pose, m.placement)) for m in steps.moves[name]]
+        assert list(a) == list(b) == reference
+        disagreements += not all(reference)
+    assert disagreements > 100  # the scene is cluttered enough to test something
+
+
+def test_cost_to_go_table_is_a_lower_bound_and_consistent(steps):
+    """Free space: the table never exceeds the optimal cost A* finds with the analytic heuristic alone, and
+    no move lowers it by more than the move's cost (consistency, so A* with it stays optimal)."""
+    table = steps.cost_to_go(0.05)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        goal = rng.uniform(-0.35, 0.45, 2)
+        sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
+                              "goal": {"x": float(goal[0]), "y": float(goal[1]), "tolerance_m": 0.05}, "obstacles": []})
+        exact = astar(steps, sc, heuristic="analytic")
+        assert table.lookup(goal[0], goal[1], "L4") <= exact.cost + 1e-9
+        assert math.isclose(astar(steps, sc).cost, exact.cost, rel_tol=1e-9)
+    for _ in range(20_000):
+        g = rng.uniform(-1.5, 1.5, 2)
+        name = str(rng.choice(sorted(steps.moves)))
+        for m in steps.moves[name]:
+            tx, ty, phi = m.placement
+            c, s = math.cos(phi), math.sin(phi)
+            g2 = (c * (g[0] - tx) + s * (g[1] - ty), -s * (g[0] - tx) + c * (g[1] - ty))
+            if max(abs(g2[0]), abs(g2[1])) < 1.59:
+                assert table.lookup(*g, name) <= m.cost + table.lookup(*g2, m.end) + 1e-5

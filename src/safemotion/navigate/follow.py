@@ -44,6 +44,7 @@ class Following:
     reason: str  # why it stopped
     targets: list = field(default_factory=list)  # target (x, y) read before each step, then at the end
     fallbacks: int = 0  # times the short-horizon search took over
+    decisions_s: list = field(default_factory=list)  # wall time of each step's decision (read, choose, check)
 
 
 def robot_frame(steps: StepSet, pose: np.ndarray, name: str) -> np.ndarray:
@@ -98,11 +99,13 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
         raise InvalidInput("following needs a scene with a 'target' path or a 'goal'")
     t0 = time.perf_counter()
     at = (lambda t: scene.target.at(t)) if scene.target is not None else (lambda t: np.asarray(scene.goal, float))
-    obstacles = Obstacles(scene)
+    obstacles = Obstacles(scene, max(steps.local_reach.values()))
     pose, name = start_state(steps, scene)
     moves, poses, targets, t, cost, fallbacks = [], [pose], [], 0.0, 0.0, 0
     reason, reached, queued, queued_goal = f"no target within {max_steps} steps", False, [], None
+    decisions = []
     for _ in range(max_steps + 1):
+        tick = time.perf_counter()
         target = at(t)
         targets.append(target)
         other = compose(pose, invert(placement(steps.robot, posture(name))))
@@ -112,7 +115,9 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
         if len(moves) == max_steps:
             break
         if queued and np.hypot(*(target - queued_goal)) > scene.tolerance_m:
-            queued = []  # the target moved away from the goal the queued plan was made for: re-plan
+            # the target moved away from the goal the queued plan was made for: re-plan now, from here (the
+            # directional rule is what failed in this neighbourhood; resuming it can walk into a pocket)
+            queued, queued_goal = _short_horizon(steps, scene, pose, name, target), target
         if queued:
             move = queued.pop(0)
         else:
@@ -137,9 +142,10 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
         moves.append(move)
         poses.append(landing)
         pose, name, t, cost = landing, move.end, t + move.duration_s, cost + move.cost
+        decisions.append(time.perf_counter() - tick)
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
-    return Following(plan, reached, reason, targets, fallbacks)
+    return Following(plan, reached, reason, targets, fallbacks, decisions)
 
 
 def _short_horizon(steps: StepSet, scene: Scene, pose, name, target) -> list[Move]:

@@ -12,8 +12,10 @@ Two searches over the same states and step costs (the library's duration or ener
 - `astar`: A* with an admissible, consistent heuristic: c_min × the fewest steps that can bring a sole
   origin within tolerance — each foot moves at most D₂ (the longest two-step move of one foot in the
   library) every second step, so from the loaded sole at distance d₀ and the other at d₁ that is
-  min(2⌈(d₀ − tol)/D₂⌉, 2⌈(d₁ − tol)/D₂⌉ − 1); c_min the cheapest step. States already expanded (same
-  pose to 1 µm / 1 µrad and posture) are closed.
+  min(2⌈(d₀ − tol)/D₂⌉, 2⌈(d₁ − tol)/D₂⌉ − 1); c_min the cheapest step — and, tighter almost everywhere,
+  the free-space cost-to-go table of `navigate.cost_to_go` (a proven lower bound, consistent); the max of
+  the two. States already expanded (same pose to 1 µm / 1 µrad and posture) are closed. Successors are
+  checked per node in one batch (`valid_moves`), through a spatial filter when obstacles are many.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ import numpy as np
 
 from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.library.store import Library
-from safemotion.navigate.collision import collides, corners
+from safemotion.navigate.collision import _share_a_point, collides, corners
+from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as cached_cost_to_go
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.swept import swept_footprint
 from safemotion.robot.load import Robot
@@ -103,11 +106,28 @@ class StepSet:
         self.reach2_m = max(math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2]))
                             for n, ms in self.moves.items() for m in ms)
         self.bounds = {m.name: self._bounding_circle(m) for m in every}
+        # per posture, every move's landing footprint and swept footprint in the support sole frame, stacked
+        self.local_shapes = {n: np.stack([np.vstack([self.footprint(m.landed, m.placement)[None], m.swept])
+                                          for m in ms]) for n, ms in self.moves.items()}
+        self.local_circles = {n: np.array([self.bounds[m.name] for m in ms]) for n, ms in self.moves.items()}
+        self.local_reach = {n: float(np.max(np.hypot(c[:, 0], c[:, 1]) + c[:, 2])) for n, c in self.local_circles.items()}
         # cost per metre: a foot's two-step move of length δ costs at least the two steps' cost
         incoming = {n: min(m.cost for ms in self.moves.values() for m in ms if m.end == n) for n in self.moves}
         moved = [(incoming[n] + m.cost, math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2])))
                  for n, ms in self.moves.items() for m in ms]
         self.cost_per_m = min(c / d for c, d in moved if d > 1e-9)
+        self._cost_to_go: dict[tuple, CostToGo] = {}
+
+    def cost_to_go(self, tol: float, cell_m: float = CELL_M, extent_m: float = EXTENT_M) -> CostToGo:
+        """The free-space cost-to-go table for goal tolerance `tol` (`navigate.cost_to_go`; built once per
+        tolerance and library, ~6 s, then read from the cache folder)."""
+        key = (round(tol, 9), cell_m, extent_m)
+        if key not in self._cost_to_go:
+            w = max(math.hypot(*o[:2]) for o in self.other.values())  # the other sole's farthest offset
+            far = lambda d, n: np.maximum(0.0, self.cost_per_m * (d - w - tol) - self.costliest)  # noqa: E731
+            self._cost_to_go[key] = cached_cost_to_go(self.moves, tol, far, [self.cost_per_m, w, self.costliest],
+                                                      cell_m, extent_m)
+        return self._cost_to_go[key]
 
     def _bounding_circle(self, move: Move) -> tuple[float, float, float]:
         """(x, y, r), support sole frame: a circle holding the landing footprint and the swept footprint."""
@@ -151,12 +171,66 @@ def start_state(steps: StepSet, scene: Scene) -> tuple[np.ndarray, str]:
 
 
 class Obstacles:
-    """The scene's inflated obstacles with their bounding circles (a cheap first filter)."""
+    """The scene's inflated obstacles with their bounding circles (a cheap first filter) and, for many
+    obstacles, a spatial filter: square buckets of side `reach` (m), each listing the obstacles whose
+    circle comes within `reach` of it, so a query at (x, y) looks at its own bucket only."""
 
-    def __init__(self, scene: Scene):
+    BUCKETS_FROM = 32  # obstacles: below this a plain scan is as fast
+
+    def __init__(self, scene: Scene, reach: float = 0.5):
         self.rects = scene.inflated
         self.centres = self.rects[:, :2]
         self.radii = np.hypot(self.rects[:, 3], self.rects[:, 4])
+        self.reach, self.buckets = reach, None
+        if len(self.rects) >= self.BUCKETS_FROM:
+            self.buckets: dict[tuple[int, int], np.ndarray] = {}
+            lo = np.floor((self.centres - (self.radii + reach)[:, None]) / reach).astype(int)
+            hi = np.floor((self.centres + (self.radii + reach)[:, None]) / reach).astype(int)
+            cells: dict[tuple[int, int], list[int]] = {}
+            for k, ((i0, j0), (i1, j1)) in enumerate(zip(lo, hi)):
+                for i in range(i0, i1 + 1):
+                    for j in range(j0, j1 + 1):
+                        cells.setdefault((i, j), []).append(k)
+            self.buckets = {c: np.array(v) for c, v in cells.items()}
+        self._empty = np.zeros(0, int)
+        self._all = np.arange(len(self.rects))
+
+    def candidates(self, x: float, y: float) -> np.ndarray:
+        """Indices of the obstacles that may come within `reach` of (x, y) (all of them, or its bucket's)."""
+        if self.buckets is None:
+            return self._all
+        return self.buckets.get((math.floor(x / self.reach), math.floor(y / self.reach)), self._empty)
+
+
+def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name: str) -> np.ndarray:
+    """(M,) bool for the moves from `posture_name` at `support_pose`: neither landing nor swept footprint
+    touches an obstacle. One batch per node: the near obstacles are brought into the support sole frame
+    once, bounding circles clear most (move, obstacle) pairs, separating axes decide the rest."""
+    n_moves = len(steps.moves[posture_name])
+    if not len(obstacles.rects):
+        return np.ones(n_moves, bool)
+    x, y, yaw = support_pose
+    idx = obstacles.candidates(x, y) if obstacles.reach >= steps.local_reach[posture_name] else obstacles._all
+    if not idx.size:
+        return np.ones(n_moves, bool)
+    dx, dy = obstacles.centres[idx, 0] - x, obstacles.centres[idx, 1] - y
+    keep = np.hypot(dx, dy) <= steps.local_reach[posture_name] + obstacles.radii[idx]
+    near = idx[keep]
+    if not near.size:
+        return np.ones(n_moves, bool)
+    dx, dy = dx[keep], dy[keep]
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = obstacles.rects[near].copy()
+    local[:, 0], local[:, 1] = c * dx + s * dy, -s * dx + c * dy
+    local[:, 2] -= yaw
+    circles = steps.local_circles[posture_name]
+    m, o = np.nonzero(np.hypot(circles[:, None, 0] - local[None, :, 0], circles[:, None, 1] - local[None, :, 1])
+                      <= circles[:, None, 2] + obstacles.radii[near][None, :])
+    ok = np.ones(n_moves, bool)
+    if m.size:
+        hit = _share_a_point(steps.local_shapes[posture_name][m], local[o][:, None, :]).any(axis=1)
+        ok[m[hit]] = False
+    return ok
 
 
 def _valid(steps: StepSet, obstacles: Obstacles, move: Move, support_pose: np.ndarray, landing: np.ndarray) -> bool:
@@ -199,19 +273,23 @@ def _goal_check(scene: Scene):
 
 
 def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
-          deadline_s: float | None = None, partial: bool = False) -> Plan:
-    """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring); with
+          deadline_s: float | None = None, partial: bool = False, heuristic: str = "table") -> Plan:
+    """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring; `heuristic`
+    "table" adds the free-space cost-to-go table of `navigate.cost_to_go` to the analytic bound); with
     `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
     With `partial`, running out of expansions, time or states returns the path to the expanded state
     nearest the goal by the heuristic (method "... (partial)") instead of raising."""
     if not (math.isfinite(weight) and weight >= 1.0):
         raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
+    if heuristic not in ("table", "analytic"):
+        raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
     t0 = time.perf_counter()
     goal = _goal_check(scene)
     pose, name = start_state(steps, scene)
 
-    obstacles = Obstacles(scene)
+    obstacles = Obstacles(scene, max(steps.local_reach.values()))
     tol, d2 = scene.tolerance_m, steps.reach2_m
+    table = steps.cost_to_go(tol) if heuristic == "table" else None
 
     def reached(p):
         return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
@@ -226,7 +304,12 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
         # each pair of steps moves the goal-reaching foot δ for ≥ cost_per_m · δ; the first pair may be a
         # single step (the other foot's): one step's cost less
         d = min(math.hypot(p[0] - goal[0], p[1] - goal[1]), math.hypot(o[0] - goal[0], o[1] - goal[1])) - tol
-        return max(by_count, steps.cost_per_m * d - steps.costliest)
+        bound = max(by_count, steps.cost_per_m * d - steps.costliest)
+        if table is not None:  # the goal in the loaded sole frame
+            c, s = math.cos(p[2]), math.sin(p[2])
+            dx, dy = goal[0] - p[0], goal[1] - p[1]
+            bound = max(bound, table.lookup(c * dx + s * dy, -s * dx + c * dy, n))
+        return bound
 
     if reached(pose):
         return Plan([], [pose], 0.0, "astar", 0, time.perf_counter() - t0)
@@ -259,13 +342,15 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
             return give_up(f"no footstep sequence found within {max_expansions} expansions")
         if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
             return give_up(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
-        for move in steps.moves.get(n, []):
+        moves = steps.moves.get(n, [])
+        ok = valid_moves(steps, obstacles, p, n) if moves else ()
+        for move, fine in zip(moves, ok):
+            if not fine:
+                continue
             landing = compose_one(p, move.placement)
             k2 = _key(landing, move.end)
             g2 = g + move.cost
             if k2 in parents or g2 >= best_g.get(k2, math.inf):
-                continue
-            if not _valid(steps, obstacles, move, p, landing):
                 continue
             best_g[k2] = g2
             tie += 1
@@ -294,17 +379,18 @@ def tree_search(steps: StepSet, scene: Scene, depth: int = 6) -> Plan:
     reached = lambda p: math.hypot(p[0] - goal[0], p[1] - goal[1]) <= scene.tolerance_m  # noqa: E731
     if reached(pose):
         return Plan([], [pose], 0.0, "tree", 0, time.perf_counter() - t0)
-    obstacles = Obstacles(scene)
+    obstacles = Obstacles(scene, max(steps.local_reach.values()))
     level = [(pose, name, 0.0, [], [])]
     best, expansions = None, 0
     for _ in range(depth):
         nxt = []
         for p, n, g, moves, poses in level:
             expansions += 1
-            for move in steps.moves.get(n, []):
-                landing = compose_one(p, move.placement)
-                if not _valid(steps, obstacles, move, p, landing):
+            options = steps.moves.get(n, [])
+            for move, fine in zip(options, valid_moves(steps, obstacles, p, n) if options else ()):
+                if not fine:
                     continue
+                landing = compose_one(p, move.placement)
                 item = (landing, move.end, g + move.cost, moves + [move], poses + [p])
                 if reached(landing):
                     if best is None or item[2] < best[2] - 1e-12:
