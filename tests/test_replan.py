@@ -11,6 +11,7 @@ from safemotion.plan.problem import Problem
 from safemotion.replan.box import BoxCertifier, feasible_box
 from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, default_atlas_path
 from safemotion.tasks.kick import kick_task
+from safemotion.trajectory.motion import Motion
 
 pytestmark = pytest.mark.slow
 
@@ -136,3 +137,38 @@ def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
     assert main(["kick", "plan", "--duration-s", "-1", "-o", str(out)]) == 3
     assert "kick duration must be a positive number" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_atlas_builds_in_parallel_resumes_and_matches_the_shipped_boxes(hoap3, atlas, tmp_path):
+    from safemotion.library.atlas import build_atlas_parallel
+    shipped = {(round(e.x_m, 5), round(e.h_m, 5)): e for e in atlas.entries}
+    positions = [(0.01, 0.03), (0.02, 0.03)]
+    seen = []
+    built, failed = build_atlas_parallel(hoap3, tmp_path, positions, workers=2, progress=seen.append)
+    assert not failed and len(built.entries) == 2 and [e["done"] for e in seen] == [1, 2]
+    for e in built.entries:
+        ref = shipped[(round(e.x_m, 5), round(e.h_m, 5))]
+        assert e.box.certified
+        # the same box as the shipped atlas's (same code, the optimiser's tolerance apart)
+        assert np.allclose(e.box.centre, ref.box.centre, atol=1e-6)
+        assert np.allclose(e.box.lower_offset, ref.box.lower_offset, atol=1e-4)
+    files = sorted((tmp_path / "boxes").iterdir())
+    stamps = [f.stat().st_mtime_ns for f in files]
+    again, _ = build_atlas_parallel(hoap3, tmp_path, positions, workers=2, progress=seen.append)
+    assert len(seen) == 2 and [f.stat().st_mtime_ns for f in files] == stamps  # nothing redone
+    assert Atlas.load(tmp_path / "kick_atlas.json").entries[0].box.certified
+
+
+@pytest.mark.slow
+def test_grow_atlas_makes_the_next_request_fast(tmp_path, capsys):
+    grown = tmp_path / "mine.json"
+    out = tmp_path / "full"
+    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "--grow-atlas", str(grown), "--no-report",
+                 "-o", str(out)]) == 0
+    assert "atlas grown" in capsys.readouterr().out
+    fast = tmp_path / "fast"
+    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "--atlas", str(grown), "--fast-only",
+                 "--no-report", "-o", str(fast)]) == 0
+    motion = Motion.load(fast / "motion.json")
+    assert motion.certified and "inside a proven box" in motion.solver["method"]

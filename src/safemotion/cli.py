@@ -186,8 +186,7 @@ def cmd_kick_box(args) -> int:
     import shutil
     from pathlib import Path
 
-    from safemotion.replan.kick import (ATLAS_POSITIONS, Atlas, AtlasEntry, Replanner, box_kick, build_atlas,
-                                        default_atlas_path)
+    from safemotion.replan.kick import Atlas, AtlasEntry, Replanner, box_kick, default_atlas_path
     from safemotion.report.kick import box_table, reachable_report
     from safemotion.tasks.kick import IMPACT_SPEED
     from safemotion.report.report import write_report
@@ -198,7 +197,7 @@ def cmd_kick_box(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     if args.atlas:
-        atlas = build_atlas(robot, ATLAS_POSITIONS, progress=lambda m: print(m, flush=True))
+        atlas = _build_atlas(robot, out, args)
     else:
         problem, result, before, after = box_kick(robot, args.x_cm / 100, args.h_cm / 100,
                                                   progress=lambda m: print(m, flush=True))
@@ -219,6 +218,28 @@ def cmd_kick_box(args) -> int:
         shutil.copyfile(path, default_atlas_path())
         print(f"installed as   {default_atlas_path()}")
     return 0
+
+
+def _build_atlas(robot, out, args):
+    """The default atlas (ATLAS_POSITIONS) on the library's parallel machinery, with a progress bar."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from safemotion.library.atlas import build_atlas_parallel
+    from safemotion.replan.kick import ATLAS_POSITIONS
+
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+               TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(), TimeRemainingColumn())
+    with Progress(*columns, transient=False) as bar:
+        task = bar.add_task("proving boxes", total=len(ATLAS_POSITIONS), failed=0)
+
+        def progress(e):
+            bar.update(task, completed=e["done"], total=e["total"], failed=e["failed"],
+                       description=f"{e['job']}: {e['status']} ({e['seconds']:.0f} s)")
+        atlas, failed = build_atlas_parallel(robot, out, ATLAS_POSITIONS, workers=args.workers,
+                                             scheduler=args.scheduler, progress=progress)
+    for f in failed:
+        print(f"failed         x = {f['x_m'] * 100:.2f} cm, h = {f['h_m'] * 100:.2f} cm: {f['reason']}")
+    return atlas
 
 
 def cmd_kick_replan(args) -> int:
@@ -273,6 +294,26 @@ def cmd_kick_replan(args) -> int:
     return 0
 
 
+def _grow_atlas(args, robot, replanner, x: float, h: float) -> None:
+    """Prove a box around (x, h) and add it to the user atlas `args.grow_atlas`."""
+    import time
+    from pathlib import Path
+
+    from safemotion.replan.kick import Atlas, AtlasEntry, box_kick
+
+    path = Path(args.grow_atlas)
+    atlas = Atlas.load(path) if path.exists() else replanner.atlas
+    if (atlas.support, atlas.duration) != (replanner.atlas.support, replanner.atlas.duration):
+        raise SafeMotionError(f"{path} holds boxes for another kick (support {atlas.support}, T = {atlas.duration} s)")
+    start = time.perf_counter()
+    _, result, before, after = box_kick(robot, x, h, atlas.support, atlas.duration)
+    atlas = Atlas(atlas.robot, atlas.support, atlas.duration, atlas.speed,
+                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before)])
+    atlas.save(path)
+    print(f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
+          f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it")
+
+
 def _kick_full_replan(args, robot, replanner, x: float, h: float, why) -> int:
     """Outside every box: a full certified re-optimisation warm-started from the nearest box centre."""
     import time
@@ -283,6 +324,8 @@ def _kick_full_replan(args, robot, replanner, x: float, h: float, why) -> int:
     result, entry = replanner.full_plan(x, h)
     seconds = time.perf_counter() - start
     files = write_report(robot, result, args.output, html=not args.no_report)
+    if args.grow_atlas:
+        _grow_atlas(args, robot, replanner, x, h)
     print(f"full re-plan   {seconds:.1f} s (exchange, warm start from the box at x = {entry.x_m * 100:.2f} cm, "
           f"h = {entry.h_m * 100:.2f} cm)")
     print("\n".join(summary_lines(result)))
@@ -651,7 +694,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
     p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm, default 1)")
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm, default 3)")
-    p.add_argument("--atlas", action="store_true", help="build the default atlas (ATLAS_POSITIONS: 35 boxes, ~12 min)")
+    p.add_argument("--atlas", action="store_true", help="build the default atlas (ATLAS_POSITIONS: 35 boxes, ~12 min "
+                                                          "on 2 workers; resumable: rerun to finish)")
+    p.add_argument("--workers", type=int, default=None, help="--atlas: local processes (default: the machine's cores)")
+    p.add_argument("--scheduler", default=None, help="--atlas: Dask scheduler address (e.g. tcp://host:8786): run there")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_box)
@@ -662,6 +708,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
     p.add_argument("--fast-only", action="store_true", help="refuse (exit 3) a ball outside every box instead of "
                                                            "re-optimising in full")
+    p.add_argument("--grow-atlas", default=None, metavar="ATLAS.json",
+                   help="after a full re-plan, prove a box around this ball position (~20 s) and add it to this "
+                        "user atlas (created from the --atlas one if missing): the next request nearby is fast")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_kick_replan)

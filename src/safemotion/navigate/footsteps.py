@@ -186,12 +186,17 @@ class Obstacles:
             self.buckets: dict[tuple[int, int], np.ndarray] = {}
             lo = np.floor((self.centres - (self.radii + reach)[:, None]) / reach).astype(int)
             hi = np.floor((self.centres + (self.radii + reach)[:, None]) / reach).astype(int)
-            cells: dict[tuple[int, int], list[int]] = {}
-            for k, ((i0, j0), (i1, j1)) in enumerate(zip(lo, hi)):
-                for i in range(i0, i1 + 1):
-                    for j in range(j0, j1 + 1):
-                        cells.setdefault((i, j), []).append(k)
-            self.buckets = {c: np.array(v) for c, v in cells.items()}
+            span = int((hi - lo).max()) + 1  # every (obstacle, cell) pair at once, then grouped by cell
+            di, dj = np.meshgrid(np.arange(span), np.arange(span), indexing="ij")
+            i = lo[:, 0, None] + di.ravel()[None, :]
+            j = lo[:, 1, None] + dj.ravel()[None, :]
+            keep = (i <= hi[:, 0, None]) & (j <= hi[:, 1, None])
+            k = np.broadcast_to(np.arange(len(lo))[:, None], i.shape)[keep]
+            i, j = i[keep], j[keep]
+            order = np.lexsort((k, j, i))
+            i, j, k = i[order], j[order], k[order]
+            starts = np.flatnonzero(np.r_[True, (np.diff(i) != 0) | (np.diff(j) != 0)])
+            self.buckets = {(int(i[a]), int(j[a])): k[a:b] for a, b in zip(starts, np.r_[starts[1:], len(k)])}
         self._empty = np.zeros(0, int)
         self._all = np.arange(len(self.rects))
 
@@ -265,10 +270,9 @@ def _goal_check(scene: Scene):
     if scene.goal is None:
         raise InvalidInput("footstep search needs a scene with a 'goal' (a moving 'target' is for `follow`)")
     goal = np.asarray(scene.goal, float)
-    for rect in scene.inflated:
-        if np.any(collides(np.array([[goal[0], goal[1], 0.0, 0.0, 0.0]]), rect[None])):
-            raise InfeasibleTask(f"the goal ({goal[0]:.3f}, {goal[1]:.3f}) m lies inside an obstacle (inflated by "
-                                 f"the margin)")
+    if len(scene.inflated) and np.any(collides(np.array([[goal[0], goal[1], 0.0, 0.0, 0.0]]), scene.inflated)):
+        raise InfeasibleTask(f"the goal ({goal[0]:.3f}, {goal[1]:.3f}) m lies inside an obstacle (inflated by "
+                             f"the margin)")
     return goal
 
 

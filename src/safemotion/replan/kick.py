@@ -32,7 +32,7 @@ from safemotion.plan.problem import Problem
 from safemotion.replan.box import ParameterBox, box_margins, feasible_box, sagittal_parameters
 from safemotion.robot.load import Robot
 from safemotion.tasks.step import lateral_offset
-from safemotion.tasks.kick import IMPACT_SPEED, kick_target, kick_task, point_state
+from safemotion.tasks.kick import kick_target, kick_task, point_state
 from safemotion.trajectory.bspline import SplineBasis
 from safemotion.trajectory.motion import Motion, write_json
 
@@ -125,17 +125,6 @@ class Atlas:
                                "`safemotion kick box --atlas --install`")
         return Atlas(d["robot"], d["support"], float(d["duration_s"]), float(d["impact_speed_m_s"]),
                      [AtlasEntry.from_dict(e) for e in d["entries"]])
-
-
-def build_atlas(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
-                duration: float = BOX_DURATION, room: float = BOX_ROOM, progress=lambda _: None) -> Atlas:
-    atlas = Atlas(robot.name, support, duration, IMPACT_SPEED)
-    for x, h in positions:
-        _, result, before, after = box_kick(robot, x, h, support, duration, room, progress)
-        atlas.entries.append(AtlasEntry(x, h, result.cost, after, before))
-        progress(f"box at x={x * 100:.1f} cm h={h * 100:.1f} cm: {after.seconds:.1f} s, "
-                 f"widths {np.round(after.lower_offset + after.upper_offset, 4).tolist()} rad")
-    return atlas
 
 
 def default_atlas_path() -> Path:

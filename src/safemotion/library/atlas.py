@@ -1,0 +1,78 @@
+"""Build a kick atlas on the step library's machinery: one job per ball position (plan the box centre
+with room, prove its feasible box — `replan.kick.box_kick`), run by local processes or a Dask cluster
+(`library.executor`), each finished box written atomically into `OUT/boxes/`, resumable: a restarted
+build skips every box already on disk for the same robot model and settings. Then `OUT/kick_atlas.json`.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable
+
+from safemotion.errors import SafeMotionError
+from safemotion.library.build import _robot
+from safemotion.library.executor import run_jobs
+from safemotion.library.store import model_hash
+from safemotion.replan.kick import BOX_DURATION, BOX_ROOM, Atlas, AtlasEntry, box_kick
+from safemotion.robot.load import Robot
+from safemotion.tasks.kick import IMPACT_SPEED
+from safemotion.trajectory.motion import read_json, write_json
+
+
+def atlas_jobs(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
+               duration: float = BOX_DURATION, room: float = BOX_ROOM) -> list[dict]:
+    base = {"robot": robot.description, "model_hash": model_hash(robot), "support": support,
+            "duration_s": duration, "room_rad": room}
+    return [{**base, "x_m": float(x), "h_m": float(h), "file": f"boxes/x{x * 1000:+.3f}mm_h{h * 1000:.3f}mm.json"}
+            for x, h in positions]
+
+
+def atlas_job(job: dict) -> dict:
+    """Plan and prove one box (any process). {"entry": AtlasEntry dict} or {"reason": why it failed}."""
+    start = time.perf_counter()
+    try:
+        robot = _robot(job["robot"])
+        _, result, before, after = box_kick(robot, job["x_m"], job["h_m"], job["support"], job["duration_s"],
+                                            job["room_rad"])
+        out = {"entry": AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before).to_dict()}
+    except SafeMotionError as exc:
+        out = {"reason": f"{type(exc).__name__}: {exc}"}
+    return {**out, "seconds": time.perf_counter() - start}
+
+
+def _spec(job: dict) -> dict:
+    return {k: v for k, v in job.items() if k != "file"}
+
+
+def _done(folder: Path, job: dict) -> dict | None:
+    path = folder / job["file"]
+    if not path.exists():
+        return None
+    data = read_json(path)
+    return data if data.get("job") == _spec(job) and "entry" in data else None
+
+
+def build_atlas_parallel(robot: Robot, folder: str | Path, positions: list[tuple[float, float]],
+                         support: str = "right", duration: float = BOX_DURATION, room: float = BOX_ROOM,
+                         workers: int | None = None, scheduler=None,
+                         progress: Callable[[dict], None] = lambda _: None) -> tuple[Atlas, list[dict]]:
+    """(the atlas of every proven box, the failed jobs with their reasons); `OUT/kick_atlas.json` written."""
+    folder = Path(folder)
+    (folder / "boxes").mkdir(parents=True, exist_ok=True)
+    jobs = atlas_jobs(robot, positions, support, duration, room)
+    todo = [j for j in jobs if _done(folder, j) is None]
+    failed, counts = [], {"done": len(jobs) - len(todo), "total": len(jobs), "failed": 0}
+    for job, out in run_jobs(atlas_job, todo, workers, scheduler):
+        counts["done"] += 1
+        if "entry" in out:
+            write_json(folder / job["file"], {"job": _spec(job), "entry": out["entry"], "seconds": out["seconds"]})
+        else:
+            counts["failed"] += 1
+            failed.append({**job, "reason": out["reason"]})
+        progress({**counts, "job": f"x = {job['x_m'] * 100:.2f} cm, h = {job['h_m'] * 100:.2f} cm",
+                  "status": "proven" if "entry" in out else "failed", "seconds": out["seconds"]})
+    entries = [AtlasEntry.from_dict(d["entry"]) for d in (_done(folder, j) for j in jobs) if d is not None]
+    atlas = Atlas(robot.name, support, duration, IMPACT_SPEED, entries)
+    atlas.save(folder / "kick_atlas.json")
+    return atlas, failed
