@@ -285,9 +285,19 @@ def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | No
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     n_coefficients = motion.trajectory.coefficients.shape[1]
-    model = model_for(robot, motion.support, n_coefficients, motion.task)
-    certifier = Certifier.build(robot, motion.support, n_coefficients, tuple(constraints), model=model, safety=safety)
-    return certifier.certify(motion, intervals, tightness, verdict=verdict)
+    task = motion.task or {}
+    double = tuple(task["chain_target"]) if task.get("phase") == "double" else None
+    key = (id(robot), motion.support, n_coefficients, double, tuple(constraints), repr(safety.to_dict()))
+    if key not in _CERTIFIERS:  # the robot is kept with its certifier: its id cannot be reused meanwhile
+        if len(_CERTIFIERS) >= 16:
+            _CERTIFIERS.pop(next(iter(_CERTIFIERS)))
+        model = model_for(robot, motion.support, n_coefficients, motion.task)
+        _CERTIFIERS[key] = (robot, Certifier.build(robot, motion.support, n_coefficients, tuple(constraints),
+                                                   model=model, safety=safety))
+    return _CERTIFIERS[key][1].certify(motion, intervals, tightness, verdict=verdict)
+
+
+_CERTIFIERS: dict[tuple, tuple] = {}  # certify()'s built certifiers, oldest first (at most 16)
 
 
 @dataclass

@@ -298,27 +298,32 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
     def reached(p):
         return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
 
+    gx, gy, cheapest, per_m, costliest = goal[0], goal[1], steps.cheapest, steps.cost_per_m, steps.costliest
+    others = {k: (float(v[0]), float(v[1])) for k, v in steps.other.items()}
+
     def h(p, n):
-        if reached(p):
+        dx, dy = gx - p[0], gy - p[1]
+        d0 = math.hypot(dx, dy)
+        if d0 <= tol:
             return 0.0
-        o = compose_one(p, steps.other[n])
-        pairs_0 = math.ceil((math.hypot(p[0] - goal[0], p[1] - goal[1]) - tol) / d2 - 1e-12)
-        pairs_1 = max(1, math.ceil((math.hypot(o[0] - goal[0], o[1] - goal[1]) - tol) / d2 - 1e-12))
-        by_count = min(2 * pairs_0, 2 * pairs_1 - 1) * steps.cheapest
+        c, s = math.cos(p[2]), math.sin(p[2])
+        ux, uy = c * dx + s * dy, -s * dx + c * dy  # the goal in the loaded sole frame
+        ox, oy = others[n]
+        d1 = math.hypot(ux - ox, uy - oy)  # from the other sole's origin
+        pairs_0 = math.ceil((d0 - tol) / d2 - 1e-12)
+        pairs_1 = max(1, math.ceil((d1 - tol) / d2 - 1e-12))
         # each pair of steps moves the goal-reaching foot δ for ≥ cost_per_m · δ; the first pair may be a
         # single step (the other foot's): one step's cost less
-        d = min(math.hypot(p[0] - goal[0], p[1] - goal[1]), math.hypot(o[0] - goal[0], o[1] - goal[1])) - tol
-        bound = max(by_count, steps.cost_per_m * d - steps.costliest)
-        if table is not None:  # the goal in the loaded sole frame
-            c, s = math.cos(p[2]), math.sin(p[2])
-            dx, dy = goal[0] - p[0], goal[1] - p[1]
-            bound = max(bound, table.lookup(c * dx + s * dy, -s * dx + c * dy, n))
+        bound = max(min(2 * pairs_0, 2 * pairs_1 - 1) * cheapest, per_m * (min(d0, d1) - tol) - costliest)
+        if table is not None:
+            bound = max(bound, table.lookup(ux, uy, n))
         return bound
 
     if reached(pose):
         return Plan([], [pose], 0.0, "astar", 0, time.perf_counter() - t0)
     tie = 0
-    frontier = [(weight * h(pose, name), 0.0, tie, pose, name, None)]
+    h0 = h(pose, name)
+    frontier = [(weight * h0, 0.0, tie, pose, name, None, h0)]
     parents: dict[tuple, tuple] = {}
     best_g = {_key(pose, name): 0.0}
     expansions = 0
@@ -332,15 +337,15 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
         raise InfeasibleTask(why)
 
     while frontier:
-        f, g, _, p, n, via = heapq.heappop(frontier)
+        f, g, _, p, n, via, hp = heapq.heappop(frontier)
         key = _key(p, n)
         if key in parents:
             continue
         parents[key] = via
         if reached(p):
             return _unwind(parents, key, p, g, method, expansions, time.perf_counter() - t0)
-        if via is not None and (h(p, n), g) < nearest[:2]:
-            nearest = (h(p, n), g, key, p)
+        if via is not None and (hp, g) < nearest[:2]:
+            nearest = (hp, g, key, p)
         expansions += 1
         if expansions > max_expansions:
             return give_up(f"no footstep sequence found within {max_expansions} expansions")
@@ -358,7 +363,8 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
                 continue
             best_g[k2] = g2
             tie += 1
-            heapq.heappush(frontier, (g2 + weight * h(landing, move.end), g2, tie, landing, move.end, (key, move, p)))
+            h2 = h(landing, move.end)
+            heapq.heappush(frontier, (g2 + weight * h2, g2, tie, landing, move.end, (key, move, p), h2))
     return give_up(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
 
 

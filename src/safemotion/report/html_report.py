@@ -91,11 +91,37 @@ def _kick_decor(scene: Scene3D, motion: Motion) -> list[tuple[str, str]]:
              f"impact point (black) at t = {impact['tau'] * motion.duration:.3f} s")]
 
 
-def motion_scene(robot: Robot, motion: Motion) -> tuple[Scene3D, list[tuple[str, str]]]:
+def _replay(scene: Scene3D, folders: list[Path | None], origin=None) -> list[tuple[str, str]]:
+    """The physics replay's robot beside the plan, from the first simulation.json in `folders` that
+    carries its trajectory (`origin`: the world pose (x, y, yaw) of the replay's world, for a walk)."""
+    for folder in folders:
+        path = Path(folder) / "simulation.json" if folder is not None else None
+        if path is None or not path.exists():
+            continue
+        traj = read_json(path).get("trajectory")
+        if not traj:
+            continue
+        base = np.asarray(traj["base_pose"], float)
+        if origin is not None and np.any(origin):  # replay world → scene world
+            import pinocchio as pin
+            from safemotion.report.viewer3d import planar
+            o = planar(origin)
+            out = []
+            for row in base:
+                m = o * pin.SE3(pin.Quaternion(row[3], row[4], row[5], row[6]).matrix(), row[:3])
+                qn = pin.Quaternion(m.rotation)
+                out.append(np.r_[m.translation, qn.w, qn.x, qn.y, qn.z])
+            base = np.asarray(out)
+        scene.simulated(np.asarray(traj["t"], float), base, np.asarray(traj["q"], float))
+        return [("replay", "orange robot: the MuJoCo replay (simulate) beside the plan (grey)")]
+    return []
+
+
+def motion_scene(robot: Robot, motion: Motion, replays: list[Path | None] = ()) -> tuple[Scene3D, list[tuple[str, str]]]:
     scene = Scene3D(robot)
     pieces = [Placed(motion, np.zeros(3), 0.0)]
     marker = _draw_pieces(scene, robot, pieces)
-    notes = _kick_decor(scene, motion)
+    notes = _kick_decor(scene, motion) + _replay(scene, list(replays))
     scene.animate(pieces, marker)
     scene.floor([0.0, 0.0], [0.8, 0.8])
     scene.camera([0.02, 0.0, 0.18], [0.5, 0.8, 0.6])
@@ -112,10 +138,11 @@ def walk_pieces(walk: dict) -> list[Placed]:
     return pieces
 
 
-def walk_scene(robot: Robot, walk: dict) -> tuple[Scene3D, list[tuple[str, str]]]:
+def walk_scene(robot: Robot, walk: dict, replays: list[Path | None] = ()) -> tuple[Scene3D, list[tuple[str, str]]]:
     from safemotion.navigate.collision import corners, inflate
     scene = Scene3D(robot)
     pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
+    replay = _replay(scene, list(replays), pieces[0].pose)
     marker = _draw_pieces(scene, robot, pieces, polygons=False)
     obstacles = np.asarray(walk.get("obstacles") or np.zeros((0, 5)), float).reshape(-1, 5)
     for k, rect in enumerate(obstacles):
@@ -130,12 +157,12 @@ def walk_scene(robot: Robot, walk: dict) -> tuple[Scene3D, list[tuple[str, str]]
     scene.animate(pieces, marker, rate_hz=50.0)
     xy = np.vstack([p.pose[:2] for p in pieces])
     centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
-    span = max(0.6, float(np.ptp(xy, axis=0).max()))
+    span = max(0.9, float(np.ptp(xy, axis=0).max()))
     scene.floor(centre, np.ptp(xy, axis=0) + 0.6)
     scene.camera([centre[0], centre[1], 0.1], [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span])
     notes = [("obstacles", f"{len(obstacles)} floor rectangles the feet avoid (grey, drawn 1 cm tall; dashed: "
               f"grown by the {walk.get('margin_m', 0.0)} m safety margin)")] if len(obstacles) else []
-    return scene, notes
+    return scene, notes + replay
 
 
 LEGEND = ("green: support polygon (the support sole; in double support the hull of both soles; not drawn for "
@@ -167,7 +194,7 @@ def write_motion_html(robot: Robot, motion: Motion, certificate: Certificate | N
                       source: Path | None = None) -> Path:
     """`out`/report.html of one motion; the replay is read from `out` or the motion file's folder `source`."""
     out = Path(out)
-    scene, notes = motion_scene(robot, motion)
+    scene, notes = motion_scene(robot, motion, [out, source])
     title = f"{(motion.task or {}).get('name', 'motion')} — {robot.name}"
     speed = playback_speed(motion.duration)
     sections = [("Summary", f"<pre>{chr(10).join(summary)}</pre>" + facts(
@@ -186,7 +213,7 @@ def write_motion_html(robot: Robot, motion: Motion, certificate: Certificate | N
 
 def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path, str]], summary: list[str]) -> Path:
     out = Path(out)
-    scene, notes = walk_scene(robot, walk)
+    scene, notes = walk_scene(robot, walk, [out])
     fs = walk["footsteps"]
     title = f"walk of {len(walk['steps'])} steps — {robot.name}"
     speed = 1.0 if scene.duration > 8 else 0.5

@@ -88,11 +88,13 @@ class Scene3D:
             raise InvalidModel(f"cannot read the visual geometry of {robot.urdf_path!r}: {exc}") from exc
         if not visual.geometryObjects:
             raise InvalidModel(f"{robot.urdf_path!r} has no <visual> geometry to draw")
+        self._visual = visual
         self._pin = MeshcatVisualizer(robot.pin_model, visual, visual)
         self._pin.initViewer(viewer=self.viewer)
         self._pin.loadViewerModel(rootNodeName="robot", visual_color=[0.78, 0.78, 0.82, 0.55])  # see-through: the floor marks show
         self._pin.displayCollisions(False)
         self._pin.displayVisuals(True)
+        self._ghost = None
         self.viewer["/Axes"].set_property("visible", False)
         self.duration = 0.0
         self.frames = 0
@@ -129,10 +131,21 @@ class Scene3D:
         node.set_transform(pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.asarray(centre, float)).homogeneous)
 
     # the animation ----------------------------------------------------------------------------------
+    def simulated(self, times: np.ndarray, base_pose: np.ndarray, q: np.ndarray) -> None:
+        """Draw a second, orange robot following a physics replay: `times` (n,) s, `base_pose` (n, 7) the
+        free base (x, y, z, qw, qx, qy, qz; world), `q` (n, 12) the leg joints. Animated by `animate`."""
+        self._ghost = MeshcatVisualizer(self.robot.pin_model, self._visual, self._visual)
+        self._ghost.initViewer(viewer=self.viewer)
+        self._ghost.loadViewerModel(rootNodeName="simulated", visual_color=[1.0, 0.55, 0.1, 0.45])
+        self._ghost.displayCollisions(False)
+        self._ghost.displayVisuals(True)
+        self._ghost_track = (np.asarray(times, float), np.asarray(base_pose, float), np.asarray(q, float))
+
     def animate(self, pieces: list[Placed], marker: tuple[np.ndarray, np.ndarray] | None = None,
                 rate_hz: float = 100.0) -> None:
         """One clip of every piece back to back, sampled at `rate_hz` (clip time = motion time, s);
-        `marker` = (times (n,) s, points (n, 3) world): a small sphere that follows them (the ZMP)."""
+        `marker` = (times (n,) s, points (n, 3) world): a small sphere that follows them (the ZMP); the
+        replay robot of `simulated`, if any, at the nearest recorded instant."""
         model = self.robot.pin_model
         data = model.createData()
         idx = [model.joints[model.getJointId(j)].idx_q for j in self.robot.leg_joints]
@@ -154,7 +167,17 @@ class Scene3D:
                 self._pin.display(q)
                 if marker is not None:
                     frame["decor"]["marker"].set_transform(pin.SE3(np.eye(3), mark[i]).homogeneous)
+                if self._ghost is not None:
+                    ts, base, joints = self._ghost_track
+                    k = min(int(np.searchsorted(ts, t)), len(ts) - 1)
+                    qs = q.copy()
+                    qs[:3], qs[3:7] = base[k, :3], np.r_[base[k, 4:7], base[k, 3]]  # Pinocchio: x, y, z, w
+                    qs[idx] = joints[k]
+                    self._ghost.viewer = frame
+                    self._ghost.display(qs)
         self._pin.viewer = self.viewer
+        if self._ghost is not None:
+            self._ghost.viewer = self.viewer
         self.viewer.set_animation(anim, play=True, repetitions=1_000_000)
         self.duration, self.frames = float(end), len(times)
 
@@ -163,8 +186,8 @@ class Scene3D:
         meshcat's orbit centre (its origin)."""
         target, eye = np.asarray(target, float), np.asarray(eye, float)
         shift = pin.SE3(np.eye(3), -target).homogeneous
-        self.viewer["robot"].set_transform(shift)
-        self.viewer["decor"].set_transform(shift)
+        for node in ("robot", "decor", "simulated"):
+            self.viewer[node].set_transform(shift)
         self.viewer["/Grid"].set_transform(pin.SE3(np.eye(3), np.array([0.0, 0.0, -target[2]])).homogeneous)
         dx, dy, dz = eye - target  # the camera node is in three.js's y-up frame: (x, z, −y)
         self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])

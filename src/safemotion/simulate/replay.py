@@ -34,6 +34,7 @@ LIFTED_M = 0.001  # swing sole origin this high: lifted off (touch-down is the n
 # a sole carrying less than this share of the weight is not supporting the robot (the departing foot at the
 # end of a transfer: the next swing foot, resting on the floor): its drift is reported apart from the slip
 LOADED_SHARE = 0.05
+TRAJECTORY_HZ = 100.0  # samples per second of the simulated motion written with the replay
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,18 @@ class Simulation:
     series: dict = field(repr=False, default_factory=dict)
 
     def to_dict(self) -> dict:
+        """Every measured number, and the simulated motion itself (≤ TRAJECTORY_HZ samples per second) to
+        draw beside the plan."""
         out = {k: v for k, v in asdict(self).items() if k != "series"}
+        s = self.series
+        if len(s.get("t", ())) and len(s.get("q", ())):
+            step = max(1, int(round(1.0 / (TRAJECTORY_HZ * max(float(np.median(np.diff(s["t"]))), 1e-9)))))
+            keep = np.r_[np.arange(0, len(s["t"]), step), len(s["t"]) - 1] if len(s["t"]) > 1 else np.zeros(1, int)
+            keep = np.unique(keep)
+            out["trajectory"] = {"t": s["t"][keep].tolist(), "base_pose": np.round(s["base_pose"][keep], 7).tolist(),
+                                 "q": np.round(s["q"][keep], 7).tolist(),
+                                 "frame": "world = the first motion's support sole frame at t = 0; base_pose = "
+                                          "(x, y, z, qw, qx, qy, qz) of the free base; q in the leg_joints order"}
         return out
 
 
@@ -253,7 +265,7 @@ class Replay:
 
         rec = {k: [] for k in ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop",
                                "base_tilt", "swing_fz", "support_fz", "placed_slip", "xy_right", "xy_left", "yaw_right", "yaw_left",
-                               "fz_right", "fz_left")}
+                               "fz_right", "fz_left", "base_pose", "q")}
         landings = []  # per single-support motion: its swing sole at its end against the plan
         saturated, touchdown, lifted = 0, None, False
         impact_point = impact_velocity = None
@@ -384,6 +396,8 @@ class Replay:
         rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self._base_axis0)))))
         rec["swing_fz"].append(self._sole_wrench(data, "left" if support == "right" else "right")[0])
         rec["support_fz"].append(self._sole_wrench(data, support)[0])
+        rec["base_pose"].append(data.qpos[:7].copy())  # x, y, z, qw, qx, qy, qz (MuJoCo), world
+        rec["q"].append(q.copy())
 
 
 def simulate(robot: Robot, motion: Motion, controller: Controller = Controller(),
