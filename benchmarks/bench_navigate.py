@@ -17,6 +17,7 @@ from safemotion.errors import InfeasibleTask
 from safemotion.library.store import Library
 from safemotion.navigate import collision as C
 from safemotion.navigate.footsteps import StepSet, astar, tree_search
+from safemotion.navigate.mha import mha_star
 from safemotion.navigate.scene import scene_from_dict
 
 
@@ -92,6 +93,22 @@ def main() -> None:
             rows.append(f"| {10 + far} | {name} | {solved}/{len(scenes)} | {np.median(lengths):.0f} | "
                         f"{np.median(expanded):.0f} | {np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst} |")
             print(rows[-1], flush=True)
+        times, expanded, lengths, ratios, solved = [], [], [], [], 0
+        for k, sc in enumerate(scenes):  # SMHA*, bound w1·w2 = 2 (the obstacle-aware guide)
+            try:
+                plan = mha_star(steps, sc, max_expansions=100_000)
+            except InfeasibleTask:
+                continue
+            solved += 1
+            times.append(plan.seconds * 1e3)
+            expanded.append(plan.expansions)
+            lengths.append(len(plan.moves))
+            if k in optimal:
+                ratios.append(plan.cost / optimal[k])
+        rows.append(f"| {10 + far} | SMHA* (obstacle-aware guide), bound 2 | {solved}/{len(scenes)} | "
+                    f"{np.median(lengths):.0f} | {np.median(expanded):.0f} | {np.median(times):.1f} | "
+                    f"{np.percentile(times, 95):.1f} | {max(ratios):.3f} |")
+        print(rows[-1], flush=True)
     lines += [f"Goal {GOAL} m, 10 random obstacles in the walking area (+ others far away), 15 scenes; the "
               f"heuristic's free-space cost-to-go table (5 mm cells, ±1.6 m, 8 postures) built once in "
               f"{table_s:.1f} s (then read from the cache):", "", *rows, ""]

@@ -272,3 +272,29 @@ def test_cost_to_go_table_is_a_lower_bound_and_consistent(steps):
             g2 = (c * (g[0] - tx) + s * (g[1] - ty), -s * (g[0] - tx) + c * (g[1] - ty))
             if max(abs(g2[0]), abs(g2[1])) < 1.59:
                 assert table.lookup(*g, name) <= m.cost + table.lookup(*g2, m.end) + 1e-5
+
+
+def test_multi_heuristic_search_keeps_its_bound_and_its_plans_check(steps):
+    """SMHA* (obstacle-aware guide + the admissible anchor): every plan checked independently and costing at
+    most w1·w2 × the optimal A* cost, on random cluttered scenes; a row of obstacles makes it detour."""
+    from safemotion.navigate.mha import mha_star
+    rng = np.random.default_rng(11)
+    compared = 0
+    while compared < 5:
+        goal = (rng.uniform(0.4, 0.8), rng.uniform(-0.2, 0.3))
+        obstacles = [(rng.uniform(0.15, 0.7), rng.uniform(-0.3, 0.4), rng.uniform(0.03, 0.1),
+                      rng.uniform(0.03, 0.1), rng.uniform(0, 90)) for _ in range(6)]
+        try:
+            sc = scene(goal, obstacles, tolerance=0.05)
+            best = astar(steps, sc)
+        except InfeasibleTask:
+            continue
+        for w1, w2 in ((1.5, 4 / 3), (1.0, 1.25)):
+            plan = mha_star(steps, sc, w1, w2)
+            check_plan(steps, sc, plan)
+            assert best.cost - 1e-9 <= plan.cost <= w1 * w2 * best.cost + 1e-9
+        compared += 1
+    wall = scene((0.8, 0.0), [(0.4, y, 0.06, 0.06, 0.0) for y in np.arange(-0.3, 0.31, 0.1)], tolerance=0.05)
+    plan = mha_star(steps, wall)
+    check_plan(steps, wall, plan)
+    assert max(abs(p[1]) for p in plan.poses) > 0.3  # around the row, not through its 4 cm gaps

@@ -601,6 +601,12 @@ def cmd_walk(args) -> int:
     robot, scene, steps = _scene_and_steps(args)
     if args.method == "tree":
         plan = tree_search(steps, scene, depth=args.depth)
+    elif args.method == "mha":
+        from safemotion.navigate.mha import GUIDE_FACTOR, mha_star
+        bound = args.weight if args.weight > 1.0 else 2.0
+        w2 = min(GUIDE_FACTOR, bound)
+        plan = mha_star(steps, scene, w1=bound / w2, w2=w2, max_expansions=args.max_expansions,
+                        deadline_s=args.deadline_s)
     else:
         plan = astar(steps, scene, weight=args.weight, max_expansions=args.max_expansions,
                      deadline_s=args.deadline_s)
@@ -747,8 +753,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("walk", help="plan footsteps among obstacles with the step library (exit 0 planned, 3 refused)")
     p.add_argument("scene", help="scene JSON (format safemotion.scene/1)")
     p.add_argument("-o", "--output", required=True, help="output folder (footsteps.json, footsteps.png, summary.md)")
-    p.add_argument("--method", choices=["astar", "tree"], default="astar",
-                   help="astar (default: cheapest sequence) or tree (the thesis's exhaustive tree, --depth)")
+    p.add_argument("--method", choices=["astar", "mha", "tree"], default="astar",
+                   help="astar (default: cheapest sequence), mha (obstacle-aware multi-heuristic A*, cost ≤ "
+                        "--weight × optimal, default 2) or tree (the thesis's exhaustive tree, --depth)")
     p.add_argument("--weight", type=float, default=1.0, help="weighted A*: cost ≤ weight × optimal (default 1)")
     p.add_argument("--depth", type=int, default=6, help="tree search depth limit (default 6)")
     p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")

@@ -276,30 +276,12 @@ def _goal_check(scene: Scene):
     return goal
 
 
-def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
-          deadline_s: float | None = None, partial: bool = False, heuristic: str = "table") -> Plan:
-    """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring; `heuristic`
-    "table" adds the free-space cost-to-go table of `navigate.cost_to_go` to the analytic bound); with
-    `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
-    With `partial`, running out of expansions, time or states returns the path to the expanded state
-    nearest the goal by the heuristic (method "... (partial)") instead of raising."""
-    if not (math.isfinite(weight) and weight >= 1.0):
-        raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
-    if heuristic not in ("table", "analytic"):
-        raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
-    t0 = time.perf_counter()
-    goal = _goal_check(scene)
-    pose, name = start_state(steps, scene)
-
-    obstacles = Obstacles(scene, max(steps.local_reach.values()))
-    tol, d2 = scene.tolerance_m, steps.reach2_m
-    table = steps.cost_to_go(tol) if heuristic == "table" else None
-
-    def reached(p):
-        return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
-
-    gx, gy, cheapest, per_m, costliest = goal[0], goal[1], steps.cheapest, steps.cost_per_m, steps.costliest
+def admissible_heuristic(steps: StepSet, goal, tol: float, table: CostToGo | None):
+    """h(pose, posture): a consistent lower bound of the cost to bring the loaded sole origin within `tol`
+    of `goal` (module docstring): the analytic bound, and the table's when given."""
+    gx, gy, cheapest, per_m, costliest = float(goal[0]), float(goal[1]), steps.cheapest, steps.cost_per_m, steps.costliest
     others = {k: (float(v[0]), float(v[1])) for k, v in steps.other.items()}
+    d2 = steps.reach2_m
 
     def h(p, n):
         dx, dy = gx - p[0], gy - p[1]
@@ -318,6 +300,32 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
         if table is not None:
             bound = max(bound, table.lookup(ux, uy, n))
         return bound
+    return h
+
+
+def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
+          deadline_s: float | None = None, partial: bool = False, heuristic: str = "table") -> Plan:
+    """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring; `heuristic`
+    "table" adds the free-space cost-to-go table of `navigate.cost_to_go` to the analytic bound); with
+    `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
+    With `partial`, running out of expansions, time or states returns the path to the expanded state
+    nearest the goal by the heuristic (method "... (partial)") instead of raising."""
+    if not (math.isfinite(weight) and weight >= 1.0):
+        raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
+    if heuristic not in ("table", "analytic"):
+        raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
+    t0 = time.perf_counter()
+    goal = _goal_check(scene)
+    pose, name = start_state(steps, scene)
+
+    obstacles = Obstacles(scene, max(steps.local_reach.values()))
+    tol = scene.tolerance_m
+    table = steps.cost_to_go(tol) if heuristic == "table" else None
+
+    def reached(p):
+        return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
+
+    h = admissible_heuristic(steps, goal, tol, table)
 
     if reached(pose):
         return Plan([], [pose], 0.0, "astar", 0, time.perf_counter() - t0)
