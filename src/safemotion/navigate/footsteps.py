@@ -183,7 +183,6 @@ class Obstacles:
         self.radii = np.hypot(self.rects[:, 3], self.rects[:, 4])
         self.reach, self.buckets = reach, None
         if len(self.rects) >= self.BUCKETS_FROM:
-            self.buckets: dict[tuple[int, int], np.ndarray] = {}
             lo = np.floor((self.centres - (self.radii + reach)[:, None]) / reach).astype(int)
             hi = np.floor((self.centres + (self.radii + reach)[:, None]) / reach).astype(int)
             span = int((hi - lo).max()) + 1  # every (obstacle, cell) pair at once, then grouped by cell
@@ -193,18 +192,24 @@ class Obstacles:
             keep = (i <= hi[:, 0, None]) & (j <= hi[:, 1, None])
             k = np.broadcast_to(np.arange(len(lo))[:, None], i.shape)[keep]
             i, j = i[keep], j[keep]
-            order = np.lexsort((k, j, i))
-            i, j, k = i[order], j[order], k[order]
-            starts = np.flatnonzero(np.r_[True, (np.diff(i) != 0) | (np.diff(j) != 0)])
-            self.buckets = {(int(i[a]), int(j[a])): k[a:b] for a, b in zip(starts, np.r_[starts[1:], len(k)])}
+            cell = self._cell_key(i, j)
+            order = np.argsort(cell, kind="stable")
+            self.buckets = (cell[order], k[order])  # sorted cell keys, the obstacle of each
         self._empty = np.zeros(0, int)
         self._all = np.arange(len(self.rects))
+
+    @staticmethod
+    def _cell_key(i, j):
+        return (np.asarray(i, np.int64) << 32) + (np.asarray(j, np.int64) + (1 << 31))
 
     def candidates(self, x: float, y: float) -> np.ndarray:
         """Indices of the obstacles that may come within `reach` of (x, y) (all of them, or its bucket's)."""
         if self.buckets is None:
             return self._all
-        return self.buckets.get((math.floor(x / self.reach), math.floor(y / self.reach)), self._empty)
+        keys, which = self.buckets
+        key = (math.floor(x / self.reach) << 32) + (math.floor(y / self.reach) + (1 << 31))
+        a, b = np.searchsorted(keys, [key, key + 1])
+        return which[a:b]
 
 
 def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name: str) -> np.ndarray:

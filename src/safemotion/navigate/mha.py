@@ -43,7 +43,11 @@ class Detour:
         cy = lo[1] + cell * np.arange(ny)
         X, Y = np.meshgrid(cx, cy, indexing="ij")
         blocked = np.zeros((nx, ny), bool)
-        for x, y, yaw, hl, hw in scene.inflated:  # cells whose centre is within `radius` of the rectangle
+        rects = scene.inflated
+        reach_all = np.hypot(rects[:, 3], rects[:, 4]) + radius
+        inside = ((rects[:, 0] + reach_all >= lo[0]) & (rects[:, 0] - reach_all <= hi[0])
+                  & (rects[:, 1] + reach_all >= lo[1]) & (rects[:, 1] - reach_all <= hi[1]))
+        for x, y, yaw, hl, hw in rects[inside]:  # cells whose centre is within `radius` of the rectangle
             reach = math.hypot(hl, hw) + radius
             i0, i1 = np.searchsorted(cx, [x - reach, x + reach])
             j0, j1 = np.searchsorted(cy, [y - reach, y + reach])
