@@ -60,9 +60,11 @@ def main() -> None:
     b = np.c_[rng.uniform(-1, 1, (10**6, 2)), rng.uniform(-3, 3, 10**6), rng.uniform(0.01, 0.2, (10**6, 2))]
     exact = per_pair_ns(C._share_a_point, a, b)
     quick = per_pair_ns(C.overlap_quick, a[:1000], b[:1000])
+    grid = per_pair_ns(C.overlap_exact, a[:1000], b[:1000])
     lines = ["# Footstep planning (HOAP-3 library, 24 steps; this 2-core machine)", "",
              "| test | ns per pair | thesis |", "|---|---|---|",
              f"| exact (separating axes), 10⁶ pairs batched | {exact:.0f} | 40,000 |",
+             f"| exact, 1000 × 1000 (footprints × obstacles: trigonometry once per rectangle) | {grid:.0f} | 40,000 |",
              f"| quick (world-axis projections), 1000 × 1000 | {quick:.1f} | 500 |", ""]
     t = time.perf_counter()
     steps.cost_to_go(0.05)

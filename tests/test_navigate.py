@@ -37,6 +37,8 @@ def test_rectangle_tests_agree_with_shapely_on_100000_pairs():
     ca, cb = C.corners(a), C.corners(b)
     reference = np.array([Polygon(ca[i]).intersects(Polygon(cb[i])) for i in range(n)])
     exact = C._share_a_point(a, b)
+    grid = C.overlap_exact(a[:300], b[:300])  # N × M, the trigonometry once per rectangle
+    assert np.array_equal(grid, C._share_a_point(a[:300, None, :], b[None, :300, :]))
     quick = np.array([C.overlap_quick(a[i:i + 1], b[i:i + 1])[0, 0] for i in range(0, n, 50)])
     assert np.array_equal(exact, reference)
     assert not np.any(~quick & reference[::50])  # "clear" from the quick test is never wrong

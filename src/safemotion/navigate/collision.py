@@ -57,14 +57,25 @@ def overlap_quick(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def overlap_exact(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(N, M) bool: a[i] and b[j] share a point (separating axes: the four edge normals)."""
-    return _share_a_point(np.asarray(a, float)[:, None, :], np.asarray(b, float)[None, :, :])
+    """(N, M) bool: a[i] and b[j] share a point (separating axes: the four edge normals). The trigonometry
+    is done once per rectangle (N + M), not per pair."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ta, tb = _trig(a), _trig(b)
+    return _separated_not(a[:, None, :], b[None, :, :], *(t[:, None] for t in ta), *(t[None, :] for t in tb))
+
+
+def _trig(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.cos(r[..., 2]), np.sin(r[..., 2])
 
 
 def _share_a_point(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Separating-axis test of broadcastable rectangle arrays (no axis separates them: they touch)."""
+    return _separated_not(a, b, *_trig(a), *_trig(b))
+
+
+def _separated_not(a, b, ca, sa, cb, sb) -> np.ndarray:
+    """The separating-axis test given each rectangle's cos and sin of its yaw."""
     dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-    ca, sa, cb, sb = np.cos(a[..., 2]), np.sin(a[..., 2]), np.cos(b[..., 2]), np.sin(b[..., 2])
     c, s = np.abs(ca * cb + sa * sb), np.abs(sa * cb - ca * sb)  # |cos|, |sin| of the relative yaw
     la, wa, lb, wb = a[..., 3], a[..., 4], b[..., 3], b[..., 4]
     # on a's axes (b's half extents projected by the relative yaw), then on b's axes
