@@ -210,8 +210,9 @@ class Certifier:
                 theta: tuple[np.ndarray, np.ndarray] | None = None) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
-        (the guaranteed planner's inner evaluations); `verdict=True` stops settling signs once one
-        violation is proven (a fast verdict; other constraints may stay undecided). An uncertain
+        (the guaranteed planner's inner evaluations); `verdict=True` stops refining once one
+        violation is proven (a fast verdict: every bound rigorous, the unrefined ones loose, other
+        constraints possibly undecided). An uncertain
         certifier needs `theta` = (lo, hi), the box of inertial parameters to certify for."""
         motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:

@@ -73,8 +73,9 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     e.g. the knot span) is passed through and inherited by the halves of a box. With `decide`, a box
     whose upper bound is > 0 is also split until the sign is settled (bound ≤ 0, or a point value > 0
     proves a violation in its group), so that constraints g ≤ 0 are certified or refuted, not undecided.
-    With `verdict` as well, sign-settling stops as soon as any point value proves a violation (the motion's
-    verdict is then known; every bound stays rigorous and within the tolerance). A bound within rounding
+    With `verdict`, refinement stops altogether as soon as any point value proves a violation: the motion's
+    verdict is then known; every bound stays rigorous, but those not yet refined may be loose (their
+    `converged` is False). A bound within rounding
     of its point value (upper − lower ≤ 1e-12 of the tolerance scale: g constant, e.g. a joint resting exactly
     at its limit) is settled: bisection cannot decide its sign.
     """
@@ -121,10 +122,11 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
             at[better, g] = where[:, sel][np.arange(n_out), k][better]
             at_ctx[better, g] = ctx[sel][k][better]
         settled = ub <= lower[:, grp] + tol
-        if decide and not (verdict and np.any(lower > 0)):
+        proven = verdict and bool(np.any(lower > 0))
+        if decide and not proven:
             settled &= (ub <= 0) | (lower[:, grp] > 0) | (ub <= lower[:, grp] + 1e-12 * tol)
         done = np.all(settled, axis=0) | ((b - a) <= min_width)
-        last = rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
+        last = proven or rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
         finish = np.ones_like(done) if last else done
         if np.any(finish):
             _fold(upper, arg_lo, arg_hi, arg_ctx, ub[:, finish], a[finish], b[finish], ctx[finish], grp[finish], cols)
