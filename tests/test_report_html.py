@@ -127,6 +127,10 @@ def test_walk_report_shows_the_walk(browser, tmp_path):
     _check_report(browser, out, None)
     html = (out / "report.html").read_text()
     assert "floor rectangles the feet avoid" in html and "Footsteps" in html
+    walk = json.loads((out / "walk.json").read_text())
+    rows = html.split('<table id="walk-certificates"')[1].split("</table>")[0].count("<tr>") - 1
+    assert rows == 2 * len(walk["steps"])  # a swing and a transfer per step, each read from its library file
+    assert html.count("<td>certified</td>") >= rows and "NO (changed)" not in html
 
 
 def test_report_command_rewrites_a_motion_file_and_refuses_other_files(demo_report, tmp_path, capsys):

@@ -211,6 +211,31 @@ def write_motion_html(robot: Robot, motion: Motion, certificate: Certificate | N
     return write_page(out / "report.html", title, scene.page(title, speed), sections)
 
 
+def _walk_certificates(walk: dict) -> str:
+    """One row per motion of the walk: its library file, whether that file is the one the walk was made
+    from (SHA-256), its certificate's status and worst margin — read from the library file itself."""
+    import hashlib
+    import json
+    folder = Path(walk.get("library") or "")
+    rows = ['<table id="walk-certificates" class="facts"><tr><th>#</th><th>step</th><th>motion</th>'
+            "<th>library file</th><th>same file</th><th>certificate</th><th>worst margin (%)</th></tr>"]
+    for i, entry in enumerate(walk["steps"], 1):
+        for part in ("swing", "transfer"):
+            ref = entry[part]
+            path = folder / ref["library_file"]
+            same, status, margin = "missing", "?", ""
+            if path.exists():
+                raw = path.read_bytes()
+                same = "yes" if hashlib.sha256(raw).hexdigest() == ref["sha256"] else "NO (changed)"
+                cert = json.loads(raw).get("certificate")
+                if cert:
+                    c = Certificate.from_dict(cert)
+                    status, margin = c.status, f"{c.margins().min():.3f}"
+            rows.append(f"<tr><td>{i}</td><td>{entry['step']}</td><td>{part}</td><td>{ref['library_file']}</td>"
+                        f"<td>{same}</td><td>{status}</td><td>{margin}</td></tr>")
+    return "".join(rows) + "</table>"
+
+
 def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path, str]], summary: list[str]) -> Path:
     out = Path(out)
     scene, notes = walk_scene(robot, walk, [out])
@@ -227,6 +252,7 @@ def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path,
                      f"{math.degrees(yaw):.1f}</td><td>{st['t_start']:.3f}–{st['t_end']:.3f}</td></tr>")
     sections = [("Summary", f"<pre>{chr(10).join(summary)}</pre>" + facts(rows)),
                 ("Footsteps", "".join(table) + "</table>"),
+                ("Certificates", _walk_certificates(walk)),
                 ("Plots", "".join(image(p, c) for p, c in plots if Path(p).exists()))]
     sim = _simulation_section([out])
     if sim:
