@@ -160,6 +160,11 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
         assert (out / f).is_file(), f
     d = json.loads((out / "footsteps.json").read_text())
     assert d["steps"] and d["method"] == "astar"
+    for method, name in (("directional", "directional"), ("mha", "SMHA*")):
+        other = tmp_path / method
+        assert main(["walk", str(path), "--method", method, "--no-report", "-o", str(other)]) == 0
+        e = json.loads((other / "footsteps.json").read_text())
+        assert e["method"].startswith(name) and e["cost"] >= d["cost"] - 1e-9
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({**sc, "goal": {"x": 0.22, "y": -0.02}}))
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3

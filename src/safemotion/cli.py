@@ -601,6 +601,15 @@ def cmd_walk(args) -> int:
     robot, scene, steps = _scene_and_steps(args)
     if args.method == "tree":
         plan = tree_search(steps, scene, depth=args.depth)
+    elif args.method == "directional":  # the thesis's §6.4 rule towards the fixed goal (+ our fallback)
+        from safemotion.errors import InfeasibleTask
+        from safemotion.navigate.follow import follow
+        if scene.goal is None:
+            raise SafeMotionError("--method directional needs a scene with a 'goal' (a moving target: `follow`)")
+        run = follow(steps, scene, fallback=True, max_steps=args.max_steps)
+        if not run.reached:
+            raise InfeasibleTask(f"the directional rule did not reach the goal: {run.reason}")
+        plan = run.plan
     elif args.method == "mha":
         from safemotion.navigate.mha import GUIDE_FACTOR, mha_star
         bound = args.weight if args.weight > 1.0 else 2.0
@@ -753,9 +762,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("walk", help="plan footsteps among obstacles with the step library (exit 0 planned, 3 refused)")
     p.add_argument("scene", help="scene JSON (format safemotion.scene/1)")
     p.add_argument("-o", "--output", required=True, help="output folder (footsteps.json, footsteps.png, summary.md)")
-    p.add_argument("--method", choices=["astar", "mha", "tree"], default="astar",
+    p.add_argument("--method", choices=["astar", "mha", "tree", "directional"], default="astar",
                    help="astar (default: cheapest sequence), mha (obstacle-aware multi-heuristic A*, cost ≤ "
-                        "--weight × optimal, default 2) or tree (the thesis's exhaustive tree, --depth)")
+                        "--weight × optimal, default 2), tree (the thesis's exhaustive tree, --depth) or "
+                        "directional (the thesis's step-by-step rule, with our short-horizon fallback)")
+    p.add_argument("--max-steps", type=int, default=200, help="directional: give up after this many steps")
     p.add_argument("--weight", type=float, default=1.0, help="weighted A*: cost ≤ weight × optimal (default 1)")
     p.add_argument("--depth", type=int, default=6, help="tree search depth limit (default 6)")
     p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")
