@@ -29,7 +29,7 @@ import numpy as np
 
 from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.library.store import Library
-from safemotion.navigate.collision import _share_a_point, collides, corners
+from safemotion.navigate.collision import _separated_not, collides, corners
 from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as cached_cost_to_go
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.swept import swept_footprint
@@ -111,6 +111,8 @@ class StepSet:
                                           for m in ms]) for n, ms in self.moves.items()}
         self.local_circles = {n: np.array([self.bounds[m.name] for m in ms]) for n, ms in self.moves.items()}
         self.local_reach = {n: float(np.max(np.hypot(c[:, 0], c[:, 1]) + c[:, 2])) for n, c in self.local_circles.items()}
+        self.local_circles_list = {n: [tuple(map(float, row)) for row in c] for n, c in self.local_circles.items()}
+        self.local_trig = {n: (np.cos(v[..., 2]), np.sin(v[..., 2])) for n, v in self.local_shapes.items()}
         # cost per metre: a foot's two-step move of length δ costs at least the two steps' cost
         incoming = {n: min(m.cost for ms in self.moves.values() for m in ms if m.end == n) for n in self.moves}
         moved = [(incoming[n] + m.cost, math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2])))
@@ -181,6 +183,8 @@ class Obstacles:
         self.rects = scene.inflated
         self.centres = self.rects[:, :2]
         self.radii = np.hypot(self.rects[:, 3], self.rects[:, 4])
+        self.count = len(self.rects)
+        self.cx, self.cy, self.rr = self.centres[:, 0].tolist(), self.centres[:, 1].tolist(), self.radii.tolist()
         self.reach, self.buckets = reach, None
         if len(self.rects) >= self.BUCKETS_FROM:
             lo = np.floor((self.centres - (self.radii + reach)[:, None]) / reach).astype(int)
@@ -212,34 +216,41 @@ class Obstacles:
         return which[a:b]
 
 
-def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name: str) -> np.ndarray:
-    """(M,) bool for the moves from `posture_name` at `support_pose`: neither landing nor swept footprint
-    touches an obstacle. One batch per node: the near obstacles are brought into the support sole frame
-    once, bounding circles clear most (move, obstacle) pairs, separating axes decide the rest."""
+def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name: str) -> list[bool]:
+    """For the moves from `posture_name` at `support_pose`: neither landing nor swept footprint touches an
+    obstacle. One batch per node: bounding circles (plain floats: a node sees a few obstacles) clear most
+    (move, obstacle) pairs, separating axes decide the rest in one NumPy call, the obstacles brought into
+    the support sole frame once."""
     n_moves = len(steps.moves[posture_name])
-    if not len(obstacles.rects):
-        return np.ones(n_moves, bool)
+    if not obstacles.count:
+        return [True] * n_moves
     x, y, yaw = support_pose
-    idx = obstacles.candidates(x, y) if obstacles.reach >= steps.local_reach[posture_name] else obstacles._all
-    if not idx.size:
-        return np.ones(n_moves, bool)
-    dx, dy = obstacles.centres[idx, 0] - x, obstacles.centres[idx, 1] - y
-    keep = np.hypot(dx, dy) <= steps.local_reach[posture_name] + obstacles.radii[idx]
-    near = idx[keep]
-    if not near.size:
-        return np.ones(n_moves, bool)
-    dx, dy = dx[keep], dy[keep]
+    reach = steps.local_reach[posture_name]
+    cx, cy, rr = obstacles.cx, obstacles.cy, obstacles.rr
+    candidates = obstacles.candidates(x, y).tolist() if obstacles.reach >= reach else range(obstacles.count)
+    near = [k for k in candidates if math.hypot(cx[k] - x, cy[k] - y) <= reach + rr[k]]
+    if not near:
+        return [True] * n_moves
     c, s = math.cos(yaw), math.sin(yaw)
-    local = obstacles.rects[near].copy()
-    local[:, 0], local[:, 1] = c * dx + s * dy, -s * dx + c * dy
-    local[:, 2] -= yaw
-    circles = steps.local_circles[posture_name]
-    m, o = np.nonzero(np.hypot(circles[:, None, 0] - local[None, :, 0], circles[:, None, 1] - local[None, :, 1])
-                      <= circles[:, None, 2] + obstacles.radii[near][None, :])
-    ok = np.ones(n_moves, bool)
-    if m.size:
-        hit = _share_a_point(steps.local_shapes[posture_name][m], local[o][:, None, :]).any(axis=1)
-        ok[m[hit]] = False
+    local = [(c * (cx[k] - x) + s * (cy[k] - y), -s * (cx[k] - x) + c * (cy[k] - y)) for k in near]
+    pairs_m, pairs_o = [], []
+    for i, (mx, my, mr) in enumerate(steps.local_circles_list[posture_name]):
+        for j, k in enumerate(near):
+            if math.hypot(mx - local[j][0], my - local[j][1]) <= mr + rr[k]:
+                pairs_m.append(i)
+                pairs_o.append(j)
+    ok = [True] * n_moves
+    if pairs_m:
+        rects = obstacles.rects[near]
+        rects[:, 0], rects[:, 1] = [u for u, _ in local], [v for _, v in local]
+        rects[:, 2] -= yaw
+        m, o = np.array(pairs_m), np.array(pairs_o)
+        ca, sa = steps.local_trig[posture_name]
+        b = rects[o][:, None, :]
+        hit = _separated_not(steps.local_shapes[posture_name][m], b, ca[m], sa[m], np.cos(b[..., 2]),
+                             np.sin(b[..., 2])).any(axis=1)
+        for i in m[hit].tolist():
+            ok[i] = False
     return ok
 
 
@@ -257,8 +268,13 @@ def _valid(steps: StepSet, obstacles: Obstacles, move: Move, support_pose: np.nd
     return not np.any(collides(shapes, obstacles.rects[near]))
 
 
+_ROUND = 6755399441055744.0  # 1.5 · 2⁵²: (v + _ROUND) − _ROUND rounds v to an integer (|v| < 2⁵¹), in floats
+
+
 def _key(pose, name: str) -> tuple:
-    return (round(pose[0] * 1e6), round(pose[1] * 1e6), round(math.remainder(pose[2], 2 * math.pi) * 1e6), name)
+    """The state's identity: pose to 1 µm / 1 µrad, and posture."""
+    return ((pose[0] * 1e6 + _ROUND) - _ROUND, (pose[1] * 1e6 + _ROUND) - _ROUND,
+            (math.remainder(pose[2], 2 * math.pi) * 1e6 + _ROUND) - _ROUND, name)
 
 
 @dataclass

@@ -25,15 +25,16 @@ from safemotion.navigate.footsteps import (Obstacles, Plan, StepSet, _goal_check
                                            compose_one, start_state, valid_moves)
 from safemotion.navigate.scene import Scene
 
-DETOUR_CELL_M = 0.04
+DETOUR_CELL_M = 0.05
 GUIDE_FACTOR = 4 / 3  # w₂ of the command line's `--method mha` (w₁ = the bound / w₂)
+GUIDE_SLOPE = 2.0  # × the cheapest cost per metre: what the guide charges per metre of detour (tuned: p95 ÷ 2)
 
 
 class Detour:
     """Extra length (m) of a disc's shortest way to the goal around obstacles over the straight line, on a
     grid of DETOUR_CELL_M cells around the start and goal (0 outside it, or where no way is found)."""
 
-    def __init__(self, scene: Scene, goal, start, radius: float, pad: float = 0.6, cell: float = DETOUR_CELL_M):
+    def __init__(self, scene: Scene, goal, start, radius: float, pad: float = 0.5, cell: float = DETOUR_CELL_M):
         lo = np.minimum(goal, start[:2]) - pad
         hi = np.maximum(goal, start[:2]) + pad
         self.lo, self.cell, self.goal = lo, cell, np.asarray(goal, float)
@@ -94,7 +95,7 @@ def stance_radius(steps: StepSet) -> float:
 
 
 def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR, max_expansions: int = 200_000,
-             deadline_s: float | None = None) -> Plan:
+             deadline_s: float | None = None, guide_slope: float = GUIDE_SLOPE) -> Plan:
     """A footstep sequence from the scene's start to its goal costing at most w₁·w₂ × the cheapest (module
     docstring). Raises `InfeasibleTask` with the reason when none is found."""
     for name, w in (("w1", w1), ("w2", w2)):
@@ -107,7 +108,7 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
     h0 = admissible_heuristic(steps, goal, tol, steps.cost_to_go(tol))
     detour = Detour(scene, goal, pose, stance_radius(steps)) if len(scene.obstacles) else None
-    per_m = steps.cost_per_m
+    per_m = guide_slope * steps.cost_per_m  # the guide's price of a metre of detour (it need not be a bound)
 
     def h1(p, n, base):
         return base + per_m * detour.at(p[0], p[1]) if detour is not None else base
