@@ -101,6 +101,8 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
     at = (lambda t: scene.target.at(t)) if scene.target is not None else (lambda t: np.asarray(scene.goal, float))
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
     pose, name = start_state(steps, scene)
+    if fallback:
+        steps.cost_to_go(scene.tolerance_m)  # the search's table, loaded once before the first decision
     moves, poses, targets, t, cost, fallbacks = [], [pose], [], 0.0, 0.0, 0
     reason, reached, queued, queued_goal = f"no target within {max_steps} steps", False, [], None
     decisions = []
