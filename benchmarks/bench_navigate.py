@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,28 @@ def per_pair_ns(f, a, b, repeat=5) -> float:
 
 
 GOAL = (1.5, 0.3)  # ~30 steps
+
+
+def search_row(steps, search, scenes, optimal: dict, is_optimal: bool) -> str:
+    """Table cells of one search over `scenes`: solved, steps, nodes, median and p95 time, worst cost ratio
+    against `optimal` (scene index → cost, filled by the optimal search, `is_optimal`)."""
+    times, expanded, lengths, ratios, solved = [], [], [], [], 0
+    for k, sc in enumerate(scenes):
+        try:
+            plan = search(steps, sc, max_expansions=100_000)
+        except InfeasibleTask:
+            continue
+        solved += 1
+        times.append(plan.seconds * 1e3)
+        expanded.append(plan.expansions)
+        lengths.append(len(plan.moves))
+        if is_optimal:
+            optimal[k] = plan.cost
+        elif k in optimal:
+            ratios.append(plan.cost / optimal[k])
+    worst = f"{max(ratios):.3f}" if ratios else "1"
+    return (f"{solved}/{len(scenes)} | {np.median(lengths):.0f} | {np.median(expanded):.0f} | "
+            f"{np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst}")
 
 
 def random_scene(rng, near: int, far: int, goal=GOAL, far_rng=None) -> dict:
@@ -75,42 +98,13 @@ def main() -> None:
         rng = np.random.default_rng(1)
         scenes = [scene_from_dict(random_scene(rng, 10, far)) for _ in range(15)]
         optimal = {}
-        for weight in (1.0, 1.25, 1.5, 2.0) if far == 0 else (1.0, 1.5):
-            times, expanded, lengths, ratios, solved = [], [], [], [], 0
-            for k, sc in enumerate(scenes):
-                try:
-                    plan = astar(steps, sc, weight=weight, max_expansions=100_000)
-                except InfeasibleTask:
-                    continue
-                solved += 1
-                times.append(plan.seconds * 1e3)
-                expanded.append(plan.expansions)
-                lengths.append(len(plan.moves))
-                if weight == 1.0:
-                    optimal[k] = plan.cost
-                elif k in optimal:
-                    ratios.append(plan.cost / optimal[k])
-            name = "A* (optimal)" if weight == 1.0 else f"weighted A*, w = {weight:g}"
-            worst = f"{max(ratios):.3f}" if ratios else "1"
-            rows.append(f"| {10 + far} | {name} | {solved}/{len(scenes)} | {np.median(lengths):.0f} | "
-                        f"{np.median(expanded):.0f} | {np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst} |")
+        searches = [(f"weighted A*, w = {w:g}" if w > 1 else "A* (optimal)", partial(astar, weight=w))
+                    for w in ((1.0, 1.25, 1.5, 2.0) if far == 0 else (1.0, 1.5))]
+        searches.append(("SMHA* (obstacle-aware guide), bound 2", mha_star))  # bound w1·w2 = 2
+        for name, search in searches:
+            cells = search_row(steps, search, scenes, optimal, name == "A* (optimal)")
+            rows.append(f"| {10 + far} | {name} | {cells} |")
             print(rows[-1], flush=True)
-        times, expanded, lengths, ratios, solved = [], [], [], [], 0
-        for k, sc in enumerate(scenes):  # SMHA*, bound w1·w2 = 2 (the obstacle-aware guide)
-            try:
-                plan = mha_star(steps, sc, max_expansions=100_000)
-            except InfeasibleTask:
-                continue
-            solved += 1
-            times.append(plan.seconds * 1e3)
-            expanded.append(plan.expansions)
-            lengths.append(len(plan.moves))
-            if k in optimal:
-                ratios.append(plan.cost / optimal[k])
-        rows.append(f"| {10 + far} | SMHA* (obstacle-aware guide), bound 2 | {solved}/{len(scenes)} | "
-                    f"{np.median(lengths):.0f} | {np.median(expanded):.0f} | {np.median(times):.1f} | "
-                    f"{np.percentile(times, 95):.1f} | {max(ratios):.3f} |")
-        print(rows[-1], flush=True)
     lines += [f"Goal {GOAL} m, 10 random obstacles in the walking area (+ others far away), 15 scenes; the "
               f"heuristic's free-space cost-to-go table (5 mm cells, ±1.6 m, 8 postures) built once in "
               f"{table_s:.1f} s (then read from the cache):", "", *rows, ""]

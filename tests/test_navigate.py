@@ -237,8 +237,22 @@ def test_a_followed_moving_target_replays_in_physics(hoap3, steps):
     assert min(math.hypot(*(e[:2] - run.targets[-1])) for e in ends) <= sc.tolerance_m
 
 
+def _valid(steps, obstacles, move, support_pose, landing) -> bool:
+    """Reference, one move at a time: neither the landing nor the swept footprint touches an obstacle."""
+    if not len(obstacles.rects):
+        return True
+    cx, cy, r = steps.bounds[move.name]
+    c, s = math.cos(support_pose[2]), math.sin(support_pose[2])
+    centre = (support_pose[0] + c * cx - s * cy, support_pose[1] + s * cx + c * cy)
+    near = np.hypot(obstacles.centres[:, 0] - centre[0], obstacles.centres[:, 1] - centre[1]) <= obstacles.radii + r
+    if not np.any(near):
+        return True
+    shapes = np.vstack([steps.footprint(move.landed, landing)[None], steps.swept_world(move, support_pose)])
+    return not np.any(C.collides(shapes, obstacles.rects[near]))
+
+
 def test_node_validity_matches_per_move_checks_and_the_spatial_filter_drops_nothing(steps):
-    from safemotion.navigate.footsteps import Obstacles, _valid, valid_moves
+    from safemotion.navigate.footsteps import Obstacles, valid_moves
     rng = np.random.default_rng(3)
     rects = [{"x": x, "y": y, "length": rng.uniform(0.02, 0.1), "width": rng.uniform(0.02, 0.1),
               "yaw_deg": rng.uniform(0, 90)} for x, y in rng.uniform(-2, 2, (1000, 2))]

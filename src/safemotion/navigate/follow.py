@@ -28,7 +28,8 @@ import numpy as np
 
 from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.navigate.collision import corners
-from safemotion.navigate.footsteps import Move, Obstacles, Plan, StepSet, _valid, astar, compose, invert, start_state
+from safemotion.navigate.footsteps import (Move, Obstacles, Plan, StepSet, astar, compose, invert, start_state,
+                                           valid_moves)
 from safemotion.navigate.scene import Scene
 from safemotion.tasks.postures import placement, posture
 
@@ -126,10 +127,9 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
             psi = steer(robot_frame(steps, pose, name), target, obstacles.rects)
             move = _choose(steps, pose, name, psi, target)[0]
         landing = compose(pose, move.placement)
-        ok = _valid(steps, obstacles, move, pose, landing)
-        if ok and fallback:
-            ok = any(_valid(steps, obstacles, nxt, landing, compose(landing, nxt.placement))
-                     for nxt in steps.moves.get(move.end, []))  # not a dead end
+        ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
+        if ok and fallback:  # not a dead end
+            ok = move.end in steps.moves and any(valid_moves(steps, obstacles, landing, move.end))
         if not ok:
             if not fallback:
                 reason = f"step {len(moves) + 1} ({move.name}) chosen by the directional rule touches an obstacle"

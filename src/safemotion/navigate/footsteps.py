@@ -254,20 +254,6 @@ def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name
     return ok
 
 
-def _valid(steps: StepSet, obstacles: Obstacles, move: Move, support_pose: np.ndarray, landing: np.ndarray) -> bool:
-    """Neither the landing footprint nor the swept footprint touches an obstacle."""
-    if not len(obstacles.rects):
-        return True
-    cx, cy, r = steps.bounds[move.name]
-    c, s = math.cos(support_pose[2]), math.sin(support_pose[2])
-    centre = (support_pose[0] + c * cx - s * cy, support_pose[1] + s * cx + c * cy)
-    near = np.hypot(obstacles.centres[:, 0] - centre[0], obstacles.centres[:, 1] - centre[1]) <= obstacles.radii + r
-    if not np.any(near):
-        return True
-    shapes = np.vstack([steps.footprint(move.landed, landing)[None], steps.swept_world(move, support_pose)])
-    return not np.any(collides(shapes, obstacles.rects[near]))
-
-
 _ROUND = 6755399441055744.0  # 1.5 · 2⁵²: (v + _ROUND) − _ROUND rounds v to an integer (|v| < 2⁵¹), in floats
 
 
