@@ -4,12 +4,16 @@
 
 For each ball position: the re-plan's solve time (median of 50 solves), its energy, the contact point's
 error at T/2, and a full re-optimisation of the same task (exchange, same fixed T, 0.1 % margin,
-certified) with its energy, time and the re-plan's energy gap. Writes benchmarks/results/replan.md.
+certified) with its energy, time and the re-plan's energy gap. Then 1,000 random balls of the covered
+rectangle (solve time: median, 95th percentile, max), the atlas's box widths and coverage, and the
+fallback (a ball outside every box: full certified re-plan) time. Writes benchmarks/results/replan.md.
 """
 
 from __future__ import annotations
 
 import statistics
+
+import numpy as np
 import sys
 import time
 from pathlib import Path
@@ -17,7 +21,7 @@ from pathlib import Path
 from safemotion.model.evaluate import electric_energy
 from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
-from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+from safemotion.replan.kick import COVERAGE_RECTANGLE, Atlas, Replanner, default_atlas_path
 from safemotion.robot.load import load_robot
 from safemotion.tasks.kick import kick_task
 
@@ -52,8 +56,28 @@ def main(quick: bool = False) -> str:
                     f"| {statistics.median(times) * 1000:.2f} | {result.position_error_m * 1000:.1e} | {energy:.4f} "
                     f"| {full.cost:.4f} ({full.certificate.status}) | {seconds:.1f} | {gap:+.2f} % |")
         print(rows[-1], flush=True)
+    (x0, x1), (h0, h1) = COVERAGE_RECTANGLE
+    rng = np.random.default_rng(0)
+    balls = np.stack([rng.uniform(x0, x1, 1000), rng.uniform(h0, h1, 1000)], 1)
+    seconds = np.array([replanner.solve(float(x), float(h)).seconds for x, h in balls]) * 1000
+    widths = np.array([e.box.lower_offset + e.box.upper_offset for e in atlas.entries]) / 2
+    cov = atlas.coverage.summary() if atlas.coverage is not None else None
+    start = time.perf_counter()
+    fallback, _ = replanner.full_plan(0.07, 0.03)
+    fallback_s = time.perf_counter() - start
+    extra = [
+        "", f"1,000 random balls in x ∈ [{x0 * 100:g}, {x1 * 100:g}] cm, h ∈ [{h0 * 100:g}, {h1 * 100:g}] cm: solve "
+        f"median **{np.median(seconds):.2f} ms**, 95th percentile {np.percentile(seconds, 95):.2f} ms, max {seconds.max():.2f} ms.",
+        "", "| box parameter | half-width min (rad) | median | max |", "|---|---|---|---|",
+        *[f"| {n} | {widths[:, i].min():.4f} | {np.median(widths[:, i]):.4f} | {widths[:, i].max():.4f} |"
+          for i, n in enumerate(atlas.entries[0].box.names)],
+        "", (f"Coverage map: {cov['covered_cells']}/{cov['cells']} cells of 0.5 mm proven "
+             f"({'no hole' if cov['complete'] else 'holes left'}), worst bound {cov['worst_bound_m'] * 1e6:.1f} µm, "
+             f"{cov['boxes_used']} boxes used." if cov else "No coverage map in this atlas."),
+        "", f"Fallback (x = 7 cm, h = 3 cm, outside every box): full certified re-plan in **{fallback_s:.1f} s** "
+        f"({fallback.certificate.status}, {fallback.cost:.4f} J)."]
     text = (f"Kick re-planning on the shipped atlas ({len(atlas.entries)} boxes, T = {atlas.duration} s), "
-            "this machine.\n\n" + "\n".join(rows) + "\n")
+            "this machine.\n\n" + "\n".join(rows + extra) + "\n")
     out = Path(__file__).parent / "results" / "replan.md"
     out.parent.mkdir(exist_ok=True)
     out.write_text(text)

@@ -1,17 +1,20 @@
 """Build the default HOAP-3 kick atlas shipped in the package (src/safemotion/data/kick_atlas_hoap3.json)
-on the library's parallel machinery, timing 1 and 2 workers when asked.
+on the library's parallel machinery: boxes at `ATLAS_POSITIONS`, then at the holes of the coverage map
+of `COVERAGE_RECTANGLE` until none is left.
 
     python benchmarks/build_kick_atlas.py [OUT_FOLDER] [--workers N]
 
-Boxes at `ATLAS_POSITIONS`. Same as `safemotion kick box --atlas -o OUT_FOLDER [--workers N] [--install]`
-(resumable: an interrupted build is finished by running it again).
+Same as `safemotion kick box --atlas -o OUT_FOLDER [--workers N] [--install]` (resumable: an interrupted
+build is finished by running it again). Prints the wall time and the sum of the jobs' own times (what
+one worker would take).
 """
 
 import argparse
+import json
 import time
+from pathlib import Path
 
-from safemotion.library.atlas import build_atlas_parallel
-from safemotion.replan.kick import ATLAS_POSITIONS
+from safemotion.library.atlas import build_covering_atlas
 from safemotion.robot.load import load_robot
 
 if __name__ == "__main__":
@@ -20,8 +23,10 @@ if __name__ == "__main__":
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     start = time.perf_counter()
-    atlas, failed = build_atlas_parallel(load_robot("hoap3"), args.out, ATLAS_POSITIONS, workers=args.workers,
-                                         progress=lambda e: print(f"{e['done']}/{e['total']} {e['job']}: "
-                                                                  f"{e['status']} ({e['seconds']:.1f} s)", flush=True))
+    atlas, failed = build_covering_atlas(
+        load_robot("hoap3"), args.out, workers=args.workers,
+        progress=lambda e: print(f"{e['done']}/{e['total']} {e['job']}: {e['status']} ({e['seconds']:.1f} s)", flush=True),
+        on_round=lambda r, c: print(f"round {r}: {c.summary()}", flush=True))
+    jobs = sum(json.loads(f.read_text())["seconds"] for f in (Path(args.out) / "boxes").glob("*.json"))
     print(f"{len(atlas.entries)} boxes ({len(failed)} failed) in {time.perf_counter() - start:.0f} s with "
-          f"{args.workers or 'all'} workers → {args.out}/kick_atlas.json")
+          f"{args.workers or 'all'} workers (jobs' own times: {jobs:.0f} s) → {args.out}/kick_atlas.json")

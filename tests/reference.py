@@ -82,3 +82,21 @@ def centroidal_wrench(robot: Robot, support: str, q, dq, ddq):
     force = dh.linear - robot.mass * model.gravity.linear
     moment = dh.angular + np.cross(com, force)  # the world origin is the support sole origin
     return np.concatenate([force, moment]), com
+
+
+def sole_points(robot: Robot, support: str, qs, point) -> np.ndarray:
+    """(N, 3) a point fixed in the swing sole frame, in the support sole frame, for joint vectors qs (N, 12),
+    by Pinocchio's forward kinematics of the URDF (no base: the relative placement of the two soles)."""
+    model = robot.pin_model
+    data = model.createData()
+    swing = "left" if support == "right" else "right"
+    f_support, f_swing = model.getFrameId(robot.sole_frame(support)), model.getFrameId(robot.sole_frame(swing))
+    idx = {model.names[j]: model.joints[j].idx_q for j in range(2, model.njoints)}
+    out = []
+    for q in np.atleast_2d(qs):
+        qf = pin.neutral(model)
+        for i, name in enumerate(robot.leg_joints):
+            qf[idx[name]] = q[i]
+        pin.framesForwardKinematics(model, data, qf)
+        out.append((data.oMf[f_support].inverse() * data.oMf[f_swing]).act(np.asarray(point, float)))
+    return np.array(out)

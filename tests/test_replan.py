@@ -36,13 +36,84 @@ def replanner(hoap3, atlas):
     return Replanner(hoap3, atlas)
 
 
-def test_shipped_boxes_are_certified_and_reprove(atlas, entry, problem):
+def test_shipped_boxes_are_certified_and_reprove(atlas, problem):
+    """Every box of the shipped atlas, re-proven from the file (its centre certified again, its slopes
+    enclosed again): the kick's constraint rows do not depend on the ball, so one certifier serves all."""
     assert len(atlas.entries) >= 10 and all(e.box.certified for e in atlas.entries)
-    box = entry.box
-    bc = BoxCertifier(problem.certifier, box.indices)
-    cert = bc.certificate(bc.centre_bounds(box.centre), box.lower_offset, box.upper_offset, box.centre)
-    assert cert.certified
-    assert np.all(box.lower_offset + box.upper_offset > 0)
+    certifiers = {}
+    for e in atlas.entries:
+        box = e.box
+        key = tuple(box.indices)
+        bc = certifiers.setdefault(key, BoxCertifier(problem.certifier, box.indices))
+        cert = bc.certificate(bc.centre_bounds(box.centre), box.lower_offset, box.upper_offset, box.centre)
+        assert cert.certified, (e.x_m, e.h_m)
+        assert np.all(box.lower_offset + box.upper_offset > 0)
+
+
+def test_atlas_coverage_map_has_no_hole_and_reproves_from_the_file(atlas, replanner):
+    """The stated rectangle (at least the thesis's x ∈ [−1, 5] cm, h ∈ [2, 3.7] cm) is covered, cell by
+    0.5 mm cell, by proven boxes: the map is proven again here from the atlas file."""
+    from safemotion.replan.coverage import coverage_map
+    from safemotion.replan.kick import COVERAGE_RECTANGLE
+
+    (x0, x1), (h0, h1) = COVERAGE_RECTANGLE
+    assert x0 <= -0.01 and x1 >= 0.05 and h0 <= 0.02 and h1 >= 0.037
+    stored = atlas.coverage
+    assert stored is not None and stored.complete
+    assert (stored.x[0], stored.x[-1], stored.h[0], stored.h[-1]) == (x0, x1, h0, h1)
+    assert np.diff(stored.x).max() <= 5e-4 + 1e-15 and np.diff(stored.h).max() <= 5e-4 + 1e-15
+    proven = coverage_map(replanner, (x0, x1), (h0, h1), hint=stored)
+    assert proven.complete and proven.bound.max() <= 1e-4
+    assert all(atlas.entries[i].box.certified for i in np.unique(proven.box))
+
+
+def test_cell_bounds_hold_at_points_sampled_inside_the_cells(atlas, replanner):
+    """The coverage proof's bound over a cell against the contact error at 300 points of each of 20 cells
+    (the corners' solutions blended bilinearly, evaluated in floats)."""
+    from safemotion.replan.coverage import CellProver
+
+    cover, prover = atlas.coverage, CellProver(replanner)
+    rng = np.random.default_rng(3)
+    velocity = np.array([atlas.speed, 0.0, 0.0])
+    for i, j in np.argwhere(cover.covered)[rng.choice(int(cover.covered.sum()), 20, replace=False)]:
+        entry = atlas.entries[cover.box[i, j]]
+        qs = []
+        for a, b in ((0, 0), (0, 1), (1, 0), (1, 1)):
+            x, err, _, _ = replanner.solve_in(entry, replanner.target(cover.x[j + b], cover.h[i + a])[1], velocity)
+            assert err <= replanner.position_tolerance
+            qs.append(replanner.joint_angles(x))
+        q0, q1, q2, q3 = qs
+        bound = prover.bounds(np.array([qs]), np.array([[cover.x[j], cover.x[j + 1], cover.h[i], cover.h[i + 1]]]))[0]
+        assert bound <= 1e-4
+        for w0, w1 in rng.uniform(0, 1, (300, 2)):
+            q = q0 + w0 * (q1 - q0) + w1 * (q2 - q0) + w0 * w1 * (q3 - q2 - q1 + q0)
+            x = cover.x[j] + w0 * (cover.x[j + 1] - cover.x[j])
+            h = cover.h[i] + w1 * (cover.h[i + 1] - cover.h[i])
+            point = np.asarray(replanner.contact_position(q)).ravel()
+            assert np.linalg.norm(point - replanner.target(x, h)[1]) <= bound
+
+
+def test_every_grid_point_and_1000_random_balls_replan_fast_in_a_certified_box(hoap3, atlas, replanner):
+    """Every corner of the 0.5 mm grid and 10³ random ball positions of the rectangle: re-planned inside a
+    box (no full plan), contact point within 0.1 mm of the target by Pinocchio's forward kinematics."""
+    from reference import sole_points
+    from safemotion.replan.kick import COVERAGE_RECTANGLE
+
+    (x0, x1), (h0, h1) = COVERAGE_RECTANGLE
+    cover = atlas.coverage
+    gx, gh = np.meshgrid(cover.x, cover.h)
+    rng = np.random.default_rng(5)
+    balls = np.concatenate([np.stack([gx.ravel(), gh.ravel()], 1),
+                            np.stack([rng.uniform(x0, x1, 1000), rng.uniform(h0, h1, 1000)], 1)])
+    qs, targets = [], []
+    for x, h in balls:
+        r = replanner.solve(float(x), float(h))
+        assert r.entry.box.certified and r.entry.box.contains(r.x)
+        qs.append(replanner.joint_angles(r.x))
+        targets.append(replanner.target(float(x), float(h))[1])
+    contact = replanner.target(0.01, 0.03)[0]
+    points = sole_points(hoap3, atlas.support, np.array(qs), contact)
+    assert np.linalg.norm(points - np.array(targets), axis=1).max() <= 1e-4
 
 
 def test_box_is_sound_for_10k_sampled_motions(entry, problem):
@@ -96,9 +167,9 @@ def test_outside_request_is_refused_fast_only_and_an_impossible_one_always(repla
 def test_a_ball_outside_every_box_gets_a_certified_kick_by_full_replanning(hoap3, replanner, tmp_path, capsys):
     import safemotion as sm
     with pytest.raises(OutsideBoxes):
-        replanner.solve(0.004, 0.027)  # between the atlas's two lines of boxes (a new user's first try)
+        replanner.solve(0.07, 0.03)  # 2 cm beyond the covered rectangle, reachable by a full plan
     out = tmp_path / "fallback"
-    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "-o", str(out)]) == 0
+    assert main(["kick", "replan", "--x-cm", "7", "--h-cm", "3", "-o", str(out)]) == 0
     assert "full re-plan" in capsys.readouterr().out
     motion = sm.Motion.load(out / "motion.json").for_robot(hoap3)
     assert motion.certified and sm.certify(hoap3, motion).certified  # re-proven from the file
@@ -143,7 +214,7 @@ def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
 def test_atlas_builds_in_parallel_resumes_and_matches_the_shipped_boxes(hoap3, atlas, tmp_path):
     from safemotion.library.atlas import build_atlas_parallel
     shipped = {(round(e.x_m, 5), round(e.h_m, 5)): e for e in atlas.entries}
-    positions = [(0.01, 0.03), (0.02, 0.03)]
+    positions = [(0.006, 0.03), (0.022, 0.03)]  # two of the shipped lattice's centres
     seen = []
     built, failed = build_atlas_parallel(hoap3, tmp_path, positions, workers=2, progress=seen.append)
     assert not failed and len(built.entries) == 2 and [e["done"] for e in seen] == [1, 2]
@@ -164,11 +235,11 @@ def test_atlas_builds_in_parallel_resumes_and_matches_the_shipped_boxes(hoap3, a
 def test_grow_atlas_makes_the_next_request_fast(tmp_path, capsys):
     grown = tmp_path / "mine.json"
     out = tmp_path / "full"
-    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "--grow-atlas", str(grown), "--no-report",
+    assert main(["kick", "replan", "--x-cm", "7", "--h-cm", "3", "--grow-atlas", str(grown), "--no-report",
                  "-o", str(out)]) == 0
     assert "atlas grown" in capsys.readouterr().out
     fast = tmp_path / "fast"
-    assert main(["kick", "replan", "--x-cm", "0.4", "--h-cm", "2.7", "--atlas", str(grown), "--fast-only",
+    assert main(["kick", "replan", "--x-cm", "7.05", "--h-cm", "3", "--atlas", str(grown), "--fast-only",
                  "--no-report", "-o", str(fast)]) == 0
     motion = Motion.load(fast / "motion.json")
     assert motion.certified and "inside a proven box" in motion.solver["method"]

@@ -130,7 +130,7 @@ def test_thesis_min_time_step_is_caught_by_the_cone_and_by_physics(hoap3, replay
 def test_replanned_kicks_from_the_atlas_stay_up(hoap3, replay):
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
     replanner = Replanner(hoap3, Atlas.load(default_atlas_path()))
-    for x, h in ((0.0, 0.03), (0.03, 0.03), (0.01, 0.025)):
+    for x, h in ((0.0, 0.03), (0.03, 0.03), (0.01, 0.025), (-0.01, 0.02), (0.05, 0.037)):  # + the covered corners
         motion = replanner.motion(replanner.solve(x, h), x, h)
         sim = replay.run(motion)
         assert_stays_up(sim)

@@ -210,9 +210,12 @@ def cmd_kick_box(args) -> int:
     path = atlas.save(out / "kick_atlas.json")
     reach = reachable_report(Replanner(robot, atlas), out / "reachable.png")
     write_json(out / "reachable.json", reach)
+    cov = reach["coverage"]
     print(f"atlas          {path} ({len(atlas.entries)} boxes)")
-    print(f"x at h = 3 cm  {', '.join(f'[{a * 100:.1f}, {b * 100:.1f}]' for a, b in reach['x_ranges_at_h_3cm_m'])} cm")
-    print(f"h at x = 1 cm  {', '.join(f'[{a * 100:.1f}, {b * 100:.1f}]' for a, b in reach['h_ranges_at_x_1cm_m'])} cm")
+    print(f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
+          f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, {cov['h_range_m'][1] * 100:.2f}] cm "
+          f"proven re-plannable ({'no hole' if cov['complete'] else 'HOLES left'}; worst bound "
+          f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)")
     print(f"reachable set  {out / 'reachable.png'}")
     if args.install:
         shutil.copyfile(path, default_atlas_path())
@@ -221,22 +224,27 @@ def cmd_kick_box(args) -> int:
 
 
 def _build_atlas(robot, out, args):
-    """The default atlas (ATLAS_POSITIONS) on the library's parallel machinery, with a progress bar."""
+    """The default atlas: boxes at ATLAS_POSITIONS, then at the holes of its coverage map until it has
+    none (`library.atlas.build_covering_atlas`), on the library's parallel machinery, with a progress bar."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from safemotion.library.atlas import build_atlas_parallel
-    from safemotion.replan.kick import ATLAS_POSITIONS
+    from safemotion.library.atlas import build_covering_atlas
 
     columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(), TimeRemainingColumn())
     with Progress(*columns, transient=False) as bar:
-        task = bar.add_task("proving boxes", total=len(ATLAS_POSITIONS), failed=0)
+        task = bar.add_task("proving boxes", total=1, failed=0)
 
         def progress(e):
             bar.update(task, completed=e["done"], total=e["total"], failed=e["failed"],
                        description=f"{e['job']}: {e['status']} ({e['seconds']:.0f} s)")
-        atlas, failed = build_atlas_parallel(robot, out, ATLAS_POSITIONS, workers=args.workers,
-                                             scheduler=args.scheduler, progress=progress)
+
+        def on_round(r, cover):
+            s = cover.summary()
+            bar.console.print(f"round {r}: {s['covered_cells']}/{s['cells']} cells covered"
+                              + ("" if s["complete"] else "; boxes added at the holes"))
+        atlas, failed = build_covering_atlas(robot, out, workers=args.workers, scheduler=args.scheduler,
+                                             progress=progress, on_round=on_round)
     for f in failed:
         print(f"failed         x = {f['x_m'] * 100:.2f} cm, h = {f['h_m'] * 100:.2f} cm: {f['reason']}")
     return atlas
@@ -308,7 +316,7 @@ def _grow_atlas(args, robot, replanner, x: float, h: float) -> None:
     start = time.perf_counter()
     _, result, before, after = box_kick(robot, x, h, atlas.support, atlas.duration)
     atlas = Atlas(atlas.robot, atlas.support, atlas.duration, atlas.speed,
-                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before)])
+                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before)], atlas.coverage)
     atlas.save(path)
     print(f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
           f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it")
@@ -709,8 +717,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
     p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm, default 1)")
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm, default 3)")
-    p.add_argument("--atlas", action="store_true", help="build the default atlas (ATLAS_POSITIONS: 35 boxes, ~12 min "
-                                                          "on 2 workers; resumable: rerun to finish)")
+    p.add_argument("--atlas", action="store_true", help="build the default atlas: boxes at ATLAS_POSITIONS, then at the "
+                                                          "holes of its coverage map of COVERAGE_RECTANGLE until none is "
+                                                          "left (93 boxes, ~25 min on 2 workers; resumable: rerun to finish)")
     p.add_argument("--workers", type=int, default=None, help="--atlas: local processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="--atlas: Dask scheduler address (e.g. tcp://host:8786): run there")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")

@@ -2,19 +2,28 @@
 with room, prove its feasible box — `replan.kick.box_kick`), run by local processes or a Dask cluster
 (`library.executor`), each finished box written atomically into `OUT/boxes/`, resumable: a restarted
 build skips every box already on disk for the same robot model and settings. Then `OUT/kick_atlas.json`.
+
+`build_covering_atlas` repeats this until the certified coverage map (`replan.coverage`) of a rectangle
+of ball positions has no hole: after each round, a box is placed at the first uncovered cell, the cells
+a box usually reaches around it are set aside, and so on until every hole has a new box.
 """
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
+
+import numpy as np
 from typing import Callable
 
 from safemotion.errors import SafeMotionError
 from safemotion.library.build import _robot
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import model_hash
-from safemotion.replan.kick import BOX_DURATION, BOX_ROOM, Atlas, AtlasEntry, box_kick
+from safemotion.replan.box import box_parameters
+from safemotion.replan.coverage import GRID_STEP, CoverageMap, coverage_map
+from safemotion.replan.kick import (ATLAS_POSITIONS, BOX_DURATION, BOX_ROOM, COVERAGE_RECTANGLE, Atlas, AtlasEntry,
+                                    Replanner, box_kick)
 from safemotion.robot.load import Robot
 from safemotion.tasks.kick import IMPACT_SPEED
 from safemotion.trajectory.motion import read_json, write_json
@@ -23,7 +32,7 @@ from safemotion.trajectory.motion import read_json, write_json
 def atlas_jobs(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
                duration: float = BOX_DURATION, room: float = BOX_ROOM) -> list[dict]:
     base = {"robot": robot.description, "model_hash": model_hash(robot), "support": support,
-            "duration_s": duration, "room_rad": room}
+            "duration_s": duration, "room_rad": room, "parameters": box_parameters(robot.leg_joints, support)[0]}
     return [{**base, "x_m": float(x), "h_m": float(h), "file": f"boxes/x{x * 1000:+.3f}mm_h{h * 1000:.3f}mm.json"}
             for x, h in positions]
 
@@ -75,4 +84,50 @@ def build_atlas_parallel(robot: Robot, folder: str | Path, positions: list[tuple
     entries = [AtlasEntry.from_dict(d["entry"]) for d in (_done(folder, j) for j in jobs) if d is not None]
     atlas = Atlas(robot.name, support, duration, IMPACT_SPEED, entries)
     atlas.save(folder / "kick_atlas.json")
+    return atlas, failed
+
+
+# The cells a new box is expected to cover around its centre (m): |dx| ≤ 3 mm, |dh − 0.4 dx| ≤ 1 mm (a
+# box reaches a slanted band, `replan.kick.ATLAS_POSITIONS`); only a placement heuristic — the next
+# round's map says what the box really covers.
+_EXPECTED_REACH = (0.003, 0.001, 0.4)
+
+
+def hole_positions(cover: CoverageMap, taken: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """New box centres (m, on a 0.1 mm grid) for the uncovered cells of `cover`, none within 0.2 mm of `taken`."""
+    holes = np.argwhere(~cover.covered)
+    centres = np.stack([(cover.x[holes[:, 1]] + cover.x[holes[:, 1] + 1]) / 2,
+                        (cover.h[holes[:, 0]] + cover.h[holes[:, 0] + 1]) / 2], axis=1) if holes.size else np.zeros((0, 2))
+    left = np.ones(len(centres), bool)
+    out, taken = [], [tuple(t) for t in taken]
+    rx, rh, slope = _EXPECTED_REACH
+    for k in np.lexsort((centres[:, 1], centres[:, 0])):
+        if not left[k]:
+            continue
+        x, h = (round(float(v), 4) for v in centres[k])
+        d = centres - (x, h)
+        left &= ~((np.abs(d[:, 0]) <= rx) & (np.abs(d[:, 1] - slope * d[:, 0]) <= rh))
+        if all(abs(x - a) > 2e-4 or abs(h - b) > 2e-4 for a, b in taken + out):
+            out.append((x, h))
+    return out
+
+
+def build_covering_atlas(robot: Robot, folder: str | Path, rectangle=COVERAGE_RECTANGLE,
+                         positions: list[tuple[float, float]] = ATLAS_POSITIONS, rounds: int = 4,
+                         step: float = GRID_STEP, workers: int | None = None, scheduler=None,
+                         progress: Callable[[dict], None] = lambda _: None,
+                         on_round: Callable[[int, CoverageMap], None] = lambda *_: None) -> tuple[Atlas, list[dict]]:
+    """Boxes at `positions`, then at the holes of the coverage map of `rectangle` ((x range, h range), m),
+    for at most `rounds` more rounds; the atlas (with its coverage map) saved as `OUT/kick_atlas.json`."""
+    positions = list(positions)
+    for r in range(rounds + 1):
+        atlas, failed = build_atlas_parallel(robot, folder, positions, workers=workers, scheduler=scheduler,
+                                             progress=progress)
+        atlas.coverage = coverage_map(Replanner(robot, atlas), *rectangle, step)
+        atlas.save(Path(folder) / "kick_atlas.json")
+        on_round(r, atlas.coverage)
+        new = [] if atlas.coverage.complete or r == rounds else hole_positions(atlas.coverage, positions)
+        if not new:
+            return atlas, failed
+        positions += new
     return atlas, failed

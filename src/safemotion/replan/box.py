@@ -31,20 +31,27 @@ from safemotion.errors import InvalidInput
 from safemotion.interval.tape import IntervalTape
 
 SAGITTAL = ("ankle_pitch", "knee", "hip_pitch")  # thesis order of faces: swing ankle, knee, hip, then support
+LATERAL = "hip_roll"  # of the swing leg: the pitch joints alone cannot hold the contact point's lateral position
 DEFAULT_INTERVALS = 144  # cover of [0, T]: the centre bound and the slopes meet per interval
 DEFAULT_PIECES = 8  # slope pieces per (span ∩ cover interval)
 
 
-def sagittal_parameters(joints, support: str, coefficient: int | None = None, n_coefficients: int = 5):
+def box_parameters(joints, support: str, coefficient: int | None = None, n_coefficients: int = 5,
+                   lateral: bool = True):
     """Names and X indices of the middle coefficient (or `coefficient`, 0-based) of hip pitch, knee and
-    ankle pitch of both legs, in the thesis's order: swing ankle, swing knee, swing hip, support hip,
-    support knee, support ankle. Joint names are `r_`/`l_` + the HOAP-3 suffixes."""
+    ankle pitch of both legs, in the thesis's order (swing ankle, swing knee, swing hip, support hip,
+    support knee, support ankle), then — with `lateral` — the swing hip roll. Joint names are `r_`/`l_` +
+    the HOAP-3 suffixes.
+
+    Why the roll: at the impact the swing leg is rolled and yawed, so the pitch joints also move the
+    contact point sideways; with the lateral position held by the task, six pitch parameters reach only a
+    thin band of ball positions (≈ 6 mm² per box, measured), six + the swing hip roll ≈ 10 times more."""
     coefficient = n_coefficients // 2 if coefficient is None else coefficient
     if not (1 <= coefficient <= n_coefficients - 2):
         raise InvalidInput(f"coefficient must be an interior one, in [1, {n_coefficients - 2}], got {coefficient!r} "
                            "(the first and last fix the start and end postures)")
     swing, stance = ("l_", "r_") if support == "right" else ("r_", "l_")
-    wanted = [swing + j for j in SAGITTAL] + [stance + j for j in reversed(SAGITTAL)]
+    wanted = [swing + j for j in SAGITTAL] + [stance + j for j in reversed(SAGITTAL)] + ([swing + LATERAL] * lateral)
     missing = [j for j in wanted if j not in joints]
     if missing:
         raise InvalidInput(f"joints {missing} not in the motion's joints {list(joints)}; "

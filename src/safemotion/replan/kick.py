@@ -29,7 +29,8 @@ from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.model.quantities import build_model
 from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
-from safemotion.replan.box import ParameterBox, box_margins, feasible_box, sagittal_parameters
+from safemotion.replan.coverage import CoverageMap
+from safemotion.replan.box import ParameterBox, box_margins, feasible_box, box_parameters
 from safemotion.robot.load import Robot
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
@@ -39,12 +40,13 @@ from safemotion.trajectory.motion import Motion, write_json
 BOX_DURATION = 1.5  # s, T of the box kicks
 BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
 POSITION_TOLERANCE = 1e-5  # m: a re-plan must put the contact point this close to the target
+FAST_ITERATIONS = 15  # Gauss–Newton iterations in a covered cell's box before its proven witness is taken
 ATLAS_FORMAT = "safemotion.kick_atlas/1"
-# The shipped HOAP-3 atlas (m): at h = 3 cm, x every 1.54 mm on [−1, 1] cm (boxes there reach ±1 mm) and
-# every 5 mm on [1.5, 5] cm (±3 mm); at x = 1 cm, h every 1.5 mm on [2, 3.8] cm.
-ATLAS_POSITIONS = ([(round(-0.01 + 0.02 * k / 13, 5), 0.03) for k in range(14)]
-                   + [(x / 1000, 0.03) for x in range(15, 51, 5)]
-                   + [(0.01, round(0.02 + 0.0015 * k, 4)) for k in range(13) if abs(0.02 + 0.0015 * k - 0.03) > 1e-9])
+# The shipped HOAP-3 atlas (m): a box (7 parameters) reaches a slanted band of ball positions ≈ ±6 mm in x
+# and ±1.5 mm in h about its line h − h₀ ≈ 0.4 (x − x₀); centres every 8 mm in x and 2 mm in h cover the
+# rectangle x ∈ [−1, 5] cm, h ∈ [2, 3.7] cm (`COVERAGE_RECTANGLE`); the build then fills what is left.
+ATLAS_POSITIONS = [(round(-0.010 + 0.008 * i, 4), round(0.018 + 0.002 * j, 4)) for i in range(8) for j in range(11)]
+COVERAGE_RECTANGLE = ((-0.010, 0.050), (0.020, 0.037))  # (x range, h range), m: covered with no hole
 
 
 class OutsideBoxes(SafeMotionError):
@@ -57,7 +59,7 @@ def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration:
     expansion). Returns (problem, plan result, box before, box after)."""
     task = kick_task(robot, x, h, support, duration=duration)
     problem = Problem.build(robot, task)
-    names, indices = sagittal_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
+    names, indices = box_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
     progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: plain optimum")
     first = exchange(problem)
     coefficient_room = np.zeros(problem.n_x)
@@ -103,12 +105,14 @@ class Atlas:
     duration: float
     speed: float
     entries: list[AtlasEntry] = field(default_factory=list)
+    coverage: CoverageMap | None = None  # which box re-plans each cell of a rectangle, proven (`replan.coverage`)
 
     def save(self, path: str | Path) -> Path:
         return write_json(path, {"format": ATLAS_FORMAT, "robot": self.robot, "support": self.support,
                                  "duration_s": self.duration, "impact_speed_m_s": self.speed,
                                  "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
-                                 "entries": [e.to_dict() for e in self.entries]})
+                                 "entries": [e.to_dict() for e in self.entries],
+                                 "coverage": self.coverage.to_dict() if self.coverage is not None else None})
 
     @staticmethod
     def load(path: str | Path) -> "Atlas":
@@ -123,8 +127,9 @@ class Atlas:
                                f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "
                                f"today's kick (cone, {DEFAULT_SAFETY.to_dict()}): rebuild it with "
                                "`safemotion kick box --atlas --install`")
+        coverage = CoverageMap.from_dict(d["coverage"]) if d.get("coverage") else None
         return Atlas(d["robot"], d["support"], float(d["duration_s"]), float(d["impact_speed_m_s"]),
-                     [AtlasEntry.from_dict(e) for e in d["entries"]])
+                     [AtlasEntry.from_dict(e) for e in d["entries"]], coverage)
 
 
 def default_atlas_path() -> Path:
@@ -155,6 +160,8 @@ class Replanner:
         state = point_state(contact)(values)
         self._f = ca.Function("impact_state", [model.q, model.dq, model.ddq],
                               [state, ca.jacobian(state, model.q), ca.jacobian(state, model.dq)])
+        self.contact_position = ca.Function("contact_position", [model.q], [state[:3]])  # m, support sole frame
+        self.position_tolerance = POSITION_TOLERANCE
         self.basis = SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
         b = [self.basis.matrix(np.array([0.5]), d)[0] for d in range(2)] if self.basis else None
         self._b = b
@@ -162,6 +169,10 @@ class Replanner:
     def target(self, x: float, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(contact point, swing sole frame; target, support sole frame) for a ball at (x, h), m."""
         return kick_target(self.robot, x, h, self.atlas.support, self.ball_diameter, self.lateral)
+
+    def joint_angles(self, x: np.ndarray) -> np.ndarray:
+        """q(T/2) (rad) of the parameter vector X: the only thing the contact point depends on."""
+        return x[:-1].reshape(-1, self.basis.n_coefficients) @ self._b[0]
 
     def _state(self, x: np.ndarray, indices: np.ndarray):
         ns = self.basis.n_coefficients
@@ -183,36 +194,62 @@ class Replanner:
         x = box.centre.copy()
         z0 = x[idx].copy()
         w_p, w_v, w_r = 1e4, 1.0, 1e-2
-        it = 0
+        it, last = 0, np.inf
         for it in range(1, max_iter + 1):
             s, jac = self._state(x, idx)
+            if last < 1e-7 and np.linalg.norm(s[:3] - target) <= 1e-3 * POSITION_TOLERANCE:
+                break  # the contact point is there; further steps only polish the soft velocity term
             a = np.vstack([w_p * jac[:3], w_v * jac[3:], w_r * np.eye(idx.size)])
             r = np.concatenate([w_p * (target - s[:3]), w_v * (velocity - s[3:]), w_r * (z0 - x[idx])])
             z = x[idx]
             step = lsq_linear(a, r, bounds=(lo - z, hi - z), method="bvls").x
             x[idx] = np.clip(z + step, lo, hi)
-            if np.max(np.abs(step)) < 1e-10:
-                break
-        s, _ = self._state(x, idx)
+            last = float(np.max(np.abs(step)))
+        else:
+            s, _ = self._state(x, idx)
         return x, float(np.linalg.norm(s[:3] - target)), float(np.linalg.norm(s[3:] - velocity)), it
 
     def solve(self, x: float, h: float) -> Replan:
-        """X̂ for a ball at (x, h) m: the first box (nearest centre first) whose solve meets the target."""
+        """X̂ for a ball at (x, h) m. Inside the atlas's coverage map: its proven box, where Gauss–Newton
+        meets the target to POSITION_TOLERANCE or, failing that (a local solver), the map's own witness —
+        the bilinear blend of the cell corners' solutions, proven within the map's tolerance (0.1 mm).
+        Elsewhere: the first box, nearest centre first, whose solve meets the target."""
         start = time.perf_counter()
         if not self.atlas.entries:
             raise OutsideBoxes("the atlas holds no box")
         _, target = self.target(x, h)
         velocity = np.array([self.atlas.speed, 0.0, 0.0])
-        order = sorted(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2)
+        proven = self.atlas.coverage.box_for(x, h) if self.atlas.coverage is not None else None
+        if proven is not None:
+            entry = self.atlas.entries[proven]
+            xs, err_p, err_v, it = self.solve_in(entry, target, velocity, max_iter=FAST_ITERATIONS)
+            if err_p > POSITION_TOLERANCE:
+                xs, err_p, err_v = self._witness(entry, x, h, velocity)
+            return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
         best = None
-        for entry in order:
+        for entry in sorted(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2):
             xs, err_p, err_v, it = self.solve_in(entry, target, velocity)
             if err_p <= POSITION_TOLERANCE:
                 return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
             best = err_p if best is None else min(best, err_p)
         raise OutsideBoxes(f"ball at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm is outside every box of the atlas "
-                           f"({len(order)} boxes; nearest reach misses by {best * 1000:.2f} mm); plan it in full "
-                           "with `safemotion kick plan`")
+                           f"({len(self.atlas.entries)} boxes; nearest reach misses by {best * 1000:.2f} mm); plan it "
+                           "in full with `safemotion kick plan`")
+
+    def _witness(self, entry: AtlasEntry, x: float, h: float, velocity: np.ndarray):
+        """(X, position error, velocity error) of the coverage proof's witness for (x, h): the corners of its
+        cell solved in `entry`'s box, blended bilinearly (in the box: it is convex)."""
+        cover = self.atlas.coverage
+        i, j = cover.cell(x, h)
+        corners = [self.solve_in(entry, self.target(cover.x[j + b], cover.h[i + a])[1], velocity)[0]
+                   for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
+        w0 = (x - cover.x[j]) / (cover.x[j + 1] - cover.x[j])
+        w1 = (h - cover.h[i]) / (cover.h[i + 1] - cover.h[i])
+        x0, x1, x2, x3 = corners
+        xs = np.clip(x0 + w0 * (x1 - x0) + w1 * (x2 - x0) + w0 * w1 * (x3 - x2 - x1 + x0), entry.box.lower,
+                     entry.box.upper)
+        s, _ = self._state(xs, entry.box.indices)
+        return xs, float(np.linalg.norm(s[:3] - self.target(x, h)[1])), float(np.linalg.norm(s[3:] - velocity))
 
     def full_plan(self, x: float, h: float):
         """The fallback outside every box: the atlas's kick task for (x, h) re-optimised in full and

@@ -16,66 +16,55 @@ from safemotion.certify.certificate import Certifier  # noqa: E402
 from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.replan.box import BoxCertifier, ParameterBox  # noqa: E402
-from safemotion.replan.kick import POSITION_TOLERANCE, Replanner  # noqa: E402
+from safemotion.replan.coverage import CoverageMap, coverage_map  # noqa: E402
+from safemotion.replan.kick import Replanner  # noqa: E402
 from safemotion.trajectory.motion import Motion  # noqa: E402
 
 
-def reachable_set(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, reach: float = 0.006) -> np.ndarray:
-    """(len(hs), len(xs)) bool: some box (centre within `reach` m) holds a motion meeting (x, h)."""
-    velocity = np.array([replanner.atlas.speed, 0.0, 0.0])
-    out = np.zeros((hs.size, xs.size), bool)
-    for i, h in enumerate(hs):
-        for j, x in enumerate(xs):
-            _, target = replanner.target(x, h)
-            for entry in replanner.atlas.entries:
-                if abs(entry.x_m - x) > reach or abs(entry.h_m - h) > reach:
-                    continue
-                if replanner.solve_in(entry, target, velocity)[1] <= POSITION_TOLERANCE:
-                    out[i, j] = True
-                    break
-    return out
+def plot_coverage(replanner: Replanner, cover: CoverageMap, path: Path) -> Path:
+    """The certified coverage map: each cell green when some box is proven to re-plan all of it (shade:
+    the proven contact-error bound), red when not; box centres as crosses."""
+    from matplotlib.colors import ListedColormap
 
-
-def ranges(xs: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Contiguous runs of True in `mask` as (first, last) values of xs."""
-    runs, start = [], None
-    for k, m in enumerate(mask):
-        if m and start is None:
-            start = k
-        if (not m or k == mask.size - 1) and start is not None:
-            end = k if m else k - 1
-            runs.append((float(xs[start]), float(xs[end])))
-            start = None
-    return runs
-
-
-def plot_reachable(replanner: Replanner, xs: np.ndarray, hs: np.ndarray, mask: np.ndarray, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(8, 4.2), constrained_layout=True)
-    step_x, step_h = (xs[1] - xs[0]) * 100, (hs[1] - hs[0]) * 100
-    ax.imshow(mask, origin="lower", aspect="auto", cmap="Greens", vmin=0, vmax=1.4,
-              extent=(xs[0] * 100 - step_x / 2, xs[-1] * 100 + step_x / 2, hs[0] * 100 - step_h / 2,
-                      hs[-1] * 100 + step_h / 2))
-    cx = [e.x_m * 100 for e in replanner.atlas.entries]
-    ch = [e.h_m * 100 for e in replanner.atlas.entries]
-    ax.plot(cx, ch, "k+", ms=8, label="box centres (certified optima planned with room)")
+    fig, ax = plt.subplots(figsize=(9, 4.4), constrained_layout=True)
+    extent = (cover.x[0] * 100, cover.x[-1] * 100, cover.h[0] * 100, cover.h[-1] * 100)
+    shown = np.where(cover.covered, cover.bound * 1e6, np.nan)
+    im = ax.imshow(shown, origin="lower", aspect="auto", cmap="Greens_r", vmin=0, vmax=cover.tolerance * 1e6,
+                   extent=extent, interpolation="nearest")
+    holes = np.where(cover.covered, np.nan, 1.0)
+    ax.imshow(holes, origin="lower", aspect="auto", cmap=ListedColormap(["#d62728"]), extent=extent,
+              interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="proven bound of the contact error over the cell (µm)")
+    ax.plot([e.x_m * 100 for e in replanner.atlas.entries], [e.h_m * 100 for e in replanner.atlas.entries], "k+",
+            ms=6, label="box centres")
+    ax.set_xlim(extent[0] - 0.2, extent[1] + 0.2)
+    ax.set_ylim(extent[2] - 0.2, extent[3] + 0.2)
     ax.set_xlabel("ball distance x ahead of the support toe (cm)")
     ax.set_ylabel("impact height h (cm)")
-    ax.set_title(f"Ball positions reachable by re-planning inside the proven boxes ({len(cx)} boxes)")
+    s = cover.summary()
+    state = "no hole" if s["complete"] else f"{s['cells'] - s['covered_cells']} cells NOT covered (red)"
+    ax.set_title(f"Certified coverage: {s['covered_cells']}/{s['cells']} cells of {(cover.x[1] - cover.x[0]) * 1000:.1f} mm, "
+                 f"{state} ({len(replanner.atlas.entries)} boxes)", fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
 
 
-def reachable_report(replanner: Replanner, path: Path) -> dict:
-    """Reachable set on a 1 mm grid (x ∈ [−2, 6] cm, h ∈ [1, 4.5] cm) plotted to `path`, and its ranges
-    at h = 3 cm and at x = 1 cm (m)."""
-    xs, hs = np.arange(-0.02, 0.0601, 0.001), np.arange(0.010, 0.0451, 0.001)
-    mask = reachable_set(replanner, xs, hs)
-    plot_reachable(replanner, xs, hs, mask, path)
-    at_h3 = ranges(xs, mask[int(np.argmin(np.abs(hs - 0.03)))])
-    at_x1 = ranges(hs, mask[:, int(np.argmin(np.abs(xs - 0.01)))])
-    return {"x_ranges_at_h_3cm_m": at_h3, "h_ranges_at_x_1cm_m": at_x1, "grid_step_m": 0.001}
+def reachable_report(replanner: Replanner, path: Path, cover: CoverageMap | None = None) -> dict:
+    """The atlas's certified coverage map (or `cover`) plotted to `path`, and its summary. An atlas
+    without a map (a single box): the map of ±8 mm × ±5 mm around its boxes is computed."""
+    cover = cover or replanner.atlas.coverage
+    if cover is None:
+        xs = [e.x_m for e in replanner.atlas.entries]
+        hs = [e.h_m for e in replanner.atlas.entries]
+        cover = coverage_map(replanner, (min(xs) - 0.008, max(xs) + 0.008),
+                             (max(min(hs) - 0.005, 0.001), min(max(hs) + 0.005, 0.059)))
+    plot_coverage(replanner, cover, path)
+    return {"coverage": cover.summary(), "what": "a cell is covered when some box of the atlas is proven (interval "
+            "mean-value form over the cell) to hold, for every ball position of the cell, a motion whose contact point "
+            f"is within {cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box",
+            "map": cover.to_dict()}
 
 
 def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
