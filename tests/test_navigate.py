@@ -111,6 +111,22 @@ def test_astar_equals_the_exhaustive_tree_search_on_random_small_scenes(steps):
         compared += 1
 
 
+def test_a_search_run_in_slices_finds_the_plan_of_one_run(steps):
+    """The follower spreads one search over decisions: resumed one expansion at a time, A* expands the
+    same states in the same order and returns the same plan."""
+    from safemotion.navigate.footsteps import AStar
+    sc = scene((0.6, 0.1), [(0.3, 0.05, 0.06, 0.12, 20.0)])
+    whole = AStar(steps, sc, 1.5).run()
+    sliced = AStar(steps, sc, 1.5)
+    runs = 0
+    while (plan := sliced.run(None, sliced.expansions + 1)) is None:
+        assert not sliced.exhausted
+        runs += 1
+    assert runs >= 5 and [m.name for m in plan.moves] == [m.name for m in whole.moves]
+    assert plan.cost == whole.cost and plan.expansions == whole.expansions
+    check_plan(steps, sc, plan)
+
+
 def test_a_plan_around_an_obstacle_is_clear_and_the_file_lists_the_soles(steps):
     sc = scene((0.6, 0.0), [(0.3, 0.0, 0.05, 0.1, 20.0)], tolerance=0.05)
     plan = astar(steps, sc)

@@ -12,10 +12,15 @@ The thesis's rule never checks the step it picks; in a cluttered scene it walks 
 Fig. 6.13). Here every chosen step is checked (landing and certified swept footprints): with
 `fallback=False` a colliding choice ends the run with the reason; with `fallback=True` (the default) a
 choice is also refused when no valid step could follow it (a dead end: the library has no backward
-step), and then a short-horizon weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS, its best
-partial plan if it does not get there) supplies the next steps — all of a complete plan (re-planned if the target moves
-away from the goal it was made for), COMMIT_STEPS of a partial one, each re-checked — before the
-directional rule resumes.
+step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies the next
+steps — all of its plan (re-planned if the target moves away from the goal it was made for), each
+re-checked — before the directional rule resumes.
+
+Every decision stays within DECISION_BUDGET_S: a search not finished in what is left of it goes on at
+the next decisions while the robot steps in place (a step to feet side by side that does not advance,
+then in place, back and forth — each checked like any other), the search rooted at the state it will
+stand in; if no such step is valid the search runs to its end at once. A search that finds no complete
+plan within its expansions gives its best partial plan's first COMMIT_STEPS steps.
 """
 
 from __future__ import annotations
@@ -26,14 +31,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from safemotion.errors import InfeasibleTask, InvalidInput
+from safemotion.errors import InvalidInput
 from safemotion.navigate.collision import corners
-from safemotion.navigate.footsteps import (Move, Obstacles, Plan, StepSet, astar, compose, invert, start_state,
-                                           valid_moves)
+from safemotion.navigate.footsteps import (AStar, Move, Obstacles, Plan, StepSet, _key, compose, invert,
+                                           start_state, valid_moves)
 from safemotion.navigate.scene import Scene
 from safemotion.tasks.postures import placement, posture
 
 FALLBACK_EXPANSIONS = 5000  # the short-horizon search's budget
+DECISION_BUDGET_S = 1.6e-3  # s: a decision's time, the search's slice included
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
 
@@ -45,6 +51,7 @@ class Following:
     reason: str  # why it stopped
     targets: list = field(default_factory=list)  # target (x, y) read before each step, then at the end
     fallbacks: int = 0  # times the short-horizon search took over
+    waits: int = 0  # steps in place taken while a search went on
     decisions_s: list = field(default_factory=list)  # wall time of each step's decision (read, choose, check)
 
 
@@ -104,8 +111,9 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
     pose, name = start_state(steps, scene)
     if fallback:
         steps.cost_to_go(scene.tolerance_m)  # the search's table, loaded once before the first decision
-    moves, poses, targets, t, cost, fallbacks = [], [pose], [], 0.0, 0.0, 0
+    moves, poses, targets, t, cost, fallbacks, waits = [], [pose], [], 0.0, 0.0, 0, 0
     reason, reached, queued, queued_goal = f"no target within {max_steps} steps", False, [], None
+    pending = None  # (search, its root key, its goal): a search going on while the robot steps in place
     decisions = []
     for _ in range(max_steps + 1):
         tick = time.perf_counter()
@@ -117,46 +125,96 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
             break
         if len(moves) == max_steps:
             break
-        if queued and np.hypot(*(target - queued_goal)) > scene.tolerance_m:
-            # the target moved away from the goal the queued plan was made for: re-plan now, from here (the
-            # directional rule is what failed in this neighbourhood; resuming it can walk into a pocket)
-            queued, queued_goal = _short_horizon(steps, scene, pose, name, target), target
-        if queued:
-            move = queued.pop(0)
-        else:
-            psi = steer(robot_frame(steps, pose, name), target, obstacles.rects)
-            move = _choose(steps, pose, name, psi, target)[0]
-        landing = compose(pose, move.placement)
-        ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
-        if ok and fallback:  # not a dead end
-            ok = move.end in steps.moves and any(valid_moves(steps, obstacles, landing, move.end))
-        if not ok:
-            if not fallback:
-                reason = f"step {len(moves) + 1} ({move.name}) chosen by the directional rule touches an obstacle"
-                break
-            queued, queued_goal = _short_horizon(steps, scene, pose, name, target), target
-            if not queued:
+        move = None
+        if pending is not None and np.hypot(*(target - pending[2])) > scene.tolerance_m:
+            pending = None  # its goal is stale: a new search below
+            queued = []
+        if pending is not None:
+            move, pending, queued, queued_goal = _continue(steps, obstacles, pending, pose, name, tick)
+            waits += pending is not None
+            if move is None:
                 reason = f"step {len(moves) + 1}: no valid step (the short-horizon search found none)"
                 break
-            fallbacks += 1
+        elif queued and np.hypot(*(target - queued_goal)) > scene.tolerance_m:
+            # the target moved away from the goal the queued plan was made for: re-plan now, from here (the
+            # directional rule is what failed in this neighbourhood; resuming it can walk into a pocket)
+            move, pending, queued, queued_goal = _search(steps, scene, obstacles, pose, name, target, tick)
+            waits += pending is not None
+        elif queued:
             move = queued.pop(0)
-            landing = compose(pose, move.placement)
+        if move is None:
+            psi = steer(robot_frame(steps, pose, name), target, obstacles.rects)
+            move = _choose(steps, pose, name, psi, target)[0]
+            ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
+            if ok and fallback:  # not a dead end
+                ok = move.end in steps.moves and any(valid_moves(steps, obstacles, compose(pose, move.placement),
+                                                                 move.end))
+            if not ok:
+                if not fallback:
+                    reason = f"step {len(moves) + 1} ({move.name}) chosen by the directional rule touches an obstacle"
+                    break
+                fallbacks += 1
+                move, pending, queued, queued_goal = _search(steps, scene, obstacles, pose, name, target, tick)
+                waits += pending is not None
+                if move is None:
+                    reason = f"step {len(moves) + 1}: no valid step (the short-horizon search found none)"
+                    break
+        elif not valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]:
+            raise AssertionError(f"internal error: planned step {move.name} is not valid here")
+        landing = compose(pose, move.placement)
         moves.append(move)
         poses.append(landing)
         pose, name, t, cost = landing, move.end, t + move.duration_s, cost + move.cost
         decisions.append(time.perf_counter() - tick)
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
-    return Following(plan, reached, reason, targets, fallbacks, decisions)
+    return Following(plan, reached, reason, targets, fallbacks, waits, decisions)
 
 
-def _short_horizon(steps: StepSet, scene: Scene, pose, name, target) -> list[Move]:
-    """The steps of a weighted A* plan from here to `target`; of its best partial plan, the first
-    COMMIT_STEPS."""
-    local = replace(scene, start=tuple(float(v) for v in pose), start_posture=name,
-                    support=posture(name).placed, goal=(float(target[0]), float(target[1])), target=None)
-    try:
-        plan = astar(steps, local, weight=FALLBACK_WEIGHT, max_expansions=FALLBACK_EXPANSIONS, partial=True)
-    except InfeasibleTask:
-        return []
-    return plan.moves if not plan.method.endswith("(partial)") else plan.moves[:COMMIT_STEPS]
+def _local(scene: Scene, pose, name, target) -> Scene:
+    return replace(scene, start=tuple(float(v) for v in pose), start_posture=name, support=posture(name).placed,
+                   goal=(float(target[0]), float(target[1])), target=None)
+
+
+def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name) -> Move | None:
+    """The valid move that does not advance (to feet side by side: no forward displacement, no turn), or None."""
+    for move, fine in zip(steps.moves.get(name, []), valid_moves(steps, obstacles, pose, name)):
+        if fine and move.end in steps.moves and abs(move.placement[0]) < 1e-12 and abs(move.placement[2]) < 1e-12:
+            return move
+    return None
+
+
+def _finish(plan: Plan) -> list[Move]:
+    return list(plan.moves if not plan.method.endswith("(partial)") else plan.moves[:COMMIT_STEPS])
+
+
+def _search(steps, scene, obstacles, pose, name, target, tick):
+    """A search from here within the decision's budget → (move, None, rest of the plan, goal); not
+    finished → (the wait move, (a search rooted where it lands, its root key, goal), [], None); no wait
+    move → the search run to its end. (None, …) when no plan exists."""
+    search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT)
+    plan = search.run(max(DECISION_BUDGET_S / 2 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
+    if plan is None and not search.exhausted and search.expansions < FALLBACK_EXPANSIONS:
+        wait = _wait_move(steps, obstacles, pose, name)
+        if wait is not None:
+            root = (compose(pose, wait.placement), wait.end)
+            return wait, (AStar(steps, _local(scene, *root, target), FALLBACK_WEIGHT), _key(*root), target), [], None
+        plan = search.run(None, FALLBACK_EXPANSIONS)
+    plan = plan or search.partial()
+    queued = _finish(plan) if plan is not None else []
+    return (queued.pop(0) if queued else None), None, queued, target
+
+
+def _continue(steps, obstacles, pending, pose, name, tick):
+    """One decision while a search goes on: its next slice; at its root with its plan, the plan's first
+    step; otherwise a step in place (back to the root every second step)."""
+    search, root, goal = pending
+    plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
+    done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
+    if done and _key(pose, name) == root:
+        queued = _finish(plan or search.partial()) if (plan or search.partial()) is not None else []
+        return (queued.pop(0) if queued else None), None, queued, goal
+    wait = _wait_move(steps, obstacles, pose, name)
+    if wait is None:  # cannot happen (the way back in place is the way it came) unless the scene is odd
+        return None, None, [], None
+    return wait, pending, [], None

@@ -317,70 +317,108 @@ def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int
     `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
     With `partial`, running out of expansions, time or states returns the path to the expanded state
     nearest the goal by the heuristic (method "... (partial)") instead of raising."""
-    if not (math.isfinite(weight) and weight >= 1.0):
-        raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
-    if heuristic not in ("table", "analytic"):
-        raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
-    t0 = time.perf_counter()
-    goal = _goal_check(scene)
-    pose, name = start_state(steps, scene)
+    search = AStar(steps, scene, weight, heuristic)
+    plan = search.run(deadline_s, max_expansions)
+    if plan is not None:
+        return plan
+    if partial and search.partial() is not None:
+        return search.partial()
+    raise InfeasibleTask(search.reason)
 
-    obstacles = Obstacles(scene, max(steps.local_reach.values()))
-    tol = scene.tolerance_m
-    table = steps.cost_to_go(tol) if heuristic == "table" else None
 
-    def reached(p):
-        return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
+class AStar:
+    """(Weighted) A* over footstep states that can be run in slices (`run`): the follower spreads one
+    search over several decisions, stepping in place meanwhile."""
 
-    h = admissible_heuristic(steps, goal, tol, table)
+    def __init__(self, steps: StepSet, scene: Scene, weight: float = 1.0, heuristic: str = "table"):
+        if not (math.isfinite(weight) and weight >= 1.0):
+            raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
+        if heuristic not in ("table", "analytic"):
+            raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
+        t0 = time.perf_counter()
+        self.steps, self.weight = steps, weight
+        self.goal = _goal_check(scene)
+        self.start = start_state(steps, scene)
+        self.obstacles = Obstacles(scene, max(steps.local_reach.values()))
+        self.tol = scene.tolerance_m
+        self.h = admissible_heuristic(steps, self.goal, self.tol, steps.cost_to_go(self.tol) if heuristic == "table"
+                                      else None)
+        pose, name = self.start
+        h0 = self.h(pose, name)
+        self.tie = 0
+        self.frontier = [(weight * h0, 0.0, 0, pose, name, None, h0)]
+        self.parents: dict[tuple, tuple] = {}
+        self.best_g = {_key(pose, name): 0.0}
+        self.expansions = 0
+        self.method = "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})"
+        self.nearest = (math.inf, 0.0, None, None)  # (h, g, key, pose) of the expanded state nearest the goal
+        self.reason = ""
+        self.seconds = time.perf_counter() - t0
+        self.plan: Plan | None = Plan([], [pose], 0.0, self.method, 0, self.seconds) if self._reached(pose) else None
 
-    if reached(pose):
-        return Plan([], [pose], 0.0, "astar", 0, time.perf_counter() - t0)
-    tie = 0
-    h0 = h(pose, name)
-    frontier = [(weight * h0, 0.0, tie, pose, name, None, h0)]
-    parents: dict[tuple, tuple] = {}
-    best_g = {_key(pose, name): 0.0}
-    expansions = 0
-    method = "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})"
-    nearest = (math.inf, 0.0, None, None)  # (h, g, key, pose) of the expanded state nearest the goal
+    def _reached(self, p) -> bool:
+        return math.hypot(p[0] - self.goal[0], p[1] - self.goal[1]) <= self.tol
 
-    def give_up(why: str) -> Plan:
-        if partial and nearest[2] is not None:
-            return _unwind(parents, nearest[2], nearest[3], nearest[1], method + " (partial)", expansions,
-                           time.perf_counter() - t0)
-        raise InfeasibleTask(why)
+    def partial(self) -> Plan | None:
+        """The path to the expanded state nearest the goal (by the heuristic), if any."""
+        _, g, key, pose = self.nearest
+        if key is None:
+            return None
+        return _unwind(self.parents, key, pose, g, self.method + " (partial)", self.expansions, self.seconds)
 
-    while frontier:
-        f, g, _, p, n, via, hp = heapq.heappop(frontier)
-        key = _key(p, n)
-        if key in parents:
-            continue
-        parents[key] = via
-        if reached(p):
-            return _unwind(parents, key, p, g, method, expansions, time.perf_counter() - t0)
-        if via is not None and (hp, g) < nearest[:2]:
-            nearest = (hp, g, key, p)
-        expansions += 1
-        if expansions > max_expansions:
-            return give_up(f"no footstep sequence found within {max_expansions} expansions")
-        if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
-            return give_up(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
-        moves = steps.moves.get(n, [])
-        ok = valid_moves(steps, obstacles, p, n) if moves else ()
-        for move, fine in zip(moves, ok):
-            if not fine:
-                continue
-            landing = compose_one(p, move.placement)
-            k2 = _key(landing, move.end)
-            g2 = g + move.cost
-            if k2 in parents or g2 >= best_g.get(k2, math.inf):
-                continue
-            best_g[k2] = g2
-            tie += 1
-            h2 = h(landing, move.end)
-            heapq.heappush(frontier, (g2 + weight * h2, g2, tie, landing, move.end, (key, move, p), h2))
-    return give_up(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
+    def run(self, seconds: float | None = None, max_expansions: int = 200_000) -> Plan | None:
+        """Search on for at most `seconds` (None: no limit) and until `max_expansions` in all: the plan,
+        or None (not found yet, or never: `reason` says which and `exhausted` is set)."""
+        if self.plan is not None:
+            return self.plan
+        t0 = time.perf_counter()
+        steps, weight, h, frontier, parents, best_g = self.steps, self.weight, self.h, self.frontier, self.parents, self.best_g
+        try:
+            while frontier:
+                if seconds is not None and time.perf_counter() - t0 > seconds:
+                    self.reason = f"deadline of {seconds} s exceeded after {self.expansions} expansions"
+                    return None
+                item = heapq.heappop(frontier)
+                f, g, _, p, n, via, hp = item
+                key = _key(p, n)
+                if key in parents:
+                    continue
+                if self._reached(p):
+                    parents[key] = via
+                    self.plan = _unwind(parents, key, p, g, self.method, self.expansions,
+                                        self.seconds + time.perf_counter() - t0)
+                    return self.plan
+                if self.expansions >= max_expansions:
+                    heapq.heappush(frontier, item)  # still to expand if the search is resumed with more
+                    self.reason = f"no footstep sequence found within {max_expansions} expansions"
+                    return None
+                parents[key] = via
+                if via is not None and (hp, g) < self.nearest[:2]:
+                    self.nearest = (hp, g, key, p)
+                self.expansions += 1
+                moves = steps.moves.get(n, [])
+                ok = valid_moves(steps, self.obstacles, p, n) if moves else ()
+                for move, fine in zip(moves, ok):
+                    if not fine:
+                        continue
+                    landing = compose_one(p, move.placement)
+                    k2 = _key(landing, move.end)
+                    g2 = g + move.cost
+                    if k2 in parents or g2 >= best_g.get(k2, math.inf):
+                        continue
+                    best_g[k2] = g2
+                    self.tie += 1
+                    h2 = h(landing, move.end)
+                    heapq.heappush(frontier, (g2 + weight * h2, g2, self.tie, landing, move.end, (key, move, p), h2))
+            self.reason = (f"no footstep sequence reaches the goal: the reachable states ({self.expansions}) "
+                           "are exhausted")
+            return None
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    @property
+    def exhausted(self) -> bool:
+        return self.plan is None and not self.frontier
 
 
 def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan:
