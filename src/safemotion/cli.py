@@ -631,6 +631,8 @@ def cmd_walk(args) -> int:
 
 
 def cmd_follow(args) -> int:
+    import numpy as np
+
     from safemotion.errors import InfeasibleTask
     from safemotion.navigate.follow import follow
 
@@ -638,10 +640,14 @@ def cmd_follow(args) -> int:
     run = follow(steps, scene, fallback=not args.plain, max_steps=args.max_steps)
     if not run.reached:
         raise InfeasibleTask(f"the target was not reached after {len(run.plan.moves)} steps: {run.reason}")
+    d = np.array(run.decisions_s or [0.0]) * 1000
     print(f"following  target reached in {len(run.plan.moves)} steps (the short-horizon search took over "
-          f"{run.fallbacks} times)")
+          f"{run.fallbacks} times; {run.waits} steps in place while it ran)")
+    print(f"decisions  median {np.median(d):.2f} ms, max {d.max():.2f} ms")
     return _write_footsteps(args, robot, steps, scene, run.plan,
-                            {"targets": [[float(v) for v in t] for t in run.targets], "fallbacks": run.fallbacks})
+                            {"targets": [[float(v) for v in t] for t in run.targets], "fallbacks": run.fallbacks,
+                             "steps_in_place": run.waits, "decision_ms": {"median": float(np.median(d)),
+                                                                         "max": float(d.max())}})
 
 
 def build_parser() -> argparse.ArgumentParser:

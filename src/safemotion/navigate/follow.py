@@ -39,7 +39,7 @@ from safemotion.navigate.scene import Scene
 from safemotion.tasks.postures import placement, posture
 
 FALLBACK_EXPANSIONS = 5000  # the short-horizon search's budget
-DECISION_BUDGET_S = 1.6e-3  # s: a decision's time, the search's slice included
+DECISION_BUDGET_S = 1.4e-3  # s: a decision's time, the search's slice included (the rest of a decision: ≈ 0.3 ms)
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
 
@@ -190,15 +190,15 @@ def _finish(plan: Plan) -> list[Move]:
 
 def _search(steps, scene, obstacles, pose, name, target, tick):
     """A search from here within the decision's budget → (move, None, rest of the plan, goal); not
-    finished → (the wait move, (a search rooted where it lands, its root key, goal), [], None); no wait
-    move → the search run to its end. (None, …) when no plan exists."""
-    search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT)
-    plan = search.run(max(DECISION_BUDGET_S / 2 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
+    finished → (the wait move, (the scene of a search rooted where it lands, its root key, goal), [], None);
+    no wait move → the search run to its end. (None, …) when no plan exists."""
+    search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT, obstacles=obstacles)
+    plan = search.run(max(DECISION_BUDGET_S * 0.6 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
     if plan is None and not search.exhausted and search.expansions < FALLBACK_EXPANSIONS:
         wait = _wait_move(steps, obstacles, pose, name)
         if wait is not None:
-            root = (compose(pose, wait.placement), wait.end)
-            return wait, (AStar(steps, _local(scene, *root, target), FALLBACK_WEIGHT), _key(*root), target), [], None
+            root = (compose(pose, wait.placement), wait.end)  # the search from there starts at the next decision
+            return wait, (_local(scene, *root, target), _key(*root), target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
     plan = plan or search.partial()
     queued = _finish(plan) if plan is not None else []
@@ -209,6 +209,9 @@ def _continue(steps, obstacles, pending, pose, name, tick):
     """One decision while a search goes on: its next slice; at its root with its plan, the plan's first
     step; otherwise a step in place (back to the root every second step)."""
     search, root, goal = pending
+    if not isinstance(search, AStar):  # its scene: the search starts now
+        search = AStar(steps, search, FALLBACK_WEIGHT, obstacles=obstacles)
+        pending = (search, root, goal)
     plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
     if done and _key(pose, name) == root:

@@ -330,7 +330,8 @@ class AStar:
     """(Weighted) A* over footstep states that can be run in slices (`run`): the follower spreads one
     search over several decisions, stepping in place meanwhile."""
 
-    def __init__(self, steps: StepSet, scene: Scene, weight: float = 1.0, heuristic: str = "table"):
+    def __init__(self, steps: StepSet, scene: Scene, weight: float = 1.0, heuristic: str = "table",
+                 obstacles: "Obstacles | None" = None):
         if not (math.isfinite(weight) and weight >= 1.0):
             raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
         if heuristic not in ("table", "analytic"):
@@ -339,7 +340,7 @@ class AStar:
         self.steps, self.weight = steps, weight
         self.goal = _goal_check(scene)
         self.start = start_state(steps, scene)
-        self.obstacles = Obstacles(scene, max(steps.local_reach.values()))
+        self.obstacles = obstacles or Obstacles(scene, max(steps.local_reach.values()))  # the scene's, inflated
         self.tol = scene.tolerance_m
         self.h = admissible_heuristic(steps, self.goal, self.tol, steps.cost_to_go(self.tol) if heuristic == "table"
                                       else None)
