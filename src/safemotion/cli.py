@@ -214,7 +214,7 @@ def cmd_kick_box(args) -> int:
     print(f"atlas          {path} ({len(atlas.entries)} boxes)")
     print(f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
           f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, {cov['h_range_m'][1] * 100:.2f}] cm "
-          f"proven re-plannable ({'no hole' if cov['complete'] else 'HOLES left'}; worst bound "
+          f"proven re-plannable ({'no hole' if cov['complete'] else 'HOLES left' if args.atlas else 'one box: its reach'}; worst bound "
           f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)")
     print(f"reachable set  {out / 'reachable.png'}")
     if args.install:
