@@ -12,7 +12,8 @@ position of the cell, some parameter vector of the box is proven to put the cont
 is bounded by the mean-value form |e_c(w)| ≤ |e_c(½, ½)| + ½ Σ_k max_{[0,1]²} |∂e_c/∂w_k|, both terms
 from the interval tape of (e, ∂e/∂w) (outward rounded, DESIGN decision 2) — a proof for every point of
 the cell, not a sample. The contact point at T/2 depends on X only through the joint angles
-q(T/2) = P b(½), linear in X, so q(w) is the same bilinear blend of the corners' q.
+q(T/2) = P b(½), linear in X, so q(w) is the same bilinear blend of the corners' q (taken in floats: their
+rounding, ~10⁻¹⁶ rad, moves the contact point by ~10⁻¹⁷ m, far inside the margin to the tolerance).
 """
 
 from __future__ import annotations
@@ -161,7 +162,8 @@ def coverage_map(replanner, x_range: tuple[float, float], h_range: tuple[float, 
             near = np.flatnonzero((np.abs(centres[:, 0] - cx) <= SEARCH_RADIUS[0])
                                   & (np.abs(centres[:, 1] - ch) <= SEARCH_RADIUS[1]))
             near = near[np.argsort((centres[near, 0] - cx) ** 2 + (centres[near, 1] - ch) ** 2)].tolist()
-            first = [int(hint.box[i, j])] if hint is not None and hint.box.shape == box.shape and hint.box[i, j] >= 0 else []
+            first = ([int(hint.box[i, j])] if hint is not None and hint.box.shape == box.shape
+                     and 0 <= hint.box[i, j] < len(entries) else [])
             above = [int(box[i - 1, j])] if i > 0 and box[i - 1, j] >= 0 else []
             order = list(dict.fromkeys(first + ([previous] if previous is not None else []) + above + near))
             orders[i, j] = order
