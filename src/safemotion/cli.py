@@ -200,7 +200,7 @@ def cmd_kick_box(args) -> int:
         atlas = _build_atlas(robot, out, args)
     else:
         problem, result, before, after = box_kick(robot, args.x_cm / 100, args.h_cm / 100,
-                                                  progress=lambda m: print(m, flush=True))
+                                                  progress=lambda m: print(m, flush=True), expand=True)
         write_report(robot, result, out / "centre")
         atlas = Atlas(robot.name, problem.task.support, problem.task.duration_bounds[0], IMPACT_SPEED,
                       [AtlasEntry(args.x_cm / 100, args.h_cm / 100, result.cost, after, before)])
@@ -725,7 +725,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm, default 3)")
     p.add_argument("--atlas", action="store_true", help="build the default atlas: boxes at ATLAS_POSITIONS, then at the "
                                                           "holes of its coverage map of COVERAGE_RECTANGLE until none is "
-                                                          "left (93 boxes, ~25 min on 2 workers; resumable: rerun to finish)")
+                                                          "left (93 boxes, ~18 min on 2 workers; resumable: rerun to finish)")
     p.add_argument("--workers", type=int, default=None, help="--atlas: local processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="--atlas: Dask scheduler address (e.g. tcp://host:8786): run there")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")

@@ -34,6 +34,7 @@ SAGITTAL = ("ankle_pitch", "knee", "hip_pitch")  # thesis order of faces: swing 
 LATERAL = "hip_roll"  # of the swing leg: the pitch joints alone cannot hold the contact point's lateral position
 DEFAULT_INTERVALS = 144  # cover of [0, T]: the centre bound and the slopes meet per interval
 DEFAULT_PIECES = 8  # slope pieces per (span ∩ cover interval)
+FACE_TRIAL = 0.05  # rad: the box whose slopes give every face's extent alone (shape W)
 
 
 def box_parameters(joints, support: str, coefficient: int | None = None, n_coefficients: int = 5,
@@ -187,11 +188,22 @@ def _check_centre(centre: Certificate) -> None:
                            f"{worst['margin_pct']:.3g} %); a feasible box needs a certified centre")
 
 
+def _allowed(bc: BoxCertifier, slopes, room: np.ndarray, shape: np.ndarray) -> float:
+    """The largest δ that `slopes` prove for X̃ ± δ·W (valid up to the box they enclose)."""
+    per_unit = bc.increments(slopes, shape, shape)  # increments for δ = 1 with these slopes
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return float(np.where(per_unit > 0, room / per_unit, np.inf).min()) * (1 - 1e-9)
+
+
 def largest_delta(bc: BoxCertifier, centre_x: np.ndarray, shape: np.ndarray | None = None, delta_max: float = 0.5,
-                  iterations: int = 24, centre: Certificate | None = None) -> tuple[float, Certificate, list[dict]]:
-    """Largest δ (rad) found such that X̃ ± δ·W is proven feasible. Slopes over a trial box δ_t give,
-    in closed form, the largest δ ≤ δ_t they prove (valid: that box contains it); δ_t doubles while it
-    is proven whole, then bisects between the best proven δ and the smallest failing δ_t."""
+                  iterations: int = 24, centre: Certificate | None = None, start: float = 1e-3,
+                  tolerance: float = 0.01) -> tuple[float, Certificate, list[dict]]:
+    """Largest δ (rad) found such that X̃ ± δ·W is proven feasible, to `tolerance` (relative). Slopes over
+    a trial box δ_t give, in closed form, the δ_a they prove (valid up to δ_t: that box contains the
+    smaller ones); δ_a − δ_t decreases with δ_t and the answer is where it crosses 0. From `start` (a
+    guess near it saves evaluations) the next trial is the secant root of δ_a − δ_t through the last two
+    trials, kept strictly between the best proven δ and the smallest failing trial (bisection when the
+    secant leaves that bracket; doubling while nothing fails)."""
     shape = np.ones(bc.indices.size) if shape is None else np.asarray(shape, float)
     if shape.shape != bc.indices.shape or not np.all(np.isfinite(shape)) or np.any(shape <= 0):
         raise InvalidInput(f"shape W must be {bc.indices.size} positive finite numbers, got {shape}")
@@ -200,20 +212,24 @@ def largest_delta(bc: BoxCertifier, centre_x: np.ndarray, shape: np.ndarray | No
     centre = centre or bc.centre_bounds(centre_x)
     _check_centre(centre)
     room = -centre.upper  # ≥ 0
-    best, failing, trial, history = 0.0, np.inf, min(1e-3, delta_max), []
+    best, failing, trial, history, seen = 0.0, np.inf, min(max(start, 1e-6), delta_max), [], []
     for _ in range(iterations):
-        slopes = bc.slopes(centre_x, trial * shape, trial * shape)
-        per_unit = bc.increments(slopes, shape, shape)  # increments for δ = 1 with these slopes
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            allowed = float(np.where(per_unit > 0, room / per_unit, np.inf).min()) * (1 - 1e-9)
+        allowed = _allowed(bc, bc.slopes(centre_x, trial * shape, trial * shape), room, shape)
         proven = min(trial, allowed)
         history.append({"trial_delta": trial, "proven_delta": proven})
+        seen.append((trial, allowed - trial))
         best = max(best, proven)
         if allowed < trial:
-            failing = trial
-        if best >= delta_max * (1 - 1e-9) or (failing - best) <= 0.01 * best:
+            failing = min(failing, trial)
+        if best >= delta_max * (1 - 1e-9) or (failing - best) <= tolerance * best:
             break
-        trial = min(2 * trial, delta_max) if not np.isfinite(failing) else (best + failing) / 2
+        if not np.isfinite(failing):
+            trial = min(max(2 * trial, allowed), delta_max)
+            continue
+        (t0, f0), (t1, f1) = seen[-2:] if len(seen) > 1 else ((best, 0.0), seen[-1])
+        guess = t1 - f1 * (t1 - t0) / (f1 - f0) if f1 != f0 else np.nan
+        lo, hi = best * (1 + tolerance / 2), failing * (1 - tolerance / 2)
+        trial = guess if lo < guess < hi else (best + failing) / 2
     cert = bc.certificate(centre, best * shape, best * shape, centre_x)
     if not cert.certified:  # cannot happen unless rounding bites; never return an unproven box
         raise RuntimeError("internal error: the box found by largest_delta does not re-prove")
@@ -265,16 +281,20 @@ def expand(bc: BoxCertifier, centre_x: np.ndarray, lower: np.ndarray, upper: np.
 
 
 def face_extents(bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, trial: float = 0.05) -> np.ndarray:
-    """(m, 2) largest proven extent of each face alone (parameter i, − then +), from slopes over the
-    trial box of that face: the thesis's shape W ("distance from X̃ to the boundary of the feasible
-    set" per component)."""
+    """(m, 2) largest proven extent of each face alone (parameter i, − then +): the thesis's shape W
+    ("distance from X̃ to the boundary of the feasible set" per component). Both faces of a parameter from
+    one slope enclosure over X̃ᵢ ± `trial` (it contains either one-face box): m enclosures."""
     room = -centre.upper
-    out = np.zeros((bc.indices.size, 2))
-    for i in range(bc.indices.size):
+    m = bc.indices.size
+    out = np.zeros((m, 2))
+    for i in range(m):
+        both = np.zeros(m)
+        both[i] = trial
+        slopes = bc.slopes(centre_x, both, both)
         for side in (0, 1):
-            lo, hi = np.zeros(bc.indices.size), np.zeros(bc.indices.size)
-            (hi if side else lo)[i] = trial
-            per_unit = bc.increments(bc.slopes(centre_x, lo, hi), lo / trial, hi / trial)
+            lo, hi = np.zeros(m), np.zeros(m)
+            (hi if side else lo)[i] = 1.0
+            per_unit = bc.increments(slopes, lo, hi)
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 out[i, side] = min(trial, float(np.where(per_unit > 0, room / per_unit, np.inf).min()))
     return out
@@ -292,15 +312,18 @@ def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray
     progress("box: certifying the centre")
     centre = bc.centre_bounds(centre_x)
     _check_centre(centre)
+    delta_start = 1e-3
     if shape is None:
         progress("box: shape W from each face's extent alone")
-        extents = face_extents(bc, centre_x, centre)
+        extents = face_extents(bc, centre_x, centre, FACE_TRIAL)
         shape_v = np.maximum(extents.min(axis=1), 1e-6)
         shape_v = shape_v / shape_v.max()
+        # the faces share the room: δ is near the smallest extent divided by the number of parameters
+        delta_start = float(extents.min(axis=1).min())
     else:
         shape_v = np.asarray(shape, float)
     progress("box: largest δ")
-    delta, cert, hist = largest_delta(bc, centre_x, shape_v, delta_max, centre=centre)
+    delta, cert, hist = largest_delta(bc, centre_x, shape_v, delta_max, centre=centre, start=delta_start)
     before = ParameterBox(centre_x, bc.indices, list(names), delta * shape_v, delta * shape_v, cert,
                           [{"step": "delta", **h} for h in hist], time.perf_counter() - start)
     if not do_expand:

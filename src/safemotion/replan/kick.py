@@ -54,9 +54,11 @@ class OutsideBoxes(SafeMotionError):
 
 
 def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration: float = BOX_DURATION,
-             room: float = BOX_ROOM, progress=lambda _: None):
-    """Plan the certified kick for (x, h) with room for a box, and prove its box (before and after
-    expansion). Returns (problem, plan result, box before, box after)."""
+             room: float = BOX_ROOM, progress=lambda _: None, expand: bool = False):
+    """Plan the certified kick for (x, h) with room for a box, and prove its box (with `expand`, also
+    expanded face by face: the thesis's tables; it gained nothing on 83 of the atlas's 93 boxes and
+    ≤ 0.2 % on the rest, for 15 of a proof's 37 slope enclosures). Returns (problem, plan result, box
+    before, box after expansion — the same box without `expand`)."""
     task = kick_task(robot, x, h, support, duration=duration)
     problem = Problem.build(robot, task)
     names, indices = box_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
@@ -70,7 +72,8 @@ def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration:
                       x0=first.motion.parameters, accept=1.0)
     if not result.certified:
         raise SafeMotionError(f"the box centre for x={x}, h={h} is not certified ({result.certificate.status})")
-    before, after = feasible_box(problem.certifier, result.motion.parameters, indices, names, progress=progress)
+    before, after = feasible_box(problem.certifier, result.motion.parameters, indices, names, do_expand=expand,
+                                 progress=progress)
     return problem, result, before, after
 
 
