@@ -184,7 +184,10 @@ def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name) -> Move | None:
     return None
 
 
-def _finish(plan: Plan) -> list[Move]:
+def _finish(plan: Plan | None) -> list[Move]:
+    """The steps to queue: all of a complete plan, the first COMMIT_STEPS of a partial one, none of none."""
+    if plan is None:
+        return []
     return list(plan.moves if not plan.method.endswith("(partial)") else plan.moves[:COMMIT_STEPS])
 
 
@@ -200,8 +203,7 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
             root = (compose(pose, wait.placement), wait.end)  # the search from there starts at the next decision
             return wait, (_local(scene, *root, target), _key(*root), target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
-    plan = plan or search.partial()
-    queued = _finish(plan) if plan is not None else []
+    queued = _finish(plan or search.partial())
     return (queued.pop(0) if queued else None), None, queued, target
 
 
@@ -215,7 +217,7 @@ def _continue(steps, obstacles, pending, pose, name, tick):
     plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
     if done and _key(pose, name) == root:
-        queued = _finish(plan or search.partial()) if (plan or search.partial()) is not None else []
+        queued = _finish(plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)
     if wait is None:  # cannot happen (the way back in place is the way it came) unless the scene is odd

@@ -44,6 +44,17 @@ def grid(lo: float, hi: float, step: float = GRID_STEP) -> np.ndarray:
     return out
 
 
+CORNERS = ((0, 0), (0, 1), (1, 0), (1, 1))  # (h, x) index offsets of a cell's corners, in `blend`'s order
+
+
+def blend(corners, w0, w1):
+    """The bilinear blend Σ φ_k c_k of a cell's corner values c₀ (x₀, h₀), c₁ (x₁, h₀), c₂ (x₀, h₁), c₃ (x₁, h₁)
+    at w ∈ [0, 1]², written around c₀ so that intervals of w give intervals as narrow as the cell (NumPy or
+    CasADi values alike)."""
+    c0, c1, c2, c3 = corners
+    return c0 + w0 * (c1 - c0) + w1 * (c2 - c0) + w0 * w1 * (c3 - c2 - c1 + c0)
+
+
 @dataclass
 class CoverageMap:
     """Cells of `x` × `h` corners; `box[i, j]` the atlas entry covering cell (h_i…h_i+1, x_j…x_j+1), −1 if
@@ -87,7 +98,7 @@ class CoverageMap:
     def to_dict(self) -> dict:
         return {"x_m": self.x.tolist(), "h_m": self.h.tolist(), "box": self.box.tolist(),
                 "bound_m": [[b if math.isfinite(b) else None for b in row] for row in self.bound.tolist()],
-                "tolerance_m": self.tolerance, **{"summary": self.summary()}}
+                "tolerance_m": self.tolerance, "summary": self.summary()}
 
     @staticmethod
     def from_dict(d: dict) -> "CoverageMap":
@@ -103,9 +114,7 @@ class CellProver:
         robot, support = replanner.robot, replanner.atlas.support
         n_q = len(robot.leg_joints)
         w, corners, xh = ca.SX.sym("w", 2), ca.SX.sym("q_corners", 4 * n_q), ca.SX.sym("xh", 4)
-        q0, q1, q2, q3 = (corners[k * n_q:(k + 1) * n_q] for k in range(4))
-        # Σ φ_k q_k written around q₀ so that intervals of w give intervals of q as narrow as the cell
-        q = q0 + w[0] * (q1 - q0) + w[1] * (q2 - q0) + w[0] * w[1] * (q3 - q2 - q1 + q0)
+        q = blend([corners[k * n_q:(k + 1) * n_q] for k in range(4)], w[0], w[1])
         x, h = xh[0] + w[0] * (xh[1] - xh[0]), xh[2] + w[1] * (xh[3] - xh[2])
         r = replanner.ball_diameter / 2
         toe = robot.soles[support]["x"][1]
@@ -113,7 +122,6 @@ class CellProver:
         target = ca.vertcat(toe + x + r - ca.sqrt(r * r - (h - r) ** 2), reference[1], h)
         e = replanner.contact_position(q) - target
         self.tape = IntervalTape.of(ca.Function("cell_error", [w, corners, xh], [e, ca.jacobian(e, w)]))
-        self.n_q = n_q
 
     def bounds(self, q_corners: np.ndarray, xh: np.ndarray, splits: int = SPLITS) -> np.ndarray:
         """(N,) upper bounds (m) of ‖e‖ over each cell; q_corners (N, 4, n_q) rad, xh (N, 4) = x₀, x₁, h₀, h₁.
@@ -168,11 +176,10 @@ def coverage_map(replanner, x_range: tuple[float, float], h_range: tuple[float, 
             order = list(dict.fromkeys(first + ([previous] if previous is not None else []) + above + near))
             orders[i, j] = order
             for e in order:
-                qs = [reach(i + a, j + b, e) for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
+                qs = [reach(i + a, j + b, e) for a, b in CORNERS]
                 if all(q is not None for q in qs):
                     box[i, j], previous = e, e
-                    # corners in φ order: (x₀,h₀), (x₁,h₀), (x₀,h₁), (x₁,h₁)
-                    q_cells.append(np.stack([qs[0], qs[1], qs[2], qs[3]]))
+                    q_cells.append(np.stack(qs))
                     xh_cells.append([xs[j], xs[j + 1], hs[i], hs[i + 1]])
                     where.append((i, j))
                     break
@@ -185,7 +192,7 @@ def coverage_map(replanner, x_range: tuple[float, float], h_range: tuple[float, 
     for i, j in np.argwhere(bound > COVERAGE_TOLERANCE):
         xh = np.array([[xs[j], xs[j + 1], hs[i], hs[i + 1]]])
         for e in orders[i, j]:
-            qs = [reach(i + a, j + b, e) for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
+            qs = [reach(i + a, j + b, e) for a, b in CORNERS]
             if any(q is None for q in qs):
                 continue
             b = float(prover.bounds(np.array([qs]), xh, splits=3 * SPLITS)[0])

@@ -29,8 +29,8 @@ from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.model.quantities import build_model
 from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
-from safemotion.replan.coverage import CoverageMap
-from safemotion.replan.box import ParameterBox, box_margins, feasible_box, box_parameters
+from safemotion.replan.box import ParameterBox, box_margins, box_parameters, feasible_box
+from safemotion.replan.coverage import CORNERS, CoverageMap, blend
 from safemotion.robot.load import Robot
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
@@ -245,12 +245,10 @@ class Replanner:
         cover = self.atlas.coverage
         i, j = cover.cell(x, h)
         corners = [self.solve_in(entry, self.target(cover.x[j + b], cover.h[i + a])[1], velocity)[0]
-                   for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
+                   for a, b in CORNERS]
         w0 = (x - cover.x[j]) / (cover.x[j + 1] - cover.x[j])
         w1 = (h - cover.h[i]) / (cover.h[i + 1] - cover.h[i])
-        x0, x1, x2, x3 = corners
-        xs = np.clip(x0 + w0 * (x1 - x0) + w1 * (x2 - x0) + w0 * w1 * (x3 - x2 - x1 + x0), entry.box.lower,
-                     entry.box.upper)
+        xs = np.clip(blend(corners, w0, w1), entry.box.lower, entry.box.upper)
         s, _ = self._state(xs, entry.box.indices)
         return xs, float(np.linalg.norm(s[:3] - self.target(x, h)[1])), float(np.linalg.norm(s[3:] - velocity))
 
