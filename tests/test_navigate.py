@@ -237,6 +237,26 @@ def test_following_a_moving_target_and_the_cluttered_scene(steps):
     assert min(math.hypot(*(f - final)) for f in feet) <= cluttered.tolerance_m
 
 
+@pytest.mark.parametrize("budget_s", [0.0, 1.0])
+def test_following_gets_there_on_a_machine_of_any_speed(steps, monkeypatch, budget_s):
+    """Budget 0: every search slice is its floor of expansions (the slowest machine) and the robot steps in
+    place meanwhile; 1 s: every search ends at once. Both walks reach the target, every step checked (CI
+    once failed here: stepping in place had walked into a dead end)."""
+    import safemotion.navigate.follow as F
+    from safemotion.navigate.scene import load_scene
+    monkeypatch.setattr(F, "DECISION_BUDGET_S", budget_s)
+    for name in ("examples/scene_cluttered.json", "examples/scene_follow.json"):
+        scene = load_scene(name)
+        run = F.follow(steps, scene)
+        assert run.reached, (name, run.reason)
+        assert (run.waits > 0) == (budget_s == 0.0 and run.fallbacks > 0)
+        check_plan(steps, replace(scene, goal=tuple(run.targets[-1]), target=None, tolerance_m=math.inf), run.plan)
+    small = scene_from_dict({"format": "safemotion.scene/1", "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+                             "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0}, "margin_m": 0.01,
+                             "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}]})
+    assert F.follow(steps, small).reached
+
+
 @pytest.mark.slow
 def test_a_followed_moving_target_replays_in_physics(hoap3, steps):
     from safemotion.navigate.follow import follow

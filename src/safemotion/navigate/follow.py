@@ -19,7 +19,8 @@ re-checked — before the directional rule resumes.
 Every decision stays within DECISION_BUDGET_S: a search not finished in what is left of it goes on at
 the next decisions while the robot steps in place (a step to feet side by side that does not advance,
 then in place, back and forth — each checked like any other), the search rooted at the state it will
-stand in; if no such step is valid the search runs to its end at once. A search that finds no complete
+stand in; if no such step is valid (there, or one step off its root) a search from where the robot stands
+runs to its end at once. A search that finds no complete
 plan within its expansions gives its best partial plan's first COMMIT_STEPS steps.
 """
 
@@ -40,6 +41,7 @@ from safemotion.tasks.postures import placement, posture
 
 FALLBACK_EXPANSIONS = 5000  # the short-horizon search's budget
 DECISION_BUDGET_S = 1.4e-3  # s: a decision's time, the search's slice included (the rest of a decision: ≈ 0.3 ms)
+MIN_SLICE_EXPANSIONS = 10  # a slice's floor, whatever the clock says (≈ 0.5 ms here): a slow machine still gets on
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
 
@@ -176,11 +178,13 @@ def _local(scene: Scene, pose, name, target) -> Scene:
                    goal=(float(target[0]), float(target[1])), target=None)
 
 
-def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name) -> Move | None:
-    """The valid move that does not advance (to feet side by side: no forward displacement, no turn), or None."""
+def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name, ahead: int = 1) -> Move | None:
+    """The valid move that does not advance (to feet side by side: no forward displacement, no turn) after
+    which `ahead` more such moves are valid in turn (stepping in place must not walk into a dead end), or None."""
     for move, fine in zip(steps.moves.get(name, []), valid_moves(steps, obstacles, pose, name)):
         if fine and move.end in steps.moves and abs(move.placement[0]) < 1e-12 and abs(move.placement[2]) < 1e-12:
-            return move
+            if ahead == 0 or _wait_move(steps, obstacles, compose(pose, move.placement), move.end, ahead - 1):
+                return move
     return None
 
 
@@ -196,9 +200,10 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
     finished → (the wait move, (the scene of a search rooted where it lands, its root key, goal), [], None);
     no wait move → the search run to its end. (None, …) when no plan exists."""
     search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT, obstacles=obstacles)
-    plan = search.run(max(DECISION_BUDGET_S * 0.6 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
+    plan = search.run(max(DECISION_BUDGET_S * 0.6 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS,
+                      MIN_SLICE_EXPANSIONS)
     if plan is None and not search.exhausted and search.expansions < FALLBACK_EXPANSIONS:
-        wait = _wait_move(steps, obstacles, pose, name)
+        wait = _wait_move(steps, obstacles, pose, name, ahead=2)  # there, then back and forth
         if wait is not None:
             root = (compose(pose, wait.placement), wait.end)  # the search from there starts at the next decision
             return wait, (_local(scene, *root, target), _key(*root), target), [], None
@@ -214,12 +219,14 @@ def _continue(steps, obstacles, pending, pose, name, tick):
     if not isinstance(search, AStar):  # its scene: the search starts now
         search = AStar(steps, search, FALLBACK_WEIGHT, obstacles=obstacles)
         pending = (search, root, goal)
-    plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS)
+    plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS, MIN_SLICE_EXPANSIONS)
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
     if done and _key(pose, name) == root:
         queued = _finish(plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)
-    if wait is None:  # cannot happen (the way back in place is the way it came) unless the scene is odd
-        return None, None, [], None
+    if wait is None:  # off the root with no step in place (its swept foot meets an obstacle): search from here
+        search = AStar(steps, _local(search.scene, pose, name, goal), FALLBACK_WEIGHT, obstacles=obstacles)
+        queued = _finish(search.run(None, FALLBACK_EXPANSIONS) or search.partial())
+        return (queued.pop(0) if queued else None), None, queued, goal
     return wait, pending, [], None

@@ -337,7 +337,7 @@ class AStar:
         if heuristic not in ("table", "analytic"):
             raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
         t0 = time.perf_counter()
-        self.steps, self.weight = steps, weight
+        self.steps, self.scene, self.weight = steps, scene, weight
         self.goal = _goal_check(scene)
         self.start = start_state(steps, scene)
         self.obstacles = obstacles or Obstacles(scene, max(steps.local_reach.values()))  # the scene's, inflated
@@ -367,16 +367,18 @@ class AStar:
             return None
         return _unwind(self.parents, key, pose, g, self.method + " (partial)", self.expansions, self.seconds)
 
-    def run(self, seconds: float | None = None, max_expansions: int = 200_000) -> Plan | None:
-        """Search on for at most `seconds` (None: no limit) and until `max_expansions` in all: the plan,
-        or None (not found yet, or never: `reason` says which and `exhausted` is set)."""
+    def run(self, seconds: float | None = None, max_expansions: int = 200_000, min_expansions: int = 0) -> Plan | None:
+        """Search on for at most `seconds` (None: no limit; not before `min_expansions` in this slice) and
+        until `max_expansions` in all: the plan, or None (not found yet, or never: `reason` says which and
+        `exhausted` is set)."""
         if self.plan is not None:
             return self.plan
         t0 = time.perf_counter()
         steps, weight, h, frontier, parents, best_g = self.steps, self.weight, self.h, self.frontier, self.parents, self.best_g
+        floor = self.expansions + min_expansions
         try:
             while frontier:
-                if seconds is not None and time.perf_counter() - t0 > seconds:
+                if seconds is not None and self.expansions >= floor and time.perf_counter() - t0 > seconds:
                     self.reason = f"deadline of {seconds} s exceeded after {self.expansions} expansions"
                     return None
                 item = heapq.heappop(frontier)
