@@ -1,6 +1,6 @@
-"""The compiled interval tape (`interval.native`) against the NumPy walker, the reference: on random
-expressions over every supported operation it encloses 10⁴ sampled values per box and agrees with the
-walker to rounding; on shipped library motions it gives the same certificate."""
+"""The compiled interval interpreter (`interval.native`, the default) against the NumPy walker, the
+reference: on random expressions over every supported operation it encloses 10⁴ sampled values per box
+and agrees with the walker to rounding; on every shipped motion it gives the same certificate."""
 
 import casadi as ca
 import numpy as np
@@ -47,19 +47,40 @@ def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, bo
 
 
 @pytest.mark.slow
-def test_shipped_library_motions_get_the_same_certificate_from_both(hoap3):
-    """One swing per support foot and one transfer (each a new tape to compile: ~10–20 s with gcc)."""
+def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
+    """Every motion of the shipped step library (24 swings, 24 transfers), the demo motions and a violated
+    one: the same verdict from the compiled interpreter (the default) and from the NumPy walker, bounds
+    equal to rounding (≤ 1e-9 of the row scale)."""
+    from dataclasses import replace
+    from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
     lib = Library.load(default_library_path(), hoap3)
-    for name, part in (("R1-L1", "swing"), ("L1-R2", "swing"), ("R1-L1", "transfer")):
-        m = lib.motion(name, part).for_robot(hoap3)
-        model = model_for(hoap3, m.support, 5, m.task)
-        walker = Certifier.build(hoap3, m.support, 5, tuple(m.task["continuous"]), model=model,
-                                 safety=Safety.from_dict(m.task["safety"]))
-        assert walker.tape.native is None  # the default: the NumPy walker
-        native = Certifier(walker.model, walker.n_coefficients, walker.infos,
-                           IntervalTape.of(walker.tape.function, native=True), walker.span_lo, walker.span_hi,
-                           walker.symbols, walker.safety)
-        assert native.tape.native is not None
-        a, b = native.certify(m), walker.certify(m)
-        assert a.status == b.status == "certified", (name, part)
-        assert np.allclose(a.upper, b.upper, rtol=0, atol=1e-9 * a.scales.max()), (name, part)
+    motions = [lib.motion(name, part).for_robot(hoap3) for name in sorted(lib.steps) for part in ("swing", "transfer")
+               if lib.steps[name].get(part)]
+    atlas = Atlas.load(default_atlas_path())
+    replanner = Replanner(hoap3, atlas)
+    for e in atlas.entries[::30]:  # box centres: the kick's rows
+        motions.append(replanner.motion(replanner.solve(e.x_m, e.h_m), e.x_m, e.h_m).for_robot(hoap3))
+    assert len(motions) >= 50
+    certifiers = {}
+    verdicts = set()
+    for m in motions:
+        key = (m.support, m.trajectory.coefficients.shape[1], tuple(m.task["continuous"]), str(m.task["safety"]),
+               str(m.task.get("double_support")))
+        if key not in certifiers:
+            native = Certifier.build(hoap3, m.support, key[1], key[2], model=model_for(hoap3, m.support, 5, m.task),
+                                     safety=Safety.from_dict(m.task["safety"]))
+            assert native.tape.native is not None  # the default where a C compiler exists
+            certifiers[key] = (native, replace(native, tape=native.tape.walker()))
+        native, walker = certifiers[key]
+        for motion in (m, _violated(m)):
+            a, b = native.certify(motion), walker.certify(motion)
+            assert a.status == b.status, motion.task
+            assert np.allclose(a.upper, b.upper, rtol=0, atol=1e-9 * a.scales.max())
+            verdicts.add(a.status)
+    assert verdicts == {"certified", "violated"}
+
+
+def _violated(motion):
+    """The motion made 1.6 times faster: its torque and ground rows fail somewhere."""
+    from dataclasses import replace
+    return replace(motion, trajectory=replace(motion.trajectory, duration=motion.duration / 1.6))

@@ -1,17 +1,16 @@
-"""The interval tape as generated C: the same CasADi SX instruction tape and the same rules as
-`interval.arith`, one straight-line program per box instead of one NumPy call per instruction.
+"""The interval tape run by compiled code: the same CasADi SX instruction tape and the same rules as
+`interval.arith`, executed by one C interpreter vectorised over boxes (each instruction applied to a
+block of BLOCK boxes in one tight loop) instead of one NumPy call per instruction.
 
-Rounding is done as in `arith`: round-to-nearest is assumed (checked at import there), and every
-correctly rounded operation (+, −, ×, ÷, √) is widened by one `nextafter` step outward, every libm
-function (sin, cos, tan, exp, log, pow) by four — glibc documents these within 1–2 ulp. The C is compiled
-with `-ffp-contract=off` (no fused multiply-add changing what was rounded) and without fast-math, so
-IEEE semantics (±inf, NaN) hold; a NaN output becomes the entire line, as in the NumPy walker. The
-shared library is cached on disk by the hash of its source (`model.compiled.cache_dir`). Where no C
-compiler exists, `native_tape` returns None and the NumPy walker is used. Opt-in for now
-(`SAFEMOTION_INTERVAL=native`, see `IntervalTape.of`): measured 2.6× faster certificates of the library's
-optimal motions (R1-L1 swing 251 vs 670 ms, transfer 478 vs 1244 ms, identical bounds), but gcc -O2 needs
-11 s (single support, 7,775 instructions) to 20 s (double support, 13,421) per new tape, even split into
-CHUNK-instruction functions (one body: 73 s and 7 min); -O0 is slower than NumPy.
+The interpreter is one fixed C source, compiled once per machine and cached on disk by the hash of its
+source and flags (`model.compiled.cache_dir`); a tape is only encoded (opcode, output slot, two argument
+slots and a constant per instruction), so a new tape costs no compilation. Rounding is done as in
+`arith`: round-to-nearest is assumed (checked at import there), and every correctly rounded operation
+(+, −, ×, ÷, √) is widened by one `nextafter` step outward (by the bit pattern), every libm function
+(sin, cos, tan, exp, log, pow) by four — glibc documents these within 1–2 ulp. The C is compiled with
+`-ffp-contract=off` (no fused multiply-add changing what was rounded) and without fast-math, so IEEE
+semantics (±inf, NaN) hold; a NaN output becomes the entire line, as in the NumPy walker. Where no C
+compiler exists, `native_tape` returns None and the NumPy walker (the reference) is used.
 """
 
 from __future__ import annotations
@@ -19,9 +18,11 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -30,8 +31,8 @@ import numpy as np
 from safemotion.errors import UnsupportedOperation
 from safemotion.model.compiled import cache_dir
 
-FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
-CHUNK = 200  # instructions per generated C function
+FLAGS = ("-O3", "-march=native", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")  # ≈ 3 s, once
+BLOCK = 128  # boxes per block: a block's work slots stay in cache
 
 RUNTIME = r"""
 #include <math.h>
@@ -39,18 +40,28 @@ RUNTIME = r"""
 #include <string.h>
 /* nextafter(x, +inf) and nextafter(x, -inf) by the bit pattern (IEEE 754 binary64; NaN and the
    infinities towards which we step stay as they are) — glibc's nextafter is an out-of-line call. */
+/* UP(x) ≥ x: the next double up (by the bit pattern), and, so that no subnormal is ever computed with
+   (each costs the CPU ~100 cycles, and a tape fed one keeps producing them), a result within TINY of 0
+   is rounded up to TINY or to 0: bounds are either 0 or at least TINY = 2^-511 ≈ 1.5e-154 in magnitude,
+   whose products do not underflow. Written branch-free (selects), so that lane loops vectorise. */
+#define TINY 1.4916681462400413e-154
 static inline double UP(double x) {
-  if (x != x || x == INFINITY) return x;
-  if (x == 0) return 4.9406564584124654e-324;
-  int64_t i; memcpy(&i, &x, 8); i += (x > 0) ? 1 : -1; memcpy(&x, &i, 8); return x; }
+  uint64_t i; memcpy(&i, &x, 8); i += 1 - ((i >> 63) << 1); double r; memcpy(&r, &i, 8);  /* ±1 ulp away from 0 */
+  r = (x > -TINY && x < TINY) ? (x < 0 ? 0.0 : TINY) : r;
+  return (x != x || x == INFINITY) ? x : r; }
 static inline double DN(double x) { return -UP(-x); }
 #define PI_LO 3.141592653589793
 static inline double dn4(double x) { return DN(DN(DN(DN(x)))); }
 static inline double up4(double x) { return UP(UP(UP(UP(x)))); }
 static inline double mn(double a, double b) { return a != a ? a : (b != b ? b : (a < b ? a : b)); }
 static inline double mx(double a, double b) { return a != a ? a : (b != b ? b : (a > b ? a : b)); }
-static inline void add_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DN(al + bl); *h = UP(ah + bh); }
-static inline void sub_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DN(al - bh); *h = UP(ah - bl); }
+/* A sum that rounds to 0 is exactly 0 (IEEE gradual underflow makes small sums exact): not widened, so
+   that exact zeros (a coefficient at rest, a zero-width derivative term) do not become subnormals, which
+   cost the CPU ~100 cycles per operation from then on. */
+static inline double DZ(double x) { return x == 0 ? 0.0 : DN(x); }
+static inline double UZ(double x) { return x == 0 ? 0.0 : UP(x); }
+static inline void add_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DZ(al + bl); *h = UZ(ah + bh); }
+static inline void sub_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DZ(al - bh); *h = UZ(ah - bl); }
 static inline void mul_(double al, double ah, double bl, double bh, double* l, double* h) {
   double p0 = al * bl, p1 = al * bh, p2 = ah * bl, p3 = ah * bh;
   *l = DN(mn(mn(p0, p1), mn(p2, p3))); *h = UP(mx(mx(p0, p1), mx(p2, p3))); }
@@ -127,136 +138,196 @@ static inline void ifz_(double cl, double ch, double xl, double xh, double* l, d
   *l = c == 1 ? xl : (p == 1 ? mn(xl, 0.0) : 0.0); *h = c == 1 ? xh : (p == 1 ? mx(xh, 0.0) : 0.0); }
 """
 
-_BINARY = {ca.OP_ADD: "add_", ca.OP_SUB: "sub_", ca.OP_MUL: "mul_", ca.OP_DIV: "div_", ca.OP_POW: "pow_",
-           ca.OP_CONSTPOW: "pow_", ca.OP_LT: "lt_", ca.OP_LE: "le_", ca.OP_EQ: "eq_", ca.OP_NE: "ne_",
-           ca.OP_AND: "and_", ca.OP_OR: "or_", ca.OP_IF_ELSE_ZERO: "ifz_"}
-_UNARY = {ca.OP_SQ: "sq_", ca.OP_SQRT: "sqrt_", ca.OP_INV: "inv_", ca.OP_TAN: "tan_", ca.OP_EXP: "exp_",
-          ca.OP_LOG: "log_", ca.OP_FABS: "fabs_", ca.OP_NOT: "not_"}
+OPS = ("const", "input", "output", "copy", "neg", "twice", "add", "sub", "mul", "div", "addc", "mulc", "sq",
+       "sqrt", "inv", "sin", "cos", "tan", "exp", "log", "fabs", "fmin", "fmax", "pow", "constpow", "lt", "le",
+       "eq", "ne", "and", "or", "not", "ifz")
+CODE = {name: k for k, name in enumerate(OPS)}
+
+# the interpreter: per block of boxes, per instruction, one loop over the block's lanes (a function per
+# operation: each loop is vectorised on its own; `ivdep`: an output slot may be an argument slot, lane
+# for lane, never across lanes)
+INTERPRETER = r"""
+#define LANES _Pragma("GCC ivdep") for (int j = 0; j < nb; j++)
+#define ARGS int nb, double c, double* OL, double* OH, const double* AL, const double* AH, const double* BL, const double* BH
+#define UFN(name, f) static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+#define SCALAR __attribute__((optimize("no-tree-vectorize")))  /* gcc 12 -O3 fails vectorising these */
+#define BFN_SCALAR(name, f) SCALAR static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+#define BFN(name, f) static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+static void k_const(ARGS) { LANES { OL[j] = c; OH[j] = c; } }
+static void k_copy(ARGS) { LANES { double l = AL[j], h = AH[j]; OL[j] = l; OH[j] = h; } }
+static void k_neg(ARGS) { LANES { double l = -AH[j], h = -AL[j]; OL[j] = l; OH[j] = h; } }
+static void k_twice(ARGS) { LANES { double l = AL[j] * 2.0, h = AH[j] * 2.0; OL[j] = l; OH[j] = h; } }
+static void k_addc(ARGS) { LANES { double l = DZ(AL[j] + c), h = UZ(AH[j] + c); OL[j] = l; OH[j] = h; } }
+/* a product is exactly 0 when a factor is 0; a 0 from two nonzero factors is an underflow, widened */
+static inline double DM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : DN(p); }
+static inline double UM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : UP(p); }
+static void k_mulc(ARGS) {
+  if (c >= 0) { LANES { double l = DM(AL[j] * c, AL[j], c), h = UM(AH[j] * c, AH[j], c); OL[j] = l; OH[j] = h; } }
+  else { LANES { double l = DM(AH[j] * c, AH[j], c), h = UM(AL[j] * c, AL[j], c); OL[j] = l; OH[j] = h; } } }
+static void k_fmin(ARGS) { LANES { double l = mn(AL[j], BL[j]), h = mn(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
+static void k_fmax(ARGS) { LANES { double l = mx(AL[j], BL[j]), h = mx(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
+static void k_sin(ARGS) { LANES { double l, h; periodic_(1, AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+static void k_cos(ARGS) { LANES { double l, h; periodic_(0, AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+static void k_constpow(ARGS) { LANES { double l, h; constpow_(AL[j], AH[j], c, &l, &h); OL[j] = l; OH[j] = h; } }
+static inline double lo2(double a, double b) { return a < b ? a : b; }  /* NaN handled by the caller */
+static inline double hi2(double a, double b) { return a > b ? a : b; }
+static void k_mul(ARGS) {  /* mul_ with NaN tested once (vectorises better) and exact zeros kept (DM) */
+  LANES { double al = AL[j], ah = AH[j], bl = BL[j], bh = BH[j];
+          double p0 = al * bl, p1 = al * bh, p2 = ah * bl, p3 = ah * bh;
+          int bad = (p0 != p0) | (p1 != p1) | (p2 != p2) | (p3 != p3);
+          int under = (p0 == 0 && al != 0 && bl != 0) | (p1 == 0 && al != 0 && bh != 0) |
+                      (p2 == 0 && ah != 0 && bl != 0) | (p3 == 0 && ah != 0 && bh != 0);
+          double lo = lo2(lo2(p0, p1), lo2(p2, p3)), hi = hi2(hi2(p0, p1), hi2(p2, p3));
+          double l = (lo == 0 && !under) ? 0.0 : DN(lo), h = (hi == 0 && !under) ? 0.0 : UP(hi);
+          OL[j] = bad ? NAN : l; OH[j] = bad ? NAN : h; } }
+BFN(add, add_) BFN(sub, sub_) BFN(div, div_) BFN(pow, pow_) BFN(lt, lt_) BFN(le, le_) BFN(eq, eq_)
+BFN(ne, ne_) BFN_SCALAR(and, and_) BFN_SCALAR(or, or_) BFN(ifz, ifz_)
+UFN(sq, sq_) UFN(sqrt, sqrt_) UFN(inv, inv_) UFN(tan, tan_) UFN(exp, exp_) UFN(log, log_) UFN(fabs, fabs_) UFN(not, not_)
+typedef void (*kernel_fn)(ARGS);
+static const kernel_fn KERNELS[] = {KERNEL_TABLE};
+
+void run(int n_code, const int* code, const double* cst, int n_slots, int n_boxes,
+         const double* const* il, const double* const* ih, const int* ic,
+         double* const* ol, double* const* oh, double* work) {
+  for (int b0 = 0; b0 < n_boxes; b0 += BLOCK) {
+    int nb = n_boxes - b0 < BLOCK ? n_boxes - b0 : BLOCK;
+    for (int k = 0; k < n_code; k++) {
+      const int op = code[4 * k], o = code[4 * k + 1], a = code[4 * k + 2], b = code[4 * k + 3];
+      double* OL = work + (size_t)o * BLOCK; double* OH = work + (size_t)(n_slots + o) * BLOCK;
+      const double* AL = work + (size_t)a * BLOCK; const double* AH = work + (size_t)(n_slots + a) * BLOCK;
+      if (op == OP_input) {
+        if (ic[a] == 1) { const double l = il[a][b], h = ih[a][b]; LANES { OL[j] = l; OH[j] = h; } }
+        else { const double* l = il[a] + (size_t)b * ic[a] + b0; const double* h = ih[a] + (size_t)b * ic[a] + b0;
+               memcpy(OL, l, nb * sizeof(double)); memcpy(OH, h, nb * sizeof(double)); }
+      } else if (op == OP_output) {
+        double* l = ol[o] + (size_t)b * n_boxes + b0; double* h = oh[o] + (size_t)b * n_boxes + b0;
+        LANES { int bad = AL[j] != AL[j] || AH[j] != AH[j]; l[j] = bad ? -INFINITY : AL[j]; h[j] = bad ? INFINITY : AH[j]; }
+      } else {
+        KERNELS[op](nb, cst[k], OL, OH, AL, AH, work + (size_t)b * BLOCK, work + (size_t)(n_slots + b) * BLOCK);
+      }
+    }
+  }
+}
+"""
+
+SOURCE = (RUNTIME + f"#define BLOCK {BLOCK}\n" + "".join(f"#define OP_{n} {k}\n" for n, k in CODE.items())
+          + "#define KERNEL_TABLE " + ", ".join("0" if n in ("input", "output") else f"k_{n}" for n in OPS) + "\n"
+          + INTERPRETER)
+
+_BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow",
+           ca.OP_CONSTPOW: "pow", ca.OP_LT: "lt", ca.OP_LE: "le", ca.OP_EQ: "eq", ca.OP_NE: "ne",
+           ca.OP_AND: "and", ca.OP_OR: "or", ca.OP_IF_ELSE_ZERO: "ifz", ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax"}
+_UNARY = {ca.OP_SQ: "sq", ca.OP_SQRT: "sqrt", ca.OP_INV: "inv", ca.OP_TAN: "tan", ca.OP_EXP: "exp",
+          ca.OP_LOG: "log", ca.OP_FABS: "fabs", ca.OP_NOT: "not", ca.OP_NEG: "neg", ca.OP_TWICE: "twice",
+          ca.OP_SIN: "sin", ca.OP_COS: "cos"}
 _ASSIGN = getattr(ca, "OP_ASSIGN", None)
 
 
-def _c(v: float) -> str:
-    """A C literal of a double (repr round-trips exactly)."""
-    if v != v:
-        return "NAN"
-    if v in (float("inf"), float("-inf")):
-        return "INFINITY" if v > 0 else "(-INFINITY)"
-    return repr(float(v))
-
-
-def c_source(function: ca.Function) -> str:
-    """The C kernel of `function`'s instruction tape (module docstring); the same instruction coverage
-    and constant folding as `interval.tape.IntervalTape.of`."""
-    body, const_in = [], {}
+def encode(function: ca.Function) -> tuple[np.ndarray, np.ndarray]:
+    """`function`'s instruction tape for the interpreter: (code (n, 4) int32: opcode, output, a, b; one
+    constant per instruction), with the constant folding of `interval.tape.IntervalTape.of` (×c, +c, ^c)."""
+    code, cst, const_in = [], [], {}
     for k in range(function.n_instructions()):
         op = function.instruction_id(k)
         a = function.instruction_input(k)
         o = function.instruction_output(k)
-        w = lambda i: f"L[{i}], H[{i}]"  # noqa: E731
-        out = f"&L[{o[0]}], &H[{o[0]}]" if o else ""
         if op == ca.OP_CONST:
             v = function.instruction_constant(k)
-            body.append(f"L[{o[0]}] = H[{o[0]}] = {_c(v)};")
+            code.append((CODE["const"], o[0], 0, 0))
+            cst.append(v)
             const_in[o[0]] = v
             continue
+        c = 0.0
         if op == ca.OP_INPUT:
-            i, nz = a[0], a[1]
-            body.append(f"L[{o[0]}] = il[{i}][{nz} * ic[{i}] + (ic[{i}] == 1 ? 0 : b)]; "
-                        f"H[{o[0]}] = ih[{i}][{nz} * ic[{i}] + (ic[{i}] == 1 ? 0 : b)];")
+            row = (CODE["input"], o[0], a[0], a[1])
         elif op == ca.OP_OUTPUT:
-            i, nz = o[0], o[1]
-            s = a[0]
-            body.append(f"{{ double l = L[{s}], h = H[{s}]; if (l != l || h != h) {{ l = -INFINITY; h = INFINITY; }} "
-                        f"ol[{i}][{nz} * n + b] = l; oh[{i}][{nz} * n + b] = h; }}")
+            code.append((CODE["output"], o[0], a[0], o[1]))
+            cst.append(0.0)
             continue
         elif op == _ASSIGN:
-            body.append(f"L[{o[0]}] = L[{a[0]}]; H[{o[0]}] = H[{a[0]}];")
-        elif op == ca.OP_NEG:
-            body.append(f"{{ double l = -H[{a[0]}], h = -L[{a[0]}]; L[{o[0]}] = l; H[{o[0]}] = h; }}")
-        elif op == ca.OP_TWICE:
-            body.append(f"L[{o[0]}] = L[{a[0]}] * 2.0; H[{o[0]}] = H[{a[0]}] * 2.0;")
-        elif op in (ca.OP_SIN, ca.OP_COS):
-            body.append(f"periodic_({int(op == ca.OP_SIN)}, {w(a[0])}, {out});")
-        elif op in (ca.OP_FMIN, ca.OP_FMAX):
-            f = "mn" if op == ca.OP_FMIN else "mx"
-            body.append(f"{{ double l = {f}(L[{a[0]}], L[{a[1]}]), h = {f}(H[{a[0]}], H[{a[1]}]); "
-                        f"L[{o[0]}] = l; H[{o[0]}] = h; }}")
+            row = (CODE["copy"], o[0], a[0], 0)
         elif op in _UNARY:
-            body.append(f"{_UNARY[op]}({w(a[0])}, {out});")
+            row = (CODE[_UNARY[op]], o[0], a[0], 0)
         elif op in _BINARY:
             x, y = a[0], a[1]
             if op == ca.OP_CONSTPOW and y in const_in:
-                body.append(f"constpow_({w(x)}, {_c(const_in[y])}, {out});")
-            elif op == ca.OP_MUL and (x in const_in or y in const_in):
+                row, c = (CODE["constpow"], o[0], x, 0), const_in[y]
+            elif op in (ca.OP_MUL, ca.OP_ADD) and (x in const_in or y in const_in):
                 c, other = (const_in[x], y) if x in const_in else (const_in[y], x)
-                lo, hi = (f"L[{other}] * {_c(c)}", f"H[{other}] * {_c(c)}") if c >= 0 else \
-                    (f"H[{other}] * {_c(c)}", f"L[{other}] * {_c(c)}")
-                body.append(f"{{ double l = DN({lo}), h = UP({hi}); L[{o[0]}] = l; H[{o[0]}] = h; }}")
-            elif op == ca.OP_ADD and (x in const_in or y in const_in):
-                c, other = (const_in[x], y) if x in const_in else (const_in[y], x)
-                body.append(f"{{ double l = DN(L[{other}] + {_c(c)}), h = UP(H[{other}] + {_c(c)}); "
-                            f"L[{o[0]}] = l; H[{o[0]}] = h; }}")
+                row = (CODE["mulc" if op == ca.OP_MUL else "addc"], o[0], other, 0)
             else:
-                body.append(f"{{ double l, h; {_BINARY[op]}({w(x)}, {w(y)}, &l, &h); L[{o[0]}] = l; H[{o[0]}] = h; }}")
+                row = (CODE[_BINARY[op]], o[0], x, y)
         else:
             raise UnsupportedOperation(f"{function.name()}: operation {op} (instruction {k}) has no rigorous "
                                        "interval rule in safemotion.interval")
+        code.append(row)
+        cst.append(c)
         const_in.pop(o[0], None)
-    slots = max(function.sz_w(), 1)
-    # straight-line code in chunks of CHUNK instructions, one small function each: gcc's optimisation
-    # time grows faster than linearly with a function's size (one 7,775-instruction body: 73 s at -O2)
-    chunks = [body[i:i + CHUNK] for i in range(0, len(body), CHUNK)]
-    sig = ("int n, int b, const double* const* il, const double* const* ih, const int* ic, "
-           "double* const* ol, double* const* oh, double* restrict L, double* restrict H")
-    parts = [f"static void chunk{j}({sig}) {{\n    " + "\n    ".join(c) + "\n}\n" for j, c in enumerate(chunks)]
-    calls = "\n    ".join(f"chunk{j}(n, b, il, ih, ic, ol, oh, L, H);" for j in range(len(chunks)))
-    return (RUNTIME + "\n".join(parts) +
-            "\nvoid kernel(int n, const double* const* il, const double* const* ih, const int* ic, "
-            "double* const* ol, double* const* oh) {\n"
-            f"  double L[{slots}], H[{slots}];\n  for (int b = 0; b < n; b++) {{\n    {calls}\n  }}\n}}\n")
+    return np.array(code, dtype=np.int32).reshape(-1, 4), np.array(cst, dtype=float)
 
 
-class NativeTape:
-    """A compiled interval program: call(inputs (lo, hi) of shape (nnz, 1 or N)) → outputs (lo, hi) (nnz, N)."""
-
-    def __init__(self, function: ca.Function, library: Path):
-        self.function = function
-        self._lib = ctypes.CDLL(str(library))
-        self._kernel = self._lib.kernel
-        self._kernel.restype = None
-
-    def __call__(self, rows: list[tuple[np.ndarray, np.ndarray]], n_boxes: int) -> list[tuple[np.ndarray, np.ndarray]]:
-        f = self.function
-        ins = [(np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)) for lo, hi in rows]
-        outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
-        ptr = ctypes.POINTER(ctypes.c_double)
-        il = (ptr * len(ins))(*[lo.ctypes.data_as(ptr) for lo, _ in ins])
-        ih = (ptr * len(ins))(*[hi.ctypes.data_as(ptr) for _, hi in ins])
-        ic = (ctypes.c_int * len(ins))(*[lo.shape[1] for lo, _ in ins])
-        ol = (ptr * len(outs))(*[lo.ctypes.data_as(ptr) for lo, _ in outs])
-        oh = (ptr * len(outs))(*[hi.ctypes.data_as(ptr) for _, hi in outs])
-        self._kernel(ctypes.c_int(n_boxes), il, ih, ic, ol, oh)
-        return outs
+def _cpu() -> str:
+    """What -march=native compiles for (a cache shared by machines must not mix their binaries)."""
+    try:
+        flags = [line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags")]
+        return flags[0] if flags else platform.processor()
+    except OSError:
+        return platform.machine() + platform.processor()
 
 
-def native_tape(function: ca.Function) -> NativeTape | None:
-    """The compiled interval program of `function` (cached by source hash), or None without a C compiler
-    or when compiling fails (the caller then walks the tape in NumPy)."""
+@lru_cache(maxsize=1)
+def _interpreter() -> ctypes.CDLL | None:
+    """The compiled interpreter (cached on disk by source hash), or None without a C compiler or when
+    compiling fails."""
     compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if compiler is None:
         return None
-    source = c_source(function)
-    digest = hashlib.sha256((source + " ".join(FLAGS)).encode()).hexdigest()[:20]
-    target = cache_dir() / f"interval_{function.name()}_{digest}.so"
+    digest = hashlib.sha256((SOURCE + " ".join(FLAGS) + _cpu()).encode()).hexdigest()[:20]
+    target = cache_dir() / f"interval_interpreter_{digest}.so"  # -march=native: one per kind of CPU
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory() as tmp:
-            src, out = Path(tmp) / "tape.c", Path(tmp) / "tape.so"
-            src.write_text(source)
+            src, out = Path(tmp) / "interpreter.c", Path(tmp) / "interpreter.so"
+            src.write_text(SOURCE)
             result = subprocess.run([compiler, *FLAGS, str(src), "-o", str(out), "-lm"], capture_output=True, text=True)
             if result.returncode != 0:
                 return None
             partial = target.with_suffix(f".{os.getpid()}.tmp")
             shutil.copyfile(out, partial)
             os.replace(partial, target)
-    return NativeTape(function, target)
+    lib = ctypes.CDLL(str(target))
+    lib.run.restype = None
+    return lib
+
+
+class NativeTape:
+    """A tape for the compiled interpreter: call(inputs (lo, hi) of shape (nnz, 1 or N)) → outputs (lo, hi) (nnz, N)."""
+
+    def __init__(self, function: ca.Function, library: ctypes.CDLL):
+        self.function = function
+        self._run = library.run
+        self.code, self.cst = encode(function)
+        self.n_slots = max(function.sz_w(), 1)
+
+    def __call__(self, rows: list[tuple[np.ndarray, np.ndarray]], n_boxes: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        f = self.function
+        ins = [(np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)) for lo, hi in rows]
+        outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
+        work = np.empty(2 * self.n_slots * BLOCK)
+        ptr = ctypes.POINTER(ctypes.c_double)
+        il = (ptr * len(ins))(*[lo.ctypes.data_as(ptr) for lo, _ in ins])
+        ih = (ptr * len(ins))(*[hi.ctypes.data_as(ptr) for _, hi in ins])
+        ic = (ctypes.c_int * len(ins))(*[lo.shape[1] for lo, _ in ins])
+        ol = (ptr * len(outs))(*[lo.ctypes.data_as(ptr) for lo, _ in outs])
+        oh = (ptr * len(outs))(*[hi.ctypes.data_as(ptr) for _, hi in outs])
+        self._run(ctypes.c_int(len(self.code)), self.code.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                  self.cst.ctypes.data_as(ptr), ctypes.c_int(self.n_slots), ctypes.c_int(n_boxes), il, ih, ic, ol, oh,
+                  work.ctypes.data_as(ptr))
+        return outs
+
+
+def native_tape(function: ca.Function) -> NativeTape | None:
+    """`function`'s tape for the compiled interpreter, or None without a C compiler (the caller then walks
+    the tape in NumPy)."""
+    library = _interpreter()
+    return None if library is None else NativeTape(function, library)

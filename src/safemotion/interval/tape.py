@@ -57,10 +57,10 @@ class IntervalTape:
 
     @staticmethod
     def of(function: ca.Function, native: bool | None = None) -> "IntervalTape":
-        """The tape of an SX Function; with `native`, also compiled to C (`interval.native`, cached on disk;
-        the NumPy walker stays the fallback without a compiler, and the reference). `native=None`: as the
-        environment says — SAFEMOTION_INTERVAL=native compiles (2.6× faster certificates, but gcc takes
-        10–20 s per new tape), anything else walks the tape in NumPy (the default)."""
+        """The tape of an SX Function, run by the compiled interpreter (`interval.native`: vectorised over
+        boxes, 3–8× faster than NumPy) where a C compiler exists, else by the NumPy walker, which stays the
+        reference (`walker()`). `native=None`: as the environment says — SAFEMOTION_INTERVAL=numpy walks the
+        tape in NumPy, anything else compiles."""
         if not function.is_a("SXFunction"):
             raise InvalidInput(f"interval evaluation needs an SX Function, got {function.class_name()}")
         code = []
@@ -104,7 +104,7 @@ class IntervalTape:
         compiled = None
         if native is None:
             import os
-            native = os.environ.get("SAFEMOTION_INTERVAL") == "native"
+            native = os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy"
         if native:
             from safemotion.interval.native import native_tape
             compiled = native_tape(function)
