@@ -1,11 +1,11 @@
 """Certification on the motions users meet (issue: the hard case): the optimal minimum-time demo step (its
 constraints active), the box-centre kick, the energy-optimal step and a violated motion (a 7-instant grid
 plan), each under its own task's constraints and safety. Per motion and evaluator (the NumPy walker, the
-compiled tape): verdict, boxes, points, time — the full certificate (every bound refined to the default
+compiled interpreter, the default): verdict, boxes, points, time — the full certificate (every bound refined to the default
 tightness) and the fast verdict (`verify`'s default: refinement stops at the first proven violation).
 
 Run: python benchmarks/bench_certify_hard.py   (Markdown table; benchmarks/results/certify_hard.md). ~2 min
-the first time (planning, and gcc for the compiled tapes), then cached.
+the first time (planning; gcc compiles the interpreter once, ≈ 3 s).
 """
 
 from __future__ import annotations
