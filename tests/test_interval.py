@@ -163,3 +163,28 @@ def test_mean_value_and_branch_and_bound_on_a_wiggle():
 
 def test_round_to_nearest_is_checked():
     ia.assert_round_to_nearest()
+
+
+def test_endpoint_upper_bounds_its_formula_computed_exactly():
+    """The endpoint mean-value bound, rounded up product by product, against the same formula in exact
+    rational arithmetic on 2,000 random cases of each sign pattern of [D̲, D̄]."""
+    from fractions import Fraction as Q
+    from safemotion.interval.enclose import endpoint_upper
+    rng = np.random.default_rng(7)
+    n = 2000
+    a = rng.uniform(-2, 2, n)
+    b = a + 10.0 ** rng.uniform(-9, 0, n)
+    ga, gb = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n), rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n)
+    for d_lo, d_hi in ((-rng.uniform(0, 5, n), rng.uniform(0, 5, n)), (rng.uniform(0, 5, n), rng.uniform(5, 9, n)),
+                       (-rng.uniform(5, 9, n), -rng.uniform(0, 5, n))):
+        got = endpoint_upper(ga, gb, d_lo, d_hi, a, b)
+        for k in range(n):
+            if d_hi[k] <= 0:
+                exact = Q(ga[k])
+            elif d_lo[k] >= 0:
+                exact = Q(gb[k])
+            else:
+                D, d = Q(d_hi[k]), Q(d_lo[k])
+                exact = (D * Q(gb[k]) - d * Q(ga[k]) - D * d * (Q(b[k]) - Q(a[k]))) / (D - d)
+            assert Q(got[k]) >= exact, k
+            assert float(Q(got[k]) - exact) <= 1e-14 * (1 + abs(float(exact))) + 1e-300, k

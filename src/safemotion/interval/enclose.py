@@ -29,15 +29,17 @@ def mean_value(g_mid: tuple, d: tuple, a, b) -> tuple[np.ndarray, np.ndarray]:
 
 
 def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray:
-    """Rigorous upper bound of g on [a, b] from upper bounds of g(a), g(b) and [D̲, D̄] ∋ g' (see module)."""
-    w = ia.sub(b, b, a, a)
-    p1 = ia.mul(d_hi, d_hi, gb_hi, gb_hi)
-    p2 = ia.mul(-d_lo, -d_lo, ga_hi, ga_hi)
-    p3 = ia.mul(*ia.mul(d_hi, d_hi, -d_lo, -d_lo), *w)
-    num = ia.add(*ia.add(*p1, *p2), *p3)
-    den = ia.sub(d_hi, d_hi, d_lo, d_lo)
-    with np.errstate(all="ignore"):
-        crossing = ia.div(*num, *den)[1]
+    """Rigorous upper bound of g on [a, b] from upper bounds of g(a), g(b) and [D̲, D̄] ∋ g' (see module).
+    Where D̲ < 0 < D̄ every factor of the crossing's numerator D̄ g(b) + |D̲| g(a) + D̄ |D̲| (b − a) multiplies
+    a positive number, so each product and sum is rounded up once and the quotient by D̄ − D̲ > 0 is
+    rounded up from the denominator's side that makes it larger."""
+    up, down = ia._up, ia._down
+    with np.errstate(all="ignore"):  # lanes outside the crossing case are computed and discarded
+        neg_lo = -d_lo
+        w = up(b - a)
+        num = up(up(up(d_hi * gb_hi) + up(neg_lo * ga_hi)) + up(up(d_hi * neg_lo) * w))
+        den_lo, den_hi = down(d_hi - d_lo), up(d_hi - d_lo)
+        crossing = up(num / np.where(num >= 0, den_lo, den_hi))
     out = np.where(d_hi <= 0, ga_hi, np.where(d_lo >= 0, gb_hi, crossing))
     return np.where(np.isnan(out), np.inf, out)
 
