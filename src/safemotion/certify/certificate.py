@@ -154,15 +154,21 @@ def local_boxes(breakpoints: list[Fraction], cover: list[Fraction], pieces: int,
     return lo, hi, ctx.astype(int), grp.astype(int)
 
 
-def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarray):
-    """`maximise`'s evaluate: the tape on boxes and points of local time s, each with its context's inputs."""
+def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarray,
+                  point_tape: IntervalTape | None = None):
+    """`maximise`'s evaluate: the tape (g, ∂g/∂s) on boxes of local time s and `point_tape` (g alone: half
+    the instructions; default `tape`) on points, each with its context's inputs."""
     def run(a, b, ctx, points, pctx):
-        s_lo = np.concatenate([a, points])[None, :]
-        s_hi = np.concatenate([b, points])[None, :]
-        k = np.concatenate([ctx, pctx])
-        (g_lo, g_hi), (d_lo, d_hi) = tape(x, (s_lo, s_hi), (span_lo[k].T, span_hi[k].T))
-        n = a.size
-        return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
+        if point_tape is None:
+            s_lo = np.concatenate([a, points])[None, :]
+            s_hi = np.concatenate([b, points])[None, :]
+            k = np.concatenate([ctx, pctx])
+            (g_lo, g_hi), (d_lo, d_hi) = tape(x, (s_lo, s_hi), (span_lo[k].T, span_hi[k].T))
+            n = a.size
+            return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
+        (g_lo, g_hi), (d_lo, d_hi) = tape(x, (a[None, :], b[None, :]), (span_lo[ctx].T, span_hi[ctx].T))
+        (p_lo, p_hi), = point_tape(x, (points[None, :], points[None, :]), (span_lo[pctx].T, span_hi[pctx].T))
+        return g_lo, g_hi, d_lo, d_hi, p_lo, p_hi
     return run
 
 
@@ -178,6 +184,7 @@ class Certifier:
     span_hi: np.ndarray
     symbols: tuple = field(default=(), repr=False)  # (X, s, span, g): the SX graph behind the tape
     safety: Safety = Safety()
+    point_tape: IntervalTape | None = None  # g alone, for point values (default: `tape`)
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
@@ -200,10 +207,11 @@ class Certifier:
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[round_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[round_up(v) for row in sp for v in row] for sp in exact])
-        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety)
+        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety,
+                         IntervalTape.of(ca.Function("constraints", [x, s, span], [g])))
 
     def _evaluate(self, x: np.ndarray):
-        return box_evaluator(self.tape, x, self.span_lo, self.span_hi)
+        return box_evaluator(self.tape, x, self.span_lo, self.span_hi, self.point_tape)
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
                 pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False,
