@@ -166,10 +166,19 @@ def test_round_to_nearest_is_checked():
 
 
 def test_endpoint_upper_bounds_its_formula_computed_exactly():
-    """The endpoint mean-value bound, rounded up product by product, against the same formula in exact
-    rational arithmetic on 2,000 random cases of each sign pattern of [D̲, D̄]."""
+    """The endpoint mean-value bound, rounded up product by product, in NumPy and compiled
+    (`interval.native`), against the same formula in exact rational arithmetic on 2,000 random cases of
+    each sign pattern of [D̲, D̄]."""
     from fractions import Fraction as Q
-    from safemotion.interval.enclose import endpoint_upper
+    from safemotion.interval import native
+    from safemotion.interval.enclose import endpoint_upper as numpy_endpoint_upper
+
+    def endpoint_upper(*args):
+        compiled = native.endpoint_upper(*(v[None, :] for v in args[:4]), *args[4:])
+        reference = numpy_endpoint_upper(*args)
+        assert compiled is not None and np.array_equal(compiled[0], reference)  # the same rounding
+        return reference
+
     rng = np.random.default_rng(7)
     n = 2000
     a = rng.uniform(-2, 2, n)

@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from safemotion.interval import arith as ia
+from safemotion.interval import native
 
 
 def mean_value(g_mid: tuple, d: tuple, a, b) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +112,8 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
             pa_hi = np.concatenate([pa_hi, m_hi], axis=1)
             pb_lo = np.concatenate([m_lo, pb_lo], axis=1)
             pb_hi = np.concatenate([m_hi, pb_hi], axis=1)
-        ub = np.minimum(g_hi, endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b))
+        compiled = native.endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b)
+        ub = np.minimum(g_hi, compiled if compiled is not None else endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b))
         # Best rigorous lower bounds so far, per (output, group)
         lb_box = np.maximum(pa_lo, pb_lo)
         where = np.where(pa_lo >= pb_lo, a, b)

@@ -31,7 +31,11 @@ import numpy as np
 from safemotion.errors import UnsupportedOperation
 from safemotion.model.compiled import cache_dir
 
-FLAGS = ("-O3", "-march=native", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")  # ≈ 3 s, once
+# IEEE semantics kept: no contraction into fused multiply-adds, no fast-math. This CPU's own vector
+# instructions (512-bit vectors where it has them: 2.3× faster than 256-bit here); where those flags are
+# refused (another architecture, another compiler), the portable ones.
+PORTABLE = ("-O3", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
+FLAGS = (*PORTABLE, "-march=native", "-mprefer-vector-width=512")
 BLOCK = 128  # boxes per block: a block's work slots stay in cache
 
 RUNTIME = r"""
@@ -210,9 +214,28 @@ void run(int n_code, const int* code, const double* cst, int n_slots, int n_boxe
 }
 """
 
+# enclose.endpoint_upper (see there) over rows × boxes, with the same rounding
+ENDPOINT = r"""
+void endpoint_upper(int rows, int n, const double* ga, const double* gb, const double* dl, const double* dh,
+                    const double* a, const double* b, double* out) {
+  for (int r = 0; r < rows; r++) {
+    const double *GA = ga + (size_t)r * n, *GB = gb + (size_t)r * n, *DL = dl + (size_t)r * n, *DH = dh + (size_t)r * n;
+    double* O = out + (size_t)r * n;
+    _Pragma("GCC ivdep") for (int j = 0; j < n; j++) {
+      double d_hi = DH[j], neg_lo = -DL[j], w = UP(b[j] - a[j]);
+      double num = UP(UP(UP(d_hi * GB[j]) + UP(neg_lo * GA[j])) + UP(UP(d_hi * neg_lo) * w));
+      double den = num >= 0 ? DN(d_hi + neg_lo) : UP(d_hi + neg_lo);
+      double crossing = UP(num / den);
+      double v = d_hi <= 0 ? GA[j] : (DL[j] >= 0 ? GB[j] : crossing);
+      O[j] = v != v ? INFINITY : v;
+    }
+  }
+}
+"""
+
 SOURCE = (RUNTIME + f"#define BLOCK {BLOCK}\n" + "".join(f"#define OP_{n} {k}\n" for n, k in CODE.items())
           + "#define KERNEL_TABLE " + ", ".join("0" if n in ("input", "output") else f"k_{n}" for n in OPS) + "\n"
-          + INTERPRETER)
+          + INTERPRETER + ENDPOINT)
 
 _BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow",
            ca.OP_CONSTPOW: "pow", ca.OP_LT: "lt", ca.OP_LE: "le", ca.OP_EQ: "eq", ca.OP_NE: "ne",
@@ -289,15 +312,36 @@ def _interpreter() -> ctypes.CDLL | None:
         with tempfile.TemporaryDirectory() as tmp:
             src, out = Path(tmp) / "interpreter.c", Path(tmp) / "interpreter.so"
             src.write_text(SOURCE)
-            result = subprocess.run([compiler, *FLAGS, str(src), "-o", str(out), "-lm"], capture_output=True, text=True)
-            if result.returncode != 0:
+            for flags in (FLAGS, PORTABLE):  # ≈ 3 s, once per machine
+                result = subprocess.run([compiler, *flags, str(src), "-o", str(out), "-lm"], capture_output=True,
+                                        text=True)
+                if result.returncode == 0:
+                    break
+            else:
                 return None
             partial = target.with_suffix(f".{os.getpid()}.tmp")
             shutil.copyfile(out, partial)
             os.replace(partial, target)
     lib = ctypes.CDLL(str(target))
-    lib.run.restype = None
+    lib.run.restype = lib.endpoint_upper.restype = None
     return lib
+
+
+def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray | None:
+    """`interval.enclose.endpoint_upper` compiled (arrays (rows, n), a and b (n,)), or None without the
+    interpreter."""
+    library = _interpreter() if os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy" else None
+    if library is None:
+        return None
+    arrays = [np.ascontiguousarray(v, dtype=float) for v in (ga_hi, gb_hi, d_lo, d_hi)]
+    a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
+    rows, n = arrays[0].shape
+    if any(v.shape != (rows, n) for v in arrays) or a.shape != (n,) or b.shape != (n,):
+        return None
+    out = np.empty((rows, n))
+    ptr = ctypes.POINTER(ctypes.c_double)
+    library.endpoint_upper(ctypes.c_int(rows), ctypes.c_int(n), *[v.ctypes.data_as(ptr) for v in (*arrays, a, b, out)])
+    return out
 
 
 class NativeTape:
