@@ -155,6 +155,25 @@ def test_plan_cli_writes_certified_motion_and_plots(tmp_path, capsys):
     assert "CERTIFIED" in capsys.readouterr().out
 
 
+def test_warm_started_exchange_is_certified_in_fewer_iterations(hoap3, problem, exchange, tmp_path):
+    """From the motion planned before (its file, read by joint names) and the constraint-instants it
+    added: the same task and a 1 cm longer step are certified, in fewer IPOPT iterations than cold; the
+    CLI's --warm does the same; a motion that does not fit the problem is refused clearly."""
+    path = exchange.motion.save(tmp_path / "before.json")
+    warm = methods.exchange(problem, warm=sm.Motion.load(path))
+    assert warm.certified and warm.cost <= exchange.cost * (1 + 1e-4)
+    assert warm.iterations < exchange.iterations
+    longer = Problem.build(hoap3, step_task(hoap3, length=0.06))
+    assert methods.exchange(longer, warm=exchange.motion).certified
+    out = tmp_path / "again"
+    assert main(["plan", "step", "--warm", str(path), "--no-report", "-o", str(out)]) == 0
+    assert json.loads((out / "motion.json").read_text())["certified"] is True
+    with pytest.raises(InvalidInput, match="warm-start motion"):
+        methods.exchange(Problem.build(hoap3, step_task(hoap3, n_coefficients=6)), warm=exchange.motion)
+    assert main(["plan", "step", "--method", "hybrid", "--warm", str(path), "-o", str(tmp_path / "no")]) != 0
+    assert not (tmp_path / "no").exists()
+
+
 def test_energy_step_is_certified_and_positive(hoap3):
     problem = Problem.build(hoap3, step_task(hoap3, cost="energy"))
     result = methods.exchange(problem)

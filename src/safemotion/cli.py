@@ -145,6 +145,11 @@ def cmd_plan(args) -> int:
         options["n"] = args.grid
     if args.method == "guaranteed":
         options["intervals"] = args.intervals
+    if args.warm is not None:
+        from safemotion.trajectory.motion import Motion
+        if args.method != "exchange" or getattr(args, "uncertain", None):
+            raise SafeMotionError("--warm starts the exchange method (--method exchange, without --uncertain)")
+        options["warm"] = Motion.load(args.warm)
     with console.status("building the model and compiling it (cached after the first run)") as status:
         if args.task == "kick":
             from safemotion.tasks.kick import kick_task
@@ -689,6 +694,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--intervals", type=int, default=48,
                    help="intervals K of the guaranteed method (default 48; K = 6 stalls on the HOAP-3 step)")
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
+    p.add_argument("--warm", default=None, metavar="MOTION.json",
+                   help="exchange: start from this motion planned before (for this or a nearby task) and the "
+                        "constraint-instants its plan added (≈ 2.5× faster)")
     _contact_args(p)
     p.add_argument("--uncertain", default=None,
                    help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
