@@ -44,14 +44,16 @@ class _Numeric:
     def __init__(self, f: ca.Function):
         self.buffer, self.run = f.buffer()
         self.shapes = [f.sparsity_out(i).shape for i in range(f.n_out())]
-        self.nonzeros = [(np.array(f.sparsity_out(i).row()), np.array(f.sparsity_out(i).get_col()))
-                         for i in range(f.n_out())]
-        self.results = [np.zeros(r.size) for r, _ in self.nonzeros]
+        self.nonzeros = [np.array(f.sparsity_out(i).row()) + shape[0] * np.array(f.sparsity_out(i).get_col())
+                         for i, shape in enumerate(self.shapes)]  # column-major flat index of each nonzero
+        self.results = [np.zeros(flat.size) for flat in self.nonzeros]
         for i, r in enumerate(self.results):
             self.buffer.set_res(i, memoryview(r))
         self.dense_in = all(f.sparsity_in(i).is_dense() for i in range(f.n_in()))
 
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+    def __call__(self, *args: np.ndarray, outputs: int | None = None) -> list[np.ndarray]:
+        """The dense outputs (only the first `outputs` of them: a scatter into a dense Jacobian costs
+        twice the evaluation)."""
         if not self.dense_in:
             raise ValueError("buffered calls need dense inputs")
         inputs = [np.asarray(a, dtype=np.float64).ravel(order="F") for a in args]  # column-major nonzeros
@@ -59,10 +61,10 @@ class _Numeric:
             self.buffer.set_arg(i, memoryview(a))
         self.run()
         out = []
-        for shape, (row, col), r in zip(self.shapes, self.nonzeros, self.results):
-            dense = np.zeros(shape)
-            dense[row, col] = r
-            out.append(dense)
+        for shape, flat, r in list(zip(self.shapes, self.nonzeros, self.results))[:outputs]:
+            dense = np.zeros(shape[0] * shape[1])
+            dense[flat] = r
+            out.append(dense.reshape(shape, order="F"))
         return out
 
 
@@ -149,10 +151,10 @@ class StateRows:
         n = tau.size
         p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
         ns = self.basis.n_coefficients
+        if not gradient:
+            return self._map(self.function, n)(q, dq, ddq, window, outputs=1)[0].T, None
         values, jac = self._map(self.function, n)(q, dq, ddq, window)
         values = values.T  # (N, R)
-        if not gradient:
-            return values, None
         nj = p.shape[0]
         jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
         jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj:2 * nj], jac[:, :, 2 * nj:]
