@@ -28,7 +28,8 @@ from safemotion.trajectory.motion import Motion
 
 def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool) -> tuple[ca.Function, ca.Function]:
     """(q, q̇, q̈, window) → (rows, d rows/ds) and (q, q̇, q̈, window, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈);
-    compiled. `window` is the swing window w(τ), a known function of the instant (not of X)."""
+    compiled. `window` is the swing window w(τ), a known function of the instant (not of X). (The rows
+    alone: `StateRows.values_function`, compiled when first needed.)"""
     state = ca.vertcat(model.q, model.dq, model.ddq)
     w = ca.SX.sym("w", rows.shape[0])
     f = ca.Function(name, [model.q, model.dq, model.ddq, model.window], [rows, ca.jacobian(rows, state)])
@@ -78,11 +79,21 @@ class StateRows:
     basis: SplineBasis
     model: SymbolicModel = field(repr=False, default=None)  # for the window input w(τ) and the constants
     _maps: dict = field(default_factory=dict, repr=False)
+    rows: ca.SX | None = field(repr=False, default=None)
+    native: bool = False
 
     @staticmethod
     def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
         f, h = _state_functions(name, model, rows, native)
-        return StateRows(f, h, rows.shape[0], basis, model)
+        return StateRows(f, h, rows.shape[0], basis, model, rows=rows, native=native)
+
+    @cached_property
+    def values_function(self) -> ca.Function:
+        """(q, q̇, q̈, window) → rows, without their Jacobian (a third of the work: the optimiser's value
+        calls, the guaranteed planner's polishing); compiled on first use (cached on disk)."""
+        m = self.model
+        f = ca.Function(f"{self.function.name()}_values", [m.q, m.dq, m.ddq, m.window], [self.rows])
+        return compiled(f) if self.native else f
 
     def _states(self, x: np.ndarray, tau: np.ndarray):
         ns = self.basis.n_coefficients
@@ -152,7 +163,9 @@ class StateRows:
         p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
         ns = self.basis.n_coefficients
         if not gradient:
-            return self._map(self.function, n)(q, dq, ddq, window, outputs=1)[0].T, None
+            if self.rows is None:
+                return self._map(self.function, n)(q, dq, ddq, window, outputs=1)[0].T, None
+            return self._map(self.values_function, n)(q, dq, ddq, window)[0].T, None
         values, jac = self._map(self.function, n)(q, dq, ddq, window)
         values = values.T  # (N, R)
         nj = p.shape[0]
