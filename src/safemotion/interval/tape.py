@@ -53,7 +53,7 @@ class IntervalTape:
     function: ca.Function
     code: tuple  # (kind, out slot, args…)
     n_slots: int
-    native: object = None  # the same program compiled to C (`interval.native`), used when present
+    native: object = None  # the same tape for the compiled interpreter (`interval.native`), used when present
 
     @staticmethod
     def of(function: ca.Function, native: bool | None = None) -> "IntervalTape":
