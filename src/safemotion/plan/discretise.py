@@ -192,7 +192,7 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         keep = np.ones(idx.size, bool)
         keep[where[paired]] = False
         idx, lower = idx[keep], lower[keep]
-        # declared Jacobian sparsity (B-spline support): a smaller KKT system for MUMPS
+    if hasattr(continuous_rows, "pattern"):  # declared Jacobian sparsity (B-spline support): a smaller KKT for MUMPS
         pattern = np.vstack([np.ones((cond.lower.size, problem.n_x), bool), continuous_rows.pattern()[idx]])
 
     def rows(x, gradient):

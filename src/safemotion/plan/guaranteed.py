@@ -47,6 +47,17 @@ class _SupremumRows:
         for j, g in enumerate(grids):
             self._grid[j, :g.size] = g
 
+    def pattern(self) -> np.ndarray:
+        """(K·R, n_x) bool: the structural nonzeros of the suprema's Jacobian — what a row can depend on
+        anywhere in its interval (the union over the interval's grid points and knots: every B-spline
+        nonzero somewhere in the interval is nonzero at one of them)."""
+        k, n_r = self.intervals, len(self.problem.infos)
+        flat = self._grid.ravel()
+        ok = np.isfinite(flat)
+        per_point = np.zeros((flat.size, n_r, self.problem.n_x), bool)
+        per_point[ok] = self.problem.continuous.pattern(flat[ok])
+        return per_point.reshape(k, -1, n_r, self.problem.n_x).any(axis=1).reshape(k * n_r, self.problem.n_x)
+
     def _g(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """g_rows[c](X, τ_c)/scale for paired arrays τ, rows."""
         unique, index = np.unique(tau, return_inverse=True)
