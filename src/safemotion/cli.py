@@ -145,7 +145,7 @@ def cmd_plan(args) -> int:
         options["n"] = args.grid
     if args.method == "guaranteed":
         options["intervals"] = args.intervals
-    if args.warm is not None:
+    if getattr(args, "warm", None) is not None:  # (demo and kick plan have no --warm)
         from safemotion.trajectory.motion import Motion
         if args.method != "exchange" or getattr(args, "uncertain", None):
             raise SafeMotionError("--warm starts the exchange method (--method exchange, without --uncertain)")
