@@ -1,7 +1,7 @@
 """Certification on the motions users meet (issue: the hard case): the optimal minimum-time demo step (its
 constraints active), the box-centre kick, the energy-optimal step and a violated motion (a 7-instant grid
 plan), each under its own task's constraints and safety. Per motion and evaluator (the NumPy walker, the
-compiled interpreter, the default): verdict, boxes, points, time — the full certificate (every bound refined to the default
+compiled interpreter, the default): verdict, boxes, points, time, tightness — the full certificate (every bound refined to the default
 tightness) and the fast verdict (`verify`'s default: refinement stops at the first proven violation).
 
 Run: python benchmarks/bench_certify_hard.py   (Markdown table; benchmarks/results/certify_hard.md). ~2 min
@@ -51,8 +51,9 @@ def certify_time(certifier, motion, verdict: bool, repeat: int = 3):
 
 def main() -> None:
     robot = sm.load_robot("hoap3")
-    rows = ["| motion | evaluator | verdict | full: boxes | points | time (ms) | fast verdict: boxes | time (ms) |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = ["| motion | evaluator | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
+            "fast verdict: boxes | time (ms) |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for name, motion in motions(robot):
         motion = motion.for_robot(robot)
         task = motion.task or {}
@@ -64,8 +65,11 @@ def main() -> None:
             full_s, full = certify_time(certifier, motion, False)
             fast_s, fast = certify_time(certifier, motion, True)
             assert full.status == fast.status
+            # tightness: upper − lower over the constraint's range, worst (max) and median over (row, interval)
+            gap = (full.upper - full.lower) / full.scales[:, None] * 100
             rows.append(f"| {name} | {evaluator} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
-                        f"{full_s * 1e3:.0f} | {fast.stats['boxes']} | {fast_s * 1e3:.0f} |")
+                        f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.4f} | "
+                        f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |")
             print(rows[-1], flush=True)
     print(write_result("certify_hard", "\n".join(rows)))
 

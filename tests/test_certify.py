@@ -66,6 +66,24 @@ def test_bounds_hold_and_are_tight_against_dense_samples(certifier, dense_constr
     assert cert.certified == bool(np.all(cert.upper <= 0))
 
 
+def test_a_certificate_started_from_a_nearby_motions_cover_holds_against_dense_samples(certifier, dense_constraints,
+                                                                                        hoap3):
+    """`cover=`: the branch and bound starts from another certificate's final boxes (what the guaranteed
+    planner does between iterates): its bounds still hold at 10⁵ instants, to the same tightness."""
+    first = random_motion(hoap3, 3, duration=1.0)
+    cover = certifier.certify(first).partition
+    assert cover[0].size > 0 and np.all(cover[0] < cover[1])
+    nearby = random_motion(hoap3, 4, duration=1.0)
+    cert = certifier.certify(nearby, cover=cover)
+    t = np.linspace(0, nearby.duration, 100_001)
+    dense = np.array(dense_constraints(nearby.parameters, t[None, :]))
+    for j in range(cert.upper.shape[1]):
+        sel = (t >= cert.cover[j] - 1e-15) & (t <= cert.cover[j + 1] + 1e-15)
+        dmax = dense[:, sel].max(axis=1)
+        assert np.all(cert.upper[:, j] >= dmax)
+        assert np.all((cert.upper[:, j] - dmax) / cert.scales <= 0.01)
+
+
 def test_standing_still_is_certified_and_file_round_trip(hoap3, certifier, tmp_path):
     motion = rest_motion(hoap3, "right", 1.0, posture=standing())
     cert = certifier.certify(motion)

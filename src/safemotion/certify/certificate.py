@@ -46,6 +46,7 @@ class Certificate:
     argmax: np.ndarray  # (n, K, 2) s, the sub-interval with the largest upper bound
     converged: np.ndarray
     stats: dict = field(default_factory=dict)
+    partition: tuple = field(default=(), repr=False, compare=False)  # the final boxes (not saved): `cover=`
 
     @property
     def certified(self) -> bool:
@@ -215,20 +216,22 @@ class Certifier:
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
                 pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False,
-                theta: tuple[np.ndarray, np.ndarray] | None = None) -> Certificate:
+                theta: tuple[np.ndarray, np.ndarray] | None = None, cover: tuple = ()) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
         (the guaranteed planner's inner evaluations); `verdict=True` stops refining once one
         violation is proven (a fast verdict: every bound rigorous, the unrefined ones loose, other
         constraints possibly undecided). An uncertain
-        certifier needs `theta` = (lo, hi), the box of inertial parameters to certify for."""
+        certifier needs `theta` = (lo, hi), the box of inertial parameters to certify for. `cover`: the
+        `partition` of a certificate of a nearby motion on the same cover (its final boxes), to begin the
+        branch and bound from instead of the uniform pieces (any cover of the intervals is sound)."""
         motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
             raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
         if motion.support != self.model.support:
             raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
         x = with_theta(self.model, motion.parameters, theta)
-        return self._certify(x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict)
+        return self._certify(x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict, cover=cover)
 
     def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
                     tightness: float = DEFAULT_TIGHTNESS, pieces: int = DEFAULT_PIECES,
@@ -256,13 +259,13 @@ class Certifier:
                            [Fraction(j, k_cover) for j in range(k_cover + 1)], pieces, normalise=False)
 
     def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40,
-                 verdict: bool = False) -> Certificate:
+                 verdict: bool = False, cover: tuple = ()) -> Certificate:
         start = time.perf_counter()
         n_spans = self.n_coefficients + 1
         k_cover = int(intervals or n_spans)
         if not (0 < tightness < 1):
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
-        lo, hi, ctx, grp = self.partition(k_cover, pieces)
+        lo, hi, ctx, grp = cover or self.partition(k_cover, pieces)
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(self._evaluate(x), lo, hi, ctx, grp, k_cover, tol,
                        decide=decide, max_rounds=max_rounds, verdict=verdict)
@@ -278,7 +281,7 @@ class Certifier:
                            scales=np.array([c.scale for c in self.infos]),
                            cover=np.array([T * j / k_cover for j in range(k_cover + 1)]), upper=res.upper,
                            lower=res.lower, at=at, argmax=np.stack([arg_lo, arg_hi], axis=-1),
-                           converged=res.converged, stats=stats)
+                           converged=res.converged, stats=stats, partition=res.leaves)
 
 
 def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,

@@ -60,6 +60,7 @@ class Maximum:
     boxes_evaluated: int
     points_evaluated: int
     rounds: int
+    leaves: tuple = ()  # (lo, hi, context, group) of the final boxes: a cover to start a nearby problem from
 
 
 Evaluate = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple]
@@ -92,11 +93,14 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     cols = np.arange(n_out)[:, None]
 
     # Endpoint values of the initial boxes; afterwards only midpoints are new.
-    points = np.concatenate([lo, hi])
-    pctx = np.concatenate([context, context])
+    # (adjacent boxes share an endpoint: each distinct (context, point) is evaluated once)
+    ends, inverse = np.unique(np.stack([np.concatenate([context, context]).astype(float), np.concatenate([lo, hi])],
+                                       axis=1), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    pctx, pending_points = ends[:, 0].astype(int), ends[:, 1]
     a, b, ctx, grp = lo, hi, context, groups
-    pending_points = points
     n_boxes_total, n_points_total, rounds = 0, 0, 0
+    leaves = []
     pa_lo = pa_hi = pb_lo = pb_hi = None
     while a.size:
         rounds += 1
@@ -105,6 +109,7 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         n_points_total += pending_points.size
         if pa_lo is None:
             n = a.size
+            p_lo, p_hi = p_lo[:, inverse], p_hi[:, inverse]
             pa_lo, pa_hi, pb_lo, pb_hi = p_lo[:, :n], p_hi[:, :n], p_lo[:, n:], p_hi[:, n:]
         else:  # children of split boxes: (left, right) pairs sharing the new midpoint
             m_lo, m_hi = p_lo, p_hi
@@ -134,6 +139,7 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         finish = np.ones_like(done) if last else done
         if np.any(finish):
             _fold(upper, arg_lo, arg_hi, arg_ctx, ub[:, finish], a[finish], b[finish], ctx[finish], grp[finish], cols)
+            leaves.append((a[finish], b[finish], ctx[finish], grp[finish]))
         keep = ~finish
         if not np.any(keep):
             break
@@ -147,7 +153,8 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     return Maximum(upper=upper, lower=lower, at=at, argmax_lo=arg_lo, argmax_hi=arg_hi, at_context=at_ctx,
                    argmax_context=arg_ctx,
                    converged=upper - lower <= tol, boxes_evaluated=n_boxes_total,
-                   points_evaluated=n_points_total, rounds=rounds)
+                   points_evaluated=n_points_total, rounds=rounds,
+                   leaves=tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else ())
 
 
 def _fold(upper, arg_lo, arg_hi, arg_ctx, ub, a, b, ctx, grp, cols):

@@ -34,10 +34,12 @@ class _SupremumRows:
     GRID = 8  # grid points per interval that seed the local maxima
     BETA = 2e4  # log-sum-exp sharpness, per unit of each constraint's range: V − max ≤ log(n)/β
     SLACK = 1e-7  # of each range: a branch-and-bound point above the polished maxima by more is a missed maximum
+    MAX_START_BOXES = 6000  # a cover grown finer than this (iterates far apart) is not reused
 
     def __init__(self, problem: Problem, intervals: int, tightness: float, progress: Progress = _quiet):
         self.problem, self.intervals, self.tightness, self.progress = problem, intervals, tightness, progress
         self.seconds, self.fallbacks, self.evaluations, self._key, self._grads = 0.0, 0, 0, None, None
+        self._partition = ()  # the last branch and bound's final boxes: the next one starts from them
         k, knots = intervals, problem.basis.breakpoints
         grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
                                            knots[(knots > j / k) & (knots < (j + 1) / k)]])) for j in range(k)]
@@ -128,7 +130,8 @@ class _SupremumRows:
         if key != self._key:
             start = time.perf_counter()
             cert = self.problem.certifier.certify(self.problem.motion(x), intervals=self.intervals,
-                                                  tightness=self.tightness, decide=False)
+                                                  tightness=self.tightness, decide=False, cover=self._partition)
+            self._partition = cert.partition if cert.partition[0].size <= self.MAX_START_BOXES else ()
             bb_tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0).T.ravel()  # interval-major
             bb_value = (cert.lower / self.problem.scales[:, None]).T.ravel()
             group, tau, value, interior = self._candidates(x, bb_tau, bb_value)

@@ -63,10 +63,15 @@ class SplineBasis:
     def _basis(self) -> BSpline:
         return BSpline(self.knots, np.eye(self.n_control), DEGREE, extrapolate=False)
 
+    @cached_property
+    def _derivatives(self) -> list[BSpline]:
+        """The basis and its derivatives d = 1 … DEGREE (built once: planners ask thousands of times)."""
+        return [self._basis] + [self._basis.derivative(d) for d in range(1, DEGREE + 1)]
+
     def matrix(self, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
         """(len(tau), Ns) matrix M with q^(d)(τ) = M @ p (derivative d w.r.t. τ)."""
         tau = np.asarray(tau, dtype=float)
-        spline = self._basis if derivative == 0 else self._basis.derivative(derivative)
+        spline = self._derivatives[derivative] if derivative <= DEGREE else self._basis.derivative(derivative)
         values = spline(np.clip(tau, 0.0, 1.0))
         return np.nan_to_num(values) @ self.expansion
 
