@@ -68,7 +68,7 @@ def main() -> None:
             # tightness: upper − lower over the constraint's range, worst (max) and median over (row, interval)
             gap = (full.upper - full.lower) / full.scales[:, None] * 100
             rows.append(f"| {name} | {evaluator} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
-                        f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.4f} | "
+                        f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.1e} | "
                         f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |")
             print(rows[-1], flush=True)
     print(write_result("certify_hard", "\n".join(rows)))

@@ -281,7 +281,8 @@ def encode(function: ca.Function) -> tuple[np.ndarray, np.ndarray]:
             else:
                 row = (CODE[_BINARY[op]], o[0], x, y)
         else:
-            raise UnsupportedOperation(f"{function.name()}: operation {op} (instruction {k}) has no rigorous "
+            name = next((n for n in dir(ca) if n.startswith("OP_") and getattr(ca, n) == op), op)
+            raise UnsupportedOperation(f"{function.name()}: operation {name} (instruction {k}) has no rigorous "
                                        "interval rule in safemotion.interval")
         code.append(row)
         cst.append(c)

@@ -63,6 +63,14 @@ class IntervalTape:
         tape in NumPy, anything else compiles."""
         if not function.is_a("SXFunction"):
             raise InvalidInput(f"interval evaluation needs an SX Function, got {function.class_name()}")
+        if native is None:
+            import os
+            native = os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy"
+        if native:
+            from safemotion.interval.native import native_tape
+            compiled = native_tape(function)
+            if compiled is not None:  # the walker's program is built when asked for (`walker()`)
+                return IntervalTape(function, (), function.sz_w(), compiled)
         code = []
         const_in: dict[int, float] = {}  # slot → constant value currently held
         for k in range(function.n_instructions()):
@@ -101,18 +109,12 @@ class IntervalTape:
                     f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
                     "rigorous interval rule in safemotion.interval")
             const_in.pop(outs[0], None)
-        compiled = None
-        if native is None:
-            import os
-            native = os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy"
-        if native:
-            from safemotion.interval.native import native_tape
-            compiled = native_tape(function)
-        return IntervalTape(function, tuple(code), function.sz_w(), compiled)
+        return IntervalTape(function, tuple(code), function.sz_w(), None)
 
     def walker(self) -> "IntervalTape":
         """This tape without its compiled program: the NumPy reference."""
-        return IntervalTape(self.function, self.code, self.n_slots, None)
+        return IntervalTape(self.function, self.code, self.n_slots, None) if self.code or self.native is None \
+            else IntervalTape.of(self.function, native=False)
 
     def __call__(self, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
         """Evaluate on interval inputs, one per Function input: each a pair (lo, hi) of arrays of shape
