@@ -49,6 +49,9 @@ def test_exact_derivatives_match_finite_differences(problem):
     fd = np.stack([(problem.continuous(x + eps * e, tau, False)[0] - problem.continuous(x - eps * e, tau, False)[0])
                    / (2 * eps) for e in np.eye(problem.n_x)], axis=-1)
     assert np.allclose(jac, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    pairs_tau, pairs_row = rng.choice(tau, 40), rng.integers(0, len(problem.infos), 40)
+    alone = problem.continuous.pair_gradients(x, pairs_tau, pairs_row)  # the same entries, computed alone
+    assert np.allclose(alone, jac[np.searchsorted(tau, pairs_tau), pairs_row], rtol=1e-12, atol=1e-12 * np.abs(jac).max())
     hess = problem.continuous.hessian(x, tau, w)
     grad = lambda z: np.einsum("nr,nrx->x", w, problem.continuous(z, tau)[1])  # noqa: E731
     hfd = np.stack([(grad(x + eps * e) - grad(x - eps * e)) / (2 * eps) for e in np.eye(problem.n_x)])

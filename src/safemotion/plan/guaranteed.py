@@ -155,9 +155,7 @@ class _SupremumRows:
         if self._grads is None:
             group, tau, _, _, _ = self._c
             rows = group % len(self.problem.infos)
-            unique, index = np.unique(tau, return_inverse=True)
-            _, jac = self.problem.continuous(x, unique, True)  # (U, R, n_x)
-            self._grads = jac[index, rows] / self.problem.scales[rows, None]
+            self._grads = self.problem.continuous.pair_gradients(x, tau, rows) / self.problem.scales[rows, None]
         return self._grads
 
     def __call__(self, x, gradient):
@@ -179,9 +177,8 @@ class _SupremumRows:
         sel = np.flatnonzero(interior & (lam != 0))
         if sel.size:  # implicit τ_c(X) at interior maxima: + λ g_Xτ g_Xτᵀ / (−g_ττ)
             t, rs = tau[sel], rows[sel]
-            _, jp = problem.continuous(x, t + h, True)
-            _, jm = problem.continuous(x, t - h, True)
-            g_xt = (jp[np.arange(sel.size), rs] - jm[np.arange(sel.size), rs]) / (2 * h)
+            g_xt = (problem.continuous.pair_gradients(x, t + h, rs)
+                    - problem.continuous.pair_gradients(x, t - h, rs)) / (2 * h)
             g = [self._g(x, t + d, rs) for d in (-h, 0.0, h)]
             g_tt = (g[0] - 2 * g[1] + g[2]) / h**2 * problem.scales[rs]
             c = np.where(g_tt < 0, lam[sel] / problem.scales[rs] / np.where(g_tt < 0, -g_tt, 1.0), 0.0)

@@ -156,6 +156,21 @@ class StateRows:
         out[-1, -1] += float(np.sum(2 * g_d * dq.T) / duration**2 + np.sum(6 * g_a * ddq.T) / duration**2)
         return out
 
+    def pair_gradients(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """dX of row rows[c] at τ[c] for each pair c: (C, n_x) — `__call__`'s gradient of those entries
+        alone (the guaranteed planner needs a few rows at each of many instants, not every row)."""
+        unique, index = np.unique(np.asarray(tau, float), return_inverse=True)
+        index, rows = index.ravel(), np.asarray(rows, int)
+        n = unique.size
+        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, unique)
+        nj = p.shape[0]
+        jac = self._map(self.function, n)(q, dq, ddq, window)[1].reshape(self.n_rows, n, 3 * nj)[rows, index]
+        jq, jdq, jddq = jac[:, :nj], jac[:, nj:2 * nj], jac[:, 2 * nj:]
+        d_p = (jq[:, :, None] * b0[index][:, None, :] + jdq[:, :, None] * b1[index][:, None, :] / duration
+               + jddq[:, :, None] * b2[index][:, None, :] / duration**2).reshape(rows.size, -1)
+        d_t = -(np.sum(jdq * dq.T[index], axis=1) + 2 * np.sum(jddq * ddq.T[index], axis=1)) / duration
+        return np.concatenate([d_p, d_t[:, None]], axis=1)
+
     def __call__(self, x: np.ndarray, tau: np.ndarray, gradient: bool = True):
         """values (N, R) and, with `gradient`, dX (N, R, n_x) at τ (N,) for parameters X."""
         tau = np.asarray(tau, float)
