@@ -84,3 +84,33 @@ def _violated(motion):
     """The motion made 1.6 times faster: its torque and ground rows fail somewhere."""
     from dataclasses import replace
     return replace(motion, trajectory=replace(motion.trajectory, duration=motion.duration / 1.6))
+
+
+def test_compiled_rounding_encloses_exact_values_computed_with_mpmath():
+    """Every rounded operation of the interpreter on 500 random point arguments (where rounding is all
+    there is): the exact value at 200 bits (mpmath) lies in the compiled interval — libm functions
+    included (widened 4 ulp), and a point argument's result is at most a few ulps wide."""
+    import mpmath
+    mpmath.mp.prec = 200
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    cases = [("sin", ca.sin(x), mpmath.sin), ("cos", ca.cos(x), mpmath.cos), ("tan", ca.tan(x), mpmath.tan),
+             ("exp", ca.exp(x), mpmath.exp), ("log", ca.log(ca.fabs(x) + 0.1), lambda a: mpmath.log(abs(a) + mpmath.mpf(0.1))),
+             ("sqrt", ca.sqrt(ca.fabs(x)), lambda a: mpmath.sqrt(abs(a))), ("pow", ca.fabs(x) ** 2.5, lambda a: abs(a) ** 2.5),
+             ("cube", x ** 3, lambda a: a ** 3), ("inv", 1 / (x + 3.5), lambda a: 1 / (a + 3.5))]
+    rng = np.random.default_rng(11)
+    pts = np.concatenate([rng.uniform(-3, 3, 490), [0.0, 1e-300, -1e-300, 1e-160, np.pi / 2, np.pi, 1.0, -1.0, 2.0, 0.5]])
+    for name, expr, exact in cases:
+        tape = IntervalTape.of(ca.Function(name, [x], [expr]), native=True)
+        (lo, hi), = tape((pts[None, :], pts[None, :]))
+        for k, p in enumerate(pts):
+            v = exact(mpmath.mpf(float(p)))
+            assert mpmath.mpf(lo[0, k]) <= v <= mpmath.mpf(hi[0, k]), (name, p)
+            assert hi[0, k] - lo[0, k] <= 1e-13 * max(1.0, abs(float(v))) or not np.isfinite(hi[0, k] - lo[0, k]), (name, p)
+    tape = IntervalTape.of(ca.Function("arith", [x, y], [ca.vertcat(x * y, x / (y + 4), x + y, x - y, x * 0.3 + 0.7)]),
+                           native=True)
+    a, b = rng.uniform(-1e3, 1e3, 500), rng.uniform(-2, 2, 500)
+    (lo, hi), = tape((a[None, :], a[None, :]), (b[None, :], b[None, :]))
+    for k in range(500):
+        A, B = mpmath.mpf(float(a[k])), mpmath.mpf(float(b[k]))
+        for row, v in enumerate((A * B, A / (B + 4), A + B, A - B, A * mpmath.mpf(0.3) + mpmath.mpf(0.7))):
+            assert mpmath.mpf(lo[row, k]) <= v <= mpmath.mpf(hi[row, k]), (row, a[k], b[k])
