@@ -2,6 +2,8 @@
 reference: on random expressions over every supported operation it encloses 10⁴ sampled values per box
 and agrees with the walker to rounding; on every shipped motion it gives the same certificate."""
 
+from unittest import mock
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ from hypothesis import strategies as st
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import Safety
 from safemotion.cli import default_library_path
+from safemotion.interval import arith
 from safemotion.interval.tape import IntervalTape
 from safemotion.library.store import Library
 from safemotion.model.double_support import model_for
@@ -24,6 +27,27 @@ def close_or_inside(native, walker, upper: bool) -> np.ndarray:
     return same_inf | ((native <= walker + tol) if upper else (native >= walker - tol))
 
 
+TINY = 2.0 ** -511  # the interpreter's flush threshold (`native.RUNTIME`)
+
+
+def _up_flushed(x, n=1):
+    """The interpreter's UP: one step up, a bound within TINY of 0 rounded up to 0 or TINY (no subnormals)."""
+    for _ in range(n):
+        x = np.where((x > -TINY) & (x < TINY), np.where(x < 0, 0.0, TINY), np.nextafter(x, np.inf))
+    return x
+
+
+def _down_flushed(x, n=1):
+    return -_up_flushed(-np.asarray(x), n)
+
+
+def walker_as_the_interpreter_rounds():
+    """The walker with the interpreter's outward rounding: bounds in (-2⁻⁵¹¹, 2⁻⁵¹¹) flushed outward. Flushing
+    is rigorous but loses up to 2⁻⁵¹¹ per bound, which a comparison can turn into an undecided truth value
+    (0 < x on x ∈ [8.5e-285, …] is certain for the walker, undecided after the flush)."""
+    return mock.patch.multiple(arith, _up=_up_flushed, _down=_down_flushed)
+
+
 @given(st.lists(expressions(), min_size=16, max_size=16), boxes, boxes)
 @settings(max_examples=10, deadline=None)
 def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, box1):
@@ -34,7 +58,8 @@ def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, bo
     lo = np.array([box0[1], box1[1]])[:, None] + np.array([[0.0, 0.3, -1.1], [0.0, -0.7, 0.4]])  # 3 boxes
     hi = lo + width[:, None]
     (nl, nh), = tape((lo, hi))
-    (wl, wh), = tape.walker()((lo, hi))
+    with walker_as_the_interpreter_rounds():
+        (wl, wh), = tape.walker()((lo, hi))
     assert np.all(close_or_inside(nl, wl, upper=False)) and np.all(close_or_inside(nh, wh, upper=True))
     rng = np.random.default_rng(0)
     for b in range(lo.shape[1]):
