@@ -1,8 +1,10 @@
 """Certification on the motions users meet (issue: the hard case): the optimal minimum-time demo step (its
 constraints active), the box-centre kick, the energy-optimal step and a violated motion (a 7-instant grid
-plan), each under its own task's constraints and safety. Per motion and evaluator (the NumPy walker, the
-compiled interpreter, the default): verdict, boxes, points, time, tightness — the full certificate (every bound refined to the default
-tightness) and the fast verdict (`verify`'s default: refinement stops at the first proven violation).
+plan), each under its own task's constraints and safety. Per motion, evaluator (the NumPy walker, the
+compiled interpreter, the default) and bound (first order: endpoint mean-value + monotonicity; Taylor: the
+default, adding the second-order Taylor form): verdict, boxes, points, time, tightness — the full
+certificate (every bound refined to the default tightness) and the fast verdict (`verify`'s default:
+refinement stops at the first proven violation).
 
 Run: python benchmarks/bench_certify_hard.py   (Markdown table; benchmarks/results/certify_hard.md). ~2 min
 the first time (planning; gcc compiles the interpreter once, ≈ 3 s).
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -51,23 +54,25 @@ def certify_time(certifier, motion, verdict: bool, repeat: int = 3):
 
 def main() -> None:
     robot = sm.load_robot("hoap3")
-    rows = ["| motion | evaluator | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
+    rows = ["| motion | evaluator | bound | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
             "fast verdict: boxes | time (ms) |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for name, motion in motions(robot):
         motion = motion.for_robot(robot)
         task = motion.task or {}
         kinds, safety = tuple(task["continuous"]), Safety.from_dict(task.get("safety"))
-        for evaluator in ("numpy", "native"):
+        for evaluator, bound in (("numpy", "Taylor"), ("native", "first order"), ("native", "Taylor")):
             os.environ["SAFEMOTION_INTERVAL"] = evaluator  # read when the certifier builds its tape
             certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], kinds,
                                         model=model_for(robot, motion.support, 5, task), safety=safety)
+            if bound == "first order":
+                certifier = replace(certifier, curvature_tape=None)
             full_s, full = certify_time(certifier, motion, False)
             fast_s, fast = certify_time(certifier, motion, True)
             assert full.status == fast.status
             # tightness: upper − lower over the constraint's range, worst (max) and median over (row, interval)
             gap = (full.upper - full.lower) / full.scales[:, None] * 100
-            rows.append(f"| {name} | {evaluator} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
+            rows.append(f"| {name} | {evaluator} | {bound} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
                         f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.1e} | "
                         f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |")
             print(rows[-1], flush=True)

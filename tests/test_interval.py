@@ -8,7 +8,7 @@ import casadi as ca
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from safemotion.errors import UnsupportedOperation
@@ -144,7 +144,7 @@ def test_mean_value_and_branch_and_bound_on_a_wiggle():
     def run(a, b, ctx, p, pctx):
         (gl, gh), (dl, dh) = f((np.concatenate([a, p])[None], np.concatenate([b, p])[None]))
         n = a.size
-        return gl[:, :n], gh[:, :n], dl[:, :n], dh[:, :n], gl[:, n:], gh[:, n:]
+        return (gl[:, :n], gh[:, :n], dl[:, :n], dh[:, :n]), (gl[:, n:], gh[:, n:])
 
     edges = np.linspace(0, 3, 5)
     res = maximise(run, edges[:-1], edges[1:], np.zeros(4, int), np.array([0, 0, 1, 1]), 2, np.array([1e-9]))
@@ -197,3 +197,95 @@ def test_endpoint_upper_bounds_its_formula_computed_exactly():
                 exact = (D * Q(gb[k]) - d * Q(ga[k]) - D * d * (Q(b[k]) - Q(a[k]))) / (D - d)
             assert Q(got[k]) >= exact, k
             assert float(Q(got[k]) - exact) <= 1e-14 * (1 + abs(float(exact))) + 1e-300, k
+
+
+def _quadratic_sup_exact(A, B, C, w):
+    """sup over s ∈ [0, w] of A + B s + C s²/2, in rationals."""
+    candidates = [A, A + B * w + C * w * w / 2]
+    if C < 0 and 0 < -B / C < w:
+        candidates.append(A - B * B / (2 * C))
+    return max(candidates)
+
+
+def test_taylor_upper_bounds_its_formula_computed_exactly():
+    """The Taylor form's bound (`enclose.taylor_upper`), in NumPy and compiled, against the supremum of each
+    end's quadratic computed in exact rationals over the exact box, on 2,000 random cases of each sign pattern
+    of the slopes and the curvature (vertex inside, before and beyond the box): never below it, and within
+    rounding of it (from the end whose quadratic is lower)."""
+    from fractions import Fraction as Q
+    from safemotion.interval import native
+    from safemotion.interval.enclose import taylor_upper
+
+    rng = np.random.default_rng(11)
+    n = 2000
+    a = rng.uniform(-2, 2, n)
+    b = a + 10.0 ** rng.uniform(-9, 0, n)
+    ga, gb = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n), rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n)
+    for scale in (1e-3, 1.0, 1e3):
+        da, db = rng.normal(size=n) * scale, rng.normal(size=n) * scale
+        for c in (-rng.uniform(0, 9, n) * scale / (b - a), rng.uniform(0, 9, n) * scale, np.zeros(n)):
+            got = taylor_upper(ga, da, gb, db, c, a, b)
+            compiled = native.taylor_upper(*(v[None, :] for v in (ga, da, gb, db, c)), a, b)
+            assert compiled is not None and np.array_equal(compiled[0], got)  # the same rounding
+            for k in range(n):
+                w = Q(b[k]) - Q(a[k])
+                exact = min(_quadratic_sup_exact(Q(ga[k]), Q(da[k]), Q(c[k]), w),
+                            _quadratic_sup_exact(Q(gb[k]), -Q(db[k]), Q(c[k]), w))
+                assert Q(got[k]) >= exact, k
+                size = abs(ga[k]) + abs(gb[k]) + (abs(da[k]) + abs(db[k])) * float(w) + abs(c[k]) * float(w) ** 2
+                assert float(Q(got[k]) - exact) <= 1e-13 * (1 + size), k
+    g, d = np.array([0.0, np.nan, 0.0]), np.array([np.inf, 0.0, 0.0])
+    inf = taylor_upper(g, d, g, -d, np.array([0.0, 0.0, -np.inf]), np.zeros(3), np.ones(3))
+    assert np.all(inf == np.inf)  # no finite bound from non-finite enclosures
+
+
+SMOOTH_UNARY = [ca.sin, ca.cos, ca.exp, ca.sqrt, lambda e: 1 / e, lambda e: e**3, ca.log]
+
+
+@st.composite
+def smooth_expressions(draw, depth=4):
+    """Random expressions of t from C∞ operations (with domain boundaries: √, 1/·, log)."""
+    if depth == 0 or draw(st.integers(0, 3)) == 0:
+        return t if draw(st.booleans()) else ca.SX(draw(st.floats(-3, 3)))
+    if draw(st.booleans()):
+        return SMOOTH_UNARY[draw(st.integers(0, len(SMOOTH_UNARY) - 1))](draw(smooth_expressions(depth - 1)))
+    op = draw(st.sampled_from(["+", "-", "*", "/"]))
+    x, y = draw(smooth_expressions(depth - 1)), draw(smooth_expressions(depth - 1))
+    return {"+": x + y, "-": x - y, "*": x * y, "/": x / y}[op]
+
+
+@given(smooth_expressions(), st.floats(-4, 4), st.sampled_from([1e-6, 0.01, 0.5, 3.0]))
+@settings(max_examples=150, deadline=None)
+def test_branch_and_bound_with_the_taylor_form_bounds_dense_samples(g, start, width):
+    """maximise with the Taylor form (g, g', g'' on boxes; g, g' at points) on random smooth expressions,
+    singular points included: every upper bound lies above 20,001 sampled values of its group, and the
+    first-order bound on the same boxes is never needed for that."""
+    from safemotion.interval.tape import is_smooth
+    rate = ca.densify(ca.jacobian(g, t))
+    f = ca.Function("g", [t], [g, rate, ca.densify(ca.jacobian(rate, t))])
+    assume(is_smooth(f))  # CasADi may simplify, e.g. √(t·t) to |t|
+    tape = IntervalTape.of(f)
+
+    def run(a, b, ctx, p, pctx):
+        (gl, gh), (dl, dh), (cl, ch) = tape((a[None], b[None]))
+        (pl, ph), (pdl, pdh), _ = tape((p[None], p[None]))
+        return (gl, gh, dl, dh, cl, ch), (pl, ph, pdl, pdh)
+
+    edges = np.linspace(start, start + width, 5)
+    res = maximise(run, edges[:-1], edges[1:], np.zeros(4, int), np.array([0, 0, 1, 1]), 2, np.array([1e-6]),
+                   max_rounds=12)
+    dense_t = np.linspace(start, start + width, 20001)
+    with np.errstate(all="ignore"):
+        dense = np.array(ca.Function("v", [t], [g])(dense_t[None, :])).ravel()
+    for grp, sel in ((0, dense_t <= edges[2]), (1, dense_t >= edges[2])):
+        values = dense[sel][np.isfinite(dense[sel])]
+        if values.size:
+            assert res.upper[0, grp] >= values.max(), (grp, res.upper[0, grp], values.max())
+
+
+def test_only_smooth_tapes_get_the_taylor_form():
+    from safemotion.interval.tape import is_smooth
+    smooth = [ca.sin(t) * t, t**2, 1 / t, ca.sqrt(t), t**-3]
+    kinked = [ca.fmax(t, 0), ca.fabs(t), ca.if_else(t > 0, t, 0), t**2.5, t**t]
+    assert all(is_smooth(ca.Function("f", [t], [e])) for e in smooth)
+    assert not any(is_smooth(ca.Function("f", [t], [e])) for e in kinked)

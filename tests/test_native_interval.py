@@ -95,7 +95,9 @@ def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
             native = Certifier.build(hoap3, m.support, key[1], key[2], model=model_for(hoap3, m.support, 5, m.task),
                                      safety=Safety.from_dict(m.task["safety"]))
             assert native.tape.native is not None  # the default where a C compiler exists
-            certifiers[key] = (native, replace(native, tape=native.tape.walker(), point_tape=native.point_tape.walker()))
+            assert native.curvature_tape is not None  # every shipped task's rows are smooth: the Taylor form
+            certifiers[key] = (native, replace(native, tape=native.tape.walker(), point_tape=native.point_tape.walker(),
+                                               curvature_tape=native.curvature_tape.walker()))
         native, walker = certifiers[key]
         for motion in (m, _violated(m)):
             a, b = native.certify(motion), walker.certify(motion)

@@ -20,7 +20,7 @@ import numpy as np
 from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, Safety, constraint_expressions
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
-from safemotion.interval.tape import IntervalTape
+from safemotion.interval.tape import IntervalTape, is_smooth
 from safemotion.model.double_support import model_for
 from safemotion.model.quantities import SymbolicModel, build_model
 from safemotion.robot.load import Robot
@@ -155,21 +155,41 @@ def local_boxes(breakpoints: list[Fraction], cover: list[Fraction], pieces: int,
     return lo, hi, ctx.astype(int), grp.astype(int)
 
 
+def curvature_tape(x: ca.SX, s: ca.SX, per_box: ca.SX, g: ca.SX, rate: ca.SX) -> IntervalTape | None:
+    """The tape of (g, ∂g/∂s, ∂²g/∂s²) for `maximise`'s Taylor form, or None when g has an operation that is
+    not C∞ (`interval.tape.NON_SMOOTH`: the Taylor form needs g C² in s on every box)."""
+    rate = ca.densify(rate)  # one row per constraint, structural zeros included
+    f = ca.Function("constraints_rate_curvature", [x, s, per_box], [g, rate, ca.densify(ca.jacobian(rate, s))])
+    return IntervalTape.of(f) if is_smooth(f) else None
+
+
+def method(curvature: IntervalTape | None) -> str:
+    """How a certificate's bounds were computed (its stats' "method")."""
+    taylor = " + Taylor form (2nd order, Lagrange remainder)" if curvature is not None else ""
+    return f"interval tape; endpoint mean-value + monotonicity{taylor} ∩ natural; branch and bound"
+
+
 def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarray,
-                  point_tape: IntervalTape | None = None):
-    """`maximise`'s evaluate: the tape (g, ∂g/∂s) on boxes of local time s and `point_tape` (g alone: half
-    the instructions; default `tape`) on points, each with its context's inputs."""
+                  point_tape: IntervalTape | None = None, curvature: IntervalTape | None = None):
+    """`maximise`'s evaluate on boxes of local time s, each with its context's inputs. With `curvature` (the
+    tape of g, ∂g/∂s, ∂²g/∂s²) on the boxes and `tape` (g, ∂g/∂s) on the points: the Taylor form; otherwise
+    `tape` on the boxes and `point_tape` (g alone: half the instructions; default `tape`) on the points."""
+    def at(t_lo, t_hi, k):
+        return x, (t_lo[None, :], t_hi[None, :]), (span_lo[k].T, span_hi[k].T)
+
     def run(a, b, ctx, points, pctx):
+        if curvature is not None:
+            (g_lo, g_hi), (d_lo, d_hi), (c_lo, c_hi) = curvature(*at(a, b, ctx))
+            (p_lo, p_hi), (pd_lo, pd_hi) = tape(*at(points, points, pctx))
+            return (g_lo, g_hi, d_lo, d_hi, c_lo, c_hi), (p_lo, p_hi, pd_lo, pd_hi)
         if point_tape is None:
-            s_lo = np.concatenate([a, points])[None, :]
-            s_hi = np.concatenate([b, points])[None, :]
-            k = np.concatenate([ctx, pctx])
-            (g_lo, g_hi), (d_lo, d_hi) = tape(x, (s_lo, s_hi), (span_lo[k].T, span_hi[k].T))
             n = a.size
-            return g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n], g_lo[:, n:], g_hi[:, n:]
-        (g_lo, g_hi), (d_lo, d_hi) = tape(x, (a[None, :], b[None, :]), (span_lo[ctx].T, span_hi[ctx].T))
-        (p_lo, p_hi), = point_tape(x, (points[None, :], points[None, :]), (span_lo[pctx].T, span_hi[pctx].T))
-        return g_lo, g_hi, d_lo, d_hi, p_lo, p_hi
+            (g_lo, g_hi), (d_lo, d_hi) = tape(*at(np.concatenate([a, points]), np.concatenate([b, points]),
+                                                  np.concatenate([ctx, pctx])))
+            return (g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n]), (g_lo[:, n:], g_hi[:, n:])
+        (g_lo, g_hi), (d_lo, d_hi) = tape(*at(a, b, ctx))
+        (p_lo, p_hi), = point_tape(*at(points, points, pctx))
+        return (g_lo, g_hi, d_lo, d_hi), (p_lo, p_hi)
     return run
 
 
@@ -186,6 +206,7 @@ class Certifier:
     symbols: tuple = field(default=(), repr=False)  # (X, s, span, g): the SX graph behind the tape
     safety: Safety = Safety()
     point_tape: IntervalTape | None = None  # g alone, for point values (default: `tape`)
+    curvature_tape: IntervalTape | None = None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
 
     @staticmethod
     def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
@@ -204,15 +225,17 @@ class Certifier:
         span = ca.SX.sym("span", 4 * n_coefficients)
         values = model.span_expressions(basis, x[:n_x], s, span, x[n_x:] if n_theta else None)
         g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
-        f = ca.Function("constraints_and_rate", [x, s, span], [g, ca.jacobian(g, s)])
+        rate = ca.densify(ca.jacobian(g, s))  # one row per constraint
+        f = ca.Function("constraints_and_rate", [x, s, span], [g, rate])
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[round_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[round_up(v) for row in sp for v in row] for sp in exact])
         return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety,
-                         IntervalTape.of(ca.Function("constraints", [x, s, span], [g])))
+                         IntervalTape.of(ca.Function("constraints", [x, s, span], [g])),
+                         curvature_tape(x, s, span, g, rate))
 
     def _evaluate(self, x: np.ndarray):
-        return box_evaluator(self.tape, x, self.span_lo, self.span_hi, self.point_tape)
+        return box_evaluator(self.tape, x, self.span_lo, self.span_hi, self.point_tape, self.curvature_tape)
 
     def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
                 pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False,
@@ -276,7 +299,7 @@ class Certifier:
         stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
                  "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
                  "safety": self.safety.to_dict(),
-                 "method": "interval tape; endpoint mean-value + monotonicity ∩ natural; branch and bound"}
+                 "method": method(self.curvature_tape)}
         return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
                            scales=np.array([c.scale for c in self.infos]),
                            cover=np.array([T * j / k_cover for j in range(k_cover + 1)]), upper=res.upper,
@@ -325,6 +348,7 @@ class SplineCertifier:
     tape: IntervalTape
     safety: Safety = Safety()
     symbols: tuple = field(default=(), repr=False)  # (X, s, piece, g): the SX graph behind the tape
+    curvature_tape: IntervalTape | None = None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
 
     @staticmethod
     def build(robot: Robot, support: str, degree: int, kinds=KINDS, safety: Safety = Safety(),
@@ -349,8 +373,10 @@ class SplineCertifier:
                                "ramp K(τ) is part of the task), not from general splines")
         values = model.values(q, dq, ddq, model.window_of(0), x[1:] if n_theta else None)
         g, infos = constraint_expressions(model, values, kinds, safety)
-        f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, ca.jacobian(g, s)])
-        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety, (x, s, piece, g))
+        rate = ca.densify(ca.jacobian(g, s))  # one row per constraint
+        f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, rate])
+        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety, (x, s, piece, g),
+                               curvature_tape(x, s, piece, g, rate))
 
     def boxes(self, motion: SplineMotion, intervals: int | None, pieces: int):
         """(box lo, hi, piece, cover interval, per-piece input lo, hi, exact cover) for `motion`."""
@@ -383,7 +409,8 @@ class SplineCertifier:
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)
         bp = motion.breakpoints
-        run = box_evaluator(self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi)
+        run = box_evaluator(self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi,
+                            curvature=self.curvature_tape)
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)
@@ -393,8 +420,7 @@ class SplineCertifier:
         stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
                  "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
                  "safety": self.safety.to_dict(), "pieces": len(bp) - 1, "degree": motion.degree,
-                 "method": "exact spline pieces (rational), interval tape; endpoint mean-value + monotonicity ∩ "
-                           "natural; branch and bound"}
+                 "method": "exact spline pieces (rational), " + method(self.curvature_tape)}
         return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
                            scales=np.array([c.scale for c in self.infos]),
                            cover=np.array([float(v) for v in exact_cover]), upper=res.upper, lower=res.lower,

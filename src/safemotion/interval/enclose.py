@@ -5,6 +5,10 @@ bound: g(t) ≤ g(a) + D̄ (t − a) and g(t) ≤ g(b) − D̲ (b − t). Their 
 lines cross, so Sup g ≤ (D̄ g(b) − D̲ g(a) − D̄ D̲ (b − a)) / (D̄ − D̲) when D̲ < 0 < D̄, and the
 monotonicity test gives Sup g = g(b) (D̲ ≥ 0) or g(a) (D̄ ≤ 0) exactly. This bound is never worse
 than the midpoint mean-value form `mean_value` and is intersected with the natural extension.
+Near an interior maximum it overestimates by ≈ |g''| (b − a)²/8 even with the exact derivative range; where
+g is C² on the box and an enclosure of g'' is given, Taylor's theorem with the Lagrange remainder from each
+end (`taylor_upper`) is exact for a quadratic and overestimates by O((b − a)³): the demo step's
+certificate then needs 5× fewer boxes.
 Branch and bound (`maximise`) splits only the boxes whose upper bound could still exceed the best
 lower bound (a rigorous point value) by more than the tolerance.
 """
@@ -45,6 +49,47 @@ def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray:
     return np.where(np.isnan(out), np.inf, out)
 
 
+def _quadratic_sup(A, B, C, w):
+    """Rigorous upper bound of sup_{s ∈ [0, w]} A + B s + C s²/2 (w ≥ 0; +inf unless A, B, C are finite).
+    Convex (C ≥ 0): the larger end value; C < 0: A where B ≤ 0 (decreasing), the value at w where the vertex
+    B/|C| is proven at or beyond w (increasing), otherwise the vertex value A + B²/(2|C|), an upper bound
+    wherever the vertex lies. w² is rounded down where C < 0 (C w² then rounds up)."""
+    up, down = ia._up, ia._down
+    with np.errstate(all="ignore"):
+        w2 = np.where(C < 0, down(w * w), up(w * w))
+        at_w = up(up(A + up(B * w)) + up(0.5 * up(C * w2)))
+        vertex = up(A + up(up(B * B) / down(-2.0 * C)))
+        increasing = B >= up(-C * w)
+        out = np.where(C >= 0, np.maximum(A, at_w), np.where(B <= 0, A, np.where(increasing, at_w, vertex)))
+        ok = np.isfinite(A) & np.isfinite(B) & np.isfinite(C) & ~np.isnan(out)
+    return np.where(ok, out, np.inf)
+
+
+def taylor_upper(ga_hi, da_hi, gb_hi, db_lo, c_hi, a, b) -> np.ndarray:
+    """Rigorous upper bound of g on [a, b] for g C² there, from g(a) ≤ ga_hi, g'(a) ≤ da_hi, g(b) ≤ gb_hi,
+    g'(b) ≥ db_lo and g'' ≤ c_hi on [a, b]: by Taylor's theorem with the Lagrange remainder,
+    g(a + s) ≤ ga_hi + da_hi s + c_hi s²/2 and g(b − s) ≤ gb_hi − db_lo s + c_hi s²/2 for s ∈ [0, b − a];
+    the smaller of the two quadratics' maxima (over [0, w], w = b − a rounded up)."""
+    w = ia._up(np.asarray(b, dtype=float) - a)
+    return np.minimum(_quadratic_sup(ga_hi, da_hi, c_hi, w), _quadratic_sup(gb_hi, -np.asarray(db_lo), c_hi, w))
+
+
+def box_upper(box: tuple, pa: np.ndarray, pb: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The upper bound of g on each box [a, b]: the natural enclosure ∩ the endpoint mean-value form ∩, given
+    an enclosure of g'' (box = (g_lo, g_hi, d_lo, d_hi, c_lo, c_hi)) and the endpoints' derivatives
+    (pa, pb = (lo, hi, d_lo, d_hi) stacked), the Taylor form. Compiled where the interpreter is."""
+    g_hi, d_lo, d_hi = box[1], box[2], box[3]
+    if any(np.shape(v) != np.shape(g_hi) for v in (*box, *pa, *pb)):
+        raise ValueError(f"enclosures of different shapes {[np.shape(v) for v in box]}, endpoints {pa.shape[1:]}: "
+                         "every output needs a row in each (densify structural zeros)")
+    first = native.endpoint_upper(pa[1], pb[1], d_lo, d_hi, a, b)
+    ub = np.minimum(g_hi, first if first is not None else endpoint_upper(pa[1], pb[1], d_lo, d_hi, a, b))
+    if len(box) == 6 and len(pa) == 4:
+        second = native.taylor_upper(pa[1], pa[3], pb[1], pb[2], box[5], a, b)
+        ub = np.minimum(ub, second if second is not None else taylor_upper(pa[1], pa[3], pb[1], pb[2], box[5], a, b))
+    return ub
+
+
 @dataclass
 class Maximum:
     """Certified bounds of Sup g_i over each group of boxes (arrays (n_outputs, n_groups))."""
@@ -71,9 +116,11 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
              max_boxes: int = 200_000, min_width: float = 1e-13, verdict: bool = False) -> Maximum:
     """Branch and bound for Sup over each group of the boxes [lo, hi] (one variable) of every output.
 
-    `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (g_lo, g_hi, d_lo, d_hi)
-    for the boxes and (p_lo, p_hi) for the points, arrays (n_outputs, ·): natural enclosures of g and
-    of its derivative over each box, and enclosures of g at each point. `context` (an integer per box,
+    `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (box, point): box = (g_lo, g_hi,
+    d_lo, d_hi), natural enclosures of g and of its derivative over each box, and point = (p_lo, p_hi),
+    enclosures of g at each point, arrays (n_outputs, ·); with (c_lo, c_hi) ∋ g'' over each box added to box
+    and (pd_lo, pd_hi) ∋ g' at each point added to point (g C² on every box), the Taylor form tightens the
+    bound (`box_upper`). `context` (an integer per box,
     e.g. the knot span) is passed through and inherited by the halves of a box. With `decide`, a box
     whose upper bound is > 0 is also split until the sign is settled (bound ≤ 0, or a point value > 0
     proves a violation in its group), so that constraints g ≤ 0 are certified or refuted, not undecided.
@@ -101,27 +148,23 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     a, b, ctx, grp = lo, hi, context, groups
     n_boxes_total, n_points_total, rounds = 0, 0, 0
     leaves = []
-    pa_lo = pa_hi = pb_lo = pb_hi = None
+    pa = pb = None  # the boxes' endpoint enclosures, (2 or 4, n_outputs, n_boxes): lo, hi[, d_lo, d_hi]
     while a.size:
         rounds += 1
-        g_lo, g_hi, d_lo, d_hi, p_lo, p_hi = evaluate(a, b, ctx, pending_points, pctx)
+        box, point = evaluate(a, b, ctx, pending_points, pctx)
+        point = np.stack(point)
         n_boxes_total += a.size
         n_points_total += pending_points.size
-        if pa_lo is None:
+        if pa is None:
             n = a.size
-            p_lo, p_hi = p_lo[:, inverse], p_hi[:, inverse]
-            pa_lo, pa_hi, pb_lo, pb_hi = p_lo[:, :n], p_hi[:, :n], p_lo[:, n:], p_hi[:, n:]
+            point = point[:, :, inverse]
+            pa, pb = point[:, :, :n], point[:, :, n:]
         else:  # children of split boxes: (left, right) pairs sharing the new midpoint
-            m_lo, m_hi = p_lo, p_hi
-            pa_lo = np.concatenate([pa_lo, m_lo], axis=1)
-            pa_hi = np.concatenate([pa_hi, m_hi], axis=1)
-            pb_lo = np.concatenate([m_lo, pb_lo], axis=1)
-            pb_hi = np.concatenate([m_hi, pb_hi], axis=1)
-        compiled = native.endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b)
-        ub = np.minimum(g_hi, compiled if compiled is not None else endpoint_upper(pa_hi, pb_hi, d_lo, d_hi, a, b))
+            pa, pb = np.concatenate([pa, point], axis=2), np.concatenate([point, pb], axis=2)
+        ub = box_upper(box, pa, pb, a, b)
         # Best rigorous lower bounds so far, per (output, group)
-        lb_box = np.maximum(pa_lo, pb_lo)
-        where = np.where(pa_lo >= pb_lo, a, b)
+        lb_box = np.maximum(pa[0], pb[0])
+        where = np.where(pa[0] >= pb[0], a, b)
         for g in np.unique(grp):
             sel = grp == g
             k = np.argmax(lb_box[:, sel], axis=1)
@@ -144,7 +187,7 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         if not np.any(keep):
             break
         a, b, ctx, grp = a[keep], b[keep], ctx[keep], grp[keep]
-        pa_lo, pa_hi, pb_lo, pb_hi = pa_lo[:, keep], pa_hi[:, keep], pb_lo[:, keep], pb_hi[:, keep]
+        pa, pb = pa[:, :, keep], pb[:, :, keep]
         mid = a + (b - a) / 2
         # children: left halves then right halves; the new points are the midpoints
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])

@@ -233,9 +233,32 @@ void endpoint_upper(int rows, int n, const double* ga, const double* gb, const d
 }
 """
 
+# enclose.taylor_upper (see there) over rows × boxes, with the same rounding
+TAYLOR = r"""
+static inline double quadratic_sup(double A, double B, double C, double w) {
+  double w2 = C < 0 ? DN(w * w) : UP(w * w);
+  double at_w = UP(UP(A + UP(B * w)) + UP(0.5 * UP(C * w2)));
+  double vertex = UP(A + UP(UP(B * B) / DN(-2.0 * C)));
+  double v = C >= 0 ? mx(A, at_w) : (B <= 0 ? A : (B >= UP(-C * w) ? at_w : vertex));
+  int ok = isfinite(A) && isfinite(B) && isfinite(C) && v == v;
+  return ok ? v : INFINITY; }
+void taylor_upper(int rows, int n, const double* ga, const double* da, const double* gb, const double* db,
+                  const double* c, const double* a, const double* b, double* out) {
+  for (int r = 0; r < rows; r++) {
+    const size_t o = (size_t)r * n;
+    _Pragma("GCC ivdep") for (int j = 0; j < n; j++) {
+      double w = UP(b[j] - a[j]);
+      double from_a = quadratic_sup(ga[o + j], da[o + j], c[o + j], w);
+      double from_b = quadratic_sup(gb[o + j], -db[o + j], c[o + j], w);
+      out[o + j] = from_a < from_b ? from_a : from_b;
+    }
+  }
+}
+"""
+
 SOURCE = (RUNTIME + f"#define BLOCK {BLOCK}\n" + "".join(f"#define OP_{n} {k}\n" for n, k in CODE.items())
           + "#define KERNEL_TABLE " + ", ".join("0" if n in ("input", "output") else f"k_{n}" for n in OPS) + "\n"
-          + INTERPRETER + ENDPOINT)
+          + INTERPRETER + ENDPOINT + TAYLOR)
 
 _BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow",
            ca.OP_CONSTPOW: "pow", ca.OP_LT: "lt", ca.OP_LE: "le", ca.OP_EQ: "eq", ca.OP_NE: "ne",
@@ -324,25 +347,37 @@ def _interpreter() -> ctypes.CDLL | None:
             shutil.copyfile(out, partial)
             os.replace(partial, target)
     lib = ctypes.CDLL(str(target))
-    lib.run.restype = lib.endpoint_upper.restype = None
+    lib.run.restype = lib.endpoint_upper.restype = lib.taylor_upper.restype = None
     return lib
 
 
-def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray | None:
-    """`interval.enclose.endpoint_upper` compiled (arrays (rows, n), a and b (n,)), or None without the
-    interpreter."""
+def _bound(kernel: str, rows_arrays: tuple, a, b) -> np.ndarray | None:
+    """Run a compiled bound `kernel` over arrays (rows, n) and box ends a, b (n,); None without the interpreter
+    (or with SAFEMOTION_INTERVAL=numpy, or shapes it does not take)."""
     library = _interpreter() if os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy" else None
     if library is None:
         return None
-    arrays = [np.ascontiguousarray(v, dtype=float) for v in (ga_hi, gb_hi, d_lo, d_hi)]
+    arrays = [np.ascontiguousarray(v, dtype=float) for v in rows_arrays]
     a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
     rows, n = arrays[0].shape
     if any(v.shape != (rows, n) for v in arrays) or a.shape != (n,) or b.shape != (n,):
         return None
     out = np.empty((rows, n))
     ptr = ctypes.POINTER(ctypes.c_double)
-    library.endpoint_upper(ctypes.c_int(rows), ctypes.c_int(n), *[v.ctypes.data_as(ptr) for v in (*arrays, a, b, out)])
+    getattr(library, kernel)(ctypes.c_int(rows), ctypes.c_int(n), *[v.ctypes.data_as(ptr) for v in (*arrays, a, b, out)])
     return out
+
+
+def endpoint_upper(ga_hi, gb_hi, d_lo, d_hi, a, b) -> np.ndarray | None:
+    """`interval.enclose.endpoint_upper` compiled (arrays (rows, n), a and b (n,)), or None without the
+    interpreter."""
+    return _bound("endpoint_upper", (ga_hi, gb_hi, d_lo, d_hi), a, b)
+
+
+def taylor_upper(ga_hi, da_hi, gb_hi, db_lo, c_hi, a, b) -> np.ndarray | None:
+    """`interval.enclose.taylor_upper` compiled (arrays (rows, n), a and b (n,)), or None without the
+    interpreter."""
+    return _bound("taylor_upper", (ga_hi, da_hi, gb_hi, db_lo, c_hi), a, b)
 
 
 class NativeTape:

@@ -173,6 +173,33 @@ class IntervalTape:
                 outs[i][0][nz], outs[i][1][nz] = wl[slot], wh[slot]
 
 
+# operations that are not C∞ on an open domain (kinks and jumps)
+NON_SMOOTH = frozenset({ca.OP_FMIN, ca.OP_FMAX, ca.OP_FABS, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND,
+                        ca.OP_OR, ca.OP_NOT, ca.OP_IF_ELSE_ZERO})
+
+
+def is_smooth(function: ca.Function) -> bool:
+    """Whether `function` is C² on every box where the interval enclosures of its first two derivatives
+    are finite: no operation of NON_SMOOTH, and powers only to constant integer exponents. The remaining
+    operations are C∞ on open domains whose boundaries (√0, 1/0, log 0, a pole of tan, x⁻ⁿ at 0) make the
+    enclosure of a derivative infinite; x^2.5 would not (finite second derivative up to the edge of its
+    domain, so a box could straddle a gap of the domain with finite enclosures)."""
+    constants = {}
+    for k in range(function.n_instructions()):
+        op, out = function.instruction_id(k), function.instruction_output(k)
+        if op in NON_SMOOTH:
+            return False
+        if op in (ca.OP_POW, ca.OP_CONSTPOW):
+            exponent = constants.get(function.instruction_input(k)[1])
+            if exponent is None or exponent != round(exponent):
+                return False
+        if op == ca.OP_CONST:
+            constants[out[0]] = function.instruction_constant(k)
+        elif out:
+            constants.pop(out[0], None)
+    return True
+
+
 def evaluate(function: ca.Function, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
     """One-shot interval evaluation of an SX Function (compile the tape once with `IntervalTape.of`
     when evaluating the same function repeatedly)."""
