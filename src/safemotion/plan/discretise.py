@@ -227,6 +227,32 @@ def _warm_multipliers(previous: nlp.NLPResult | None, n_rows: int) -> dict:
     return {"lam_g0": lam, "lam_x0": previous.lam_x}
 
 
+def row_values(problem: Problem, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """g_rows[c](X, τ_c)/scale for paired arrays of normalised instants τ and row indices."""
+    unique, index = np.unique(tau, return_inverse=True)
+    values, _ = problem.continuous(x, unique, False)
+    return values[index, rows] / problem.scales[rows]
+
+
+def polish_maxima(problem: Problem, x: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                  rows: np.ndarray, step: float = 1e-5) -> tuple[np.ndarray, np.ndarray]:
+    """Newton steps on g_rows(X, ·) inside [lo, hi] (normalised time; g smooth there) from τ, each accepted
+    only if g increases: (τ, g/scale) of the local maxima, all pairs at once."""
+    h = step
+    g0 = row_values(problem, x, tau, rows)
+    for _ in range(6):  # a parabola through 3 points inside the segment, around (or next to) τ
+        c = np.minimum(np.maximum(tau, lo + h), hi - h)
+        gm, gc, gp = (row_values(problem, x, c + d, rows) for d in (-h, 0.0, h))
+        d1, d2 = (gp - gm) / (2 * h), (gp - 2 * gc + gm) / h**2
+        with np.errstate(all="ignore"):
+            trial = np.where(d2 < 0, c - d1 / d2, np.where(d1 > 0, hi, lo))
+        trial = np.clip(np.nan_to_num(trial, nan=0.0), lo, hi)
+        g1 = row_values(problem, x, trial, rows)
+        better = g1 > g0
+        tau, g0 = np.where(better, trial, tau), np.where(better, g1, g0)
+    return tau, g0
+
+
 def _certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
     motion = problem.motion(x)
     return problem.certifier.certify(motion, intervals=intervals, pieces=max(2, math.ceil(96 / intervals)))

@@ -8,8 +8,9 @@ import numpy as np
 
 from safemotion.plan.discretise import (
     DEFAULT_MARGIN, Margin, PlanResult, Progress, _InstantsRows, _certify, _check_margin, _finish,
-    _instant_margins, _margin_at, _n_conditions, _quiet, _round, _solve, grid_times)
+    _instant_margins, _margin_at, _n_conditions, _quiet, _round, _solve, grid_times, polish_maxima)
 from safemotion.errors import InvalidInput
+from safemotion.plan.nlp import NLPResult
 from safemotion.plan.problem import Problem
 from safemotion.trajectory.motion import Motion
 
@@ -21,13 +22,14 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
     −accept·margin of its range (at its maximiser), that constraint (only) at its maximiser instant;
     repeat until certified and no such bound is left (or no new instant). `warm`: a motion planned before
     (by this method, for this or a nearby task): its parameters start the solve and the constraint-instants
-    it added (matched by constraint name; others are ignored) are there from the first round."""
+    it added (matched by constraint name; others are ignored) are there from the first round, with its final
+    solve's multipliers."""
     base, margin = grid_times(n), _check_margin(margin)
     start = time.perf_counter()
     n_g = len(problem.infos)
-    extra_tau, extra_row = np.zeros(0), np.zeros(0, int)
+    extra_tau, extra_row, previous = np.zeros(0), np.zeros(0, int), None
     if warm is not None:
-        x0, extra_tau, extra_row = _warm_start(problem, warm)
+        x0, extra_tau, extra_row, previous = _warm_start(problem, warm)
     x = problem.initial_guess() if x0 is None else x0
     rounds = []
     for r in range(1, max_rounds + 1):
@@ -38,34 +40,77 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
         rows = _InstantsRows(problem, tau, mask)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
         res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x, r > 1 or warm is not None, max_iter,
-                     previous=rounds[-1]["_nlp"] if rounds else None)
+                     previous=rounds[-1]["_nlp"] if rounds else previous)
         x = res.x
         cert = _certify(problem, x, n - 1)
         at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
         wanted = _margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
         row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
-        new_tau = at[row, interval]
-        known = {(round(t, 12), int(i)) for t, i in zip(extra_tau, extra_row)}
-        fresh = [(t, i) for t, i in zip(new_tau, row) if np.isfinite(t) and (round(t, 12), int(i)) not in known]
+        new_tau = _peaks(problem, x, at[row, interval], row, interval, n - 1)
+        fresh = _fresh(new_tau, row, extra_tau, extra_row)
         rounds.append(_round(res, cert, instants=int(tau.size), added=len(fresh)))
         progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
         if not fresh or (cert.certified and accept <= 0.5):
             break
         extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
         extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
+    last = rounds[-1]["_nlp"]
     return _finish(problem, "exchange", x, cert, rounds, start, rows.size + _n_conditions(problem), margin,
                    {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
-                                         for t, i in zip(extra_tau, extra_row)]})
+                                         for t, i in zip(extra_tau, extra_row)],
+                    "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
+                    if last.lam_g is not None else None})
 
 
-def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(x0, instants τ ∈ [0, 1], row indices) from a motion planned before, its joints read by name."""
+def _fresh(tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows: np.ndarray,
+           close: float = 1e-6) -> list[tuple[float, int]]:
+    """The (instant, row) pairs not within `close` (normalised time) of one already held for that row, nor
+    of each other (a peak at a knot is found from both sides: one constraint, not two)."""
+    out: list[tuple[float, int]] = []
+    held = list(zip(known_tau, known_rows))
+    for t, i in zip(tau, rows):
+        if np.isfinite(t) and not any(j == i and abs(u - t) <= close for u, j in held):
+            out.append((float(t), int(i)))
+            held.append((t, i))
+    return out
+
+
+def _peaks(problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, intervals: np.ndarray,
+           k: int) -> np.ndarray:
+    """The local maximum of each row next to its certificate's point `at` (normalised time; the best of the
+    points its branch and bound evaluated), polished inside the smooth piece around it: its cover interval
+    (of k) between the knots on either side. Instants where the rows peak, not on a dyadic grid: fewer rounds,
+    and the same instants for parameters a rounding apart."""
+    if at.size == 0:
+        return at
+    knots = problem.basis.breakpoints
+    left = knots[np.clip(np.searchsorted(knots, at, side="left") - 1, 0, knots.size - 1)]
+    right = knots[np.clip(np.searchsorted(knots, at, side="right"), 0, knots.size - 1)]
+    lo, hi = np.maximum(intervals / k, left), np.minimum((intervals + 1) / k, right)
+    ok = np.isfinite(at) & (lo < hi)
+    out = at.copy()
+    if np.any(ok):
+        out[ok], _ = polish_maxima(problem, x, np.clip(at[ok], lo[ok], hi[ok]), lo[ok], hi[ok], rows[ok])
+    return out
+
+
+def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray, np.ndarray, NLPResult | None]:
+    """(x0, instants τ ∈ [0, 1], row indices, its final solve's multipliers) from a motion planned before, its
+    joints read by name. The multipliers (IPOPT's, in the final solve's row order: the grid's, then the added
+    instants') start the first solve where the instants are the same: without them IPOPT leaves the
+    optimum for another point of the (flat) optimal set, which may violate between the instants."""
     motion = warm.for_robot(problem.robot)
     x0 = motion.parameters
     if x0.shape != problem.initial_guess().shape or motion.support != problem.task.support:
         raise InvalidInput(f"the warm-start motion ({motion.support} support, {x0.size} parameters) does not fit "
                            f"this problem ({problem.task.support} support, {problem.initial_guess().size} parameters)")
     rows = {info.name: k for k, info in enumerate(problem.infos)}
-    added = [(float(a["tau"]), rows[a["constraint"]]) for a in (motion.solver or {}).get("added", [])
+    solver = motion.solver or {}
+    added = [(float(a["tau"]), rows[a["constraint"]]) for a in solver.get("added", [])
              if a.get("constraint") in rows and 0.0 <= float(a.get("tau", -1.0)) <= 1.0]
-    return x0, np.array([t for t, _ in added]), np.array([r for _, r in added], int)
+    multipliers = solver.get("multipliers") or {}
+    previous = None
+    if len(multipliers.get("bounds", [])) == x0.size and solver.get("method", "exchange") == "exchange":
+        previous = NLPResult(x0, float("nan"), "", 0, 0.0, 0.0, 0, np.array(multipliers.get("rows", []), float),
+                             np.array(multipliers["bounds"], float))
+    return x0, np.array([t for t, _ in added]), np.array([r for _, r in added], int), previous

@@ -9,7 +9,7 @@ import numpy as np
 from safemotion.errors import InvalidInput
 from safemotion.plan.discretise import (
     DEFAULT_MARGIN, PlanResult, Progress, _certify, _check_margin, _coarse_start, _finish, _n_conditions,
-    _quiet, _round, _solve)
+    _quiet, _round, _solve, polish_maxima, row_values)
 from safemotion.plan.problem import Problem
 
 
@@ -61,26 +61,12 @@ class _SupremumRows:
         return per_point.reshape(k, -1, n_r, self.problem.n_x).any(axis=1).reshape(k * n_r, self.problem.n_x)
 
     def _g(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """g_rows[c](X, τ_c)/scale for paired arrays τ, rows."""
-        unique, index = np.unique(tau, return_inverse=True)
-        values, _ = self.problem.continuous(x, unique, False)
-        return values[index, rows] / self.problem.scales[rows]
+        return row_values(self.problem, x, tau, rows)
 
     def _polish(self, x, tau, lo, hi, rows):
-        """Newton steps on g_rows(X, ·) inside [lo, hi] from τ, each accepted only if g increases."""
-        h = self.STEP
-        g0 = self._g(x, tau, rows)
-        for _ in range(6):  # a parabola through 3 points inside the segment, around (or next to) τ
-            c = np.minimum(np.maximum(tau, lo + h), hi - h)
-            gm, gc, gp = (self._g(x, c + d, rows) for d in (-h, 0.0, h))
-            d1, d2 = (gp - gm) / (2 * h), (gp - 2 * gc + gm) / h**2
-            with np.errstate(all="ignore"):
-                trial = np.where(d2 < 0, c - d1 / d2, np.where(d1 > 0, hi, lo))
-            trial = np.clip(np.nan_to_num(trial, nan=0.0), lo, hi)
-            g1 = self._g(x, trial, rows)
-            better = g1 > g0
-            tau, g0 = np.where(better, trial, tau), np.where(better, g1, g0)
-        return tau, g0, (tau > lo + 2 * h) & (tau < hi - 2 * h)
+        """Newton steps on g_rows(X, ·) inside [lo, hi] from τ (`polish_maxima`), and whether each is interior."""
+        tau, g = polish_maxima(self.problem, x, tau, lo, hi, rows, self.STEP)
+        return tau, g, (tau > lo + 2 * self.STEP) & (tau < hi - 2 * self.STEP)
 
     def _candidates(self, x, bb_tau, bb_value):
         """The polished local maxima of every (interval, row): group (= row k·R + i), τ, g/scale, interior."""
