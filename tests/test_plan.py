@@ -160,12 +160,13 @@ def test_plan_cli_writes_certified_motion_and_plots(tmp_path, capsys):
 
 def test_warm_started_exchange_is_certified_in_fewer_iterations(hoap3, problem, exchange, tmp_path):
     """From the motion planned before (its file, read by joint names) and the constraint-instants it
-    added: the same task and a 1 cm longer step are certified, in fewer IPOPT iterations than cold; the
-    CLI's --warm does the same; a motion that does not fit the problem is refused clearly."""
+    added and its final solve's multipliers: the same task is certified at once (one round: IPOPT starts at
+    its optimum), a 1 cm longer step is certified; the CLI's --warm does the same; a motion that does not fit
+    the problem is refused clearly."""
     path = exchange.motion.save(tmp_path / "before.json")
     warm = methods.exchange(problem, warm=sm.Motion.load(path))
     assert warm.certified and warm.cost <= exchange.cost * (1 + 1e-4)
-    assert warm.iterations < exchange.iterations
+    assert len(warm.rounds) == 1 and warm.iterations <= 5 < exchange.iterations
     longer = Problem.build(hoap3, step_task(hoap3, length=0.06))
     assert methods.exchange(longer, warm=exchange.motion).certified
     out = tmp_path / "again"
