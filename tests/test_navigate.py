@@ -251,10 +251,15 @@ def test_following_gets_there_on_a_machine_of_any_speed(steps, monkeypatch, budg
         assert run.reached, (name, run.reason)
         assert (run.waits > 0) == (budget_s == 0.0 and run.fallbacks > 0)
         check_plan(steps, replace(scene, goal=tuple(run.targets[-1]), target=None, tolerance_m=math.inf), run.plan)
-    small = scene_from_dict({"format": "safemotion.scene/1", "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
-                             "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0}, "margin_m": 0.01,
-                             "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}]})
-    assert F.follow(steps, small).reached
+    # one obstacle across the way, inflated 4–20 mm and turned 0–60°: a rebuilt library (footprints a fraction
+    # of a millimetre apart) once walked it into a pocket at step 4 when a step needed only one valid successor
+    for margin in (0.004, 0.008, 0.01, 0.014, 0.02):
+        for yaw in (0.0, 30.0, 60.0):
+            small = scene_from_dict({"format": "safemotion.scene/1", "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+                                     "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0}, "margin_m": margin,
+                                     "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": yaw}]})
+            run = F.follow(steps, small)
+            assert run.reached, (margin, yaw, run.reason)
 
 
 @pytest.mark.slow

@@ -11,8 +11,8 @@ progress towards the target.
 The thesis's rule never checks the step it picks; in a cluttered scene it walks into obstacles (its
 Fig. 6.13). Here every chosen step is checked (landing and certified swept footprints): with
 `fallback=False` a colliding choice ends the run with the reason; with `fallback=True` (the default) a
-choice is also refused when no valid step could follow it (a dead end: the library has no backward
-step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies the next
+choice is also refused when no LOOK_AHEAD valid steps in a row could follow it (a pocket: the library has no
+backward step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies the next
 steps — all of its plan (re-planned if the target moves away from the goal it was made for), each
 re-checked — before the directional rule resumes.
 
@@ -44,6 +44,8 @@ DECISION_BUDGET_S = 1.4e-3  # s: a decision's time, the search's slice included 
 MIN_SLICE_EXPANSIONS = 10  # a slice's floor, whatever the clock says (≈ 0.5 ms here): a slow machine still gets on
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
+LOOK_AHEAD = 3  # a directional step is taken only if this many valid steps in a row can follow it (1 and 2
+#   walked a one-obstacle scene into a pocket, tests/test_navigate.py)
 
 
 @dataclass
@@ -149,8 +151,7 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
             move = _choose(steps, pose, name, psi, target)[0]
             ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
             if ok and fallback:  # not a dead end
-                ok = move.end in steps.moves and any(valid_moves(steps, obstacles, compose(pose, move.placement),
-                                                                 move.end))
+                ok = _escapes(steps, obstacles, compose(pose, move.placement), move.end, LOOK_AHEAD)
             if not ok:
                 if not fallback:
                     reason = f"step {len(moves) + 1} ({move.name}) chosen by the directional rule touches an obstacle"
@@ -171,6 +172,17 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
     return Following(plan, reached, reason, targets, fallbacks, waits, decisions)
+
+
+def _escapes(steps: StepSet, obstacles: Obstacles, pose, name, depth: int) -> bool:
+    """Whether `depth` valid moves in a row can follow standing at (pose, name) (the library has no backward
+    step: a pocket is only seen from inside)."""
+    if depth == 0:
+        return True
+    if name not in steps.moves:
+        return False
+    return any(fine and _escapes(steps, obstacles, compose(pose, move.placement), move.end, depth - 1)
+               for move, fine in zip(steps.moves[name], valid_moves(steps, obstacles, pose, name)))
 
 
 def _local(scene: Scene, pose, name, target) -> Scene:
