@@ -696,7 +696,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--warm", default=None, metavar="MOTION.json",
                    help="exchange: start from this motion planned before (for this or a nearby task) and the "
-                        "constraint-instants its plan added (≈ 2.5× faster)")
+                        "constraint-instants and multipliers of its plan (the same task: no iterations; a step 1 cm "
+                        "longer: ≈ 1.7× faster than cold)")
     _contact_args(p)
     p.add_argument("--uncertain", default=None,
                    help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "

@@ -39,8 +39,8 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
         mask[base.size + np.arange(extra_tau.size), extra_row] = True
         rows = _InstantsRows(problem, tau, mask)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x, r > 1 or warm is not None, max_iter,
-                     previous=rounds[-1]["_nlp"] if rounds else previous)
+        res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x,
+                     r > 1 or warm is not None, max_iter, previous=rounds[-1]["_nlp"] if rounds else previous)
         x = res.x
         cert = _certify(problem, x, n - 1)
         at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
@@ -79,8 +79,8 @@ def _peaks(problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, in
            k: int) -> np.ndarray:
     """The local maximum of each row next to its certificate's point `at` (normalised time; the best of the
     points its branch and bound evaluated), polished inside the smooth piece around it: its cover interval
-    (of k) between the knots on either side. Instants where the rows peak, not on a dyadic grid: fewer rounds,
-    and the same instants for parameters a rounding apart."""
+    (of k) between the knots on either side. Instants where the rows peak, not on a dyadic grid: the same
+    instants for parameters a rounding apart."""
     if at.size == 0:
         return at
     knots = problem.basis.breakpoints
@@ -110,7 +110,7 @@ def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray,
              if a.get("constraint") in rows and 0.0 <= float(a.get("tau", -1.0)) <= 1.0]
     multipliers = solver.get("multipliers") or {}
     previous = None
-    if len(multipliers.get("bounds", [])) == x0.size and solver.get("method", "exchange") == "exchange":
+    if len(multipliers.get("bounds", [])) == x0.size:  # (only exchange records them)
         previous = NLPResult(x0, float("nan"), "", 0, 0.0, 0.0, 0, np.array(multipliers.get("rows", []), float),
                              np.array(multipliers["bounds"], float))
     return x0, np.array([t for t, _ in added]), np.array([r for _, r in added], int), previous
