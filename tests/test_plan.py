@@ -162,13 +162,14 @@ def test_warm_started_exchange_is_certified_in_fewer_iterations(hoap3, problem, 
     """From the motion planned before (its file, read by joint names) and the constraint-instants it
     added and its final solve's multipliers: the same task is certified at once (one round: IPOPT starts at
     its optimum), a 1 cm longer step is certified; the CLI's --warm does the same; a motion that does not fit
-    the problem is refused clearly."""
+    the problem is refused clearly; a 1 cm longer step warm from it takes fewer iterations than cold."""
     path = exchange.motion.save(tmp_path / "before.json")
     warm = methods.exchange(problem, warm=sm.Motion.load(path))
     assert warm.certified and warm.cost <= exchange.cost * (1 + 1e-4)
     assert len(warm.rounds) == 1 and warm.iterations <= 5 < exchange.iterations
     longer = Problem.build(hoap3, step_task(hoap3, length=0.06))
-    assert methods.exchange(longer, warm=exchange.motion).certified
+    moved = methods.exchange(longer, warm=exchange.motion)  # one SQP step first: IPOPT does not retreat
+    assert moved.certified and moved.iterations < methods.exchange(longer).iterations
     out = tmp_path / "again"
     assert main(["plan", "step", "--warm", str(path), "--no-report", "-o", str(out)]) == 0
     assert json.loads((out / "motion.json").read_text())["certified"] is True
@@ -237,3 +238,29 @@ def test_unconverged_solve_is_an_error_not_a_result(problem):
     with pytest.raises(SolverFailed, match="Maximum_Iterations_Exceeded") as info:
         methods.guaranteed(problem, x0=problem.initial_guess(), max_iter=3)
     assert info.value.x is not None and info.value.iterations == 3  # the last iterate, for diagnosis only
+
+
+def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
+    """min |x − c|² s.t. x₀ + x₁ = b (and x₂ ≤ 0.2, far from active; x₃ ≥ 1 by its bound): the optimum for b = 1
+    and its multipliers, then b = 1.5: one SQP step lands on the new optimum exactly (closed form: the
+    projection of c onto the plane), whatever the far row; an infeasible linearisation gives None."""
+    from safemotion.plan import nlp
+    c = np.array([0.3, 0.1, -0.5, 0.0])
+    cost = lambda x, g: (float(np.sum((x - c) ** 2)), 2 * (x - c) if g else None)  # noqa: E731
+    rows = lambda x, g: (np.array([x[0] + x[1], x[2]]), np.array([[1.0, 1, 0, 0], [0, 0, 1, 0]]) if g else None)  # noqa: E731
+    hessian = lambda x, sigma, lam: 2 * sigma * np.eye(4)  # noqa: E731
+    lbx, ubx = np.array([-5.0, -5, -5, 1]), np.full(4, 5.0)
+
+    def optimum(b):
+        x = c.copy()
+        x[:2] += (b - c[:2].sum()) / 2
+        x[3] = 1.0
+        return x
+
+    x1, b = optimum(1.0), 1.5
+    lam = np.array([-2 * (x1[0] - c[0]), 0.0])  # ∇f + λ∇g = 0 on the first row
+    x, lam_g, lam_x = nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, -np.inf]),
+                                   np.array([b, 0.2]))
+    assert np.allclose(x, optimum(b), atol=1e-7) and np.isclose(lam_g[0], -2 * (x[0] - c[0]), atol=1e-6)
+    assert lam_g[1] == 0.0 and lam_x[3] < 0  # the far row is left out; the bound x₃ ≥ 1 holds it
+    assert nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, 6.0]), np.array([b, 7.0])) is None

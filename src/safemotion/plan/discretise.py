@@ -143,13 +143,21 @@ class _InstantsRows:
     def size(self) -> int:
         return self.flat.size
 
+    def subset(self, keep: np.ndarray) -> "_InstantsRows":
+        """The same instants, only the rows self.flat[keep]."""
+        mask = np.zeros(self.mask.size, bool)
+        mask[self.flat[keep]] = True
+        return _InstantsRows(self.problem, self.tau, mask.reshape(self.mask.shape))
+
     def __call__(self, x, gradient):
         problem = self.problem
-        v, j = problem.continuous(x, self.tau, gradient)
-        v = (v / problem.scales).ravel()[self.flat]
-        if j is None:
-            return v, None
-        return v, (j / problem.scales[None, :, None]).reshape(-1, problem.n_x)[self.flat]
+        if not gradient:
+            v, _ = problem.continuous(x, self.tau, False)
+            return (v / problem.scales).ravel()[self.flat], None
+        instants, rows = np.divmod(self.flat, len(problem.infos))
+        v, j = problem.continuous.at_pairs(x, self.tau, instants, rows)
+        scale = problem.scales[rows]
+        return v / scale, j / scale[:, None]
 
     def pattern(self) -> np.ndarray:
         """(rows, n_x) bool: the structural nonzeros of the rows' Jacobian."""
@@ -163,9 +171,11 @@ class _InstantsRows:
 
 
 def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarray, x0: np.ndarray, warm: bool,
-           max_iter: int, options: dict | None = None, previous: nlp.NLPResult | None = None) -> nlp.NLPResult:
+           max_iter: int, options: dict | None = None, previous: nlp.NLPResult | None = None,
+           predict: bool = False) -> nlp.NLPResult:
     """IPOPT on the task's conditions and the continuous rows (≤ `upper`), exact Hessian. `previous`:
-    the solve of the same rows (new rows appended at the end) whose multipliers warm-start this one.
+    the solve of the same rows (new rows appended at the end) whose multipliers warm-start this one;
+    `predict`: IPOPT starts one SQP step from there (`nlp.sqp_step`).
 
     Rows of kind "q" are left out: the coefficient bounds imply them for all t (convex hull). Rows at
     instants (not suprema) that are the two sides of one bound at one instant (dq_max/dq_min, ...) go
@@ -192,6 +202,9 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         keep = np.ones(idx.size, bool)
         keep[where[paired]] = False
         idx, lower = idx[keep], lower[keep]
+    upper_rows = upper[idx]
+    if at_instants:  # only the rows handed over are evaluated (their chain rule is most of the work)
+        continuous_rows, idx, n_continuous = continuous_rows.subset(idx), np.arange(idx.size), idx.size
     if hasattr(continuous_rows, "pattern"):  # declared Jacobian sparsity (B-spline support): a smaller KKT for MUMPS
         pattern = np.vstack([np.ones((cond.lower.size, problem.n_x), bool), continuous_rows.pattern()[idx]])
 
@@ -212,9 +225,10 @@ def _solve(problem: Problem, continuous_rows, n_continuous: int, upper: np.ndarr
         return sigma * problem.cost_hessian(x) + cond.hessian(x, lam[:n_c]) + continuous_rows.hessian(x, full)
 
     lbg = np.concatenate([cond.lower, lower])
-    ubg = np.concatenate([cond.upper, upper[idx]])
+    ubg = np.concatenate([cond.upper, upper_rows])
     result = nlp.solve(problem.cost, rows, lbg.size, x0, lbx, ubx, lbg, ubg, max_iter=max_iter, warm=warm,
-                       hessian=hessian, options=options, pattern=pattern, **_warm_multipliers(previous, lbg.size))
+                       hessian=hessian, options=options, pattern=pattern, predict=predict,
+                       **_warm_multipliers(previous, lbg.size))
     result.rows = int(idx.size)
     return result
 

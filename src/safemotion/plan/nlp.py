@@ -183,11 +183,17 @@ Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx, ubx, lbg, ubg,
           max_iter: int = 500, tol: float = 1e-7, warm: bool = False, hessian: Hessian | None = None,
           options: dict | None = None, lam_g0: np.ndarray | None = None, lam_x0: np.ndarray | None = None,
-          pattern: np.ndarray | None = None) -> NLPResult:
+          pattern: np.ndarray | None = None, predict: bool = False) -> NLPResult:
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
     Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
-    sparsity (entries outside it are not passed on; the caller guarantees they are zero)."""
-    n_x = x0.size
+    sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
+    Hessian and multipliers `lam_g0`): IPOPT starts from `sqp_step`'s point and multipliers."""
+    n_x, start = x0.size, time.perf_counter()  # (the SQP step's time counts as the solver's)
+    x0 = np.clip(x0, lbx, ubx)
+    if predict and hessian is not None and lam_g0 is not None:
+        step = sqp_step(cost, constraints, hessian, x0, lam_g0, lbx, ubx, lbg, ubg)
+        if step is not None:
+            x0, lam_g0, lam_x0 = step
     f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
     g_cb = _Function("constraints", constraints, n_x, n_constraints, pattern)
     x = ca.MX.sym("X", n_x)
@@ -202,17 +208,21 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     if lam_g0 is not None:  # primal-dual warm start from a neighbouring problem's solution
         opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
                      "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
-                     "ipopt.warm_start_mult_bound_push": 1e-9})
+                     "ipopt.warm_start_mult_bound_push": 1e-9,
+                     # next to an optimum with more active rows than variables (the minimum-time step: 64 and
+                     # 2 bounds for 61), a permanent δ_c on the constraint block: measured 26 → 22 iterations
+                     # and a third of IPOPT's time on a step 1 cm longer (fewer inertia corrections); no gain
+                     # from a cold start
+                     "ipopt.perturb_always_cd": "yes"})
     opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
     h_cb = None
     if hessian is not None:
         h_cb = _Hessian(hessian, n_x, n_constraints)
         opts["hess_lag"] = h_cb
     solver = ca.nlpsol("plan", "ipopt", {"x": x, "f": f_cb(x), "g": g_cb(x)}, opts)
-    start = time.perf_counter()
     try:
         warm_args = {} if lam_g0 is None else {"lam_g0": lam_g0, "lam_x0": lam_x0}
-        sol = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **warm_args)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **warm_args)
     except RuntimeError as exc:
         raise SolverFailed(f"IPOPT stopped on an evaluation error: {exc}") from exc
     seconds = time.perf_counter() - start
@@ -230,6 +240,35 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
                      evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),
                      evaluations=g_cb.timed.calls, lam_g=np.asarray(sol["lam_g"]).ravel(),
                      lam_x=np.asarray(sol["lam_x"]).ravel())
+
+
+def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam_g: np.ndarray, lbx, ubx, lbg, ubg,
+             near: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """One step of sequential quadratic programming from (x, λ): min ½dᵀHd + ∇fᵀd over the rows linearised at x,
+    lbg ≤ g + Jd ≤ ubg and lbx ≤ x + d ≤ ubx; H = ∇²L(x, λ) with its eigenvalues floored at 10⁻⁶ of the largest
+    (a convex QP), only the rows within `near` of a bound (one step of a nearby task does not reach the others:
+    the same step as with every row, in half the time), solved by ProxQP (qpOASES is as fast but prints its
+    licence at every construction, casadi#3522). (x + d, the QP's multipliers for every row (0 off the near
+    ones), for the bounds), or None if the QP fails. A start for IPOPT on a task next to a solved one: from the
+    old optimum, pinned at its active constraints, IPOPT first retreats into the interior (restoration: 37
+    iterations on a step 1 cm longer, 14 from this point)."""
+    g, jac = constraints(x, True)
+    _, grad = cost(x, True)
+    h = hessian(x, 1.0, lam_g)
+    w, v = np.linalg.eigh((h + h.T) / 2)
+    h = (v * np.maximum(w, 1e-6 * max(1.0, float(np.abs(w).max())))) @ v.T
+    rows = np.flatnonzero((g > ubg - near) | (g < lbg + near))
+    big = 1e20  # (np.inf made qpOASES's solves ~30 % slower)
+    qp = ca.conic("sqp_step", "proxqp", {"h": ca.Sparsity.dense(x.size, x.size),
+                                         "a": ca.Sparsity.dense(rows.size, x.size)},
+                  {"proxqp": {"eps_abs": 1e-9}, "error_on_fail": False})
+    sol = qp(h=h, g=grad, a=jac[rows], lba=np.maximum(lbg[rows] - g[rows], -big),
+             uba=np.minimum(ubg[rows] - g[rows], big), lbx=lbx - x, ubx=ubx - x)
+    if not qp.stats().get("success", False):
+        return None
+    lam = np.zeros(g.size)
+    lam[rows] = np.asarray(sol["lam_a"]).ravel()
+    return np.clip(x + np.asarray(sol["x"]).ravel(), lbx, ubx), lam, np.asarray(sol["lam_x"]).ravel()
 
 
 def _scalar(cost: Rows, x: np.ndarray, gradient: bool):

@@ -8,6 +8,7 @@ vectorised over all instants. Instants are fixed in τ: a grid stretches with T.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -36,6 +37,13 @@ def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool)
     h = ca.Function(f"{name}_hessian", [model.q, model.dq, model.ddq, model.window, w],
                     [ca.densify(ca.hessian(ca.dot(w, rows), state)[0])])
     return (compiled(f), compiled(h)) if native else (f, h)
+
+
+def _condition_name(model: SymbolicModel, quantity: ca.SX) -> str:
+    """A name for a condition's compiled functions from its expression: the same quantity (both ends' swing
+    pose, the three clearances) is compiled once, for every task that has it."""
+    f = ca.Function("quantity", [model.q, model.dq, model.ddq, model.window], [quantity])
+    return f"condition_{hashlib.sha256(f.serialize().encode()).hexdigest()[:12]}"
 
 
 class _Numeric:
@@ -81,6 +89,7 @@ class StateRows:
     _maps: dict = field(default_factory=dict, repr=False)
     rows: ca.SX | None = field(repr=False, default=None)
     native: bool = False
+    _last: tuple | None = field(default=None, repr=False)  # the last (X, τ) evaluated with Jacobians, and that
 
     @staticmethod
     def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
@@ -102,6 +111,16 @@ class StateRows:
         b = [self.basis.matrix(tau, d) for d in range(3)]
         window = self.model.window_values(self.basis, tau, b[0])
         return p, duration, b, (p @ b[0].T, p @ b[1].T / duration, p @ b[2].T / duration**2, window)
+
+    def _evaluated(self, x: np.ndarray, tau: np.ndarray):
+        """(p, T, B-spline matrices, state, rows (R, N), d rows/ds (R, N, 3·n_j)) at X, τ; the last one kept
+        (the optimiser asks for the Jacobian and then the Hessian at the same point)."""
+        key = (x.tobytes(), tau.tobytes())
+        if self._last is None or self._last[0] != key:
+            p, duration, b, state = self._states(x, tau)
+            values, jac = self._map(self.function, tau.size)(*state)
+            self._last = (key, (p, duration, b, state, values, jac.reshape(self.n_rows, tau.size, -1)))
+        return self._last[1]
 
     def _map(self, f: ca.Function, n: int) -> _Numeric:
         key = (f.name(), n)
@@ -126,65 +145,69 @@ class StateRows:
     def hessian(self, x: np.ndarray, tau: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """∇²_X Σ_k Σ_r weights[k, r] · row_r(state at τ_k) — (n_x, n_x), exact. Instants whose
         weights are all zero are skipped."""
+        tau = np.asarray(tau, float)
         keep = np.any(weights != 0, axis=1)
-        tau, weights = np.asarray(tau, float)[keep], weights[keep]
-        n = tau.size
-        if n == 0:
+        if not np.any(keep):
             return np.zeros((x.size, x.size))
-        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
+        p, duration, (b0, b1, b2), (q, dq, ddq, window), _, jac = self._evaluated(x, tau)
+        weights, b0, b1, b2 = weights[keep], b0[keep], b1[keep], b2[keep]
+        q, dq, ddq, window = q[:, keep], dq[:, keep], ddq[:, keep], window[:, keep]
+        n = weights.shape[0]
         nj, ns = p.shape
         n_x = nj * ns + 1
-        _, jac = self._map(self.function, n)(q, dq, ddq, window)
-        jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
-        gamma = np.einsum("nr,nrs->ns", weights, jac)  # dφ/ds per instant
+        gamma = np.einsum("rn,rns->ns", weights.T, jac[:, keep])  # dφ/ds per instant, φ = Σ_r w_r row_r
         hs = self._map(self.hessian_function, n)(q, dq, ddq, window, weights.T)[0]
         hs = hs.reshape(3 * nj, n, 3 * nj).transpose(1, 0, 2)  # (N, 36, 36)
-        js = np.zeros((n, 3 * nj, n_x))  # ds/dX per instant
-        for j in range(nj):
-            cols = slice(j * ns, (j + 1) * ns)
-            js[:, j, cols] = b0
-            js[:, nj + j, cols] = b1 / duration
-            js[:, 2 * nj + j, cols] = b2 / duration**2
-        js[:, nj:2 * nj, -1] = -dq.T / duration
-        js[:, 2 * nj:, -1] = -2 * ddq.T / duration
-        out = np.einsum("nsx,nsy->xy", js, hs @ js)
+        # X → s = (q, q̇, q̈) at τ_k: d s_dj / dP_ji = B_d(τ_k)_i / T^d (joint j's coefficients only) and
+        # d s_dj / dT = c_dj; Σ_k J_kᵀ H_k J_k by blocks, without dense Jacobians (and without BLAS: its
+        # threads spin against IPOPT's linear solver on small machines)
+        a = np.stack([b0, b1 / duration, b2 / duration**2], axis=1)  # (N, 3, Ns)
+        c = np.stack([np.zeros_like(dq.T), -dq.T / duration, -2 * ddq.T / duration], axis=1)  # (N, 3, nj)
+        hs = hs.reshape(n, 3, nj, 3, nj)
+        h_pp = np.einsum("ndi,ndjkl->jikl", a, np.einsum("ndjek,nel->ndjkl", hs, a))
+        u = np.einsum("ndjek,nek->ndj", hs, c)
+        out = np.zeros((n_x, n_x))
+        out[:-1, :-1] = h_pp.reshape(nj * ns, nj * ns)
+        out[:-1, -1] = out[-1, :-1] = np.einsum("ndi,ndj->ji", a, u).ravel()
+        out[-1, -1] = np.einsum("ndj,ndj->", c, u)
         g_d, g_a = gamma[:, nj:2 * nj], gamma[:, 2 * nj:]  # (N, nj)
-        cross = -(np.einsum("nj,ni->ji", g_d, b1) / duration**2
-                  + 2 * np.einsum("nj,ni->ji", g_a, b2) / duration**3).ravel()
+        cross = -(g_d.T @ b1 / duration**2 + 2 * (g_a.T @ b2) / duration**3).ravel()
         out[:-1, -1] += cross
         out[-1, :-1] += cross
         out[-1, -1] += float(np.sum(2 * g_d * dq.T) / duration**2 + np.sum(6 * g_a * ddq.T) / duration**2)
         return out
 
     def pair_gradients(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """dX of row rows[c] at τ[c] for each pair c: (C, n_x) — `__call__`'s gradient of those entries
-        alone (the guaranteed planner needs a few rows at each of many instants, not every row)."""
+        """dX of row rows[c] at τ[c] for each pair c: (C, n_x) (the guaranteed planner needs a few rows at each
+        of many instants, not every row)."""
         unique, index = np.unique(np.asarray(tau, float), return_inverse=True)
-        index, rows = index.ravel(), np.asarray(rows, int)
-        n = unique.size
-        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, unique)
+        return self.at_pairs(x, unique, index.ravel(), np.asarray(rows, int))[1]
+
+    def at_pairs(self, x: np.ndarray, tau: np.ndarray, instants: np.ndarray, rows: np.ndarray):
+        """Values (C,) and dX (C, n_x) of row rows[c] at τ[instants[c]]: the chain rule for those pairs only
+        (it costs more than the model: the exchange method asks for one row at most of its instants)."""
+        p, duration, (b0, b1, b2), (q, dq, ddq, window), values, jac = self._evaluated(x, np.asarray(tau, float))
         nj = p.shape[0]
-        jac = self._map(self.function, n)(q, dq, ddq, window)[1].reshape(self.n_rows, n, 3 * nj)[rows, index]
+        jac = jac[rows, instants]  # (C, 3·n_j)
         jq, jdq, jddq = jac[:, :nj], jac[:, nj:2 * nj], jac[:, 2 * nj:]
-        d_p = (jq[:, :, None] * b0[index][:, None, :] + jdq[:, :, None] * b1[index][:, None, :] / duration
-               + jddq[:, :, None] * b2[index][:, None, :] / duration**2).reshape(rows.size, -1)
-        d_t = -(np.sum(jdq * dq.T[index], axis=1) + 2 * np.sum(jddq * ddq.T[index], axis=1)) / duration
-        return np.concatenate([d_p, d_t[:, None]], axis=1)
+        d_p = (jq[:, :, None] * b0[instants][:, None, :] + jdq[:, :, None] * b1[instants][:, None, :] / duration
+               + jddq[:, :, None] * b2[instants][:, None, :] / duration**2).reshape(rows.size, -1)
+        d_t = -(np.sum(jdq * dq.T[instants], axis=1) + 2 * np.sum(jddq * ddq.T[instants], axis=1)) / duration
+        return values[rows, instants], np.concatenate([d_p, d_t[:, None]], axis=1)
 
     def __call__(self, x: np.ndarray, tau: np.ndarray, gradient: bool = True):
         """values (N, R) and, with `gradient`, dX (N, R, n_x) at τ (N,) for parameters X."""
         tau = np.asarray(tau, float)
         n = tau.size
-        p, duration, (b0, b1, b2), (q, dq, ddq, window) = self._states(x, tau)
-        ns = self.basis.n_coefficients
         if not gradient:
+            state = self._states(x, tau)[3]
             if self.rows is None:
-                return self._map(self.function, n)(q, dq, ddq, window, outputs=1)[0].T, None
-            return self._map(self.values_function, n)(q, dq, ddq, window)[0].T, None
-        values, jac = self._map(self.function, n)(q, dq, ddq, window)
+                return self._map(self.function, n)(*state, outputs=1)[0].T, None
+            return self._map(self.values_function, n)(*state)[0].T, None
+        p, duration, (b0, b1, b2), (q, dq, ddq, window), values, jac = self._evaluated(x, tau)
         values = values.T  # (N, R)
-        nj = p.shape[0]
-        jac = jac.reshape(self.n_rows, n, 3 * nj).transpose(1, 0, 2)  # (N, R, 36)
+        nj, ns = p.shape
+        jac = jac.transpose(1, 0, 2)  # (N, R, 36)
         jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj:2 * nj], jac[:, :, 2 * nj:]
         d_p = (np.einsum("nrj,ni->nrji", jq, b0) + np.einsum("nrj,ni->nrji", jdq, b1) / duration
                + np.einsum("nrj,ni->nrji", jddq, b2) / duration**2).reshape(n, self.n_rows, nj * ns)
@@ -217,8 +240,8 @@ class Problem:
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)
-        conditions = [StateRows.build(f"condition_{i}", model, c.quantity(values), basis, False)
-                      for i, c in enumerate(task.conditions)]
+        conditions = [StateRows.build(_condition_name(model, c.quantity(values)), model, c.quantity(values), basis,
+                                      native) for c in task.conditions]
         nodes, weights = np.polynomial.legendre.leggauss(8)
         u = basis.breakpoints
         tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
