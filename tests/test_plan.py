@@ -246,9 +246,15 @@ def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
     projection of c onto the plane), whatever the far row; an infeasible linearisation gives None."""
     from safemotion.plan import nlp
     c = np.array([0.3, 0.1, -0.5, 0.0])
-    cost = lambda x, g: (float(np.sum((x - c) ** 2)), 2 * (x - c) if g else None)  # noqa: E731
-    rows = lambda x, g: (np.array([x[0] + x[1], x[2]]), np.array([[1.0, 1, 0, 0], [0, 0, 1, 0]]) if g else None)  # noqa: E731
-    hessian = lambda x, sigma, lam: 2 * sigma * np.eye(4)  # noqa: E731
+    def cost(x, gradient):
+        return float(np.sum((x - c) ** 2)), 2 * (x - c) if gradient else None
+
+    def rows(x, gradient):
+        return np.array([x[0] + x[1], x[2]]), np.array([[1.0, 1, 0, 0], [0, 0, 1, 0]]) if gradient else None
+
+    def hessian(x, sigma, lam):
+        return 2 * sigma * np.eye(4)
+
     lbx, ubx = np.array([-5.0, -5, -5, 1]), np.full(4, 5.0)
 
     def optimum(b):
@@ -264,3 +270,25 @@ def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
     assert np.allclose(x, optimum(b), atol=1e-7) and np.isclose(lam_g[0], -2 * (x[0] - c[0]), atol=1e-6)
     assert lam_g[1] == 0.0 and lam_x[3] < 0  # the far row is left out; the bound x₃ ≥ 1 holds it
     assert nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, 6.0]), np.array([b, 7.0])) is None
+
+
+def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monkeypatch):
+    """If IPOPT does not converge from the SQP step's point within its budget, the solve restarts from the start
+    point as given, and reports the iterations of both."""
+    from safemotion.plan import nlp
+    def cost(x, gradient):  # (x₀ − 2)⁴ + (x₁ + 1)² inside the unit disc
+        return float((x[0] - 2) ** 4 + (x[1] + 1) ** 2), np.array([4 * (x[0] - 2) ** 3, 2 * (x[1] + 1)]) if gradient else None
+
+    def rows(x, gradient):
+        return np.array([x @ x]), 2 * x[None, :] if gradient else None
+
+    def hessian(x, sigma, lam):
+        return np.diag([12 * sigma * (x[0] - 2) ** 2 + 2 * lam[0], 2 * sigma + 2 * lam[0]])
+
+    args = (cost, rows, 1, np.array([0.5, -0.5]), np.full(2, -3.0), np.full(2, 3.0), np.array([-np.inf]),
+            np.array([1.0]))
+    plain = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2))
+    monkeypatch.setattr(nlp, "PREDICTED_MAX_ITER", 1)
+    monkeypatch.setattr(nlp, "sqp_step", lambda *a, **k: (np.array([-2.9, 2.9]), np.array([-5.0]), np.zeros(2)))
+    fell_back = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2), predict=True)
+    assert np.allclose(fell_back.x, plain.x, atol=1e-6) and fell_back.iterations == plain.iterations + 1

@@ -33,7 +33,11 @@ class UnsupportedOperation(SafeMotionError):
 
 
 class InfeasibleTask(SafeMotionError):
-    """A task cannot be satisfied (proven or reported by the solver)."""
+    """A task cannot be satisfied (proven or reported by the solver; `iterations`: the solver's)."""
+
+    def __init__(self, message: str, iterations: int | None = None):
+        super().__init__(message)
+        self.iterations = iterations
 
 
 class SolverFailed(SafeMotionError):

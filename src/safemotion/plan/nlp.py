@@ -19,6 +19,7 @@ import numpy as np
 from safemotion.errors import InfeasibleTask, SolverFailed
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+PREDICTED_MAX_ITER = 100  # from an SQP step (warm rounds take 2–45 iterations)
 INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed", "Not_Enough_Degrees_Of_Freedom")
 
 # x → (value (m,), jacobian (m, n) or None)
@@ -187,13 +188,20 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
     Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
     sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
-    Hessian and multipliers `lam_g0`): IPOPT starts from `sqp_step`'s point and multipliers."""
-    n_x, start = x0.size, time.perf_counter()  # (the SQP step's time counts as the solver's)
+    Hessian and multipliers `lam_g0`): IPOPT starts from `sqp_step`'s point and multipliers, and if it does
+    not finish from there in PREDICTED_MAX_ITER iterations, from x0 (the iterations of both are counted)."""
+    n_x, start, wasted = x0.size, time.perf_counter(), 0
     x0 = np.clip(x0, lbx, ubx)
     if predict and hessian is not None and lam_g0 is not None:
         step = sqp_step(cost, constraints, hessian, x0, lam_g0, lbx, ubx, lbg, ubg)
-        if step is not None:
-            x0, lam_g0, lam_x0 = step
+        if step is not None:  # its point and row multipliers; the bounds' from before (the QP's too: one atlas
+            try:              # kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
+                result = solve(cost, constraints, n_constraints, step[0], lbx, ubx, lbg, ubg,
+                               min(max_iter, PREDICTED_MAX_ITER), tol, warm, hessian, options, step[1], lam_x0, pattern)
+                result.seconds = time.perf_counter() - start  # the SQP step's time counts as the solver's
+                return result
+            except (SolverFailed, InfeasibleTask) as exc:  # then from the start point as given
+                wasted = exc.iterations or 0
     f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
     g_cb = _Function("constraints", constraints, n_x, n_constraints, pattern)
     x = ca.MX.sym("X", n_x)
@@ -231,12 +239,12 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     iterations = int(stats.get("iter_count", -1))
     if status in INFEASIBLE:
         raise InfeasibleTask(f"IPOPT: {status} after {iterations} iterations — the task's constraints cannot "
-                             "all be met (check step length, limits, margins)")
+                             "all be met (check step length, limits, margins)", iterations=iterations)
     if status not in SUCCESS:
         raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})",
                            x=np.asarray(sol["x"]).ravel(), iterations=iterations, seconds=seconds)
     xs = np.asarray(sol["x"]).ravel()
-    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations, seconds=seconds,
+    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations + wasted, seconds=seconds,
                      evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),
                      evaluations=g_cb.timed.calls, lam_g=np.asarray(sol["lam_g"]).ravel(),
                      lam_x=np.asarray(sol["lam_x"]).ravel())
@@ -250,8 +258,9 @@ def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam
     the same step as with every row, in half the time), solved by ProxQP (qpOASES is as fast but prints its
     licence at every construction, casadi#3522). (x + d, the QP's multipliers for every row (0 off the near
     ones), for the bounds), or None if the QP fails. A start for IPOPT on a task next to a solved one: from the
-    old optimum, pinned at its active constraints, IPOPT first retreats into the interior (restoration: 37
-    iterations on a step 1 cm longer, 14 from this point)."""
+    old optimum, pinned at its active constraints and 1 cm off the new end pose, IPOPT crept (steps cut to
+    10⁻³) into its restoration phase: 58 iterations in the first round of a step 1 cm longer, 26 from this
+    point; adding two instants to an optimum: 17 → 8."""
     g, jac = constraints(x, True)
     _, grad = cost(x, True)
     h = hessian(x, 1.0, lam_g)

@@ -89,7 +89,7 @@ class StateRows:
     _maps: dict = field(default_factory=dict, repr=False)
     rows: ca.SX | None = field(repr=False, default=None)
     native: bool = False
-    _last: tuple | None = field(default=None, repr=False)  # the last (X, τ) evaluated with Jacobians, and that
+    _last: tuple | None = field(default=None, repr=False)  # (key of the last X, τ evaluated with Jacobians, results)
 
     @staticmethod
     def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
