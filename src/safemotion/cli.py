@@ -696,8 +696,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
     p.add_argument("--warm", default=None, metavar="MOTION.json",
                    help="exchange: start from this motion planned before (for this or a nearby task) and the "
-                        "constraint-instants and multipliers of its plan (the same task: no iterations; a step 1 cm "
-                        "longer: ≈ 1.7× faster than cold)")
+                        "constraint-instants and multipliers of its plan (measured: the same step 0.11 s, a step 1 cm "
+                        "longer 0.61 s, cold 0.95 s)")
     _contact_args(p)
     p.add_argument("--uncertain", default=None,
                    help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
@@ -734,7 +734,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm, default 3)")
     p.add_argument("--atlas", action="store_true", help="build the default atlas: boxes at ATLAS_POSITIONS, then at the "
                                                           "holes of its coverage map of COVERAGE_RECTANGLE until none is "
-                                                          "left (93 boxes, ~18 min on 2 workers; resumable: rerun to finish)")
+                                                          "left (93 boxes, ~6 min on 2 workers; resumable: rerun to finish)")
     p.add_argument("--workers", type=int, default=None, help="--atlas: local processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="--atlas: Dask scheduler address (e.g. tcp://host:8786): run there")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
