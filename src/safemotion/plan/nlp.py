@@ -255,7 +255,7 @@ def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam
     """One step of sequential quadratic programming from (x, λ): min ½dᵀHd + ∇fᵀd over the rows linearised at x,
     lbg ≤ g + Jd ≤ ubg and lbx ≤ x + d ≤ ubx; H = ∇²L(x, λ) with its eigenvalues floored at 10⁻⁶ of the largest
     (a convex QP), only the rows within `near` of a bound (one step of a nearby task does not reach the others:
-    the same step as with every row, in half the time), solved by ProxQP (qpOASES is as fast but prints its
+    the same step as with every row, the QP 157 → 47 ms for 659 → 151 rows), solved by ProxQP (qpOASES is as fast but prints its
     licence at every construction, casadi#3522). (x + d, the QP's multipliers for every row (0 off the near
     ones), for the bounds), or None if the QP fails. A start for IPOPT on a task next to a solved one: from the
     old optimum, pinned at its active constraints and 1 cm off the new end pose, IPOPT crept (steps cut to
@@ -267,7 +267,7 @@ def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam
     w, v = np.linalg.eigh((h + h.T) / 2)
     h = (v * np.maximum(w, 1e-6 * max(1.0, float(np.abs(w).max())))) @ v.T
     rows = np.flatnonzero((g > ubg - near) | (g < lbg + near))
-    big = 1e20  # (np.inf made qpOASES's solves ~30 % slower)
+    big = 1e20  # a finite infinity for the QP solver (qpOASES took ~30 % longer with np.inf)
     qp = ca.conic("sqp_step", "proxqp", {"h": ca.Sparsity.dense(x.size, x.size),
                                          "a": ca.Sparsity.dense(rows.size, x.size)},
                   {"proxqp": {"eps_abs": 1e-9}, "error_on_fail": False})
