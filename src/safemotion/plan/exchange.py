@@ -20,63 +20,48 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
              warm: Motion | None = None) -> PlanResult:
     """Grid N (every row), then for each constraint whose certified bound over an interval is above
     −accept·margin of its range (at its maximiser), that constraint (only) at its maximiser instant;
-    repeat until certified and no such bound is left (or no new instant). `warm`: a motion planned before (by
-    this method, for this or a nearby task): its parameters, the constraint-instants it added (matched by
-    constraint name; others are ignored) and its final solve's multipliers start the first round. Every solve
-    with multipliers to start from (all but a cold first round) starts one SQP step from there
-    (`nlp.sqp_step`)."""
+    repeat until certified and no such bound is left (or no new instant). `warm`: a motion planned before
+    (by this method, for this or a nearby task): its parameters start the solve and the constraint-instants
+    it added (matched by constraint name; others are ignored) are there from the first round, with its final
+    solve's multipliers. Every solve with multipliers to start from (all but a cold first round) starts one
+    SQP step from there (`nlp.sqp_step`)."""
     base, margin = grid_times(n), _check_margin(margin)
     start = time.perf_counter()
+    n_g = len(problem.infos)
     extra_tau, extra_row, previous = np.zeros(0), np.zeros(0, int), None
     if warm is not None:
         x0, extra_tau, extra_row, previous = _warm_start(problem, warm)
     x = problem.initial_guess() if x0 is None else x0
     rounds = []
     for r in range(1, max_rounds + 1):
-        rows = _rows(problem, base, extra_tau, extra_row)
+        tau = np.concatenate([base, extra_tau])
+        mask = np.zeros((tau.size, n_g), bool)
+        mask[:base.size] = True
+        mask[base.size + np.arange(extra_tau.size), extra_row] = True
+        rows = _InstantsRows(problem, tau, mask)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = _solve(problem, rows, rows.size, _instant_margins(margin, rows.tau, len(problem.infos))[rows.flat], x,
+        res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x,
                      r > 1 or warm is not None, max_iter, previous=rounds[-1]["_nlp"] if rounds else previous,
                      predict=True)
         x = res.x
         cert = _certify(problem, x, n - 1)
-        fresh = _wanted(problem, x, cert, margin, accept, n, extra_tau, extra_row)
-        rounds.append(_round(res, cert, instants=int(rows.tau.size), added=len(fresh)))
+        at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
+        wanted = _margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
+        row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
+        new_tau = _peaks(problem, x, at[row, interval], row, interval, n - 1)
+        fresh = _fresh(new_tau, row, extra_tau, extra_row)
+        rounds.append(_round(res, cert, instants=int(tau.size), added=len(fresh)))
         progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
         if not fresh or (cert.certified and accept <= 0.5):
             break
-        extra_tau, extra_row = _extended(extra_tau, extra_row, fresh)
+        extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
+        extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
     last = rounds[-1]["_nlp"]
     return _finish(problem, "exchange", x, cert, rounds, start, rows.size + _n_conditions(problem), margin,
                    {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
                                          for t, i in zip(extra_tau, extra_row)],
                     "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
                     if last.lam_g is not None else None})
-
-
-def _rows(problem: Problem, base: np.ndarray, extra_tau: np.ndarray, extra_row: np.ndarray) -> _InstantsRows:
-    """Every row at the grid's instants, then one row at each added instant."""
-    tau = np.concatenate([base, extra_tau])
-    mask = np.zeros((tau.size, len(problem.infos)), bool)
-    mask[:base.size] = True
-    mask[base.size + np.arange(extra_tau.size), extra_row] = True
-    return _InstantsRows(problem, tau, mask)
-
-
-def _wanted(problem: Problem, x: np.ndarray, cert, margin: Margin, accept: float, n: int, extra_tau: np.ndarray,
-            extra_row: np.ndarray) -> list[tuple[float, int]]:
-    """The (instant, row) pairs to add: the polished maximiser of every row whose certified bound over an
-    interval is above −accept·margin of its range, not already held."""
-    n_g = len(problem.infos)
-    at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
-    wanted = _margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
-    row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
-    return _fresh(_peaks(problem, x, at[row, interval], row, interval, n - 1), row, extra_tau, extra_row)
-
-
-def _extended(extra_tau: np.ndarray, extra_row: np.ndarray, fresh: list[tuple[float, int]]):
-    return (np.concatenate([extra_tau, [t for t, _ in fresh]]),
-            np.concatenate([extra_row, [i for _, i in fresh]]).astype(int))
 
 
 def _fresh(tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows: np.ndarray,
