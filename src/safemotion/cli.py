@@ -67,18 +67,38 @@ def _motion_robot(args, motion_robot, motion_path, fixed_joints):
     return robot_from_description(motion_robot, Path(motion_path).parent, fixed_joints)
 
 
+def _verify_kinds(args, motion) -> tuple[tuple[str, ...], str | None]:
+    """(the kinds to check, why the check is partial or None): by default every kind of the motion's phase
+    plus any its task adds (`certify.binding.required_kinds`); `--only` or `--contact thesis` narrow it."""
+    from safemotion.certify.binding import required_kinds
+    from safemotion.certify.constraints import ALL_KINDS
+
+    full = required_kinds(motion)
+    kinds = full
+    if args.contact == "thesis":
+        kinds = tuple(k for k in full if k != "cone") + ("zmp", "friction")
+    if args.only is not None:
+        asked = tuple(k.strip() for k in args.only.split(",") if k.strip())
+        unknown = sorted(set(asked) - set(ALL_KINDS))
+        if not asked or unknown:
+            raise SafeMotionError(f"--only {args.only!r}: expected a comma-separated list of {', '.join(ALL_KINDS)}")
+        kinds = asked
+    missing = [k for k in full if k not in kinds]
+    return kinds, (f"only {', '.join(kinds)} checked; not {', '.join(missing)}" if missing else None)
+
+
 def cmd_verify(args) -> int:
+    from safemotion.certify.binding import seal
     from safemotion.certify.certificate import certify, certify_splines
-    from safemotion.certify.constraints import KINDS, TASK_KINDS, Safety, contact_kinds
+    from safemotion.certify.constraints import Safety
     from safemotion.trajectory.motion import Motion, read_json, read_motion, write_json
 
+    data = read_json(args.motion)
     motion = read_motion(args.motion)
-    fixed = getattr(motion, "fixed_joints", None) or read_json(args.motion).get("fixed_joints") or None
+    fixed = getattr(motion, "fixed_joints", None) or data.get("fixed_joints") or None
     robot = _motion_robot(args, motion.robot, args.motion, fixed)
     task = motion.task or {}
-    kinds = tuple(task.get("continuous", KINDS))
-    if args.contact is not None:
-        kinds = contact_kinds(args.contact) + tuple(k for k in kinds if k in TASK_KINDS)
+    kinds, partial = _verify_kinds(args, motion)
     safety = Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(task.get("safety"))
     sensitivity = None
     if args.uncertain is None and task.get("uncertainty"):  # planned for a family: verify it for that family
@@ -103,9 +123,14 @@ def cmd_verify(args) -> int:
     st = cert.stats
     shape = "its own B-spline family" if isinstance(motion, Motion) else (
         f"{st['pieces']} exact spline pieces of degree ≤ {st['degree']}")
-    print(f"\n{len(cert.constraints)} constraints x {cert.upper.shape[1]} intervals ({shape}; safety "
-          f"{safety.to_dict()}): {cert.status.upper()} ({st['boxes']} interval boxes, {st['points']} points, "
-          f"{st['seconds']:.3f} s)")
+    verdict = cert.status.upper()
+    if partial and cert.certified:
+        verdict = f"PARTIAL — certified for the kinds asked only ({partial})"
+    elif partial:
+        verdict += f" (partial check: {partial})"
+    print(f"\n{len(cert.constraints)} constraints x {cert.upper.shape[1]} intervals ({shape}; kinds "
+          f"{', '.join(kinds)}; safety {safety.to_dict()}): {verdict} ({st['boxes']} interval boxes, "
+          f"{st['points']} points, {st['seconds']:.3f} s)")
     if cert.violated:
         worst = max(cert.violations(proven=True), key=lambda r: r["lower"] / cert.scales[cert.constraints.index(
             r["constraint"])])
@@ -117,11 +142,11 @@ def cmd_verify(args) -> int:
             print(f"  {r['constraint']:<22} robust margin {r['robust_margin_pct']:8.3f} %   hurts most: "
                   f"{r['parameter']} ({r['effect_pct']:.3f} % of range; all parameters {r['all_parameters_pct']:.3f} %)")
     if args.write:
-        data = read_json(args.motion)
-        data.update(certified=cert.certified, certificate=cert.to_dict())
+        certificate = seal(robot, data, cert)
+        data.update(certified=cert.certified and not partial, certificate=certificate)
         write_json(args.motion, data)
-        print(f"certificate written into {args.motion}")
-    return {"certified": 0, "violated": 1, "undecided": 2}[cert.status]
+        print(f"certificate written into {args.motion} (bound to its content by SHA-256)")
+    return {"certified": 0, "violated": 1, "undecided": 4}[cert.status]
 
 
 def cmd_plan(args) -> int:
@@ -208,7 +233,8 @@ def cmd_kick_box(args) -> int:
                                                   progress=lambda m: print(m, flush=True), expand=True)
         write_report(robot, result, out / "centre")
         atlas = Atlas(robot.name, problem.task.support, problem.task.duration_bounds[0], IMPACT_SPEED,
-                      [AtlasEntry(args.x_cm / 100, args.h_cm / 100, result.cost, after, before)])
+                      [AtlasEntry(args.x_cm / 100, args.h_cm / 100, result.cost, after, before).sealed(
+                          robot, problem.task.support, problem.task.duration_bounds[0], IMPACT_SPEED)])
         text = (f"# Feasible box around the kick x = {args.x_cm} cm, h = {args.h_cm} cm (T = {atlas.duration} s)\n\n"
                 f"{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
         (out / "box.md").write_text(text)
@@ -259,7 +285,9 @@ def cmd_kick_replan(args) -> int:
     from pathlib import Path
 
     from safemotion.model.evaluate import electric_energy
-    from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, default_atlas_path
+    import time
+
+    from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, certified, default_atlas_path
     from safemotion.report.kick import plot_replan
     from safemotion.robot.load import load_robot
     from safemotion.trajectory.motion import Motion
@@ -277,7 +305,9 @@ def cmd_kick_replan(args) -> int:
     result = replanner.solve(x, h)
     motion = replanner.motion(result, x, h)
     energy = electric_energy(robot, motion)
-    motion = motion.with_(cost={"name": "energy", "value": energy, "unit": "J"})
+    start = time.perf_counter()
+    motion, proof = certified(robot, motion.with_(cost={"name": "energy", "value": energy, "unit": "J"}))
+    proof_s = time.perf_counter() - start
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     path = motion.save(out / "motion.json")
@@ -289,22 +319,23 @@ def cmd_kick_replan(args) -> int:
     if not args.no_report:
         from safemotion.report.report import motion_plots, motion_summary, write_views
         plots = {"replan": plot, **motion_plots(robot, motion, box.certificate, out)}
-        report = write_views(robot, motion, box.certificate, out, motion_summary(motion, box.certificate) + [
+        report = write_views(robot, motion, proof, out, motion_summary(motion, proof) + [
             f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
-            f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm: certified by that box's "
-            "certificate (the table: bounds over every motion in the box, over [0, T])"], plots,
+            f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm (its bound proof covers every "
+            f"motion in it), then this motion proven again in {proof_s * 1000:.0f} ms (the table)"], plots,
             captions={"replan": "the re-planned kick (foot path, ZMP) inside the envelope of its box's motions"})["report"]
     print(f"solve          {result.seconds * 1000:.2f} ms ({result.iterations} Gauss-Newton iterations, "
           f"box of the ball at x = {result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm)")
     print(f"impact         contact point {result.position_error_m * 1000:.4f} mm from the target, velocity "
           f"{result.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward")
     print(f"energy         {energy:.4f} J (box centre {result.entry.energy_j:.4f} J)")
-    print(f"certified      {motion.certified} (by the box's certificate: every motion in the box)")
+    print(f"certified      {proof.status.upper()} — the written motion proven again in {proof_s * 1000:.0f} ms "
+          f"(its box's bound proof covers every motion in the box; {len(replanner.unbound)} unbound boxes ignored)")
     print(f"motion         {path}")
     print(f"plot           {plot}")
     if report:
         print(f"report         {report}")
-    return 0
+    return {"certified": 0, "violated": 1, "undecided": 4}[proof.status]
 
 
 def _grow_atlas(args, robot, replanner, x: float, h: float) -> None:
@@ -321,7 +352,8 @@ def _grow_atlas(args, robot, replanner, x: float, h: float) -> None:
     start = time.perf_counter()
     _, result, before, after = box_kick(robot, x, h, atlas.support, atlas.duration)
     atlas = Atlas(atlas.robot, atlas.support, atlas.duration, atlas.speed,
-                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before)], atlas.coverage)
+                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before).sealed(
+                      robot, atlas.support, atlas.duration, atlas.speed)], atlas.coverage)
     atlas.save(path)
     print(f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
           f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it")
@@ -397,6 +429,7 @@ def cmd_simulate(args) -> int:
     for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
         if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
             raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")
+    standing = _replay_standing(robot, files, motions, walk)
     options = PhysicsOptions(timestep_s=args.timestep_ms / 1000, mu_scale=args.mu_scale)
     controller = Controller(kp=args.kp, kd=args.kd, clip=not args.no_clip)
     sim = Replay(robot, options).run(motions if len(motions) > 1 else motion, controller, hold_s=args.hold_s)
@@ -439,8 +472,24 @@ def cmd_simulate(args) -> int:
     if sim.impact_error_mm is not None:
         print(f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
               f"forward speed {sim.impact_speed_m_s:.3f} m/s")
+    print(f"certificate     {standing}")
     print(f"replay          {path}\nplot            {plot}")
     return 1 if sim.fell else 0
+
+
+def _replay_standing(robot, files, motions, walk) -> str:
+    """What the replayed motions' certificates are worth, recomputed (bound to their content or not)."""
+    from safemotion.certify.binding import status
+    from safemotion.navigate.walk import walk_standing
+    from safemotion.trajectory.motion import read_json
+    if walk is not None:
+        standings = [st for _, _, st in walk_standing(robot, walk)]
+    else:
+        standings = [status(robot, read_json(f), m) for f, m in zip(files, motions)]
+    bad = [st.reason for st in standings if not st.certified]
+    if not bad:
+        return f"every replayed motion CERTIFIED ({len(standings)}; bound to its content by SHA-256)"
+    return f"{len(bad)} of {len(standings)} replayed motions NOT certified ({bad[0]}): the replay is physics only"
 
 
 def _report_file(path: str, output: str, robot_file: str | None = None, refresh: bool = False) -> dict:
@@ -601,11 +650,16 @@ def _write_footsteps(args, robot, steps, scene, plan, extra: dict | None = None)
 def _scene_and_steps(args):
     from safemotion.navigate.footsteps import StepSet
     from safemotion.navigate.scene import load_scene
+    from safemotion.certify.constraints import Safety
     lib, robot = _library(args)
     scene = load_scene(args.scene)
     if scene.robot != robot.name:
         raise SafeMotionError(f"the scene is for robot {scene.robot!r}, the library for {robot.name!r}")
-    return robot, scene, StepSet(robot, type(lib).load(lib.folder, robot))
+    lib = type(lib).load(lib.folder, robot)
+    lib.require(Safety.parse(args.safety))
+    for line in lib.demoted:
+        print(f"warning: {line}: not used", file=sys.stderr)
+    return robot, scene, StepSet(robot, lib)
 
 
 def cmd_walk(args) -> int:
@@ -661,7 +715,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("model", help="print the robot model summary")
     _robot_args(p)
     p.set_defaults(func=cmd_model)
-    p = sub.add_parser("verify", help="certify a motion file: exit 0 certified, 1 violation proven, 2 undecided")
+    p = sub.add_parser("verify", help="certify a motion file: exit 0 certified, 1 violation proven, 4 undecided "
+                                      "(by default every constraint of the motion's phase, whatever the file says)")
     p.add_argument("motion", help="motion JSON file (format safemotion.motion/1)")
     p.add_argument("--intervals", type=int, default=None, help="cover [0, T] by K intervals (default: knot spans)")
     p.add_argument("--tightness", type=float, default=0.005, help="bisect until within this fraction of each range")
@@ -679,8 +734,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", default=None,
                    help="robot description JSON ({\"urdf\": …, \"leg_joints\": […], \"soles\": {…}, …}) "
                         "instead of the file's own 'robot'")
-    p.add_argument("--contact", choices=["cone", "thesis"], default=None,
-                   help="contact model to certify (default: the motion's own)")
+    p.add_argument("--contact", choices=["cone", "thesis"], default="cone",
+                   help="contact model to certify: cone (default: the sole's full contact wrench cone) or thesis "
+                        "(ZMP + friction, no yaw moment: a partial check, labelled so)")
+    p.add_argument("--only", default=None, metavar="KINDS",
+                   help="check only these constraint kinds (comma-separated, e.g. q,dq,tau): a partial check, "
+                        "labelled PARTIAL, never CERTIFIED")
     p.set_defaults(func=cmd_verify)
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
     p.add_argument("task", choices=["step", "kick"], help="the task to plan")
@@ -796,6 +855,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")
     p.add_argument("--deadline-s", type=float, default=None, help="A* time limit (s; default none)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.add_argument("--safety", default=DEFAULT_SAFETY_TEXT,
+                   help="refuse a library built with less headroom than this (default tau=10%%,cop=5mm)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_walk)
     p = sub.add_parser("follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, 3 not)")
@@ -805,6 +866,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "chosen step would collide")
     p.add_argument("--max-steps", type=int, default=200, help="give up after this many steps (default 200)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
+    p.add_argument("--safety", default=DEFAULT_SAFETY_TEXT,
+                   help="refuse a library built with less headroom than this (default tau=10%%,cop=5mm)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_follow)
     p = sub.add_parser("report", help="write report.html of a motion or walk file: the robot in 3D, plots, the "

@@ -113,11 +113,15 @@ class Certificate:
     @staticmethod
     def from_dict(d: dict) -> "Certificate":
         cs = d["constraints"]
-        return Certificate(constraints=[c["name"] for c in cs], kinds=[c["kind"] for c in cs],
-                           scales=np.array([c["scale"] for c in cs]), cover=np.array(d["cover"]),
-                           upper=np.array([c["upper"] for c in cs]), lower=np.array([c["lower"] for c in cs]),
-                           at=np.array([c["at"] for c in cs]), argmax=np.array([c["argmax"] for c in cs]),
-                           converged=np.array([c["converged"] for c in cs]), stats=d.get("stats", {}))
+        try:
+            return Certificate(constraints=[c["name"] for c in cs], kinds=[c["kind"] for c in cs],
+                               scales=np.array([c["scale"] for c in cs], float), cover=np.array(d["cover"], float),
+                               upper=np.array([c["upper"] for c in cs], float),
+                               lower=np.array([c["lower"] for c in cs], float),
+                               at=np.array([c["at"] for c in cs], float), argmax=np.array([c["argmax"] for c in cs], float),
+                               converged=np.array([c["converged"] for c in cs], bool), stats=d.get("stats", {}))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidInput(f"malformed certificate: {type(exc).__name__}: {exc}") from None
 
 
 def with_theta(model: SymbolicModel, x: np.ndarray, theta) -> np.ndarray | tuple[np.ndarray, np.ndarray]:

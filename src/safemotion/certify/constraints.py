@@ -92,6 +92,11 @@ class Safety:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def at_least(self, other: "Safety") -> bool:
+        """Every limit at least as shrunk as `other`'s (headrooms and inset ≥, friction scale ≤)."""
+        return self.tau >= other.tau and self.dq >= other.dq and self.cop_m >= other.cop_m and \
+            self.mu_scale <= other.mu_scale
+
     @staticmethod
     def from_dict(d: dict | None) -> "Safety":
         d = d or {}

@@ -44,7 +44,8 @@ def atlas_job(job: dict) -> dict:
         robot = _robot(job["robot"])
         _, result, before, after = box_kick(robot, job["x_m"], job["h_m"], job["support"], job["duration_s"],
                                             job["room_rad"])
-        out = {"entry": AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before).to_dict()}
+        entry = AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before)
+        out = {"entry": entry.sealed(robot, job["support"], job["duration_s"], IMPACT_SPEED).to_dict()}
     except SafeMotionError as exc:
         out = {"reason": f"{type(exc).__name__}: {exc}"}
     return {**out, "seconds": time.perf_counter() - start}

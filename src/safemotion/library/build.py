@@ -9,6 +9,8 @@ motion already certified on disk for the same robot model and settings.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -89,19 +91,28 @@ def plan_job(job: dict) -> dict:
     return {"status": "certified", "motion": result.motion.to_dict(), "reason": "", "seconds": seconds}
 
 
-def _already_done(folder: Path, job: dict) -> bool:
-    """A certified motion on disk for exactly the task this job would plan (same postures, bounds, safety)."""
+def _already_done(folder: Path, job: dict, recorded: dict) -> bool:
+    """A certified motion on disk for exactly the task this job would plan (same postures, bounds, safety):
+    the file the index recorded (`recorded`: its entry, with the SHA-256 of its bytes), its certificate bound
+    to its content and certified."""
+    from safemotion.certify.binding import status
     path = folder / job["file"]
-    if not path.is_file():
+    if not path.is_file() or not isinstance(recorded, dict) or recorded.get("status") != "certified":
+        return False
+    raw = path.read_bytes()
+    if recorded.get("sha256") != hashlib.sha256(raw).hexdigest():
         return False
     try:
-        m = Motion.load(path)
-    except InvalidInput:
+        data = json.loads(raw)
+        m = Motion.from_dict(data)
+    except (ValueError, InvalidInput):
         return False
-    _, task = job_task(job)
+    robot, task = job_task(job)
+    if not status(robot, data, m).certified:
+        return False
     c = m.trajectory.coefficients
     ends = np.asarray(task.fixed_ends, float)
-    return bool(m.certified) and m.task == json_ready(task.describe()) and \
+    return m.task == json_ready(task.describe()) and \
         c.shape[1] == job["n_coefficients"] and c.shape[0] == ends.shape[1] and \
         np.abs(c[:, 0] - ends[0]).max() <= 1e-9 and np.abs(c[:, -1] - ends[1]).max() <= 1e-9
 
@@ -170,12 +181,7 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
     else:
         motions = {}
     jobs = jobs_for(robot, names, cost, safety, n_coefficients)
-    todo = [j for j in jobs if not _already_done(folder, j)]
-    for j in jobs:
-        if j not in todo:
-            m = Motion.load(folder / j["file"])
-            motions[j["file"]] = motions.get(j["file"]) or {"file": j["file"], "status": "certified", "reason": "",
-                                                           "cost": m.cost["value"], "duration": m.duration}
+    todo = [j for j in jobs if not _already_done(folder, j, motions.get(j["file"]))]
     start = time.perf_counter()
     counts = {"certified": sum(1 for j in jobs if j not in todo), "failed": 0}
     done = counts["certified"]
@@ -184,8 +190,9 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
                  "seconds": result["seconds"]}
         if result["status"] == "certified":
             motion = Motion.from_dict(result["motion"])
-            motion.save(folder / job["file"])
-            entry.update(cost=motion.cost["value"], duration=motion.duration)
+            path = motion.save(folder / job["file"])
+            entry.update(cost=motion.cost["value"], duration=motion.duration,
+                         sha256=hashlib.sha256(path.read_bytes()).hexdigest())
         counts[result["status"]] += 1
         done += 1
         motions[job["file"]] = entry

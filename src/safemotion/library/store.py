@@ -5,18 +5,22 @@ index.json: `format`, `robot` (name or description), `model_hash` (of the robot 
 planned for: URDF text, leg joints, soles, limits, friction, fixed joints), `contact`, `safety`, `cost`,
 `conventions`, `postures` (per name: L, l, α, the placement (x, y, yaw) of the placed sole in the support
 sole frame, both IK configurations by joint name), `rules`, `steps` (per name: from, to, support, swing,
-files of its swing and transfer, cost, duration, certified), `motions` (per job: file, status, reason),
-`build` (seconds, workers).
+files of its swing and transfer, cost, duration, certified), `motions` (per job: file, status, reason, and
+the SHA-256 of the file's bytes), `build` (seconds, workers). Loading with a robot re-checks every step's
+files against those hashes and their bound certificates (`certify.binding`): a step whose file was edited,
+replaced or is not proven is marked uncertified (`demoted`), never used.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from safemotion.certify.constraints import Safety
 from safemotion.errors import InvalidInput
+from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion, read_json, write_json
 
@@ -24,20 +28,11 @@ FORMAT = "safemotion.library/1"
 INDEX = "index.json"
 
 
-def model_hash(robot: Robot) -> str:
-    """SHA-256 (hex, 16 digits) of everything the planned motions depend on in the robot model."""
-    urdf = Path(robot.urdf_path).read_bytes()
-    facts = {"leg_joints": list(robot.leg_joints), "fixed_joints": {k: float(v) for k, v in robot.fixed_joints.items()},
-             "soles": {f: {"frame": s["frame"], "x": list(s["x"]), "y": list(s["y"])} for f, s in robot.soles.items()},
-             "limits": {j: {k: float(v) for k, v in lim.items()} for j, lim in robot.limits.items()},
-             "mu": float(robot.mu), "motor": float(robot.motor_coefficient), "radius": float(robot.collision_radius)}
-    return hashlib.sha256(urdf + json.dumps(facts, sort_keys=True).encode()).hexdigest()[:16]
-
-
 @dataclass
 class Library:
     folder: Path
     index: dict
+    demoted: list[str] = field(default_factory=list)  # steps the index says certified whose files are not
 
     @staticmethod
     def load(folder: str | Path, robot: Robot | None = None) -> "Library":
@@ -57,7 +52,61 @@ class Library:
             raise InvalidInput(f"library {str(folder)!r} was built for robot model {index.get('model_hash')} "
                                f"({index.get('robot')!r}), not for this {robot.name!r} model ({model_hash(robot)}): "
                                "rebuild it with `safemotion library build`")
+        if robot is not None:
+            lib.demoted = lib._check_files(robot)
         return lib
+
+    def require(self, safety: Safety, contact: str = "cone") -> None:
+        """Refuse a library built under another contact model, or a safety weaker than `safety` in any part."""
+        if self.index.get("contact") != contact:
+            raise InvalidInput(f"library {str(self.folder)!r} was built under contact model "
+                               f"{self.index.get('contact')!r}, not {contact!r}: rebuild it")
+        built = Safety.from_dict(self.index.get("safety"))
+        if not built.at_least(safety):
+            raise InvalidInput(f"library {str(self.folder)!r} was built with safety {built.to_dict()}, weaker than "
+                               f"the {safety.to_dict()} asked for: rebuild it with `--safety`, or ask for less")
+
+    def _check_files(self, robot: Robot) -> list[str]:
+        """Mark uncertified every step whose swing or transfer file is not the one the index recorded (SHA-256
+        of its bytes) or whose certificate is not bound to its content, certified, of the index's safety.
+        Returns one line per step marked."""
+        model = model_hash(robot)
+        safety = self.index.get("safety")
+        files = self.index.get("motions") if isinstance(self.index.get("motions"), dict) else {}
+        demoted = []
+        for name, entry in self.steps.items():
+            if not (isinstance(entry, dict) and entry.get("certified")):
+                continue
+            for part in ("swing", "transfer"):
+                rel = entry.get(part)
+                why = self._file_problem(robot, model, rel, (files.get(rel) or {}).get("sha256"), safety)
+                if why:
+                    entry.update(certified=False, reason=f"{part} file {rel}: {why}")
+                    demoted.append(f"step {name}: {entry['reason']}")
+                    break
+        return demoted
+
+    def _file_problem(self, robot: Robot, model: str, rel, sha256, safety) -> str | None:
+        from safemotion.certify.binding import status
+        if not isinstance(rel, str):
+            return "no file named"
+        path = self.folder / rel
+        if not path.is_file():
+            return "missing"
+        raw = path.read_bytes()
+        if sha256 != hashlib.sha256(raw).hexdigest():
+            return "not the file the index recorded (its SHA-256 differs, or the index records none)"
+        try:
+            data = json.loads(raw)
+            motion = Motion.from_dict(data)
+        except (ValueError, InvalidInput) as exc:
+            return f"unreadable ({exc})"
+        standing = status(robot, data, motion, model)
+        if not standing.certified:
+            return standing.reason
+        if (data["certificate"].get("stats") or {}).get("safety") != safety:
+            return f"certified with safety {(data['certificate'].get('stats') or {}).get('safety')}, not the index's {safety}"
+        return None
 
     @property
     def steps(self) -> dict[str, dict]:

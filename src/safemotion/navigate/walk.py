@@ -11,6 +11,7 @@ library file it came from with that file's SHA-256, so its certificate can be re
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +62,32 @@ def walk_motions(d: dict) -> tuple[list[Motion], np.ndarray]:
     if not motions:
         raise InvalidInput("walk file has no steps: nothing to replay")
     return motions, origin
+
+
+def walk_standing(robot, d: dict) -> list[tuple[str, str, object]]:
+    """Per motion of walk `d` (step name, "swing"|"transfer", `certify.binding.Standing`): certified only when
+    its library file is the one the walk recorded (SHA-256) and that file's bound certificate holds for the
+    motion embedded in the walk (an edited embedded motion, or an edited library file, is uncertified)."""
+    from safemotion.certify.binding import Standing, status
+    from safemotion.robot.identity import model_hash
+    model = model_hash(robot)
+    folder = Path(d.get("library") or "")
+    out = []
+    for entry in d["steps"]:
+        for part in ("swing", "transfer"):
+            ref = entry[part]
+            path = folder / str(ref.get("library_file"))
+            if not path.is_file():
+                out.append((entry["step"], part, Standing(False, "uncertified", f"library file {path} not found")))
+                continue
+            raw = path.read_bytes()
+            if hashlib.sha256(raw).hexdigest() != ref.get("sha256"):
+                out.append((entry["step"], part, Standing(False, "uncertified", f"library file {path} changed since "
+                                                                                 "the walk was planned")))
+                continue
+            certificate = json.loads(raw).get("certificate")
+            out.append((entry["step"], part, status(robot, {**ref["motion"], "certificate": certificate}, model=model)))
+    return out
 
 
 def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray]:

@@ -10,6 +10,7 @@ from typing import Callable
 
 import numpy as np
 
+from safemotion.certify.binding import bind
 from safemotion.certify.certificate import Certificate
 from safemotion.errors import InvalidInput
 from safemotion.plan import nlp
@@ -288,7 +289,8 @@ def _finish(problem: Problem, method: str, x: np.ndarray, cert: Certificate, rou
                             margins={"fraction_of_range": margin if isinstance(margin, float) else margin.describe(),
                                      "planned_against": "limits shrunk by the margin",
                                      "certified_against": "true limits"},
-                            certified=cert.certified, certificate=cert.to_dict(), solver=solver)
+                            solver=solver)
+    motion = bind(problem.robot, motion, cert)
     return PlanResult(method, motion, cert, cost, iterations, n_constraints, seconds, rounds)
 
 

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from safemotion.certify.constraints import constraint_expressions
+from safemotion.certify.binding import bind
 from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
 from safemotion.errors import InfeasibleTask, SafeMotionError
 from safemotion.model.quantities import build_model
@@ -75,7 +76,7 @@ def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, mar
         progress(f"robust round {r}: cost {result.cost:.5g}, {cert.status} for every robot in the box")
         if cert.certified:
             task = {**result.motion.task, "uncertainty": uncertainty.to_dict()}
-            motion = result.motion.with_(certified=True, certificate=cert.to_dict(), task=task)
+            motion = bind(problem.robot, result.motion.with_(task=task), cert)
             return replace(result, method="exchange (robust)", motion=motion, certificate=cert,
                            rounds=result.rounds + [{"robust_round": r, "room_factor": factor,
                                                     "sensitivity": sensitivity}])

@@ -15,6 +15,7 @@ useful size exists there. See the issue notes for the measured trade-off.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from dataclasses import dataclass, field, replace
@@ -24,6 +25,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from safemotion.certify.binding import canonical
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.model.quantities import build_model
@@ -31,11 +33,12 @@ from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
 from safemotion.replan.box import ParameterBox, box_margins, box_parameters, feasible_box
 from safemotion.replan.coverage import CORNERS, CoverageMap, blend
+from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
 from safemotion.trajectory.bspline import SplineBasis
-from safemotion.trajectory.motion import Motion, write_json
+from safemotion.trajectory.motion import Motion, json_ready, write_json
 
 BOX_DURATION = 1.5  # s, T of the box kicks
 BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
@@ -84,19 +87,41 @@ class AtlasEntry:
     energy_j: float  # of the box centre
     box: ParameterBox
     before: ParameterBox | None = None  # the box before expansion (for the tables)
+    raw: dict | None = field(default=None, repr=False, compare=False)  # as read or sealed: written back unchanged
 
     def to_dict(self) -> dict:
+        if self.raw is not None:
+            return self.raw
         return {"x_m": self.x_m, "h_m": self.h_m, "energy_j": self.energy_j, "box": self.box.to_dict(),
                 "before_expansion": ({"lower_offset": self.before.lower_offset.tolist(),
                                       "upper_offset": self.before.upper_offset.tolist()} if self.before else None)}
 
+    def sealed(self, robot: Robot, support: str, duration: float, speed: float) -> "AtlasEntry":
+        """This entry, just proven by this process, with its proof bound to its content (`entry_digest`)."""
+        d = json_ready(self.to_dict())
+        d["binding"] = {"sha256": entry_digest(model_hash(robot), support, duration, speed, d),
+                        "model_hash": model_hash(robot)}
+        return replace(self, raw=d)
+
     @staticmethod
     def from_dict(d: dict) -> "AtlasEntry":
-        box = ParameterBox.from_dict(d["box"])
-        b = d.get("before_expansion")
-        before = ParameterBox(box.centre, box.indices, box.names, np.array(b["lower_offset"]),
-                              np.array(b["upper_offset"])) if b else None
-        return AtlasEntry(float(d["x_m"]), float(d["h_m"]), float(d["energy_j"]), box, before)
+        try:
+            box = ParameterBox.from_dict(d["box"])
+            b = d.get("before_expansion")
+            before = ParameterBox(box.centre, box.indices, box.names, np.array(b["lower_offset"], float),
+                                  np.array(b["upper_offset"], float)) if b else None
+            return AtlasEntry(float(d["x_m"]), float(d["h_m"]), float(d["energy_j"]), box, before, raw=d)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise InvalidInput(f"malformed kick atlas entry: {type(exc).__name__}: {exc}") from None
+
+
+def entry_digest(model: str, support: str, duration: float, speed: float, entry: dict) -> str:
+    """SHA-256 of the robot model hash, the atlas's kick (support, T, impact speed, contact, safety) and the
+    entry as written (centre, box, its certificate) minus its binding: what the box's proof depends on."""
+    content = {"model_hash": model, "support": support, "duration_s": float(duration), "speed_m_s": float(speed),
+               "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
+               "entry": {k: v for k, v in entry.items() if k != "binding"}}
+    return hashlib.sha256(canonical(content)).hexdigest()
 
 
 @dataclass
@@ -156,6 +181,8 @@ class Replanner:
         if robot.name != atlas.robot:
             raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
         self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
+        model = model_hash(robot)
+        self.unbound = [i for i, e in enumerate(atlas.entries) if not self._bound(e, model)]  # never used
         model = build_model(robot, atlas.support)
         values = model.values()
         self.lateral = lateral_offset(robot, atlas.support)
@@ -168,6 +195,17 @@ class Replanner:
         self.basis = SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
         b = [self.basis.matrix(np.array([0.5]), d)[0] for d in range(2)] if self.basis else None
         self._b = b
+
+    def _bound(self, entry: AtlasEntry, model: str) -> bool:
+        """The entry's proof is bound to its content, this robot model and this atlas's kick."""
+        d = entry.raw or {}
+        b = d.get("binding") if isinstance(d, dict) else None
+        return isinstance(b, dict) and b.get("model_hash") == model and b.get("sha256") == entry_digest(
+            model, self.atlas.support, self.atlas.duration, self.atlas.speed, d) and entry.box.certified
+
+    def usable(self) -> list[AtlasEntry]:
+        """The entries whose proof is bound to their content (the others are never used)."""
+        return [e for i, e in enumerate(self.atlas.entries) if i not in self.unbound]
 
     def target(self, x: float, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(contact point, swing sole frame; target, support sole frame) for a ball at (x, h), m."""
@@ -223,20 +261,24 @@ class Replanner:
         _, target = self.target(x, h)
         velocity = np.array([self.atlas.speed, 0.0, 0.0])
         proven = self.atlas.coverage.box_for(x, h) if self.atlas.coverage is not None else None
-        if proven is not None:
+        if proven is not None and proven not in self.unbound:
             entry = self.atlas.entries[proven]
             xs, err_p, err_v, it = self.solve_in(entry, target, velocity, max_iter=FAST_ITERATIONS)
             if err_p > POSITION_TOLERANCE:
                 xs, err_p, err_v = self._witness(entry, x, h, velocity)
             return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
         best = None
-        for entry in sorted(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2):
+        usable = self.usable()
+        if not usable:
+            raise OutsideBoxes(f"no box of the atlas has its proof bound to its content ({len(self.unbound)} edited "
+                               "or unsealed): rebuild it with `safemotion kick box --atlas --install`")
+        for entry in sorted(usable, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2):
             xs, err_p, err_v, it = self.solve_in(entry, target, velocity)
             if err_p <= POSITION_TOLERANCE:
                 return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
             best = err_p if best is None else min(best, err_p)
         raise OutsideBoxes(f"ball at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm is outside every box of the atlas "
-                           f"({len(self.atlas.entries)} boxes; nearest reach misses by {best * 1000:.2f} mm); plan it "
+                           f"({len(usable)} usable boxes; nearest reach misses by {best * 1000:.2f} mm); plan it "
                            "in full with `safemotion kick plan`")
 
     def _witness(self, entry: AtlasEntry, x: float, h: float, velocity: np.ndarray):
@@ -264,17 +306,26 @@ class Replanner:
         return exchange(Problem.build(self.robot, task), x0=nearest.box.centre), nearest
 
     def motion(self, result: Replan, x: float, h: float) -> Motion:
-        """The re-planned motion, its task record (impact contract) and the box certificate's provenance."""
+        """The re-planned motion, its task record (impact contract) and the box's provenance; no certificate
+        (`certified` gives it one of its own)."""
         task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
                          speed=self.atlas.speed, ball_diameter=self.ball_diameter)
         ns = self.basis.n_coefficients
         box = result.entry.box
         return Motion.from_parameters(
             result.x, ns, robot=self.robot.description, support=self.atlas.support, joints=tuple(self.robot.leg_joints),
-            fixed_joints=dict(self.robot.fixed_joints), task=task.describe(), certified=box.certified,
-            certificate=box.certificate.to_dict() if box.certificate is not None else None,
+            fixed_joints=dict(self.robot.fixed_joints), task=task.describe(),
             solver={"method": "replan (kinematics only, inside a proven box)", "iterations": result.iterations,
                     "seconds": result.seconds, "position_error_m": result.position_error_m,
                     "velocity_error_m_s": result.velocity_error_m_s,
                     "box": {"x_m": result.entry.x_m, "h_m": result.entry.h_m, "names": box.names,
                             "lower": box.lower[box.indices].tolist(), "upper": box.upper[box.indices].tolist()}})
+
+
+def certified(robot: Robot, motion: Motion):
+    """(`motion` with a certificate of its own bound to it, that certificate): every constraint its kick task
+    requires, under the task's safety — the re-planned motion proven again, not only covered by its box."""
+    from safemotion.certify.binding import bind, required_kinds
+    from safemotion.certify.certificate import certify
+    cert = certify(robot, motion, constraints=required_kinds(motion), safety=Safety.from_dict(motion.task.get("safety")))
+    return bind(robot, motion, cert), cert

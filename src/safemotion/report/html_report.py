@@ -4,6 +4,8 @@ solver record and, when `simulate` wrote `simulation.json` beside it, the replay
 
 from __future__ import annotations
 
+import json
+
 import math
 from pathlib import Path
 
@@ -211,32 +213,28 @@ def write_motion_html(robot: Robot, motion: Motion, certificate: Certificate | N
     return write_page(out / "report.html", title, scene.page(title, speed), sections)
 
 
-def _walk_certificates(walk: dict) -> str:
-    """One row per motion of the walk: its library file, whether that file is the one the walk was made
-    from (SHA-256), its certificate's status and worst margin — read from the library file itself."""
-    import hashlib
-    import json
-    folder = Path(walk.get("library") or "")
+def _walk_certificates(walk: dict, standings: list) -> str:
+    """One row per motion of the walk: its library file, and whether it is certified — the library file is
+    the one the walk recorded (SHA-256) and its bound certificate holds for the motion the walk embeds
+    (`navigate.walk.walk_standing`)."""
     rows = ['<table id="walk-certificates" class="facts"><tr><th>#</th><th>step</th><th>motion</th>'
-            "<th>library file</th><th>same file</th><th>certificate</th><th>worst margin (%)</th></tr>"]
-    for i, entry in enumerate(walk["steps"], 1):
-        for part in ("swing", "transfer"):
-            ref = entry[part]
-            path = folder / ref["library_file"]
-            same, status, margin = "missing", "?", ""
-            if path.exists():
-                raw = path.read_bytes()
-                same = "yes" if hashlib.sha256(raw).hexdigest() == ref["sha256"] else "NO (changed)"
-                cert = json.loads(raw).get("certificate")
-                if cert:
-                    c = Certificate.from_dict(cert)
-                    status, margin = c.status, f"{c.margins().min():.3f}"
-            rows.append(f"<tr><td>{i}</td><td>{entry['step']}</td><td>{part}</td><td>{ref['library_file']}</td>"
-                        f"<td>{same}</td><td>{status}</td><td>{margin}</td></tr>")
+            "<th>library file</th><th>certificate</th><th>worst margin (%)</th></tr>"]
+    folder = Path(walk.get("library") or "")
+    parts = [(i, entry, part) for i, entry in enumerate(walk["steps"], 1) for part in ("swing", "transfer")]
+    for (i, entry, part), (_, _, standing) in zip(parts, standings):
+        ref = entry[part]
+        margin = ""
+        if standing.certified:
+            c = Certificate.from_dict(json.loads((folder / ref["library_file"]).read_bytes())["certificate"])
+            margin = f"{c.margins().min():.3f}"
+        label = "certified" if standing.certified else f"{standing.status}: {standing.reason}"
+        rows.append(f"<tr><td>{i}</td><td>{entry['step']}</td><td>{part}</td><td>{ref['library_file']}</td>"
+                    f"<td>{label}</td><td>{margin}</td></tr>")
     return "".join(rows) + "</table>"
 
 
-def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path, str]], summary: list[str]) -> Path:
+def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path, str]], summary: list[str],
+                    standings: list) -> Path:
     out = Path(out)
     scene, notes = walk_scene(robot, walk, [out])
     fs = walk["footsteps"]
@@ -252,7 +250,7 @@ def write_walk_html(robot: Robot, walk: dict, out: Path, plots: list[tuple[Path,
                      f"{math.degrees(yaw):.1f}</td><td>{st['t_start']:.3f}–{st['t_end']:.3f}</td></tr>")
     sections = [("Summary", f"<pre>{chr(10).join(summary)}</pre>" + facts(rows)),
                 ("Footsteps", "".join(table) + "</table>"),
-                ("Certificates", _walk_certificates(walk)),
+                ("Certificates", _walk_certificates(walk, standings)),
                 ("Plots", "".join(image(p, c) for p, c in plots if Path(p).exists()))]
     sim = _simulation_section([out])
     if sim:

@@ -131,15 +131,16 @@ def report_motion_file(robot: Robot, motion: Motion, data: dict, outdir: str | P
     """Plots, report.html and motion.gif of a motion file; its embedded certificate, or one computed now.
     `refresh`: the plots and GIF in `outdir` are this motion's (written by `plan` just before): rewrite
     report.html only (to add the replay)."""
+    from safemotion.certify.binding import required_kinds, status
     from safemotion.certify.certificate import certify
-    from safemotion.certify.constraints import KINDS, Safety
-    if data.get("certificate"):
-        cert, origin = Certificate.from_dict(data["certificate"]), "embedded in the file"
-    else:
+    from safemotion.certify.constraints import Safety
+    standing = status(robot, data, motion)
+    if standing.certified:
+        cert, origin = Certificate.from_dict(data["certificate"]), "embedded in the file, bound to its content (SHA-256)"
+    else:  # what the file claims does not count: prove it now, every required constraint
         task = motion.task or {}
-        cert = certify(robot, motion, constraints=tuple(task.get("continuous", KINDS)),
-                       safety=Safety.from_dict(task.get("safety")))
-        origin = "computed now (the file carries none)"
+        cert = certify(robot, motion, constraints=required_kinds(motion), safety=Safety.from_dict(task.get("safety")))
+        origin = f"computed now — the file's own does not count: {standing.reason}"
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     if refresh:
@@ -168,10 +169,15 @@ def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path 
             plots.insert(0, (Path(where) / "footsteps.png", "top view: obstacles (+ margin), footprints, the swings' "
                                                             "certified swept footprints, CoM and ZMP"))
             break
+    from safemotion.navigate.walk import walk_standing
+    standings = walk_standing(robot, walk)
+    bad = [f"{step} {part}: {st.reason}" for step, part, st in standings if not st.certified]
     summary = [f"walk          {len(walk['steps'])} steps, {fs.get('duration_s', 0):.3f} s, cost {fs.get('cost', 0):.4f} "
                f"({fs.get('method')})", f"library       {walk.get('library')} (model {walk.get('library_model_hash')})",
-               "certificates  every swing and transfer is a certified library motion (see `safemotion library list`)"]
-    html = write_walk_html(robot, walk, out, plots, summary)
+               f"certificates  {len(standings) - len(bad)}/{len(standings)} motions certified (each the content of "
+               "its library file, bound to its certificate by SHA-256)" + ("" if not bad else
+                                                                           "; NOT certified: " + "; ".join(bad[:5]))]
+    html = write_walk_html(robot, walk, out, plots, summary, standings)
     pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
     floor = [to_world(st["landing_pose"], np.c_[_sole_polygon(robot, "left" if st["support"] == "right" else "right"),
                                                 np.zeros(4)])[:, :2] for st in fs["steps"]]

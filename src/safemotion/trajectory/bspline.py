@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -101,15 +101,36 @@ class SplineBasis:
         return np.clip(k, 0, self.n_spans - 1)
 
 
+MAX_COEFFICIENTS = 20  # Ns: the exact span polynomials and the interval tapes grow with it
+KNOT_BITS = 48  # T/(Ns+1) is kept to this many significant bits, so that every knot j·T/(Ns+1) is a double
+
+
 def check_duration(duration: float) -> float:
+    if isinstance(duration, bool) or not isinstance(duration, (int, float, np.floating, np.integer)):
+        raise InvalidInput(f"duration T must be a number of seconds, got {duration!r}")
     d = float(duration)
     if not (math.isfinite(d) and d > 0):
         raise InvalidInput(f"duration T must be a positive finite number of seconds, got {duration!r}")
     return d
 
 
+def representable_duration(duration: float, n_spans: int) -> float:
+    """The duration nearest `duration` (within 2⁻⁴⁸ relative) whose knots j·T/n_spans, j = 0 … n_spans, are
+    all exact doubles: T/n_spans is rounded to KNOT_BITS significant bits. The portable splines a motion
+    file holds (knots as doubles) are then exactly the curve its parametrisation defines, and certifies."""
+    if not 1 <= n_spans <= 2 ** (53 - KNOT_BITS):
+        raise InvalidInput(f"{n_spans} knot spans: at most {2 ** (53 - KNOT_BITS)} are supported")
+    step = duration / n_spans
+    quantum = math.ldexp(1.0, math.frexp(step)[1] - KNOT_BITS)
+    step = round(step / quantum) * quantum
+    return step * n_spans
+
+
 def check_coefficients(coefficients: np.ndarray, n_joints: int | None = None) -> np.ndarray:
-    c = np.asarray(coefficients, dtype=float)
+    try:
+        c = np.asarray(coefficients, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"coefficients must be a (joints, Ns) array of numbers (rad): {exc}") from None
     if c.ndim != 2:
         raise InvalidInput(f"coefficients must be a (joints, Ns) array, got shape {c.shape}")
     if n_joints is not None and c.shape[0] != n_joints:
@@ -117,6 +138,8 @@ def check_coefficients(coefficients: np.ndarray, n_joints: int | None = None) ->
     if not np.all(np.isfinite(c)):
         bad = np.argwhere(~np.isfinite(c))[0]
         raise InvalidInput(f"coefficient [{bad[0]}, {bad[1]}] is {c[tuple(bad)]}; coefficients must be finite")
+    if c.shape[1] > MAX_COEFFICIENTS:
+        raise InvalidInput(f"{c.shape[1]} coefficients per joint: at most {MAX_COEFFICIENTS} are supported")
     SplineBasis(c.shape[1])
     return c
 
@@ -130,7 +153,8 @@ class JointTrajectory:
 
     def __post_init__(self):
         object.__setattr__(self, "coefficients", check_coefficients(self.coefficients))
-        object.__setattr__(self, "duration", check_duration(self.duration))
+        n_spans = self.coefficients.shape[1] + 1
+        object.__setattr__(self, "duration", representable_duration(check_duration(self.duration), n_spans))
 
     @property
     def basis(self) -> SplineBasis:
@@ -179,11 +203,31 @@ class JointTrajectory:
         return {"q_min": qk.min(2), "q_max": qk.max(2), "dq_min": dk.min(2), "dq_max": dk.max(2)}
 
     def scipy_splines(self) -> list[BSpline]:
-        """One `scipy.interpolate.BSpline` per joint over t ∈ [0, T] s that reproduces q(t) exactly."""
-        knots = self.basis.knots * self.duration
+        """One `scipy.interpolate.BSpline` per joint over t ∈ [0, T] s that reproduces q(t) exactly: the knots
+        j·T/(Ns+1) are exact doubles (`representable_duration`), the control points copies of coefficients."""
+        m = self.basis.n_spans
+        step = self.duration / m  # exact: T was chosen so
+        interior = np.arange(1, m) * step
+        knots = np.concatenate([np.zeros(4), interior, np.full(4, self.duration)])
         return [BSpline(knots, cp, DEGREE) for cp in self.control_points]
 
+    def exact_pieces(self) -> tuple[list, list]:
+        """(breakpoints, pieces) of the exact curve: breakpoints j·T/(Ns+1) as fractions, and per piece, per
+        joint, the coefficients by power of s ∈ [0, 1] (s = (t − u_i)/h_i) — the form of
+        `trajectory.spline.SplineMotion.exact_pieces`, to compare a file's splines with exactly."""
+        from fractions import Fraction
+        ns, m = self.coefficients.shape[1], self.basis.n_spans
+        T = Fraction(self.duration)
+        p = [[Fraction(float(v)) for v in row] for row in self.coefficients]
+        pieces = []
+        for span in exact_span_polynomials(ns):  # [power][coefficient], power of τ − u_k, τ ∈ [0, 1]
+            scale = [Fraction(1, m) ** d for d in range(4)]
+            pieces.append([[sum((a * c for a, c in zip(span[d], row)), Fraction(0)) * scale[d] for d in range(4)]
+                           for row in p])
+        return [T * Fraction(j, m) for j in range(m + 1)], pieces
 
+
+@lru_cache(maxsize=None)
 def exact_span_polynomials(n_coefficients: int) -> list:
     """The span polynomials of `SplineBasis(n).span_polynomials` as exact fractions, from Cox–de Boor on
     the rational knots j/(Ns+1): nested lists [span][power][coefficient] of `fractions.Fraction`.

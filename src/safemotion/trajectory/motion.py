@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from safemotion.errors import InvalidInput
 from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
@@ -90,24 +89,44 @@ class Motion:
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> "Motion":
-        if d.get("format") != FORMAT:
-            raise InvalidInput(f"not a motion file: format is {d.get('format')!r}, expected {FORMAT!r}")
-        try:
-            coefficients = np.array(d["parametrisation"]["coefficients"], dtype=float)
-            traj = JointTrajectory(coefficients, float(d["duration"]))
-            joints = tuple(d["joints"])
-        except (KeyError, TypeError) as exc:
-            raise InvalidInput(f"motion file is missing field {exc}") from exc
-        # The portable splines must describe the same motion as the parametrisation.
-        for name, s, ref in zip(joints, d.get("splines", []), traj.scipy_splines()):
-            spline = BSpline(np.array(s["knots"]), np.array(s["coefficients"]), int(s["degree"]))
-            probe = np.linspace(0, traj.duration, 7)
-            if not np.allclose(spline(probe), ref(probe), atol=1e-9):
-                raise InvalidInput(f"motion file: spline of {name!r} disagrees with its coefficients")
-        return Motion(robot=d["robot"], support=d["support"], joints=joints, trajectory=traj,
-                      fixed_joints=d.get("fixed_joints") or {}, task=d.get("task") or {}, cost=d.get("cost"),
-                      margins=d.get("margins"), certified=d.get("certified"), certificate=d.get("certificate"),
-                      solver=d.get("solver"))
+        """A motion from its JSON form. Its portable `splines`, when present, must be exactly the curve of its
+        `parametrisation` (compared as exact rational polynomial pieces): a file whose splines say one thing
+        and whose parametrisation another is refused, whatever the size of the difference."""
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise InvalidInput(f"not a motion file: format is {got!r}, expected {FORMAT!r}")
+        for key in ("robot", "support", "joints", "duration", "parametrisation"):
+            if key not in d:
+                raise InvalidInput(f"motion file is missing field {key!r}")
+        if not isinstance(d["robot"], (str, dict)):
+            raise InvalidInput(f"motion file: 'robot' must be a bundled robot name or a robot description object, "
+                               f"got {d['robot']!r}")
+        joints = d["joints"]
+        if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
+            raise InvalidInput(f"motion file: 'joints' must be a list of joint names, got {joints!r}")
+        par = d["parametrisation"]
+        if not isinstance(par, dict) or "coefficients" not in par:
+            raise InvalidInput("motion file: 'parametrisation' must be an object with 'coefficients' (rad)")
+        coefficients = numbers(par["coefficients"], "parametrisation.coefficients", ndim=2)
+        duration = numbers(d["duration"], "duration", ndim=0)
+        traj = JointTrajectory(coefficients, float(duration))
+        if traj.duration != float(duration):
+            raise InvalidInput(f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
+                               f"writes (its knots j·T/{coefficients.shape[1] + 1} must be exact doubles; nearest "
+                               f"{traj.duration!r} s): the file was not written by safemotion or was edited")
+        fixed = d.get("fixed_joints") or {}
+        if not isinstance(fixed, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                  and math.isfinite(v) for v in fixed.values()):
+            raise InvalidInput(f"motion file: 'fixed_joints' must map joint names to finite angles (rad), got {fixed!r}")
+        for key in ("task", "certificate", "cost", "margins", "solver"):
+            if d.get(key) is not None and not isinstance(d[key], dict):
+                raise InvalidInput(f"motion file: {key!r} must be an object, got {type(d[key]).__name__}")
+        motion = Motion(robot=d["robot"], support=d["support"], joints=tuple(joints), trajectory=traj,
+                        fixed_joints=fixed, task=d.get("task") or {}, cost=d.get("cost"), margins=d.get("margins"),
+                        certified=d.get("certified"), certificate=d.get("certificate"), solver=d.get("solver"))
+        if d.get("splines") is not None:
+            check_same_curve(motion, d)
+        return motion
 
     def save(self, path: str | Path) -> Path:
         """Write the JSON atomically (a temporary file renamed into place)."""
@@ -116,6 +135,53 @@ class Motion:
     @staticmethod
     def load(path: str | Path) -> "Motion":
         return Motion.from_dict(read_json(path))
+
+
+def numbers(value, what: str, ndim: int) -> np.ndarray:
+    """`value` (from JSON) as a float array of `ndim` dimensions; strings, booleans, ragged rows refused."""
+    try:
+        raw = np.asarray(value)
+    except ValueError:
+        raw = None
+    if raw is None or raw.dtype.kind not in "iuf" or raw.ndim != ndim:
+        shape = "a number" if ndim == 0 else f"a {ndim}-D array of numbers (equal-length rows)"
+        raise InvalidInput(f"motion file: {what} must be {shape}, got {str(value)[:80]!r}")
+    out = raw.astype(float)
+    if not np.all(np.isfinite(out)):
+        raise InvalidInput(f"motion file: {what} must be finite, got {str(value)[:80]!r}")
+    return out
+
+
+def check_same_curve(motion: Motion, d: dict) -> None:
+    """Refuse a motion file whose portable `splines` are not exactly its parametrisation's curve: the same
+    breakpoints and the same polynomial on every piece, in exact rationals (the floats as written)."""
+    from safemotion.trajectory.spline import SplineMotion
+    portable = SplineMotion.from_dict({"support": d["support"], "joints": d["joints"], "splines": d["splines"],
+                                       "duration": d["duration"]})
+    # The same knot vector and the same coefficients: the same curve (a B-spline's coefficients on given knots
+    # are unique). Compared as the doubles written, so exactly; anything else goes to the rational comparison.
+    ours = dict(zip(motion.joints, motion.trajectory.scipy_splines()))
+    if all(s.degree == DEGREE and name in ours and np.array_equal(s.knots, ours[name].t)
+           and np.array_equal(s.coefficients, ours[name].c) for name, s in zip(portable.joints, portable.splines)) \
+            and set(ours) == set(portable.joints):
+        return
+    breakpoints, pieces = motion.trajectory.exact_pieces()
+    if portable.breakpoints != breakpoints or portable.degree != DEGREE:
+        raise InvalidInput("motion file: its portable 'splines' are not the curve of its 'parametrisation' (other "
+                           f"knots or degree: breakpoints {[float(b) for b in portable.breakpoints][:8]}, expected "
+                           f"{[float(b) for b in breakpoints][:8]}); refused: which one would be the motion?")
+    exact = portable.exact_pieces
+    row = {name: j for j, name in enumerate(motion.joints)}
+    if set(row) != set(portable.joints):
+        raise InvalidInput(f"motion file: its portable 'splines' name joints {sorted(portable.joints)}, its "
+                           f"parametrisation {sorted(row)}")
+    for i, (got, want) in enumerate(zip(exact, pieces)):
+        for j, name in enumerate(portable.joints):
+            if got[j] != want[row[name]]:
+                diff = max(abs(float(a - b)) for a, b in zip(got[j], want[row[name]]))
+                raise InvalidInput(f"motion file: the portable spline of {name!r} differs from its parametrisation on "
+                                   f"piece {i} (a polynomial coefficient off by {diff:.3g} rad); refused: which one "
+                                   "would be the motion?")
 
 
 def read_json(path: str | Path) -> dict:
