@@ -22,7 +22,7 @@ from safemotion.trajectory.spline import SplineMotion
 def as_file(motion: sm.Motion) -> dict:
     """The portable part of a motion file only (no parametrisation, no task)."""
     d = motion.to_dict()
-    return {k: d[k] for k in ("robot", "support", "joints", "splines")}
+    return {k: d[k] for k in ("robot", "support", "joints", "splines", "duration")}
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,8 @@ def test_margins_shrink_the_limits(hoap3, tmp_path, capsys):
     (lambda d: d["splines"][0]["knots"].reverse(), "non-decreasing"),
     (lambda d: d["splines"][2]["coefficients"].__setitem__(1, float("nan")), "finite"),
     (lambda d: d.update(robot={"urdf": talos_urdf(), "leg_joints": TALOS_LEGS}), "soles"),
-    (lambda d: d["splines"][0].update(knots=[0, 0, 0.5, 1, 1], coefficients=[0, 0.1, 0.0], degree=1), "jumps"),
+    (lambda d: d["splines"][0].update(knots=[0, 0, d["duration"] / 2, d["duration"], d["duration"]],
+                                      coefficients=[0, 0.1, 0.0], degree=1), "jumps"),
     (lambda d: d.update(joints=d["joints"][:11]), "splines for"),
 ])
 def test_bad_motion_files_are_refused_clearly(hoap3, tmp_path, capsys, change, message):
