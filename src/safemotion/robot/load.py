@@ -67,6 +67,20 @@ class Robot:
         return str(self.soles[check_foot(foot)]["frame"])
 
 
+def number(value, what: str, *, positive: bool = False, error: type[InvalidInput] = InvalidInput) -> float:
+    """`value` as a float if it is a finite JSON/Python number (not a bool, not a string), else `error`
+    naming `what`, the value and what was expected."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise error(f"{what} must be a number, got {value!r} ({type(value).__name__})")
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise error(f"{what} must be a finite number{' > 0' if positive else ''}, got {value!r}")
+    return v
+
+
 def check_foot(foot: str) -> str:
     if foot not in FEET:
         raise InvalidInput(f"foot must be 'right' or 'left', got {foot!r}")
@@ -99,6 +113,8 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         return load_robot(path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None)
     if not isinstance(description, Mapping):
         raise InvalidInput(f"robot must be a bundled name, a URDF path or a description object, got {description!r}")
+    if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
+        raise InvalidInput(f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}")
     allowed = {"name", "urdf", "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
                "collision_radius", "fixed_joints"}
     unknown = set(description) - allowed
@@ -106,6 +122,13 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         raise InvalidInput(f"robot description has unknown fields {sorted(unknown)}; expected some of {sorted(allowed)}")
     if ("urdf" in description) == ("name" in description):
         raise InvalidInput("robot description needs exactly one of 'urdf' (a path) or 'name' (a bundled robot)")
+    for key in ("urdf", "name"):
+        if key in description and not isinstance(description[key], str):
+            raise InvalidInput(f"robot description: {key!r} must be a string, got {description[key]!r}")
+    for key in ("soles", "fixed_joints"):
+        if description.get(key) is not None and not isinstance(description[key], Mapping):
+            raise InvalidInput(f"robot description: {key!r} must be an object keyed by "
+                               f"{'foot' if key == 'soles' else 'joint name'}, got {description[key]!r}")
     if "urdf" in description:
         path = Path(str(description["urdf"]))
         target = path if path.is_absolute() else Path(base_dir) / path
@@ -120,8 +143,8 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         kwargs["fixed_joints"] = {**kwargs.get("fixed_joints", {}), **fixed_joints}
     soles = kwargs.get("soles")
     if soles is not None:
-        kwargs["soles"] = {f: {**v, "x": tuple(v["x"]), "y": tuple(v["y"])} if isinstance(v, Mapping) else v
-                           for f, v in soles.items()}
+        kwargs["soles"] = {f: {**v, **{a: tuple(v[a]) for a in ("x", "y") if isinstance(v.get(a), list)}}
+                           if isinstance(v, Mapping) else v for f, v in soles.items()}
     return load_robot(target, **kwargs)
 
 
@@ -154,18 +177,32 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
         if not path.is_file():
             raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(ROBOTS)}) nor a URDF file")
         name = path.stem
-    leg_joints = tuple(leg_joints if leg_joints is not None else defaults.get("leg_joints", ()))
+    leg_joints = leg_joints if leg_joints is not None else defaults.get("leg_joints", ())
+    if isinstance(leg_joints, str) or not isinstance(leg_joints, (list, tuple)) or \
+            not all(isinstance(j, str) for j in leg_joints):
+        raise InvalidInput(f"leg_joints must be a list of 12 distinct joint names, got {leg_joints!r}")
+    leg_joints = tuple(leg_joints)
     soles = soles if soles is not None else defaults.get("soles")
     if len(leg_joints) != 12 or len(set(leg_joints)) != 12:
         raise InvalidInput(f"leg_joints must be 12 distinct joint names, got {list(leg_joints)!r}")
     if soles is None:
         raise InvalidInput("soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}")
-    mu = float(defaults.get("mu", 0.5) if mu is None else mu)
-    if not (math.isfinite(mu) and mu > 0):
-        raise InvalidInput(f"friction coefficient mu must be a positive number, got {mu!r}")
-    motor = float(defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient)
-    radius = float(defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius)
+    if not isinstance(soles, Mapping):
+        raise InvalidInput(f"soles must be an object {{'right': {{…}}, 'left': {{…}}}}, got {soles!r}")
+    if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
+        raise InvalidInput(f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}")
+    mu = number(defaults.get("mu", 0.5) if mu is None else mu, "friction coefficient mu", positive=True)
+    motor = number(defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient,
+                   "motor_coefficient", positive=True)
+    radius = number(defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius,
+                    "collision_radius (m)", positive=True)
+    for key, value in (("dq_max", dq_max), ("tau_max", tau_max)):
+        if isinstance(value, Mapping):
+            unknown = sorted(set(value) - set(leg_joints))
+            if unknown:
+                raise InvalidInput(f"{key} names {unknown[0]!r}, not a leg joint; expected some of {list(leg_joints)}")
 
+    _check_urdf_inertials(path)
     try:
         full = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with its own text
@@ -180,6 +217,7 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
                                "joints with limits are supported")
     lock_ids, q_lock, fixed = _locked_posture(full, set(leg_joints), fixed_joints or {})
     model = pin.buildReducedModel(full, lock_ids, q_lock)
+    _check_inertias(model, path)
 
     soles_checked = _check_soles(model, soles, radius)
     limits = _limits(model, leg_joints, dq_max, tau_max)
@@ -211,9 +249,7 @@ def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, 
             continue
         idx = full.joints[j].idx_q
         lo, hi = full.lowerPositionLimit[idx], full.upperPositionLimit[idx]
-        value = float(fixed_joints.get(joint, min(max(0.0, lo), hi)))
-        if not math.isfinite(value):
-            raise InvalidInput(f"fixed joint {joint!r} value must be finite, got {value!r}")
+        value = number(fixed_joints.get(joint, min(max(0.0, lo), hi)), f"fixed joint {joint!r} angle (rad)")
         q[idx] = value
         fixed[joint] = value
     return lock_ids, q, fixed
@@ -226,13 +262,21 @@ def _check_soles(model: pin.Model, soles: Mapping[str, Mapping[str, object]], ra
         if foot not in soles:
             raise InvalidInput(f"soles must describe both feet ('right', 'left'); missing {foot!r}")
         spec = soles[foot]
-        frame = str(spec.get("frame", ""))
+        if not isinstance(spec, Mapping):
+            raise InvalidInput(f"soles[{foot!r}] must be an object {{'frame': name, 'x': [min, max], 'y': [min, max]}} "
+                               f"(m, sole frame), got {spec!r}")
+        frame = spec.get("frame", "")
+        if not isinstance(frame, str):
+            raise InvalidInput(f"soles[{foot!r}].frame must be a frame name, got {frame!r}")
         if not model.existFrame(frame):
             raise UnknownFrame(frame, frames)
         rect = {}
         for axis in ("x", "y"):
-            lo, hi = (float(v) for v in spec.get(axis, (math.nan, math.nan)))
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < 0 < hi):
+            pair = spec.get(axis)
+            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+                raise InvalidInput(f"sole {foot!r} {axis} range must be a pair [min, max] (m, sole frame), got {pair!r}")
+            lo, hi = (number(v, f"sole {foot!r} {axis} range bound") for v in pair)
+            if not (lo < 0 < hi):
                 raise InvalidInput(f"sole {foot!r} {axis} range must be finite with min < 0 < max (m, sole "
                                    f"frame), got {spec.get(axis)!r}")
             rect[axis] = (lo, hi)
@@ -248,15 +292,63 @@ def _check_soles(model: pin.Model, soles: Mapping[str, Mapping[str, object]], ra
     return out
 
 
+def _check_urdf_inertials(path: Path) -> None:
+    """Each link's <inertial>, as written: <mass value> finite and ≥ 0, <inertia> six finite numbers (the URDF
+    parser would otherwise drop a malformed one silently and plan with that link massless)."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError, ValueError) as exc:
+        raise InvalidModel(f"cannot parse URDF {str(path)!r}: {exc}") from None
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"URDF {str(path)!r}: link {link.get('name')!r}"
+        mass = inertial.find("mass")
+        values = {"mass": None if mass is None else mass.get("value")}
+        inertia = inertial.find("inertia")
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            values[key] = None if inertia is None else inertia.get(key)
+        for key, text in values.items():
+            try:
+                v = float(text)
+            except (TypeError, ValueError):
+                v = math.nan
+            if not math.isfinite(v) or (key == "mass" and v < 0):
+                raise InvalidModel(f"{where} <inertial> {key} is {text!r}; expected a finite number"
+                                   f"{' ≥ 0 (kg)' if key == 'mass' else ' (kg·m²)'}")
+
+
+def _check_inertias(model: pin.Model, path: Path) -> None:
+    """Every body's mass finite and ≥ 0, its rotational inertia finite and positive semi-definite, and the
+    robot's total mass > 0 (a URDF without <inertial> elements has none: its dynamics would be all zero)."""
+    total = 0.0
+    for j in range(1, model.njoints):
+        body = model.inertias[j]
+        mass, inertia = float(body.mass), np.asarray(body.inertia)
+        where = f"URDF {str(path)!r}: the body moved by joint {model.names[j]!r}"
+        if not (math.isfinite(mass) and mass >= 0):
+            raise InvalidModel(f"{where} has mass {mass!r}; expected a finite mass ≥ 0 (kg)")
+        if not np.all(np.isfinite(inertia)) or np.linalg.eigvalsh(inertia).min() < -1e-9 * max(1.0, abs(inertia).max()):
+            raise InvalidModel(f"{where} has a rotational inertia with eigenvalues "
+                               f"{np.round(np.linalg.eigvalsh(inertia), 6).tolist()}; expected a finite positive "
+                               "semi-definite matrix (kg·m²)")
+        total += mass
+    if not total > 0:
+        raise InvalidModel(f"URDF {str(path)!r}: total mass {total} kg; expected > 0 (give its links <inertial> "
+                           "elements with <mass> and <inertia>: the dynamics need them)")
+
+
 def _limits(model: pin.Model, leg_joints, dq_max, tau_max) -> dict:
     def override(value, joint, key):
         if value is None:
             return None
-        v = value[joint] if isinstance(value, Mapping) else value
-        v = float(v)
-        if not (math.isfinite(v) and v > 0):
-            raise InvalidInput(f"{key} for {joint!r} must be a positive number, got {v!r}")
-        return v
+        if isinstance(value, Mapping):
+            if joint not in value:
+                return None  # the URDF's
+            value = value[joint]
+        return number(value, f"{key} for {joint!r}", positive=True)
 
     limits = {}
     for joint in leg_joints:

@@ -119,13 +119,31 @@ class Motion:
 
 
 def read_json(path: str | Path) -> dict:
+    """A JSON object from `path`; unreadable, malformed, too deeply nested, NaN/Infinity literals and numbers
+    beyond the float range are `InvalidInput` naming the file (never a RecursionError or OverflowError)."""
+    def no_constant(name: str):
+        raise ValueError(f"{name} is not a number JSON allows (write a finite number)")
+
+    def finite_float(text: str) -> float:
+        value = float(text)
+        if not math.isfinite(value):
+            raise ValueError(f"number {text[:40]} is beyond the float range (|x| < 1.8e308)")
+        return value
+
+    def bounded_int(text: str) -> int:
+        if len(text.lstrip("-")) > 308:
+            raise ValueError(f"integer of {len(text.lstrip('-'))} digits is beyond the float range (|x| < 1e308)")
+        return int(text)
+
     try:
-        with open(path) as f:
-            data = json.load(f)
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InvalidInput(f"cannot read motion file {str(path)!r}: {exc}") from exc
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f, parse_constant=no_constant, parse_float=finite_float, parse_int=bounded_int)
+    except RecursionError:
+        raise InvalidInput(f"cannot read JSON file {str(path)!r}: nested too deeply") from None
+    except (OSError, ValueError) as exc:  # ValueError: JSONDecodeError, UnicodeDecodeError, the guards above
+        raise InvalidInput(f"cannot read JSON file {str(path)!r}: {exc}") from None
     if not isinstance(data, dict):
-        raise InvalidInput(f"motion file {str(path)!r} must hold a JSON object")
+        raise InvalidInput(f"JSON file {str(path)!r} must hold a JSON object, got a {type(data).__name__}")
     return data
 
 
