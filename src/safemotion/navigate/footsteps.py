@@ -38,6 +38,8 @@ from safemotion.tasks.postures import placement, posture, step as graph_step
 
 FORMAT = "safemotion.footsteps/1"
 SWEPT_INTERVALS = 16  # time intervals of the swing whose sole enclosures make up the swept footprint
+MAX_TREE_DEPTH = 12  # tree_search: measured 0.4 s at depth 10, 2.2 s at 12, 16 s at 14 (×≈3 a level)
+MAX_EXPANSIONS = 10_000_000  # A*/MHA* expansion limit accepted (the default is 200 000)
 
 
 def compose(pose, local) -> np.ndarray:
@@ -438,7 +440,10 @@ def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan
 
 def tree_search(steps: StepSet, scene: Scene, depth: int = 6) -> Plan:
     """The thesis's tree search: every sequence of ≤ `depth` valid steps, breadth first, no pruning; the
-    cheapest one that reaches the goal (ties: the shortest). Exponential in `depth`."""
+    cheapest one that reaches the goal (ties: the shortest). Exponential in `depth` (≤ MAX_TREE_DEPTH)."""
+    if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= MAX_TREE_DEPTH:
+        raise InvalidInput(f"tree search depth must be an integer in [1, {MAX_TREE_DEPTH}] (exponential: "
+                           f"depth {MAX_TREE_DEPTH} takes seconds), got {depth!r}")
     t0 = time.perf_counter()
     goal = _goal_check(scene)
     pose, name = start_state(steps, scene)

@@ -19,6 +19,8 @@ from safemotion.navigate.collision import inflate, rectangle
 from safemotion.trajectory.motion import read_json
 
 FORMAT = "safemotion.scene/1"
+MAX_OBSTACLES = 1_000  # per scene: footsteps.png draws 1000 in ≈ 7 s (10 000: 45 s), the search is ms
+MAX_TARGET_POINTS = 100_000  # points of a moving target's path
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,10 @@ class Scene:
     def inflated(self) -> np.ndarray:
         """The obstacles grown by the safety margin: what no footprint may touch."""
         return inflate(self.obstacles, self.margin_m)
+
+
+def _is_number(v) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def _number(d: dict, key: str, where: str, default=None, positive: bool = False, non_negative: bool = False):
@@ -93,25 +99,37 @@ def scene_from_dict(d: dict) -> Scene:
         tolerance = _number(g, "tolerance_m", "goal", default=0.05, positive=True)
     else:
         t = d["target"]
-        path = np.asarray(t.get("path") if isinstance(t, dict) else None, dtype=object)
-        try:
-            path = np.asarray(path, float)
-        except (TypeError, ValueError):
-            raise InvalidInput("scene: target.path must be a list of [t_s, x, y]") from None
+        if not isinstance(t, dict):
+            raise InvalidInput(f"scene: 'target' must be an object {{path: [[t_s, x, y], …]}}, got {t!r}")
+        raw = t.get("path")
+        if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_TARGET_POINTS or not all(
+                isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p) for p in raw):
+            raise InvalidInput(f"scene: target.path must be a list of 1 to {MAX_TARGET_POINTS} points [t_s, x, y] "
+                               "(numbers)")
+        path = np.asarray(raw, float)
         if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1 or not np.all(np.isfinite(path)) or \
                 np.any(np.diff(path[:, 0]) <= 0):
             raise InvalidInput("scene: target.path must be [[t_s, x, y], …], finite, times increasing")
         target = Target(path[:, 0], path[:, 1:])
         tolerance = _number(t, "tolerance_m", "target", default=0.05, positive=True)
+    raw_obstacles = d.get("obstacles", [])
+    if not isinstance(raw_obstacles, list):
+        raise InvalidInput(f"scene: 'obstacles' must be a list of {{x, y, length, width, yaw_deg}} objects, "
+                           f"got {raw_obstacles!r}")
+    if len(raw_obstacles) > MAX_OBSTACLES:
+        raise InvalidInput(f"scene: {len(raw_obstacles)} obstacles; at most {MAX_OBSTACLES} are supported")
+    robot = d.get("robot", "hoap3")
+    if not isinstance(robot, str):
+        raise InvalidInput(f"scene: 'robot' must be a robot name, got {robot!r}")
     obstacles = []
-    for i, o in enumerate(d.get("obstacles", [])):
+    for i, o in enumerate(raw_obstacles):
         if not isinstance(o, dict):
             raise InvalidInput(f"scene: obstacles[{i}] must be an object {{x, y, length, width, yaw_deg}}")
         w = f"obstacles[{i}]"
         obstacles.append(rectangle(_number(o, "x", w), _number(o, "y", w),
                                    math.radians(_number(o, "yaw_deg", w, default=0.0)),
                                    _number(o, "length", w, positive=True), _number(o, "width", w, positive=True)))
-    return Scene(robot=str(d.get("robot", "hoap3")), support=support, start=pose, start_posture=posture, goal=goal,
+    return Scene(robot=robot, support=support, start=pose, start_posture=posture, goal=goal,
                  tolerance_m=tolerance, target=target, obstacles=np.array(obstacles).reshape(-1, 5),
                  margin_m=_number(d, "margin_m", "scene", default=0.0, non_negative=True))
 

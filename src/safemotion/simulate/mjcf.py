@@ -8,13 +8,18 @@ MuJoCo integrates its own equations with its own contact model. Only the sole bo
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
 
+from safemotion.errors import InvalidInput
 from safemotion.robot.load import FEET, Robot
+
+TIMESTEP_RANGE_S = (1e-5, 1e-2)  # physics step accepted: 0.01 ms … 10 ms (default 0.1 ms)
+MU_SCALE_RANGE = (1e-3, 100.0)  # floor friction factor accepted (× the robot's mu)
 
 _AXES = {"JointModelRX": (1, 0, 0), "JointModelRY": (0, 1, 0), "JointModelRZ": (0, 0, 1)}
 
@@ -33,6 +38,12 @@ class PhysicsOptions:
     solref: tuple[float, float] = (0.002, 1.0)
     impratio: float = 10.0
     mu_scale: float = 1.0
+
+    def __post_init__(self):
+        for name, (lo, hi), unit in (("timestep_s", TIMESTEP_RANGE_S, " s"), ("mu_scale", MU_SCALE_RANGE, "")):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
+                raise InvalidInput(f"physics {name} must be a number in [{lo:g}, {hi:g}]{unit}, got {v!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)

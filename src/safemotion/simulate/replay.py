@@ -34,6 +34,8 @@ LIFTED_M = 0.001  # swing sole origin this high: lifted off (touch-down is the n
 # a sole carrying less than this share of the weight is not supporting the robot (the departing foot at the
 # end of a transfer: the next swing foot, resting on the floor): its drift is reported apart from the slip
 LOADED_SHARE = 0.05
+MAX_HOLD_S = 60.0  # the final posture is held at most this long
+MAX_STEPS = 1_000_000  # physics steps of one replay (motions + hold): measured ≈ 0.09 ms a step, ≈ 90 s
 TRAJECTORY_HZ = 100.0  # samples per second of the simulated motion written with the replay
 
 
@@ -227,8 +229,12 @@ class Replay:
         motions = [x.for_robot(robot) for x in (motion if isinstance(motion, (list, tuple)) else [motion])]
         if not motions:
             raise InvalidInput("nothing to replay: no motion given")
-        if not (math.isfinite(hold_s) and hold_s >= 0):
-            raise InvalidInput(f"hold_s must be a number of seconds ≥ 0, got {hold_s!r}")
+        if not (math.isfinite(hold_s) and 0 <= hold_s <= MAX_HOLD_S):
+            raise InvalidInput(f"hold_s must be a number of seconds in [0, {MAX_HOLD_S:g}], got {hold_s!r}")
+        n_steps = (sum(mo.duration for mo in motions) + hold_s) / dt
+        if not n_steps <= MAX_STEPS:
+            raise InvalidInput(f"the replay would take {n_steps:.3g} physics steps of {dt * 1000:g} ms; at most "
+                               f"{MAX_STEPS} (a larger timestep or a shorter hold)")
         motion = motions[0]
         pieces, offset, placements = [], 0.0, [np.zeros(3)]
         for i, mo in enumerate(motions):

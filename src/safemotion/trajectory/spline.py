@@ -23,6 +23,19 @@ from scipy.interpolate import BSpline
 
 from safemotion.errors import InvalidInput
 
+MAX_KNOTS = 1000  # knots per joint spline read from a file (the exact pieces are computed in fractions)
+MAX_DEGREE = 9  # polynomial degree of a joint spline read from a file
+
+
+def _numbers(values, what: str) -> np.ndarray:
+    """A flat list of finite JSON numbers (no strings, no bools) as a float array, else InvalidInput."""
+    if not isinstance(values, (list, tuple)):
+        raise InvalidInput(f"{what} must be a list of numbers, got {type(values).__name__} {values!r:.80}")
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InvalidInput(f"{what}[{i}] must be a finite number, got {v!r:.80}")
+    return np.asarray(values, dtype=float)
+
 
 def round_down(fr: Fraction) -> float:
     """The largest float ≤ fr."""
@@ -88,14 +101,14 @@ class JointSpline:
     def parse(name: str, d) -> "JointSpline":
         if not isinstance(d, dict) or not {"knots", "coefficients", "degree"} <= set(d):
             raise InvalidInput(f"spline of joint {name!r} must be an object with knots, coefficients and degree")
-        try:
-            knots = np.asarray(d["knots"], dtype=float)
-            coeffs = np.asarray(d["coefficients"], dtype=float)
-            degree = d["degree"]
-        except (TypeError, ValueError) as exc:
-            raise InvalidInput(f"spline of joint {name!r}: knots and coefficients must be numbers ({exc})") from None
-        if not isinstance(degree, int) or isinstance(degree, bool) or degree < 1:
-            raise InvalidInput(f"spline of joint {name!r}: degree must be an integer ≥ 1 (q̇ must exist), got {degree!r}")
+        degree = d["degree"]
+        if not isinstance(degree, int) or isinstance(degree, bool) or not 1 <= degree <= MAX_DEGREE:
+            raise InvalidInput(f"spline of joint {name!r}: degree must be an integer in [1, {MAX_DEGREE}] (q̇ must "
+                               f"exist), got {degree!r}")
+        if isinstance(d["knots"], list) and len(d["knots"]) > MAX_KNOTS:
+            raise InvalidInput(f"spline of joint {name!r}: {len(d['knots'])} knots; at most {MAX_KNOTS} are supported")
+        knots = _numbers(d["knots"], f"spline of joint {name!r}: knots")
+        coeffs = _numbers(d["coefficients"], f"spline of joint {name!r}: coefficients")
         if knots.ndim != 1 or coeffs.ndim != 1:
             raise InvalidInput(f"spline of joint {name!r}: knots and coefficients must be flat lists")
         if not (np.all(np.isfinite(knots)) and np.all(np.isfinite(coeffs))):
@@ -140,7 +153,10 @@ class SplineMotion:
             joints = tuple(field_)
             raw = [field_[j] for j in joints]
         elif isinstance(field_, list):
-            joints = tuple(d.get("joints") or ())
+            names = d.get("joints") or ()
+            if not isinstance(names, list) or not all(isinstance(j, str) for j in names):
+                raise InvalidInput(f"motion file: 'joints' must be a list of joint names, got {names!r:.80}")
+            joints = tuple(names)
             if len(joints) != len(field_):
                 raise InvalidInput(f"motion file: {len(field_)} splines for {len(joints)} names in 'joints'")
             raw = field_
@@ -154,7 +170,9 @@ class SplineMotion:
         if starts != {0.0} or len(ends) != 1:
             raise InvalidInput(f"every spline must cover the same t ∈ [0, T] s; got domains {sorted(domains)}")
         end = ends.pop()
-        duration = float(d.get("duration", end))
+        duration = d.get("duration", end)
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)):
+            raise InvalidInput(f"motion file: duration must be a number of seconds, got {duration!r:.80}")
         if not (math.isfinite(duration) and duration > 0) or abs(duration - end) > 1e-12 * max(1.0, end):
             raise InvalidInput(f"motion duration {d.get('duration')!r} s differs from the splines' end {end} s")
         return SplineMotion(d.get("robot"), d["support"], joints, splines, end, d.get("task"))
