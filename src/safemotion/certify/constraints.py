@@ -54,6 +54,7 @@ CHAIN_ROTATION_RAD = 5e-3  # and its orientation within this angle of the target
 GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
 SWING_CLEARANCE = 1e-3  # m, required above the floor where the swing window is open (mid-swing)
 PYRAMID_FACES = 4
+MAX_INTERVALS = 2_000  # cover of [0, T] accepted from a user (verify --intervals): measured 3.9 s / 0.4 GB at 1000, 38 s / 2.6 GB at 10 000
 
 
 def contact_kinds(contact: str) -> tuple[str, ...]:
@@ -95,9 +96,14 @@ class Safety:
     @staticmethod
     def from_dict(d: dict | None) -> "Safety":
         d = d or {}
+        if not isinstance(d, dict):
+            raise InvalidInput(f"safety must be an object {{tau, dq, cop_m, mu_scale}}, got {d!r}")
         unknown = set(d) - {"tau", "dq", "cop_m", "mu_scale"}
         if unknown:
             raise InvalidInput(f"unknown safety fields {sorted(unknown)}; expected tau, dq, cop_m, mu_scale")
+        for k, v in d.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InvalidInput(f"safety {k} must be a number, got {v!r} ({type(v).__name__})")
         return Safety(**{k: float(v) for k, v in d.items()})
 
     @staticmethod

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,42 @@ def model_hash(robot: Robot) -> str:
     return hashlib.sha256(urdf + json.dumps(facts, sort_keys=True).encode()).hexdigest()[:16]
 
 
+_STEP_NUMBERS = ("cost", "duration_s", "swing_duration_s", "transfer_duration_s")
+
+
+def _check_index(index: dict, where: str) -> None:
+    """The shape of an index: the fields the commands read, each of the expected type (else InvalidInput)."""
+    def bad(field_: str, value, expected: str):
+        return InvalidInput(f"{where}: {field_} is {value!r:.80}; expected {expected}")
+
+    if not isinstance(index.get("robot"), (str, dict)):
+        raise bad("robot", index.get("robot"), "a bundled robot name or a robot description object")
+    for key in ("model_hash", "contact", "cost"):
+        if key in index and not isinstance(index[key], str):
+            raise bad(key, index[key], "a string")
+    steps = index.get("steps", {})
+    if not isinstance(steps, dict):
+        raise bad("steps", steps, "an object {step name: {from, to, support, swing, transfer, certified, …}}")
+    for name, e in steps.items():
+        if not isinstance(e, dict):
+            raise bad(f"steps[{name!r}]", e, "an object {from, to, support, swing, transfer, certified, …}")
+        for key in ("from", "to"):
+            if not isinstance(e.get(key), str):
+                raise bad(f"steps[{name!r}].{key}", e.get(key), "a posture name")
+        if e.get("support") not in ("right", "left"):
+            raise bad(f"steps[{name!r}].support", e.get("support"), "'right' or 'left'")
+        if not isinstance(e.get("certified"), bool):
+            raise bad(f"steps[{name!r}].certified", e.get("certified"), "true or false")
+        if e["certified"]:
+            for key in ("swing", "transfer"):
+                if not isinstance(e.get(key), str) or not e[key]:
+                    raise bad(f"steps[{name!r}].{key}", e.get(key), "a motion file path inside the library")
+            for key in _STEP_NUMBERS:
+                v = e.get(key)
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                    raise bad(f"steps[{name!r}].{key}", v, "a finite number ≥ 0")
+
+
 @dataclass
 class Library:
     folder: Path
@@ -52,6 +89,7 @@ class Library:
             raise InvalidInput(f"{str(folder)!r} is not a step library: {exc}") from exc
         if index.get("format") != FORMAT:
             raise InvalidInput(f"{str(folder)!r} is not a step library: format {index.get('format')!r}, expected {FORMAT!r}")
+        _check_index(index, f"step library {str(folder)!r}: {INDEX}")
         lib = Library(folder, index)
         if robot is not None and index.get("model_hash") != model_hash(robot):
             raise InvalidInput(f"library {str(folder)!r} was built for robot model {index.get('model_hash')} "

@@ -15,7 +15,6 @@ useful size exists there. See the issue notes for the measured trade-off.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -35,7 +34,7 @@ from safemotion.robot.load import Robot
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
 from safemotion.trajectory.bspline import SplineBasis
-from safemotion.trajectory.motion import Motion, write_json
+from safemotion.trajectory.motion import Motion, read_json, write_json
 
 BOX_DURATION = 1.5  # s, T of the box kicks
 BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
@@ -120,9 +119,9 @@ class Atlas:
     @staticmethod
     def load(path: str | Path) -> "Atlas":
         try:
-            d = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as e:
-            raise InvalidInput(f"cannot read the kick atlas {path}: {e}") from None
+            d = read_json(path)
+        except InvalidInput as e:
+            raise InvalidInput(f"cannot read the kick atlas: {e}") from None
         if d.get("format") != ATLAS_FORMAT:
             raise InvalidInput(f"{path} is not a kick atlas (format {d.get('format')!r}, expected {ATLAS_FORMAT!r})")
         if d.get("contact") != "cone" or Safety.from_dict(d.get("safety")) != DEFAULT_SAFETY:
@@ -130,9 +129,92 @@ class Atlas:
                                f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "
                                f"today's kick (cone, {DEFAULT_SAFETY.to_dict()}): rebuild it with "
                                "`safemotion kick box --atlas --install`")
-        coverage = CoverageMap.from_dict(d["coverage"]) if d.get("coverage") else None
-        return Atlas(d["robot"], d["support"], float(d["duration_s"]), float(d["impact_speed_m_s"]),
-                     [AtlasEntry.from_dict(e) for e in d["entries"]], coverage)
+        return Atlas.from_dict(d, str(path))
+
+    @staticmethod
+    def from_dict(d: dict, where: str = "kick atlas") -> "Atlas":
+        """An atlas file's content, every field checked: errors name the field, the value, what was expected."""
+        def bad(field_: str, value, expected: str):
+            return InvalidInput(f"{where}: {field_} is {value!r:.80}; expected {expected}")
+
+        def number(field_: str, value, positive: bool = False) -> float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or \
+                    (positive and value <= 0):
+                raise bad(field_, value, "a finite number" + (" > 0" if positive else ""))
+            return float(value)
+
+        if not isinstance(d.get("robot"), str):
+            raise bad("robot", d.get("robot"), "a robot name")
+        if d.get("support") not in ("right", "left"):
+            raise bad("support", d.get("support"), "'right' or 'left'")
+        duration = number("duration_s", d.get("duration_s"), positive=True)
+        speed = number("impact_speed_m_s", d.get("impact_speed_m_s"), positive=True)
+        raw = d.get("entries")
+        if not isinstance(raw, list) or not raw:
+            raise bad("entries", raw, "a non-empty list of boxes")
+        entries, size = [], None
+        for i, e in enumerate(raw):
+            at = f"entries[{i}]"
+            if not isinstance(e, dict) or not isinstance(e.get("box"), dict):
+                raise bad(at, e, "an object {x_m, h_m, energy_j, box: {centre, indices, names, lower_offset, "
+                                 "upper_offset}}")
+            for key in ("x_m", "h_m", "energy_j"):
+                number(f"{at}.{key}", e.get(key))
+            box = e["box"]
+            vectors = {}
+            for key in ("centre", "indices", "lower_offset", "upper_offset"):
+                v = box.get(key)
+                if not isinstance(v, list) or not all(not isinstance(x, bool) and isinstance(x, (int, float))
+                                                      and np.isfinite(x) for x in v):
+                    raise bad(f"{at}.box.{key}", v, "a list of finite numbers")
+                vectors[key] = v
+            centre, indices = vectors["centre"], vectors["indices"]
+            size = len(centre) if size is None else size
+            if len(centre) != size or (size - 1) % 12 or size < 13:
+                raise bad(f"{at}.box.centre", f"{len(centre)} numbers", f"12·Ns + 1 numbers, as entries[0] ({size})")
+            if not indices or not all(isinstance(k, int) and 0 <= k < size - 1 for k in indices) or \
+                    len(set(indices)) != len(indices):
+                raise bad(f"{at}.box.indices", indices, f"distinct integers in [0, {size - 2}] (coefficient positions)")
+            names = box.get("names")
+            if not isinstance(names, list) or len(names) != len(indices) or \
+                    len(vectors["lower_offset"]) != len(indices) or len(vectors["upper_offset"]) != len(indices):
+                raise bad(f"{at}.box", "names/lower_offset/upper_offset", f"{len(indices)} each, one per index")
+            if min(vectors["lower_offset"] + vectors["upper_offset"]) < 0:
+                raise bad(f"{at}.box offsets", "a negative offset", "offsets ≥ 0 (rad)")
+            before = e.get("before_expansion")
+            if before is not None and not (isinstance(before, dict) and all(
+                    isinstance(before.get(k), list) and len(before[k]) == len(indices) for k in ("lower_offset", "upper_offset"))):
+                raise bad(f"{at}.before_expansion", before, f"null or {{lower_offset, upper_offset}}: {len(indices)} each")
+            try:
+                entries.append(AtlasEntry.from_dict(e))
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+                raise InvalidInput(f"{where}: {at}.box.certificate is malformed ({type(exc).__name__}: {exc})") from None
+        coverage = None
+        if d.get("coverage"):
+            c = d["coverage"]
+
+            def leaves(v):
+                return [x for item in v for x in leaves(item)] if isinstance(v, list) else [v]
+            for key in ("x_m", "h_m", "box", "bound_m"):
+                if not isinstance(c, dict) or not isinstance(c.get(key), list) or not all(
+                        (x is None and key == "bound_m") or (not isinstance(x, bool) and isinstance(x, (int, float)))
+                        for x in leaves(c[key])):
+                    raise bad(f"coverage.{key}", c.get(key) if isinstance(c, dict) else c, "a (nested) list of numbers")
+            try:
+                coverage = CoverageMap.from_dict(c)
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+                raise InvalidInput(f"{where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
+                                   "{x_m, h_m, box, bound_m, tolerance_m}") from None
+            n_h, n_x = coverage.h.size - 1, coverage.x.size - 1
+            if coverage.x.ndim != 1 or coverage.h.ndim != 1 or n_h < 1 or n_x < 1 or \
+                    coverage.box.shape != (n_h, n_x) or coverage.bound.shape != (n_h, n_x) or \
+                    not (np.all(np.diff(coverage.x) > 0) and np.all(np.diff(coverage.h) > 0)):
+                raise InvalidInput(f"{where}: coverage grid is malformed; expected increasing x_m, h_m and box, "
+                                   "bound_m of (len(h_m) − 1) × (len(x_m) − 1)")
+            if coverage.box.size and not (coverage.box.min() >= -1 and coverage.box.max() < len(entries)):
+                raise bad("coverage.box", f"entries from {coverage.box.min()} to {coverage.box.max()}",
+                          f"−1 (none) or an entry index in [0, {len(entries) - 1}]")
+        return Atlas(d["robot"], d["support"], duration, speed, entries, coverage)
 
 
 def default_atlas_path() -> Path:

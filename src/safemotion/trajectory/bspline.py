@@ -18,6 +18,7 @@ from scipy.interpolate import BSpline
 from safemotion.errors import InvalidInput
 
 DEGREE = 3
+MIN_COEFFICIENTS, MAX_COEFFICIENTS = 4, 20  # Ns per joint: the problem grows as Ns (its compile, its NLP)
 
 
 @dataclass(frozen=True)
@@ -27,8 +28,10 @@ class SplineBasis:
     n_coefficients: int
 
     def __post_init__(self):
-        if not isinstance(self.n_coefficients, (int, np.integer)) or self.n_coefficients < 4:
-            raise InvalidInput(f"Ns (coefficients per joint) must be an integer ≥ 4, got {self.n_coefficients!r}")
+        ns = self.n_coefficients
+        if isinstance(ns, bool) or not isinstance(ns, (int, np.integer)) or not MIN_COEFFICIENTS <= ns <= MAX_COEFFICIENTS:
+            raise InvalidInput(f"Ns (coefficients per joint) must be an integer in [{MIN_COEFFICIENTS}, "
+                               f"{MAX_COEFFICIENTS}], got {ns!r}")
 
     @property
     def n_control(self) -> int:
