@@ -3,13 +3,59 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import math
+import os
 import sys
 
 from safemotion.errors import SafeMotionError
+from safemotion.output import check_output, final, staged
 
 
 DEFAULT_SAFETY_TEXT = "tau=10%,cop=5mm"  # = safemotion.certify.constraints.DEFAULT_SAFETY
+INTERNAL_ERROR = 70  # exit code of an unexpected exception (a bug); EX_SOFTWARE of sysexits.h
+
+
+def finite_float(lo: float, hi: float, open_low: bool = False):
+    """argparse type: a finite number in [lo, hi] (or (lo, hi] with `open_low`); NaN, ∞ and others refused."""
+    def number(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not (math.isfinite(value) and lo <= value <= hi) or (open_low and value == lo):
+            raise argparse.ArgumentTypeError(f"expected a finite number in {'(' if open_low else '['}{lo:g}, {hi:g}], "
+                                             f"got {text!r}")
+        return value
+    return number
+
+
+def int_range(lo: int, hi: int):
+    """argparse type: an integer in [lo, hi]."""
+    def integer(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
+        return value
+    return integer
+
+
+def _staged_output(resumable=lambda args: False):
+    """Decorator: the command writes into a staging folder moved onto `-o` only when it succeeds
+    (`safemotion.output`); a resumable build (`resumable(args)`) writes in place, its -o checked first."""
+    def wrap(func):
+        @functools.wraps(func)
+        def run(args) -> int:
+            if resumable(args):
+                check_output(args.output)
+                return func(args)
+            with staged(args.output) as out:
+                return func(argparse.Namespace(**{**vars(args), "output": str(out)}))
+        return run
+    return wrap
 
 
 def _contact_args(p: argparse.ArgumentParser) -> None:
@@ -124,6 +170,7 @@ def cmd_verify(args) -> int:
     return {"certified": 0, "violated": 1, "undecided": 2}[cert.status]
 
 
+@_staged_output()
 def cmd_plan(args) -> int:
     from rich.console import Console
 
@@ -178,7 +225,7 @@ def cmd_plan(args) -> int:
         files = write_report(robot, result, args.output, html=not getattr(args, "no_report", False))
     print("\n".join(summary_lines(result)))
     for key, path in files.items():
-        print(f"{key:<13} {path}")
+        print(f"{key:<13} {final(path)}")
     return 0 if result.certified else 1
 
 
@@ -187,6 +234,7 @@ def cmd_kick_plan(args) -> int:
     return cmd_plan(args)
 
 
+@_staged_output(resumable=lambda args: args.atlas)
 def cmd_kick_box(args) -> int:
     import shutil
     from pathlib import Path
@@ -216,12 +264,12 @@ def cmd_kick_box(args) -> int:
     reach = reachable_report(Replanner(robot, atlas), out / "reachable.png")
     write_json(out / "reachable.json", reach)
     cov = reach["coverage"]
-    print(f"atlas          {path} ({len(atlas.entries)} boxes)")
+    print(f"atlas          {final(path)} ({len(atlas.entries)} boxes)")
     print(f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
           f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, {cov['h_range_m'][1] * 100:.2f}] cm "
           f"proven re-plannable ({'no hole' if cov['complete'] else 'HOLES left' if args.atlas else 'one box: its reach'}; worst bound "
           f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)")
-    print(f"reachable set  {out / 'reachable.png'}")
+    print(f"reachable set  {final(out / 'reachable.png')}")
     if args.install:
         shutil.copyfile(path, default_atlas_path())
         print(f"installed as   {default_atlas_path()}")
@@ -255,6 +303,7 @@ def _build_atlas(robot, out, args):
     return atlas
 
 
+@_staged_output()
 def cmd_kick_replan(args) -> int:
     from pathlib import Path
 
@@ -300,10 +349,10 @@ def cmd_kick_replan(args) -> int:
           f"{result.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward")
     print(f"energy         {energy:.4f} J (box centre {result.entry.energy_j:.4f} J)")
     print(f"certified      {motion.certified} (by the box's certificate: every motion in the box)")
-    print(f"motion         {path}")
-    print(f"plot           {plot}")
+    print(f"motion         {final(path)}")
+    print(f"plot           {final(plot)}")
     if report:
-        print(f"report         {report}")
+        print(f"report         {final(report)}")
     return 0
 
 
@@ -343,10 +392,11 @@ def _kick_full_replan(args, robot, replanner, x: float, h: float, why) -> int:
           f"h = {entry.h_m * 100:.2f} cm)")
     print("\n".join(summary_lines(result)))
     for key, path in files.items():
-        print(f"{key:<13} {path}")
+        print(f"{key:<13} {final(path)}")
     return 0 if result.certified else 1
 
 
+@_staged_output()
 def cmd_demo(args) -> int:
     args.task, args.robot, args.method, args.cost, args.grid, args.margin = "step", "hoap3", "exchange", "duration", None, 1e-3
     args.support, args.length_cm, args.clearance_cm, args.intervals = "right", 5.0, 1.0, None
@@ -366,10 +416,11 @@ def cmd_demo(args) -> int:
                 "`simulation.json`\n\n![physics replay](simulation.png)\n")
     if not args.no_report:  # again, now with the replay
         files = _report_file(str(Path(args.output) / "motion.json"), args.output, refresh=True)
-        print(f"report          {files['report']}  (open it in a browser: the step in 3D, plots, certificate)")
+        print(f"report          {final(files['report'])}  (open it in a browser: the step in 3D, plots, certificate)")
     return code
 
 
+@_staged_output()
 def cmd_simulate(args) -> int:
     from pathlib import Path
 
@@ -394,15 +445,13 @@ def cmd_simulate(args) -> int:
     motion = motions[0]
     fixed = getattr(motion, "fixed_joints", None) or read_json(files[0]).get("fixed_joints") or None
     robot = _motion_robot(args, motion.robot, files[0], fixed)
-    for name, value in (("kp", args.kp), ("kd", args.kd), ("timestep", args.timestep_ms), ("hold", args.hold_s)):
-        if not (math.isfinite(value) and value >= 0) or (name == "timestep" and value <= 0):
-            raise SafeMotionError(f"--{name} must be a finite number ≥ 0 (timestep > 0), got {value!r}")
     options = PhysicsOptions(timestep_s=args.timestep_ms / 1000, mu_scale=args.mu_scale)
     controller = Controller(kp=args.kp, kd=args.kd, clip=not args.no_clip)
     sim = Replay(robot, options).run(motions if len(motions) > 1 else motion, controller, hold_s=args.hold_s)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    path = write_json(out / "simulation.json", {"motion": [str(f) for f in files] if len(files) > 1 else str(files[0]),
+    path = write_json(out / "simulation.json", {"motion": [str(final(f)) for f in files] if len(files) > 1 else
+                                                str(final(files[0])),
                                                 **sim.to_dict()})
     plot = plot_simulation(robot, motion, sim, out / "simulation.png")
     verdict = "FELL" if sim.fell else "stayed up"
@@ -439,7 +488,7 @@ def cmd_simulate(args) -> int:
     if sim.impact_error_mm is not None:
         print(f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
               f"forward speed {sim.impact_speed_m_s:.3f} m/s")
-    print(f"replay          {path}\nplot            {plot}")
+    print(f"replay          {final(path)}\nplot            {final(plot)}")
     return 1 if sim.fell else 0
 
 
@@ -473,10 +522,11 @@ def _report_file(path: str, output: str, robot_file: str | None = None, refresh:
     return report_motion_file(robot, motion.for_robot(robot), data, output, Path(path).parent, refresh)
 
 
+@_staged_output()
 def cmd_report(args) -> int:
     files = _report_file(args.file, args.output, args.robot)
     for key, path in files.items():
-        print(f"{key:<13} {path}")
+        print(f"{key:<13} {final(path)}")
     return 0
 
 
@@ -492,6 +542,7 @@ def cmd_library_build(args) -> int:
     from safemotion.library.build import build_library
     from safemotion.robot.load import load_robot
 
+    check_output(args.output)  # resumable: written in place, each motion atomically
     robot = load_robot(args.robot)
     steps = args.steps.split(",") if args.steps else None
     columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
@@ -541,6 +592,7 @@ def cmd_library_list(args) -> int:
     return 0
 
 
+@_staged_output()
 def cmd_library_show(args) -> int:
     from pathlib import Path
 
@@ -552,7 +604,7 @@ def cmd_library_show(args) -> int:
     out = Path(args.output)
     paths = plot_step(robot, lib, args.step, out)
     for p in paths:
-        print(f"plot     {p}")
+        print(f"plot     {final(p)}")
     return 0
 
 
@@ -591,10 +643,11 @@ def _write_footsteps(args, robot, steps, scene, plan, extra: dict | None = None)
     tmp.replace(out / "summary.md")
     print(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} expansions, "
           f"{plan.seconds * 1e3:.1f} ms)")
-    print(f"files      {out / 'footsteps.json'}, {out / 'walk.json'}, {plot}, {out / 'summary.md'}")
+    print(f"files      {final(out / 'footsteps.json')}, {final(out / 'walk.json')}, {final(plot)}, "
+          f"{final(out / 'summary.md')}")
     if plan.moves and not args.no_report:
         from safemotion.report.report import report_walk_file
-        print(f"report     {report_walk_file(robot, walk, out, out)['report']}")
+        print(f"report     {final(report_walk_file(robot, walk, out, out)['report'])}")
     return 0
 
 
@@ -608,6 +661,7 @@ def _scene_and_steps(args):
     return robot, scene, StepSet(robot, type(lib).load(lib.folder, robot))
 
 
+@_staged_output()
 def cmd_walk(args) -> int:
     from safemotion.navigate.footsteps import astar, tree_search
 
@@ -635,6 +689,7 @@ def cmd_walk(args) -> int:
     return _write_footsteps(args, robot, steps, scene, plan)
 
 
+@_staged_output()
 def cmd_follow(args) -> int:
     import numpy as np
 
@@ -656,6 +711,22 @@ def cmd_follow(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from safemotion.certify.constraints import MAX_INTERVALS
+    from safemotion.navigate.follow import MAX_STEPS
+    from safemotion.navigate.footsteps import MAX_EXPANSIONS, MAX_TREE_DEPTH
+    from safemotion.simulate.mjcf import MU_SCALE_RANGE, TIMESTEP_RANGE_S
+    from safemotion.simulate.replay import MAX_HOLD_S, MAX_STEPS as MAX_REPLAY_STEPS
+    from safemotion.tasks.kick import KICK_H_RANGE_M, KICK_X_RANGE_M
+    from safemotion.trajectory.bspline import MAX_COEFFICIENTS, MIN_COEFFICIENTS
+
+    intervals = int_range(1, MAX_INTERVALS)
+    coefficients = int_range(MIN_COEFFICIENTS, MAX_COEFFICIENTS)
+    ns_text = f"{MIN_COEFFICIENTS} … {MAX_COEFFICIENTS}"
+    x_cm, h_cm = (finite_float(KICK_X_RANGE_M[0] * 100, KICK_X_RANGE_M[1] * 100),
+                  finite_float(KICK_H_RANGE_M[0] * 100, KICK_H_RANGE_M[1] * 100, open_low=True))
+    x_text = f"{KICK_X_RANGE_M[0] * 100:g} … {KICK_X_RANGE_M[1] * 100:g} cm"
+    h_text = f"{KICK_H_RANGE_M[0] * 100:g} … {KICK_H_RANGE_M[1] * 100:g} cm, on the ball"
+    workers = int_range(1, 1024)
     parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("model", help="print the robot model summary")
@@ -663,9 +734,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_model)
     p = sub.add_parser("verify", help="certify a motion file: exit 0 certified, 1 violation proven, 2 undecided")
     p.add_argument("motion", help="motion JSON file (format safemotion.motion/1)")
-    p.add_argument("--intervals", type=int, default=None, help="cover [0, T] by K intervals (default: knot spans)")
-    p.add_argument("--tightness", type=float, default=0.005, help="bisect until within this fraction of each range")
-    p.add_argument("--top", type=int, default=15, help="rows to show, tightest first (default 15)")
+    p.add_argument("--intervals", type=intervals, default=None,
+                   help=f"cover [0, T] by K intervals, 1 … {MAX_INTERVALS} (default: knot spans)")
+    p.add_argument("--tightness", type=finite_float(1e-9, 1.0, open_low=True), default=0.005,
+                   help="bisect until within this fraction of each range, in (0, 1] (default 0.005)")
+    p.add_argument("--top", type=int_range(1, 1_000_000), default=15, help="rows to show, tightest first (default 15)")
     p.add_argument("--all", action="store_true", help="show every constraint")
     p.add_argument("--full", action="store_true",
                    help="settle every constraint's sign even after a violation is proven (slower on violated motions)")
@@ -690,10 +763,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "guaranteed (thesis: interval suprema over K intervals at every evaluation; 1–3 min)")
     p.add_argument("--cost", choices=["duration", "energy"], default=None,
                    help="default: duration for the step, energy for the kick")
-    p.add_argument("--grid", type=int, default=None, help="grid size N (default: 31 grid, 61 hybrid, 13 exchange)")
-    p.add_argument("--intervals", type=int, default=48,
-                   help="intervals K of the guaranteed method (default 48; K = 6 stalls on the HOAP-3 step)")
-    p.add_argument("--margin", type=float, default=1e-3, help="plan this fraction of each range inside its limit")
+    p.add_argument("--grid", type=int_range(2, 1000), default=None,
+                   help="grid size N, 2 … 1000 (default: 31 grid, 61 hybrid, 13 exchange)")
+    p.add_argument("--intervals", type=intervals, default=48,
+                   help=f"intervals K of the guaranteed method, 1 … {MAX_INTERVALS} (default 48; K = 6 stalls on the "
+                        "HOAP-3 step)")
+    p.add_argument("--margin", type=finite_float(0.0, 0.5), default=1e-3,
+                   help="plan this fraction of each range inside its limit, 0 … 0.5 (default 0.001)")
     p.add_argument("--warm", default=None, metavar="MOTION.json",
                    help="exchange: start from this motion planned before (for this or a nearby task) and the "
                         "constraint-instants and multipliers of its plan (measured: the same step 0.11 s, a step 1 cm "
@@ -703,13 +779,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
                         "(exchange method with room for it)")
     p.add_argument("--support", choices=["right", "left"], default="right")
-    p.add_argument("--length-cm", type=float, default=5.0, help="swing foot from −L to +L (cm, default 5)")
-    p.add_argument("--clearance-cm", type=float, default=1.0, help="sole corners above the floor at mid-step (cm)")
-    p.add_argument("--coefficients", type=int, default=5,
-                   help="B-spline coefficients per joint, Ns ≥ 4 (default 5: 6 knot spans)")
-    p.add_argument("--duration-s", type=float, default=None, help="fix T (s) instead of optimising it")
-    p.add_argument("--x-cm", type=float, default=1.0, help="kick: ball this far ahead of the support toe (cm)")
-    p.add_argument("--h-cm", type=float, default=3.0, help="kick: impact height on the ball (cm)")
+    p.add_argument("--length-cm", type=finite_float(0.0, 50.0), default=5.0,
+                   help="swing foot from −L to +L (cm, 0 … 50, default 5)")
+    p.add_argument("--clearance-cm", type=finite_float(0.0, 50.0), default=1.0,
+                   help="sole corners above the floor at mid-step (cm, 0 … 50, default 1)")
+    p.add_argument("--coefficients", type=coefficients, default=5,
+                   help=f"B-spline coefficients per joint, Ns = {ns_text} (default 5: 6 knot spans)")
+    p.add_argument("--duration-s", type=finite_float(0.0, 60.0, open_low=True), default=None,
+                   help="fix T (s, in (0, 60]) instead of optimising it")
+    p.add_argument("--x-cm", type=x_cm, default=1.0, help=f"kick: ball this far ahead of the support toe ({x_text})")
+    p.add_argument("--h-cm", type=h_cm, default=3.0, help=f"kick: impact height on the ball ({h_text})")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_plan)
@@ -720,30 +799,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["exchange", "hybrid"], default="exchange")
     p.add_argument("--cost", choices=["duration", "energy"], default="energy")
     p.add_argument("--support", choices=["right", "left"], default="right")
-    p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm)")
-    p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm)")
-    p.add_argument("--duration-s", type=float, default=None,
-                   help="fix T (s), e.g. 1.5 as the atlas's box kicks (default: T optimised)")
-    p.add_argument("--coefficients", type=int, default=5, help="B-spline coefficients per joint (default 5)")
+    p.add_argument("--x-cm", type=x_cm, default=1.0, help=f"ball this far ahead of the support toe ({x_text})")
+    p.add_argument("--h-cm", type=h_cm, default=3.0, help=f"impact height on the ball ({h_text})")
+    p.add_argument("--duration-s", type=finite_float(0.0, 60.0, open_low=True), default=None,
+                   help="fix T (s, in (0, 60]), e.g. 1.5 as the atlas's box kicks (default: T optimised)")
+    p.add_argument("--coefficients", type=coefficients, default=5,
+                   help=f"B-spline coefficients per joint, {ns_text} (default 5)")
     _contact_args(p)
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_kick_plan)
     p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
-    p.add_argument("--x-cm", type=float, default=1.0, help="ball this far ahead of the support toe (cm, default 1)")
-    p.add_argument("--h-cm", type=float, default=3.0, help="impact height on the ball (cm, default 3)")
+    p.add_argument("--x-cm", type=x_cm, default=1.0, help=f"ball this far ahead of the support toe ({x_text}, default 1)")
+    p.add_argument("--h-cm", type=h_cm, default=3.0, help=f"impact height on the ball ({h_text}, default 3)")
     p.add_argument("--atlas", action="store_true", help="build the default atlas: boxes at ATLAS_POSITIONS, then at the "
                                                           "holes of its coverage map of COVERAGE_RECTANGLE until none is "
                                                           "left (93 boxes, ~6 min on 2 workers; resumable: rerun to finish)")
-    p.add_argument("--workers", type=int, default=None, help="--atlas: local processes (default: the machine's cores)")
+    p.add_argument("--workers", type=workers, default=None, help="--atlas: local processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="--atlas: Dask scheduler address (e.g. tcp://host:8786): run there")
     p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.set_defaults(func=cmd_kick_box)
     p = ks.add_parser("replan", help="re-plan the kick for a moved ball inside a proven box (milliseconds); "
                                      "outside every box, a full certified re-optimisation (seconds)")
-    p.add_argument("--x-cm", type=float, required=True, help="ball this far ahead of the support toe (cm)")
-    p.add_argument("--h-cm", type=float, required=True, help="impact height on the ball (cm)")
+    p.add_argument("--x-cm", type=x_cm, required=True, help=f"ball this far ahead of the support toe ({x_text})")
+    p.add_argument("--h-cm", type=h_cm, required=True, help=f"impact height on the ball ({h_text})")
     p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
     p.add_argument("--fast-only", action="store_true", help="refuse (exit 3) a ball outside every box instead of "
                                                            "re-optimising in full")
@@ -756,11 +836,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")
     p.add_argument("motion", nargs="+", help="motion JSON file(s): several are replayed back to back (a step's "
                                               "swing then its transfer)")
-    p.add_argument("--kp", type=float, default=100.0, help="joint PD stiffness (N·m/rad, default 100)")
-    p.add_argument("--kd", type=float, default=2.0, help="joint PD damping (N·m·s/rad, default 2)")
-    p.add_argument("--timestep-ms", type=float, default=0.1, help="physics step (ms, default 0.1)")
-    p.add_argument("--mu-scale", type=float, default=1.0, help="floor friction = this × the robot's mu")
-    p.add_argument("--hold-s", type=float, default=1.0, help="hold the final posture this long (s, default 1)")
+    p.add_argument("--kp", type=finite_float(0.0, 1e6), default=100.0,
+                   help="joint PD stiffness (N·m/rad, 0 … 1e6, default 100)")
+    p.add_argument("--kd", type=finite_float(0.0, 1e6), default=2.0,
+                   help="joint PD damping (N·m·s/rad, 0 … 1e6, default 2)")
+    ts_ms = (TIMESTEP_RANGE_S[0] * 1000, TIMESTEP_RANGE_S[1] * 1000)
+    p.add_argument("--timestep-ms", type=finite_float(*ts_ms), default=0.1,
+                   help=f"physics step (ms, {ts_ms[0]:g} … {ts_ms[1]:g}, default 0.1; a replay takes at most "
+                        f"{MAX_REPLAY_STEPS:.0e} steps, ≈ 90 s)")
+    p.add_argument("--mu-scale", type=finite_float(*MU_SCALE_RANGE), default=1.0,
+                   help=f"floor friction = this × the robot's mu ({MU_SCALE_RANGE[0]:g} … {MU_SCALE_RANGE[1]:g})")
+    p.add_argument("--hold-s", type=finite_float(0.0, MAX_HOLD_S), default=1.0,
+                   help=f"hold the final posture this long (s, 0 … {MAX_HOLD_S:g}, default 1)")
     p.add_argument("--no-clip", action="store_true", help="do not clip torques at the robot's limits")
     p.add_argument("-o", "--output", required=True, help="output folder (simulation.json, simulation.png)")
     p.set_defaults(func=cmd_simulate)
@@ -772,7 +859,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", default=None, help="comma-separated step names (default: all 24)")
     p.add_argument("--cost", choices=["duration", "energy"], default="duration")
     p.add_argument("--safety", default=DEFAULT_SAFETY_TEXT, help="limits kept free (default tau=10%%,cop=5mm)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: the machine's cores)")
+    p.add_argument("--workers", type=workers, default=None, help="local processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (e.g. tcp://host:8786): run there")
     p.set_defaults(func=cmd_library_build)
     p = ls.add_parser("list", help="print the library's steps as a Markdown table")
@@ -790,11 +877,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="astar (default: cheapest sequence), mha (obstacle-aware multi-heuristic A*, cost ≤ "
                         "--weight × optimal, default 2), tree (the thesis's exhaustive tree, --depth) or "
                         "directional (the thesis's step-by-step rule, with our short-horizon fallback)")
-    p.add_argument("--max-steps", type=int, default=200, help="directional: give up after this many steps")
-    p.add_argument("--weight", type=float, default=1.0, help="weighted A*: cost ≤ weight × optimal (default 1)")
-    p.add_argument("--depth", type=int, default=6, help="tree search depth limit (default 6)")
-    p.add_argument("--max-expansions", type=int, default=200_000, help="A* expansion limit (default 200000)")
-    p.add_argument("--deadline-s", type=float, default=None, help="A* time limit (s; default none)")
+    p.add_argument("--max-steps", type=int_range(1, MAX_STEPS), default=200,
+                   help=f"directional: give up after this many steps (1 … {MAX_STEPS}, default 200)")
+    p.add_argument("--weight", type=finite_float(1.0, 100.0), default=1.0,
+                   help="weighted A*: cost ≤ weight × optimal (1 … 100, default 1)")
+    p.add_argument("--depth", type=int_range(1, MAX_TREE_DEPTH), default=6,
+                   help=f"tree search depth limit (1 … {MAX_TREE_DEPTH}: exponential, ≈ 2 s at 12; default 6)")
+    p.add_argument("--max-expansions", type=int_range(1, MAX_EXPANSIONS), default=200_000,
+                   help=f"A* expansion limit (1 … {MAX_EXPANSIONS}, default 200000)")
+    p.add_argument("--deadline-s", type=finite_float(0.0, 86400.0, open_low=True), default=None,
+                   help="A* time limit (s, in (0, 86400]; default none)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_walk)
@@ -803,7 +895,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="output folder (footsteps.json, walk.json, footsteps.png, summary.md)")
     p.add_argument("--plain", action="store_true", help="the thesis's rule alone: no short-horizon search when a "
                                                         "chosen step would collide")
-    p.add_argument("--max-steps", type=int, default=200, help="give up after this many steps (default 200)")
+    p.add_argument("--max-steps", type=int_range(1, MAX_STEPS), default=200,
+                   help=f"give up after this many steps (1 … {MAX_STEPS}, default 200)")
     p.add_argument("--library", default=None, help="library folder (default: the one shipped in the package)")
     p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
     p.set_defaults(func=cmd_follow)
@@ -821,12 +914,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a command: exit 0/1 (its verdict), 2 usage, 3 bad input or another SafeMotionError, 70 a bug (an
+    unexpected exception: one line, the traceback with SAFEMOTION_DEBUG=1), 130 interrupted."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except SafeMotionError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except KeyboardInterrupt:
+        print("error: interrupted (nothing written)", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): nothing to tell it
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as exc:  # a file that could not be read or written (disk full, permissions, …)
+        where = f"{final(exc.filename)}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc} (nothing written)", file=sys.stderr)
+        return 3
+    except Exception as exc:  # noqa: BLE001 — the last resort: a bug, told in one line
+        if os.environ.get("SAFEMOTION_DEBUG") == "1":
+            import traceback
+            traceback.print_exc()
+        text = " ".join(str(exc).split())
+        print(f"error: internal error (a bug — please report it): {type(exc).__name__}: {text}", file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

@@ -104,6 +104,9 @@ def _choose(steps: StepSet, pose, name, psi: float, target) -> list[Move]:
     return [r[-1] for r in sorted(ranked)]
 
 
+MAX_STEPS = 10_000  # steps a walk may take before giving up (each decision takes milliseconds)
+
+
 def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = 200) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
     rule (module docstring) until a sole origin is within its tolerance, or stop with the reason."""
