@@ -49,8 +49,11 @@ def check_output(target: str | Path) -> Path:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise InvalidInput(f"cannot create output folder {str(target)!r}: {str(ancestor)!r} is a file")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InvalidInput(f"cannot create output folder {str(target)!r}: {str(ancestor)!r} is not writable")
+    try:  # the first folder to create goes there: can it?
+        os.rmdir(tempfile.mkdtemp(prefix=".safemotion-probe-", dir=ancestor))
+    except OSError as exc:
+        raise InvalidInput(f"cannot create output folder {str(target)!r} in {str(ancestor)!r}: "
+                           f"{exc.strerror or exc}") from None
     return target
 
 

@@ -139,6 +139,8 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         if target not in ROBOTS:
             raise InvalidInput(f"robot description: {target!r} is not a bundled robot ({', '.join(ROBOTS)})")
     kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
+    for joint, value in {**(description.get("fixed_joints") or {}), **(fixed_joints or {})}.items():
+        number(value, f"fixed joint {joint!r} angle (rad)")  # each given value, even one overridden below
     if fixed_joints:
         kwargs["fixed_joints"] = {**kwargs.get("fixed_joints", {}), **fixed_joints}
     soles = kwargs.get("soles")
@@ -250,6 +252,8 @@ def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, 
         idx = full.joints[j].idx_q
         lo, hi = full.lowerPositionLimit[idx], full.upperPositionLimit[idx]
         value = number(fixed_joints.get(joint, min(max(0.0, lo), hi)), f"fixed joint {joint!r} angle (rad)")
+        if not lo <= value <= hi:
+            raise InvalidInput(f"fixed joint {joint!r} angle {value!r} rad is outside its limits [{lo:g}, {hi:g}] rad")
         q[idx] = value
         fixed[joint] = value
     return lock_ids, q, fixed
