@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
 import safemotion
@@ -103,10 +104,14 @@ def write(path: Path, doc) -> Path:
 
 
 def mutation(doc, only=lambda path: True):
-    """A strategy of (mutated document, description)."""
+    """A strategy of (mutated document, (path, how, value)); the latter noted for a failure's report."""
     candidates = [p for p in paths(doc) if only(p)]
+
+    def made(t):
+        note(f"mutation: {t[1]} at {t[0]} with {t[2]!r}")
+        return mutate(doc, *t), t
     return st.tuples(st.sampled_from(candidates), st.sampled_from(["replace", "delete", "wrap", "extra"]),
-                     st.sampled_from(VALUES)).map(lambda t: (mutate(doc, *t), t))
+                     st.sampled_from(VALUES)).map(made)
 
 
 def run(capsys, argv: list[str], out: Path | None = None, allowed=VERDICTS) -> tuple[int, str]:
@@ -123,7 +128,8 @@ def run(capsys, argv: list[str], out: Path | None = None, allowed=VERDICTS) -> t
     return code, err
 
 
-FUZZ = settings(max_examples=12, deadline=None, derandomize=True, database=None,
+SCALE = float(os.environ.get("SAFEMOTION_FUZZ_SCALE", "1"))  # × the examples per test (e.g. 20 to explore)
+FUZZ = settings(max_examples=int(12 * SCALE), deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
@@ -151,7 +157,9 @@ def test_fuzz_robot_description(files, capsys, data):
 def test_fuzz_motion_file_robot_fields(files, capsys, data):
     """A motion file's fields read outside `Motion.from_dict`: robot, fixed_joints, task.safety (verify)."""
     motion = {**files["motion"], "task": {"safety": {"tau": 0.1, "cop_m": 0.005}}}
-    doc, what = data.draw(mutation(motion, only=lambda p: p[:1] in (("robot",), ("fixed_joints",), ("task",))))
+    doc, (path, how, _) = data.draw(mutation(motion, only=lambda p: p[:1] in (("robot",), ("fixed_joints",))
+                                             or p[:2] == ("task", "safety")))
+    assume(not (path == ("robot",) and how == "delete"))  # a missing robot: Motion.from_dict's (motion.py)
     tmp = fresh()
     run(capsys, ["verify", write(tmp / "m.json", doc)], allowed=VERDICTS | {2})
     shutil.rmtree(tmp)
@@ -166,7 +174,7 @@ def test_fuzz_portable_splines(files, capsys, data):
     shutil.rmtree(tmp)
 
 
-@settings(FUZZ, max_examples=8)
+@settings(FUZZ, max_examples=int(8 * SCALE))
 @given(data=st.data())
 def test_fuzz_scene(files, capsys, data):
     doc, what = data.draw(mutation(files["scene"]))
@@ -175,7 +183,7 @@ def test_fuzz_scene(files, capsys, data):
     shutil.rmtree(tmp)
 
 
-@settings(FUZZ, max_examples=15)
+@settings(FUZZ, max_examples=int(15 * SCALE))
 @given(data=st.data())
 def test_fuzz_library_index(files, capsys, data):
     doc, what = data.draw(mutation(files["index"], only=lambda p: p[:1] != ("postures",)))
@@ -188,7 +196,7 @@ def test_fuzz_library_index(files, capsys, data):
     shutil.rmtree(tmp)
 
 
-@settings(FUZZ, max_examples=8)
+@settings(FUZZ, max_examples=int(8 * SCALE))
 @given(data=st.data())
 def test_fuzz_kick_atlas(files, capsys, data):
     doc, what = data.draw(mutation(files["atlas"], only=lambda p: "history" not in p))

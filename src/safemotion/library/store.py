@@ -46,8 +46,8 @@ def _check_index(index: dict, where: str) -> None:
     if not isinstance(index.get("robot"), (str, dict)):
         raise bad("robot", index.get("robot"), "a bundled robot name or a robot description object")
     for key in ("model_hash", "contact", "cost"):
-        if key in index and not isinstance(index[key], str):
-            raise bad(key, index[key], "a string")
+        if not isinstance(index.get(key), str):
+            raise bad(key, index.get(key), "a string")
     steps = index.get("steps", {})
     if not isinstance(steps, dict):
         raise bad("steps", steps, "an object {step name: {from, to, support, swing, transfer, certified, …}}")

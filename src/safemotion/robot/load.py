@@ -139,8 +139,9 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         if target not in ROBOTS:
             raise InvalidInput(f"robot description: {target!r} is not a bundled robot ({', '.join(ROBOTS)})")
     kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
-    for joint, value in {**(description.get("fixed_joints") or {}), **(fixed_joints or {})}.items():
-        number(value, f"fixed joint {joint!r} angle (rad)")  # each given value, even one overridden below
+    for given in (description.get("fixed_joints") or {}, fixed_joints or {}):  # each, even one overridden below
+        for joint, value in given.items():
+            number(value, f"fixed joint {joint!r} angle (rad)")
     if fixed_joints:
         kwargs["fixed_joints"] = {**kwargs.get("fixed_joints", {}), **fixed_joints}
     soles = kwargs.get("soles")
