@@ -5,7 +5,9 @@ are refused without writing anything."""
 import numpy as np
 import pytest
 
+import safemotion as sm
 from safemotion.cli import main
+from safemotion.errors import InvalidInput
 from safemotion.model.evaluate import Evaluator
 from safemotion.plan.problem import Problem
 from safemotion.replan.box import BoxCertifier, feasible_box
@@ -205,9 +207,12 @@ def test_box_envelope_holds_every_sampled_motion(hoap3, entry, problem):
 
 def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
     out = tmp_path / "neg"
-    assert main(["kick", "plan", "--duration-s", "-1", "-o", str(out)]) == 3
-    assert "kick duration must be a positive number" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # a bad flag: a usage error at parse time
+        main(["kick", "plan", "--duration-s", "-1", "-o", str(out)])
+    assert exc.value.code == 2 and "--duration-s: expected a finite number in (0, 60]" in capsys.readouterr().err
     assert not out.exists()
+    with pytest.raises(InvalidInput, match="kick duration must be a positive number"):
+        kick_task(sm.load_robot("hoap3"), 0.01, 0.03, duration=-1.0)
 
 
 @pytest.mark.slow

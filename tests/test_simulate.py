@@ -139,8 +139,9 @@ def test_replanned_kicks_from_the_atlas_stay_up(hoap3, replay):
 
 def test_simulate_refuses_bad_options(tmp_path, demo_step, capsys):
     path = demo_step.save(tmp_path / "m.json")
-    assert main(["simulate", str(path), "--timestep-ms", "0", "-o", str(tmp_path / "x")]) == 3
-    assert "timestep" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # a bad flag: a usage error at parse time
+        main(["simulate", str(path), "--timestep-ms", "0", "-o", str(tmp_path / "x")])
+    assert exc.value.code == 2 and "--timestep-ms" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
     assert mujoco.__version__  # the engine the replay reports
 

@@ -23,7 +23,8 @@ from safemotion.tasks.task import Task, equal
 
 BALL_DIAMETER = 0.06  # m
 IMPACT_SPEED = 0.5  # m/s, forward (support sole frame x)
-KICK_X_RANGE_M = (-0.10, 0.20)  # ball position accepted ahead of the support toe (the atlas covers −1 … 5 cm)
+KICK_X_RANGE_M = (-1.0, 1.0)  # ball position accepted ahead of the support toe, m (the atlas covers −1 … 5 cm;
+# beyond the leg's reach the full re-plan proves the kick infeasible in seconds)
 KICK_H_RANGE_M = (0.0, BALL_DIAMETER)  # impact height on the ball, exclusive (kick_target checks it)
 
 
