@@ -129,7 +129,7 @@ def run(capsys, argv: list[str], out: Path | None = None, allowed=VERDICTS) -> t
 
 
 SCALE = float(os.environ.get("SAFEMOTION_FUZZ_SCALE", "1"))  # × the examples per test (e.g. 20 to explore)
-FUZZ = settings(max_examples=int(12 * SCALE), deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=int(20 * SCALE), deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
@@ -183,7 +183,7 @@ def test_fuzz_scene(files, capsys, data):
     shutil.rmtree(tmp)
 
 
-@settings(FUZZ, max_examples=int(15 * SCALE))
+@settings(FUZZ, max_examples=int(30 * SCALE))
 @given(data=st.data())
 def test_fuzz_library_index(files, capsys, data):
     doc, what = data.draw(mutation(files["index"], only=lambda p: p[:1] != ("postures",)))
@@ -196,7 +196,7 @@ def test_fuzz_library_index(files, capsys, data):
     shutil.rmtree(tmp)
 
 
-@settings(FUZZ, max_examples=int(8 * SCALE))
+@settings(FUZZ, max_examples=int(12 * SCALE))
 @given(data=st.data())
 def test_fuzz_kick_atlas(files, capsys, data):
     doc, what = data.draw(mutation(files["atlas"], only=lambda p: "history" not in p))

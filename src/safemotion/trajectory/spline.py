@@ -23,7 +23,7 @@ from scipy.interpolate import BSpline
 
 from safemotion.errors import InvalidInput
 
-MAX_KNOTS = 1000  # knots per joint spline read from a file (the exact pieces are computed in fractions)
+MAX_KNOTS = 1000  # knots per joint spline read from a file: exact pieces (fractions); measured: verify 3 s at 200, 21 s at 1000
 MAX_DEGREE = 9  # polynomial degree of a joint spline read from a file
 
 
