@@ -490,3 +490,29 @@ def test_urdf_physical_sanity(tmp_path, change, words):
     (tmp_path / "r.urdf").write_text(change(bundled_urdf("hoap3").read_text()))
     with pytest.raises(InvalidModel, match=__import__("re").escape(words)):
         load_robot(tmp_path / "r.urdf", leg_joints=HOAP3_DEFAULTS["leg_joints"], soles=HOAP3_DEFAULTS["soles"])
+
+
+def test_staged_output_all_or_nothing_nested_and_final(tmp_path):
+    from safemotion.errors import InvalidInput
+    from safemotion.output import final, staged
+    target = tmp_path / "new" / "deeper"
+    with pytest.raises(RuntimeError):
+        with staged(target) as out:
+            (out / "a.txt").write_text("a")
+            raise RuntimeError("fails after a write")
+    assert not (tmp_path / "new").exists()  # nor the parent it made
+    with staged(target) as out:
+        with staged(out) as inner:  # a command calling another: the same staging folder
+            assert inner == out
+            (inner / "sub").mkdir()
+            (inner / "sub" / "b.txt").write_text("b")
+        assert final(out / "sub" / "b.txt") == target.resolve() / "sub" / "b.txt" and not target.exists()
+    assert (target / "sub" / "b.txt").read_text() == "b" and final(target / "x") == target / "x"
+    with staged(target) as out:  # into an existing folder: files replaced, others kept
+        (out / "c.txt").write_text("c")
+    assert sorted(p.name for p in target.iterdir()) == ["c.txt", "sub"]
+    (tmp_path / "file").write_text("")
+    for bad in (tmp_path / "file", tmp_path / "file" / "x"):
+        with pytest.raises(InvalidInput, match="file"):
+            with staged(bad):
+                pass

@@ -7,7 +7,7 @@ Ctrl-C) the staging folder is removed and the target is as it was.
         print(final(out / "motion.json"))   # the path the file will have
 
 A new target is the staging folder renamed (one atomic step); into an existing one, each file is moved
-(each atomically). The few files the reports read back from their output folder (`CARRIED`) are copied into
+(each atomically; the staging folder is made inside the target when its parent is not writable). The few files the reports read back from their output folder (`CARRIED`) are copied into
 the staging folder first. A `staged` inside another one on the same folder (a command calling another)
 writes straight into the outer staging folder.
 """
@@ -79,7 +79,13 @@ def staged(target: str | Path) -> Iterator[Path]:
     made: list[Path] = []
     try:
         made = _make_parents(target.parent)
-        stage = Path(tempfile.mkdtemp(prefix=f".{target.name or 'output'}.staging-", dir=target.parent))
+        prefix = f".{target.name or 'output'}.staging-"
+        try:
+            stage = Path(tempfile.mkdtemp(prefix=prefix, dir=target.parent))
+        except OSError:
+            if not target.is_dir():
+                raise
+            stage = Path(tempfile.mkdtemp(prefix=prefix, dir=target))  # the parent is not writable: inside it
         umask = os.umask(0)
         os.umask(umask)
         stage.chmod(0o777 & ~umask)  # mkdtemp makes 0700; the output folder is for others to read too
