@@ -29,6 +29,15 @@ VERDICTS = {0, 1, 3, 4}  # content errors: a verdict, or exit 3 (4: verify's und
 # ------------------------------------------------------------------ valid files of every format
 
 
+@pytest.fixture(scope="module", autouse=True)
+def elsewhere(tmp_path_factory):
+    """Run in a scratch folder: MuJoCo writes MUJOCO_LOG.TXT into the working folder on absurd models."""
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(here)
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, hoap3) -> dict:
     """Valid documents (as dicts) of each format, and the folder holding the ones read by path."""
