@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_certify import random_motion, standing
+from test_certify import standing
 
 import safemotion as sm
 from safemotion.certify.binding import bind, required_kinds, status
