@@ -19,7 +19,7 @@ from safemotion.cli import default_library_path, main
 from safemotion.errors import InvalidInput
 from safemotion.library.store import Library
 from safemotion.trajectory.bspline import JointTrajectory, representable_duration
-from safemotion.trajectory.motion import Motion, rest_motion
+from safemotion.trajectory.motion import Motion, read_motion, rest_motion
 
 
 def fast_knee(robot) -> Motion:
@@ -288,3 +288,61 @@ def test_an_edited_atlas_box_is_never_used_and_a_fast_replan_is_proven_again(hoa
         assert main(["verify", str(out / "motion.json")]) == 0
     else:
         assert code == 3 and "error:" in text.err and not (out / "motion.json").exists()
+
+
+@pytest.fixture(scope="module")
+def dense_rows(hoap3):
+    """Per (support, safety): the KINDS rows as a numeric CasADi function of (q, q̇, q̈): the dense check."""
+    import casadi as ca
+
+    from safemotion.certify.constraints import KINDS, constraint_expressions
+    made = {}
+
+    def rows(support, safety):
+        key = (support, repr(safety))
+        if key not in made:
+            model = sm.Evaluator.build(hoap3, support).model
+            g, infos = constraint_expressions(model, model.values(window=model.window_of(0)), KINDS, safety)
+            made[key] = ca.Function("g", [model.q, model.dq, model.ddq], [g]), [i.name for i in infos]
+        return made[key]
+    return rows
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.nested_given])
+@given(data=st.data())
+def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(hoap3, still, dense_rows, capsys,
+                                                                                 tmp_path_factory, data):
+    """Any field of a motion file mutated (types, missing, extra, NaN, huge, deep): `verify` answers exit 3
+    with one error line, or a verdict — and a CERTIFIED one holds at 20,001 dense samples, a VIOLATED one
+    at the point it names (evaluated by the numeric model, not by intervals)."""
+    from test_fuzz_inputs import mutation, run, write
+
+    from safemotion.certify.constraints import Safety
+    doc = json.loads(json.dumps(still.to_dict()))
+    if data.draw(st.booleans()):  # a bent knee, its splines dropped: a motion whose verdict is not foregone
+        doc["parametrisation"]["coefficients"][9][2] += data.draw(st.floats(-1.5, 1.5))
+        doc["duration"] = representable_duration(data.draw(st.sampled_from([0.2, 0.6, 1.0])), 6)
+        doc.pop("splines")
+    mutated, _ = data.draw(mutation(doc))
+    path = write(tmp_path_factory.mktemp("fz") / "m.json", mutated)
+    code, _ = run(capsys, ["verify", str(path)])
+    if code not in (0, 1):
+        return
+    motion = read_motion(path).for_robot(hoap3)  # a safemotion motion, or its portable splines alone
+    safety = Safety.from_dict((motion.task or {}).get("safety"))
+    g, names = dense_rows(motion.support, safety)
+    state = (lambda t: [motion.trajectory.evaluate(t, d).T for d in range(3)]) if isinstance(motion, Motion) else \
+        (lambda t: [motion.evaluate(t, d).T for d in range(3)])
+    if code == 0:
+        t = np.linspace(0, motion.duration, 20_001)
+        values = np.array(g(*state(t)))
+        assert values.max() <= 1e-12, names[int(np.argmax(values.max(axis=1)))]
+    else:
+        cert = sm.certify(hoap3, motion, constraints=required_kinds(motion), safety=safety, verdict=True)
+        rows = [(i, k) for i, n in enumerate(cert.constraints) if n in names
+                for k in range(cert.lower.shape[1]) if cert.lower[i, k] > 0]
+        for i, k in rows[:5]:
+            t = np.array([cert.at[i, k]])
+            value = float(np.array(g(*state(t)))[names.index(cert.constraints[i]), 0])
+            assert value > -1e-9 * cert.scales[i], (cert.constraints[i], value)
