@@ -41,7 +41,7 @@ def test_partition_of_unity_and_symmetric_middle(ns):
 @settings(max_examples=40, deadline=None)
 def test_scipy_export_reproduces(c, T):
     traj = JointTrajectory(c, T)
-    t = np.linspace(0, T, 301)
+    t = np.linspace(0, traj.duration, 301)  # its T: within 2⁻⁴⁷ of the T asked for (representable_duration)
     for j, s in enumerate(traj.scipy_splines()):
         scale = 1 + np.abs(c).max()
         assert np.allclose(s(t), traj.q(t)[:, j], atol=1e-12 * scale)

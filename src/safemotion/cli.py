@@ -8,10 +8,21 @@ import math
 import os
 import sys
 
+from safemotion.atomic import atomic_path
 from safemotion.errors import SafeMotionError
 from safemotion.output import check_output, final, staged
 
 
+EXIT_CODES = """exit codes (every command):
+  0    certified / planned / stayed up / done
+  1    a violation proven / not certified / fell
+  2    usage: a bad command line (argparse)
+  3    bad input, an infeasible task, or a write failure (one `error:` line; nothing written)
+  4    undecided: no violation proven, not every bound settled (verify, kick replan)
+  70   internal error (a bug: please report it; SAFEMOTION_DEBUG=1 shows the traceback)
+  130  interrupted (Ctrl-C; nothing written, a build resumes where it stopped)
+outputs: -o DIR is written all at once when the command succeeds; files of the same name in DIR are
+replaced, others kept."""
 DEFAULT_SAFETY_TEXT = "tau=10%,cop=5mm"  # = safemotion.certify.constraints.DEFAULT_SAFETY
 INTERNAL_ERROR = 70  # exit code of an unexpected exception (a bug); EX_SOFTWARE of sysexits.h
 
@@ -687,9 +698,8 @@ def _write_footsteps(args, robot, steps, scene, plan, extra: dict | None = None)
     plot = plot_footsteps(steps, scene, plan, out / "footsteps.png",
                           paths=ground_paths(robot, walk) if plan.moves else None,
                           targets=(extra or {}).get("targets"))
-    tmp = out / "summary.md.tmp"
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(out / "summary.md")
+    with atomic_path(out / "summary.md") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
     print(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} expansions, "
           f"{plan.seconds * 1e3:.1f} ms)")
     print(f"files      {final(out / 'footsteps.json')}, {final(out / 'walk.json')}, {final(plot)}, "
@@ -781,7 +791,8 @@ def build_parser() -> argparse.ArgumentParser:
     x_text = f"{KICK_X_RANGE_M[0] * 100:g} … {KICK_X_RANGE_M[1] * 100:g} cm"
     h_text = f"{KICK_H_RANGE_M[0] * 100:g} … {KICK_H_RANGE_M[1] * 100:g} cm, on the ball"
     workers = int_range(1, 1024)
-    parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.")
+    parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.",
+                                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("model", help="print the robot model summary")
     _robot_args(p)

@@ -22,14 +22,16 @@ import platform
 import shutil
 import subprocess
 import tempfile
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from safemotion.atomic import atomic_path
 from safemotion.errors import UnsupportedOperation
-from safemotion.model.compiled import cache_dir
+from safemotion.model.compiled import CacheWarning, cache_dir
 
 # IEEE semantics kept: no contraction into fused multiply-adds, no fast-math. This CPU's own vector
 # instructions (512-bit vectors where it has them: 2.3× faster than 256-bit here); where those flags are
@@ -331,8 +333,16 @@ def _interpreter() -> ctypes.CDLL | None:
         return None
     digest = hashlib.sha256((SOURCE + " ".join(FLAGS) + _cpu()).encode()).hexdigest()[:20]
     target = cache_dir() / f"interval_interpreter_{digest}.so"  # -march=native: one per kind of CPU
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
+    if target.exists():
+        try:
+            lib = ctypes.CDLL(str(target))
+        except OSError as exc:  # truncated or foreign: rebuilt, said in one line
+            warnings.warn(f"interval interpreter cache entry {target} could not be loaded ({exc}); rebuilding it",
+                          CacheWarning)
+            lib = None
+    else:
+        lib = None
+    if lib is None:
         with tempfile.TemporaryDirectory() as tmp:
             src, out = Path(tmp) / "interpreter.c", Path(tmp) / "interpreter.so"
             src.write_text(SOURCE)
@@ -343,10 +353,9 @@ def _interpreter() -> ctypes.CDLL | None:
                     break
             else:
                 return None
-            partial = target.with_suffix(f".{os.getpid()}.tmp")
-            shutil.copyfile(out, partial)
-            os.replace(partial, target)
-    lib = ctypes.CDLL(str(target))
+            with atomic_path(target, 0o777) as partial:
+                shutil.copyfile(out, partial)
+        lib = ctypes.CDLL(str(target))
     lib.run.restype = lib.endpoint_upper.restype = lib.taylor_upper.restype = None
     return lib
 

@@ -9,12 +9,16 @@ motion already certified on disk for the same robot model and settings.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
+import os
+import sys
 import time
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -91,30 +95,65 @@ def plan_job(job: dict) -> dict:
     return {"status": "certified", "motion": result.motion.to_dict(), "reason": "", "seconds": seconds}
 
 
-def _already_done(folder: Path, job: dict, recorded: dict) -> bool:
-    """A certified motion on disk for exactly the task this job would plan (same postures, bounds, safety):
-    the file the index recorded (`recorded`: its entry, with the SHA-256 of its bytes), its certificate bound
-    to its content and certified."""
+def _proven_entry(folder: Path, job: dict) -> dict | None:
+    """The index entry of this job's file as it is on disk — its certificate bound to its content and
+    certified, for exactly the task this job would plan (same postures, bounds, safety) — or None."""
     from safemotion.certify.binding import status
     path = folder / job["file"]
-    if not path.is_file() or not isinstance(recorded, dict) or recorded.get("status") != "certified":
-        return False
+    if not path.is_file():
+        return None
     raw = path.read_bytes()
-    if recorded.get("sha256") != hashlib.sha256(raw).hexdigest():
-        return False
     try:
         data = json.loads(raw)
         m = Motion.from_dict(data)
-    except (ValueError, InvalidInput):
-        return False
+    except (ValueError, RecursionError, InvalidInput):
+        return None
     robot, task = job_task(job)
     if not status(robot, data, m).certified:
-        return False
+        return None
     c = m.trajectory.coefficients
     ends = np.asarray(task.fixed_ends, float)
-    return m.task == json_ready(task.describe()) and \
-        c.shape[1] == job["n_coefficients"] and c.shape[0] == ends.shape[1] and \
-        np.abs(c[:, 0] - ends[0]).max() <= 1e-9 and np.abs(c[:, -1] - ends[1]).max() <= 1e-9
+    same = m.task == json_ready(task.describe()) and c.shape[1] == job["n_coefficients"] and \
+        c.shape[0] == ends.shape[1] and np.abs(c[:, 0] - ends[0]).max() <= 1e-9 and \
+        np.abs(c[:, -1] - ends[1]).max() <= 1e-9
+    if not same or not isinstance(m.cost, dict):
+        return None
+    return {"file": job["file"], "status": "certified", "reason": "", "cost": m.cost.get("value"),
+            "duration": m.duration, "sha256": hashlib.sha256(raw).hexdigest()}
+
+
+def _still_on_disk(folder: Path, entry) -> bool:
+    """An index entry of an earlier build still true of the folder: a failure, or the very file it hashed."""
+    if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
+        return False
+    if entry.get("status") != "certified":
+        return True
+    path = folder / entry["file"]
+    return path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == entry.get("sha256")
+
+
+LOCK = ".build.lock"  # inside the library folder: one build writes into a folder at a time
+
+
+@contextmanager
+def locked(folder: Path, on_wait: Callable[[str], None]) -> Iterator[None]:
+    """Hold the folder's build lock (fcntl, released by the kernel if the holder dies); wait for another
+    build holding it, telling `on_wait` once."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            on_wait(f"another build is writing into {str(folder)!r}: waiting for it to finish")
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _waiting(message: str) -> None:
+    print(f"library build: {message}", file=sys.stderr, flush=True)
 
 
 def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler) -> dict:
@@ -162,29 +201,53 @@ def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: floa
 
 def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = None, cost: str = "duration",
                   safety: Safety = DEFAULT_SAFETY, n_coefficients: int = 5, workers: int | None = None,
-                  scheduler=None, progress: Callable[[dict], None] | None = None) -> Library:
+                  scheduler=None, progress: Callable[[dict], None] | None = None,
+                  on_wait: Callable[[str], None] = _waiting) -> Library:
     """Plan every step of `steps` (default: the whole graph) into `folder` (see module). `progress` gets
-    {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job."""
+    {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job. Builds into one
+    folder take turns (`locked`; `on_wait` is told when this one waits); what a build keeps from the folder
+    is what its files prove, and the index it writes lists every step they prove, its own and earlier ones."""
     folder = Path(folder)
     names = list(step_graph()) if steps is None else list(steps)
     for n in names:
         step_named(n)  # unknown names: a clear error before anything is written
     for p in postures():  # unreachable postures: a clear error before anything is written
         stance(robot, p, "support"), stance(robot, p, "placed")
+    if folder.exists() and not folder.is_dir():
+        raise InvalidInput(f"{str(folder)!r} is a file: build into a new or empty folder")
+    if not (folder / INDEX).exists() and folder.exists() and any(p.name not in (LOCK, "motions")
+                                                                  for p in folder.iterdir()):
+        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
+    with locked(folder, on_wait):  # (another build may have made it a library meanwhile: `_build` reads it)
+        _build(robot, folder, names, cost, safety, n_coefficients, workers, scheduler, progress)
+    return Library.load(folder, robot)
+
+
+def _build(robot: Robot, folder: Path, names: list[str], cost: str, safety: Safety, n_coefficients: int,
+           workers, scheduler, progress) -> None:
+    """`build_library`'s work, under the folder's lock."""
+    motions, previous = {}, None
+    if not (folder / INDEX).exists() and any(p.name not in (LOCK, "motions") for p in folder.iterdir()):
+        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
     if (folder / INDEX).exists():
         old = Library.load(folder)
         if old.index.get("model_hash") != model_hash(robot):
             raise InvalidInput(f"{str(folder)!r} holds a library for another robot model; build into a new folder")
-        motions = dict(old.index.get("motions", {}))
-    elif folder.exists() and any(folder.iterdir()):
-        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
-    else:
-        motions = {}
+        recorded = old.index.get("motions") if isinstance(old.index.get("motions"), dict) else {}
+        motions = {k: v for k, v in recorded.items() if _still_on_disk(folder, v)}
+        previous = old.index.get("build")
     jobs = jobs_for(robot, names, cost, safety, n_coefficients)
-    todo = [j for j in jobs if not _already_done(folder, j, motions.get(j["file"]))]
+    todo = []
+    for job in jobs:  # what the files on disk prove, not what an index says
+        entry = _proven_entry(folder, job)
+        if entry is None:
+            todo.append(job)
+        else:
+            motions[job["file"]] = {**motions.get(job["file"], {}), **entry}
     start = time.perf_counter()
-    counts = {"certified": sum(1 for j in jobs if j not in todo), "failed": 0}
+    counts = {"certified": len(jobs) - len(todo), "failed": 0}
     done = counts["certified"]
+    sched = None if scheduler is None else str(scheduler)
     for job, result in run_jobs(plan_job, todo, workers, scheduler):
         entry = {"file": job["file"], "status": result["status"], "reason": result["reason"],
                  "seconds": result["seconds"]}
@@ -196,12 +259,11 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
         counts[result["status"]] += 1
         done += 1
         motions[job["file"]] = entry
-        write_json(folder / INDEX, _index(robot, safety, cost, motions, time.perf_counter() - start, workers,
-                                          None if scheduler is None else str(scheduler)))
+        write_json(folder / INDEX, _index(robot, safety, cost, motions, time.perf_counter() - start, workers, sched))
         if progress:
             progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
                       "status": result["status"], "elapsed_s": time.perf_counter() - start})
-    if not todo:  # nothing to plan: the index of the build that made these files stays as it was
-        if not (folder / INDEX).exists():
-            write_json(folder / INDEX, _index(robot, safety, cost, motions, 0.0, workers, None))
-    return Library.load(folder, robot)
+    index = _index(robot, safety, cost, motions, time.perf_counter() - start, workers, sched)
+    if not todo and isinstance(previous, dict):  # nothing planned: the record of the build that made the files
+        index["build"] = previous
+    write_json(folder / INDEX, index)

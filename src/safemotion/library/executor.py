@@ -4,10 +4,14 @@ Dask distributed cluster when given its scheduler address — same job function,
 from __future__ import annotations
 
 import os
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterator
 
 from safemotion.errors import InvalidInput
+
+WATCHDOG_S = 0.5  # s between a worker's checks that its parent is alive
 
 
 def run_jobs(function: Callable[[Any], Any], jobs: list, workers: int | None = None,
@@ -28,12 +32,41 @@ def run_jobs(function: Callable[[Any], Any], jobs: list, workers: int | None = N
         for job in jobs:
             yield job, function(job)
         return
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=watch_parent,
+                               initargs=(os.getpid(),))
+    finished = False
+    try:
         pending = {pool.submit(function, job): job for job in jobs}
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 yield pending.pop(future), future.result()
+        finished = True
+    finally:  # Ctrl-C, an error, or the caller stopped iterating: no worker outlives this call
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            stop(pool)
+
+
+def stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and terminate the workers now (their jobs are lost; a build resumes)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # CPython's own record of them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.terminate()
+    for p in processes:
+        p.join(timeout=5)
+
+
+def watch_parent(parent: int, period_s: float = WATCHDOG_S) -> None:
+    """A pool worker's initializer: exit as soon as the process that started the pool is gone — a SIGKILL
+    runs no cleanup in it, and its workers would otherwise plan on for minutes with nobody to tell."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period_s)
+        os._exit(1)
+    threading.Thread(target=watch, name="safemotion-parent-watchdog", daemon=True).start()
 
 
 def _dask(function, jobs, scheduler):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from safemotion.atomic import atomic_path
+
 FLAGS = ("-O1", "-shared", "-fPIC")
 
 
@@ -29,19 +31,26 @@ def compiled(function: ca.Function) -> ca.Function:
     digest = hashlib.sha256(function.serialize().encode() + " ".join(FLAGS).encode()).hexdigest()[:20]
     name = function.name()
     target = cache_dir() / f"{name}_{digest}.so"
-    if not target.exists():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as tmp:
-            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-            gen.add(function)
-            gen.generate(tmp + os.sep)
-            out = Path(tmp) / f"{name}.so"
-            result = subprocess.run([compiler, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
-                                    capture_output=True, text=True)
-            if result.returncode != 0:
-                warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}")
-                return function
-            partial = target.with_suffix(f".{os.getpid()}.tmp")
+    if target.exists():
+        try:
+            return ca.external(name, str(target))
+        except RuntimeError as exc:  # truncated or foreign: rebuilt, said in one line
+            warnings.warn(f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
+                          "rebuilding it", CacheWarning)
+    with tempfile.TemporaryDirectory() as tmp:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(function)
+        gen.generate(tmp + os.sep)
+        out = Path(tmp) / f"{name}.so"
+        result = subprocess.run([compiler, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
+                                capture_output=True, text=True)
+        if result.returncode != 0:
+            warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}")
+            return function
+        with atomic_path(target, 0o777) as partial:  # concurrent processes never load a half-written file
             shutil.copyfile(out, partial)
-            os.replace(partial, target)  # atomic: concurrent processes never load a half-written file
     return ca.external(name, str(target))
+
+
+class CacheWarning(UserWarning):
+    """A cache entry could not be used and was rebuilt."""

@@ -22,10 +22,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import warnings
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import minimum_filter
+
+from safemotion.atomic import atomic_path
 
 CELL_M = 0.005
 EXTENT_M = 1.6
@@ -98,20 +102,23 @@ def cached(moves: dict[str, list], tol: float, outside, outside_key: list, cell_
     """`build`, stored on disk (float32 rounded down: still lower bounds) under a hash of everything it
     depends on: the moves' placements, costs and end postures, the tolerance, the grid and `outside_key`
     (the numbers `outside` is made of)."""
-    from safemotion.model.compiled import cache_dir
+    from safemotion.model.compiled import CacheWarning, cache_dir
     spec = {"version": VERSION, "tol": tol, "cell": cell_m, "extent": extent_m, "outside": outside_key,
             "moves": {n: [[list(map(float, m.placement)), float(m.cost), m.end] for m in ms]
                       for n, ms in sorted(moves.items())}}
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
     path = cache_dir() / "cost_to_go" / f"{digest}.npz"
     if path.exists():
-        with np.load(path) as data:
-            return CostToGo({k[2:]: data[k].astype(float) for k in data.files if k.startswith("t_")}, cell_m,
-                            extent_m, int(data["iterations"]))
+        try:
+            with np.load(path) as data:
+                tables = {k[2:]: data[k].astype(float) for k in data.files if k.startswith("t_")}
+                if set(tables) != set(moves):
+                    raise ValueError(f"tables for {sorted(tables)}, expected {sorted(moves)}")
+                return CostToGo(tables, cell_m, extent_m, int(data["iterations"]))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:  # truncated, foreign
+            warnings.warn(f"cost-to-go cache entry {path} could not be loaded ({exc}); rebuilding it", CacheWarning)
     result = build(moves, tol, outside, cell_m, extent_m)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp.npz")
     down = {f"t_{n}": np.nextafter(t.astype(np.float32), np.float32(-np.inf)).clip(min=0) for n, t in result.table.items()}
-    np.savez_compressed(tmp, iterations=result.iterations, **down)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:  # a unique name: two cold processes may build the same table at once
+        np.savez_compressed(tmp, iterations=result.iterations, **down)
     return result

@@ -20,6 +20,7 @@ import pinocchio as pin  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
+from safemotion.atomic import atomic_path
 from safemotion.errors import InvalidInput  # noqa: E402
 from safemotion.report.viewer3d import Placed, base_placement  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
@@ -109,9 +110,9 @@ def write_gif(robot: Robot, pieces: list[Placed], path: Path, floor: list[np.nda
 
     anim = FuncAnimation(fig, frame, frames=len(times), blit=False)
     path = Path(path)
-    tmp = path.with_name(path.stem + ".tmp.gif")
-    with np.errstate(over="ignore", invalid="ignore"):  # mplot3d's pane projection overflows harmlessly
-        anim.save(tmp, writer=PillowWriter(fps=FPS))
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path) as tmp, np.errstate(over="ignore", invalid="ignore"):  # mplot3d's pane projection
+            anim.save(tmp, writer=PillowWriter(fps=FPS))                           # overflows harmlessly
+    finally:
+        plt.close(fig)
     return path

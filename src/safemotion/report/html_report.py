@@ -5,7 +5,6 @@ solver record and, when `simulate` wrote `simulation.json` beside it, the replay
 from __future__ import annotations
 
 import json
-
 import math
 from pathlib import Path
 
@@ -106,6 +105,7 @@ def _replay(scene: Scene3D, folders: list[Path | None], origin=None) -> list[tup
         base = np.asarray(traj["base_pose"], float)
         if origin is not None and np.any(origin):  # replay world → scene world
             import pinocchio as pin
+
             from safemotion.report.viewer3d import planar
             o = planar(origin)
             out = []

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from safemotion.atomic import atomic_path
 from safemotion.certify.certificate import Certificate
 
 
@@ -64,9 +65,8 @@ def write_page(path: Path, title: str, viewer_page: str, sections: list[tuple[st
     body = "".join(f"<section><h2>{html.escape(h)}</h2>{content}</section>" for h, content in sections)
     text = PAGE.format(title=html.escape(title), viewer=html.escape(viewer_page, quote=True), body=body)
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     return path
 
 

@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from safemotion.atomic import atomic_path
 from safemotion.certify.certificate import Certificate, Certifier  # noqa: E402
 from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
@@ -145,10 +146,10 @@ def plot_swing_foot(robot: Robot, motion: Motion, path: Path, evaluator: Evaluat
 
 def _save(fig, path: Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
     fig.tight_layout()
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
     return path

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from safemotion.atomic import atomic_path
 from safemotion.certify.certificate import Certificate
 from safemotion.model.evaluate import motion_evaluator
 from safemotion.report.library import plot_double_support
@@ -99,9 +100,8 @@ def write_report(robot: Robot, result, outdir: str | Path, name: str = "motion",
     files.update(plots)
     text = "# " + f"{result.motion.task.get('name', 'motion')} — {robot.name}\n\n```\n" + "\n".join(summary_lines(result))
     text += "\n```\n\n" + "\n\n".join(f"![{k}]({p.name})" for k, p in plots.items()) + "\n"
-    tmp = out / "summary.md.tmp"
-    tmp.write_text(text)
-    tmp.replace(out / "summary.md")
+    with atomic_path(out / "summary.md") as tmp:
+        tmp.write_text(text)
     files["summary"] = out / "summary.md"
     record = {"method": result.method, "rounds": result.rounds}
     write_json(out / "rounds.json", record)

@@ -167,9 +167,10 @@ class JointTrajectory:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if not np.all(np.isfinite(t)):
             raise InvalidInput("times must be finite")
-        if np.any(t < 0) or np.any(t > self.duration):
+        end = self.duration * (1 + 2.0 ** (1 - KNOT_BITS))  # T as given, before `representable_duration`
+        if np.any(t < 0) or np.any(t > end):
             raise InvalidInput(f"times must lie in [0, T = {self.duration}] s; got [{t.min()}, {t.max()}]")
-        return t
+        return np.minimum(t, self.duration)
 
     def evaluate(self, t, derivative: int = 0) -> np.ndarray:
         """(len(t), joints) array of q (rad), q̇ (rad/s) or q̈ (rad/s²) for derivative 0, 1, 2."""

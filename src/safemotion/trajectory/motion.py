@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from safemotion.atomic import atomic_path
 from safemotion.errors import InvalidInput
 from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
 
@@ -239,19 +238,11 @@ def json_ready(obj):
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
+    """Write `data` as JSON to `path` atomically (`safemotion.atomic`)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    umask = os.umask(0)
-    os.umask(umask)
-    os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; a motion file is for others to read too
-    try:
-        with os.fdopen(fd, "w") as f:
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
             json.dump(json_ready(data), f, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
     return path
 
 
