@@ -172,3 +172,14 @@ def test_interrupting_a_pool_stops_its_workers():
     gen.close()  # what a KeyboardInterrupt in the consumer does to the generator
     _, alive = psutil.wait_procs(list(workers), timeout=10)
     assert first == (0.0, None) and not alive and time.time() - start < 20
+
+
+def test_a_cache_warning_is_one_line(capsys):
+    import safemotion.cli as cli
+    from safemotion.errors import CacheWarning as Warned
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = warnings._showwarning_orig  # what a plain run has (pytest records instead)
+        cli._warnings_in_one_line()
+        warnings.warn("cost-to-go cache entry X could not be loaded (truncated); rebuilding it", Warned)
+    assert capsys.readouterr().err == "warning: cost-to-go cache entry X could not be loaded (truncated); rebuilding it\n"

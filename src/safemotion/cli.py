@@ -987,10 +987,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warnings_in_one_line() -> None:
+    """safemotion's own warnings (a cache entry rebuilt, …) as one `warning:` line on stderr."""
+    import warnings
+
+    from safemotion.errors import CacheWarning
+    default = warnings.showwarning
+    if getattr(default, "one_line", False):
+        return
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, CacheWarning):
+            print(f"warning: {message}", file=sys.stderr)
+        else:
+            default(message, category, filename, lineno, file, line)
+    show.one_line = True
+    warnings.showwarning = show
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run a command: exit 0/1 (its verdict), 2 usage, 3 bad input or another SafeMotionError, 70 a bug (an
     unexpected exception: one line, the traceback with SAFEMOTION_DEBUG=1), 130 interrupted."""
     args = build_parser().parse_args(argv)
+    _warnings_in_one_line()
     try:
         return args.func(args)
     except SafeMotionError as exc:

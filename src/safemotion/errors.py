@@ -48,3 +48,7 @@ class SolverFailed(SafeMotionError):
     def __init__(self, message: str, x=None, iterations: int | None = None, seconds: float | None = None):
         super().__init__(message)
         self.x, self.iterations, self.seconds = x, iterations, seconds
+
+
+class CacheWarning(UserWarning):
+    """A cache entry (compiled model, cost-to-go table) could not be loaded and was rebuilt."""

@@ -13,6 +13,7 @@ from pathlib import Path
 import casadi as ca
 
 from safemotion.atomic import atomic_path
+from safemotion.errors import CacheWarning
 
 FLAGS = ("-O1", "-shared", "-fPIC")
 
@@ -51,6 +52,3 @@ def compiled(function: ca.Function) -> ca.Function:
             shutil.copyfile(out, partial)
     return ca.external(name, str(target))
 
-
-class CacheWarning(UserWarning):
-    """A cache entry could not be used and was rebuilt."""
