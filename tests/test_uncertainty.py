@@ -124,4 +124,9 @@ def test_uncertain_certificate_of_a_splines_only_file_matches_the_family_one(hoa
     assert np.allclose(cert.upper.max(axis=1), family.upper.max(axis=1), atol=0.01 * cert.scales.max())
     (tmp_path / "s.json").write_text(__import__("json").dumps({k: d[k] for k in ("robot", "support", "joints",
                                                                                  "splines")}))
-    assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 0
+    # the same kinds from the command line (`--only`: labelled partial) ...
+    assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6",
+                 "--only", "q,dq,tau,cone,fz,collision"]) == 0
+    # ... while by default another planner's splines must also keep the swing sole above the floor, which this
+    # random wiggle near standing (both soles on the floor) does not
+    assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 1
