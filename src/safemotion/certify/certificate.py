@@ -17,7 +17,8 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import ALL_KINDS, KINDS, ConstraintInfo, Safety, constraint_expressions
+from safemotion.certify.constraints import (ALL_KINDS, KINDS, MAX_INTERVALS, ConstraintInfo, Safety,
+                                            constraint_expressions)
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape, is_smooth
@@ -278,8 +279,8 @@ class Certifier:
     def partition(self, k_cover: int, pieces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Boxes of span-local time s: `pieces` equal ones per (knot span ∩ cover interval), outward
         rounded, with their span (context) and cover interval (group)."""
-        if not isinstance(k_cover, (int, np.integer)) or k_cover < 1:
-            raise InvalidInput(f"intervals must be an integer ≥ 1, got {k_cover!r}")
+        if not isinstance(k_cover, (int, np.integer)) or not 1 <= k_cover <= MAX_INTERVALS:
+            raise InvalidInput(f"intervals must be an integer in 1 … {MAX_INTERVALS}, got {k_cover!r}")
         if not isinstance(pieces, (int, np.integer)) or pieces < 1:
             raise InvalidInput(f"pieces must be an integer ≥ 1, got {pieces!r}")
         n_spans = self.n_coefficients + 1
@@ -398,9 +399,9 @@ class SplineCertifier:
             p_lo, p_hi = pad(p_lo), pad(p_hi)
         bp = motion.breakpoints
         T = bp[-1]
+        if intervals is not None and (not isinstance(intervals, int) or not 1 <= intervals <= MAX_INTERVALS):
+            raise InvalidInput(f"intervals must be an integer in 1 … {MAX_INTERVALS}, got {intervals!r}")
         exact_cover = [T * Fraction(j, intervals) for j in range(intervals + 1)] if intervals else bp
-        if intervals is not None and (not isinstance(intervals, int) or intervals < 1):
-            raise InvalidInput(f"intervals must be an integer ≥ 1, got {intervals!r}")
         return (*local_boxes(bp, exact_cover, pieces, normalise=True), p_lo, p_hi, exact_cover)
 
     def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
