@@ -124,8 +124,9 @@ def test_margins_shrink_the_limits(hoap3, tmp_path, capsys):
     tau_rows = [i for i, k in enumerate(cert.kinds) if k == "tau"]
     worst = min(cert.margins()[tau_rows])  # % of 2·tau_max: headroom h costs h/2 of that range
     assert cert.certified
-    assert main(["verify", str(path), "--margin", f"tau={max(0.0, worst * 2 - 0.5):.3f}%"]) == 0
-    assert main(["verify", str(path), "--margin", f"tau={worst * 2 + 0.5:.3f}%"]) == 1
+    only = ["--only", ",".join(KINDS)]  # this wiggle's free sole dips into the floor: the torques alone are at stake
+    assert main(["verify", str(path), *only, "--margin", f"tau={max(0.0, worst * 2 - 0.5):.3f}%"]) == 0
+    assert main(["verify", str(path), *only, "--margin", f"tau={worst * 2 + 0.5:.3f}%"]) == 1
     capsys.readouterr()
 
 

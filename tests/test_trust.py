@@ -46,6 +46,17 @@ def test_a_file_cannot_choose_what_verify_checks(hoap3, tmp_path, capsys, kinds)
     assert "VIOLATED" in out and "CERTIFIED" not in out
 
 
+def test_a_file_that_drops_its_ground_rows_is_still_held_above_the_floor(hoap3, tmp_path, capsys):
+    """A motion whose free sole dips 0.85 mm into the floor, its task listing no ground rows: VIOLATED by the
+    "floor" rows every single-support motion gets (CERTIFIED on the other kinds before)."""
+    from test_certify import random_motion
+    motion = random_motion(hoap3, 0, scale=0.01, duration=1.5)
+    path = motion.with_(task={"continuous": ["q", "dq", "tau", "cone", "fz", "collision"]}).save(tmp_path / "m.json")
+    assert main(["verify", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert "VIOLATED" in out and "floor[" in out
+
+
 def test_a_partial_check_is_labelled_partial_never_certified(hoap3, tmp_path, capsys):
     path = fast_knee(hoap3).save(tmp_path / "m.json")
     assert main(["verify", str(path), "--only", "q"]) == 0

@@ -83,10 +83,13 @@ def test_nominal_bound_lies_inside_the_robust_one_and_the_worst_parameter_is_nam
 
 def test_verify_uncertain_from_the_command_line(motion, tmp_path, capsys):
     path = motion.save(tmp_path / "m.json")
-    assert main(["verify", str(path), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 0
+    assert main(["verify", str(path), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 1  # its free sole dips 0.85
+    assert "floor[" in capsys.readouterr().out                                          # mm into the floor
+    only = ["--only", "q,dq,tau,cone,fz,collision"]  # what the inertial parameters move: labelled partial
+    assert main(["verify", str(path), *only, "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 0
     out = capsys.readouterr().out
-    assert "CERTIFIED" in out and "hurts most" in out
-    assert main(["verify", str(path), "--uncertain", "mass=50%,com=30mm"]) != 0  # far too uncertain
+    assert "PARTIAL" in out and "hurts most" in out
+    assert main(["verify", str(path), *only, "--uncertain", "mass=50%,com=30mm"]) != 0  # far too uncertain
     assert main(["verify", str(path), "--uncertain", "mass=5"]) == 3
     with pytest.raises(InvalidInput):
         Uncertainty.parse("inertia=3%")

@@ -23,7 +23,7 @@ import hashlib
 import json
 from dataclasses import dataclass
 
-from safemotion.certify.constraints import ALL_KINDS, KINDS, TASK_KINDS, TRANSFER_KINDS
+from safemotion.certify.constraints import ALL_KINDS, FLOOR_KINDS, KINDS, TRANSFER_KINDS
 from safemotion.errors import InvalidInput
 from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
@@ -51,16 +51,14 @@ def digest(robot: Robot | str, motion: dict, certificate: dict) -> str:
 
 def required_kinds(motion) -> tuple[str, ...]:
     """The constraint kinds a full certificate of `motion` covers: the whole set of its phase (double support:
-    both cones and the closed chain; single support: joints, the support cone, F_z, self-collision), plus the
-    ground rows for another planner's splines (the swing sole never below the floor), plus any kind its own
-    task adds (a file may add constraints, never remove one)."""
+    both cones and the closed chain; single support: joints, the support cone, F_z, self-collision and the
+    swing sole never below the floor — "floor", or its task's stricter "ground"), plus any kind its own task
+    adds (a file may add constraints, never remove one)."""
     task = getattr(motion, "task", None) or {}
     if not isinstance(task, dict):
         raise InvalidInput(f"motion file: 'task' must be an object, got {type(task).__name__}")
-    if task.get("phase") == "double":
-        base = TRANSFER_KINDS
-    else:
-        base = KINDS + (() if isinstance(motion, Motion) else TASK_KINDS)
+    double = task.get("phase") == "double"
+    base = TRANSFER_KINDS if double else KINDS
     extra = task.get("continuous") or ()
     if not isinstance(extra, (list, tuple)) or not all(isinstance(k, str) for k in extra):
         raise InvalidInput(f"motion file: task.continuous must be a list of constraint kinds, got {extra!r}")
@@ -69,7 +67,10 @@ def required_kinds(motion) -> tuple[str, ...]:
         raise InvalidInput(f"motion file: unknown constraint kinds {unknown} in task.continuous; expected some of "
                            f"{list(ALL_KINDS)}")
     thesis_rows = {"zmp", "friction"}  # the thesis's contact rows add nothing once the cone is checked
-    return base + tuple(k for k in extra if k not in base and k not in thesis_rows)
+    kinds = base + tuple(k for k in extra if k not in base and k not in thesis_rows)
+    if not double and "ground" not in kinds:  # "ground" (a task's clearance) implies "floor"
+        kinds += FLOOR_KINDS
+    return kinds
 
 
 def seal(robot: Robot, data: dict, certificate) -> dict:

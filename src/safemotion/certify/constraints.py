@@ -20,6 +20,10 @@ Contact models (`CONTACT_MODELS`):
 `Safety` shrinks limits for the tracking controller and the unmodelled: a fraction of each torque
 (and speed) limit kept free, the CoP kept an inset away from the sole edges, a friction scale.
 
+"floor" (required of every single-support motion by `verify`): the swing sole's four corners never below
+z = −GROUND_TOLERANCE — the least a single-support model needs (a sole in the floor carries load the model
+does not know of).
+
 "ground" (a task constraint, not in the contact kinds): the four corners of the swing sole stay above the
 floor, z ≥ SWING_CLEARANCE·w(τ) − GROUND_TOLERANCE·(1 − w(τ)), with w the swing window of the spline
 basis (`SplineBasis.window`: 0 at both ends, 1 in the middle spans; for Ns = 5, w ≥ 0.67 on the middle
@@ -48,7 +52,9 @@ TASK_KINDS = ("ground",)  # added by tasks that lift a foot off the floor
 # double support (a model.double_support model): both feet's cones and the closed chain; the feet cannot
 # collide (the chain holds them within CHAIN_POSITION_M of a collision-free posture)
 TRANSFER_KINDS = ("q", "dq", "tau", "cone", "cone_arriving", "fz", "chain")
-ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS + ("cone_arriving", "chain")
+FLOOR_KINDS = ("floor",)  # every single-support motion: the swing sole's corners never below z = −GROUND_TOLERANCE
+ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS + FLOOR_KINDS + \
+    ("cone_arriving", "chain")
 CHAIN_POSITION_M = 5e-4  # the arriving sole's origin stays this close (Euclidean) to its target
 CHAIN_ROTATION_RAD = 5e-3  # and its orientation within this angle of the target's
 GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
@@ -238,6 +244,9 @@ def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds
         vee = ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]) / 2  # sin θ · axis
         add(ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2, "chain_rotation", "chain",
             math.sin(CHAIN_ROTATION_RAD) ** 2)
+    if "floor" in kinds:  # implied by "ground" (whose allowance is never below −GROUND_TOLERANCE)
+        for name, (cx, cy) in sole_corners(robot, model.swing).items():
+            add(-GROUND_TOLERANCE - corner_height(values, cx, cy), f"floor[{name}]", "floor", 0.01)
     if "ground" in kinds:
         for name, (cx, cy) in sole_corners(robot, model.swing).items():
             w = values["window"]

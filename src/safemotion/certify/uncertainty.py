@@ -109,7 +109,7 @@ def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certifi
         name = certificate.constraints[i]
         if len(out) == top:
             break
-        if name not in names or certificate.kinds[i] in ("q", "dq", "ground", "collision"):
+        if name not in names or certificate.kinds[i] in ("q", "dq", "ground", "floor", "collision"):
             continue  # kinematic rows: the inertial parameters do not move them
         k = int(np.argmax(certificate.upper[i]))
         t = float(np.clip(np.mean(certificate.argmax[i, k]), 0, motion.duration))
