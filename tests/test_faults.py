@@ -183,3 +183,18 @@ def test_a_cache_warning_is_one_line(capsys):
         cli._warnings_in_one_line()
         warnings.warn("cost-to-go cache entry X could not be loaded (truncated); rebuilding it", Warned)
     assert capsys.readouterr().err == "warning: cost-to-go cache entry X could not be loaded (truncated); rebuilding it\n"
+
+
+def test_two_cold_verifies_on_one_empty_cache(hoap3, tmp_path):
+    """Both compile the interval interpreter into the same empty cache at once (unique temporary names, an
+    atomic rename): both certify, and the cache holds one whole library and no temporary file."""
+    from test_certify import standing
+
+    from safemotion.trajectory.motion import rest_motion
+    path = rest_motion(hoap3, "right", 1.0, posture=standing()).save(tmp_path / "still.json")
+    cache = tmp_path / "empty-cache"
+    procs = [run(["verify", str(path)], cache) for _ in range(2)]
+    for p in procs:
+        out, err = p.communicate(timeout=600)
+        assert p.returncode == 0 and "CERTIFIED" in out, err[-2000:]
+    assert list(cache.glob("interval_interpreter_*.so")) and not [p for p in cache.iterdir() if ".tmp" in p.name]
