@@ -99,10 +99,12 @@ def test_an_unreadable_cost_to_go_entry_is_rebuilt_with_one_warning(tmp_path, ca
     for entry in (cache / "cost_to_go").glob("*.npz"):
         entry.write_bytes(entry.read_bytes()[:100])  # truncated
     capsys.readouterr()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with warnings.catch_warnings():  # as a plain run shows them: the CLI prints its own in one line
+        warnings.simplefilter("always", CacheWarning)
+        warnings.showwarning = warnings._showwarning_orig
         assert main(["walk", str(SCENE), "-o", str(tmp_path / "b"), "--no-report"]) == 0
-    assert [w for w in caught if issubclass(w.category, CacheWarning) and "rebuilding" in str(w.message)]
+    lines = [line for line in capsys.readouterr().err.splitlines() if "cache entry" in line]
+    assert len(lines) == 1 and lines[0].startswith("warning: cost-to-go cache entry") and "rebuilding" in lines[0]
     assert json.loads((tmp_path / "a" / "footsteps.json").read_text())["steps"] == \
         json.loads((tmp_path / "b" / "footsteps.json").read_text())["steps"]
 
