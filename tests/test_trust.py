@@ -219,6 +219,14 @@ def test_an_edited_library_file_is_never_used_as_certified(hoap3, edited_library
     assert not shipped.demoted and all(e["certified"] for e in shipped.steps.values())
 
 
+def test_library_list_and_show_say_an_edited_step_is_not_certified(edited_library, tmp_path, capsys):
+    assert main(["library", "list", "--library", str(edited_library)]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| R1-L1 "))
+    assert "no:" in row and "SHA-256" in row, row  # the index said yes: its file no longer matches
+    assert main(["library", "show", "R1-L1", "--library", str(edited_library), "-o", str(tmp_path / "show")]) == 0
+    assert "NOT certified" in capsys.readouterr().err
+
+
 def test_a_library_of_another_contact_model_or_weaker_safety_is_refused(hoap3, tmp_path, capsys):
     from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
     folder = tmp_path / "library"

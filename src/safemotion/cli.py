@@ -638,7 +638,7 @@ def _library(args):
 def cmd_library_list(args) -> int:
     from safemotion.library.store import Library
     lib, robot = _library(args)
-    Library.load(lib.folder, robot)  # refused if built for another model
+    lib = Library.load(lib.folder, robot)  # refused if built for another model; its files checked
     print(f"# Step library {lib.folder} — robot {lib.index['robot']}, model {lib.index['model_hash']}, "
           f"contact {lib.index['contact']}, cost {lib.index['cost']}\n")
     print("| step | from | to | support | swing (s) | transfer (s) | total (s) | certified |")
@@ -659,8 +659,10 @@ def cmd_library_show(args) -> int:
     from safemotion.library.store import Library
     from safemotion.report.library import plot_step
     lib, robot = _library(args)
-    Library.load(lib.folder, robot)
-    lib.step(args.step)
+    lib = Library.load(lib.folder, robot)
+    entry = lib.step(args.step)
+    if not entry.get("certified"):
+        print(f"warning: step {args.step} is NOT certified: {entry.get('reason')}", file=sys.stderr)
     out = Path(args.output)
     paths = plot_step(robot, lib, args.step, out)
     for p in paths:
