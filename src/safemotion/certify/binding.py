@@ -95,10 +95,6 @@ class Standing:
     status: str
     reason: str
 
-    @property
-    def label(self) -> str:
-        return "CERTIFIED" if self.certified else f"{self.status.upper()}: {self.reason}"
-
 
 def status(robot: Robot, data: dict, motion=None, model: str | None = None) -> Standing:
     """The standing of the certificate embedded in motion document `data` (as read from its file), recomputed:
