@@ -177,12 +177,12 @@ def test_interrupting_a_pool_stops_its_workers():
 
 
 def test_a_cache_warning_is_one_line(capsys):
-    import safemotion.cli as cli
+    import safemotion.cli.main as cli
     from safemotion.errors import CacheWarning as Warned
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = warnings._showwarning_orig  # what a plain run has (pytest records instead)
-        cli._warnings_in_one_line()
+        cli.warnings_in_one_line()
         warnings.warn("cost-to-go cache entry X could not be loaded (truncated); rebuilding it", Warned)
     assert capsys.readouterr().err == "warning: cost-to-go cache entry X could not be loaded (truncated); rebuilding it\n"
 

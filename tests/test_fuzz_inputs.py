@@ -455,10 +455,11 @@ def test_keyboard_interrupt_leaves_nothing(files, capsys, tmp_path, monkeypatch)
 
 def test_internal_error_is_one_line_exit_70(capsys, monkeypatch, files):
     import safemotion.cli as cli
+    import safemotion.cli.model
 
     def bug(args):
         raise ZeroDivisionError("division by zero\nsecond line")
-    monkeypatch.setattr(cli, "cmd_model", bug)
+    monkeypatch.setattr(safemotion.cli.model, "run", bug)
     code = cli.main(["model"])
     err = capsys.readouterr().err
     assert code == 70 and err == ("error: internal error (a bug — please report it): ZeroDivisionError: division by "

@@ -12,7 +12,7 @@ import safemotion as sm
 from safemotion.certify.certificate import certify
 from safemotion.certify.constraints import (CONE_KINDS, DEFAULT_SAFETY, GROUND_TOLERANCE, SWING_CLEARANCE, TASK_KINDS,
                                             Safety)
-from safemotion.cli import DEFAULT_SAFETY_TEXT, main
+from safemotion.cli import main
 from safemotion.plan import methods
 from safemotion.plan.problem import Problem
 from safemotion.simulate.replay import Replay
@@ -69,7 +69,7 @@ def demo_step(hoap3):
 
 def test_default_min_time_step_stays_up_with_clipped_torques(demo_step, replay, tmp_path):
     assert demo_step.certified and demo_step.task["contact"] == "cone"
-    assert Safety.from_dict(demo_step.task["safety"]) == DEFAULT_SAFETY == Safety.parse(DEFAULT_SAFETY_TEXT)
+    assert Safety.from_dict(demo_step.task["safety"]) == DEFAULT_SAFETY == Safety.parse(DEFAULT_SAFETY.to_text())
     sim = replay.run(demo_step)
     assert_stays_up(sim)
     assert sim.torque_ratio_max < 1  # the headroom is what the tracking corrections use

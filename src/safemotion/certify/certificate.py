@@ -80,6 +80,16 @@ class Certificate:
         """Constraints whose bound exceeds the limit (or, with proven=True, whose point value does)."""
         return [r for r in self.worst() if (r["lower"] > 0 if proven else r["upper"] > 0)]
 
+    def worst_violation(self) -> tuple[dict, float] | None:
+        """The proven violation that exceeds its limit most as a share of its range: (row of `violations`,
+        that share), or None when none is proven."""
+        proven = self.violations(proven=True)
+        if not proven:
+            return None
+        share = [r["lower"] / self.scales[self.constraints.index(r["constraint"])] for r in proven]
+        k = int(np.argmax(share))
+        return proven[k], float(share[k])
+
     def worst_violation_by_kind(self, proven: bool = True) -> dict[str, float]:
         """Largest violation in % of the constraint's range, per kind (proven by a point value)."""
         values = self.lower if proven else self.upper

@@ -99,6 +99,13 @@ class Safety:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    def to_text(self) -> str:
+        """The `parse` form, e.g. "tau=10%,cop=5mm" ("none" for the bare limits)."""
+        parts = [f"{k}={v * 100:g}%" for k, v in (("tau", self.tau), ("dq", self.dq)) if v]
+        parts += [f"cop={self.cop_m * 1000:g}mm"] if self.cop_m else []
+        parts += [f"mu={self.mu_scale * 100:g}%"] if self.mu_scale != 1.0 else []
+        return ",".join(parts) or "none"
+
     def at_least(self, other: "Safety") -> bool:
         """Every limit at least as shrunk as `other`'s (headrooms and inset ≥, friction scale ≤)."""
         return self.tau >= other.tau and self.dq >= other.dq and self.cop_m >= other.cop_m and \

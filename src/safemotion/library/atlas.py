@@ -133,3 +133,12 @@ def build_covering_atlas(robot: Robot, folder: str | Path, rectangle=COVERAGE_RE
                 return atlas, failed
             positions += new
     return atlas, failed
+
+
+def one_box_atlas(robot: Robot, x: float, h: float, progress: Callable[[str], None] = print):
+    """The atlas of one box: the kick centre for the ball at (x, h) m planned with room and its feasible box
+    proven (`box_kick`, expanded), sealed. Returns (atlas, problem, centre result, box before, box after)."""
+    problem, result, before, after = box_kick(robot, x, h, progress=progress, expand=True)
+    support, duration = problem.task.support, problem.task.duration_bounds[0]
+    entry = AtlasEntry(x, h, result.cost, after, before).sealed(robot, support, duration, IMPACT_SPEED)
+    return Atlas(robot.name, support, duration, IMPACT_SPEED, [entry]), problem, result, before, after

@@ -94,6 +94,13 @@ class Library:
             lib.demoted = lib._check_files(robot)
         return lib
 
+    @staticmethod
+    def open(folder: str | Path) -> tuple["Library", Robot]:
+        """A library folder and the robot its index describes, its files checked against that robot."""
+        from safemotion.robot.load import robot_from_description
+        robot = robot_from_description(Library.load(folder).index["robot"])
+        return Library.load(folder, robot), robot
+
     def require(self, safety: Safety, contact: str = "cone") -> None:
         """Refuse a library built under another contact model, or a safety weaker than `safety` in any part."""
         if self.index.get("contact") != contact:

@@ -61,7 +61,7 @@ def overlap_exact(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     is done once per rectangle (N + M), not per pair."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     ta, tb = _trig(a), _trig(b)
-    return _separated_not(a[:, None, :], b[None, :, :], *(t[:, None] for t in ta), *(t[None, :] for t in tb))
+    return separated_not(a[:, None, :], b[None, :, :], *(t[:, None] for t in ta), *(t[None, :] for t in tb))
 
 
 def _trig(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -70,10 +70,10 @@ def _trig(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _share_a_point(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Separating-axis test of broadcastable rectangle arrays (no axis separates them: they touch)."""
-    return _separated_not(a, b, *_trig(a), *_trig(b))
+    return separated_not(a, b, *_trig(a), *_trig(b))
 
 
-def _separated_not(a, b, ca, sa, cb, sb) -> np.ndarray:
+def separated_not(a, b, ca, sa, cb, sb) -> np.ndarray:
     """The separating-axis test given each rectangle's cos and sin of its yaw."""
     dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
     c, s = np.abs(ca * cb + sa * sb), np.abs(sa * cb - ca * sb)  # |cos|, |sin| of the relative yaw

@@ -34,7 +34,7 @@ import numpy as np
 
 from safemotion.errors import InvalidInput
 from safemotion.navigate.collision import corners
-from safemotion.navigate.footsteps import (AStar, Move, Obstacles, Plan, StepSet, _key, compose, invert,
+from safemotion.navigate.footsteps import (AStar, Move, Obstacles, Plan, StepSet, state_key, compose, invert,
                                            start_state, valid_moves)
 from safemotion.navigate.scene import Scene
 from safemotion.tasks.postures import placement, posture
@@ -105,9 +105,10 @@ def _choose(steps: StepSet, pose, name, psi: float, target) -> list[Move]:
 
 
 MAX_STEPS = 10_000  # steps a walk may take before giving up (each decision takes milliseconds)
+DEFAULT_MAX_STEPS = 200
 
 
-def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = 200) -> Following:
+def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = DEFAULT_MAX_STEPS) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
     rule (module docstring) until a sole origin is within its tolerance, or stop with the reason."""
     if scene.target is None and scene.goal is None:
@@ -221,7 +222,7 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
         wait = _wait_move(steps, obstacles, pose, name, ahead=2)  # there, then back and forth
         if wait is not None:
             root = (compose(pose, wait.placement), wait.end)  # the search from there starts at the next decision
-            return wait, (_local(scene, *root, target), _key(*root), target), [], None
+            return wait, (_local(scene, *root, target), state_key(*root), target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
     queued = _finish(plan or search.partial())
     return (queued.pop(0) if queued else None), None, queued, target
@@ -236,7 +237,7 @@ def _continue(steps, obstacles, pending, pose, name, tick):
         pending = (search, root, goal)
     plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS, MIN_SLICE_EXPANSIONS)
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
-    if done and _key(pose, name) == root:
+    if done and state_key(pose, name) == root:
         queued = _finish(plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)

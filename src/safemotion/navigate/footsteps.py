@@ -29,7 +29,7 @@ import numpy as np
 
 from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.library.store import Library
-from safemotion.navigate.collision import _separated_not, collides, corners
+from safemotion.navigate.collision import separated_not, collides, corners
 from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as cached_cost_to_go
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.swept import swept_footprint
@@ -39,7 +39,9 @@ from safemotion.tasks.postures import placement, posture, step as graph_step
 FORMAT = "safemotion.footsteps/1"
 SWEPT_INTERVALS = 16  # time intervals of the swing whose sole enclosures make up the swept footprint
 MAX_TREE_DEPTH = 12  # tree_search: measured 0.4 s at depth 10, 2.2 s at 12, 16 s at 14 (×≈3 a level)
-MAX_EXPANSIONS = 10_000_000  # A*/MHA* expansion limit accepted (the default is 200 000)
+MAX_EXPANSIONS = 10_000_000  # A*/MHA* expansion limit accepted
+DEFAULT_EXPANSIONS = 200_000  # A*/MHA* expansion limit by default
+DEFAULT_TREE_DEPTH = 6
 
 
 def compose(pose, local) -> np.ndarray:
@@ -249,7 +251,7 @@ def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name
         m, o = np.array(pairs_m), np.array(pairs_o)
         ca, sa = steps.local_trig[posture_name]
         b = rects[o][:, None, :]
-        hit = _separated_not(steps.local_shapes[posture_name][m], b, ca[m], sa[m], np.cos(b[..., 2]),
+        hit = separated_not(steps.local_shapes[posture_name][m], b, ca[m], sa[m], np.cos(b[..., 2]),
                              np.sin(b[..., 2])).any(axis=1)
         for i in m[hit].tolist():
             ok[i] = False
@@ -259,7 +261,7 @@ def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name
 _ROUND = 6755399441055744.0  # 1.5 · 2⁵²: (v + _ROUND) − _ROUND rounds v to an integer (|v| < 2⁵¹), in floats
 
 
-def _key(pose, name: str) -> tuple:
+def state_key(pose, name: str) -> tuple:
     """The state's identity: pose to 1 µm / 1 µrad, and posture."""
     return ((pose[0] * 1e6 + _ROUND) - _ROUND, (pose[1] * 1e6 + _ROUND) - _ROUND,
             (math.remainder(pose[2], 2 * math.pi) * 1e6 + _ROUND) - _ROUND, name)
@@ -275,7 +277,7 @@ class Plan:
     seconds: float
 
 
-def _goal_check(scene: Scene):
+def goal_check(scene: Scene):
     if scene.goal is None:
         raise InvalidInput("footstep search needs a scene with a 'goal' (a moving 'target' is for `follow`)")
     goal = np.asarray(scene.goal, float)
@@ -312,7 +314,7 @@ def admissible_heuristic(steps: StepSet, goal, tol: float, table: CostToGo | Non
     return h
 
 
-def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = 200_000,
+def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = DEFAULT_EXPANSIONS,
           deadline_s: float | None = None, partial: bool = False, heuristic: str = "table") -> Plan:
     """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring; `heuristic`
     "table" adds the free-space cost-to-go table of `navigate.cost_to_go` to the analytic bound); with
@@ -340,7 +342,7 @@ class AStar:
             raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
         t0 = time.perf_counter()
         self.steps, self.scene, self.weight = steps, scene, weight
-        self.goal = _goal_check(scene)
+        self.goal = goal_check(scene)
         self.start = start_state(steps, scene)
         self.obstacles = obstacles or Obstacles(scene, max(steps.local_reach.values()))  # the scene's, inflated
         self.tol = scene.tolerance_m
@@ -351,7 +353,7 @@ class AStar:
         self.tie = 0
         self.frontier = [(weight * h0, 0.0, 0, pose, name, None, h0)]
         self.parents: dict[tuple, tuple] = {}
-        self.best_g = {_key(pose, name): 0.0}
+        self.best_g = {state_key(pose, name): 0.0}
         self.expansions = 0
         self.method = "astar" if weight == 1.0 else f"weighted astar (w = {weight:g})"
         self.nearest = (math.inf, 0.0, None, None)  # (h, g, key, pose) of the expanded state nearest the goal
@@ -367,7 +369,7 @@ class AStar:
         _, g, key, pose = self.nearest
         if key is None:
             return None
-        return _unwind(self.parents, key, pose, g, self.method + " (partial)", self.expansions, self.seconds)
+        return unwind(self.parents, key, pose, g, self.method + " (partial)", self.expansions, self.seconds)
 
     def run(self, seconds: float | None = None, max_expansions: int = 200_000, min_expansions: int = 0) -> Plan | None:
         """Search on for at most `seconds` (None: no limit; not before `min_expansions` in this slice) and
@@ -385,12 +387,12 @@ class AStar:
                     return None
                 item = heapq.heappop(frontier)
                 f, g, _, p, n, via, hp = item
-                key = _key(p, n)
+                key = state_key(p, n)
                 if key in parents:
                     continue
                 if self._reached(p):
                     parents[key] = via
-                    self.plan = _unwind(parents, key, p, g, self.method, self.expansions,
+                    self.plan = unwind(parents, key, p, g, self.method, self.expansions,
                                         self.seconds + time.perf_counter() - t0)
                     return self.plan
                 if self.expansions >= max_expansions:
@@ -407,7 +409,7 @@ class AStar:
                     if not fine:
                         continue
                     landing = compose_one(p, move.placement)
-                    k2 = _key(landing, move.end)
+                    k2 = state_key(landing, move.end)
                     g2 = g + move.cost
                     if k2 in parents or g2 >= best_g.get(k2, math.inf):
                         continue
@@ -426,7 +428,7 @@ class AStar:
         return self.plan is None and not self.frontier
 
 
-def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan:
+def unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan:
     moves, poses = [], [final_pose]
     while parents[key] is not None:
         prev, move, pose = parents[key]
@@ -438,14 +440,14 @@ def _unwind(parents, key, final_pose, cost, method, expansions, seconds) -> Plan
     return Plan(moves, poses, cost, method, expansions, seconds)
 
 
-def tree_search(steps: StepSet, scene: Scene, depth: int = 6) -> Plan:
+def tree_search(steps: StepSet, scene: Scene, depth: int = DEFAULT_TREE_DEPTH) -> Plan:
     """The thesis's tree search: every sequence of ≤ `depth` valid steps, breadth first, no pruning; the
     cheapest one that reaches the goal (ties: the shortest). Exponential in `depth` (≤ MAX_TREE_DEPTH)."""
     if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= MAX_TREE_DEPTH:
         raise InvalidInput(f"tree search depth must be an integer in [1, {MAX_TREE_DEPTH}] (exponential: "
                            f"depth {MAX_TREE_DEPTH} takes seconds), got {depth!r}")
     t0 = time.perf_counter()
-    goal = _goal_check(scene)
+    goal = goal_check(scene)
     pose, name = start_state(steps, scene)
     reached = lambda p: math.hypot(p[0] - goal[0], p[1] - goal[1]) <= scene.tolerance_m  # noqa: E731
     if reached(pose):

@@ -21,7 +21,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from safemotion.errors import InfeasibleTask, InvalidInput
-from safemotion.navigate.footsteps import (Obstacles, Plan, StepSet, _goal_check, _key, _unwind, admissible_heuristic,
+from safemotion.navigate.footsteps import (DEFAULT_EXPANSIONS, Obstacles, Plan, StepSet, goal_check, state_key, unwind, admissible_heuristic,
                                            compose_one, start_state, valid_moves)
 from safemotion.navigate.scene import Scene
 
@@ -94,7 +94,7 @@ def stance_radius(steps: StepSet) -> float:
     return 0.5 * spacing + max(hw for _, _, _, hw in steps.soles.values())
 
 
-def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR, max_expansions: int = 200_000,
+def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR, max_expansions: int = DEFAULT_EXPANSIONS,
              deadline_s: float | None = None, guide_slope: float = GUIDE_SLOPE) -> Plan:
     """A footstep sequence from the scene's start to its goal costing at most w₁·w₂ × the cheapest (module
     docstring). Raises `InfeasibleTask` with the reason when none is found."""
@@ -102,7 +102,7 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
         if not (math.isfinite(w) and w >= 1.0):
             raise InvalidInput(f"{name} must be a number ≥ 1, got {w!r}")
     t0 = time.perf_counter()
-    goal = _goal_check(scene)
+    goal = goal_check(scene)
     pose, name = start_state(steps, scene)
     tol = scene.tolerance_m
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
@@ -119,7 +119,7 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
     method = f"SMHA* (cost ≤ {w1 * w2:g} × optimal)"
     if reached(pose):
         return Plan([], [pose], 0.0, method, 0, time.perf_counter() - t0)
-    k0 = _key(pose, name)
+    k0 = state_key(pose, name)
     g = {k0: 0.0}
     state = {k0: (pose, name)}
     parents = {k0: None}
@@ -150,7 +150,7 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
             if not fine:
                 continue
             landing = compose_one(p, move.placement)
-            k2 = _key(landing, move.end)
+            k2 = state_key(landing, move.end)
             g2 = g[k] + move.cost
             if g2 >= g.get(k2, math.inf):
                 continue
@@ -190,4 +190,4 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
             raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
     if goal_key is None:
         raise InfeasibleTask(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
-    return _unwind(parents, goal_key, state[goal_key][0], best_goal, method, expansions, time.perf_counter() - t0)
+    return unwind(parents, goal_key, state[goal_key][0], best_goal, method, expansions, time.perf_counter() - t0)

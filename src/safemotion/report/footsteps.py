@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
 from safemotion.navigate.collision import corners  # noqa: E402
-from safemotion.report.plots import _save  # noqa: E402
+from safemotion.report.plots import save_figure  # noqa: E402
 
 FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
@@ -66,7 +66,7 @@ positions a followed target had when each step was chosen."""
     ax.set_title(title or f"{len(plan.moves)} steps, cost {plan.cost:.2f} ({plan.method}, {plan.expansions} "
                           f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
                  fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_walk_timeline(robot, walk: dict, path: Path) -> Path:
@@ -84,4 +84,4 @@ def plot_walk_timeline(robot, walk: dict, path: Path) -> Path:
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s); dashed: end of each step (swing + transfer)")
     fig.suptitle(f"walk of {len(walk['steps'])} steps: CoM and ZMP on the ground", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)

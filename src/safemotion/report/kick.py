@@ -140,3 +140,44 @@ def box_table(box, before=None) -> str:
                 c + box.upper_offset[k]]
         lines.append(f"| {name} | " + " | ".join(f"{math.degrees(v):.3f}" for v in vals) + " |")
     return "\n".join(lines)
+
+
+def write_fast_replan(replanner: Replanner, fast, out: Path, html: bool = True) -> dict[str, Path]:
+    """motion.json, replan.png (the motion inside its box's envelope) and, with `html`, the motion's report
+    of a `replan.fast.FastReplan`, into `out`."""
+    from safemotion.report.report import motion_plots, motion_summary, write_views
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    robot, result, box = replanner.robot, fast.result, fast.result.entry.box
+    files = {"motion": fast.motion.save(out / "motion.json")}
+    files["plot"] = plot_replan(robot, box, fast.motion, fast.centre, out / "replan.png")
+    if html:
+        plots = {"replan": files["plot"], **motion_plots(robot, fast.motion, box.certificate, out)}
+        files["report"] = write_views(robot, fast.motion, fast.proof, out, motion_summary(fast.motion, fast.proof) + [
+            f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
+            f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm (its bound proof covers every "
+            f"motion in it), then this motion proven again in {fast.proof_s * 1000:.0f} ms (the table)"], plots,
+            captions={"replan": "the re-planned kick (foot path, ZMP) inside the envelope of its box's motions"}
+        )["report"]
+    return files
+
+
+def write_box_page(robot, problem, result, before, after, x_cm: float, h_cm: float, out: Path) -> None:
+    """centre/ (the box centre's report) and box.md (the proven box as a table) of one kick box."""
+    from safemotion.report.report import write_report
+    out = Path(out)
+    write_report(robot, result, out / "centre")
+    text = (f"# Feasible box around the kick x = {x_cm} cm, h = {h_cm} cm (T = {problem.task.duration_bounds[0]} s)"
+            f"\n\n{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
+    (out / "box.md").write_text(text)
+
+
+def write_atlas_files(replanner: Replanner, out: Path) -> tuple[Path, dict]:
+    """kick_atlas.json, reachable.png and reachable.json of an atlas, into `out`: (the atlas path, the
+    coverage summary)."""
+    from safemotion.trajectory.motion import write_json
+    out = Path(out)
+    path = replanner.atlas.save(out / "kick_atlas.json")
+    reach = reachable_report(replanner, out / "reachable.png")
+    write_json(out / "reachable.json", reach)
+    return path, reach["coverage"]

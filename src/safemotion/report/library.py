@@ -72,12 +72,12 @@ def _panel_corners(ax, tt: np.ndarray, d: dict):
 
 def plot_double_support(robot: Robot, transfer, path: str | Path) -> Path:
     """A double-support motion alone: ZMP and CoPs against both soles, corner forces and load ramp."""
-    from safemotion.report.plots import _save
+    from safemotion.report.plots import save_figure
     tt, d = _evaluate(robot, transfer)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     _panel_pressure(axes[0], robot, transfer, d)
     _panel_corners(axes[1], tt, d)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def plot_step(robot: Robot, library, name: str, out: str | Path) -> list[Path]:

@@ -69,7 +69,7 @@ def plot_zmp(robot: Robot, motion: Motion, path: Path, instants: np.ndarray | No
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"ZMP against the {motion.support} sole (red): {motion.task.get('name', 'motion')}, "
                  f"T = {motion.duration:.4f} s")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_limits(robot: Robot, motion: Motion, certificate: Certificate, path: Path,
@@ -97,7 +97,7 @@ def plot_limits(robot: Robot, motion: Motion, certificate: Certificate, path: Pa
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Torques and joint speeds against their limits (dashed: with the headroom kept); black: "
                  f"certified worst bound per interval ({certificate.status})", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _certified_envelope(ax, cert: Certificate, kind: str, robot: Robot):
@@ -141,10 +141,10 @@ def plot_swing_foot(robot: Robot, motion: Motion, path: Path, evaluator: Evaluat
     axes[1].set_ylabel("lowest sole corner (mm)")
     for ax in axes:
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
     path = Path(path)
     fig.tight_layout()
     try:

@@ -183,3 +183,31 @@ def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path 
                                                 np.zeros(4)])[:, :2] for st in fs["steps"]]
     gif = write_gif(robot, pieces, out / "motion.gif", floor=floor, title="walk")
     return {"timeline": plots[-1][0], "report": html, "animation": gif}
+
+
+def report_file(path: str | Path, outdir: str | Path, robot_file: str | None = None,
+                refresh: bool = False) -> dict[str, Path]:
+    """report.html (and plots, motion.gif) of a motion or walk file, into `outdir`, on the robot the file
+    names (or the description `robot_file`). `refresh`: as in `report_motion_file`."""
+    from safemotion.certify.verify import file_robot
+    from safemotion.errors import SafeMotionError
+    from safemotion.navigate.walk import FORMAT as WALK, walk_motions
+    from safemotion.trajectory.motion import FORMAT as MOTION, read_json
+
+    data = read_json(path)
+    fmt = data.get("format", MOTION if ("parametrisation" in data or "splines" in data) else None)
+    if fmt not in (WALK, MOTION):
+        raise SafeMotionError(f"{str(path)!r} is not a motion or walk file: format is {fmt!r}, expected {MOTION!r} "
+                              f"or {WALK!r}")
+    try:
+        if fmt == WALK:
+            robot = file_robot(walk_motions(data)[0][0].robot, path, None, robot_file)
+            return report_walk_file(robot, data, outdir, Path(path).parent)
+        if "parametrisation" not in data:
+            raise SafeMotionError(f"{str(path)!r} holds portable splines only: `verify` certifies it, the report "
+                                  "needs a safemotion motion file (with 'parametrisation')")
+        motion = Motion.from_dict(data)
+    except (KeyError, TypeError, IndexError) as exc:
+        raise SafeMotionError(f"{str(path)!r} is not a valid {fmt} file: missing or malformed field {exc}") from exc
+    robot = file_robot(motion.robot, path, data.get("fixed_joints") or None, robot_file)
+    return report_motion_file(robot, motion.for_robot(robot), data, outdir, Path(path).parent, refresh)

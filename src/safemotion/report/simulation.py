@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from safemotion.report.plots import _save  # noqa: E402
+from safemotion.report.plots import save_figure  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
 from safemotion.simulate.replay import LOADED_SHARE, Simulation, loaded_slip_series  # noqa: E402
 from safemotion.trajectory.motion import Motion  # noqa: E402
@@ -57,4 +57,18 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     verdict = "FELL" if sim.fell else "stayed up"
     fig.suptitle(f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}{' and what follows' if sim.duration_s > motion.duration else ''} (T = {sim.duration_s:.3f} s, then "
                  f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}")
-    return _save(fig, path)
+    return save_figure(fig, path)
+
+
+def write_replay(replayed, out: str | Path) -> tuple[Path, Path]:
+    """simulation.json (the files replayed, as their final paths, and every measured number) and
+    simulation.png of a `simulate.files.FileReplay`, into `out`."""
+    from safemotion.output import final
+    from safemotion.trajectory.motion import write_json
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = replayed.files
+    named = [str(final(f)) for f in files] if len(files) > 1 else str(final(files[0]))
+    path = write_json(out / "simulation.json", {"motion": named, **replayed.simulation.to_dict()})
+    plot = plot_simulation(replayed.robot, replayed.motions[0], replayed.simulation, out / "simulation.png")
+    return path, plot

@@ -151,6 +151,9 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
     return load_robot(target, **kwargs)
 
 
+DEFAULT_ROBOT = "hoap3"  # the robot of the thesis, planned for when none is named
+
+
 def bundled_urdf(name: str) -> Path:
     return Path(str(resources.files("safemotion.robot") / "data" / ROBOTS[name][0]))
 

@@ -25,6 +25,7 @@ BALL_DIAMETER = 0.06  # m
 IMPACT_SPEED = 0.5  # m/s, forward (support sole frame x)
 KICK_X_RANGE_M = (-1.0, 1.0)  # ball position accepted ahead of the support toe, m (the atlas covers −1 … 5 cm;
 # beyond the leg's reach the full re-plan proves the kick infeasible in seconds)
+KICK_DEFAULT_X_M, KICK_DEFAULT_H_M = 0.01, 0.03  # the thesis's kick: ball 1 cm ahead, hit 3 cm up
 KICK_H_RANGE_M = (0.0, BALL_DIAMETER)  # impact height on the ball, exclusive (kick_target checks it)
 
 
@@ -60,7 +61,7 @@ def kick_target(robot: Robot, x: float, h: float, support: str = "right", ball_d
     return contact, target
 
 
-def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "right", cost: str = "energy",
+def kick_task(robot: Robot, x: float = KICK_DEFAULT_X_M, h: float = KICK_DEFAULT_H_M, support: str = "right", cost: str = "energy",
               speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5,
               duration: float | None = None, contact: str = "cone", safety: Safety = DEFAULT_SAFETY) -> Task:
     """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at

@@ -18,6 +18,7 @@ from scipy.interpolate import BSpline
 from safemotion.errors import InvalidInput
 
 DEGREE = 3
+DEFAULT_COEFFICIENTS = 5  # Ns of the thesis's motions: 6 knot spans
 MIN_COEFFICIENTS, MAX_COEFFICIENTS = 4, 20  # Ns per joint: the problem grows as Ns (its compile, its NLP)
 
 

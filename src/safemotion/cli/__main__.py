@@ -1,0 +1,5 @@
+import sys
+
+from safemotion.cli.main import main
+
+sys.exit(main())
