@@ -1,7 +1,8 @@
-"""Footstep planning speed (SPEC §6.3): rectangle tests per pair (batched); A* on ~30-step plans among 10,
-100 and 1,000 obstacles, optimal and weighted (cost ≤ w × optimal; median, 95th percentile, nodes expanded,
-the cost against the optimum); following a moving target (time per decision); the thesis's tree search by
-depth (exponential growth). Prints Markdown tables and writes benchmarks/results/navigate.md. ~5 min here."""
+"""Footstep planning speed (docs/SPEC.md §6.3): rectangle tests per pair (batched); A* on ~30-step plans
+among 10, 100 and 1,000 obstacles, optimal and weighted (cost ≤ w × optimal; median, 95th percentile, nodes
+expanded, the cost against the optimum); following a moving target (time per decision); the thesis's tree
+search by depth (exponential growth). Prints Markdown tables and writes benchmarks/results/navigate.md.
+~5 min here."""
 
 from __future__ import annotations
 

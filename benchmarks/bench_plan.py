@@ -1,4 +1,4 @@
-"""The thesis's comparison (SPEC §7, Tables 4.1–4.4) on our model: the HOAP-3 step planned with the
+"""The thesis's comparison (docs/SPEC.md §7, Tables 4.1–4.4) on our model: the HOAP-3 step planned with the
 continuous constraints on grids of N instants, and by the guaranteed, hybrid and exchange methods.
 
 Run: python benchmarks/bench_plan.py [duration|energy|both] [--quick]

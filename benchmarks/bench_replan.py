@@ -1,4 +1,5 @@
-"""Fast re-planning of the kick against full re-optimisation (SPEC §5, thesis §5.4), on the shipped atlas.
+"""Fast re-planning of the kick against full re-optimisation (docs/SPEC.md §5.4, thesis §5.4), on the
+shipped atlas.
 
     python benchmarks/bench_replan.py [--quick]
 

@@ -1,6 +1,6 @@
-"""The step library (SPEC §6): the step graph, the postures, the shipped HOAP-3 library (re-certified from
-its files, dense checks, the closed chain by Pinocchio, chaining, MuJoCo replay), the parallel and
-resumable build (local pool and a Dask LocalCluster), and bad input."""
+"""The step library (docs/SPEC.md §6): the step graph, the postures, the shipped HOAP-3 library
+(re-certified from its files, dense checks, the closed chain by Pinocchio, chaining, MuJoCo replay), the
+parallel and resumable build (local pool and a Dask LocalCluster), and bad input."""
 
 import json
 import shutil

@@ -1,5 +1,5 @@
-"""Footstep planning (SPEC §6.3): the rectangle tests against shapely, the swept footprint against dense
-samples, A* against the exhaustive tree search, and every plan checked independently."""
+"""Footstep planning (docs/SPEC.md §6.3): the rectangle tests against shapely, the swept footprint against
+dense samples, A* against the exhaustive tree search, and every plan checked independently."""
 
 import json
 import math

@@ -1,4 +1,4 @@
-"""The continuous constraints of SPEC §3 as one SX vector g ≤ 0, with names, limits and scales.
+"""The continuous constraints of docs/SPEC.md §3.8 as one SX vector g ≤ 0, with names, limits and scales.
 
 Two-sided bounds are split in two. `scale` is the constraint's range, used to report margins in % and
 to set the bisection tolerance: 2·limit for q (range), q̇ and Γ; m·g·(sole length or width) for the CoP
@@ -44,7 +44,7 @@ import casadi as ca
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import SymbolicModel
 
-THESIS_KINDS = ("q", "dq", "tau", "zmp", "friction", "fz", "collision")  # SPEC §3 as in the thesis
+THESIS_KINDS = ("q", "dq", "tau", "zmp", "friction", "fz", "collision")  # docs/SPEC.md §3.8, as in the thesis
 CONE_KINDS = ("q", "dq", "tau", "cone", "fz", "collision")  # the full contact wrench cone
 CONTACT_MODELS = {"cone": CONE_KINDS, "thesis": THESIS_KINDS}
 KINDS = CONE_KINDS  # the default for every motion

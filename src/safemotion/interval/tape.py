@@ -1,4 +1,4 @@
-"""Evaluate a CasADi SX Function on intervals by walking its instruction tape (DESIGN decision 2).
+"""Evaluate a CasADi SX Function on intervals by walking its instruction tape (docs/DESIGN.md decision 2).
 
 The tape is the Function's own algorithm: `instruction_id/input/output/constant` per instruction,
 work slots reused (so instructions run in tape order). Each slot holds an interval array (lo, hi) of

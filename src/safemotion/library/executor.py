@@ -1,5 +1,5 @@
-"""One way to run many independent jobs (DESIGN decision 10): a local process pool by default, an existing
-Dask distributed cluster when given its scheduler address — same job function, same results."""
+"""One way to run many independent jobs (docs/DESIGN.md decision 10): a local process pool by default, an
+existing Dask distributed cluster when given its scheduler address — same job function, same results."""
 
 from __future__ import annotations
 

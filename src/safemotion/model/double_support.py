@@ -1,5 +1,5 @@
-"""Double support (SPEC §3, annex C): both soles flat and fixed; the dynamics give the total ground wrench, a
-closed-form smooth split gives each foot's share, and the torques follow from the split.
+"""Double support (docs/SPEC.md §3.4, annex C): both soles flat and fixed; the dynamics give the total
+ground wrench, a closed-form smooth split gives each foot's share, and the torques follow from the split.
 
 The split (ours, with the thesis's properties), for a load fraction K ∈ [0, 1] on the *arriving* foot (the
 one that was swinging; K(t) is the task's ramp), all in the world = support sole frame:

@@ -1,8 +1,9 @@
-"""Every model quantity of SPEC §3 as CasADi SX functions of (q, q̇, q̈) and, through the B-spline, of (X, t).
+"""Every model quantity of docs/SPEC.md §3 as CasADi SX functions of (q, q̇, q̈) and, through the B-spline,
+of (X, t).
 
 Frames: world = support sole frame (x forward, y left, z up, origin on the ground at the sole
 reference point). The wrench is the ground's action on the support foot, at that origin, so the ZMP
-is p_x = −M_y/F_z, p_y = M_x/F_z (the ankle height d of SPEC §3 is already folded into the moment).
+is p_x = −M_y/F_z, p_y = M_x/F_z (the ankle height d of docs/SPEC.md §3.6 is already folded into the moment).
 """
 
 from __future__ import annotations

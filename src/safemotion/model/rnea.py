@@ -1,4 +1,4 @@
-"""Recursive Newton–Euler over the re-rooted tree, in CasADi SX (DESIGN decision 1).
+"""Recursive Newton–Euler over the re-rooted tree, in CasADi SX (docs/DESIGN.md decision 1).
 
 Featherstone's algorithm with Pinocchio's conventions: spatial vectors [linear; angular] expressed in
 each body's own frame; the root (support foot) is fixed, and gravity enters as a root acceleration −g.

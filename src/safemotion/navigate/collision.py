@@ -1,4 +1,4 @@
-"""Footprint collision (SPEC §6.3): oriented rectangles on the floor, tested in batches.
+"""Footprint collision (docs/SPEC.md §6.3): oriented rectangles on the floor, tested in batches.
 
 A rectangle is a row (x, y, yaw, half_length, half_width): centre (m, world), yaw (rad) of its own x
 axis, half extents (m) along its own axes. Two tests, as in the thesis:

@@ -1,4 +1,4 @@
-"""Directional following of a (possibly moving) target, step by step (SPEC §6.4, thesis §6.4).
+"""Directional following of a (possibly moving) target, step by step (docs/SPEC.md §6.4, thesis §6.4).
 
 After every step the robot frame is the midpoint of the two sole origins, heading the mean of their yaws.
 The target (re-read at the walking time reached) is at bearing θ in that frame. Obstacles, inflated by the

@@ -1,4 +1,4 @@
-"""Footstep planning among obstacles with the certified step library (SPEC §6.3).
+"""Footstep planning among obstacles with the certified step library (docs/SPEC.md §6.3).
 
 A state is (pose of the loaded sole frame in the world (x, y, yaw), the posture the robot stands in):
 after a step A → B and its transfer the robot stands in B loaded on B's placed foot, and the steps that may

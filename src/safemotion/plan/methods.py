@@ -1,4 +1,4 @@
-"""The four discretisations of the continuous constraints (SPEC §4), one call each:
+"""The four discretisations of the continuous constraints (docs/SPEC.md §4), one call each:
 
 - `grid(problem, N)`: g(X, t_k) ≤ 0 at N instants (thesis §4.3.2); the result is then certified,
   which proves (or rules out) violations between the grid points;
@@ -11,8 +11,8 @@
   added to the constraint instants (nothing is over-tightened); until certified.
 
 Every method plans against limits shrunk by `margin` (a fraction of each constraint's range, or a
-`RowMargins` per row and instant) and certifies against the true limits (DESIGN decision 5). Each returns a
-`PlanResult`.
+`RowMargins` per row and instant) and certifies against the true limits (docs/DESIGN.md decision 5).
+Each returns a `PlanResult`.
 """
 
 

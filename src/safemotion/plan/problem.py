@@ -305,7 +305,7 @@ class Problem:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Variable bounds: joint limits on every coefficient (the convex-hull property makes them hold
-        for all t, DESIGN decision 4) and the task's duration bounds."""
+        for all t, docs/DESIGN.md decision 4) and the task's duration bounds."""
         ns = self.basis.n_coefficients
         lo = np.concatenate([np.repeat(self.robot.limit_array("q_min"), ns), [self.task.duration_bounds[0]]])
         hi = np.concatenate([np.repeat(self.robot.limit_array("q_max"), ns), [self.task.duration_bounds[1]]])

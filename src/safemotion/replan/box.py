@@ -1,4 +1,4 @@
-"""Feasible parameter boxes around a certified motion (SPEC §5.3, thesis §5.3).
+"""Feasible parameter boxes around a certified motion (docs/SPEC.md §5.3, thesis §5.3).
 
 A box moves only some parameters: X ∈ [X̃ − L, X̃ + U] on `indices` (L, U ≥ 0, rad), every other
 coefficient and the duration T held at X̃. It is *proven* feasible by a first-order form in the
@@ -303,7 +303,7 @@ def face_extents(bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, tr
 def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray, names: list[str],
                  shape: np.ndarray | None = None, delta_max: float = 0.5, order=None, do_expand: bool = True,
                  intervals: int = DEFAULT_INTERVALS, progress=lambda _: None) -> tuple[ParameterBox, ParameterBox]:
-    """The box X̃ ± δ·W with the largest proven δ, and the same box expanded face by face (SPEC §5.3).
+    """The box X̃ ± δ·W with the largest proven δ, and the same box expanded face by face (docs/SPEC.md §5.3).
     Default W: each parameter's smaller one-face extent, normalised to max 1. Returns (before, after)
     expansion, each with its certificate."""
     start = time.perf_counter()

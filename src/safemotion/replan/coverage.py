@@ -10,7 +10,7 @@ position of the cell, some parameter vector of the box is proven to put the cont
     e(w) = contact(X(w)) − target(x(w), h(w)),   (x, h)(w) the cell's point at w,
 
 is bounded by the mean-value form |e_c(w)| ≤ |e_c(½, ½)| + ½ Σ_k max_{[0,1]²} |∂e_c/∂w_k|, both terms
-from the interval tape of (e, ∂e/∂w) (outward rounded, DESIGN decision 2) — a proof for every point of
+from the interval tape of (e, ∂e/∂w) (outward rounded, docs/DESIGN.md decision 2) — a proof for every point of
 the cell, not a sample. The contact point at T/2 depends on X only through the joint angles
 q(T/2) = P b(½), linear in X, so q(w) is the same bilinear blend of the corners' q (taken in floats: their
 rounding, ~10⁻¹⁶ rad, moves the contact point by ~10⁻¹⁷ m, far inside the margin to the tolerance).

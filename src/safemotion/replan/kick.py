@@ -1,4 +1,4 @@
-"""Fast re-planning of the kick inside proven-safe parameter boxes (SPEC §5, thesis §5.3–5.4).
+"""Fast re-planning of the kick inside proven-safe parameter boxes (docs/SPEC.md §5, thesis §5.3–5.4).
 
 Offline, `box_kick` plans a certified kick for a ball position (x, h) *with room for a box* and
 proves the largest box it can around it (`replan.box`); an `Atlas` holds several such boxes at a

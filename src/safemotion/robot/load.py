@@ -35,8 +35,8 @@ class Robot:
     soles: Mapping[str, Mapping[str, object]]
     fixed_joints: Mapping[str, float]
     mu: float
-    motor_coefficient: float  # R/(K_em K_r)^2 of the electric power model, SPEC §3 (V²·s/N²·m²… = 1/Ω·(A/N·m)²)
-    collision_radius: float  # m, radius of each foot's self-collision cylinder (SPEC §3)
+    motor_coefficient: float  # R/(K_em K_r)², W/(N·m)², of the electric power model (docs/SPEC.md §3.3)
+    collision_radius: float  # m, radius of each foot's self-collision cylinder (docs/SPEC.md §3.7)
     pin_model: pin.Model = field(repr=False, compare=False)
     options: Mapping[str, object] = field(default_factory=dict, repr=False, compare=False)  # load_robot keywords given
 

@@ -1,4 +1,4 @@
-"""Kinematic tree re-rooted at a support sole: the foot is fixed on flat ground (SPEC §2).
+"""Kinematic tree re-rooted at a support sole: the foot is fixed on flat ground (docs/SPEC.md §2).
 
 Bodies keep the frames Pinocchio gives them. Walking a joint from parent P to child C (placement
 M = (R, p), axis a, angle q) backwards, from C to P, the transform is T_C←P = Rot(a, −q)·M⁻¹ and the

@@ -1,4 +1,4 @@
-"""The kick of SPEC §4/§5.2 (thesis §5.2): on the support foot, the swing foot starts and ends beside
+"""The kick of docs/SPEC.md §5.2 (thesis §5.2): on the support foot, the swing foot starts and ends beside
 it in the same posture and, at T/2, its contact point meets the ball at height h and distance x ahead
 of the support foot's tip, moving forward at the impact speed.
 

@@ -1,4 +1,4 @@
-"""Postures and the step graph of SPEC §6 (thesis §6.2, Table 6.1).
+"""Postures and the step graph of docs/SPEC.md §6.2 (thesis §6.2, Table 6.1).
 
 A posture places the swing foot in the support foot's sole frame by (L, l, α): L forward (x), α the
 yaw, turned outwards (to the right for the right foot), and l — our convention — the *gap between the two
@@ -96,7 +96,7 @@ def posture(name: str) -> Posture:
 
 
 def rule_violations(a: Posture, b: Posture) -> list[str]:
-    """Why the step a → b is not in the graph (SPEC §6): empty when it is.
+    """Why the step a → b is not in the graph (docs/SPEC.md §6.2): empty when it is.
     1. the support foot changes every step: b's support is the other foot than a's;
     2. no two turns in a row in opposite directions: a turned and b turned (with supports alternating, a
        turn out of a's foot then out of b's foot is a turn one way then the other — "duck walking");

@@ -1,4 +1,4 @@
-"""The step of SPEC §4 (thesis §4.6): on the support foot, the swing foot goes from `length` behind
+"""The step of docs/SPEC.md §4.6 (thesis §4.6): on the support foot, the swing foot goes from `length` behind
 to `length` ahead, flat and parallel to the support foot at both ends, lifted on the way."""
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
-"""A motion task (SPEC §4): what must hold at given instants, which continuous constraints hold
+"""A motion task (docs/SPEC.md §4.2): what must hold at given instants, which continuous constraints hold
 everywhere, and what to minimise.
 
 A `Condition` is a vector quantity of the robot state (q, q̇, q̈) at a fixed fraction τ = t/T of the
 motion, kept within [lower, upper] (an equality when lower == upper). Continuous constraints are kinds
-of `safemotion.certify.constraints` (SPEC §3 plus "ground"); they are discretised by the planner and
+of `safemotion.certify.constraints` (docs/SPEC.md §3.8); they are discretised by the planner and
 certified over all of [0, T].
 """
 

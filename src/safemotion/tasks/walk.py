@@ -1,5 +1,6 @@
-"""The two motions of a step of the library (SPEC §6): the single-support swing from posture A to posture B
-and the double-support transfer of the weight onto the foot that just landed (see `tasks.postures`)."""
+"""The two motions of a step of the library (docs/SPEC.md §6.2): the single-support swing from posture A to
+posture B and the double-support transfer of the weight onto the foot that just landed (see
+`tasks.postures`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Joint trajectories that start and end at rest: cubic B-splines on uniform clamped knots (SPEC §1).
+"""Joint trajectories that start and end at rest: cubic B-splines on uniform clamped knots (docs/SPEC.md §1).
 
 Ns coefficients p_0..p_{Ns-1} per joint become Ns+4 control points
 (p_0, p_0, p_0, p_1, …, p_{Ns-2}, p_{Ns-1}, p_{Ns-1}, p_{Ns-1}) of a clamped cubic B-spline with Ns

@@ -1,4 +1,4 @@
-"""A motion: which robot, which support foot, the joint B-splines; JSON form of DESIGN "Motion file"."""
+"""A motion: which robot, which support foot, the joint B-splines; its JSON form: docs/DESIGN.md §4.1."""
 
 from __future__ import annotations
 
@@ -43,8 +43,9 @@ class Motion:
             raise InvalidInput(f"motion names joint(s) {repeated} more than once")
 
     def for_robot(self, robot) -> "Motion":
-        """The same motion with its joints in `robot.leg_joints` order, mapped by name (DESIGN decision 9):
-        a name that is no leg joint of the robot, or a leg joint the motion leaves out, is an error."""
+        """The same motion with its joints in `robot.leg_joints` order, mapped by name (docs/DESIGN.md
+        decision 9): a name that is no leg joint of the robot, or a leg joint the motion leaves out, is an
+        error."""
         from safemotion.trajectory.spline import joint_order
         order = joint_order(self.joints, robot)
         names = list(robot.leg_joints)

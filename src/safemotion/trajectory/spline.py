@@ -76,8 +76,8 @@ def _power_coefficients(values: list[Fraction], nodes: list[Fraction]) -> list[F
 
 
 def joint_order(joints, robot) -> list[int]:
-    """Indices into `joints` of each of `robot.leg_joints` (DESIGN decision 9: names, never positions);
-    a name that is no leg joint of the robot, or a leg joint left out, is an error."""
+    """Indices into `joints` of each of `robot.leg_joints` (docs/DESIGN.md decision 9: names, never
+    positions); a name that is no leg joint of the robot, or a leg joint left out, is an error."""
     names = list(robot.leg_joints)
     unknown = [j for j in joints if j not in names]
     if unknown:
