@@ -9,7 +9,7 @@ from safemotion.cli.options import add_library, add_output, add_parallel, add_ro
 
 
 def register(sub) -> None:
-    library = sub.add_parser("library", help="the library of certified steps (SPEC §6): build, list, show")
+    library = sub.add_parser("library", help="the library of certified steps (thesis §6): build, list, show")
     ls = library.add_subparsers(dest="library_command", required=True)
     p = ls.add_parser("build", help="plan every step of the graph into a library folder (resumable)")
     add_output(p, "library folder (new, empty, or a build to resume)")
