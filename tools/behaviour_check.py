@@ -4,22 +4,26 @@ a digest of every file they write (JSON canonicalised with wall-clock fields dro
     python tools/behaviour_check.py run OUT.json [--work DIR]    # with the safemotion on sys.path
     python tools/behaviour_check.py compare BEFORE.json AFTER.json
 
-Motion files (`motion.json`, library steps) are compared byte for byte; other JSON after dropping the keys in
-`VOLATILE` (times measured, paths of the work folder); PNG/HTML/GIF are not compared (they embed renderer
-versions and timestamps) — only that they were written.
+JSON files are compared after dropping the keys in `VOLATILE` (times measured, and the binding digest, which
+covers the certificate's measured `seconds`) with the work folder's path replaced: every other field — the
+parametrisation, the splines, every bound of every certificate — must be equal to the bit; Markdown without
+its lines of times; PNG/HTML/GIF are not compared (renderer versions, timestamps), only that they were
+written.
 """
 from __future__ import annotations
 
 import argparse
 import hashlib
 import json
+import re
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-VOLATILE = {"seconds", "wall_s", "elapsed_s", "time_s", "solve_s", "cpu_s", "t_wall", "duration_wall_s",
-            "timings", "timing", "written", "created", "machine", "host", "cpu", "ms", "wall_seconds"}
+# wall-clock measurements, and the binding digest (it covers the certificate's own `seconds`)
+VOLATILE = {"seconds", "cpu_s", "evaluations_s", "solver_s", "certification_s", "decision_ms", "binding"}
+VOLATILE_LINE = re.compile(r"^time  |\d ms\b|[\d.]+ s wall")
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -65,13 +69,14 @@ def _clean(x, work: str):
 
 
 def digest(path: Path, work: Path) -> str:
+    """SHA-256 of the file's content without what a clock measured (JSON: the VOLATILE keys; Markdown: the
+    lines with a time); "written" for images and pages."""
     data = path.read_bytes()
-    if path.suffix == ".json" and path.name != "motion.json" and "library" not in path.parts:
-        try:
-            data = json.dumps(_clean(json.loads(data), str(work)), sort_keys=True).encode()
-        except ValueError:
-            pass
-    elif path.suffix not in {".json", ".md", ".txt"}:
+    if path.suffix == ".json":
+        data = json.dumps(_clean(json.loads(data), str(work)), sort_keys=True).encode()
+    elif path.suffix == ".md":
+        data = "\n".join(l for l in data.decode().splitlines() if not VOLATILE_LINE.search(l)).encode()
+    else:
         return "written"
     return hashlib.sha256(data).hexdigest()
 
