@@ -10,10 +10,9 @@ from safemotion.output import final
 from safemotion.plan.request import PlanRequest, plan_request
 from safemotion.report.report import report_file, summary_lines, write_report
 from safemotion.report.simulation import write_replay
-from safemotion.robot.load import load_robot
+from safemotion.robot.load import DEFAULT_ROBOT, load_robot
 from safemotion.simulate.files import replay_files
 
-DEMO_ROBOT = "hoap3"
 INTRO = ("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot support), "
          "minimum time, planned by the exchange method and certified by interval analysis, then replayed in "
          "MuJoCo physics.")
@@ -31,7 +30,7 @@ def run(out: str | Path, html: bool = True, echo: Callable[[str], None] = print,
     the step is certified and stays up in physics, 1 otherwise."""
     out = Path(out)
     echo(INTRO)
-    robot = load_robot(DEMO_ROBOT)
+    robot = load_robot(DEFAULT_ROBOT)
     result = plan_request(robot, PlanRequest(), progress)
     progress("writing the report")
     files = write_report(robot, result, out, html=html)

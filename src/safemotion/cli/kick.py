@@ -90,9 +90,9 @@ def run_box(args: argparse.Namespace) -> int:
     from safemotion.library.atlas import one_box_atlas
     from safemotion.replan.kick import Replanner, default_atlas_path
     from safemotion.report.kick import write_atlas_files, write_box_page
-    from safemotion.robot.load import load_robot
+    from safemotion.robot.load import DEFAULT_ROBOT, load_robot
 
-    robot = load_robot("hoap3")
+    robot = load_robot(DEFAULT_ROBOT)  # the atlas's kick is the thesis's, on its robot
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     if args.atlas:
