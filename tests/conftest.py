@@ -16,6 +16,12 @@ def hoap3():
 
 
 @pytest.fixture(scope="session")
+def workspace(hoap3):
+    """The session's HOAP-3 workspace: certifiers, evaluators and postures built once for all tests."""
+    return sm.Workspace(hoap3)
+
+
+@pytest.fixture(scope="session")
 def talos():
     return sm.load_robot(talos_urdf(), leg_joints=TALOS_LEGS, soles=TALOS_SOLES)
 

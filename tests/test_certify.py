@@ -106,13 +106,14 @@ def test_fast_swing_violation_is_proven(hoap3, tmp_path, capsys):
     assert written.certified is False and written.certificate["status"] == "violated"
 
 
-def test_fast_verdict_of_a_violated_motion_agrees_with_the_full_certificate(hoap3):
+def test_fast_verdict_of_a_violated_motion_agrees_with_the_full_certificate(hoap3, workspace):
     """verdict=True stops refining at the first proven violation: same verdict, a rigorous point value over
     the limit, every bound still above every proven point value, a fraction of the work."""
     c = np.repeat(standing()[:, None], 5, axis=1)
     c[9, 2] = 1.2
     motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2))
-    fast, full = sm.certify(hoap3, motion, verdict=True), sm.certify(hoap3, motion)
+    fast = sm.certify(hoap3, motion, verdict=True, workspace=workspace)
+    full = sm.certify(hoap3, motion, workspace=workspace)
     assert fast.status == full.status == "violated"
     assert np.all(fast.upper >= full.lower - 1e-12) and np.all(full.upper >= fast.lower - 1e-12)
     assert fast.stats["rounds"] == 1 and fast.stats["boxes"] < full.stats["boxes"]

@@ -496,10 +496,12 @@ URDF_CASES = [  # (change of the HOAP-3 URDF text, words of the InvalidModel)
 @pytest.mark.parametrize("change,words", URDF_CASES)
 def test_urdf_physical_sanity(tmp_path, change, words):
     from safemotion.errors import InvalidModel
-    from safemotion.robot.load import HOAP3_DEFAULTS, bundled_urdf, load_robot
-    (tmp_path / "r.urdf").write_text(change(bundled_urdf("hoap3").read_text()))
+    from safemotion.robot.load import load_robot
+    from safemotion.robot.registry import bundled
+    spec = bundled("hoap3")
+    (tmp_path / "r.urdf").write_text(change(spec.urdf.read_text()))
     with pytest.raises(InvalidModel, match=__import__("re").escape(words)):
-        load_robot(tmp_path / "r.urdf", leg_joints=HOAP3_DEFAULTS["leg_joints"], soles=HOAP3_DEFAULTS["soles"])
+        load_robot(tmp_path / "r.urdf", leg_joints=spec.leg_joints, soles=spec.soles)
 
 
 def test_staged_output_all_or_nothing_nested_and_final(tmp_path):

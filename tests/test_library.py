@@ -47,20 +47,20 @@ def test_the_graph_has_24_steps_that_obey_the_rules():
     assert len(refused) == 64 - 24
 
 
-def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3):
+def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3, workspace):
     lo, hi = hoap3.limit_array("q_min"), hoap3.limit_array("q_max")
     for name, p in P.postures().items():
-        x, y, yaw = P.placement(hoap3, p)
+        x, y, yaw = P.placement(hoap3, p, workspace)
         assert np.isclose(P.sole_gap(hoap3, p.support, (x, y, yaw)), p.gap_m, atol=1e-9)
         for loaded in ("support", "placed"):
-            q = P.configuration(hoap3, name, loaded)
+            q = P.configuration(hoap3, name, loaded, workspace)
             assert np.all(q >= lo + P.JOINT_ROOM) and np.all(q <= hi - P.JOINT_ROOM)
             st = _static(hoap3, p.support, q)
             r = st["swing_rotation"].reshape(3, 3)
             assert np.allclose(st["swing_position"], [x, y, 0.0], atol=1e-10)
             assert np.allclose(r, P._rot_z(yaw), atol=1e-10)  # flat, turned by the posture's yaw
             assert st["collision_distance"][0] > 0  # the feet's cylinders apart
-            stance = P.stance(hoap3, name, loaded)
+            stance = P.stance(hoap3, name, loaded, workspace)
             foot = p.support if loaded == "support" else p.placed
             (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
             c = stance.com_m if loaded == "support" else P._rot_z(yaw)[:2, :2].T @ (stance.com_m - [x, y])
@@ -71,7 +71,8 @@ def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3):
             assert stance.torque_ratio < 1 - DEFAULT_SAFETY.tau  # room left under the planner's headroom
 
 
-def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_files(hoap3, library):
+def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_files(hoap3, library,
+                                                                                        workspace):
     steps = certified_steps(library)
     assert len(steps) == 24
     checked = set()
@@ -84,7 +85,7 @@ def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_f
             motion = library.motion(name, part)
             assert motion.certified
             cert = sm.certify(hoap3, motion, constraints=tuple(motion.task["continuous"]),
-                              safety=Safety.from_dict(motion.task["safety"]))
+                              safety=Safety.from_dict(motion.task["safety"]), workspace=workspace)
             assert cert.certified, (name, part, cert.violations()[:3])
 
 
@@ -208,9 +209,11 @@ def test_bad_input_is_refused_clearly_and_writes_nothing(hoap3, tmp_path, librar
         Library.load(other, hoap3)
     with pytest.raises(InvalidInput, match="unknown step"):
         library.step("X1-Y2")
+    workspace = sm.Workspace(hoap3)
+    P.configuration(hoap3, "L1", "support", workspace)  # solved and kept in this workspace
     monkeypatch.setattr(P, "PELVIS_HEIGHT_RANGE_M", (0.5, 0.6))  # legs cannot reach: no stance
-    monkeypatch.setattr(P, "_CACHE", {})
-    with pytest.raises(InvalidInput, match="unreachable"):
+    P.configuration(hoap3, "L1", "support", workspace)  # the kept solution: nothing solved again
+    with pytest.raises(InvalidInput, match="unreachable"):  # a new workspace (none given) solves it again
         P.configuration(hoap3, "L1", "support")
     with pytest.raises(InvalidInput, match="unreachable"):
         build_library(hoap3, tmp_path / "ik", ["R1-L1"])

@@ -50,7 +50,7 @@ def test_swept_footprint_holds_the_swing_sole_at_dense_instants(hoap3, steps):
     lib = steps.library
     for name in ("R1-L1", "L1-R2", "R4-L3"):
         swing = lib.motion(name, "swing")
-        rects = swept_footprint(hoap3, swing)
+        rects = swept_footprint(hoap3, swing, workspace=steps.workspace)
         k = len(rects)
         t = np.linspace(0, swing.duration, 4001)
         v = Evaluator.build(hoap3, swing.support).at_times(swing, t)

@@ -17,7 +17,7 @@ from safemotion.plan import methods
 from safemotion.plan.problem import Problem
 from safemotion.simulate.replay import Replay
 from safemotion.tasks.kick import kick_task
-from safemotion.tasks.step import hoap3_lean, step_task
+from safemotion.tasks.step import step_task
 from safemotion.trajectory.motion import rest_motion
 
 pytestmark = pytest.mark.slow
@@ -56,7 +56,7 @@ def test_mujoco_model_has_pinocchios_mass_and_com(hoap3, replay):
 
 
 def test_standing_still_for_5_s_does_not_move(hoap3, replay):
-    motion = rest_motion(hoap3, "right", 1.0, posture=hoap3_lean("right"))
+    motion = rest_motion(hoap3, "right", 1.0, posture=hoap3.posture("lean_right"))
     sim = replay.run(motion, hold_s=4.0)
     assert_stays_up(sim)
     assert sim.support_slip_max_mm < 0.05 and sim.base_drop_max_mm < 0.5 and sim.tracking_error_max_deg < 0.1

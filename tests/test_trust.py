@@ -331,7 +331,8 @@ def dense_rows(hoap3):
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.nested_given])
 @given(data=st.data())
 def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(hoap3, still, dense_rows, capsys,
-                                                                                 tmp_path_factory, data):
+                                                                                 tmp_path_factory, data,
+                                                                                 workspace):
     """Any field of a motion file mutated (types, missing, extra, NaN, huge, deep): `verify` answers exit 3
     with one error line, or a verdict — and a CERTIFIED one holds at 20,001 dense samples, a VIOLATED one
     at the point it names (evaluated by the numeric model, not by intervals)."""
@@ -358,7 +359,8 @@ def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(
         values = np.array(g(*state(t)))
         assert values.max() <= 1e-12, names[int(np.argmax(values.max(axis=1)))]
     else:
-        cert = sm.certify(hoap3, motion, constraints=required_kinds(motion), safety=safety, verdict=True)
+        cert = sm.certify(hoap3, motion, constraints=required_kinds(motion), safety=safety, verdict=True,
+                          workspace=workspace)
         rows = [(i, k) for i, n in enumerate(cert.constraints) if n in names
                 for k in range(cert.lower.shape[1]) if cert.lower[i, k] > 0]
         for i, k in rows[:5]:

@@ -4,6 +4,7 @@ from safemotion.certify.certificate import certify
 from safemotion.errors import SafeMotionError
 from safemotion.model.evaluate import Evaluator, electric_energy, evaluate, inverse_dynamics
 from safemotion.robot.load import Robot, load_robot
+from safemotion.robot.workspace import Workspace
 from safemotion.trajectory.bspline import JointTrajectory
 from safemotion.trajectory.motion import Motion
 
@@ -14,6 +15,6 @@ def simulate(robot, motion, **options):
     return run(robot, motion, **options)
 
 
-__all__ = ["Evaluator", "JointTrajectory", "Motion", "Robot", "SafeMotionError", "certify", "electric_energy",
-           "evaluate", "inverse_dynamics", "load_robot", "simulate"]
+__all__ = ["Evaluator", "JointTrajectory", "Motion", "Robot", "SafeMotionError", "Workspace", "certify",
+           "electric_energy", "evaluate", "inverse_dynamics", "load_robot", "simulate"]
 __version__ = "0.1.0"

@@ -25,6 +25,7 @@ from safemotion.interval.tape import IntervalTape, is_smooth
 from safemotion.model.double_support import model_for
 from safemotion.model.quantities import SymbolicModel, build_model
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
 from safemotion.trajectory.motion import Motion
 from safemotion.trajectory.spline import SplineMotion, round_down, round_up
@@ -314,31 +315,28 @@ class Certifier:
 
 
 def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
-            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False) -> Certificate:
+            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False,
+            workspace: Workspace | None = None) -> Certificate:
     """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
     (default: q, dq, tau, the contact wrench cone, fz, collision; "zmp" and "friction" are the thesis's
     contact rows) plus task kinds ("ground") — against the limits shrunk by `safety`, over a cover of
-    [0, T] by `intervals` equal intervals (default: the knot spans). See `Certifier` to reuse the build
-    across motions. A `SplineMotion` (any per-joint B-splines) goes to `certify_splines`."""
+    [0, T] by `intervals` equal intervals (default: the knot spans). The built `Certifier` is kept in
+    `workspace` (pass one to certify many motions; see `robot.workspace`). A `SplineMotion` (any
+    per-joint B-splines) goes to `certify_splines`."""
     if isinstance(motion, SplineMotion):
-        return certify_splines(robot, motion, constraints, intervals, tightness, safety, verdict)
+        return certify_splines(robot, motion, constraints, intervals, tightness, safety, verdict, workspace)
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
     n_coefficients = motion.trajectory.coefficients.shape[1]
     task = motion.task or {}
     double = tuple(task["chain_target"]) if task.get("phase") == "double" else None
-    key = (id(robot), motion.support, n_coefficients, double, tuple(constraints), repr(safety.to_dict()))
-    if key not in _CERTIFIERS:  # the robot is kept with its certifier: its id cannot be reused meanwhile
-        if len(_CERTIFIERS) >= 16:
-            _CERTIFIERS.pop(next(iter(_CERTIFIERS)))
-        model = model_for(robot, motion.support, n_coefficients, motion.task)
-        _CERTIFIERS[key] = (robot, Certifier.build(robot, motion.support, n_coefficients, tuple(constraints),
-                                                   model=model, safety=safety))
-    return _CERTIFIERS[key][1].certify(motion, intervals, tightness, verdict=verdict)
-
-
-_CERTIFIERS: dict[tuple, tuple] = {}  # certify()'s built certifiers, oldest first (at most 16)
+    key = ("certify.certifier", motion.support, n_coefficients, double, tuple(constraints),
+           repr(safety.to_dict()))
+    certifier = Workspace.of(robot, workspace).cached(key, lambda: Certifier.build(
+        robot, motion.support, n_coefficients, tuple(constraints),
+        model=model_for(robot, motion.support, n_coefficients, motion.task), safety=safety))
+    return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
 @dataclass
@@ -437,11 +435,15 @@ class SplineCertifier:
 
 
 def certify_splines(robot: Robot, motion: SplineMotion, constraints=KINDS, intervals: int | None = None,
-                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(),
-                    verdict: bool = False) -> Certificate:
-    """Certificate of a motion given as any per-joint B-splines (see `SplineCertifier`)."""
+                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False,
+                    workspace: Workspace | None = None) -> Certificate:
+    """Certificate of a motion given as any per-joint B-splines (see `SplineCertifier`), its certifier kept
+    in `workspace`."""
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
-    certifier = SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety)
+    key = ("certify.spline_certifier", motion.support, motion.degree, tuple(constraints),
+           repr(safety.to_dict()))
+    certifier = Workspace.of(robot, workspace).cached(key, lambda: SplineCertifier.build(
+        robot, motion.support, motion.degree, tuple(constraints), safety))
     return certifier.certify(motion, intervals, tightness, verdict=verdict)

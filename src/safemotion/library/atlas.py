@@ -17,14 +17,14 @@ import numpy as np
 from typing import Callable
 
 from safemotion.errors import SafeMotionError
-from safemotion.library.build import _robot, _waiting, locked
+from safemotion.library.build import _waiting, locked
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import model_hash
 from safemotion.replan.box import box_parameters
 from safemotion.replan.coverage import GRID_STEP, CoverageMap, coverage_map
 from safemotion.replan.kick import (ATLAS_POSITIONS, BOX_DURATION, BOX_ROOM, COVERAGE_RECTANGLE, Atlas, AtlasEntry,
                                     Replanner, box_kick)
-from safemotion.robot.load import Robot
+from safemotion.robot.load import Robot, robot_from_description
 from safemotion.tasks.kick import IMPACT_SPEED
 from safemotion.trajectory.motion import read_json, write_json
 
@@ -41,7 +41,7 @@ def atlas_job(job: dict) -> dict:
     """Plan and prove one box (any process). {"entry": AtlasEntry dict} or {"reason": why it failed}."""
     start = time.perf_counter()
     try:
-        robot = _robot(job["robot"])
+        robot = robot_from_description(job["robot"])
         _, result, before, after = box_kick(robot, job["x_m"], job["h_m"], job["support"], job["duration_s"],
                                             job["room_rad"])
         entry = AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before)

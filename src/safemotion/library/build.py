@@ -16,6 +16,7 @@ import os
 import sys
 import time
 from contextlib import contextmanager
+from functools import partial
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterator
@@ -27,19 +28,10 @@ from safemotion.errors import InvalidInput, SafeMotionError
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import FORMAT, INDEX, Library, model_hash
 from safemotion.robot.load import Robot, robot_from_description
+from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import (COM_MARGIN_M, PELVIS_HEIGHT_RANGE_M, PELVIS_YAW_FRACTION, placement,
                                        postures, stance, step as step_named, step_graph)
 from safemotion.trajectory.motion import Motion, json_ready, write_json
-
-_ROBOTS: dict = {}
-
-
-def _robot(description) -> Robot:
-    key = repr(description)
-    if key not in _ROBOTS:
-        _ROBOTS[key] = robot_from_description(description)
-    return _ROBOTS[key]
-
 
 def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Safety = DEFAULT_SAFETY,
              n_coefficients: int = 5) -> list[dict]:
@@ -55,24 +47,29 @@ def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Saf
     return out
 
 
-def job_task(job: dict):
-    """The task a job plans (swing of a step, or transfer of a posture)."""
+def job_task(job: dict, workspace: Workspace | None = None):
+    """(robot, the task a job plans: swing of a step, or transfer of a posture), its postures kept in
+    `workspace` (then the workspace's robot, which must be the job's; default: a new one)."""
     from safemotion.tasks.walk import swing_task, transfer_task
-    robot = _robot(job["robot"])
+    if workspace is not None and workspace.robot.description != job["robot"]:
+        raise InvalidInput(f"job for robot {job['robot']!r} given the workspace of "
+                           f"{workspace.robot.description!r}")
+    ws = workspace or Workspace(robot_from_description(job["robot"]))
     make = swing_task if job["kind"] == "swing" else transfer_task
     s = step_named(job["name"]) if job["kind"] == "swing" else \
         next(v for v in step_graph().values() if v.end.name == job["name"])
-    return robot, make(robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
-                       safety=Safety.from_dict(job["safety"]))
+    return ws.robot, make(ws.robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
+                          safety=Safety.from_dict(job["safety"]), workspace=ws)
 
 
-def plan_job(job: dict) -> dict:
-    """Plan and certify one job (exchange method); {"status": "certified"|"failed", "motion", "reason", "seconds"}."""
+def plan_job(job: dict, workspace: Workspace | None = None) -> dict:
+    """Plan and certify one job (exchange method): {"status": "certified"|"failed", "motion", "reason",
+    "seconds"}. Any process runs it; the building process passes its `workspace` (the postures solved)."""
     from safemotion.plan.methods import exchange
     from safemotion.plan.problem import Problem
     start = time.perf_counter()
     try:
-        robot, task = job_task(job)
+        robot, task = job_task(job, workspace)
         # a transfer's first guess matters (local infeasibility): the closed-chain IK path, then a straight line
         attempts = [task] + ([replace(task, initial_path=None)] if task.initial_path is not None else [])
         for i, attempt in enumerate(attempts):
@@ -95,7 +92,7 @@ def plan_job(job: dict) -> dict:
     return {"status": "certified", "motion": result.motion.to_dict(), "reason": "", "seconds": seconds}
 
 
-def _proven_entry(folder: Path, job: dict) -> dict | None:
+def _proven_entry(folder: Path, job: dict, ws: Workspace) -> dict | None:
     """The index entry of this job's file as it is on disk — its certificate bound to its content and
     certified, for exactly the task this job would plan (same postures, bounds, safety) — or None."""
     from safemotion.certify.binding import status
@@ -108,7 +105,7 @@ def _proven_entry(folder: Path, job: dict) -> dict | None:
         m = Motion.from_dict(data)
     except (ValueError, RecursionError, InvalidInput):
         return None
-    robot, task = job_task(job)
+    robot, task = job_task(job, ws)
     if not status(robot, data, m).certified:
         return None
     c = m.trajectory.coefficients
@@ -156,8 +153,9 @@ def _waiting(message: str) -> None:
     print(f"library build: {message}", file=sys.stderr, flush=True)
 
 
-def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler) -> dict:
-    table = postures()
+def _index(ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: float, workers,
+           scheduler) -> dict:
+    robot, table = ws.robot, postures()
     graph = step_graph()
     steps = {}
     for name, s in graph.items():
@@ -178,11 +176,11 @@ def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: floa
         steps[name] = entry
     pose = {}
     for name, p in table.items():
-        x, y, yaw = placement(robot, p)
+        x, y, yaw = placement(robot, p, ws)
         pose[name] = {"number": p.number, "support": p.support, "L_m": p.length_m, "gap_m": p.gap_m,
                       "alpha_rad": p.yaw_rad, "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw}, "stances": {}}
         for loaded in ("support", "placed"):
-            st = stance(robot, name, loaded)
+            st = stance(robot, name, loaded, ws)
             pose[name]["stances"][loaded] = {"q": dict(zip(robot.leg_joints, st.q.tolist())),
                                              "com_m": st.com_m.tolist(), "pelvis_height_m": st.pelvis_height_m,
                                              "static_torque_ratio": st.torque_ratio}
@@ -202,30 +200,32 @@ def _index(robot: Robot, safety: Safety, cost: str, motions: dict, seconds: floa
 def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = None, cost: str = "duration",
                   safety: Safety = DEFAULT_SAFETY, n_coefficients: int = 5, workers: int | None = None,
                   scheduler=None, progress: Callable[[dict], None] | None = None,
-                  on_wait: Callable[[str], None] = _waiting) -> Library:
+                  on_wait: Callable[[str], None] = _waiting, workspace: Workspace | None = None) -> Library:
     """Plan every step of `steps` (default: the whole graph) into `folder` (see module). `progress` gets
     {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job. Builds into one
     folder take turns (`locked`; `on_wait` is told when this one waits); what a build keeps from the folder
-    is what its files prove, and the index it writes lists every step they prove, its own and earlier ones."""
-    folder = Path(folder)
+    is what its files prove, and the index it writes lists every step they prove, its own and earlier ones.
+    The postures are solved once, in `workspace` (default: a new one for this build)."""
+    folder, ws = Path(folder), Workspace.of(robot, workspace)
     names = list(step_graph()) if steps is None else list(steps)
     for n in names:
         step_named(n)  # unknown names: a clear error before anything is written
     for p in postures():  # unreachable postures: a clear error before anything is written
-        stance(robot, p, "support"), stance(robot, p, "placed")
+        stance(robot, p, "support", ws), stance(robot, p, "placed", ws)
     if folder.exists() and not folder.is_dir():
         raise InvalidInput(f"{str(folder)!r} is a file: build into a new or empty folder")
     if not (folder / INDEX).exists() and folder.exists() and any(p.name not in (LOCK, "motions")
                                                                   for p in folder.iterdir()):
         raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
     with locked(folder, on_wait):  # (another build may have made it a library meanwhile: `_build` reads it)
-        _build(robot, folder, names, cost, safety, n_coefficients, workers, scheduler, progress)
+        _build(ws, folder, names, cost, safety, n_coefficients, workers, scheduler, progress)
     return Library.load(folder, robot)
 
 
-def _build(robot: Robot, folder: Path, names: list[str], cost: str, safety: Safety, n_coefficients: int,
+def _build(ws: Workspace, folder: Path, names: list[str], cost: str, safety: Safety, n_coefficients: int,
            workers, scheduler, progress) -> None:
     """`build_library`'s work, under the folder's lock."""
+    robot = ws.robot
     motions, previous = {}, None
     if not (folder / INDEX).exists() and any(p.name not in (LOCK, "motions") for p in folder.iterdir()):
         raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
@@ -239,7 +239,7 @@ def _build(robot: Robot, folder: Path, names: list[str], cost: str, safety: Safe
     jobs = jobs_for(robot, names, cost, safety, n_coefficients)
     todo = []
     for job in jobs:  # what the files on disk prove, not what an index says
-        entry = _proven_entry(folder, job)
+        entry = _proven_entry(folder, job, ws)
         if entry is None:
             todo.append(job)
         else:
@@ -248,7 +248,9 @@ def _build(robot: Robot, folder: Path, names: list[str], cost: str, safety: Safe
     counts = {"certified": len(jobs) - len(todo), "failed": 0}
     done = counts["certified"]
     sched = None if scheduler is None else str(scheduler)
-    for job, result in run_jobs(plan_job, todo, workers, scheduler):
+    here = workers == 1 and scheduler is None  # jobs run in this process: they share the build's workspace
+    job_function = partial(plan_job, workspace=ws) if here else plan_job
+    for job, result in run_jobs(job_function, todo, workers, scheduler):
         entry = {"file": job["file"], "status": result["status"], "reason": result["reason"],
                  "seconds": result["seconds"]}
         if result["status"] == "certified":
@@ -259,11 +261,12 @@ def _build(robot: Robot, folder: Path, names: list[str], cost: str, safety: Safe
         counts[result["status"]] += 1
         done += 1
         motions[job["file"]] = entry
-        write_json(folder / INDEX, _index(robot, safety, cost, motions, time.perf_counter() - start, workers, sched))
+        elapsed = time.perf_counter() - start
+        write_json(folder / INDEX, _index(ws, safety, cost, motions, elapsed, workers, sched))
         if progress:
             progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
                       "status": result["status"], "elapsed_s": time.perf_counter() - start})
-    index = _index(robot, safety, cost, motions, time.perf_counter() - start, workers, sched)
+    index = _index(ws, safety, cost, motions, time.perf_counter() - start, workers, sched)
     if not todo and isinstance(previous, dict):  # nothing planned: the record of the build that made the files
         index["build"] = previous
     write_json(folder / INDEX, index)

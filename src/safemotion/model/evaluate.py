@@ -11,6 +11,7 @@ from safemotion.errors import InvalidInput
 from safemotion.model.compiled import compiled
 from safemotion.model.quantities import TRAJECTORY, SymbolicModel, build_model
 from safemotion.robot.load import Robot, check_foot
+from safemotion.robot.workspace import Workspace
 from safemotion.trajectory.motion import Motion
 
 
@@ -97,18 +98,17 @@ def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = 
 
 
 def motion_evaluator(robot: Robot, support: str, task: dict | None = None, n_coefficients: int = 5,
-                     cache: dict | None = None) -> Evaluator:
+                     workspace: Workspace | None = None) -> Evaluator:
     """The planner's model of a motion: single support on `support`, or the double support its `task`
-    describes (phase "double", its chain target). `cache` (a dict) keeps the built evaluators."""
+    describes (phase "double", its chain target); kept in `workspace`."""
     from safemotion.model.double_support import model_for
     task = task or {}
     double = task.get("phase") == "double"
-    key = (support, tuple(task["chain_target"]), n_coefficients) if double else support
-    cache = {} if cache is None else cache
-    if key not in cache:
-        cache[key] = Evaluator(model_for(robot, support, n_coefficients, task), native=False) if double \
-            else Evaluator.build(robot, support)
-    return cache[key]
+    key = ("evaluate.motion", support, tuple(task["chain_target"]), n_coefficients) if double \
+        else ("evaluate.motion", support)
+    build = (lambda: Evaluator(model_for(robot, support, n_coefficients, task), native=False)) if double \
+        else (lambda: Evaluator.build(robot, support))
+    return Workspace.of(robot, workspace).cached(key, build)
 
 
 def evaluate(robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:

@@ -70,7 +70,7 @@ def build(moves: dict[str, list], tol: float, outside, cell_m: float = CELL_M, e
     table = {n: np.zeros((n_cells, n_cells)) for n in postures}
     images = {}
     for n, ms in moves.items():
-        for m in ms:
+        for k, m in enumerate(ms):
             tx, ty, phi = m.placement
             c, s = math.cos(phi), math.sin(phi)
             ux, uy = c * (gx - tx) + s * (gy - ty), -s * (gx - tx) + c * (gy - ty)  # R(−φ)(g − t)
@@ -78,14 +78,14 @@ def build(moves: dict[str, list], tol: float, outside, cell_m: float = CELL_M, e
             j = np.floor((uy + extent_m) / cell_m).astype(int)
             inside = (i >= 1) & (i < n_cells - 1) & (j >= 1) & (j < n_cells - 1)
             far = outside(np.maximum(np.hypot(ux, uy) - half_diagonal, 0.0), m.end)
-            images[id(m)] = (np.where(inside, i, 0), np.where(inside, j, 0), inside, far)
+            images[n, k] = (np.where(inside, i, 0), np.where(inside, j, 0), inside, far)
     for iteration in range(1, max_iterations + 1):
         lows = {n: minimum_filter(t, size=3, mode="nearest") for n, t in table.items()}
         changed = False
         for n, ms in moves.items():
             best = np.full((n_cells, n_cells), np.inf)
-            for m in ms:
-                i, j, inside, far = images[id(m)]
+            for k, m in enumerate(ms):
+                i, j, inside, far = images[n, k]
                 best = np.minimum(best, m.cost + np.where(inside, lows[m.end][i, j], far))
             best[goal_cells] = 0.0
             new = np.maximum(table[n], best)  # monotone from below: never lower a proven bound

@@ -62,7 +62,7 @@ class Following:
 def robot_frame(steps: StepSet, pose: np.ndarray, name: str) -> np.ndarray:
     """(x, y, heading) of the robot standing in posture `name`, loaded sole at `pose`: the midpoint of the
     two sole origins, the mean of their yaws."""
-    other = compose(pose, invert(placement(steps.robot, posture(name))))
+    other = compose(pose, invert(placement(steps.robot, posture(name), steps.workspace)))
     heading = math.atan2(math.sin(pose[2]) + math.sin(other[2]), math.cos(pose[2]) + math.cos(other[2]))
     return np.array([(pose[0] + other[0]) / 2, (pose[1] + other[1]) / 2, heading])
 
@@ -126,7 +126,7 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
         tick = time.perf_counter()
         target = at(t)
         targets.append(target)
-        other = compose(pose, invert(placement(steps.robot, posture(name))))
+        other = compose(pose, invert(placement(steps.robot, posture(name), steps.workspace)))
         if min(math.hypot(*(target - pose[:2])), math.hypot(*(target - other[:2]))) <= scene.tolerance_m:
             reached, reason = True, "target reached"
             break

@@ -34,6 +34,7 @@ from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.swept import swept_footprint
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import placement, posture, step as graph_step
 
 FORMAT = "safemotion.footsteps/1"
@@ -84,10 +85,13 @@ class Move:
 
 
 class StepSet:
-    """The certified steps of a library as moves, with the robot's sole rectangles."""
+    """The certified steps of a library as moves, with the robot's sole rectangles; `workspace` keeps the
+    placements and swept-footprint certifiers (default: the step set's own)."""
 
-    def __init__(self, robot: Robot, library: Library, cost: str = "library"):
+    def __init__(self, robot: Robot, library: Library, cost: str = "library",
+                 workspace: Workspace | None = None):
         self.robot, self.library = robot, library
+        self.workspace = ws = Workspace.of(robot, workspace)
         self.soles = {f: _sole_rectangle(robot, f) for f in ("right", "left")}
         self.moves: dict[str, list[Move]] = {}
         for name, entry in sorted(library.steps.items()):
@@ -95,16 +99,16 @@ class StepSet:
                 continue
             s = graph_step(name)
             swing = library.motion(name, "swing")
-            move = Move(name, s.start.name, s.end.name, s.support, s.swing, placement(robot, s.end),
+            move = Move(name, s.start.name, s.end.name, s.support, s.swing, placement(robot, s.end, ws),
                         float(entry["cost"]) if cost == "library" else float(entry["duration_s"]),
-                        float(entry["duration_s"]), swept_footprint(robot, swing))
+                        float(entry["duration_s"]), swept_footprint(robot, swing, workspace=ws))
             self.moves.setdefault(s.start.name, []).append(move)
         if not self.moves:
             raise InvalidInput(f"library {str(library.folder)!r} has no certified step to plan footsteps with")
         every = [m for ms in self.moves.values() for m in ms]
         self.cheapest, self.costliest = min(m.cost for m in every), max(m.cost for m in every)
         # the other foot (the one the next step moves), in the loaded sole's frame, for each posture
-        self.other = {n: invert(placement(robot, posture(n))) for n in self.moves}
+        self.other = {n: invert(placement(robot, posture(n), ws)) for n in self.moves}
         self.reach2_m = max(math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2]))
                             for n, ms in self.moves.items() for m in ms)
         self.bounds = {m.name: self._bounding_circle(m) for m in every}
@@ -167,7 +171,7 @@ def start_state(steps: StepSet, scene: Scene) -> tuple[np.ndarray, str]:
         raise InvalidInput(f"start posture {name!r} has the weight on its {p.placed} foot, the scene's start is the "
                            f"{scene.support} sole: use a posture whose placed foot is the {scene.support} one")
     pose = np.asarray(scene.start, float)
-    other = compose(pose, invert(placement(steps.robot, p)))
+    other = compose(pose, invert(placement(steps.robot, p, steps.workspace)))
     feet = np.stack([steps.footprint(scene.support, pose), steps.footprint(p.support, other)])
     if len(scene.obstacles) and np.any(collides(feet, scene.inflated)):
         raise InfeasibleTask("the start is in collision: a foot touches an obstacle (inflated by the margin)")

@@ -16,6 +16,7 @@ import numpy as np
 
 from safemotion.errors import InvalidInput
 from safemotion.navigate.collision import inflate, rectangle
+from safemotion.robot import registry
 from safemotion.trajectory.motion import read_json
 
 FORMAT = "safemotion.scene/1"
@@ -118,7 +119,7 @@ def scene_from_dict(d: dict) -> Scene:
                            f"got {raw_obstacles!r}")
     if len(raw_obstacles) > MAX_OBSTACLES:
         raise InvalidInput(f"scene: {len(raw_obstacles)} obstacles; at most {MAX_OBSTACLES} are supported")
-    robot = d.get("robot", "hoap3")
+    robot = d.get("robot", registry.DEFAULT)
     if not isinstance(robot, str):
         raise InvalidInput(f"scene: 'robot' must be a robot name, got {robot!r}")
     obstacles = []

@@ -15,36 +15,38 @@ import numpy as np
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import ConstraintInfo, sole_corners
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.trajectory.motion import Motion
 
 TIGHTNESS = 0.02  # of the 1 cm row scale: each bound within 0.2 mm of the true extreme (and never below)
 
-_CERTIFIERS: dict = {}
-
 
 def _certifier(robot: Robot, support: str, n_coefficients: int) -> Certifier:
+    """The certifier of the swing sole corners' ±x, ±y (m, support sole frame)."""
     swing = "left" if support == "right" else "right"
     corners = list(sole_corners(robot, swing).values())
-    key = (repr(robot.description), support, n_coefficients)
-    if key not in _CERTIFIERS:
-        def rows(model, values):
-            r = ca.reshape(values["swing_rotation"], 3, 3).T  # stored row-major
-            g, infos = [], []
-            for i, (cx, cy) in enumerate(corners):
-                point = values["swing_position"] + ca.mtimes(r, ca.DM([cx, cy, 0.0]))
-                for axis, e in (("x", point[0]), ("y", point[1])):
-                    g += [e, -e]
-                    infos += [ConstraintInfo(f"+{axis}{i}", "envelope", 0.01), ConstraintInfo(f"-{axis}{i}", "envelope", 0.01)]
-            return ca.vertcat(*g), infos
-        _CERTIFIERS[key] = Certifier.build(robot, support, n_coefficients, rows=rows)
-    return _CERTIFIERS[key]
+
+    def rows(model, values):
+        r = ca.reshape(values["swing_rotation"], 3, 3).T  # stored row-major
+        g, infos = [], []
+        for i, (cx, cy) in enumerate(corners):
+            point = values["swing_position"] + ca.mtimes(r, ca.DM([cx, cy, 0.0]))
+            for axis, e in (("x", point[0]), ("y", point[1])):
+                g += [e, -e]
+                infos += [ConstraintInfo(f"{sign}{axis}{i}", "envelope", 0.01) for sign in "+-"]
+        return ca.vertcat(*g), infos
+    return Certifier.build(robot, support, n_coefficients, rows=rows)
 
 
-def swept_footprint(robot: Robot, swing: Motion, intervals: int = 16) -> np.ndarray:
+def swept_footprint(robot: Robot, swing: Motion, intervals: int = 16,
+                    workspace: Workspace | None = None) -> np.ndarray:
     """(intervals, 5) rectangles (x, y, yaw = 0, half length, half width), m, in the swing's support sole
-    frame: the swing sole lies in rectangle k throughout the k-th of `intervals` equal parts of [0, T]."""
+    frame: the swing sole lies in rectangle k throughout the k-th of `intervals` equal parts of [0, T].
+    The certifier (one per support foot and spline size) is kept in `workspace`."""
     swing = swing.for_robot(robot)
-    c = _certifier(robot, swing.support, swing.trajectory.coefficients.shape[1])
+    n_coefficients = swing.trajectory.coefficients.shape[1]
+    c = Workspace.of(robot, workspace).cached(("swept.certifier", swing.support, n_coefficients),
+                                             lambda: _certifier(robot, swing.support, n_coefficients))
     cert = c.certify(swing, intervals=intervals, tightness=TIGHTNESS, decide=False)
     u = cert.upper.reshape(4, 2, 2, intervals)  # corner, axis, sign (+, −), interval
     hi = u[:, :, 0, :].max(axis=0)  # (axis, interval)

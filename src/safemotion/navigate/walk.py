@@ -96,7 +96,8 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
     `support_pose`."""
     from safemotion.model.evaluate import motion_evaluator
     from safemotion.navigate.footsteps import compose
-    cache: dict = {}
+    from safemotion.robot.workspace import Workspace
+    workspace = Workspace(robot)  # one evaluator per model of the walk's motions
     out = {"t": [], "com": [], "zmp": []}
     t0 = 0.0
     for entry in d["steps"]:
@@ -104,7 +105,8 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
         for part in ("swing", "transfer"):
             m = Motion.from_dict(entry[part]["motion"]).for_robot(robot)
             t = np.linspace(0.0, m.duration, max(2, int(m.duration * rate_hz)))
-            v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1], cache).at_times(m, t)
+            v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1],
+                                 workspace).at_times(m, t)
             for key in ("com", "zmp"):
                 xy = np.c_[v[key][:, :2], np.zeros(len(t))]
                 out[key].append(compose(np.broadcast_to(pose, xy.shape), xy)[:, :2])

@@ -33,7 +33,9 @@ from safemotion.plan.problem import Problem
 from safemotion.replan.box import ParameterBox, box_margins, box_parameters, feasible_box
 from safemotion.replan.coverage import CORNERS, CoverageMap, blend
 from safemotion.robot.identity import model_hash
+from safemotion.robot import registry
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
 from safemotion.trajectory.bspline import SplineBasis
@@ -243,7 +245,8 @@ class Atlas:
 
 
 def default_atlas_path() -> Path:
-    return Path(__file__).resolve().parent.parent / "data" / "kick_atlas_hoap3.json"
+    """The kick atlas shipped for the default robot (`robot.registry`)."""
+    return registry.default().kick_atlas
 
 
 @dataclass
@@ -257,12 +260,15 @@ class Replan:
 
 
 class Replanner:
-    """Kinematics of the contact point at T/2 as a function of the box parameters, and the solve."""
+    """Kinematics of the contact point at T/2 as a function of the box parameters, and the solve; its
+    `workspace` keeps what `certified` builds (one per robot, as long as the replanner)."""
 
-    def __init__(self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06):
+    def __init__(self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06,
+                 workspace: Workspace | None = None):
         if robot.name != atlas.robot:
             raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
         self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
+        self.workspace = Workspace.of(robot, workspace)
         model = model_hash(robot)
         self.unbound = [i for i, e in enumerate(atlas.entries) if not self._bound(e, model)]  # never used
         model = build_model(robot, atlas.support)
@@ -404,10 +410,12 @@ class Replanner:
                             "lower": box.lower[box.indices].tolist(), "upper": box.upper[box.indices].tolist()}})
 
 
-def certified(robot: Robot, motion: Motion):
+def certified(robot: Robot, motion: Motion, workspace: Workspace | None = None):
     """(`motion` with a certificate of its own bound to it, that certificate): every constraint its kick task
-    requires, under the task's safety — the re-planned motion proven again, not only covered by its box."""
+    requires, under the task's safety — the re-planned motion proven again, not only covered by its box.
+    Pass the `Replanner.workspace` to re-prove many: its certifier is built once."""
     from safemotion.certify.binding import bind, required_kinds
     from safemotion.certify.certificate import certify
-    cert = certify(robot, motion, constraints=required_kinds(motion), safety=Safety.from_dict(motion.task.get("safety")))
+    cert = certify(robot, motion, constraints=required_kinds(motion),
+                   safety=Safety.from_dict(motion.task.get("safety")), workspace=workspace)
     return bind(robot, motion, cert), cert

@@ -32,7 +32,7 @@ positions a followed target had when each step was chosen."""
     name = scene.start_posture or ("L4" if scene.support == "right" else "R4")
     p = posture(name)
     start = np.asarray(scene.start, float)
-    other = compose(start, invert(placement(steps.robot, p)))
+    other = compose(start, invert(placement(steps.robot, p, steps.workspace)))
     for foot, pose in ((scene.support, start), (p.support, other)):
         ax.add_patch(Polygon(corners(steps.footprint(foot, pose)), closed=True, fc="none",
                              ec=FOOT_COLOURS[foot], lw=2))

@@ -16,6 +16,7 @@ from safemotion.model.evaluate import motion_evaluator
 from safemotion.report.page import certificate_table, facts, image, record, write_page
 from safemotion.report.viewer3d import FLOOR_Z, Placed, Scene3D, to_world
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import _sole_polygon
 from safemotion.trajectory.motion import Motion, read_json
 
@@ -46,12 +47,13 @@ def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed], polygons: b
     """Support polygons (unless `polygons` is False: a walk's would cover each other), footprints, swing
     paths and the ZMP line of every piece (world). Returns the ZMP (times (n,) s, points (n, 3) m) for
     the animated marker."""
-    cache: dict = {}
+    workspace = Workspace(robot)  # one evaluator per model of the pieces
     zmp_t, zmp_p = [], []
     for i, piece in enumerate(pieces):
         m = piece.motion
         t = np.linspace(0.0, m.duration, max(20, int(m.duration * SAMPLES_PER_S)))
-        v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1], cache).at_times(m, t)
+        v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1],
+                             workspace).at_times(m, t)
         corners = _sole_polygon(robot, m.support)
         if (m.task or {}).get("phase") == "double":
             target = np.asarray(m.task["chain_target"], float)

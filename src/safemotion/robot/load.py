@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
@@ -13,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput, InvalidModel, UnknownFrame, UnknownJoint
+from safemotion.robot import registry
 
 FEET = ("right", "left")
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -44,7 +44,7 @@ class Robot:
     def description(self) -> str | dict:
         """What a motion file records as its `robot`: the bundled name alone, or everything `load_robot` needs
         (`{"urdf": absolute path, "leg_joints", "soles", "mu", "dq_max", "tau_max", …}` or `{"name", …}`)."""
-        bundled = self.name in ROBOTS and Path(self.urdf_path) == bundled_urdf(self.name)
+        bundled = self.spec is not None
         if bundled and not self.options:
             return self.name
         head = {"name": self.name} if bundled else {"urdf": str(Path(self.urdf_path).resolve())}
@@ -53,6 +53,17 @@ class Robot:
                         soles={f: {"frame": v["frame"], "x": list(v["x"]), "y": list(v["y"])} for f, v in self.soles.items()})
         return {**head, **{k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, tuple) else v)
                            for k, v in self.options.items() if k not in ("leg_joints", "soles")}}
+
+    @property
+    def spec(self) -> registry.RobotSpec | None:
+        """Its entry in the robot registry when it is a bundled robot (built from that URDF), else None."""
+        return registry.spec_for(self.name, self.urdf_path)
+
+    def posture(self, name: str) -> tuple[float, ...] | None:
+        """Named posture of a bundled robot (rad, `leg_joints` order; `registry.RobotSpec.postures`), or
+        None when it has none by that name."""
+        spec = self.spec
+        return None if spec is None or name not in spec.postures else spec.posture(name, self.leg_joints)
 
     @property
     def mass(self) -> float:
@@ -87,27 +98,12 @@ def check_foot(foot: str) -> str:
     return foot
 
 
-_HOAP3_LEGS = tuple(f"{s}_{j}" for s in "rl" for j in
-                    ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"))
-HOAP3_DEFAULTS = {
-    "leg_joints": _HOAP3_LEGS,
-    # [SL]: 108 x 73 mm sole; x about the ankle axis, inner edge 31.5 mm from it.
-    "soles": {"right": {"frame": "r_sole", "x": (-0.040, 0.068), "y": (-0.0415, 0.0315)},
-              "left": {"frame": "l_sole", "x": (-0.040, 0.068), "y": (-0.0315, 0.0415)}},
-    # Not given in the thesis; 0.5 is a conservative value for a rubber sole on a hard floor.
-    "mu": 0.5,
-    "motor_coefficient": 0.1,  # thesis annex A
-    "collision_radius": 0.2,  # thesis §3.7
-}
-ROBOTS = {"hoap3": ("hoap3.urdf", HOAP3_DEFAULTS)}
-
-
 def robot_from_description(description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None):
     """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
     {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
     "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's folder)."""
     if isinstance(description, str):
-        if description in ROBOTS:
+        if description in registry.REGISTRY:
             return load_robot(description, fixed_joints=fixed_joints or None)
         path = Path(description)
         return load_robot(path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None)
@@ -136,8 +132,9 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
             raise InvalidInput(f"robot description: URDF {str(target)!r} not found")
     else:
         target = str(description["name"])
-        if target not in ROBOTS:
-            raise InvalidInput(f"robot description: {target!r} is not a bundled robot ({', '.join(ROBOTS)})")
+        if target not in registry.REGISTRY:
+            raise InvalidInput(f"robot description: {target!r} is not a bundled robot "
+                               f"({', '.join(registry.REGISTRY)})")
     kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
     for given in (description.get("fixed_joints") or {}, fixed_joints or {}):  # each, even one overridden below
         for joint, value in given.items():
@@ -149,10 +146,6 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         kwargs["soles"] = {f: {**v, **{a: tuple(v[a]) for a in ("x", "y") if isinstance(v.get(a), list)}}
                            if isinstance(v, Mapping) else v for f, v in soles.items()}
     return load_robot(target, **kwargs)
-
-
-def bundled_urdf(name: str) -> Path:
-    return Path(str(resources.files("safemotion.robot") / "data" / ROBOTS[name][0]))
 
 
 def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, ...] | None = None,
@@ -172,13 +165,14 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
              "motor_coefficient": motor_coefficient, "collision_radius": collision_radius}
     key = str(name_or_path)
     defaults: dict = {}
-    if key in ROBOTS:
-        path, defaults = bundled_urdf(key), ROBOTS[key][1]
-        name = key
+    if key in registry.REGISTRY:
+        spec = registry.bundled(key)
+        path, defaults, name = spec.urdf, spec.defaults(), key
     else:
         path = Path(key)
         if not path.is_file():
-            raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(ROBOTS)}) nor a URDF file")
+            raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(registry.REGISTRY)}) "
+                               "nor a URDF file")
         name = path.stem
     leg_joints = leg_joints if leg_joints is not None else defaults.get("leg_joints", ())
     if isinstance(leg_joints, str) or not isinstance(leg_joints, (list, tuple)) or \

@@ -24,6 +24,7 @@ import pinocchio as pin
 from safemotion.errors import InvalidInput
 from safemotion.model.evaluate import Evaluator, motion_evaluator
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
 from safemotion.trajectory.motion import Motion
 from safemotion.trajectory.spline import SplineMotion
@@ -156,10 +157,13 @@ def _base_placement(robot: Robot, motion: Motion, q0: np.ndarray) -> pin.SE3:
 
 
 class Replay:
-    """A MuJoCo model of `robot` (built once) that replays motions."""
+    """A MuJoCo model of `robot` (built once) that replays motions; the evaluators of the planned motions
+    are kept in `workspace` (default: the replay's own)."""
 
-    def __init__(self, robot: Robot, options: PhysicsOptions = PhysicsOptions()):
+    def __init__(self, robot: Robot, options: PhysicsOptions = PhysicsOptions(),
+                 workspace: Workspace | None = None):
         self.robot, self.options = robot, options
+        self.workspace = Workspace.of(robot, workspace)
         self.model = mujoco.MjModel.from_xml_string(mjcf(robot, options))
         m = self.model
         self.qpos = np.array([m.joint(j).qposadr[0] for j in robot.leg_joints])
@@ -170,11 +174,10 @@ class Replay:
         self.sole_site = {f: m.site(f"{f}_sole").id for f in ("right", "left")}
         self.sole_geom = {f: m.geom(f"{f}_sole").id for f in ("right", "left")}
         self.floor = m.geom("floor").id
-        self._evaluators: dict[str, Evaluator] = {}
 
     def evaluator(self, support: str, task: dict | None = None, n_coefficients: int = 5) -> Evaluator:
         """The planner's model of a motion: single support on `support`, or the double support of `task`."""
-        return motion_evaluator(self.robot, support, task, n_coefficients, self._evaluators)
+        return motion_evaluator(self.robot, support, task, n_coefficients, self.workspace)
 
     def _plan(self, motion, times: np.ndarray) -> dict[str, np.ndarray]:
         """q, dq, planned feed-forward torques, ZMP and swing sole pose of one motion at `times` (s)."""

@@ -18,7 +18,7 @@ import numpy as np
 from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds
 from safemotion.errors import InvalidInput
 from safemotion.robot.load import Robot, check_foot
-from safemotion.tasks.step import hoap3_lean, lateral_offset, swing_pose
+from safemotion.tasks.step import lateral_offset, swing_pose
 from safemotion.tasks.task import Task, equal
 
 BALL_DIAMETER = 0.06  # m
@@ -82,7 +82,7 @@ def kick_task(robot: Robot, x: float = 0.01, h: float = 0.03, support: str = "ri
     impact = {"tau": 0.5, "contact_point_swing_sole_m": contact.tolist(), "target_support_sole_m": target.tolist(),
               "velocity_m_s": [speed, 0.0, 0.0]}
     return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=kinds, safety=safety,
-                n_coefficients=n_coefficients, initial_posture=hoap3_lean(support) if robot.name == "hoap3" else None,
+                n_coefficients=n_coefficients, initial_posture=robot.posture(f"lean_{support}"),
                 initial_duration=duration or 1.0, periodic=True, impact=impact,
                 **({"duration_bounds": (duration, duration)} if duration else {}),
                 parameters={"x_m": x, "h_m": h, "ball_diameter_m": ball_diameter, "swing": swing,

@@ -34,6 +34,7 @@ from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 
 # Table 6.1: number → (L (m), l (m), α (rad), what the thesis calls it)
 TABLE_6_1 = {1: (0.05, 0.02, 0.0, "foot forward"), 2: (0.05, 0.02, math.radians(30), "foot forward, turned out"),
@@ -152,10 +153,10 @@ def sole_gap(robot: Robot, support: str, pose: tuple[float, float, float]) -> fl
                for a, b in ((p, q), (q, p)))
 
 
-def placement(robot: Robot, p: Posture) -> tuple[float, float, float]:
+def placement(robot: Robot, p: Posture, workspace: Workspace | None = None) -> tuple[float, float, float]:
     """(x, y, yaw) of the placed foot's sole frame in the support sole frame: x = L, the yaw outwards, y
-    such that the gap between the soles is l (bisection on the lateral offset)."""
-    return _cached(("placement", _robot_key(robot), p), lambda: _placement(robot, p))
+    such that the gap between the soles is l (bisection on the lateral offset); kept in `workspace`."""
+    return Workspace.of(robot, workspace).cached(("postures.placement", p), lambda: _placement(robot, p))
 
 
 def _placement(robot: Robot, p: Posture) -> tuple[float, float, float]:
@@ -179,19 +180,6 @@ def _rot_z(yaw: float) -> np.ndarray:
 def sole_centre(robot: Robot, foot: str) -> np.ndarray:
     (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
     return np.array([(x0 + x1) / 2, (y0 + y1) / 2])
-
-
-_CACHE: dict = {}
-
-
-def _cached(key, make):
-    if key not in _CACHE:
-        _CACHE[key] = make()
-    return _CACHE[key]
-
-
-def _robot_key(robot: Robot) -> tuple:
-    return repr(robot.description), tuple(sorted(robot.fixed_joints.items()))
 
 
 def _ik_function(robot: Robot, support: str) -> ca.Function:
@@ -220,33 +208,35 @@ class Stance:
     torque_ratio: float
 
 
-def stance(robot: Robot, name: str, loaded: str) -> Stance:
-    """Posture `name` loaded on its "support" or its "placed" foot (module docstring); cached. Raises
-    `InvalidInput` if no static configuration meets the posture's constraints."""
-    return _cached(("stance", _robot_key(robot), name, loaded), lambda: _best_stance(robot, name, loaded))
+def stance(robot: Robot, name: str, loaded: str, workspace: Workspace | None = None) -> Stance:
+    """Posture `name` loaded on its "support" or its "placed" foot (module docstring); kept in `workspace`.
+    Raises `InvalidInput` if no static configuration meets the posture's constraints."""
+    ws = Workspace.of(robot, workspace)
+    return ws.cached(("postures.stance", name, loaded), lambda: _best_stance(robot, name, loaded, ws))
 
 
-def configuration(robot: Robot, name: str, loaded: str) -> np.ndarray:
+def configuration(robot: Robot, name: str, loaded: str, workspace: Workspace | None = None) -> np.ndarray:
     """Joint angles (rad, leg_joints order) of `stance(robot, name, loaded)`."""
-    return stance(robot, name, loaded).q.copy()
+    return stance(robot, name, loaded, workspace).q.copy()
 
 
-def transfer_path(robot: Robot, name: str, fractions) -> np.ndarray:
+def transfer_path(robot: Robot, name: str, fractions, workspace: Workspace | None = None) -> np.ndarray:
     """(len(fractions), 12) static configurations of posture `name` with the CoM, the pelvis height and yaw
     moved the given fractions of the way from its "support" stance to its "placed" one (IK at each): a
     closed-chain path the transfer's first guess is fitted to."""
-    a, b = stance(robot, name, "support"), stance(robot, name, "placed")
+    ws = Workspace.of(robot, workspace)
+    a, b = stance(robot, name, "support", ws), stance(robot, name, "placed", ws)
     out, guess = [], a.q
     for f in map(float, fractions):
         guess = _ik(robot, name, (1 - f) * a.com_m + f * b.com_m,
-                    (1 - f) * a.pelvis_height_m + f * b.pelvis_height_m, guess)
+                    (1 - f) * a.pelvis_height_m + f * b.pelvis_height_m, guess, ws)
         out.append(guess)
     return np.array(out)
 
 
-def _targets(robot: Robot, name: str):
+def _targets(robot: Robot, name: str, ws: Workspace):
     p = posture(name)
-    x, y, yaw = placement(robot, p)
+    x, y, yaw = placement(robot, p, ws)
     return p, (x, y, yaw), _rot_z(yaw), _rot_z(PELVIS_YAW_FRACTION * yaw)
 
 
@@ -257,7 +247,7 @@ def _static_torque_function(robot: Robot, foot: str) -> ca.Function:
     return ca.Function("static_tau", [q], [dict(zip(model.names, model.pointwise(q, zero, zero)))["tau"]])
 
 
-def _best_stance(robot: Robot, name: str, loaded: str) -> Stance:
+def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     """The stance with the most torque headroom: IPOPT minimises t ≥ |Γ_i(q)| / Γ_max,i (static, on the
     loaded foot) subject to the placed sole exactly at the placement, the pelvis upright at its yaw, its
     height in PELVIS_HEIGHT_RANGE_M, the CoM at least COM_MARGIN_M inside every edge of the loaded sole and
@@ -266,10 +256,10 @@ def _best_stance(robot: Robot, name: str, loaded: str) -> Stance:
     Then polished by the least-squares IK (`_ik`) to IK_TOLERANCE."""
     if loaded not in ("support", "placed"):
         raise InvalidInput(f"loaded must be 'support' or 'placed', got {loaded!r}")
-    p, (x, y, yaw), target_r, pelvis_r = _targets(robot, name)
+    p, (x, y, yaw), target_r, pelvis_r = _targets(robot, name, ws)
     foot = p.support if loaded == "support" else p.placed
-    f = _cached(("ik", _robot_key(robot), p.support), lambda: _ik_function(robot, p.support))
-    tau_f = _cached(("tau", _robot_key(robot), foot), lambda: _static_torque_function(robot, foot))
+    f = ws.cached(("postures.ik", p.support), lambda: _ik_function(robot, p.support))
+    tau_f = ws.cached(("postures.static_torque", foot), lambda: _static_torque_function(robot, foot))
     n = len(robot.leg_joints)
     q, t = ca.SX.sym("q", n), ca.SX.sym("t")
     pos, rot, com, pp, pr = f(q)
@@ -304,7 +294,7 @@ def _best_stance(robot: Robot, name: str, loaded: str) -> Stance:
                            f"with the CoM {COM_MARGIN_M} m inside the sole and the pelvis at {h0}–{h1} m ({status})")
     q_best = np.asarray(sol["x"]).ravel()[:n]
     _, _, com_v, pp_v, _ = (np.asarray(v).ravel() for v in f(q_best))
-    q_exact = _ik(robot, name, com_v[:2], float(pp_v[2]), q_best)
+    q_exact = _ik(robot, name, com_v[:2], float(pp_v[2]), q_best, ws)
     ratio_v = np.abs(np.asarray(tau_f(q_exact)).ravel()) / robot.limit_array("tau_max")
     return Stance(q_exact, com_v[:2].copy(), float(pp_v[2]), float(ratio_v.max()))
 
@@ -318,13 +308,14 @@ def _bent_knees(robot: Robot) -> np.ndarray:
     return guess
 
 
-def _ik(robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, guess: np.ndarray) -> np.ndarray:
+def _ik(robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, guess: np.ndarray,
+        ws: Workspace) -> np.ndarray:
     """Least-squares IK of posture `name`: both soles flat at the placement, the CoM (x, y) at `com_target`
     and the pelvis upright at `pelvis_height` (m, support sole frame) and its yaw; raises `InvalidInput` if
     the residual exceeds IK_TOLERANCE or a joint ends within JOINT_ROOM of its limits."""
-    p, (x, y, _), target_r, pelvis_r = _targets(robot, name)
-    f = _cached(("ik", _robot_key(robot), p.support), lambda: _ik_function(robot, p.support))
-    jf = _cached(("ik_jacobian", _robot_key(robot), p.support), lambda: _ik_jacobian(f, len(robot.leg_joints)))
+    p, (x, y, _), target_r, pelvis_r = _targets(robot, name, ws)
+    f = ws.cached(("postures.ik", p.support), lambda: _ik_function(robot, p.support))
+    jf = ws.cached(("postures.ik_jacobian", p.support), lambda: _ik_jacobian(f, len(robot.leg_joints)))
     sel = np.r_[0:3, 3:12, 12:14, 17, 18:27]
 
     def residual(q):
@@ -351,8 +342,8 @@ def _ik_jacobian(f: ca.Function, n: int) -> ca.Function:
     return ca.Function("posture_ik_jacobian", [q], [ca.jacobian(ca.vertcat(*f(q)), q)])
 
 
-def placement_pose(robot: Robot, name: str) -> np.ndarray:
+def placement_pose(robot: Robot, name: str, workspace: Workspace | None = None) -> np.ndarray:
     """(12,) the placed sole's position (m) then rotation row-major in the support sole frame — the
     double-support chain target of the transfer that ends a step in posture `name`."""
-    x, y, yaw = placement(robot, posture(name))
+    x, y, yaw = placement(robot, posture(name), workspace)
     return np.r_[x, y, 0.0, _rot_z(yaw).ravel()]

@@ -37,17 +37,9 @@ def _static(robot: Robot, support: str, posture) -> dict:
 
 
 def lateral_offset(robot: Robot, support: str) -> float:
-    """Lateral position (m) of the swing sole in the support sole frame at the zero posture."""
-    return float(_static(robot, support, None)["swing_position"][1])
-
-
-def hoap3_lean(support: str) -> tuple[float, ...]:
-    """HOAP-3 posture with the CoM over the support sole (hip/ankle roll ±0.2 rad, knees bent 0.3 rad)."""
-    lean = 0.2 if support == "right" else -0.2
-    q = np.zeros(12)
-    q[[1, 7]], q[[5, 11]] = lean, -lean
-    q[[2, 8]], q[[3, 9]], q[[4, 10]] = -0.15, 0.3, -0.15
-    return tuple(q)
+    """Lateral position (m) of the swing sole in the support sole frame, the robot in its "stand" posture
+    (the zero posture when it has none)."""
+    return float(_static(robot, support, robot.posture("stand"))["swing_position"][1])
 
 
 def step_task(robot: Robot, support: str = "right", cost: str = "duration", length: float = STEP_LENGTH,
@@ -73,7 +65,7 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
         at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
     ]
-    posture = hoap3_lean(support) if robot.name == "hoap3" else None
+    posture = robot.posture(f"lean_{support}")  # the first guess: the CoM over the support sole, if known
     parameters = {"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing, "duration_s": duration}
     if cost == "energy":
         # The ground does no work: ∫ Σ Γ q̇ dt = m g Δz_CoM. Fixing the CoM height at both ends (to the

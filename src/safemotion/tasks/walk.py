@@ -8,6 +8,7 @@ import numpy as np
 from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, TRANSFER_KINDS, Safety, contact_kinds
 from safemotion.model.double_support import ramp_coefficients
 from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import Step, configuration, placement_pose, transfer_path
 from safemotion.trajectory.bspline import SplineBasis
 from safemotion.tasks.step import CLEARANCE, swing_corner_heights
@@ -21,12 +22,16 @@ TRANSFER_MIN_DURATION_S = 0.8
 
 
 def swing_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients: int = 5,
-               safety: Safety = DEFAULT_SAFETY, clearance: float = CLEARANCE) -> Task:
+               safety: Safety = DEFAULT_SAFETY, clearance: float = CLEARANCE,
+               workspace: Workspace | None = None) -> Task:
     """Single support on `step.support`: from posture A loaded on that foot to posture B loaded on it, both
     postures exact (first and last coefficients fixed), every swing-sole corner `clearance` (m) above the
-    floor at mid-swing (half of it at ¼ and ¾), the full contact wrench cone, ground and self-collision."""
+    floor at mid-swing (half of it at ¼ and ¾), the full contact wrench cone, ground and self-collision.
+    The postures are kept in `workspace`."""
+    ws = Workspace.of(robot, workspace)
     heights = swing_corner_heights(robot, step.swing)
-    start, end = configuration(robot, step.start.name, "placed"), configuration(robot, step.end.name, "support")
+    start = configuration(robot, step.start.name, "placed", ws)
+    end = configuration(robot, step.end.name, "support", ws)
     conditions = (at_least("clearance_mid", 0.5, heights, [clearance] * 4),
                   at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
                   at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4))
@@ -38,21 +43,23 @@ def swing_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients:
 
 
 def transfer_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients: int = 5,
-                  safety: Safety = DEFAULT_SAFETY) -> Task:
+                  safety: Safety = DEFAULT_SAFETY, workspace: Workspace | None = None) -> Task:
     """Double support in posture B: the weight moves from `step.support` (departing; the tree's root) onto
     the foot that just landed, from B loaded on the support to B loaded on the placed foot; the load ramp
     K(τ) on the arriving foot, both feet's wrench cones, torques, speeds, limits and the closed chain
-    (the arriving sole within 0.5 mm and 0.005 rad of where it landed); T ≥ TRANSFER_MIN_DURATION_S."""
-    posture = step.end
-    start, end = configuration(robot, posture.name, "support"), configuration(robot, posture.name, "placed")
+    (the arriving sole within 0.5 mm and 0.005 rad of where it landed); T ≥ TRANSFER_MIN_DURATION_S.
+    The postures are kept in `workspace`."""
+    posture, ws = step.end, Workspace.of(robot, workspace)
+    start = configuration(robot, posture.name, "support", ws)
+    end = configuration(robot, posture.name, "placed", ws)
     # first guess: a closed-chain path (IK with the CoM part of the way across) at the ramp's pace
     basis_tau = np.linspace(0.0, 1.0, 11)
     fractions = SplineBasis(n_coefficients).matrix(basis_tau) @ ramp_coefficients(n_coefficients)
-    path = transfer_path(robot, posture.name, fractions)
+    path = transfer_path(robot, posture.name, fractions, ws)
     return Task(name="transfer", support=posture.support, conditions=(), cost=cost, continuous=TRANSFER_KINDS,
                 safety=safety, n_coefficients=n_coefficients, phase="double",
                 duration_bounds=(TRANSFER_MIN_DURATION_S, 5.0), initial_duration=TRANSFER_MIN_DURATION_S,
-                chain_target=tuple(placement_pose(robot, posture.name)), fixed_ends=(tuple(start), tuple(end)),
-                initial_path=tuple(map(tuple, path)),
+                chain_target=tuple(placement_pose(robot, posture.name, ws)),
+                fixed_ends=(tuple(start), tuple(end)), initial_path=tuple(map(tuple, path)),
                 parameters={"posture": posture.name, "arriving": posture.placed,
                             "load_ramp": "B-spline, coefficients (0, 0, …, 1, 1)"})
