@@ -10,7 +10,8 @@ from safemotion.output import final
 from safemotion.plan.request import PlanRequest, plan_request
 from safemotion.report.report import report_file, summary_lines, write_report
 from safemotion.report.simulation import write_replay
-from safemotion.robot.load import DEFAULT_ROBOT, load_robot
+from safemotion.robot.load import load_robot
+from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
 from safemotion.simulate.files import replay_files
 
 INTRO = ("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot support), "

@@ -30,9 +30,9 @@ def register(sub) -> None:
 
 
 def default_library_path():
-    """The step library shipped in the package (for the default robot)."""
-    from importlib.resources import files
-    return files("safemotion") / "data" / "step_library_hoap3"
+    """The step library shipped for the default robot (`robot.registry`)."""
+    from safemotion.robot import registry
+    return registry.default().step_library
 
 
 def run_build(args: argparse.Namespace) -> int:

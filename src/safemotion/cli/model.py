@@ -6,7 +6,7 @@ import argparse
 
 
 def register(sub) -> None:
-    from safemotion.robot.load import DEFAULT_ROBOT
+    from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
     p = sub.add_parser("model", help="print the robot model summary")
     p.add_argument("robot", nargs="?", default=DEFAULT_ROBOT,
                    help="bundled robot name or URDF path (default %(default)s)")

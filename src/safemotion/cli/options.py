@@ -70,7 +70,7 @@ def add_no_report(p: argparse.ArgumentParser) -> None:
 
 def add_robot(p: argparse.ArgumentParser) -> None:
     """--robot: a bundled robot by name."""
-    from safemotion.robot.load import DEFAULT_ROBOT
+    from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
     p.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot (default %(default)s)")
 
 

@@ -50,7 +50,8 @@ def fast_replan(replanner: Replanner, x: float, h: float) -> FastReplan:
     motion = replanner.motion(result, x, h)
     energy = electric_energy(robot, motion)
     start = time.perf_counter()
-    motion, proof = certified(robot, motion.with_(cost={"name": "energy", "value": energy, "unit": "J"}))
+    motion, proof = certified(robot, motion.with_(cost={"name": "energy", "value": energy, "unit": "J"}),
+                              replanner.workspace)
     proof_s = time.perf_counter() - start
     box = result.entry.box
     centre = Motion.from_parameters(box.centre, replanner.basis.n_coefficients, robot=robot.name,
