@@ -17,7 +17,7 @@ import numpy as np
 from typing import Callable
 
 from safemotion.errors import SafeMotionError
-from safemotion.library.build import _waiting, locked
+from safemotion.library.build import tell_waiting, locked
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import model_hash
 from safemotion.replan.box import box_parameters
@@ -121,7 +121,7 @@ def build_covering_atlas(robot: Robot, folder: str | Path, rectangle=COVERAGE_RE
     """Boxes at `positions`, then at the holes of the coverage map of `rectangle` ((x range, h range), m),
     for at most `rounds` more rounds; the atlas (with its coverage map) saved as `OUT/kick_atlas.json`."""
     positions = list(positions)
-    with locked(Path(folder), _waiting):  # builds into one folder take turns
+    with locked(Path(folder), tell_waiting):  # builds into one folder take turns
         for r in range(rounds + 1):
             atlas, failed = build_atlas_parallel(robot, folder, positions, workers=workers, scheduler=scheduler,
                                                  progress=progress)

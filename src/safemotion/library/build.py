@@ -149,7 +149,7 @@ def locked(folder: Path, on_wait: Callable[[str], None]) -> Iterator[None]:
         os.close(fd)
 
 
-def _waiting(message: str) -> None:
+def tell_waiting(message: str) -> None:
     print(f"library build: {message}", file=sys.stderr, flush=True)
 
 
@@ -200,7 +200,7 @@ def _index(ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: flo
 def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = None, cost: str = "duration",
                   safety: Safety = DEFAULT_SAFETY, n_coefficients: int = 5, workers: int | None = None,
                   scheduler=None, progress: Callable[[dict], None] | None = None,
-                  on_wait: Callable[[str], None] = _waiting, workspace: Workspace | None = None) -> Library:
+                  on_wait: Callable[[str], None] = tell_waiting, workspace: Workspace | None = None) -> Library:
     """Plan every step of `steps` (default: the whole graph) into `folder` (see module). `progress` gets
     {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job. Builds into one
     folder take turns (`locked`; `on_wait` is told when this one waits); what a build keeps from the folder

@@ -17,7 +17,7 @@ from safemotion.report.page import certificate_table, facts, image, record, writ
 from safemotion.report.viewer3d import FLOOR_Z, Placed, Scene3D, to_world
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
-from safemotion.tasks.postures import _sole_polygon
+from safemotion.tasks.postures import sole_polygon
 from safemotion.trajectory.motion import Motion, read_json
 
 SAMPLES_PER_S = 400  # model evaluations drawn as lines (ZMP, swing path)
@@ -54,17 +54,17 @@ def _draw_pieces(scene: Scene3D, robot: Robot, pieces: list[Placed], polygons: b
         t = np.linspace(0.0, m.duration, max(20, int(m.duration * SAMPLES_PER_S)))
         v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1],
                              workspace).at_times(m, t)
-        corners = _sole_polygon(robot, m.support)
+        corners = sole_polygon(robot, m.support)
         if (m.task or {}).get("phase") == "double":
             target = np.asarray(m.task["chain_target"], float)
-            arriving = _sole_polygon(robot, _other(m.support), target[0], target[1], float(math.atan2(target[6],
+            arriving = sole_polygon(robot, _other(m.support), target[0], target[1], float(math.atan2(target[6],
                                                                                                      target[3])))
             corners = np.vstack([corners, arriving])
             corners = corners[ConvexHull(corners).vertices]
         else:
             swing = _other(m.support)
             for end, k in (("start", 0), ("end", -1)):
-                sole = _sole_polygon(robot, swing, *v["swing_position"][k, :2], _yaw(v["swing_rotation"][k]))
+                sole = sole_polygon(robot, swing, *v["swing_position"][k, :2], _yaw(v["swing_rotation"][k]))
                 scene.outline(f"p{i}_swing_{end}", to_world(piece.pose, np.c_[sole, np.zeros(4)])[:, :2],
                               COLOURS[swing])
             scene.line(f"p{i}_swing_path", to_world(piece.pose, v["swing_position"]), COLOURS["swing"])

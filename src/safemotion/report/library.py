@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from safemotion.model.double_support import model_for  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
-from safemotion.tasks.postures import _sole_polygon  # noqa: E402
+from safemotion.tasks.postures import sole_polygon  # noqa: E402
 
 SAMPLES = 400
 
@@ -39,8 +39,8 @@ def _panel_pressure(ax, robot: Robot, transfer, d: dict, swing_zmp: np.ndarray |
     """ZMP and each foot's centre of pressure against both soles (support sole frame)."""
     support, arriving = transfer.support, "left" if transfer.support == "right" else "right"
     target, yaw = _landed_yaw(transfer)
-    _outline(ax, _sole_polygon(robot, support), color="k", label=f"{support} sole (support)")
-    _outline(ax, _sole_polygon(robot, arriving, target[0], target[1], yaw), color="0.5", ls="--",
+    _outline(ax, sole_polygon(robot, support), color="k", label=f"{support} sole (support)")
+    _outline(ax, sole_polygon(robot, arriving, target[0], target[1], yaw), color="0.5", ls="--",
              label=f"{arriving} sole (landed)")
     if swing_zmp is not None:
         ax.plot(*swing_zmp.T, label="ZMP, swing", color="C0")

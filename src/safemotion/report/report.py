@@ -78,13 +78,13 @@ def write_views(robot: Robot, motion: Motion, certificate: Certificate | None, o
     from safemotion.report.gif import write_gif
     from safemotion.report.html_report import write_motion_html
     from safemotion.report.viewer3d import Placed
-    from safemotion.tasks.postures import _sole_polygon
+    from safemotion.tasks.postures import sole_polygon
     captions = {**CAPTIONS, **(captions or {})}
     listed = [(path, captions.get(key, key)) for key, path in plots.items()]
     files = {"report": write_motion_html(robot, motion, certificate, out, listed, summary, solver, source)}
     if gif:
         files["animation"] = write_gif(robot, [Placed(motion, np.zeros(3), 0.0)], out / "motion.gif",
-                                       floor=[_sole_polygon(robot, motion.support)],
+                                       floor=[sole_polygon(robot, motion.support)],
                                        title=(motion.task or {}).get("name", "motion"))
     return files
 
@@ -158,7 +158,7 @@ def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path 
     from safemotion.report.gif import write_gif
     from safemotion.report.html_report import walk_pieces, write_walk_html
     from safemotion.report.viewer3d import Placed, to_world
-    from safemotion.tasks.postures import _sole_polygon
+    from safemotion.tasks.postures import sole_polygon
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     fs = walk["footsteps"]
@@ -179,7 +179,7 @@ def report_walk_file(robot: Robot, walk: dict, outdir: str | Path, folder: Path 
                                                                            "; NOT certified: " + "; ".join(bad[:5]))]
     html = write_walk_html(robot, walk, out, plots, summary, standings)
     pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
-    floor = [to_world(st["landing_pose"], np.c_[_sole_polygon(robot, "left" if st["support"] == "right" else "right"),
+    floor = [to_world(st["landing_pose"], np.c_[sole_polygon(robot, "left" if st["support"] == "right" else "right"),
                                                 np.zeros(4)])[:, :2] for st in fs["steps"]]
     gif = write_gif(robot, pieces, out / "motion.gif", floor=floor, title="walk")
     return {"timeline": plots[-1][0], "report": html, "animation": gif}

@@ -125,7 +125,7 @@ def step(name: str) -> Step:
     return graph[name]
 
 
-def _sole_polygon(robot: Robot, foot: str, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+def sole_polygon(robot: Robot, foot: str, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:
     (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
     c, s = math.cos(yaw), math.sin(yaw)
     pts = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
@@ -141,7 +141,7 @@ def sole_gap(robot: Robot, support: str, pose: tuple[float, float, float]) -> fl
     """Smallest distance (m) between the support sole and the other sole at (x, y, yaw) in its frame
     (0 when they overlap: then some edge of one crosses the other or a corner lies inside)."""
     other = "left" if support == "right" else "right"
-    p, q = _sole_polygon(robot, support), _sole_polygon(robot, other, *pose)
+    p, q = sole_polygon(robot, support), sole_polygon(robot, other, *pose)
 
     def inside(pt, poly):
         edges = [(poly[(i + 1) % 4] - poly[i], pt - poly[i]) for i in range(4)]
