@@ -148,6 +148,29 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
     return load_robot(target, **kwargs)
 
 
+def _urdf_of(name_or_path: str | Path) -> tuple[Path, str, dict]:
+    """(URDF path, robot name, the registry's `load_robot` defaults) of a bundled name or a URDF path."""
+    key = str(name_or_path)
+    if key in registry.REGISTRY:
+        spec = registry.bundled(key)
+        return spec.urdf, key, spec.defaults()
+    path = Path(key)
+    if not path.is_file():
+        raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(registry.REGISTRY)}) "
+                           "nor a URDF file")
+    return path, path.stem, {}
+
+
+def _check_leg_joints(leg_joints) -> tuple[str, ...]:
+    """The 12 leg joint names as a tuple; anything else refused, naming what was given."""
+    if isinstance(leg_joints, str) or not isinstance(leg_joints, (list, tuple)) or \
+            not all(isinstance(j, str) for j in leg_joints):
+        raise InvalidInput(f"leg_joints must be a list of 12 distinct joint names, got {leg_joints!r}")
+    if len(leg_joints) != 12 or len(set(leg_joints)) != 12:
+        raise InvalidInput(f"leg_joints must be 12 distinct joint names, got {list(leg_joints)!r}")
+    return tuple(leg_joints)
+
+
 def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, ...] | None = None,
                soles: Mapping[str, Mapping[str, object]] | None = None,
                fixed_joints: Mapping[str, float] | None = None, mu: float | None = None,
@@ -163,25 +186,9 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
     """
     given = {"leg_joints": leg_joints, "soles": soles, "mu": mu, "dq_max": dq_max, "tau_max": tau_max,
              "motor_coefficient": motor_coefficient, "collision_radius": collision_radius}
-    key = str(name_or_path)
-    defaults: dict = {}
-    if key in registry.REGISTRY:
-        spec = registry.bundled(key)
-        path, defaults, name = spec.urdf, spec.defaults(), key
-    else:
-        path = Path(key)
-        if not path.is_file():
-            raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(registry.REGISTRY)}) "
-                               "nor a URDF file")
-        name = path.stem
-    leg_joints = leg_joints if leg_joints is not None else defaults.get("leg_joints", ())
-    if isinstance(leg_joints, str) or not isinstance(leg_joints, (list, tuple)) or \
-            not all(isinstance(j, str) for j in leg_joints):
-        raise InvalidInput(f"leg_joints must be a list of 12 distinct joint names, got {leg_joints!r}")
-    leg_joints = tuple(leg_joints)
+    path, name, defaults = _urdf_of(name_or_path)
+    leg_joints = _check_leg_joints(leg_joints if leg_joints is not None else defaults.get("leg_joints", ()))
     soles = soles if soles is not None else defaults.get("soles")
-    if len(leg_joints) != 12 or len(set(leg_joints)) != 12:
-        raise InvalidInput(f"leg_joints must be 12 distinct joint names, got {list(leg_joints)!r}")
     if soles is None:
         raise InvalidInput("soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}")
     if not isinstance(soles, Mapping):
