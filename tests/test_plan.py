@@ -12,6 +12,7 @@ from safemotion.certify.constraints import DEFAULT_SAFETY, GROUND_TOLERANCE, con
 from safemotion.cli import main
 from safemotion.errors import InfeasibleTask, InvalidInput, SolverFailed
 from safemotion.plan import methods
+from safemotion.plan.guaranteed import SupremumRows
 from safemotion.plan.problem import Problem
 from safemotion.tasks.step import step_task
 
@@ -46,12 +47,14 @@ def test_exact_derivatives_match_finite_differences(problem):
     w = rng.normal(size=(tau.size, len(problem.infos)))
     values, jac = problem.continuous(x, tau)
     eps = 1e-6
-    fd = np.stack([(problem.continuous(x + eps * e, tau, False)[0] - problem.continuous(x - eps * e, tau, False)[0])
-                   / (2 * eps) for e in np.eye(problem.n_x)], axis=-1)
+    fd = np.stack([(problem.continuous(x + eps * e, tau, False)[0]
+                    - problem.continuous(x - eps * e, tau, False)[0]) / (2 * eps)
+                   for e in np.eye(problem.n_x)], axis=-1)
     assert np.allclose(jac, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
     pairs_tau, pairs_row = rng.choice(tau, 40), rng.integers(0, len(problem.infos), 40)
     alone = problem.continuous.pair_gradients(x, pairs_tau, pairs_row)  # the same entries, computed alone
-    assert np.allclose(alone, jac[np.searchsorted(tau, pairs_tau), pairs_row], rtol=1e-12, atol=1e-12 * np.abs(jac).max())
+    assert np.allclose(alone, jac[np.searchsorted(tau, pairs_tau), pairs_row], rtol=1e-12,
+                       atol=1e-12 * np.abs(jac).max())
     hess = problem.continuous.hessian(x, tau, w)
     grad = lambda z: np.einsum("nr,nrx->x", w, problem.continuous(z, tau)[1])  # noqa: E731
     hfd = np.stack([(grad(x + eps * e) - grad(x - eps * e)) / (2 * eps) for e in np.eye(problem.n_x)])
@@ -64,7 +67,7 @@ def test_supremum_rows_bound_the_proven_supremum_and_are_smooth(problem, exchang
     rng = np.random.default_rng(7)
     x = exchange.motion.parameters + np.r_[rng.normal(scale=0.005, size=problem.n_x - 1), 0.0]
     k, tightness = 12, 2.5e-4
-    rows = methods._SupremumRows(problem, k, tightness)
+    rows = SupremumRows(problem, k, tightness)
     v, jac = rows(x, True)
     cert = problem.certifier.certify(problem.motion(x), intervals=k, tightness=tightness, decide=False)
     lower, upper = ((b / problem.scales[:, None]).T.ravel() for b in (cert.lower, cert.upper))
@@ -241,8 +244,8 @@ def test_unconverged_solve_is_an_error_not_a_result(problem):
 
 
 def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
-    """min |x − c|² s.t. x₀ + x₁ = b (and x₂ ≤ 0.2, far from active; x₃ ≥ 1 by its bound): the optimum for b = 1
-    and its multipliers, then b = 1.5: one SQP step lands on the new optimum exactly (closed form: the
+    """min |x − c|² s.t. x₀ + x₁ = b (and x₂ ≤ 0.2, far from active; x₃ ≥ 1 by its bound): the optimum for
+    b = 1 and its multipliers, then b = 1.5: one SQP step lands on the new optimum exactly (closed form: the
     projection of c onto the plane), whatever the far row; an infeasible linearisation gives None."""
     from safemotion.plan import nlp
     c = np.array([0.3, 0.1, -0.5, 0.0])
@@ -269,15 +272,17 @@ def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
                                    np.array([b, 0.2]))
     assert np.allclose(x, optimum(b), atol=1e-7) and np.isclose(lam_g[0], -2 * (x[0] - c[0]), atol=1e-6)
     assert lam_g[1] == 0.0 and lam_x[3] < 0  # the far row is left out; the bound x₃ ≥ 1 holds it
-    assert nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, 6.0]), np.array([b, 7.0])) is None
+    infeasible = np.array([b, 6.0]), np.array([b, 7.0])
+    assert nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, *infeasible) is None
 
 
 def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monkeypatch):
-    """If IPOPT does not converge from the SQP step's point within its budget, the solve restarts from the start
-    point as given, and reports the iterations of both."""
+    """If IPOPT does not converge from the SQP step's point within its budget, the solve restarts from the
+    start point as given, and reports the iterations of both."""
     from safemotion.plan import nlp
     def cost(x, gradient):  # (x₀ − 2)⁴ + (x₁ + 1)² inside the unit disc
-        return float((x[0] - 2) ** 4 + (x[1] + 1) ** 2), np.array([4 * (x[0] - 2) ** 3, 2 * (x[1] + 1)]) if gradient else None
+        grad = np.array([4 * (x[0] - 2) ** 3, 2 * (x[1] + 1)]) if gradient else None
+        return float((x[0] - 2) ** 4 + (x[1] + 1) ** 2), grad
 
     def rows(x, gradient):
         return np.array([x @ x]), 2 * x[None, :] if gradient else None
@@ -289,6 +294,7 @@ def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monke
             np.array([1.0]))
     plain = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2))
     monkeypatch.setattr(nlp, "PREDICTED_MAX_ITER", 1)
-    monkeypatch.setattr(nlp, "sqp_step", lambda *a, **k: (np.array([-2.9, 2.9]), np.array([-5.0]), np.zeros(2)))
+    far_step = (np.array([-2.9, 2.9]), np.array([-5.0]), np.zeros(2))
+    monkeypatch.setattr(nlp, "sqp_step", lambda *a, **k: far_step)
     fell_back = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2), predict=True)
     assert np.allclose(fell_back.x, plain.x, atol=1e-6) and fell_back.iterations == plain.iterations + 1

@@ -6,17 +6,18 @@ import time
 
 import numpy as np
 
-from safemotion.plan.discretise import (
-    DEFAULT_MARGIN, Margin, PlanResult, Progress, _InstantsRows, _certify, _check_margin, _finish,
-    _instant_margins, _margin_at, _n_conditions, _quiet, _round, _solve, grid_times, polish_maxima)
 from safemotion.errors import InvalidInput
+from safemotion.plan.margins import DEFAULT_MARGIN, Margin, check_margin, instant_limits, margin_at
 from safemotion.plan.nlp import NLPResult
 from safemotion.plan.problem import Problem
+from safemotion.plan.result import PlanResult, Progress, Round, certify, finish, quiet
+from safemotion.plan.rows import InstantRows, grid_times, polish_maxima
+from safemotion.plan.solve import SolveOptions, solve
 from safemotion.trajectory.motion import Motion
 
 
 def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
-             max_rounds: int = 12, max_iter: int = 500, progress: Progress = _quiet, accept: float = 0.5,
+             max_rounds: int = 12, max_iter: int = 500, progress: Progress = quiet, accept: float = 0.5,
              warm: Motion | None = None) -> PlanResult:
     """Grid N (every row), then for each constraint whose certified bound over an interval is above
     −accept·margin of its range (at its maximiser), that constraint (only) at its maximiser instant;
@@ -25,43 +26,40 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
     it added (matched by constraint name; others are ignored) are there from the first round, with its final
     solve's multipliers. Every solve with multipliers to start from (all but a cold first round) starts one
     SQP step from there (`nlp.sqp_step`)."""
-    base, margin = grid_times(n), _check_margin(margin)
+    base, margin = grid_times(n), check_margin(margin)
     start = time.perf_counter()
     n_g = len(problem.infos)
     extra_tau, extra_row, previous = np.zeros(0), np.zeros(0, int), None
     if warm is not None:
         x0, extra_tau, extra_row, previous = _warm_start(problem, warm)
     x = problem.initial_guess() if x0 is None else x0
-    rounds = []
+    rounds: list[Round] = []
     for r in range(1, max_rounds + 1):
-        tau = np.concatenate([base, extra_tau])
-        mask = np.zeros((tau.size, n_g), bool)
-        mask[:base.size] = True
-        mask[base.size + np.arange(extra_tau.size), extra_row] = True
-        rows = _InstantsRows(problem, tau, mask)
+        rows = InstantRows.grid_and_extra(problem, base, extra_tau, extra_row)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = _solve(problem, rows, rows.size, _instant_margins(margin, tau, n_g)[rows.flat], x,
-                     r > 1 or warm is not None, max_iter, previous=rounds[-1]["_nlp"] if rounds else previous,
-                     predict=True)
+        res = solve(problem, rows, instant_limits(margin, rows.tau, n_g)[rows.flat], x,
+                    SolveOptions(max_iter, warm=r > 1 or warm is not None,
+                                 previous=rounds[-1].nlp if rounds else previous, predict=True))
         x = res.x
-        cert = _certify(problem, x, n - 1)
+        cert = certify(problem, x, n - 1)
         at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
-        wanted = _margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
+        wanted = margin_at(margin, at.ravel(), n_g)[np.arange(at.size),
+                                                    np.repeat(np.arange(n_g), at.shape[1])]
         row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
         new_tau = _peaks(problem, x, at[row, interval], row, interval, n - 1)
         fresh = _fresh(new_tau, row, extra_tau, extra_row)
-        rounds.append(_round(res, cert, instants=int(tau.size), added=len(fresh)))
+        rounds.append(Round.of(res, cert, instants=int(rows.tau.size), added=len(fresh)))
         progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
         if not fresh or (cert.certified and accept <= 0.5):
             break
         extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
         extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
-    last = rounds[-1]["_nlp"]
-    return _finish(problem, "exchange", x, cert, rounds, start, rows.size + _n_conditions(problem), margin,
-                   {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
-                                         for t, i in zip(extra_tau, extra_row)],
-                    "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
-                    if last.lam_g is not None else None})
+    last = rounds[-1].nlp
+    return finish(problem, "exchange", cert, rounds, start, rows.size, margin,
+                  {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
+                                        for t, i in zip(extra_tau, extra_row)],
+                   "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
+                   if last.lam_g is not None else None})
 
 
 def _fresh(tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows: np.ndarray,
@@ -96,7 +94,8 @@ def _peaks(problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, in
     return out
 
 
-def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray, np.ndarray, NLPResult | None]:
+def _warm_start(problem: Problem,
+                warm: Motion) -> tuple[np.ndarray, np.ndarray, np.ndarray, NLPResult | None]:
     """(x0, instants τ ∈ [0, 1], row indices, its final solve's multipliers) from a motion planned before, its
     joints read by name. The multipliers (IPOPT's, in the final solve's row order: the grid's, then the added
     instants') start the first solve where the instants are the same: without them IPOPT leaves the
@@ -104,8 +103,9 @@ def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray,
     motion = warm.for_robot(problem.robot)
     x0 = motion.parameters
     if x0.shape != problem.initial_guess().shape or motion.support != problem.task.support:
-        raise InvalidInput(f"the warm-start motion ({motion.support} support, {x0.size} parameters) does not fit "
-                           f"this problem ({problem.task.support} support, {problem.initial_guess().size} parameters)")
+        raise InvalidInput(f"the warm-start motion ({motion.support} support, {x0.size} parameters) does not "
+                           f"fit this problem ({problem.task.support} support, "
+                           f"{problem.initial_guess().size} parameters)")
     rows = {info.name: k for k, info in enumerate(problem.infos)}
     solver = motion.solver or {}
     added = [(float(a["tau"]), rows[a["constraint"]]) for a in solver.get("added", [])
@@ -113,6 +113,6 @@ def _warm_start(problem: Problem, warm: Motion) -> tuple[np.ndarray, np.ndarray,
     multipliers = solver.get("multipliers") or {}
     previous = None
     if len(multipliers.get("bounds", [])) == x0.size:  # (only exchange records them)
-        previous = NLPResult(x0, float("nan"), "", 0, 0.0, 0.0, 0, np.array(multipliers.get("rows", []), float),
-                             np.array(multipliers["bounds"], float))
+        rows_lam, bounds_lam = (np.array(multipliers.get(k, []), float) for k in ("rows", "bounds"))
+        previous = NLPResult(x0, float("nan"), "", 0, 0.0, 0.0, 0, rows_lam, bounds_lam)
     return x0, np.array([t for t, _ in added]), np.array([r for _, r in added], int), previous

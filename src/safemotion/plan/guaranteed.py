@@ -7,13 +7,15 @@ import time
 import numpy as np
 
 from safemotion.errors import InvalidInput
-from safemotion.plan.discretise import (
-    DEFAULT_MARGIN, PlanResult, Progress, _certify, _check_margin, _coarse_start, _finish, _n_conditions,
-    _quiet, _round, _solve, polish_maxima, row_values)
+from safemotion.plan.grid import coarse_start
+from safemotion.plan.margins import DEFAULT_MARGIN, check_margin
 from safemotion.plan.problem import Problem
+from safemotion.plan.result import PlanResult, Progress, Round, certify, finish, quiet
+from safemotion.plan.rows import polish_maxima, row_values
+from safemotion.plan.solve import SolveOptions, solve
 
 
-class _SupremumRows:
+class SupremumRows:
     """Rows Sup_{τ ∈ [τ]_k} g_i(X, τ)/scale_i over K intervals (thesis §4.5, eq. 4.21), made smooth.
 
     At every X: (1) an interval branch and bound (to `tightness` of each range) proves Sup ≤ (its best
@@ -33,21 +35,27 @@ class _SupremumRows:
     STEP = 1e-5  # finite-difference step in τ (Newton polish, g_Xτ, g_ττ)
     GRID = 8  # grid points per interval that seed the local maxima
     BETA = 2e4  # log-sum-exp sharpness, per unit of each constraint's range: V − max ≤ log(n)/β
-    SLACK = 1e-7  # of each range: a branch-and-bound point above the polished maxima by more is a missed maximum
+    SLACK = 1e-7  # of each range: a branch-and-bound point above the polished maxima by more is missed
     MAX_START_BOXES = 6000  # a cover grown finer than this (iterates far apart) is not reused
 
-    def __init__(self, problem: Problem, intervals: int, tightness: float, progress: Progress = _quiet):
+    def __init__(self, problem: Problem, intervals: int, tightness: float, progress: Progress = quiet):
         self.problem, self.intervals, self.tightness, self.progress = problem, intervals, tightness, progress
         self.seconds, self.fallbacks, self.evaluations, self._key, self._grads = 0.0, 0, 0, None, None
         self._partition = ()  # the last branch and bound's final boxes: the next one starts from them
         k, knots = intervals, problem.basis.breakpoints
         grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
-                                           knots[(knots > j / k) & (knots < (j + 1) / k)]])) for j in range(k)]
+                                           knots[(knots > j / k) & (knots < (j + 1) / k)]]))
+                 for j in range(k)]
         grids = [g[np.r_[True, np.diff(g) > 1e-9]] for g in grids]  # a knot on a grid point counts once
         width = max(g.size for g in grids)
         self._grid = np.full((k, width), np.nan)  # (K, G) τ, NaN-padded
         for j, g in enumerate(grids):
             self._grid[j, :g.size] = g
+
+    @property
+    def size(self) -> int:
+        """K·R rows, interval-major (k·R + i)."""
+        return self.intervals * len(self.problem.infos)
 
     def pattern(self) -> np.ndarray:
         """(K·R, n_x) bool: the structural nonzeros of the suprema's Jacobian — what a row can depend on
@@ -63,12 +71,14 @@ class _SupremumRows:
     def _g(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
         return row_values(self.problem, x, tau, rows)
 
-    def _polish(self, x, tau, lo, hi, rows):
-        """Newton steps on g_rows(X, ·) inside [lo, hi] from τ (`polish_maxima`), and whether each is interior."""
+    def _polish(self, x: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Newton steps on g_rows(X, ·) inside [lo, hi] from τ (`polish_maxima`); whether each is interior."""
         tau, g = polish_maxima(self.problem, x, tau, lo, hi, rows, self.STEP)
         return tau, g, (tau > lo + 2 * self.STEP) & (tau < hi - 2 * self.STEP)
 
-    def _candidates(self, x, bb_tau, bb_value):
+    def _candidates(self, x: np.ndarray, bb_tau: np.ndarray,
+                    bb_value: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The polished local maxima of every (interval, row): group (= row k·R + i), τ, g/scale, interior."""
         k, n_r = self.intervals, len(self.problem.infos)
         flat = self._grid.ravel()
@@ -111,12 +121,13 @@ class _SupremumRows:
         assert np.unique(group).size == k * n_r  # every row has its grid maximum
         return group[distinct], tau[distinct], value[distinct], interior[distinct]
 
-    def _bounds(self, x):
+    def _bounds(self, x: np.ndarray) -> np.ndarray:
         key = x.tobytes()
         if key != self._key:
             start = time.perf_counter()
             cert = self.problem.certifier.certify(self.problem.motion(x), intervals=self.intervals,
-                                                  tightness=self.tightness, decide=False, cover=self._partition)
+                                                  tightness=self.tightness, decide=False,
+                                                  cover=self._partition)
             self._partition = cert.partition if cert.partition[0].size <= self.MAX_START_BOXES else ()
             bb_tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0).T.ravel()  # interval-major
             bb_value = (cert.lower / self.problem.scales[:, None]).T.ravel()
@@ -132,26 +143,28 @@ class _SupremumRows:
             self.seconds += time.perf_counter() - start
             self.evaluations += 1
             if self.evaluations % 10 == 0:
-                self.progress(f"guaranteed: {self.evaluations} evaluations of the suprema ({self.seconds:.0f} s of "
-                              f"interval analysis), T = {x[-1]:.5g} s, worst row {self._value.max():+.2e}")
+                self.progress(f"guaranteed: {self.evaluations} evaluations of the suprema "
+                              f"({self.seconds:.0f} s of interval analysis), T = {x[-1]:.5g} s, "
+                              f"worst row {self._value.max():+.2e}")
         return self._value
 
-    def _candidate_gradients(self, x):
+    def _candidate_gradients(self, x: np.ndarray) -> np.ndarray:
         """∂(g/scale)/∂X at every candidate (C, n_x), for the X of the last `_bounds` (cached)."""
         if self._grads is None:
             group, tau, _, _, _ = self._c
             rows = group % len(self.problem.infos)
-            self._grads = self.problem.continuous.pair_gradients(x, tau, rows) / self.problem.scales[rows, None]
+            scales = self.problem.scales[rows, None]
+            self._grads = self.problem.continuous.pair_gradients(x, tau, rows) / scales
         return self._grads
 
-    def __call__(self, x, gradient):
+    def __call__(self, x: np.ndarray, gradient: bool) -> tuple[np.ndarray, np.ndarray | None]:
         value = self._bounds(x).copy()
         if not gradient:
             return value, None
         _, _, _, w, starts = self._c
         return value, np.add.reduceat(w[:, None] * self._candidate_gradients(x), starts, axis=0)
 
-    def hessian(self, x, lam_rows):
+    def hessian(self, x: np.ndarray, lam_rows: np.ndarray) -> np.ndarray:
         self._bounds(x)
         problem, n_r, h = self.problem, len(self.problem.infos), self.STEP
         group, tau, interior, w, starts = self._c
@@ -178,34 +191,33 @@ class _SupremumRows:
         return out
 
 
-def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MARGIN, x0: np.ndarray | None = None,
-               max_iter: int = 150, progress: Progress = _quiet) -> PlanResult:
+def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MARGIN,
+               x0: np.ndarray | None = None, max_iter: int = 150, progress: Progress = quiet) -> PlanResult:
     """Thesis §4.5: the optimiser sees the suprema of every continuous constraint over K intervals,
     each evaluation an interval branch and bound (to a quarter of the margin), as smooth rows
-    (`_SupremumRows`). Starts from the COARSE-grid optimum (counted in the result).
+    (`SupremumRows`). Starts from the COARSE-grid optimum (counted in the result).
 
     K = 48 by default. Measured on the HOAP-3 step (duration): K = 12, 24, 36, 48 converge (68, 53, 60,
     60 iterations after the start point, 1–1.5 min); K = 6 (the thesis's) stalls, IPOPT's barrier
     parameter stuck near 1e-4 at T ≈ 0.155 s (150 iterations, 4.5 min): with long intervals a row often
     holds two separated maxima (e.g. a torque peaking at both ends of its interval, at two knots), and
     even the smoothed supremum is nearly kinked wherever they trade places."""
-    margin = _check_margin(margin)
+    margin = check_margin(margin)
     if not isinstance(margin, float):
         raise InvalidInput("the guaranteed method takes one margin (a number), not a profile")
     if not isinstance(intervals, (int, np.integer)) or intervals < 1:
         raise InvalidInput(f"intervals K must be an integer ≥ 1, got {intervals!r}")
     if margin <= 0:
-        raise InvalidInput("the guaranteed method needs a margin > 0 (the bisection tolerance is a quarter of it)")
+        raise InvalidInput("the guaranteed method needs a margin > 0 "
+                           "(the bisection tolerance is a quarter of it)")
     start = time.perf_counter()
-    n_g = len(problem.infos)
-    rounds = []
-    if x0 is None:
-        x0 = _coarse_start(problem, margin, max_iter, progress, "guaranteed", rounds)
+    rounds = [coarse_start(problem, margin, max_iter, progress, "guaranteed")] if x0 is None else []
+    x0 = rounds[0].nlp.x if rounds else x0
     progress(f"guaranteed: optimising on interval suprema over {intervals} intervals")
-    sup = _SupremumRows(problem, intervals, margin / 4, progress)
-    res = _solve(problem, sup, intervals * n_g, np.full(intervals * n_g, -margin), x0, True, max_iter)
-    cert = _certify(problem, res.x, intervals)
-    rounds.append(_round(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
+    sup = SupremumRows(problem, intervals, margin / 4, progress)
+    res = solve(problem, sup, np.full(sup.size, -margin), x0, SolveOptions(max_iter, warm=True))
+    cert = certify(problem, res.x, intervals)
+    rounds.append(Round.of(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
     progress(f"guaranteed: cost {res.cost:.5g}, {cert.status}")
-    return _finish(problem, "guaranteed", res.x, cert, rounds, start, intervals * n_g + _n_conditions(problem),
-                   margin, {"intervals": intervals, "tightness": margin / 4})
+    return finish(problem, "guaranteed", cert, rounds, start, sup.size, margin,
+                  {"intervals": intervals, "tightness": margin / 4})

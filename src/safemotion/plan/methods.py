@@ -11,28 +11,36 @@
   added to the constraint instants (nothing is over-tightened); until certified.
 
 Every method plans against limits shrunk by `margin` (a fraction of each constraint's range, or a
-`RowMargins` per row and instant) and certifies against the true limits (docs/DESIGN.md decision 5).
-Each returns a `PlanResult`.
+`margins.RowMargins` per row and instant) and certifies against the true limits (docs/DESIGN.md
+decision 5). Each returns a `result.PlanResult`. `METHODS` is the one registry of them by name (what
+`plan` and the CLI choose from).
+
+The parts they share: `rows` (which constraint rows at which instants), `margins`, `solve` (one IPOPT
+solve), `result` (rounds, the result and its record).
 """
 
 
 from __future__ import annotations
 
+from typing import Callable
+
 from safemotion.errors import InvalidInput
-from safemotion.plan.discretise import DEFAULT_MARGIN, METHODS, Margin, PlanResult, Progress, RowMargins, _quiet
 from safemotion.plan.exchange import exchange
 from safemotion.plan.grid import grid
-from safemotion.plan.guaranteed import _SupremumRows, guaranteed
+from safemotion.plan.guaranteed import guaranteed
 from safemotion.plan.hybrid import hybrid
+from safemotion.plan.margins import DEFAULT_MARGIN  # (for cli.plan, until it imports plan.margins)
 from safemotion.plan.problem import Problem
+from safemotion.plan.result import PlanResult, Progress, quiet
 
-__all__ = ["DEFAULT_MARGIN", "METHODS", "Margin", "PlanResult", "Progress", "RowMargins", "_SupremumRows", "exchange", "grid",
-           "guaranteed", "hybrid", "plan"]
+METHODS: dict[str, Callable[..., PlanResult]] = {  # in the thesis's order (as listed above)
+    "grid": grid, "guaranteed": guaranteed, "hybrid": hybrid, "exchange": exchange}
+
+__all__ = ["DEFAULT_MARGIN", "METHODS", "exchange", "grid", "guaranteed", "hybrid", "plan"]
 
 
-def plan(problem: Problem, method: str = "exchange", progress: Progress = _quiet, **options) -> PlanResult:
+def plan(problem: Problem, method: str = "exchange", progress: Progress = quiet, **options) -> PlanResult:
     """Plan `problem` with one of METHODS (options as in that method's function)."""
-    functions = {"grid": grid, "guaranteed": guaranteed, "hybrid": hybrid, "exchange": exchange}
-    if method not in functions:
-        raise InvalidInput(f"unknown planning method {method!r}; expected one of {METHODS}")
-    return functions[method](problem, progress=progress, **options)
+    if method not in METHODS:
+        raise InvalidInput(f"unknown planning method {method!r}; expected one of {tuple(METHODS)}")
+    return METHODS[method](problem, progress=progress, **options)

@@ -124,8 +124,8 @@ class _Function(ca.Callback):
         return True
 
     def eval_buffer(self, arg, res):
-        np.frombuffer(res[0], dtype=np.float64)[:] = self.timed.get(np.frombuffer(arg[0], dtype=np.float64).copy(),
-                                                                    False)[0]
+        x = np.frombuffer(arg[0], dtype=np.float64).copy()
+        np.frombuffer(res[0], dtype=np.float64)[:] = self.timed.get(x, False)[0]
         return 0
 
     def has_jacobian(self):
@@ -181,10 +181,11 @@ class _Hessian(ca.Callback):
 Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 
 
-def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx, ubx, lbg, ubg,
-          max_iter: int = 500, tol: float = 1e-7, warm: bool = False, hessian: Hessian | None = None,
-          options: dict | None = None, lam_g0: np.ndarray | None = None, lam_x0: np.ndarray | None = None,
-          pattern: np.ndarray | None = None, predict: bool = False) -> NLPResult:
+def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+          lbg: np.ndarray, ubg: np.ndarray, max_iter: int = 500, tol: float = 1e-7, warm: bool = False,
+          hessian: Hessian | None = None, options: dict | None = None, lam_g0: np.ndarray | None = None,
+          lam_x0: np.ndarray | None = None, pattern: np.ndarray | None = None,
+          predict: bool = False) -> NLPResult:
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
     Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
     sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
@@ -194,10 +195,11 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     x0 = np.clip(x0, lbx, ubx)
     if predict and hessian is not None and lam_g0 is not None:
         step = sqp_step(cost, constraints, hessian, x0, lam_g0, lbx, ubx, lbg, ubg)
-        if step is not None:  # its point and row multipliers; the bounds' from before (the QP's too: one atlas
-            try:              # kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
+        if step is not None:  # its point and row multipliers; the bounds' from before (the QP's too: one
+            try:              # atlas kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
                 result = solve(cost, constraints, n_constraints, step[0], lbx, ubx, lbg, ubg,
-                               min(max_iter, PREDICTED_MAX_ITER), tol, warm, hessian, options, step[1], lam_x0, pattern)
+                               min(max_iter, PREDICTED_MAX_ITER), tol, warm, hessian, options, step[1],
+                               lam_x0, pattern)
                 result.seconds = time.perf_counter() - start  # the SQP step's time counts as the solver's
                 return result
             except (SolverFailed, InfeasibleTask) as exc:  # then from the start point as given
@@ -244,23 +246,24 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
         raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})",
                            x=np.asarray(sol["x"]).ravel(), iterations=iterations, seconds=seconds)
     xs = np.asarray(sol["x"]).ravel()
-    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations + wasted, seconds=seconds,
-                     evaluation_seconds=f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0),
-                     evaluations=g_cb.timed.calls, lam_g=np.asarray(sol["lam_g"]).ravel(),
-                     lam_x=np.asarray(sol["lam_x"]).ravel())
+    evaluation_seconds = f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0)
+    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations + wasted,
+                     seconds=seconds, evaluation_seconds=evaluation_seconds, evaluations=g_cb.timed.calls,
+                     lam_g=np.asarray(sol["lam_g"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel())
 
 
-def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam_g: np.ndarray, lbx, ubx, lbg, ubg,
+def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam_g: np.ndarray,
+             lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
              near: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """One step of sequential quadratic programming from (x, λ): min ½dᵀHd + ∇fᵀd over the rows linearised at x,
-    lbg ≤ g + Jd ≤ ubg and lbx ≤ x + d ≤ ubx; H = ∇²L(x, λ) with its eigenvalues floored at 10⁻⁶ of the largest
-    (a convex QP), only the rows within `near` of a bound (one step of a nearby task does not reach the others:
-    the same step as with every row, the QP 157 → 47 ms for 659 → 151 rows), solved by ProxQP (qpOASES is as fast but prints its
-    licence at every construction, casadi#3522). (x + d, the QP's multipliers for every row (0 off the near
-    ones), for the bounds), or None if the QP fails. A start for IPOPT on a task next to a solved one: from the
-    old optimum, pinned at its active constraints and 1 cm off the new end pose, IPOPT crept (steps cut to
-    10⁻³) into its restoration phase: 58 iterations in the first round of a step 1 cm longer, 26 from this
-    point; adding two instants to an optimum: 17 → 8."""
+    """One step of sequential quadratic programming from (x, λ): min ½dᵀHd + ∇fᵀd over the rows linearised
+    at x, lbg ≤ g + Jd ≤ ubg and lbx ≤ x + d ≤ ubx; H = ∇²L(x, λ) with its eigenvalues floored at 10⁻⁶ of the
+    largest (a convex QP), only the rows within `near` of a bound (one step of a nearby task does not reach
+    the others: the same step as with every row, the QP 157 → 47 ms for 659 → 151 rows), solved by ProxQP
+    (qpOASES is as fast but prints its licence at every construction, casadi#3522). (x + d, the QP's
+    multipliers for every row (0 off the near ones), for the bounds), or None if the QP fails. A start for
+    IPOPT on a task next to a solved one: from the old optimum, pinned at its active constraints and 1 cm off
+    the new end pose, IPOPT crept (steps cut to 10⁻³) into its restoration phase: 58 iterations in the first
+    round of a step 1 cm longer, 26 from this point; adding two instants to an optimum: 17 → 8."""
     g, jac = constraints(x, True)
     _, grad = cost(x, True)
     h = hessian(x, 1.0, lam_g)

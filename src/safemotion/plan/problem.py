@@ -27,7 +27,8 @@ from safemotion.trajectory.bspline import SplineBasis
 from safemotion.trajectory.motion import Motion
 
 
-def _state_functions(name: str, model: SymbolicModel, rows: ca.SX, native: bool) -> tuple[ca.Function, ca.Function]:
+def _state_functions(name: str, model: SymbolicModel, rows: ca.SX,
+                     native: bool) -> tuple[ca.Function, ca.Function]:
     """(q, q̇, q̈, window) → (rows, d rows/ds) and (q, q̇, q̈, window, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈);
     compiled. `window` is the swing window w(τ), a known function of the instant (not of X). (The rows
     alone: `StateRows.values_function`, compiled when first needed.)"""
@@ -89,7 +90,8 @@ class StateRows:
     _maps: dict = field(default_factory=dict, repr=False)
     rows: ca.SX | None = field(repr=False, default=None)
     native: bool = False
-    _last: tuple | None = field(default=None, repr=False)  # (key of the last X, τ evaluated with Jacobians, results)
+    # (key of the last X, τ evaluated with Jacobians, results)
+    _last: tuple | None = field(default=None, repr=False)
 
     @staticmethod
     def build(name: str, model: SymbolicModel, rows: ca.SX, basis: SplineBasis, native: bool) -> "StateRows":
@@ -178,19 +180,21 @@ class StateRows:
         return out
 
     def pair_gradients(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """dX of row rows[c] at τ[c] for each pair c: (C, n_x) (the guaranteed planner needs a few rows at each
-        of many instants, not every row)."""
+        """dX of row rows[c] at τ[c] for each pair c: (C, n_x) (the guaranteed planner needs a few rows at
+        each of many instants, not every row)."""
         unique, index = np.unique(np.asarray(tau, float), return_inverse=True)
         return self.at_pairs(x, unique, index.ravel(), np.asarray(rows, int))[1]
 
     def at_pairs(self, x: np.ndarray, tau: np.ndarray, instants: np.ndarray, rows: np.ndarray):
         """Values (C,) and dX (C, n_x) of row rows[c] at τ[instants[c]]: the chain rule for those pairs only
         (it costs more than the model: the exchange method asks for one row at most of its instants)."""
-        p, duration, (b0, b1, b2), (q, dq, ddq, window), values, jac = self._evaluated(x, np.asarray(tau, float))
+        evaluated = self._evaluated(x, np.asarray(tau, float))
+        p, duration, (b0, b1, b2), (q, dq, ddq, window), values, jac = evaluated
         nj = p.shape[0]
         jac = jac[rows, instants]  # (C, 3·n_j)
         jq, jdq, jddq = jac[:, :nj], jac[:, nj:2 * nj], jac[:, 2 * nj:]
-        d_p = (jq[:, :, None] * b0[instants][:, None, :] + jdq[:, :, None] * b1[instants][:, None, :] / duration
+        d_p = (jq[:, :, None] * b0[instants][:, None, :]
+               + jdq[:, :, None] * b1[instants][:, None, :] / duration
                + jddq[:, :, None] * b2[instants][:, None, :] / duration**2).reshape(rows.size, -1)
         d_t = -(np.sum(jdq * dq.T[instants], axis=1) + 2 * np.sum(jddq * ddq.T[instants], axis=1)) / duration
         return values[rows, instants], np.concatenate([d_p, d_t[:, None]], axis=1)
@@ -230,7 +234,7 @@ class Problem:
     conditions: list[StateRows]
     certifier: Certifier
     quadrature: tuple[np.ndarray, np.ndarray] = field(repr=False, default=None)  # τ nodes, weights (sum 1)
-    room: np.ndarray | None = None  # (n_x,) rad kept free inside each coefficient's joint limits (box centres)
+    room: np.ndarray | None = None  # (n_x,) rad kept free inside each coefficient's joint limits (box centre)
 
     @staticmethod
     def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
@@ -240,16 +244,16 @@ class Problem:
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)
-        conditions = [StateRows.build(_condition_name(model, c.quantity(values)), model, c.quantity(values), basis,
-                                      native) for c in task.conditions]
+        conditions = [StateRows.build(_condition_name(model, c.quantity(values)), model, c.quantity(values),
+                                      basis, native) for c in task.conditions]
         nodes, weights = np.polynomial.legendre.leggauss(8)
         u = basis.breakpoints
         tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         w = np.concatenate([weights / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         certifier = Certifier.build(robot, task.support, task.n_coefficients, task.continuous, model=model,
                                     safety=task.safety)
-        return Problem(robot, task, model, basis, infos, np.array([c.scale for c in infos]), continuous, power,
-                       conditions, certifier, (tau, w))
+        return Problem(robot, task, model, basis, infos, np.array([c.scale for c in infos]), continuous,
+                       power, conditions, certifier, (tau, w))
 
     @property
     def n_x(self) -> int:
@@ -271,7 +275,8 @@ class Problem:
         g, _ = self.continuous(x, rng.uniform(size=5), False)
         width = np.zeros(len(names))
         width[i] = -(g[0, i] + g[0, twin[i]]) / self.scales[i]
-        if not np.allclose(g[:, i] + g[:, twin[i]] + width[i] * self.scales[i], 0.0, atol=1e-9 * self.scales[i].max()):
+        if not np.allclose(g[:, i] + g[:, twin[i]] + width[i] * self.scales[i], 0.0,
+                           atol=1e-9 * self.scales[i].max()):
             raise AssertionError("rows named as the two sides of one bound are not mirror images")
         return twin, width
 
@@ -316,13 +321,15 @@ class Problem:
             for end, column in zip(self.task.fixed_ends, (0, ns - 1)):
                 idx = np.arange(len(end)) * ns + column
                 if np.any(np.asarray(end) < lo[idx] - 1e-12) or np.any(np.asarray(end) > hi[idx] + 1e-12):
-                    raise InvalidInput(f"fixed end posture {np.round(end, 4).tolist()} rad is outside the joint limits")
+                    raise InvalidInput(f"fixed end posture {np.round(end, 4).tolist()} rad is outside the "
+                                       "joint limits")
                 lo[idx] = hi[idx] = end
         return lo, hi
 
     def initial_guess(self) -> np.ndarray:
         n = len(self.robot.leg_joints)
-        posture = np.zeros(n) if self.task.initial_posture is None else np.asarray(self.task.initial_posture, float)
+        given = self.task.initial_posture
+        posture = np.zeros(n) if given is None else np.asarray(given, float)
         lo, hi = self.robot.limit_array("q_min"), self.robot.limit_array("q_max")
         posture = np.clip(posture, lo, hi)
         if self.task.initial_path is not None:  # least-squares fit of the path, the ends kept exact
@@ -331,17 +338,19 @@ class Problem:
             p = np.linalg.lstsq(m, path, rcond=None)[0].T  # (n, Ns)
             if self.task.fixed_ends is not None:
                 p[:, 0], p[:, -1] = self.task.fixed_ends
-                p[:, 1:-1] = np.linalg.lstsq(m[:, 1:-1], path - np.outer(m[:, 0], p[:, 0]) - np.outer(m[:, -1], p[:, -1]),
-                                             rcond=None)[0].T
-            return np.concatenate([np.clip(p, lo[:, None], hi[:, None]).ravel(), [self.task.initial_duration]])
+                inner = path - np.outer(m[:, 0], p[:, 0]) - np.outer(m[:, -1], p[:, -1])
+                p[:, 1:-1] = np.linalg.lstsq(m[:, 1:-1], inner, rcond=None)[0].T
+            return np.concatenate([np.clip(p, lo[:, None], hi[:, None]).ravel(),
+                                   [self.task.initial_duration]])
         if self.task.fixed_ends is not None:  # straight from one end to the other
             a, b = (np.asarray(e, float) for e in self.task.fixed_ends)
             s = np.linspace(0.0, 1.0, self.basis.n_coefficients)
-            return np.concatenate([(a[:, None] + (b - a)[:, None] * s[None, :]).ravel(), [self.task.initial_duration]])
+            return np.concatenate([(a[:, None] + (b - a)[:, None] * s[None, :]).ravel(),
+                                   [self.task.initial_duration]])
         return np.concatenate([np.repeat(posture, self.basis.n_coefficients), [self.task.initial_duration]])
 
     def motion(self, x: np.ndarray, **fields) -> Motion:
         return Motion.from_parameters(x, self.basis.n_coefficients, robot=self.robot.description,
-                                      support=self.task.support,
-                                      joints=tuple(self.robot.leg_joints), fixed_joints=dict(self.robot.fixed_joints),
-                                      task=self.task.describe(), **fields)
+                                      support=self.task.support, joints=tuple(self.robot.leg_joints),
+                                      fixed_joints=dict(self.robot.fixed_joints), task=self.task.describe(),
+                                      **fields)

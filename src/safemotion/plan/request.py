@@ -8,8 +8,10 @@ from pathlib import Path
 
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import SafeMotionError
-from safemotion.plan.methods import DEFAULT_MARGIN, METHODS, PlanResult, Progress, plan
+from safemotion.plan.margins import DEFAULT_MARGIN
+from safemotion.plan.methods import METHODS, plan
 from safemotion.plan.problem import Problem
+from safemotion.plan.result import PlanResult, Progress, quiet
 from safemotion.robot.load import Robot
 from safemotion.tasks.kick import KICK_DEFAULT_H_M, KICK_DEFAULT_X_M
 from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
@@ -18,10 +20,6 @@ from safemotion.trajectory.bspline import DEFAULT_COEFFICIENTS
 TASKS = ("step", "kick")
 DEFAULT_COST = {"step": "duration", "kick": "energy"}
 DEFAULT_INTERVALS = 48  # K of the guaranteed method (K = 6 stalls on the HOAP-3 step)
-
-
-def _quiet(message: str) -> None:
-    pass
 
 
 @dataclass(frozen=True)
@@ -52,7 +50,7 @@ class PlanRequest:
         """The keyword options of the method's function; refuses the combinations that do not apply."""
         if self.task not in TASKS or self.method not in METHODS:
             raise SafeMotionError(f"unknown task {self.task!r} or method {self.method!r}: expected one of "
-                                  f"{TASKS} and one of {METHODS}")
+                                  f"{TASKS} and one of {tuple(METHODS)}")
         options: dict = {"margin": self.margin}
         if self.grid is not None:
             if self.method == "guaranteed":
@@ -63,7 +61,8 @@ class PlanRequest:
         if self.warm is not None:
             from safemotion.trajectory.motion import Motion
             if self.method != "exchange" or self.uncertain:
-                raise SafeMotionError("--warm starts the exchange method (--method exchange, without --uncertain)")
+                raise SafeMotionError("--warm starts the exchange method (--method exchange, "
+                                      "without --uncertain)")
             options["warm"] = Motion.load(self.warm)
         if self.uncertain and self.method != "exchange":
             raise SafeMotionError("--uncertain plans with the exchange method (--method exchange)")
@@ -78,12 +77,12 @@ class PlanRequest:
                              duration=self.duration_s, contact=self.contact, safety=self.safety,
                              n_coefficients=self.n_coefficients)
         from safemotion.tasks.step import step_task
-        return step_task(robot, support=self.support, cost=cost, length=self.length_m, clearance=self.clearance_m,
-                         contact=self.contact, safety=self.safety, n_coefficients=self.n_coefficients,
-                         duration=self.duration_s)
+        return step_task(robot, support=self.support, cost=cost, length=self.length_m,
+                         clearance=self.clearance_m, contact=self.contact, safety=self.safety,
+                         n_coefficients=self.n_coefficients, duration=self.duration_s)
 
 
-def plan_request(robot: Robot, request: PlanRequest, progress: Progress = _quiet) -> PlanResult:
+def plan_request(robot: Robot, request: PlanRequest, progress: Progress = quiet) -> PlanResult:
     """Plan and certify `request` on `robot` (compiles the model on first use; cached on disk after)."""
     options = request.options()
     problem = Problem.build(robot, request.build_task(robot))

@@ -16,13 +16,15 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import constraint_expressions
 from safemotion.certify.binding import bind
+from safemotion.certify.constraints import constraint_expressions
 from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
 from safemotion.errors import InfeasibleTask, SafeMotionError
 from safemotion.model.quantities import build_model
-from safemotion.plan.methods import DEFAULT_MARGIN, PlanResult, Progress, RowMargins, _quiet, exchange
+from safemotion.plan.exchange import exchange
+from safemotion.plan.margins import DEFAULT_MARGIN, RowMargins
 from safemotion.plan.problem import Problem
+from safemotion.plan.result import PlanResult, Progress, quiet
 
 INSTANTS = 241  # where the room is tabulated (fractions of T), interpolated linearly in between
 
@@ -53,7 +55,7 @@ def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
 
 
 def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, margin: float = DEFAULT_MARGIN,
-                    max_rounds: int = 5, progress: Progress = _quiet) -> PlanResult:
+                    max_rounds: int = 5, progress: Progress = quiet) -> PlanResult:
     """The exchange method with room for `uncertainty` until the motion is certified for the whole box."""
     safety = uncertainty.safety(problem.task.safety, problem.robot)
     if safety != problem.task.safety:
@@ -63,16 +65,17 @@ def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, mar
     factor = 1.0
     for r in range(1, max_rounds + 1):
         room = np.minimum(factor * room_at(result.motion.parameters), 0.45 - margin)
-        progress(f"robust round {r}: room ×{factor:g} for {uncertainty.to_dict()} (up to {room.max() * 100:.2g} % "
-                 "of a range)")
+        progress(f"robust round {r}: room ×{factor:g} for {uncertainty.to_dict()} "
+                 f"(up to {room.max() * 100:.2g} % of a range)")
         try:
             result = exchange(problem, n, RowMargins(margin, np.linspace(0.0, 1.0, INSTANTS), room),
                               x0=result.motion.parameters, progress=progress)
         except InfeasibleTask as exc:
-            raise InfeasibleTask(f"no motion of this task leaves room for the uncertainty {uncertainty.to_dict()} "
-                                 f"(×{factor:g} of the first-order change): {exc}") from exc
-        cert, sensitivity = certify_uncertain(problem.robot, result.motion, uncertainty, problem.task.continuous,
-                                              safety=problem.task.safety)
+            raise InfeasibleTask(f"no motion of this task leaves room for the uncertainty "
+                                 f"{uncertainty.to_dict()} (×{factor:g} of the first-order change): "
+                                 f"{exc}") from exc
+        cert, sensitivity = certify_uncertain(problem.robot, result.motion, uncertainty,
+                                              problem.task.continuous, safety=problem.task.safety)
         progress(f"robust round {r}: cost {result.cost:.5g}, {cert.status} for every robot in the box")
         if cert.certified:
             task = {**result.motion.task, "uncertainty": uncertainty.to_dict()}
@@ -81,5 +84,6 @@ def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, mar
                            rounds=result.rounds + [{"robust_round": r, "room_factor": factor,
                                                     "sensitivity": sensitivity}])
         factor *= 2
-    raise SafeMotionError(f"no motion certified for every robot in {uncertainty.to_dict()} after {max_rounds} "
-                          "robust rounds; the last one was not (try a smaller uncertainty or a slower task)")
+    raise SafeMotionError(f"no motion certified for every robot in {uncertainty.to_dict()} after "
+                          f"{max_rounds} robust rounds; the last one was not (try a smaller uncertainty or a "
+                          "slower task)")

@@ -342,7 +342,7 @@ def box_margins(problem, x: np.ndarray, indices: np.ndarray, delta: float, shape
                 base: float = 1e-3, instants: int = 241):
     """Planning margins that leave room for the box X ± δ·W: per row and instant, the first-order change
     δ Σ_i W_i |∂g/∂X_i| (in fractions of each range) at X, plus `base`."""
-    from safemotion.plan.methods import RowMargins
+    from safemotion.plan.margins import RowMargins
 
     indices = np.asarray(indices, int)
     shape = np.ones(indices.size) if shape is None else np.asarray(shape, float)
