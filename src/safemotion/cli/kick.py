@@ -12,12 +12,18 @@ from safemotion.errors import SafeMotionError
 from safemotion.output import final
 
 
+KICK_METHODS = ("exchange", "hybrid")  # the kick's methods on the command line (grid is not certified; guaranteed
+# takes minutes)
+
+
 def register(sub) -> None:
+    from safemotion.plan.methods import METHODS
     kick = sub.add_parser("kick", help="the kick: plan, prove a box of safe motions, re-plan fast inside it")
     ks = kick.add_subparsers(dest="kick_command", required=True)
     p = ks.add_parser("plan", help="plan the certified kick and write its report (exit 0 certified, 1 not)")
     add_robot(p)
-    p.add_argument("--method", choices=["exchange", "hybrid"], default="exchange")
+    p.add_argument("--method", choices=[m for m in KICK_METHODS if m in METHODS], default="exchange",
+                   help="exchange (default, ours) or hybrid (thesis)")
     p.add_argument("--cost", choices=["duration", "energy"], default="energy")
     p.add_argument("--support", choices=["right", "left"], default="right")
     add_kick_position(p)

@@ -10,7 +10,8 @@ from safemotion.cli.options import (add_coefficients, add_contact, add_duration,
 
 def register(sub) -> None:
     from safemotion.certify.constraints import MAX_INTERVALS
-    from safemotion.plan.methods import DEFAULT_MARGIN, METHODS
+    from safemotion.plan.margins import DEFAULT_MARGIN
+    from safemotion.plan.methods import METHODS
     from safemotion.plan.request import DEFAULT_INTERVALS
     from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")

@@ -29,14 +29,13 @@ from safemotion.plan.exchange import exchange
 from safemotion.plan.grid import grid
 from safemotion.plan.guaranteed import guaranteed
 from safemotion.plan.hybrid import hybrid
-from safemotion.plan.margins import DEFAULT_MARGIN  # (for cli.plan, until it imports plan.margins)
 from safemotion.plan.problem import Problem
 from safemotion.plan.result import PlanResult, Progress, quiet
 
 METHODS: dict[str, Callable[..., PlanResult]] = {  # in the thesis's order (as listed above)
     "grid": grid, "guaranteed": guaranteed, "hybrid": hybrid, "exchange": exchange}
 
-__all__ = ["DEFAULT_MARGIN", "METHODS", "exchange", "grid", "guaranteed", "hybrid", "plan"]
+__all__ = ["METHODS", "exchange", "grid", "guaranteed", "hybrid", "plan"]
 
 
 def plan(problem: Problem, method: str = "exchange", progress: Progress = quiet, **options) -> PlanResult:
