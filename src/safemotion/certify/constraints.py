@@ -194,69 +194,98 @@ def cone_rows(wrench, sole: dict, mu: float, inset: float = 0.0) -> list[tuple[o
     return rows
 
 
-def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS, safety: Safety = Safety()):
+Row = tuple[object, str, str, float]  # (expression ≤ 0, name, kind, scale in the expression's units)
+
+
+def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS,
+                           safety: Safety = Safety()) -> tuple[ca.SX, list[ConstraintInfo]]:
     """(g, infos): g stacked so that every entry must be ≤ 0, built from model quantities `values`,
     against the limits shrunk by `safety`."""
     robot = model.robot
     weight = robot.mass * float(abs(model.tree.gravity[2]))
-    rows, infos = [], []
+    rows = joint_rows(robot, values, kinds, safety) + support_rows(model, values, kinds, safety, weight)
+    if "collision" in kinds:
+        rows.append((-values["collision_distance"], "self_collision", "collision", 0.1))
+    if "cone_arriving" in kinds:  # the arriving foot's wrench per unit load, its sole frame
+        rows += [(expr, name.replace("cone_", "cone_arriving_"), "cone_arriving", weight * unit)
+                 for expr, name, unit in cone_rows(values["unit_arriving"], robot.soles[model.swing],
+                                                   safety.mu_scale * robot.mu, safety.cop_m)]
+    if "chain" in kinds:
+        rows += chain_rows(values)
+    rows += swing_sole_rows(robot, model.swing, values, kinds)
+    return ca.vertcat(*(r[0] for r in rows)), [ConstraintInfo(name, kind, float(scale))
+                                                for _, name, kind, scale in rows]
 
-    def add(expr, name, kind, scale):
-        rows.append(expr)
-        infos.append(ConstraintInfo(name, kind, float(scale)))
 
+def joint_rows(robot, values: dict[str, ca.SX], kinds, safety: Safety) -> list[Row]:
+    """Per leg joint, its position (rad), speed (rad/s) and torque (N·m) limits, both sides; speed and
+    torque limits shrunk by the safety headroom."""
+    rows = []
     for i, joint in enumerate(robot.leg_joints):
         lim = robot.limits[joint]
         if "q" in kinds:
             span = lim["q_max"] - lim["q_min"]
-            add(values["q"][i] - lim["q_max"], f"q_max[{joint}]", "q", span)
-            add(lim["q_min"] - values["q"][i], f"q_min[{joint}]", "q", span)
+            rows.append((values["q"][i] - lim["q_max"], f"q_max[{joint}]", "q", span))
+            rows.append((lim["q_min"] - values["q"][i], f"q_min[{joint}]", "q", span))
         if "dq" in kinds:
             dq_lim = (1 - safety.dq) * lim["dq_max"]
-            add(values["dq"][i] - dq_lim, f"dq_max[{joint}]", "dq", 2 * lim["dq_max"])
-            add(-dq_lim - values["dq"][i], f"dq_min[{joint}]", "dq", 2 * lim["dq_max"])
+            rows.append((values["dq"][i] - dq_lim, f"dq_max[{joint}]", "dq", 2 * lim["dq_max"]))
+            rows.append((-dq_lim - values["dq"][i], f"dq_min[{joint}]", "dq", 2 * lim["dq_max"]))
         if "tau" in kinds:
             tau_lim = (1 - safety.tau) * lim["tau_max"]
-            add(values["tau"][i] - tau_lim, f"tau_max[{joint}]", "tau", 2 * lim["tau_max"])
-            add(-tau_lim - values["tau"][i], f"tau_min[{joint}]", "tau", 2 * lim["tau_max"])
-    w = values["wrench"]
+            rows.append((values["tau"][i] - tau_lim, f"tau_max[{joint}]", "tau", 2 * lim["tau_max"]))
+            rows.append((-tau_lim - values["tau"][i], f"tau_min[{joint}]", "tau", 2 * lim["tau_max"]))
+    return rows
+
+
+def support_rows(model: SymbolicModel, values: dict[str, ca.SX], kinds, safety: Safety,
+                 weight: float) -> list[Row]:
+    """The support sole's contact rows from the ground wrench (N, N·m; support sole frame): the thesis's
+    ZMP and friction, the contact wrench cone, F_z ≥ 0 (module docstring); `weight` m·g (N) scales them."""
+    robot, w, rows = model.robot, values["wrench"], []
     fz, mx, my = w[2], w[3], w[4]
     sole = robot.soles[model.support]
     (x0, x1), (y0, y1) = sole["x"], sole["y"]
     if "zmp" in kinds:
         d = safety.cop_m
-        add(-my - (x1 - d) * fz, "zmp_x_max", "zmp", weight * (x1 - x0))
-        add(my + (x0 + d) * fz, "zmp_x_min", "zmp", weight * (x1 - x0))
-        add(mx - (y1 - d) * fz, "zmp_y_max", "zmp", weight * (y1 - y0))
-        add((y0 + d) * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0))
+        rows += [(-my - (x1 - d) * fz, "zmp_x_max", "zmp", weight * (x1 - x0)),
+                 (my + (x0 + d) * fz, "zmp_x_min", "zmp", weight * (x1 - x0)),
+                 (mx - (y1 - d) * fz, "zmp_y_max", "zmp", weight * (y1 - y0)),
+                 ((y0 + d) * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0))]
     if "friction" in kinds:
         mu = safety.mu_scale * robot.mu
-        add(w[0] ** 2 + w[1] ** 2 - mu**2 * fz**2, "friction", "friction", (robot.mu * weight) ** 2)
+        rows.append((w[0] ** 2 + w[1] ** 2 - mu**2 * fz**2, "friction", "friction", (robot.mu * weight) ** 2))
     if "cone" in kinds:
-        for expr, name, unit in cone_rows(w, sole, safety.mu_scale * robot.mu, safety.cop_m):
-            add(expr, name, "cone", weight * unit)
+        rows += [(expr, name, "cone", weight * unit)
+                 for expr, name, unit in cone_rows(w, sole, safety.mu_scale * robot.mu, safety.cop_m)]
     if "fz" in kinds:
-        add(-fz, "fz_min", "fz", weight)
-    if "collision" in kinds:
-        add(-values["collision_distance"], "self_collision", "collision", 0.1)
-    if "cone_arriving" in kinds:  # the arriving foot's wrench per unit load, its sole frame
-        for expr, name, unit in cone_rows(values["unit_arriving"], robot.soles[model.swing],
-                                          safety.mu_scale * robot.mu, safety.cop_m):
-            add(expr, name.replace("cone_", "cone_arriving_"), "cone_arriving", weight * unit)
-    if "chain" in kinds:
-        target = values["constants"]
-        dp = values["swing_position"] - target[:3]
-        add(ca.dot(dp, dp) - CHAIN_POSITION_M**2, "chain_position", "chain", CHAIN_POSITION_M**2)
-        e = ca.mtimes(ca.reshape(target[3:12], 3, 3), ca.reshape(values["swing_rotation"], 3, 3).T)  # R*ᵀ R
-        vee = ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]) / 2  # sin θ · axis
-        add(ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2, "chain_rotation", "chain",
-            math.sin(CHAIN_ROTATION_RAD) ** 2)
+        rows.append((-fz, "fz_min", "fz", weight))
+    return rows
+
+
+def chain_rows(values: dict[str, ca.SX]) -> list[Row]:
+    """The closed chain of double support: the arriving sole's origin within CHAIN_POSITION_M (m) of its
+    target and its orientation within CHAIN_ROTATION_RAD of the target's (`constants`: position, then the
+    row-major rotation; support sole frame)."""
+    target = values["constants"]
+    dp = values["swing_position"] - target[:3]
+    position = (ca.dot(dp, dp) - CHAIN_POSITION_M**2, "chain_position", "chain", CHAIN_POSITION_M**2)
+    e = ca.mtimes(ca.reshape(target[3:12], 3, 3), ca.reshape(values["swing_rotation"], 3, 3).T)  # R*ᵀ R
+    vee = ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]) / 2  # sin θ · axis
+    return [position, (ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2, "chain_rotation", "chain",
+                       math.sin(CHAIN_ROTATION_RAD) ** 2)]
+
+
+def swing_sole_rows(robot, swing: str, values: dict[str, ca.SX], kinds) -> list[Row]:
+    """The swing sole's corners above the floor (m): "floor" never below −GROUND_TOLERANCE, "ground" above
+    the clearance the swing window asks for (module docstring)."""
+    rows = []
     if "floor" in kinds:  # implied by "ground" (whose allowance is never below −GROUND_TOLERANCE)
-        for name, (cx, cy) in sole_corners(robot, model.swing).items():
-            add(-GROUND_TOLERANCE - corner_height(values, cx, cy), f"floor[{name}]", "floor", 0.01)
+        for name, (cx, cy) in sole_corners(robot, swing).items():
+            rows.append((-GROUND_TOLERANCE - corner_height(values, cx, cy), f"floor[{name}]", "floor", 0.01))
     if "ground" in kinds:
-        for name, (cx, cy) in sole_corners(robot, model.swing).items():
+        for name, (cx, cy) in sole_corners(robot, swing).items():
             w = values["window"]
             allowed = SWING_CLEARANCE * w - GROUND_TOLERANCE * (1 - w)
-            add(allowed - corner_height(values, cx, cy), f"ground[{name}]", "ground", 0.01)
-    return ca.vertcat(*rows), infos
+            rows.append((allowed - corner_height(values, cx, cy), f"ground[{name}]", "ground", 0.01))
+    return rows

@@ -140,11 +140,7 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
     cols = np.arange(n_out)[:, None]
 
     # Endpoint values of the initial boxes; afterwards only midpoints are new.
-    # (adjacent boxes share an endpoint: each distinct (context, point) is evaluated once)
-    ends, inverse = np.unique(np.stack([np.concatenate([context, context]).astype(float), np.concatenate([lo, hi])],
-                                       axis=1), axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    pctx, pending_points = ends[:, 0].astype(int), ends[:, 1]
+    pending_points, pctx, inverse = _distinct_endpoints(lo, hi, context)
     a, b, ctx, grp = lo, hi, context, groups
     n_boxes_total, n_points_total, rounds = 0, 0, 0
     leaves = []
@@ -162,17 +158,7 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         else:  # children of split boxes: (left, right) pairs sharing the new midpoint
             pa, pb = np.concatenate([pa, point], axis=2), np.concatenate([point, pb], axis=2)
         ub = box_upper(box, pa, pb, a, b)
-        # Best rigorous lower bounds so far, per (output, group)
-        lb_box = np.maximum(pa[0], pb[0])
-        where = np.where(pa[0] >= pb[0], a, b)
-        for g in np.unique(grp):
-            sel = grp == g
-            k = np.argmax(lb_box[:, sel], axis=1)
-            best = lb_box[:, sel][np.arange(n_out), k]
-            better = best > lower[:, g]
-            lower[better, g] = best[better]
-            at[better, g] = where[:, sel][np.arange(n_out), k][better]
-            at_ctx[better, g] = ctx[sel][k][better]
+        _fold_lower(lower, at, at_ctx, pa, pb, a, b, ctx, grp)
         settled = ub <= lower[:, grp] + tol
         proven = verdict and bool(np.any(lower > 0))
         if decide and not proven:
@@ -186,18 +172,48 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         keep = ~finish
         if not np.any(keep):
             break
-        a, b, ctx, grp = a[keep], b[keep], ctx[keep], grp[keep]
         pa, pb = pa[:, :, keep], pb[:, :, keep]
-        mid = a + (b - a) / 2
-        # children: left halves then right halves; the new points are the midpoints
-        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
-        ctx, grp = np.concatenate([ctx, ctx]), np.concatenate([grp, grp])
-        pending_points, pctx = mid, ctx[: mid.size]
+        a, b, ctx, grp, pending_points, pctx = _halves(a[keep], b[keep], ctx[keep], grp[keep])
     return Maximum(upper=upper, lower=lower, at=at, argmax_lo=arg_lo, argmax_hi=arg_hi, at_context=at_ctx,
                    argmax_context=arg_ctx,
                    converged=upper - lower <= tol, boxes_evaluated=n_boxes_total,
                    points_evaluated=n_points_total, rounds=rounds,
                    leaves=tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else ())
+
+
+def _distinct_endpoints(lo: np.ndarray, hi: np.ndarray, context: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(points, their contexts, inverse) of the initial boxes' endpoints: adjacent boxes share an endpoint,
+    so each distinct (context, point) is evaluated once; `inverse` maps [lo, hi] concatenated to them."""
+    keys = np.stack([np.concatenate([context, context]).astype(float), np.concatenate([lo, hi])], axis=1)
+    ends, inverse = np.unique(keys, axis=0, return_inverse=True)
+    return ends[:, 1], ends[:, 0].astype(int), inverse.ravel()
+
+
+def _halves(a: np.ndarray, b: np.ndarray, ctx: np.ndarray, grp: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The boxes [a, b] bisected: (lo, hi, context, group) of the left halves then the right halves, and
+    the new points, their midpoints, with their contexts."""
+    mid = a + (b - a) / 2
+    ctx2 = np.concatenate([ctx, ctx])
+    return (np.concatenate([a, mid]), np.concatenate([mid, b]), ctx2, np.concatenate([grp, grp]),
+            mid, ctx2[: mid.size])
+
+
+def _fold_lower(lower: np.ndarray, at: np.ndarray, at_ctx: np.ndarray, pa: np.ndarray, pb: np.ndarray,
+                a: np.ndarray, b: np.ndarray, ctx: np.ndarray, grp: np.ndarray) -> None:
+    """lower[:, g] = max(lower[:, g], the best endpoint lower bound (pa, pb: (lo, hi, …) at a, b) of the
+    boxes of group g), remembering where (`at`, `at_ctx`) it was taken."""
+    n_out = lower.shape[0]
+    lb_box = np.maximum(pa[0], pb[0])
+    where = np.where(pa[0] >= pb[0], a, b)
+    for g in np.unique(grp):
+        sel = grp == g
+        k = np.argmax(lb_box[:, sel], axis=1)
+        best = lb_box[:, sel][np.arange(n_out), k]
+        better = best > lower[:, g]
+        lower[better, g] = best[better]
+        at[better, g] = where[:, sel][np.arange(n_out), k][better]
+        at_ctx[better, g] = ctx[sel][k][better]
 
 
 def _fold(upper, arg_lo, arg_hi, arg_ctx, ub, a, b, ctx, grp, cols):

@@ -108,7 +108,77 @@ MAX_STEPS = 10_000  # steps a walk may take before giving up (each decision take
 DEFAULT_MAX_STEPS = 200
 
 
-def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = DEFAULT_MAX_STEPS) -> Following:
+class Decider:
+    """A follower's decisions, one per step (module docstring): the next step of a queued short-horizon plan,
+    of a search going on while the robot steps in place, or the directional rule's checked choice. Poses are
+    (x m, y m, yaw rad) of the loaded sole in the scene's frame; `reason` says why no step was found."""
+
+    def __init__(self, steps: StepSet, scene: Scene, obstacles: Obstacles, fallback: bool):
+        self.steps, self.scene, self.obstacles, self.fallback = steps, scene, obstacles, fallback
+        self.pending = None  # (search, its root key, its goal): a search going on while stepping in place
+        self.queued: list[Move] = []  # the rest of a short-horizon plan
+        self.queued_goal = None  # the target it was made for
+        self.fallbacks = self.waits = 0  # times the search took over; steps in place taken while it went on
+        self.reason = ""
+
+    def next_move(self, pose: np.ndarray, name: str, target: np.ndarray, tick: float,
+                  taken: int) -> Move | None:
+        """The step to take from (pose, posture `name`) after `taken` steps, the target at `target` (m), the
+        decision begun at perf_counter `tick`; None when there is none (see `reason`)."""
+        move = None
+        if self.pending is not None and np.hypot(*(target - self.pending[2])) > self.scene.tolerance_m:
+            self.pending = None  # its goal is stale: a new search below
+            self.queued = []
+        if self.pending is not None:
+            move = self._take(_continue(self.steps, self.obstacles, self.pending, pose, name, tick))
+            if move is None:
+                return self._stop(f"step {taken + 1}: no valid step (the short-horizon search found none)")
+        elif self.queued and np.hypot(*(target - self.queued_goal)) > self.scene.tolerance_m:
+            # the target moved away from the goal the queued plan was made for: re-plan now, from here (the
+            # directional rule is what failed in this neighbourhood; resuming it can walk into a pocket)
+            move = self._take(_search(self.steps, self.scene, self.obstacles, pose, name, target, tick))
+        elif self.queued:
+            move = self.queued.pop(0)
+        if move is None:
+            return self._directional(pose, name, target, tick, taken)
+        if not valid_moves(self.steps, self.obstacles, pose, name)[self.steps.moves[name].index(move)]:
+            raise AssertionError(f"internal error: planned step {move.name} is not valid here")
+        return move
+
+    def _directional(self, pose: np.ndarray, name: str, target: np.ndarray, tick: float,
+                     taken: int) -> Move | None:
+        """The directional rule's step if it is valid (and, with the fallback, no dead end); otherwise the
+        short-horizon search's first step, or without the fallback None."""
+        steps, obstacles = self.steps, self.obstacles
+        psi = steer(robot_frame(steps, pose, name), target, obstacles.rects)
+        move = _choose(steps, pose, name, psi, target)[0]
+        ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
+        if ok and self.fallback:  # not a dead end
+            ok = _escapes(steps, obstacles, compose(pose, move.placement), move.end, LOOK_AHEAD)
+        if ok:
+            return move
+        if not self.fallback:
+            return self._stop(f"step {taken + 1} ({move.name}) chosen by the directional rule touches an "
+                              "obstacle")
+        self.fallbacks += 1
+        move = self._take(_search(steps, self.scene, obstacles, pose, name, target, tick))
+        if move is None:
+            return self._stop(f"step {taken + 1}: no valid step (the short-horizon search found none)")
+        return move
+
+    def _take(self, decision: tuple) -> Move | None:
+        """The move of a search's decision (`_search`, `_continue`), its search state kept."""
+        move, self.pending, self.queued, self.queued_goal = decision
+        self.waits += self.pending is not None
+        return move
+
+    def _stop(self, reason: str) -> None:
+        """No step: why (`return self._stop(...)` gives the None)."""
+        self.reason = reason
+
+
+def follow(steps: StepSet, scene: Scene, fallback: bool = True,
+           max_steps: int = DEFAULT_MAX_STEPS) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
     rule (module docstring) until a sole origin is within its tolerance, or stop with the reason."""
     if scene.target is None and scene.goal is None:
@@ -119,9 +189,9 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
     pose, name = start_state(steps, scene)
     if fallback:
         steps.cost_to_go(scene.tolerance_m)  # the search's table, loaded once before the first decision
-    moves, poses, targets, t, cost, fallbacks, waits = [], [pose], [], 0.0, 0.0, 0, 0
-    reason, reached, queued, queued_goal = f"no target within {max_steps} steps", False, [], None
-    pending = None  # (search, its root key, its goal): a search going on while the robot steps in place
+    decider = Decider(steps, scene, obstacles, fallback)
+    moves, poses, targets, t, cost = [], [pose], [], 0.0, 0.0
+    reason, reached = f"no target within {max_steps} steps", False
     decisions = []
     for _ in range(max_steps + 1):
         tick = time.perf_counter()
@@ -133,41 +203,10 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
             break
         if len(moves) == max_steps:
             break
-        move = None
-        if pending is not None and np.hypot(*(target - pending[2])) > scene.tolerance_m:
-            pending = None  # its goal is stale: a new search below
-            queued = []
-        if pending is not None:
-            move, pending, queued, queued_goal = _continue(steps, obstacles, pending, pose, name, tick)
-            waits += pending is not None
-            if move is None:
-                reason = f"step {len(moves) + 1}: no valid step (the short-horizon search found none)"
-                break
-        elif queued and np.hypot(*(target - queued_goal)) > scene.tolerance_m:
-            # the target moved away from the goal the queued plan was made for: re-plan now, from here (the
-            # directional rule is what failed in this neighbourhood; resuming it can walk into a pocket)
-            move, pending, queued, queued_goal = _search(steps, scene, obstacles, pose, name, target, tick)
-            waits += pending is not None
-        elif queued:
-            move = queued.pop(0)
+        move = decider.next_move(pose, name, target, tick, len(moves))
         if move is None:
-            psi = steer(robot_frame(steps, pose, name), target, obstacles.rects)
-            move = _choose(steps, pose, name, psi, target)[0]
-            ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
-            if ok and fallback:  # not a dead end
-                ok = _escapes(steps, obstacles, compose(pose, move.placement), move.end, LOOK_AHEAD)
-            if not ok:
-                if not fallback:
-                    reason = f"step {len(moves) + 1} ({move.name}) chosen by the directional rule touches an obstacle"
-                    break
-                fallbacks += 1
-                move, pending, queued, queued_goal = _search(steps, scene, obstacles, pose, name, target, tick)
-                waits += pending is not None
-                if move is None:
-                    reason = f"step {len(moves) + 1}: no valid step (the short-horizon search found none)"
-                    break
-        elif not valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]:
-            raise AssertionError(f"internal error: planned step {move.name} is not valid here")
+            reason = decider.reason
+            break
         landing = compose(pose, move.placement)
         moves.append(move)
         poses.append(landing)
@@ -175,7 +214,7 @@ def follow(steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int =
         decisions.append(time.perf_counter() - tick)
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
-    return Following(plan, reached, reason, targets, fallbacks, waits, decisions)
+    return Following(plan, reached, reason, targets, decider.fallbacks, decider.waits, decisions)
 
 
 def _escapes(steps: StepSet, obstacles: Obstacles, pose, name, depth: int) -> bool:

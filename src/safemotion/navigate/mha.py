@@ -94,8 +94,106 @@ def stance_radius(steps: StepSet) -> float:
     return 0.5 * spacing + max(hw for _, _, _, hw in steps.soles.values())
 
 
-def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR, max_expansions: int = DEFAULT_EXPANSIONS,
-             deadline_s: float | None = None, guide_slope: float = GUIDE_SLOPE) -> Plan:
+class SharedSearch:
+    """One SMHA* search (module docstring): g (the cost so far) of every state, its parent and its h₀, shared
+    by the anchor and the guide queue — each a heap of (key, g, tie, state key) and its closed set — and the
+    expansions. Poses are (x m, y m, yaw rad) of the loaded sole in the scene's frame."""
+
+    def __init__(self, steps: StepSet, obstacles: Obstacles, goal: np.ndarray, tol: float, h0,
+                 detour: Detour | None, per_m: float, w1: float):
+        self.steps, self.obstacles, self.goal, self.tol = steps, obstacles, goal, tol
+        self.h0, self.detour, self.per_m, self.w1 = h0, detour, per_m, w1
+
+    def guide_heuristic(self, p, h0: float) -> float:
+        """h₁ = h₀ + the guide's price (per_m a metre) of the detour from `p` (no obstacle: h₀)."""
+        return h0 + self.per_m * self.detour.at(p[0], p[1]) if self.detour is not None else h0
+
+    def reached(self, p) -> bool:
+        return math.hypot(p[0] - self.goal[0], p[1] - self.goal[1]) <= self.tol
+
+    def start(self, pose: np.ndarray, name: str) -> None:
+        """Both queues hold the start state `pose` in posture `name`, nothing expanded."""
+        k0 = state_key(pose, name)
+        self.g = {k0: 0.0}
+        self.state = {k0: (pose, name)}
+        self.parents = {k0: None}
+        self.expanded: dict[tuple, float] = {}  # g at which a state was last expanded (by either queue)
+        self.hs = {k0: self.h0(pose, name)}
+        self.tie = 0
+        self.anchor = ([(self.w1 * self.hs[k0], 0.0, self.tie, k0)], set())
+        self.guide = ([(self.w1 * self.guide_heuristic(pose, self.hs[k0]), 0.0, self.tie, k0)], set())
+        self.best_goal, self.goal_key, self.expansions = math.inf, None, 0
+
+    def top(self, queue: tuple[list, set]) -> float:
+        """The smallest key of `queue` once the stale entries are dropped (∞ when it is empty)."""
+        heap, closed = queue
+        while heap:
+            f, gg, _, k = heap[0]
+            if gg != self.g[k] or k in closed or self.expanded.get(k) == gg:
+                heapq.heappop(heap)
+                continue
+            return f
+        return math.inf
+
+    def expand_top(self, queue: tuple[list, set]) -> None:
+        """Expand `queue`'s best state and close it in that queue."""
+        heap, closed = queue
+        k = heapq.heappop(heap)[3]
+        self.expand(k)
+        closed.add(k)
+
+    def expand(self, k: tuple) -> None:
+        """Every valid move from state `k`: a cheaper way to a state updates it and enters both queues (the
+        ones that have not closed it) unless it reaches the goal, which is only kept if the best so far."""
+        self.expansions += 1
+        self.expanded[k] = self.g[k]
+        p, n = self.state[k]
+        moves = self.steps.moves.get(n, [])
+        for move, fine in zip(moves, valid_moves(self.steps, self.obstacles, p, n) if moves else ()):
+            if not fine:
+                continue
+            landing = compose_one(p, move.placement)
+            k2 = state_key(landing, move.end)
+            g2 = self.g[k] + move.cost
+            if g2 >= self.g.get(k2, math.inf):
+                continue
+            self.g[k2], self.state[k2], self.parents[k2] = g2, (landing, move.end), (k, move, p)
+            if self.reached(landing):
+                if g2 < self.best_goal:
+                    self.best_goal, self.goal_key = g2, k2
+                continue
+            if k2 not in self.hs:
+                self.hs[k2] = self.h0(landing, move.end)
+            self.tie += 1
+            if k2 not in self.anchor[1]:
+                heapq.heappush(self.anchor[0], (g2 + self.w1 * self.hs[k2], g2, self.tie, k2))
+            if k2 not in self.guide[1]:
+                heapq.heappush(self.guide[0],
+                               (g2 + self.w1 * self.guide_heuristic(landing, self.hs[k2]), g2, self.tie, k2))
+
+    def run(self, w2: float, max_expansions: int, deadline_s: float | None, t0: float) -> None:
+        """Expand the guide while its best key is within w₂ × the anchor's, else the anchor, until the best
+        goal found is no costlier than the queue's best key or the anchor is empty; raises `InfeasibleTask`
+        past `max_expansions` or `deadline_s` s after `t0` (perf_counter)."""
+        while True:
+            f0 = self.top(self.anchor)
+            if f0 == math.inf:
+                break
+            f1 = self.top(self.guide)
+            queue, f = (self.guide, f1) if f1 <= w2 * f0 else (self.anchor, f0)
+            if self.best_goal <= f:
+                break
+            self.expand_top(queue)
+            if self.expansions > max_expansions:
+                raise InfeasibleTask(f"no footstep sequence found within {max_expansions} expansions")
+            if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
+                raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {self.expansions} "
+                                     "expansions")
+
+
+def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR,
+             max_expansions: int = DEFAULT_EXPANSIONS, deadline_s: float | None = None,
+             guide_slope: float = GUIDE_SLOPE) -> Plan:
     """A footstep sequence from the scene's start to its goal costing at most w₁·w₂ × the cheapest (module
     docstring). Raises `InfeasibleTask` with the reason when none is found."""
     for name, w in (("w1", w1), ("w2", w2)):
@@ -109,85 +207,14 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
     h0 = admissible_heuristic(steps, goal, tol, steps.cost_to_go(tol))
     detour = Detour(scene, goal, pose, stance_radius(steps)) if len(scene.obstacles) else None
     per_m = guide_slope * steps.cost_per_m  # the guide's price of a metre of detour (it need not be a bound)
-
-    def h1(p, n, base):
-        return base + per_m * detour.at(p[0], p[1]) if detour is not None else base
-
-    def reached(p):
-        return math.hypot(p[0] - goal[0], p[1] - goal[1]) <= tol
-
+    search = SharedSearch(steps, obstacles, goal, tol, h0, detour, per_m, w1)
     method = f"SMHA* (cost ≤ {w1 * w2:g} × optimal)"
-    if reached(pose):
+    if search.reached(pose):
         return Plan([], [pose], 0.0, method, 0, time.perf_counter() - t0)
-    k0 = state_key(pose, name)
-    g = {k0: 0.0}
-    state = {k0: (pose, name)}
-    parents = {k0: None}
-    expanded: dict[tuple, float] = {}  # g at which a state was last expanded (by either queue)
-    closed_anchor, closed_guide = set(), set()
-    hs = {k0: h0(pose, name)}
-    tie = 0
-    anchor = [(w1 * hs[k0], 0.0, tie, k0)]
-    guide = [(w1 * h1(pose, name, hs[k0]), 0.0, tie, k0)]
-    best_goal, goal_key, expansions = math.inf, None, 0
-
-    def top(heap, closed):
-        while heap:
-            f, gg, _, k = heap[0]
-            if gg != g[k] or k in closed or expanded.get(k) == gg:
-                heapq.heappop(heap)
-                continue
-            return f
-        return math.inf
-
-    def expand(k):
-        nonlocal tie, best_goal, goal_key, expansions
-        expansions += 1
-        expanded[k] = g[k]
-        p, n = state[k]
-        moves = steps.moves.get(n, [])
-        for move, fine in zip(moves, valid_moves(steps, obstacles, p, n) if moves else ()):
-            if not fine:
-                continue
-            landing = compose_one(p, move.placement)
-            k2 = state_key(landing, move.end)
-            g2 = g[k] + move.cost
-            if g2 >= g.get(k2, math.inf):
-                continue
-            g[k2], state[k2], parents[k2] = g2, (landing, move.end), (k, move, p)
-            if reached(landing):
-                if g2 < best_goal:
-                    best_goal, goal_key = g2, k2
-                continue
-            if k2 not in hs:
-                hs[k2] = h0(landing, move.end)
-            tie += 1
-            if k2 not in closed_anchor:
-                heapq.heappush(anchor, (g2 + w1 * hs[k2], g2, tie, k2))
-            if k2 not in closed_guide:
-                heapq.heappush(guide, (g2 + w1 * h1(landing, move.end, hs[k2]), g2, tie, k2))
-
-    while True:
-        f0 = top(anchor, closed_anchor)
-        if f0 == math.inf:
-            break
-        f1 = top(guide, closed_guide)
-        if f1 <= w2 * f0:
-            if best_goal <= f1:
-                break
-            k = heapq.heappop(guide)[3]
-            expand(k)
-            closed_guide.add(k)
-        else:
-            if best_goal <= f0:
-                break
-            k = heapq.heappop(anchor)[3]
-            expand(k)
-            closed_anchor.add(k)
-        if expansions > max_expansions:
-            raise InfeasibleTask(f"no footstep sequence found within {max_expansions} expansions")
-        if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
-            raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {expansions} expansions")
-    if goal_key is None:
-        raise InfeasibleTask(f"no footstep sequence reaches the goal: the reachable states ({expansions}) are exhausted")
-    return unwind(parents, goal_key, state[goal_key][0], best_goal, method, expansions, time.perf_counter() - t0)
+    search.start(pose, name)
+    search.run(w2, max_expansions, deadline_s, t0)
+    if search.goal_key is None:
+        raise InfeasibleTask("no footstep sequence reaches the goal: the reachable states "
+                             f"({search.expansions}) are exhausted")
+    return unwind(search.parents, search.goal_key, search.state[search.goal_key][0], search.best_goal, method,
+                  search.expansions, time.perf_counter() - t0)

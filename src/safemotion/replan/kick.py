@@ -123,6 +123,106 @@ def entry_digest(model: str, support: str, duration: float, speed: float, entry:
     return hashlib.sha256(canonical(content)).hexdigest()
 
 
+@dataclass(frozen=True)
+class AtlasCheck:
+    """Checks of an atlas file's fields (see `Atlas.from_dict`): each error names the file (`where`), the
+    field, its value (80 characters at most) and what was expected."""
+
+    where: str
+
+    def bad(self, field_: str, value, expected: str) -> InvalidInput:
+        return InvalidInput(f"{self.where}: {field_} is {value!r:.80}; expected {expected}")
+
+    def number(self, field_: str, value, positive: bool = False) -> float:
+        """`value` as a float, once it is checked to be a finite number (and > 0 if `positive`)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or \
+                (positive and value <= 0):
+            raise self.bad(field_, value, "a finite number" + (" > 0" if positive else ""))
+        return float(value)
+
+    def entries(self, raw) -> list[AtlasEntry]:
+        """The atlas's boxes: a non-empty list, every box with as many parameters as the first."""
+        if not isinstance(raw, list) or not raw:
+            raise self.bad("entries", raw, "a non-empty list of boxes")
+        entries, size = [], None
+        for i, e in enumerate(raw):
+            at = f"entries[{i}]"
+            if not isinstance(e, dict) or not isinstance(e.get("box"), dict):
+                raise self.bad(at, e, "an object {x_m, h_m, energy_j, box: {centre, indices, names, "
+                                      "lower_offset, upper_offset}}")
+            for key in ("x_m", "h_m", "energy_j"):
+                self.number(f"{at}.{key}", e.get(key))
+            size, n_indices = self.box(at, e["box"], size)
+            before = e.get("before_expansion")
+            if before is not None and not (isinstance(before, dict) and all(
+                    isinstance(before.get(k), list) and len(before[k]) == n_indices
+                    for k in ("lower_offset", "upper_offset"))):
+                raise self.bad(f"{at}.before_expansion", before,
+                               f"null or {{lower_offset, upper_offset}}: {n_indices} each")
+            try:
+                entries.append(AtlasEntry.from_dict(e))
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+                raise InvalidInput(f"{self.where}: {at}.box.certificate is malformed ({type(exc).__name__}: "
+                                   f"{exc})") from None
+        return entries
+
+    def box(self, at: str, box: dict, size: int | None) -> tuple[int, int]:
+        """(parameters, box parameters) of the box of entry `at`: its centre has `size` numbers (12·Ns + 1;
+        any if None), its indices are distinct coefficient positions, one name and two offsets (rad, ≥ 0)
+        per index."""
+        vectors = {}
+        for key in ("centre", "indices", "lower_offset", "upper_offset"):
+            v = box.get(key)
+            if not isinstance(v, list) or not all(not isinstance(x, bool) and isinstance(x, (int, float))
+                                                  and np.isfinite(x) for x in v):
+                raise self.bad(f"{at}.box.{key}", v, "a list of finite numbers")
+            vectors[key] = v
+        centre, indices = vectors["centre"], vectors["indices"]
+        size = len(centre) if size is None else size
+        if len(centre) != size or (size - 1) % 12 or size < 13:
+            raise self.bad(f"{at}.box.centre", f"{len(centre)} numbers",
+                           f"12·Ns + 1 numbers, as entries[0] ({size})")
+        if not indices or not all(isinstance(k, int) and 0 <= k < size - 1 for k in indices) or \
+                len(set(indices)) != len(indices):
+            raise self.bad(f"{at}.box.indices", indices,
+                           f"distinct integers in [0, {size - 2}] (coefficient positions)")
+        names = box.get("names")
+        if not isinstance(names, list) or len(names) != len(indices) or \
+                len(vectors["lower_offset"]) != len(indices) or len(vectors["upper_offset"]) != len(indices):
+            raise self.bad(f"{at}.box", "names/lower_offset/upper_offset",
+                           f"{len(indices)} each, one per index")
+        if min(vectors["lower_offset"] + vectors["upper_offset"]) < 0:
+            raise self.bad(f"{at}.box offsets", "a negative offset", "offsets ≥ 0 (rad)")
+        return size, len(indices)
+
+    def coverage(self, c, n_entries: int) -> CoverageMap:
+        """The coverage map: nested lists of numbers on an increasing grid, each cell's box −1 (none) or an
+        entry index."""
+        def leaves(v):
+            return [x for item in v for x in leaves(item)] if isinstance(v, list) else [v]
+        for key in ("x_m", "h_m", "box", "bound_m"):
+            if not isinstance(c, dict) or not isinstance(c.get(key), list) or not all(
+                    (x is None and key == "bound_m")
+                    or (not isinstance(x, bool) and isinstance(x, (int, float))) for x in leaves(c[key])):
+                raise self.bad(f"coverage.{key}", c.get(key) if isinstance(c, dict) else c,
+                               "a (nested) list of numbers")
+        try:
+            coverage = CoverageMap.from_dict(c)
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            raise InvalidInput(f"{self.where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
+                               "{x_m, h_m, box, bound_m, tolerance_m}") from None
+        n_h, n_x = coverage.h.size - 1, coverage.x.size - 1
+        if coverage.x.ndim != 1 or coverage.h.ndim != 1 or n_h < 1 or n_x < 1 or \
+                coverage.box.shape != (n_h, n_x) or coverage.bound.shape != (n_h, n_x) or \
+                not (np.all(np.diff(coverage.x) > 0) and np.all(np.diff(coverage.h) > 0)):
+            raise InvalidInput(f"{self.where}: coverage grid is malformed; expected increasing x_m, h_m and "
+                               "box, bound_m of (len(h_m) − 1) × (len(x_m) − 1)")
+        if coverage.box.size and not (coverage.box.min() >= -1 and coverage.box.max() < n_entries):
+            raise self.bad("coverage.box", f"entries from {coverage.box.min()} to {coverage.box.max()}",
+                           f"−1 (none) or an entry index in [0, {n_entries - 1}]")
+        return coverage
+
+
 @dataclass
 class Atlas:
     """Certified boxes around kicks at several ball positions (one robot, support, duration)."""
@@ -158,87 +258,17 @@ class Atlas:
 
     @staticmethod
     def from_dict(d: dict, where: str = "kick atlas") -> "Atlas":
-        """An atlas file's content, every field checked: errors name the field, the value, what was expected."""
-        def bad(field_: str, value, expected: str):
-            return InvalidInput(f"{where}: {field_} is {value!r:.80}; expected {expected}")
-
-        def number(field_: str, value, positive: bool = False) -> float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or \
-                    (positive and value <= 0):
-                raise bad(field_, value, "a finite number" + (" > 0" if positive else ""))
-            return float(value)
-
+        """An atlas file's content, every field checked (`AtlasCheck`): errors name the field, the value,
+        what was expected."""
+        check = AtlasCheck(where)
         if not isinstance(d.get("robot"), str):
-            raise bad("robot", d.get("robot"), "a robot name")
+            raise check.bad("robot", d.get("robot"), "a robot name")
         if d.get("support") not in ("right", "left"):
-            raise bad("support", d.get("support"), "'right' or 'left'")
-        duration = number("duration_s", d.get("duration_s"), positive=True)
-        speed = number("impact_speed_m_s", d.get("impact_speed_m_s"), positive=True)
-        raw = d.get("entries")
-        if not isinstance(raw, list) or not raw:
-            raise bad("entries", raw, "a non-empty list of boxes")
-        entries, size = [], None
-        for i, e in enumerate(raw):
-            at = f"entries[{i}]"
-            if not isinstance(e, dict) or not isinstance(e.get("box"), dict):
-                raise bad(at, e, "an object {x_m, h_m, energy_j, box: {centre, indices, names, lower_offset, "
-                                 "upper_offset}}")
-            for key in ("x_m", "h_m", "energy_j"):
-                number(f"{at}.{key}", e.get(key))
-            box = e["box"]
-            vectors = {}
-            for key in ("centre", "indices", "lower_offset", "upper_offset"):
-                v = box.get(key)
-                if not isinstance(v, list) or not all(not isinstance(x, bool) and isinstance(x, (int, float))
-                                                      and np.isfinite(x) for x in v):
-                    raise bad(f"{at}.box.{key}", v, "a list of finite numbers")
-                vectors[key] = v
-            centre, indices = vectors["centre"], vectors["indices"]
-            size = len(centre) if size is None else size
-            if len(centre) != size or (size - 1) % 12 or size < 13:
-                raise bad(f"{at}.box.centre", f"{len(centre)} numbers", f"12·Ns + 1 numbers, as entries[0] ({size})")
-            if not indices or not all(isinstance(k, int) and 0 <= k < size - 1 for k in indices) or \
-                    len(set(indices)) != len(indices):
-                raise bad(f"{at}.box.indices", indices, f"distinct integers in [0, {size - 2}] (coefficient positions)")
-            names = box.get("names")
-            if not isinstance(names, list) or len(names) != len(indices) or \
-                    len(vectors["lower_offset"]) != len(indices) or len(vectors["upper_offset"]) != len(indices):
-                raise bad(f"{at}.box", "names/lower_offset/upper_offset", f"{len(indices)} each, one per index")
-            if min(vectors["lower_offset"] + vectors["upper_offset"]) < 0:
-                raise bad(f"{at}.box offsets", "a negative offset", "offsets ≥ 0 (rad)")
-            before = e.get("before_expansion")
-            if before is not None and not (isinstance(before, dict) and all(
-                    isinstance(before.get(k), list) and len(before[k]) == len(indices) for k in ("lower_offset", "upper_offset"))):
-                raise bad(f"{at}.before_expansion", before, f"null or {{lower_offset, upper_offset}}: {len(indices)} each")
-            try:
-                entries.append(AtlasEntry.from_dict(e))
-            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-                raise InvalidInput(f"{where}: {at}.box.certificate is malformed ({type(exc).__name__}: {exc})") from None
-        coverage = None
-        if d.get("coverage"):
-            c = d["coverage"]
-
-            def leaves(v):
-                return [x for item in v for x in leaves(item)] if isinstance(v, list) else [v]
-            for key in ("x_m", "h_m", "box", "bound_m"):
-                if not isinstance(c, dict) or not isinstance(c.get(key), list) or not all(
-                        (x is None and key == "bound_m") or (not isinstance(x, bool) and isinstance(x, (int, float)))
-                        for x in leaves(c[key])):
-                    raise bad(f"coverage.{key}", c.get(key) if isinstance(c, dict) else c, "a (nested) list of numbers")
-            try:
-                coverage = CoverageMap.from_dict(c)
-            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-                raise InvalidInput(f"{where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
-                                   "{x_m, h_m, box, bound_m, tolerance_m}") from None
-            n_h, n_x = coverage.h.size - 1, coverage.x.size - 1
-            if coverage.x.ndim != 1 or coverage.h.ndim != 1 or n_h < 1 or n_x < 1 or \
-                    coverage.box.shape != (n_h, n_x) or coverage.bound.shape != (n_h, n_x) or \
-                    not (np.all(np.diff(coverage.x) > 0) and np.all(np.diff(coverage.h) > 0)):
-                raise InvalidInput(f"{where}: coverage grid is malformed; expected increasing x_m, h_m and box, "
-                                   "bound_m of (len(h_m) − 1) × (len(x_m) − 1)")
-            if coverage.box.size and not (coverage.box.min() >= -1 and coverage.box.max() < len(entries)):
-                raise bad("coverage.box", f"entries from {coverage.box.min()} to {coverage.box.max()}",
-                          f"−1 (none) or an entry index in [0, {len(entries) - 1}]")
+            raise check.bad("support", d.get("support"), "'right' or 'left'")
+        duration = check.number("duration_s", d.get("duration_s"), positive=True)
+        speed = check.number("impact_speed_m_s", d.get("impact_speed_m_s"), positive=True)
+        entries = check.entries(d.get("entries"))
+        coverage = check.coverage(d["coverage"], len(entries)) if d.get("coverage") else None
         return Atlas(d["robot"], d["support"], duration, speed, entries, coverage)
 
 

@@ -52,6 +52,16 @@ class Controller:
     def to_dict(self) -> dict:
         return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
 
+    def torque(self, q_ref: np.ndarray, dq_ref: np.ndarray | float, ff: np.ndarray, q: np.ndarray,
+               dq: np.ndarray, tau_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(Γ N·m, |Γ demanded| / tau_max per joint, whether some joint was clipped) for the state q (rad),
+        q̇ (rad/s) against the reference q_ref, dq_ref and the feed-forward `ff` (N·m)."""
+        tau = (ff if self.feed_forward else 0.0) + self.kp * (q_ref - q) + self.kd * (dq_ref - dq)
+        ratio = np.abs(tau) / tau_max
+        if not self.clip:
+            return tau, ratio, False
+        return np.clip(tau, -tau_max, tau_max), ratio, bool(np.any(ratio > 1))
+
 
 @dataclass
 class Simulation:
@@ -155,6 +165,35 @@ def _base_placement(robot: Robot, motion: Motion, q0: np.ndarray) -> pin.SE3:
     return data.oMf[model.getFrameId(robot.sole_frame(motion.support))].inverse()
 
 
+@dataclass(frozen=True)
+class Stitched:
+    """Motions placed one after another on the physics time grid, in the replay's world (the first motion's
+    support sole frame at t = 0): each starts in the joint posture the previous one ends in, a motion on the
+    other foot standing where the previous one planned that sole. `plan` holds, per sample: q (rad), dq
+    (rad/s), tau (planned feed-forward, N·m), zmp (m), swing_position (m), swing_rotation (row-major)."""
+
+    motions: list
+    plan: dict[str, np.ndarray]
+    ends: np.ndarray  # sample index of each motion's end
+    n_first: int  # samples of the first motion
+    duration_s: float  # all the motions together
+
+    @property
+    def first(self) -> Motion:
+        return self.motions[0]
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.plan["q"])
+
+    def reference(self, k: int) -> tuple[np.ndarray, np.ndarray | float, np.ndarray]:
+        """(q_ref rad, dq_ref rad/s, feed-forward N·m) at physics step `k`; after the motions the last posture
+        at rest with the static feed-forward of the final load."""
+        if k < self.n_samples:
+            return self.plan["q"][k], self.plan["dq"][k], self.plan["tau"][k]
+        return self.plan["q"][-1], 0.0, self.plan["tau"][-1]
+
+
 class Replay:
     """A MuJoCo model of `robot` (built once) that replays motions."""
 
@@ -194,7 +233,7 @@ class Replay:
         mujoco.mj_forward(self.model, data)
         return data
 
-    def _sole_wrench(self, data: mujoco.MjData, foot: str) -> tuple[float, np.ndarray]:
+    def sole_wrench(self, data: mujoco.MjData, foot: str) -> tuple[float, np.ndarray]:
         """(normal force N, centre of pressure (x, y) m, world) of the floor on `foot`'s sole box."""
         geom, force = self.sole_geom[foot], np.zeros(6)
         fz, moment = 0.0, np.zeros(2)
@@ -209,9 +248,9 @@ class Replay:
             moment += f_up * c.pos[:2]
         return fz, (moment / fz if fz > 1e-9 else np.full(2, np.nan))
 
-    def _combined_cop(self, data: mujoco.MjData) -> np.ndarray:
+    def combined_cop(self, data: mujoco.MjData) -> np.ndarray:
         """Centre of pressure (x, y) m, world, of the floor on both soles together."""
-        (fa, ca_), (fb, cb) = (self._sole_wrench(data, f) for f in ("right", "left"))
+        (fa, ca_), (fb, cb) = (self.sole_wrench(data, f) for f in ("right", "left"))
         total = fa + fb
         if total <= 1e-9:
             return np.full(2, np.nan)
@@ -220,13 +259,29 @@ class Replay:
     def run(self, motion, controller: Controller = Controller(), hold_s: float = 1.0,
             record_every: int = 10) -> Simulation:
         """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
-        its steps), each starting in the joint posture the previous one ends in, a motion on the other foot
-        standing where the previous one planned that sole — then hold the last posture for `hold_s` seconds
-        (static feed-forward: the plan's torques at rest at its end). World: the first motion's support
-        sole frame at t = 0."""
+        its steps; see `Stitched`) — then hold the last posture for `hold_s` seconds (static feed-forward:
+        the plan's torques at rest at its end), recording every `record_every` physics steps. World: the
+        first motion's support sole frame at t = 0."""
         start = time.perf_counter()
-        robot, m, dt = self.robot, self.model, self.options.timestep_s
-        motions = [x.for_robot(robot) for x in (motion if isinstance(motion, (list, tuple)) else [motion])]
+        dt = self.options.timestep_s
+        stitched = self.stitch(self._motions(motion, hold_s), dt)
+        n_total = stitched.n_samples + int(round(hold_s / dt))
+        data = self.start(stitched.first, stitched.plan["q"][0])
+        recorder = Recorder(self, stitched, data, record_every, n_total)
+        for k in range(n_total):
+            q_ref, dq_ref, ff = stitched.reference(k)
+            q, dq = data.qpos[self.qpos], data.qvel[self.qvel]
+            tau, ratio, clipped = controller.torque(q_ref, dq_ref, ff, q, dq, self.tau_max)
+            data.ctrl[self.actuators] = tau
+            recorder.observe(k, data, q_ref, q, ratio, clipped)
+            mujoco.mj_step(self.model, data)
+        return self._summary(recorder, controller, hold_s, start)
+
+    def _motions(self, motion, hold_s: float) -> list:
+        """`motion` (one or a list) for this robot, once the replay it asks for is checked to be feasible."""
+        dt = self.options.timestep_s
+        given = motion if isinstance(motion, (list, tuple)) else [motion]
+        motions = [x.for_robot(self.robot) for x in given]
         if not motions:
             raise InvalidInput("nothing to replay: no motion given")
         if not (math.isfinite(hold_s) and 0 <= hold_s <= MAX_HOLD_S):
@@ -235,7 +290,11 @@ class Replay:
         if not n_steps <= MAX_STEPS:
             raise InvalidInput(f"the replay would take {n_steps:.3g} physics steps of {dt * 1000:g} ms; at most "
                                f"{MAX_STEPS} (a larger timestep or a shorter hold)")
-        motion = motions[0]
+        return motions
+
+    def stitch(self, motions: list, dt: float) -> Stitched:
+        """`motions` one after another, sampled every `dt` s (see `Stitched`); each must start in the joint
+        posture the previous one ends in (within 1e-6 rad)."""
         pieces, offset, placements = [], 0.0, [np.zeros(3)]
         for i, mo in enumerate(motions):
             n_i = int(math.floor(mo.duration / dt + 1e-9)) + 1
@@ -254,126 +313,63 @@ class Replay:
             offset += mo.duration
         keys = ("q", "dq", "tau", "zmp", "swing_position", "swing_rotation")
         plan = {k: np.concatenate([p[k] for p in pieces]) for k in keys}
-        T, T0 = offset, motion.duration
-        n_motion = len(plan["q"])
-        n_first = len(pieces[0]["q"])
-        ends = np.cumsum([len(p["q"]) for p in pieces]) - 1  # sample index of each motion's end
-        single = [((mo.task or {}).get("phase", "single") == "single") for mo in motions]
-        n_total = n_motion + int(round(hold_s / dt))
-        q_end = plan["q"][-1]
-        static = plan["tau"][-1]  # at rest at the end: the static feed-forward of the final load
-        data = self.start(motion, plan["q"][0])
-        base0, sole0 = data.xpos[self.base_body].copy(), data.site_xpos[self.sole_site[motion.support]].copy()
-        self._base_axis0 = data.xmat[self.base_body].reshape(3, 3)[:, 2].copy()
-        swing = "left" if motion.support == "right" else "right"
-        impact = motion.task.get("impact") if motion.task else None
-        k_impact = int(round(impact["tau"] * T / dt)) if impact else -1
+        ends = np.cumsum([len(p["q"]) for p in pieces]) - 1
+        return Stitched(motions, plan, ends, len(pieces[0]["q"]), offset)
 
-        rec = {k: [] for k in ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop",
-                               "base_tilt", "swing_fz", "support_fz", "placed_slip", "xy_right", "xy_left", "yaw_right", "yaw_left",
-                               "fz_right", "fz_left", "base_pose", "q")}
-        landings = []  # per single-support motion: its swing sole at its end against the plan
-        saturated, touchdown, lifted = 0, None, False
-        impact_point = impact_velocity = None
-        landed = None  # (position, yaw) of the swing sole at the end of the first motion
-        placed_slip = placed_yaw = 0.0
-        for k in range(n_total):
-            if k < n_motion:
-                q_ref, dq_ref, ff = plan["q"][k], plan["dq"][k], plan["tau"][k]
-            else:
-                q_ref, dq_ref, ff = q_end, 0.0, static
-            q, dq = data.qpos[self.qpos], data.qvel[self.qvel]
-            tau = (ff if controller.feed_forward else 0.0) + controller.kp * (q_ref - q) + controller.kd * (dq_ref - dq)
-            ratio = np.abs(tau) / self.tau_max
-            if controller.clip:
-                saturated += bool(np.any(ratio > 1))
-                tau = np.clip(tau, -self.tau_max, self.tau_max)
-            data.ctrl[self.actuators] = tau
-            if k == k_impact:
-                impact_point, impact_velocity = self._point_state(data, swing, impact)
-            if k == n_first - 1:
-                landed = self._sole_pose(data, swing)
-            if k in ends:
-                i = int(np.searchsorted(ends, k))
-                if single[i]:
-                    foot = "left" if motions[i].support == "right" else "right"
-                    pos, yaw = self._sole_pose(data, foot)
-                    want = _planar(plan["swing_position"][k], plan["swing_rotation"][k])
-                    landings.append({"motion": i, "foot": foot, "error_mm": float(np.linalg.norm(pos[:2] - want[:2]) * 1e3),
-                                     "yaw_error_deg": abs(math.degrees(math.remainder(yaw - want[2], 2 * math.pi)))})
-            drift = math.nan
-            if landed is not None:
-                pos, yaw = self._sole_pose(data, swing)
-                drift = float(np.linalg.norm(pos[:2] - landed[0][:2]))
-                placed_slip = max(placed_slip, drift)
-                placed_yaw = max(placed_yaw, abs(math.degrees(yaw - landed[1])))
-            if k % record_every == 0 or k == n_total - 1:
-                self._record(rec, data, k * dt, q_ref, q, ratio, motion.support, sole0, base0, plan, k, n_motion)
-                rec["placed_slip"].append(drift)
-                for foot in ("right", "left"):
-                    pos, yaw = self._sole_pose(data, foot)
-                    rec[f"xy_{foot}"].append(pos[:2])
-                    rec[f"yaw_{foot}"].append(yaw)
-                    rec[f"fz_{foot}"].append(rec["support_fz" if foot == motion.support else "swing_fz"][-1])
-                fz_swing = rec["swing_fz"][-1]
-                if data.site_xpos[self.sole_site[swing]][2] > LIFTED_M:
-                    lifted = True
-                elif lifted and touchdown is None and fz_swing > 0:
-                    touchdown = k * dt
-            mujoco.mj_step(m, data)
-        s = {k: np.array(v) for k, v in rec.items()}
+    def _summary(self, rec: Recorder, controller: Controller, hold_s: float, start: float) -> Simulation:
+        """The `Simulation` of a finished replay from what `rec` measured (`start`: its perf_counter)."""
+        s = {k: np.array(v) for k, v in rec.series.items()}
+        m, st = self.model, rec.stitched
+        T, T0 = st.duration_s, st.first.duration
         weight = float(np.sum(m.body_mass)) * float(np.linalg.norm(m.opt.gravity))
         episodes = {f: _episodes_slip(s[f"xy_{f}"], s[f"yaw_{f}"], s[f"fz_{f}"] >= LOADED_SHARE * weight)
                     for f in ("right", "left")}
-        slip_loaded, placed_loaded_max = episodes[motion.support][0] * 1e3, episodes[swing][0] * 1e3
         in_motion = s["t"] <= T
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
         fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
         middle = (s["t"] >= T0 / 3) & (s["t"] <= 2 * T0 / 3)
-        mid_force = float(np.max(s["swing_fz"][middle])) if np.any(middle) else 0.0
         early = force = None
-        if touchdown is not None:
-            early = (T0 - touchdown) * 1e3
-            near = (s["t"] >= touchdown) & (s["t"] <= touchdown + 0.05)
+        if rec.touchdown is not None:
+            early = (T0 - rec.touchdown) * 1e3
+            near = (s["t"] >= rec.touchdown) & (s["t"] <= rec.touchdown + 0.05)
             force = float(np.max(s["swing_fz"][near]))
         impact_error = impact_speed = None
-        if impact_point is not None:
-            target = np.asarray(impact["target_support_sole_m"])  # support sole frame at t = 0 = world
-            impact_error = float(np.linalg.norm(impact_point - target) * 1e3)
-            impact_speed = float(impact_velocity[0])
-        planned = plan["swing_position"][n_first - 1]
-        r_plan = plan["swing_rotation"][n_first - 1].reshape(3, 3)
-        landing = float(np.linalg.norm(landed[0] - planned) * 1e3)
-        landing_yaw = abs(math.degrees(landed[1] - math.atan2(r_plan[1, 0], r_plan[0, 0])))
+        if rec.impact_point is not None:
+            target = np.asarray(rec.impact["target_support_sole_m"])  # support sole frame at t = 0 = world
+            impact_error = float(np.linalg.norm(rec.impact_point - target) * 1e3)
+            impact_speed = float(rec.impact_velocity[0])
+        landing, landing_yaw = _landing_error(rec.landed, st.plan, st.n_first)
         return Simulation(
             fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])),
             support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
             support_yaw_max_deg=float(np.max(np.abs(s["yaw"]))),
             cop_vs_zmp_rms_mm=float(np.sqrt(np.mean(cop_err**2)) * 1e3) if cop_err.size else math.nan,
             tracking_error_max_deg=float(np.degrees(np.max(np.abs(s["q_err"])))),
-            torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=saturated / n_total,
+            torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=rec.saturated / rec.n_total,
             base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
-            swing_touchdown_s=touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
-            swing_floor_force_mid_max_n=mid_force,
+            swing_touchdown_s=rec.touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
+            swing_floor_force_mid_max_n=float(np.max(s["swing_fz"][middle])) if np.any(middle) else 0.0,
             impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
-            landing_error_mm=landing, landing_yaw_error_deg=landing_yaw, placed_slip_max_mm=placed_slip * 1e3,
-            placed_yaw_max_deg=placed_yaw, support_slip_loaded_max_mm=slip_loaded,
-            placed_slip_loaded_max_mm=placed_loaded_max,
+            landing_error_mm=landing, landing_yaw_error_deg=landing_yaw,
+            placed_slip_max_mm=rec.placed_slip * 1e3, placed_yaw_max_deg=rec.placed_yaw,
+            support_slip_loaded_max_mm=episodes[rec.support][0] * 1e3,
+            placed_slip_loaded_max_mm=episodes[rec.swing][0] * 1e3,
             loaded_slip_max_mm=max(v[0] for v in episodes.values()) * 1e3,
-            loaded_yaw_max_deg=max(v[1] for v in episodes.values()), landings=landings, duration_s=T, hold_s=hold_s, controller=controller.to_dict(),
+            loaded_yaw_max_deg=max(v[1] for v in episodes.values()), landings=rec.landings, duration_s=T,
+            hold_s=hold_s, controller=controller.to_dict(),
             model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
                    "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
                    "free_base": True, "collision": "one box per sole, floor plane"},
             seconds=time.perf_counter() - start, series=s)
 
-    def _sole_pose(self, data, foot: str) -> tuple[np.ndarray, float]:
+    def sole_pose(self, data, foot: str) -> tuple[np.ndarray, float]:
         """World position (m) and yaw (rad) of `foot`'s sole frame now."""
         site = self.sole_site[foot]
         r = data.site_xmat[site].reshape(3, 3)
         return data.site_xpos[site].copy(), math.atan2(r[1, 0], r[0, 0])
 
-    def _point_state(self, data, swing: str, impact: dict) -> tuple[np.ndarray, np.ndarray]:
+    def point_state(self, data, swing: str, impact: dict) -> tuple[np.ndarray, np.ndarray]:
         """World position and velocity of the impact contact point (swing sole frame) now."""
         site = self.sole_site[swing]
         r = data.site_xmat[site].reshape(3, 3)
@@ -385,25 +381,113 @@ class Replay:
         v = vel[3:] + np.cross(vel[:3], p - com)
         return p, v
 
-    def _record(self, rec, data, t, q_ref, q, ratio, support, sole0, base0, plan, k, n_motion):
-        site = self.sole_site[support]
+
+def _landing_error(landed: tuple[np.ndarray, float], plan: dict, n_first: int) -> tuple[float, float]:
+    """Distance (mm) and yaw difference (deg) of the swing sole at the first motion's end from its plan."""
+    planned = plan["swing_position"][n_first - 1]
+    r_plan = plan["swing_rotation"][n_first - 1].reshape(3, 3)
+    landing = float(np.linalg.norm(landed[0] - planned) * 1e3)
+    return landing, abs(math.degrees(landed[1] - math.atan2(r_plan[1, 0], r_plan[0, 0])))
+
+
+class Recorder:
+    """What a replay measures while it runs: every `record_every` physics steps (and at the last) one sample
+    of the series below (world frame, SI units or degrees as named); at each single-support motion's end its
+    landing; the swing sole's drift once the first motion put it down, its touch-down, the impact point."""
+
+    SERIES = ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop", "base_tilt",
+              "swing_fz", "support_fz", "placed_slip", "xy_right", "xy_left", "yaw_right", "yaw_left",
+              "fz_right", "fz_left", "base_pose", "q")
+
+    def __init__(self, replay: Replay, stitched: Stitched, data: mujoco.MjData, record_every: int,
+                 n_total: int):
+        first, self.dt = stitched.first, replay.options.timestep_s
+        self.replay, self.stitched, self.record_every, self.n_total = replay, stitched, record_every, n_total
+        self.support, self.swing = first.support, "left" if first.support == "right" else "right"
+        self.base0 = data.xpos[replay.base_body].copy()
+        self.sole0 = data.site_xpos[replay.sole_site[first.support]].copy()
+        self.base_axis0 = data.xmat[replay.base_body].reshape(3, 3)[:, 2].copy()
+        self.impact = first.task.get("impact") if first.task else None
+        self.k_impact = int(round(self.impact["tau"] * stitched.duration_s / self.dt)) if self.impact else -1
+        self.series: dict[str, list] = {k: [] for k in self.SERIES}
+        self.landings: list[dict] = []  # per single-support motion: its swing sole at its end vs the plan
+        self.saturated, self.touchdown, self.lifted = 0, None, False
+        self.impact_point = self.impact_velocity = None
+        self.landed = None  # (position, yaw) of the swing sole at the end of the first motion
+        self.placed_slip = self.placed_yaw = 0.0
+
+    def observe(self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray,
+                clipped: bool) -> None:
+        """Physics step `k`, before it is taken: `ratio` = |torque demanded| / tau_max per joint, `clipped`:
+        some joint's torque was clipped."""
+        self.saturated += clipped
+        if k == self.k_impact:
+            self.impact_point, self.impact_velocity = self.replay.point_state(data, self.swing, self.impact)
+        if k == self.stitched.n_first - 1:
+            self.landed = self.replay.sole_pose(data, self.swing)
+        if k in self.stitched.ends:
+            self._landing(k, data)
+        drift = self._placed_drift(data)
+        if k % self.record_every == 0 or k == self.n_total - 1:
+            self._sample(k, data, q_ref, q, ratio, drift)
+
+    def _landing(self, k: int, data: mujoco.MjData) -> None:
+        """At the end (step `k`) of a single-support motion: its swing sole against where it was planned."""
+        st = self.stitched
+        i = int(np.searchsorted(st.ends, k))
+        if (st.motions[i].task or {}).get("phase", "single") != "single":
+            return
+        foot = "left" if st.motions[i].support == "right" else "right"
+        pos, yaw = self.replay.sole_pose(data, foot)
+        want = _planar(st.plan["swing_position"][k], st.plan["swing_rotation"][k])
+        self.landings.append({"motion": i, "foot": foot,
+                              "error_mm": float(np.linalg.norm(pos[:2] - want[:2]) * 1e3),
+                              "yaw_error_deg": abs(math.degrees(math.remainder(yaw - want[2], 2 * math.pi)))})
+
+    def _placed_drift(self, data: mujoco.MjData) -> float:
+        """The swing sole's distance (m) from where the first motion landed it (NaN before), and the largest
+        drift and turn so far updated."""
+        if self.landed is None:
+            return math.nan
+        pos, yaw = self.replay.sole_pose(data, self.swing)
+        drift = float(np.linalg.norm(pos[:2] - self.landed[0][:2]))
+        self.placed_slip = max(self.placed_slip, drift)
+        self.placed_yaw = max(self.placed_yaw, abs(math.degrees(yaw - self.landed[1])))
+        return drift
+
+    def _sample(self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray,
+                drift: float) -> None:
+        """One sample of every series at step `k`; the swing sole's touch-down: its first contact after it
+        lifted off."""
+        rec, replay, support, plan = self.series, self.replay, self.support, self.stitched.plan
+        site = replay.sole_site[support]
         r = data.site_xmat[site].reshape(3, 3)
-        rec["t"].append(t)
+        rec["t"].append(k * self.dt)
         rec["q_err"].append(q - q_ref)
         rec["ratio"].append(ratio.max())
         rec["tilt"].append(math.degrees(math.acos(min(1.0, abs(r[2, 2])))))
-        rec["slip"].append(float(np.linalg.norm(data.site_xpos[site][:2] - sole0[:2])))
+        rec["slip"].append(float(np.linalg.norm(data.site_xpos[site][:2] - self.sole0[:2])))
         rec["yaw"].append(math.degrees(math.atan2(r[1, 0], r[0, 0])))
-        rec["cop"].append(self._combined_cop(data))
-        rec["zmp"].append(plan["zmp"][k] if k < n_motion else np.full(2, np.nan))
-        base = data.xpos[self.base_body]
-        rec["base_drop"].append(float(base0[2] - base[2]))
-        axis = data.xmat[self.base_body].reshape(3, 3)[:, 2]
-        rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self._base_axis0)))))
-        rec["swing_fz"].append(self._sole_wrench(data, "left" if support == "right" else "right")[0])
-        rec["support_fz"].append(self._sole_wrench(data, support)[0])
+        rec["cop"].append(replay.combined_cop(data))
+        rec["zmp"].append(plan["zmp"][k] if k < self.stitched.n_samples else np.full(2, np.nan))
+        base = data.xpos[replay.base_body]
+        rec["base_drop"].append(float(self.base0[2] - base[2]))
+        axis = data.xmat[replay.base_body].reshape(3, 3)[:, 2]
+        rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self.base_axis0)))))
+        rec["swing_fz"].append(replay.sole_wrench(data, self.swing)[0])
+        rec["support_fz"].append(replay.sole_wrench(data, support)[0])
         rec["base_pose"].append(data.qpos[:7].copy())  # x, y, z, qw, qx, qy, qz (MuJoCo), world
         rec["q"].append(q.copy())
+        rec["placed_slip"].append(drift)
+        for foot in ("right", "left"):
+            pos, yaw = replay.sole_pose(data, foot)
+            rec[f"xy_{foot}"].append(pos[:2])
+            rec[f"yaw_{foot}"].append(yaw)
+            rec[f"fz_{foot}"].append(rec["support_fz" if foot == support else "swing_fz"][-1])
+        if data.site_xpos[replay.sole_site[self.swing]][2] > LIFTED_M:
+            self.lifted = True
+        elif self.lifted and self.touchdown is None and rec["swing_fz"][-1] > 0:
+            self.touchdown = k * self.dt
 
 
 def simulate(robot: Robot, motion: Motion, controller: Controller = Controller(),
