@@ -529,3 +529,14 @@ def test_staged_output_all_or_nothing_nested_and_final(tmp_path):
         with pytest.raises(InvalidInput, match="file"):
             with staged(bad):
                 pass
+
+
+def test_an_atlas_with_an_infinite_coverage_cell_is_refused_by_name():
+    import json
+
+    from safemotion.errors import InvalidInput
+    from safemotion.replan.kick import Atlas, default_atlas_path
+    d = json.loads(default_atlas_path().read_text())
+    d["coverage"]["box"][0][0] = float("inf")
+    with pytest.raises(InvalidInput, match=r"coverage is malformed \(OverflowError"):
+        Atlas.from_dict(d)

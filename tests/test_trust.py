@@ -91,7 +91,7 @@ def test_undecided_has_its_own_exit_code(hoap3, tmp_path, monkeypatch, still):
         cert.upper[0, 0], cert.lower[0, 0] = 1.0, -1.0  # one sign left unsettled
         return cert
     import sys
-    monkeypatch.setattr(sys.modules["safemotion.certify.certificate"], "certify", unsettled)
+    monkeypatch.setattr(sys.modules["safemotion.certify.verify"], "certify", unsettled)  # where verify finds it
     assert main(["verify", str(path)]) == 4
 
 

@@ -210,7 +210,7 @@ class AtlasCheck:
                                "a (nested) list of numbers")
         try:
             coverage = CoverageMap.from_dict(c)
-        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as exc:
             raise InvalidInput(f"{self.where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
                                "{x_m, h_m, box, bound_m, tolerance_m}") from None
         n_h, n_x = coverage.h.size - 1, coverage.x.size - 1
