@@ -123,7 +123,7 @@ def test_verify_rejects_bad_file(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "something else"}')
     assert main(["verify", str(bad)]) == 3
-    assert "not a motion file" in capsys.readouterr().err
+    assert "expected a safemotion.motion/1 file, got format 'something else'" in capsys.readouterr().err
 
 
 def test_certify_subset_of_constraints_and_bad_kind(hoap3):

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
+from test_documents import assert_valid
 
 import safemotion
 from safemotion.cli import main
@@ -437,7 +438,7 @@ def test_output_is_all_or_nothing(files, capsys, tmp_path, monkeypatch):
     monkeypatch.undo()
     code, err = run(capsys, argv, allowed={0, 1})
     assert sorted(p.name for p in out.iterdir()) == ["simulation.json", "simulation.png"]
-    assert read_json(out / "simulation.json")["motion"] == str(files["root"] / "motion.json")
+    assert assert_valid(out / "simulation.json", "simulation")["motion"] == str(files["root"] / "motion.json")
 
 
 def test_keyboard_interrupt_leaves_nothing(files, capsys, tmp_path, monkeypatch):

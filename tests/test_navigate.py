@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from shapely.geometry import Polygon
+from test_documents import assert_valid
 
 from safemotion.cli import default_library_path, main
 from safemotion.errors import InfeasibleTask, InvalidInput
@@ -174,7 +175,8 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     assert main(["walk", str(path), "-o", str(out)]) == 0
     for f in ("footsteps.json", "walk.json", "footsteps.png", "summary.md"):
         assert (out / f).is_file(), f
-    d = json.loads((out / "footsteps.json").read_text())
+    d = assert_valid(out / "footsteps.json", "footsteps")
+    assert_valid(out / "walk.json", "walk")
     assert d["steps"] and d["method"] == "astar"
     for method, name in (("directional", "directional"), ("mha", "SMHA*")):
         other = tmp_path / method
@@ -186,7 +188,7 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
     assert not (tmp_path / "refused").exists()
     assert main(["follow", "examples/scene_follow.json", "-o", str(tmp_path / "follow")]) == 0
-    assert json.loads((tmp_path / "follow" / "footsteps.json").read_text())["targets"]
+    assert assert_valid(tmp_path / "follow" / "footsteps.json", "footsteps")["targets"]
     assert main(["follow", "examples/scene_cluttered.json", "--plain", "-o", str(tmp_path / "plain")]) == 3
     assert not (tmp_path / "plain").exists()
 

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 from reference import pinocchio_dynamics
+from test_documents import assert_valid
 
 import safemotion as sm
 from safemotion.certify.constraints import DEFAULT_SAFETY, GROUND_TOLERANCE, cone_rows, sole_corners
@@ -154,7 +155,8 @@ def test_plan_cli_writes_certified_motion_and_plots(tmp_path, capsys):
     assert main(["plan", "step", "--method", "exchange", "-o", str(out)]) == 0
     for name in ("motion.json", "zmp.png", "limits.png", "swing_foot.png", "summary.md"):
         assert (out / name).stat().st_size > 0
-    data = json.loads((out / "motion.json").read_text())
+    data = assert_valid(out / "motion.json", "motion")
+    assert_valid(out / "rounds.json", "rounds")
     assert data["certified"] is True and data["certificate"]["status"] == "certified"
     assert data["task"]["name"] == "step" and data["solver"]["method"] == "exchange"
     assert main(["verify", str(out / "motion.json")]) == 0

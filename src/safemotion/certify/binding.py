@@ -25,9 +25,10 @@ from dataclasses import dataclass
 
 from safemotion.certify.constraints import ALL_KINDS, FLOOR_KINDS, KINDS, TRANSFER_KINDS
 from safemotion.errors import InvalidInput
+from safemotion.io import json_ready
 from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
-from safemotion.trajectory.motion import Motion, json_ready
+from safemotion.trajectory.motion import Motion
 
 COVERS = ("robot model hash, every field of the motion document but the solver record (support, joints, duration, "
           "splines as written, parametrisation, fixed joints, task, cost, margins) and the certificate: SHA-256 of "

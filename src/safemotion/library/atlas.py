@@ -17,6 +17,7 @@ import numpy as np
 from typing import Callable
 
 from safemotion.errors import SafeMotionError
+from safemotion.io import read_document, write_document
 from safemotion.library.build import tell_waiting, locked
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import model_hash
@@ -26,7 +27,6 @@ from safemotion.replan.kick import (ATLAS_POSITIONS, BOX_DURATION, BOX_ROOM, COV
                                     Replanner, box_kick)
 from safemotion.robot.load import Robot, robot_from_description
 from safemotion.tasks.kick import IMPACT_SPEED
-from safemotion.trajectory.motion import read_json, write_json
 
 
 def atlas_jobs(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
@@ -59,7 +59,7 @@ def _done(folder: Path, job: dict) -> dict | None:
     path = folder / job["file"]
     if not path.exists():
         return None
-    data = read_json(path)
+    data = read_document(path, "kick_box")
     return data if data.get("job") == _spec(job) and "entry" in data else None
 
 
@@ -76,7 +76,8 @@ def build_atlas_parallel(robot: Robot, folder: str | Path, positions: list[tuple
     for job, out in run_jobs(atlas_job, todo, workers, scheduler):
         counts["done"] += 1
         if "entry" in out:
-            write_json(folder / job["file"], {"job": _spec(job), "entry": out["entry"], "seconds": out["seconds"]})
+            write_document(folder / job["file"], "kick_box",
+                           {"job": _spec(job), "entry": out["entry"], "seconds": out["seconds"]})
         else:
             counts["failed"] += 1
             failed.append({**job, "reason": out["reason"]})

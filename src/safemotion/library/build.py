@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
-import json
 import os
 import sys
 import time
@@ -25,13 +24,14 @@ import numpy as np
 
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
+from safemotion.io import json_ready, parse_document, write_document
 from safemotion.library.executor import run_jobs
-from safemotion.library.store import FORMAT, INDEX, Library, model_hash
+from safemotion.library.store import INDEX, Library, model_hash
 from safemotion.robot.load import Robot, robot_from_description
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import (COM_MARGIN_M, PELVIS_HEIGHT_RANGE_M, PELVIS_YAW_FRACTION, placement,
                                        postures, stance, step as step_named, step_graph)
-from safemotion.trajectory.motion import Motion, json_ready, write_json
+from safemotion.trajectory.motion import Motion
 
 def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Safety = DEFAULT_SAFETY,
              n_coefficients: int = 5) -> list[dict]:
@@ -101,9 +101,9 @@ def _proven_entry(folder: Path, job: dict, ws: Workspace) -> dict | None:
         return None
     raw = path.read_bytes()
     try:
-        data = json.loads(raw)
+        data = parse_document(raw, "motion", repr(str(path)))
         m = Motion.from_dict(data)
-    except (ValueError, RecursionError, InvalidInput):
+    except InvalidInput:
         return None
     robot, task = job_task(job, ws)
     if not status(robot, data, m).certified:
@@ -184,7 +184,7 @@ def _index(ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: flo
             pose[name]["stances"][loaded] = {"q": dict(zip(robot.leg_joints, st.q.tolist())),
                                              "com_m": st.com_m.tolist(), "pelvis_height_m": st.pelvis_height_m,
                                              "static_torque_ratio": st.torque_ratio}
-    return {"format": FORMAT, "robot": robot.description, "model_hash": model_hash(robot), "contact": "cone",
+    return {"robot": robot.description, "model_hash": model_hash(robot), "contact": "cone",
             "safety": safety.to_dict(), "cost": cost,
             "conventions": {"l": "gap between the two sole rectangles (m)", "frame": "support sole frame",
                             "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
@@ -262,11 +262,11 @@ def _build(ws: Workspace, folder: Path, names: list[str], cost: str, safety: Saf
         done += 1
         motions[job["file"]] = entry
         elapsed = time.perf_counter() - start
-        write_json(folder / INDEX, _index(ws, safety, cost, motions, elapsed, workers, sched))
+        write_document(folder / INDEX, "library", _index(ws, safety, cost, motions, elapsed, workers, sched))
         if progress:
             progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
                       "status": result["status"], "elapsed_s": time.perf_counter() - start})
     index = _index(ws, safety, cost, motions, time.perf_counter() - start, workers, sched)
     if not todo and isinstance(previous, dict):  # nothing planned: the record of the build that made the files
         index["build"] = previous
-    write_json(folder / INDEX, index)
+    write_document(folder / INDEX, "library", index)

@@ -14,18 +14,17 @@ replaced or is not proven is marked uncertified (`demoted`), never used.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from safemotion.certify.constraints import Safety
 from safemotion.errors import InvalidInput
+from safemotion.io import parse_document, read_document, write_document
 from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
-from safemotion.trajectory.motion import Motion, read_json, write_json
+from safemotion.trajectory.motion import Motion
 
-FORMAT = "safemotion.library/1"
 INDEX = "index.json"
 
 
@@ -79,11 +78,9 @@ class Library:
         if not path.is_file():
             raise InvalidInput(f"{str(folder)!r} is not a step library: no {INDEX} in it")
         try:
-            index = read_json(path)
+            index = read_document(path, "library")
         except InvalidInput as exc:
             raise InvalidInput(f"{str(folder)!r} is not a step library: {exc}") from exc
-        if index.get("format") != FORMAT:
-            raise InvalidInput(f"{str(folder)!r} is not a step library: format {index.get('format')!r}, expected {FORMAT!r}")
         _check_index(index, f"step library {str(folder)!r}: {INDEX}")
         lib = Library(folder, index)
         if robot is not None and index.get("model_hash") != model_hash(robot):
@@ -142,9 +139,9 @@ class Library:
         if sha256 != hashlib.sha256(raw).hexdigest():
             return "not the file the index recorded (its SHA-256 differs, or the index records none)"
         try:
-            data = json.loads(raw)
+            data = parse_document(raw, "motion", repr(str(path)))
             motion = Motion.from_dict(data)
-        except (ValueError, InvalidInput) as exc:
+        except InvalidInput as exc:
             return f"unreadable ({exc})"
         standing = status(robot, data, motion, model)
         if not standing.certified:
@@ -173,4 +170,4 @@ class Library:
         return Motion.load(self.folder / entry[part])
 
     def save(self) -> Path:
-        return write_json(self.folder / INDEX, self.index)
+        return write_document(self.folder / INDEX, "library", self.index)

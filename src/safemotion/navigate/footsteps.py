@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from safemotion.errors import InfeasibleTask, InvalidInput
+from safemotion.io import FORMATS
 from safemotion.library.store import Library
 from safemotion.navigate.collision import separated_not, collides, corners
 from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as cached_cost_to_go
@@ -37,7 +38,6 @@ from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import placement, posture, step as graph_step
 
-FORMAT = "safemotion.footsteps/1"
 SWEPT_INTERVALS = 16  # time intervals of the swing whose sole enclosures make up the swept footprint
 MAX_TREE_DEPTH = 12  # tree_search: measured 0.4 s at depth 10, 2.2 s at 12, 16 s at 14 (×≈3 a level)
 MAX_EXPANSIONS = 10_000_000  # A*/MHA* expansion limit accepted
@@ -488,7 +488,7 @@ def footsteps_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
                     "landing_pose": [float(v) for v in landing], "t_start": t, "t_end": t + move.duration_s})
         t += move.duration_s
     soles = {f: {"x": list(steps.robot.soles[f]["x"]), "y": list(steps.robot.soles[f]["y"])} for f in steps.soles}
-    return {"format": FORMAT, "robot": steps.robot.name, "library": str(steps.library.folder),
+    return {"format": FORMATS["footsteps"], "robot": steps.robot.name, "library": str(steps.library.folder),
             "start": {"support": scene.support, "pose": [float(v) for v in scene.start],
                       "posture": scene.start_posture or ("L4" if scene.support == "right" else "R4")},
             "goal": list(scene.goal) if scene.goal is not None else None, "tolerance_m": scene.tolerance_m,

@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from safemotion.errors import InvalidInput
+from safemotion.io import check_kind, read_document
 from safemotion.navigate.collision import inflate, rectangle
 from safemotion.robot import registry
-from safemotion.trajectory.motion import read_json
 
-FORMAT = "safemotion.scene/1"
 MAX_OBSTACLES = 1_000  # per scene: footsteps.png draws 1000 in ≈ 7 s (10 000: 45 s), the search is ms
 MAX_TARGET_POINTS = 100_000  # points of a moving target's path
 
@@ -74,9 +73,7 @@ def _number(d: dict, key: str, where: str, default=None, positive: bool = False,
 
 def scene_from_dict(d: dict) -> Scene:
     """Validate a scene dict (the file's JSON); every error names the bad field and what was expected."""
-    if not isinstance(d, dict) or d.get("format") != FORMAT:
-        got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise InvalidInput(f"not a scene: format is {got!r}, expected {FORMAT!r}")
+    check_kind(d, "scene", "scene")
     start = d.get("start")
     if not isinstance(start, dict):
         raise InvalidInput("scene: 'start' must be an object {support, x, y, yaw_deg[, posture]}")
@@ -136,4 +133,4 @@ def scene_from_dict(d: dict) -> Scene:
 
 
 def load_scene(path: str | Path) -> Scene:
-    return scene_from_dict(read_json(path))
+    return scene_from_dict(read_document(path, "scene"))

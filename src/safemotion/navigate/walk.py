@@ -11,17 +11,17 @@ library file it came from with that file's SHA-256, so its certificate can be re
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
 
 from safemotion.errors import InvalidInput
+from safemotion.io import FORMATS, check_kind, parse_document, read_document
 from safemotion.navigate.footsteps import Plan, StepSet, footsteps_dict
 from safemotion.navigate.scene import Scene
-from safemotion.trajectory.motion import Motion, read_json
+from safemotion.trajectory.motion import Motion
 
-FORMAT = "safemotion.walk/1"
+FORMAT = FORMATS["walk"]
 
 
 def _sha256(path: Path) -> str:
@@ -49,8 +49,7 @@ def walk_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
 def walk_motions(d: dict) -> tuple[list[Motion], np.ndarray]:
     """The walk's motions in order (swing, transfer, swing, …) and the world pose (x, y, yaw) of the first
     motion's support sole (the replay's origin)."""
-    if d.get("format") != FORMAT:
-        raise InvalidInput(f"not a walk file: format is {d.get('format')!r}, expected {FORMAT!r}")
+    check_kind(d, "walk", "walk")
     motions = []
     try:
         for entry in d["steps"]:
@@ -85,7 +84,7 @@ def walk_standing(robot, d: dict) -> list[tuple[str, str, object]]:
                 out.append((entry["step"], part, Standing(False, "uncertified", f"library file {path} changed since "
                                                                                  "the walk was planned")))
                 continue
-            certificate = json.loads(raw).get("certificate")
+            certificate = parse_document(raw, "motion", repr(str(path))).get("certificate")
             out.append((entry["step"], part, status(robot, {**ref["motion"], "certificate": certificate}, model=model)))
     return out
 
@@ -116,4 +115,4 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
 
 
 def load_walk(path: str | Path) -> tuple[list[Motion], np.ndarray]:
-    return walk_motions(read_json(path))
+    return walk_motions(read_document(path, "walk"))

@@ -27,6 +27,7 @@ from scipy.optimize import lsq_linear
 from safemotion.certify.binding import canonical
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.errors import InvalidInput, SafeMotionError
+from safemotion.io import json_ready, read_document, write_document
 from safemotion.model.quantities import build_model
 from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
@@ -39,13 +40,12 @@ from safemotion.robot.workspace import Workspace
 from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
 from safemotion.trajectory.bspline import SplineBasis
-from safemotion.trajectory.motion import Motion, json_ready, read_json, write_json
+from safemotion.trajectory.motion import Motion
 
 BOX_DURATION = 1.5  # s, T of the box kicks
 BOX_ROOM = 0.03  # rad: the centre is planned with first-order room for X̃ ± BOX_ROOM on the box parameters
 POSITION_TOLERANCE = 1e-5  # m: a re-plan must put the contact point this close to the target
 FAST_ITERATIONS = 15  # Gauss–Newton iterations in a covered cell's box before its proven witness is taken
-ATLAS_FORMAT = "safemotion.kick_atlas/1"
 # The shipped HOAP-3 atlas (m): a box (7 parameters) reaches a slanted band of ball positions ≈ ±6 mm in x
 # and ±1.5 mm in h about its line h − h₀ ≈ 0.4 (x − x₀); centres every 8 mm in x and 2 mm in h cover the
 # rectangle x ∈ [−1, 5] cm, h ∈ [2, 3.7] cm (`COVERAGE_RECTANGLE`); the build then fills what is left.
@@ -237,20 +237,18 @@ class Atlas:
     coverage: CoverageMap | None = None  # which box re-plans each cell of a rectangle, proven (`replan.coverage`)
 
     def save(self, path: str | Path) -> Path:
-        return write_json(path, {"format": ATLAS_FORMAT, "robot": self.robot, "support": self.support,
-                                 "duration_s": self.duration, "impact_speed_m_s": self.speed,
-                                 "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
-                                 "entries": [e.to_dict() for e in self.entries],
-                                 "coverage": self.coverage.to_dict() if self.coverage is not None else None})
+        return write_document(path, "kick_atlas", {
+            "robot": self.robot, "support": self.support, "duration_s": self.duration,
+            "impact_speed_m_s": self.speed, "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
+            "entries": [e.to_dict() for e in self.entries],
+            "coverage": self.coverage.to_dict() if self.coverage is not None else None})
 
     @staticmethod
     def load(path: str | Path) -> "Atlas":
         try:
-            d = read_json(path)
+            d = read_document(path, "kick_atlas")
         except InvalidInput as e:
             raise InvalidInput(f"cannot read the kick atlas: {e}") from None
-        if d.get("format") != ATLAS_FORMAT:
-            raise InvalidInput(f"{path} is not a kick atlas (format {d.get('format')!r}, expected {ATLAS_FORMAT!r})")
         if d.get("contact") != "cone" or Safety.from_dict(d.get("safety")) != DEFAULT_SAFETY:
             raise InvalidInput(f"{path} was built under another contact model or safety margins "
                                f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "

@@ -4,7 +4,6 @@ solver record and, when `simulate` wrote `simulation.json` beside it, the replay
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -12,13 +11,14 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from safemotion.certify.certificate import Certificate
+from safemotion.io import read_document
 from safemotion.model.evaluate import motion_evaluator
 from safemotion.report.page import certificate_table, facts, image, record, write_page
 from safemotion.report.viewer3d import FLOOR_Z, Placed, Scene3D, to_world
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import sole_polygon
-from safemotion.trajectory.motion import Motion, read_json
+from safemotion.trajectory.motion import Motion
 
 SAMPLES_PER_S = 400  # model evaluations drawn as lines (ZMP, swing path)
 COLOURS = {"support": 0x2CA02C, "zmp": 0xD62728, "swing": 0x1F77B4, "right": 0xD62728, "left": 0x1F77B4,
@@ -101,7 +101,7 @@ def _replay(scene: Scene3D, folders: list[Path | None], origin=None) -> list[tup
         path = Path(folder) / "simulation.json" if folder is not None else None
         if path is None or not path.exists():
             continue
-        traj = read_json(path).get("trajectory")
+        traj = read_document(path, "simulation").get("trajectory")
         if not traj:
             continue
         base = np.asarray(traj["base_pose"], float)
@@ -181,7 +181,7 @@ def _simulation_section(folders: list[Path]) -> tuple[str, str] | None:
         return None
     folder = found[0]
     path = folder / "simulation.json"
-    sim = read_json(path)
+    sim = read_document(path, "simulation")
     keys = ("fell", "support_slip_loaded_max_mm", "support_yaw_max_deg", "support_tilt_max_deg", "landing_error_mm",
             "loaded_slip_max_mm", "tracking_error_max_deg", "cop_vs_zmp_rms_mm", "torque_ratio_max",
             "impact_error_mm", "duration_s", "hold_s")
@@ -227,7 +227,7 @@ def _walk_certificates(walk: dict, standings: list) -> str:
         ref = entry[part]
         margin = ""
         if standing.certified:
-            c = Certificate.from_dict(json.loads((folder / ref["library_file"]).read_bytes())["certificate"])
+            c = Certificate.from_dict(read_document(folder / ref["library_file"], "motion")["certificate"])
             margin = f"{c.margins().min():.3f}"
         label = "certified" if standing.certified else f"{standing.status}: {standing.reason}"
         rows.append(f"<tr><td>{i}</td><td>{entry['step']}</td><td>{part}</td><td>{ref['library_file']}</td>"

@@ -12,8 +12,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from safemotion.atomic import atomic_path  # noqa: E402
 from safemotion.certify.certificate import Certifier  # noqa: E402
 from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
+from safemotion.io import FORMATS  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.replan.box import BoxCertifier, ParameterBox  # noqa: E402
 from safemotion.replan.coverage import CoverageMap, coverage_map  # noqa: E402
@@ -46,7 +48,8 @@ def plot_coverage(replanner: Replanner, cover: CoverageMap, path: Path) -> Path:
     ax.set_title(f"Certified coverage: {s['covered_cells']}/{s['cells']} cells of {(cover.x[1] - cover.x[0]) * 1000:.1f} mm, "
                  f"{state} ({len(replanner.atlas.entries)} boxes)", fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return path
 
@@ -61,10 +64,15 @@ def reachable_report(replanner: Replanner, path: Path, cover: CoverageMap | None
         cover = coverage_map(replanner, (min(xs) - 0.008, max(xs) + 0.008),
                              (max(min(hs) - 0.005, 0.001), min(max(hs) + 0.005, 0.059)))
     plot_coverage(replanner, cover, path)
-    return {"coverage": cover.summary(), "what": "a cell is covered when some box of the atlas is proven (interval "
-            "mean-value form over the cell) to hold, for every ball position of the cell, a motion whose contact point "
-            f"is within {cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box",
-            "map": cover.to_dict()}
+    return reachable(cover)
+
+
+def reachable(cover: CoverageMap) -> dict:
+    """The `safemotion.reachable/1` document of a coverage map (`reachable.json`)."""
+    what = ("a cell is covered when some box of the atlas is proven (interval mean-value form over the cell) "
+            "to hold, for every ball position of the cell, a motion whose contact point is within "
+            f"{cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box")
+    return {"format": FORMATS["reachable"], "coverage": cover.summary(), "what": what, "map": cover.to_dict()}
 
 
 def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
@@ -124,7 +132,8 @@ def plot_replan(robot, box: ParameterBox, motion: Motion, centre: Motion, path: 
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("Re-planned kick inside a proven box: swing-foot contact point and ZMP (support sole frame); "
                  "green: interval enclosure over the whole box", fontsize=10)
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from safemotion.atomic import atomic_path  # noqa: E402
 from safemotion.model.double_support import model_for  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
@@ -110,6 +111,7 @@ def plot_step(robot: Robot, library, name: str, out: str | Path) -> list[Path]:
             ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     path = out / f"step_{name}.png"
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return [path]

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from safemotion.atomic import atomic_path
 from safemotion.certify.certificate import Certificate
+from safemotion.io import write_text
 
 
 def image(path: Path, caption: str) -> str:
@@ -64,10 +64,7 @@ def write_page(path: Path, title: str, viewer_page: str, sections: list[tuple[st
     """Write `path` atomically: title, viewer, then each (heading, html) section."""
     body = "".join(f"<section><h2>{html.escape(h)}</h2>{content}</section>" for h, content in sections)
     text = PAGE.format(title=html.escape(title), viewer=html.escape(viewer_page, quote=True), body=body)
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return path
+    return write_text(path, text)
 
 
 PAGE = """<!DOCTYPE html>

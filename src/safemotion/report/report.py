@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from safemotion.atomic import atomic_path
 from safemotion.certify.certificate import Certificate
+from safemotion.io import write_document, write_text
 from safemotion.model.evaluate import motion_evaluator
 from safemotion.report.library import plot_double_support
 from safemotion.report.plots import plot_limits, plot_swing_foot, plot_zmp
 from safemotion.robot.load import Robot
-from safemotion.trajectory.motion import Motion, write_json
+from safemotion.trajectory.motion import Motion
 
 
 def planner_instants(result) -> np.ndarray | None:
@@ -100,11 +100,9 @@ def write_report(robot: Robot, result, outdir: str | Path, name: str = "motion",
     files.update(plots)
     text = "# " + f"{result.motion.task.get('name', 'motion')} — {robot.name}\n\n```\n" + "\n".join(summary_lines(result))
     text += "\n```\n\n" + "\n\n".join(f"![{k}]({p.name})" for k, p in plots.items()) + "\n"
-    with atomic_path(out / "summary.md") as tmp:
-        tmp.write_text(text)
-    files["summary"] = out / "summary.md"
+    files["summary"] = write_text(out / "summary.md", text)
     record = {"method": result.method, "rounds": result.rounds}
-    write_json(out / "rounds.json", record)
+    write_document(out / "rounds.json", "rounds", record)
     if html:
         files.update(write_views(robot, result.motion, result.certificate, out, summary_lines(result),
                                  {**plots, **(extra_plots or {})}, {**record, "solver": result.motion.solver,

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput, InvalidModel, UnknownFrame, UnknownJoint
+from safemotion.io import check_kind
 from safemotion.robot import registry
 
 FEET = ("right", "left")
@@ -111,6 +112,9 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         raise InvalidInput(f"robot must be a bundled name, a URDF path or a description object, got {description!r}")
     if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
         raise InvalidInput(f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}")
+    if "format" in description:  # a `safemotion.robot/1` file
+        check_kind(dict(description), "robot", "robot description")
+        description = {k: v for k, v in description.items() if k != "format"}
     allowed = {"name", "urdf", "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
                "collision_radius", "fixed_joints"}
     unknown = set(description) - allowed

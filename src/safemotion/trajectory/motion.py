@@ -10,11 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from safemotion.atomic import atomic_path
 from safemotion.errors import InvalidInput
+from safemotion.io import FORMATS, check_kind, json_ready, read_document, write_document, write_text
 from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
 
-FORMAT = "safemotion.motion/1"
+FORMAT = FORMATS["motion"]
 
 
 @dataclass(frozen=True)
@@ -92,9 +92,7 @@ class Motion:
         """A motion from its JSON form. Its portable `splines`, when present, must be exactly the curve of its
         `parametrisation` (compared as exact rational polynomial pieces): a file whose splines say one thing
         and whose parametrisation another is refused, whatever the size of the difference."""
-        if not isinstance(d, dict) or d.get("format") != FORMAT:
-            got = d.get("format") if isinstance(d, dict) else type(d).__name__
-            raise InvalidInput(f"not a motion file: format is {got!r}, expected {FORMAT!r}")
+        check_kind(d, "motion", "motion")
         for key in ("robot", "support", "joints", "duration", "parametrisation"):
             if key not in d:
                 raise InvalidInput(f"motion file is missing field {key!r}")
@@ -130,11 +128,11 @@ class Motion:
 
     def save(self, path: str | Path) -> Path:
         """Write the JSON atomically (a temporary file renamed into place)."""
-        return write_json(path, self.to_dict())
+        return write_document(path, "motion", self.to_dict())
 
     @staticmethod
     def load(path: str | Path) -> "Motion":
-        return Motion.from_dict(read_json(path))
+        return Motion.from_dict(read_document(path, "motion"))
 
 
 def numbers(value, what: str, ndim: int) -> np.ndarray:
@@ -185,66 +183,22 @@ def check_same_curve(motion: Motion, d: dict) -> None:
 
 
 def read_json(path: str | Path) -> dict:
-    """A JSON object from `path`; unreadable, malformed, too deeply nested, NaN/Infinity literals and numbers
-    beyond the float range are `InvalidInput` naming the file (never a RecursionError or OverflowError)."""
-    def no_constant(name: str):
-        raise ValueError(f"{name} is not a number JSON allows (write a finite number)")
-
-    def finite_float(text: str) -> float:
-        value = float(text)
-        if not math.isfinite(value):
-            raise ValueError(f"number {text[:40]} is beyond the float range (|x| < 1.8e308)")
-        return value
-
-    def bounded_int(text: str) -> int:
-        if len(text.lstrip("-")) > 308:
-            raise ValueError(f"integer of {len(text.lstrip('-'))} digits is beyond the float range (|x| < 1e308)")
-        return int(text)
-
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f, parse_constant=no_constant, parse_float=finite_float, parse_int=bounded_int)
-    except RecursionError:
-        raise InvalidInput(f"cannot read JSON file {str(path)!r}: nested too deeply") from None
-    except (OSError, ValueError) as exc:  # ValueError: JSONDecodeError, UnicodeDecodeError, the guards above
-        raise InvalidInput(f"cannot read JSON file {str(path)!r}: {exc}") from None
-    if not isinstance(data, dict):
-        raise InvalidInput(f"JSON file {str(path)!r} must hold a JSON object, got a {type(data).__name__}")
-    return data
+    """Any JSON object from `path`, its tag unchecked: the old name of `io.read_document(path, None)`."""
+    return read_document(path, None)
 
 
 def read_motion(path: str | Path):
     """A motion file as a `Motion` (written by safemotion: it has `parametrisation`) or, from its portable
     `splines` field alone, as a `trajectory.spline.SplineMotion` (any planner's B-splines)."""
     from safemotion.trajectory.spline import SplineMotion
-    data = read_json(path)
-    if data.get("format", FORMAT) != FORMAT:
-        raise InvalidInput(f"not a motion file: format is {data.get('format')!r}, expected {FORMAT!r}")
-    if "parametrisation" in data:
-        return Motion.from_dict({**data, "format": FORMAT})
-    return SplineMotion.from_dict(data)
-
-
-def json_ready(obj):
-    """`obj` as written to JSON: non-finite floats as strings ("inf", "nan"), tuples as lists."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return str(obj)
-    if isinstance(obj, dict):
-        return {k: json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return json_ready(obj.item())
-    return obj
+    data = read_document(path, "motion")
+    return Motion.from_dict(data) if "parametrisation" in data else SplineMotion.from_dict(data)
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Write `data` as JSON to `path` atomically (`safemotion.atomic`)."""
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        with open(tmp, "w") as f:
-            json.dump(json_ready(data), f, indent=1)
-    return path
+    """`data` as JSON, atomically, as it is (tagged or not): the old writer; `io.write_document` tags. (A
+    motion's certificate covers its every field, `format` too: a tag must be there before it is sealed.)"""
+    return write_text(path, json.dumps(json_ready(data), indent=1))
 
 
 def rest_motion(robot, support: str, duration: float, n_coefficients: int = 5, posture=None) -> Motion:
