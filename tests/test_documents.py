@@ -92,6 +92,19 @@ def _robot_description(hoap3) -> dict:
             "fixed_joints": {"head_pan": 0.0}}
 
 
+def test_verify_write_tags_an_untagged_file_before_sealing_it(hoap3, tmp_path):
+    """Portable splines (untagged) certified with --write: the file gets its tag, and the seal covers it."""
+    from safemotion.certify.binding import status
+    from safemotion.trajectory.motion import read_motion, rest_motion
+
+    d = io.read_document(rest_motion(hoap3, "right", 0.6).save(tmp_path / "m.json"), "motion")
+    path = tmp_path / "splines.json"
+    path.write_text(json.dumps({k: d[k] for k in ("robot", "support", "joints", "duration", "splines")}))
+    assert main(["verify", str(path), "--only", "q", "--write"]) == 0
+    data = assert_valid(path, "motion")
+    assert status(hoap3, data, read_motion(path)).status == "partial"  # not "uncertified": still bound
+
+
 def test_old_untagged_files_still_read(tmp_path):
     """simulation.json and an atlas build's box files written before their tag: read back as before."""
     (tmp_path / "simulation.json").write_text(json.dumps({"fell": False, "trajectory": None}))
@@ -125,7 +138,7 @@ def test_a_file_of_another_kind_is_named(hoap3, tmp_path, capsys):
     with pytest.raises(InvalidInput, match="expected a safemotion.library/1 file, got safemotion.motion/1"):
         Library.load(tmp_path)
     code = main(["verify", str(motion), "--robot", str(motion)])
-    assert code == 3 and "robot description: expected a safemotion.robot/1 file, got safemotion.motion/1" in \
+    assert code == 3 and f"{str(motion)!r}: expected a safemotion.robot/1 file, got safemotion.motion/1" in \
         capsys.readouterr().err
 
 

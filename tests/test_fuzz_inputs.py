@@ -17,11 +17,12 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
-from test_documents import assert_valid
 
 import safemotion
 from safemotion.cli import main
-from safemotion.trajectory.motion import read_json, rest_motion
+from safemotion.io import read_document
+from safemotion.trajectory.motion import rest_motion
+from test_documents import assert_valid
 
 DATA = Path(safemotion.__file__).parent / "data"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -44,18 +45,18 @@ def files(tmp_path_factory, hoap3) -> dict:
     """Valid documents (as dicts) of each format, and the folder holding the ones read by path."""
     root = tmp_path_factory.mktemp("valid")
     rest_motion(hoap3, "right", 0.6).save(root / "motion.json")
-    motion = read_json(root / "motion.json")
+    motion = read_document(root / "motion.json", "motion")
     portable = {k: motion[k] for k in ("robot", "support", "joints", "splines")}
     robot = {"name": "hoap3", "mu": 0.5, "dq_max": 6.0, "tau_max": {j: 3.0 for j in hoap3.leg_joints},
              "soles": {f: {"frame": s["frame"], "x": list(s["x"]), "y": list(s["y"])} for f, s in hoap3.soles.items()},
              "fixed_joints": {"head_pan": 0.0}}
-    atlas = read_json(DATA / "kick_atlas_hoap3.json")
+    atlas = read_document(DATA / "kick_atlas_hoap3.json", "kick_atlas")
     atlas = {**atlas, "entries": atlas["entries"][:2], "coverage": None}  # small: read fast
     library = root / "library"
     shutil.copytree(DATA / "step_library_hoap3", library)
     return {"root": root, "motion": motion, "portable": portable, "robot": robot,
-            "scene": read_json(EXAMPLES / "scene_obstacles.json"), "atlas": atlas,
-            "index": read_json(library / "index.json"), "library": library}
+            "scene": read_document(EXAMPLES / "scene_obstacles.json", "scene"), "atlas": atlas,
+            "index": read_document(library / "index.json", "library"), "library": library}
 
 
 # ------------------------------------------------------------------ mutations

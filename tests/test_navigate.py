@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from shapely.geometry import Polygon
-from test_documents import assert_valid
 
 from safemotion.cli import default_library_path, main
 from safemotion.errors import InfeasibleTask, InvalidInput
@@ -19,6 +18,7 @@ from safemotion.navigate.footsteps import StepSet, astar, compose, footsteps_dic
 from safemotion.navigate.scene import scene_from_dict
 from safemotion.navigate.swept import swept_footprint
 from safemotion.tasks.postures import step as graph_step, step_graph
+from test_documents import assert_valid
 
 
 @pytest.fixture(scope="module")
@@ -198,14 +198,14 @@ def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, s
     """The thesis's Fig. 6.16 experiment: a ≥ 10-step walk among obstacles, stitched from the library and
     replayed in MuJoCo in one simulation (torques clipped): no fall, every landing within 1 cm and 3° of
     its plan, the last foot within the goal's tolerance."""
+    from safemotion.io import write_document
     from safemotion.navigate.scene import load_scene
     from safemotion.navigate.walk import load_walk, walk_dict
     from safemotion.simulate.replay import Replay
-    from safemotion.trajectory.motion import write_json
     sc = load_scene("examples/scene_obstacles.json")
     plan = astar(steps, sc)
     assert len(plan.moves) >= 10
-    path = write_json(tmp_path / "walk.json", walk_dict(steps, sc, plan))
+    path = write_document(tmp_path / "walk.json", "walk", walk_dict(steps, sc, plan))
     motions, origin = load_walk(path)
     assert len(motions) == 2 * len(plan.moves) and np.allclose(origin, sc.start)
     sim = Replay(hoap3).run(motions)

@@ -6,7 +6,6 @@ import json
 import numpy as np
 import pytest
 from reference import pinocchio_dynamics
-from test_documents import assert_valid
 
 import safemotion as sm
 from safemotion.certify.constraints import DEFAULT_SAFETY, GROUND_TOLERANCE, cone_rows, sole_corners
@@ -16,6 +15,7 @@ from safemotion.plan import methods
 from safemotion.plan.guaranteed import SupremumRows
 from safemotion.plan.problem import Problem
 from safemotion.tasks.step import step_task
+from test_documents import assert_valid
 
 pytestmark = pytest.mark.slow
 

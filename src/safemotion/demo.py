@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+from safemotion.io import write_text
 from safemotion.output import final
 from safemotion.plan.request import PlanRequest, plan_request
 from safemotion.report.report import report_file, summary_lines, write_report
@@ -44,8 +45,7 @@ def run(out: str | Path, html: bool = True, echo: Callable[[str], None] = print,
     path, plot = write_replay(replayed, out)
     echo("\n".join(replayed.lines()))
     echo(f"replay          {final(path)}\nplot            {final(plot)}")
-    with open(out / "summary.md", "a") as f:
-        f.write(REPLAY_SECTION)
+    write_text(out / "summary.md", (out / "summary.md").read_text(encoding="utf-8") + REPLAY_SECTION)
     if html:  # again, now with the replay
         page = report_file(out / "motion.json", out, refresh=True)["report"]
         echo(f"report          {final(page)}  (open it in a browser: the step in 3D, plots, certificate)")

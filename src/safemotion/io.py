@@ -62,10 +62,10 @@ def _bounded_int(text: str) -> int:
     return int(text)
 
 
-def parse_document(raw: bytes, kinds: str | Iterable[str] | None, where: str) -> dict:
-    """The document in `raw` (UTF-8 JSON text), of one of `kinds` (`check_kind`; None: any JSON object).
-    Malformed text, nesting too deep, NaN/Infinity literals, numbers beyond the float range and anything but
-    an object are `InvalidInput` naming `where` (never a RecursionError or OverflowError)."""
+def parse_document(raw: bytes, kinds: str | Iterable[str], where: str) -> dict:
+    """The document in `raw` (UTF-8 JSON text), of one of `kinds` (`check_kind`). Malformed text, nesting
+    too deep, NaN/Infinity literals, numbers beyond the float range and anything but an object are
+    `InvalidInput` naming `where` (never a RecursionError or OverflowError)."""
     try:
         data = json.loads(raw.decode("utf-8"), parse_constant=_no_constant, parse_float=_finite_float,
                           parse_int=_bounded_int)
@@ -75,12 +75,11 @@ def parse_document(raw: bytes, kinds: str | Iterable[str] | None, where: str) ->
         raise InvalidInput(f"cannot read JSON file {where}: {exc}") from None
     if not isinstance(data, dict):
         raise InvalidInput(f"JSON file {where} must hold a JSON object, got a {type(data).__name__}")
-    if kinds is not None:
-        check_kind(data, kinds, where)
+    check_kind(data, kinds, where)
     return data
 
 
-def read_document(path: str | Path, kinds: str | Iterable[str] | None) -> dict:
+def read_document(path: str | Path, kinds: str | Iterable[str]) -> dict:
     """The document at `path`, of one of `kinds` (see `parse_document`); an unreadable file, or one over
     `MAX_BYTES`, is `InvalidInput` naming it."""
     where = repr(str(path))

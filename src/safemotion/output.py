@@ -3,7 +3,7 @@ target and moved into place only when the command succeeds; on any failure (an e
 Ctrl-C) the staging folder is removed and the target is as it was.
 
     with staged(args.output) as out:   # refuses at once an existing file or an uncreatable folder
-        write_json(out / "motion.json", …)
+        write_document(out / "motion.json", "motion", …)
         print(final(out / "motion.json"))   # the path the file will have
 
 A new target is the staging folder renamed (one atomic step); into an existing one, each file is moved

@@ -10,8 +10,9 @@ from safemotion.certify.binding import required_kinds, seal
 from safemotion.certify.certificate import DEFAULT_TIGHTNESS, Certificate, certify, certify_splines
 from safemotion.certify.constraints import ALL_KINDS, Safety
 from safemotion.errors import SafeMotionError
+from safemotion.io import FORMATS, read_document, write_document
 from safemotion.robot.load import Robot, robot_from_description
-from safemotion.trajectory.motion import Motion, read_json, read_motion, write_json
+from safemotion.trajectory.motion import Motion, read_motion
 
 EXIT_CODE = {"certified": 0, "violated": 1, "undecided": 4}  # of `safemotion verify` and `kick replan`
 
@@ -20,7 +21,8 @@ def file_robot(motion_robot, motion_path: str | Path, fixed_joints=None, robot_f
     """The robot a motion file names (its 'robot' field), or the description file `robot_file` instead;
     relative paths are taken against the folder of the file that holds them."""
     if robot_file:
-        return robot_from_description(read_json(robot_file), Path(robot_file).parent, fixed_joints)
+        description = read_document(robot_file, "robot")
+        return robot_from_description(description, Path(robot_file).parent, fixed_joints)
     if motion_robot is None:
         raise SafeMotionError("the motion file names no robot: give it a 'robot' field or --robot robot.json")
     return robot_from_description(motion_robot, Path(motion_path).parent, fixed_joints)
@@ -109,11 +111,12 @@ class Verification:
         return lines
 
     def write(self) -> Path:
-        """Embed the certificate, sealed to the content (SHA-256), into the file; a partial check never
-        flags it certified."""
-        data = {**self.data, "certified": self.certificate.certified and not self.partial,
-                "certificate": seal(self.robot, self.data, self.certificate)}
-        return write_json(self.path, data)
+        """Embed the certificate, sealed to the content (SHA-256; an untagged file gets its tag first: the
+        seal covers it), into the file; a partial check never flags it certified."""
+        data = {"format": FORMATS["motion"], **self.data}
+        data.update(certified=self.certificate.certified and not self.partial,
+                    certificate=seal(self.robot, data, self.certificate))
+        return write_document(self.path, "motion", data)
 
 
 def verify_file(path: str | Path, *, only: str | None = None, contact: str = "cone", safety: str | None = None,
@@ -125,7 +128,7 @@ def verify_file(path: str | Path, *, only: str | None = None, contact: str = "co
     `safety`: limits shrunk as in `Safety.parse` (None: the motion's own task safety); `uncertain`: a robot
     family as in `Uncertainty.parse` (None: the family the motion was planned for, if any); `intervals`: K
     intervals covering [0, T] (None: the knot spans); `full`: settle every sign even after a violation."""
-    data = read_json(path)
+    data = read_document(path, "motion")
     motion = read_motion(path)
     fixed = getattr(motion, "fixed_joints", None) or data.get("fixed_joints") or None
     robot = file_robot(motion.robot, path, fixed, robot_file)

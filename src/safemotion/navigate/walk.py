@@ -21,8 +21,6 @@ from safemotion.navigate.footsteps import Plan, StepSet, footsteps_dict
 from safemotion.navigate.scene import Scene
 from safemotion.trajectory.motion import Motion
 
-FORMAT = FORMATS["walk"]
-
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
@@ -40,8 +38,8 @@ def walk_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
             motion.pop("solver", None)
             entry[part] = {"library_file": rel, "sha256": _sha256(lib.folder / rel), "motion": motion}
         entries.append(entry)
-    return {"format": FORMAT, "footsteps": footsteps_dict(steps, scene, plan), "library": str(lib.folder),
-            "library_model_hash": lib.index.get("model_hash"), "steps": entries,
+    return {"format": FORMATS["walk"], "footsteps": footsteps_dict(steps, scene, plan),
+            "library": str(lib.folder), "library_model_hash": lib.index.get("model_hash"), "steps": entries,
             "obstacles": [[float(v) for v in r] for r in scene.obstacles], "margin_m": float(scene.margin_m),
             "world": "x forward, y left (m); support_pose places each motion's support sole frame"}
 

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from safemotion.atomic import atomic_path  # noqa: E402
 from safemotion.certify.certificate import Certifier  # noqa: E402
 from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
-from safemotion.io import FORMATS  # noqa: E402
+from safemotion.io import write_document, write_text  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.replan.box import BoxCertifier, ParameterBox  # noqa: E402
 from safemotion.replan.coverage import CoverageMap, coverage_map  # noqa: E402
@@ -68,11 +68,11 @@ def reachable_report(replanner: Replanner, path: Path, cover: CoverageMap | None
 
 
 def reachable(cover: CoverageMap) -> dict:
-    """The `safemotion.reachable/1` document of a coverage map (`reachable.json`)."""
+    """The content of `reachable.json` (`safemotion.reachable/1`): a coverage map and its summary."""
     what = ("a cell is covered when some box of the atlas is proven (interval mean-value form over the cell) "
             "to hold, for every ball position of the cell, a motion whose contact point is within "
             f"{cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box")
-    return {"format": FORMATS["reachable"], "coverage": cover.summary(), "what": what, "map": cover.to_dict()}
+    return {"coverage": cover.summary(), "what": what, "map": cover.to_dict()}
 
 
 def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
@@ -178,15 +178,14 @@ def write_box_page(robot, problem, result, before, after, x_cm: float, h_cm: flo
     write_report(robot, result, out / "centre")
     text = (f"# Feasible box around the kick x = {x_cm} cm, h = {h_cm} cm (T = {problem.task.duration_bounds[0]} s)"
             f"\n\n{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
-    (out / "box.md").write_text(text)
+    write_text(out / "box.md", text)
 
 
 def write_atlas_files(replanner: Replanner, out: Path) -> tuple[Path, dict]:
     """kick_atlas.json, reachable.png and reachable.json of an atlas, into `out`: (the atlas path, the
     coverage summary)."""
-    from safemotion.trajectory.motion import write_json
     out = Path(out)
     path = replanner.atlas.save(out / "kick_atlas.json")
     reach = reachable_report(replanner, out / "reachable.png")
-    write_json(out / "reachable.json", reach)
+    write_document(out / "reachable.json", "reachable", reach)
     return path, reach["coverage"]

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from safemotion.certify.certificate import Certificate
-from safemotion.io import write_document, write_text
+from safemotion.io import FORMATS, read_document, write_document, write_text
 from safemotion.model.evaluate import motion_evaluator
 from safemotion.report.library import plot_double_support
 from safemotion.report.plots import plot_limits, plot_swing_foot, plot_zmp
@@ -189,19 +189,15 @@ def report_file(path: str | Path, outdir: str | Path, robot_file: str | None = N
     names (or the description `robot_file`). `refresh`: as in `report_motion_file`."""
     from safemotion.certify.verify import file_robot
     from safemotion.errors import SafeMotionError
-    from safemotion.navigate.walk import FORMAT as WALK, walk_motions
-    from safemotion.trajectory.motion import FORMAT as MOTION, read_json
+    from safemotion.navigate.walk import walk_motions
 
-    data = read_json(path)
-    fmt = data.get("format", MOTION if ("parametrisation" in data or "splines" in data) else None)
-    if fmt not in (WALK, MOTION):
-        raise SafeMotionError(f"{str(path)!r} is not a motion or walk file: format is {fmt!r}, expected {MOTION!r} "
-                              f"or {WALK!r}")
+    data = read_document(path, ("motion", "walk"))
+    fmt = data.get("format", FORMATS["motion"])
     try:
-        if fmt == WALK:
+        if fmt == FORMATS["walk"]:
             robot = file_robot(walk_motions(data)[0][0].robot, path, None, robot_file)
             return report_walk_file(robot, data, outdir, Path(path).parent)
-        if "parametrisation" not in data:
+        if "splines" in data and "parametrisation" not in data:
             raise SafeMotionError(f"{str(path)!r} holds portable splines only: `verify` certifies it, the report "
                                   "needs a safemotion motion file (with 'parametrisation')")
         motion = Motion.from_dict(data)

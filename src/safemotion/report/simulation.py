@@ -63,12 +63,13 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
 def write_replay(replayed, out: str | Path) -> tuple[Path, Path]:
     """simulation.json (the files replayed, as their final paths, and every measured number) and
     simulation.png of a `simulate.files.FileReplay`, into `out`."""
+    from safemotion.io import write_document
     from safemotion.output import final
-    from safemotion.trajectory.motion import write_json
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = replayed.files
     named = [str(final(f)) for f in files] if len(files) > 1 else str(final(files[0]))
-    path = write_json(out / "simulation.json", {"motion": named, **replayed.simulation.to_dict()})
+    document = {"motion": named, **replayed.simulation.to_dict()}
+    path = write_document(out / "simulation.json", "simulation", document)
     plot = plot_simulation(replayed.robot, replayed.motions[0], replayed.simulation, out / "simulation.png")
     return path, plot

@@ -6,14 +6,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from safemotion.atomic import atomic_path
+from safemotion.io import write_document, write_text
 from safemotion.navigate.footsteps import Plan, StepSet, footsteps_dict
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.walk import ground_paths, walk_dict
 from safemotion.output import final
 from safemotion.report.footsteps import plot_footsteps
 from safemotion.robot.load import Robot
-from safemotion.trajectory.motion import write_json
 
 
 def plan_summary(footsteps: dict, plan: Plan, scene_label: str) -> str:
@@ -40,13 +39,12 @@ def write_footstep_plan(robot: Robot, steps: StepSet, scene: Scene, plan: Plan, 
     walk["footsteps"] = footsteps
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "footsteps.json", footsteps)
-    write_json(out / "walk.json", walk)
+    write_document(out / "footsteps.json", "footsteps", footsteps)
+    write_document(out / "walk.json", "walk", walk)
     plot = plot_footsteps(steps, scene, plan, out / "footsteps.png",
                           paths=ground_paths(robot, walk) if plan.moves else None,
                           targets=(extra or {}).get("targets"))
-    with atomic_path(out / "summary.md") as tmp:
-        tmp.write_text(plan_summary(footsteps, plan, scene_label))
+    write_text(out / "summary.md", plan_summary(footsteps, plan, scene_label))
     lines.append(f"footsteps  {len(plan.moves)} steps, cost {plan.cost:.4f} ({plan.method}, {plan.expansions} "
                  f"expansions, {plan.seconds * 1e3:.1f} ms)")
     lines.append(f"files      {final(out / 'footsteps.json')}, {final(out / 'walk.json')}, {final(plot)}, "

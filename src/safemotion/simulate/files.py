@@ -12,12 +12,13 @@ import numpy as np
 from safemotion.certify.binding import Standing, status
 from safemotion.certify.verify import file_robot
 from safemotion.errors import SafeMotionError
+from safemotion.io import FORMATS, read_document
 from safemotion.navigate.footsteps import compose
-from safemotion.navigate.walk import FORMAT as WALK, walk_motions, walk_standing
+from safemotion.navigate.walk import walk_motions, walk_standing
 from safemotion.robot.load import Robot
 from safemotion.simulate.mjcf import PhysicsOptions
 from safemotion.simulate.replay import LOADED_SHARE, Controller, Replay, Simulation
-from safemotion.trajectory.motion import read_json, read_motion
+from safemotion.trajectory.motion import read_motion
 
 
 @dataclass
@@ -90,8 +91,8 @@ def read_replayed(files: list[str | Path]) -> tuple[list, dict | None]:
     """The motions of `files` in order (a walk file alone holds a whole sequence) and the walk, if one."""
     motions, walk = [], None
     for f in files:
-        data = read_json(f)
-        if data.get("format") == WALK:
+        data = read_document(f, ("motion", "walk"))
+        if data.get("format") == FORMATS["walk"]:
             if len(files) > 1:
                 raise SafeMotionError("a walk file is replayed on its own, not with other motion files")
             walk = data
@@ -108,11 +109,12 @@ def replay_files(files: list[str | Path], controller: Controller = Controller(),
     names (or the description `robot_file`)."""
     files = [str(f) for f in files]
     motions, walk = read_replayed(files)
-    fixed = getattr(motions[0], "fixed_joints", None) or read_json(files[0]).get("fixed_joints") or None
+    first = read_document(files[0], ("motion", "walk"))
+    fixed = getattr(motions[0], "fixed_joints", None) or first.get("fixed_joints") or None
     robot = file_robot(motions[0].robot, files[0], fixed, robot_file)
     if walk is not None:
         standings = [st for _, _, st in walk_standing(robot, walk)]
     else:
-        standings = [status(robot, read_json(f), m) for f, m in zip(files, motions)]
+        standings = [status(robot, read_document(f, "motion"), m) for f, m in zip(files, motions)]
     sim = Replay(robot, options).run(motions if len(motions) > 1 else motions[0], controller, hold_s=hold_s)
     return FileReplay(files, motions, walk, robot, standings, controller, sim)

@@ -22,7 +22,6 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput
-from safemotion.io import FORMATS
 from safemotion.model.evaluate import Evaluator, motion_evaluator
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
@@ -102,9 +101,9 @@ class Simulation:
     series: dict = field(repr=False, default_factory=dict)
 
     def to_dict(self) -> dict:
-        """The `safemotion.simulation/1` document: every measured number, and the simulated motion itself
-        (≤ TRAJECTORY_HZ samples per second) to draw beside the plan."""
-        out = {"format": FORMATS["simulation"], **{k: v for k, v in asdict(self).items() if k != "series"}}
+        """Every measured number, and the simulated motion itself (≤ TRAJECTORY_HZ samples per second) to
+        draw beside the plan."""
+        out = {k: v for k, v in asdict(self).items() if k != "series"}
         s = self.series
         if len(s.get("t", ())) and len(s.get("q", ())):
             step = max(1, int(round(1.0 / (TRAJECTORY_HZ * max(float(np.median(np.diff(s["t"]))), 1e-9)))))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -11,10 +10,8 @@ from typing import Any
 import numpy as np
 
 from safemotion.errors import InvalidInput
-from safemotion.io import FORMATS, check_kind, json_ready, read_document, write_document, write_text
+from safemotion.io import FORMATS, check_kind, read_document, write_document
 from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
-
-FORMAT = FORMATS["motion"]
 
 
 @dataclass(frozen=True)
@@ -78,8 +75,8 @@ class Motion:
     def to_dict(self) -> dict[str, Any]:
         splines = [{"knots": s.t.tolist(), "coefficients": s.c.tolist(), "degree": DEGREE}
                    for s in self.trajectory.scipy_splines()]
-        return {"format": FORMAT, "robot": self.robot, "support": self.support, "joints": list(self.joints),
-                "duration": self.duration, "splines": splines,
+        return {"format": FORMATS["motion"], "robot": self.robot, "support": self.support,
+                "joints": list(self.joints), "duration": self.duration, "splines": splines,
                 "parametrisation": {"kind": "clamped uniform cubic B-spline, 3 tied control points at each end",
                                     "n_coefficients": self.trajectory.coefficients.shape[1],
                                     "coefficients": self.trajectory.coefficients.tolist()},
@@ -182,23 +179,12 @@ def check_same_curve(motion: Motion, d: dict) -> None:
                                    "would be the motion?")
 
 
-def read_json(path: str | Path) -> dict:
-    """Any JSON object from `path`, its tag unchecked: the old name of `io.read_document(path, None)`."""
-    return read_document(path, None)
-
-
 def read_motion(path: str | Path):
     """A motion file as a `Motion` (written by safemotion: it has `parametrisation`) or, from its portable
     `splines` field alone, as a `trajectory.spline.SplineMotion` (any planner's B-splines)."""
     from safemotion.trajectory.spline import SplineMotion
     data = read_document(path, "motion")
     return Motion.from_dict(data) if "parametrisation" in data else SplineMotion.from_dict(data)
-
-
-def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """`data` as JSON, atomically, as it is (tagged or not): the old writer; `io.write_document` tags. (A
-    motion's certificate covers its every field, `format` too: a tag must be there before it is sealed.)"""
-    return write_text(path, json.dumps(json_ready(data), indent=1))
 
 
 def rest_motion(robot, support: str, duration: float, n_coefficients: int = 5, posture=None) -> Motion:
