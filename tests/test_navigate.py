@@ -18,6 +18,7 @@ from safemotion.navigate.footsteps import StepSet, astar, compose, footsteps_dic
 from safemotion.navigate.scene import scene_from_dict
 from safemotion.navigate.swept import swept_footprint
 from safemotion.tasks.postures import step as graph_step, step_graph
+from test_documents import assert_valid
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +175,8 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     assert main(["walk", str(path), "-o", str(out)]) == 0
     for f in ("footsteps.json", "walk.json", "footsteps.png", "summary.md"):
         assert (out / f).is_file(), f
-    d = json.loads((out / "footsteps.json").read_text())
+    d = assert_valid(out / "footsteps.json", "footsteps")
+    assert_valid(out / "walk.json", "walk")
     assert d["steps"] and d["method"] == "astar"
     for method, name in (("directional", "directional"), ("mha", "SMHA*")):
         other = tmp_path / method
@@ -186,7 +188,7 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
     assert not (tmp_path / "refused").exists()
     assert main(["follow", "examples/scene_follow.json", "-o", str(tmp_path / "follow")]) == 0
-    assert json.loads((tmp_path / "follow" / "footsteps.json").read_text())["targets"]
+    assert assert_valid(tmp_path / "follow" / "footsteps.json", "footsteps")["targets"]
     assert main(["follow", "examples/scene_cluttered.json", "--plain", "-o", str(tmp_path / "plain")]) == 3
     assert not (tmp_path / "plain").exists()
 
@@ -196,14 +198,14 @@ def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, s
     """The thesis's Fig. 6.16 experiment: a ≥ 10-step walk among obstacles, stitched from the library and
     replayed in MuJoCo in one simulation (torques clipped): no fall, every landing within 1 cm and 3° of
     its plan, the last foot within the goal's tolerance."""
+    from safemotion.io import write_document
     from safemotion.navigate.scene import load_scene
     from safemotion.navigate.walk import load_walk, walk_dict
     from safemotion.simulate.replay import Replay
-    from safemotion.trajectory.motion import write_json
     sc = load_scene("examples/scene_obstacles.json")
     plan = astar(steps, sc)
     assert len(plan.moves) >= 10
-    path = write_json(tmp_path / "walk.json", walk_dict(steps, sc, plan))
+    path = write_document(tmp_path / "walk.json", "walk", walk_dict(steps, sc, plan))
     motions, origin = load_walk(path)
     assert len(motions) == 2 * len(plan.moves) and np.allclose(origin, sc.start)
     sim = Replay(hoap3).run(motions)

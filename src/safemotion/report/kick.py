@@ -12,8 +12,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from safemotion.atomic import atomic_path  # noqa: E402
 from safemotion.certify.certificate import Certifier  # noqa: E402
 from safemotion.certify.constraints import ConstraintInfo  # noqa: E402
+from safemotion.io import write_document, write_text  # noqa: E402
 from safemotion.model.evaluate import Evaluator  # noqa: E402
 from safemotion.replan.box import BoxCertifier, ParameterBox  # noqa: E402
 from safemotion.replan.coverage import CoverageMap, coverage_map  # noqa: E402
@@ -46,7 +48,8 @@ def plot_coverage(replanner: Replanner, cover: CoverageMap, path: Path) -> Path:
     ax.set_title(f"Certified coverage: {s['covered_cells']}/{s['cells']} cells of {(cover.x[1] - cover.x[0]) * 1000:.1f} mm, "
                  f"{state} ({len(replanner.atlas.entries)} boxes)", fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return path
 
@@ -61,10 +64,15 @@ def reachable_report(replanner: Replanner, path: Path, cover: CoverageMap | None
         cover = coverage_map(replanner, (min(xs) - 0.008, max(xs) + 0.008),
                              (max(min(hs) - 0.005, 0.001), min(max(hs) + 0.005, 0.059)))
     plot_coverage(replanner, cover, path)
-    return {"coverage": cover.summary(), "what": "a cell is covered when some box of the atlas is proven (interval "
-            "mean-value form over the cell) to hold, for every ball position of the cell, a motion whose contact point "
-            f"is within {cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box",
-            "map": cover.to_dict()}
+    return reachable(cover)
+
+
+def reachable(cover: CoverageMap) -> dict:
+    """The content of `reachable.json` (`safemotion.reachable/1`): a coverage map and its summary."""
+    what = ("a cell is covered when some box of the atlas is proven (interval mean-value form over the cell) "
+            "to hold, for every ball position of the cell, a motion whose contact point is within "
+            f"{cover.tolerance * 1000:.1f} mm of the target; every motion of a box is certified by the box")
+    return {"coverage": cover.summary(), "what": what, "map": cover.to_dict()}
 
 
 def box_envelope(robot, box: ParameterBox, support: str, contact: np.ndarray, intervals: int = 144):
@@ -124,7 +132,8 @@ def plot_replan(robot, box: ParameterBox, motion: Motion, centre: Motion, path: 
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("Re-planned kick inside a proven box: swing-foot contact point and ZMP (support sole frame); "
                  "green: interval enclosure over the whole box", fontsize=10)
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return path
 
@@ -169,15 +178,14 @@ def write_box_page(robot, problem, result, before, after, x_cm: float, h_cm: flo
     write_report(robot, result, out / "centre")
     text = (f"# Feasible box around the kick x = {x_cm} cm, h = {h_cm} cm (T = {problem.task.duration_bounds[0]} s)"
             f"\n\n{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n")
-    (out / "box.md").write_text(text)
+    write_text(out / "box.md", text)
 
 
 def write_atlas_files(replanner: Replanner, out: Path) -> tuple[Path, dict]:
     """kick_atlas.json, reachable.png and reachable.json of an atlas, into `out`: (the atlas path, the
     coverage summary)."""
-    from safemotion.trajectory.motion import write_json
     out = Path(out)
     path = replanner.atlas.save(out / "kick_atlas.json")
     reach = reachable_report(replanner, out / "reachable.png")
-    write_json(out / "reachable.json", reach)
+    write_document(out / "reachable.json", "reachable", reach)
     return path, reach["coverage"]
