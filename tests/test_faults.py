@@ -177,7 +177,7 @@ def test_interrupting_a_pool_stops_its_workers():
 
 
 def test_a_cache_warning_is_one_line(capsys):
-    import safemotion.cli.main as cli
+    import safemotion.cli.app as cli
     from safemotion.errors import CacheWarning as Warned
     with warnings.catch_warnings():
         warnings.simplefilter("always")

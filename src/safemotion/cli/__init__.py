@@ -2,6 +2,6 @@
 per command group, each with `register(sub)` and its `run(args)`; the shared options in `options`."""
 
 from safemotion.cli.library import default_library_path
-from safemotion.cli.main import EXIT_CODES, build_parser, main
+from safemotion.cli.app import EXIT_CODES, build_parser, main
 
 __all__ = ["EXIT_CODES", "build_parser", "default_library_path", "main"]

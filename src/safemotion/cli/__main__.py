@@ -1,5 +1,5 @@
 import sys
 
-from safemotion.cli.main import main
+from safemotion.cli.app import main
 
 sys.exit(main())
