@@ -58,13 +58,16 @@ def commands(work: Path) -> list[tuple[str, list[str]]]:
     ]
 
 
+PACKAGE_PATH = re.compile(r"\S*/src/safemotion/")  # the package's own files, wherever the checkout is
+
+
 def _clean(x, work: str):
     if isinstance(x, dict):
         return {k: _clean(v, work) for k, v in x.items() if k not in VOLATILE}
     if isinstance(x, list):
         return [_clean(v, work) for v in x]
     if isinstance(x, str):
-        return x.replace(work, "<work>")
+        return PACKAGE_PATH.sub("<package>/", x.replace(work, "<work>"))
     return x
 
 
@@ -73,7 +76,10 @@ def digest(path: Path, work: Path) -> str:
     lines with a time); "written" for images and pages."""
     data = path.read_bytes()
     if path.suffix == ".json":
-        data = json.dumps(_clean(json.loads(data), str(work)), sort_keys=True).encode()
+        doc = _clean(json.loads(data), str(work))
+        untagged = {k: v for k, v in doc.items() if k != "format"} if isinstance(doc, dict) else doc
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest() + " " + \
+            hashlib.sha256(json.dumps(untagged, sort_keys=True).encode()).hexdigest()
     elif path.suffix == ".md":
         data = "\n".join(l for l in data.decode().splitlines() if not VOLATILE_LINE.search(l)).encode()
     else:
@@ -90,8 +96,11 @@ def run(out: Path, work: Path) -> None:
         record[name] = {"exit": p.returncode, "stderr_last": (p.stderr.strip().splitlines() or [""])[-1]
                         .replace(str(work), "<work>")}
         print(f"{name:22s} exit {p.returncode}  {time.perf_counter() - t:6.1f} s", flush=True)
-    files = {str(f.relative_to(work)): digest(f, work) for f in sorted(work.rglob("*")) if f.is_file()}
-    out.write_text(json.dumps({"commands": record, "files": files}, indent=1, sort_keys=True))
+    out.write_text(json.dumps({"commands": record, "files": digests(work)}, indent=1, sort_keys=True))
+
+
+def digests(work: Path) -> dict[str, str]:
+    return {str(f.relative_to(work)): digest(f, work) for f in sorted(work.rglob("*")) if f.is_file()}
 
 
 def compare(a: Path, b: Path) -> int:
@@ -102,13 +111,18 @@ def compare(a: Path, b: Path) -> int:
         if ea != eb:
             bad += 1
             print(f"exit code differs: {name}: {ea} -> {eb}")
+    tagged = 0
     for f in sorted(set(ra["files"]) | set(rb["files"])):
         da, db = ra["files"].get(f), rb["files"].get(f)
-        if da != db:
+        if da != db and da and db and da.split()[-1] == db.split()[-1]:
+            tagged += 1  # the same document, now with its `format` tag
+            print(f"tag added:    {f}")
+        elif da != db:
             bad += 1
             print(f"file differs: {f}: {str(da)[:12]} -> {str(db)[:12]}")
     n = len(ra["files"])
-    print(f"{len(ra['commands'])} commands, {n} files compared: {bad} differences")
+    print(f"{len(ra['commands'])} commands, {n} files compared: {bad} differences ({tagged} files only gained "
+          "their format tag)")
     return 1 if bad else 0
 
 
@@ -121,7 +135,15 @@ def main() -> int:
     c = sub.add_parser("compare")
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
+    d = sub.add_parser("redigest", help="recompute a record's file digests from its work folder")
+    d.add_argument("record", type=Path)
+    d.add_argument("work", type=Path)
     args = ap.parse_args()
+    if args.what == "redigest":
+        record = json.loads(args.record.read_text())
+        record["files"] = digests(args.work)
+        args.record.write_text(json.dumps(record, indent=1, sort_keys=True))
+        return 0
     if args.what == "run":
         run(args.out, args.work)
         return 0
