@@ -14,9 +14,9 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from _results import write_result
 
 import safemotion as sm
-from _results import write_result
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import CONTACT_MODELS, TASK_KINDS, Safety, constraint_expressions
 from safemotion.interval.enclose import endpoint_upper
@@ -29,10 +29,14 @@ from test_certify import random_motion  # noqa: E402  (the motions the tests cer
 
 def dense_max(certifier, motion, cover):
     x, t = ca.SX.sym("x", 61), ca.SX.sym("t")
-    g, _ = constraint_expressions(certifier.model, certifier.model.trajectory_expressions(SplineBasis(5), x, t))
+    g, _ = constraint_expressions(
+        certifier.model, certifier.model.trajectory_expressions(SplineBasis(5), x, t)
+    )
     ts = np.linspace(0, motion.duration, 100_001)
     dense = np.array(ca.Function("g", [x, t], [g])(motion.parameters, ts[None, :]))
-    return np.stack([dense[:, (ts >= cover[j]) & (ts <= cover[j + 1])].max(1) for j in range(len(cover) - 1)], 1)
+    return np.stack(
+        [dense[:, (ts >= cover[j]) & (ts <= cover[j + 1])].max(1) for j in range(len(cover) - 1)], 1
+    )
 
 
 def uniform(certifier, motion, pieces, with_mean_value):
@@ -49,12 +53,17 @@ def uniform(certifier, motion, pieces, with_mean_value):
         pts = np.concatenate([lo, hi])
         s_lo, s_hi = np.concatenate([lo, pts]), np.concatenate([hi, pts])
         kk = np.concatenate([k, k, k])
-        (gl, gh), (dl, dh) = certifier.tape(x, (s_lo[None], s_hi[None]),
-                                            (certifier.span_lo[kk].T, certifier.span_hi[kk].T))
+        (gl, gh), (dl, dh) = certifier.tape(
+            x, (s_lo[None], s_hi[None]), (certifier.span_lo[kk].T, certifier.span_hi[kk].T)
+        )
         n = lo.size
-        ub = np.minimum(gh[:, :n], endpoint_upper(gh[:, n:2 * n], gh[:, 2 * n:], dl[:, :n], dh[:, :n], lo, hi))
+        ub = np.minimum(
+            gh[:, :n], endpoint_upper(gh[:, n : 2 * n], gh[:, 2 * n :], dl[:, :n], dh[:, :n], lo, hi)
+        )
     else:
-        (gl, gh), = natural_tape(certifier)(x, (lo[None], hi[None]), (certifier.span_lo[k].T, certifier.span_hi[k].T))
+        ((gl, gh),) = natural_tape(certifier)(
+            x, (lo[None], hi[None]), (certifier.span_lo[k].T, certifier.span_hi[k].T)
+        )
         ub = gh
     upper = np.stack([ub[:, k == j].max(1) for j in range(n_spans)], 1)
     return upper, time.perf_counter() - t0
@@ -76,13 +85,20 @@ def contact_models(robot, motions) -> str:
     from safemotion.plan.methods import exchange
     from safemotion.plan.problem import Problem
     from safemotion.tasks.step import step_task
+
     step = exchange(Problem.build(robot, step_task(robot))).motion  # active constraints: the hard case
     cases = [(f"random motion {i} (T = {m.duration} s)", m) for i, m in enumerate(motions)]
     cases.append((f"certified minimum-time step (T = {step.duration:.4f} s, constraints active)", step))
-    lines = ["| motion | thesis rows: time (s) | cone rows: time (s) | cone / thesis | thesis verdict | cone verdict |",
-             "|---|---|---|---|---|---|"]
-    builds = {c: Certifier.build(robot, "right", 5, CONTACT_MODELS[c] + TASK_KINDS, safety=Safety.from_dict(
-        step.task["safety"])) for c in ("thesis", "cone")}
+    lines = [
+        "| motion | thesis rows: time (s) | cone rows: time (s) | cone / thesis | thesis verdict | cone verdict |",
+        "|---|---|---|---|---|---|",
+    ]
+    builds = {
+        c: Certifier.build(
+            robot, "right", 5, CONTACT_MODELS[c] + TASK_KINDS, safety=Safety.from_dict(step.task["safety"])
+        )
+        for c in ("thesis", "cone")
+    }
     for label, motion in cases:
         cells = {}
         for contact, certifier in builds.items():
@@ -94,8 +110,10 @@ def contact_models(robot, motions) -> str:
                 times.append(time.perf_counter() - t0)
             cells[contact] = (min(times), cert.status)
         ratio = cells["cone"][0] / cells["thesis"][0]
-        lines.append(f"| {label} | {cells['thesis'][0]:.3f} | {cells['cone'][0]:.3f} | {ratio:.2f} | "
-                     f"{cells['thesis'][1]} | {cells['cone'][1]} |")
+        lines.append(
+            f"| {label} | {cells['thesis'][0]:.3f} | {cells['cone'][0]:.3f} | {ratio:.2f} | "
+            f"{cells['thesis'][1]} | {cells['cone'][1]} |"
+        )
     return "\n".join(lines)
 
 
@@ -104,10 +122,14 @@ def main() -> str:
     t0 = time.perf_counter()
     certifier = Certifier.build(robot, "right", 5)
     t_build = time.perf_counter() - t0
-    lines = ["| method | pieces / boxes evaluated | time (s) | tightness (% of range, worst) | certified? |",
-             "|---|---|---|---|---|"]
-    motions = [random_motion(robot, seed, scale=sc, duration=d)
-               for seed, sc, d in ((0, 0.02, 1.0), (3, 0.02, 1.5), (0, 0.05, 0.6), (2, 0.05, 1.0))]
+    lines = [
+        "| method | pieces / boxes evaluated | time (s) | tightness (% of range, worst) | certified? |",
+        "|---|---|---|---|---|",
+    ]
+    motions = [
+        random_motion(robot, seed, scale=sc, duration=d)
+        for seed, sc, d in ((0, 0.02, 1.0), (3, 0.02, 1.5), (0, 0.05, 0.6), (2, 0.05, 1.0))
+    ]
     rows = []
     for motion in motions:
         certifier.certify(motion)  # warm-up
@@ -120,8 +142,10 @@ def main() -> str:
         tight = float(np.max((cert.upper - ref) / cert.scales[:, None])) * 100
         rows.append((min(times), cert.stats["boxes"], cert.stats["points"], tight, cert.status))
     for i, (t, boxes, points, tight, status) in enumerate(rows):
-        lines.append(f"| adaptive branch and bound, 1 % target (motion {i}, T = {motions[i].duration} s) | {boxes} boxes + "
-                     f"{points} points | {t:.3f} | {tight:.3f} | {status} |")
+        lines.append(
+            f"| adaptive branch and bound, 1 % target (motion {i}, T = {motions[i].duration} s) | {boxes} boxes + "
+            f"{points} points | {t:.3f} | {tight:.3f} | {status} |"
+        )
     motion = motions[0]
     cert = certifier.certify(motion)
     ref = dense_max(certifier, motion, cert.cover)
@@ -135,9 +159,14 @@ def main() -> str:
             name = "uniform, endpoint mean-value ∩ natural" if mv else "uniform, natural extension (thesis)"
             lines.append(f"| {name} (motion 0) | {p - p % 6} pieces | {t:.3f} | {tight:.3f} | {ok} |")
     table = "\n".join(lines)
-    table += "\n\nContact models (both with the step's safety margins and the ground rows):\n\n" + contact_models(robot, motions)
-    table += (f"\n\nCertifier build (SX constraints + Jacobian, tape compile): {t_build:.2f} s. "
-              f"Tape: {certifier.tape.function.n_instructions()} instructions, {len(certifier.infos)} constraints.")
+    table += (
+        "\n\nContact models (both with the step's safety margins and the ground rows):\n\n"
+        + contact_models(robot, motions)
+    )
+    table += (
+        f"\n\nCertifier build (SX constraints + Jacobian, tape compile): {t_build:.2f} s. "
+        f"Tape: {certifier.tape.function.n_instructions()} instructions, {len(certifier.infos)} constraints."
+    )
     return write_result("certify", table)
 
 

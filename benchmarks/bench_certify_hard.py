@@ -17,9 +17,9 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from _results import write_result
 
 import safemotion as sm
-from _results import write_result
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
 from safemotion.model.double_support import model_for
@@ -37,8 +37,10 @@ def motions(robot):
     atlas = Atlas.load(default_atlas_path())
     entry = min(atlas.entries, key=lambda e: abs(e.x_m - 0.01) + abs(e.h_m - 0.03))
     replanner = Replanner(robot, atlas)
-    yield "kick (box centre, x = 1 cm, h = 3 cm)", replanner.motion(replanner.solve(entry.x_m, entry.h_m),
-                                                                     entry.x_m, entry.h_m)
+    yield (
+        "kick (box centre, x = 1 cm, h = 3 cm)",
+        replanner.motion(replanner.solve(entry.x_m, entry.h_m), entry.x_m, entry.h_m),
+    )
     yield "violated: 7-instant grid plan of the step", plan(step, "grid", n=7).motion
 
 
@@ -54,17 +56,25 @@ def certify_time(certifier, motion, verdict: bool, repeat: int = 3):
 
 def main() -> None:
     robot = sm.load_robot("hoap3")
-    rows = ["| motion | evaluator | bound | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
-            "fast verdict: boxes | time (ms) |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| motion | evaluator | bound | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
+        "fast verdict: boxes | time (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, motion in motions(robot):
         motion = motion.for_robot(robot)
         task = motion.task or {}
         kinds, safety = tuple(task["continuous"]), Safety.from_dict(task.get("safety"))
         for evaluator, bound in (("numpy", "Taylor"), ("native", "first order"), ("native", "Taylor")):
             os.environ["SAFEMOTION_INTERVAL"] = evaluator  # read when the certifier builds its tape
-            certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1], kinds,
-                                        model=model_for(robot, motion.support, 5, task), safety=safety)
+            certifier = Certifier.build(
+                robot,
+                motion.support,
+                motion.trajectory.coefficients.shape[1],
+                kinds,
+                model=model_for(robot, motion.support, 5, task),
+                safety=safety,
+            )
             if bound == "first order":
                 certifier = replace(certifier, curvature_tape=None)
             full_s, full = certify_time(certifier, motion, False)
@@ -72,9 +82,11 @@ def main() -> None:
             assert full.status == fast.status
             # tightness: upper − lower over the constraint's range, worst (max) and median over (row, interval)
             gap = (full.upper - full.lower) / full.scales[:, None] * 100
-            rows.append(f"| {name} | {evaluator} | {bound} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
-                        f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.1e} | "
-                        f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |")
+            rows.append(
+                f"| {name} | {evaluator} | {bound} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
+                f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.1e} | "
+                f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |"
+            )
             print(rows[-1], flush=True)
     print(write_result("certify_hard", "\n".join(rows)))
 

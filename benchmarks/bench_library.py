@@ -20,8 +20,11 @@ def main(configs=("local 1", "local 2", "dask 2")) -> None:
             start = time.perf_counter()
             if kind == "dask":
                 from dask.distributed import Client, LocalCluster
-                with LocalCluster(n_workers=int(n), threads_per_worker=1, dashboard_address=None) as cluster, \
-                        Client(cluster) as client:
+
+                with (
+                    LocalCluster(n_workers=int(n), threads_per_worker=1, dashboard_address=None) as cluster,
+                    Client(cluster) as client,
+                ):
                     lib = build_library(robot, Path(tmp) / "lib", scheduler=client.scheduler.address)
             else:
                 lib = build_library(robot, Path(tmp) / "lib", workers=int(n))
@@ -29,12 +32,19 @@ def main(configs=("local 1", "local 2", "dask 2")) -> None:
             jobs = lib.index["motions"].values()
             per = [m["seconds"] for m in jobs if m["status"] == "certified"]
             good = sum(1 for s in lib.steps.values() if s["certified"])
-            rows.append(f"| {config} | {wall:.0f} | {good}/{len(lib.steps)} | "
-                        f"{sum(1 for m in jobs if m['status'] == 'certified')}/{len(jobs)} | "
-                        f"{min(per):.1f}–{max(per):.1f} |")
+            rows.append(
+                f"| {config} | {wall:.0f} | {good}/{len(lib.steps)} | "
+                f"{sum(1 for m in jobs if m['status'] == 'certified')}/{len(jobs)} | "
+                f"{min(per):.1f}–{max(per):.1f} |"
+            )
             print(rows[-1], flush=True)
-    table = "\n".join(["| executor | wall (s) | steps certified | motions certified | s per motion |",
-                       "|---|---|---|---|---|", *rows])
+    table = "\n".join(
+        [
+            "| executor | wall (s) | steps certified | motions certified | s per motion |",
+            "|---|---|---|---|---|",
+            *rows,
+        ]
+    )
     out = Path(__file__).parent / "results" / "library.md"
     out.write_text("# Step library build (HOAP-3, 24 steps: 24 swings + 8 transfers)\n\n" + table + "\n")
     print(table)

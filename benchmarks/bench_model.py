@@ -10,7 +10,6 @@ import tempfile
 import time
 
 import numpy as np
-
 from _results import write_result
 
 
@@ -28,12 +27,17 @@ def main() -> str:
     t0 = time.perf_counter()
     import safemotion as sm
     from safemotion.trajectory.bspline import JointTrajectory
+
     t_import = time.perf_counter() - t0
 
     robot = sm.load_robot("hoap3")
     rng = np.random.default_rng(0)
-    motion = sm.Motion(robot="hoap3", support="right", joints=robot.leg_joints,
-                       trajectory=JointTrajectory(rng.normal(scale=0.2, size=(12, 5)), 0.8))
+    motion = sm.Motion(
+        robot="hoap3",
+        support="right",
+        joints=robot.leg_joints,
+        trajectory=JointTrajectory(rng.normal(scale=0.2, size=(12, 5)), 0.8),
+    )
     times = np.linspace(0, 0.8, 1000)
 
     t0 = time.perf_counter()
@@ -54,7 +58,7 @@ def main() -> str:
         ("first evaluation (C codegen + gcc -O1, cached on disk after)", t_first, "cold start ≤ 5 s"),
         ("cold start total", t_import + t_build + t_first, "≤ 5 s"),
         ("1,000 instants, compiled, all quantities (best)", native[0], "≤ 5 ms"),
-                ("1,000 instants, CasADi VM (best)", interp[0], "—"),
+        ("1,000 instants, CasADi VM (best)", interp[0], "—"),
     ]
     lines = ["| HOAP-3 model, this machine | time | target |", "|---|---|---|"]
     lines += [f"| {name} | {t * 1e3:.2f} ms | {target} |" for name, t, target in rows]

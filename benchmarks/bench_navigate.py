@@ -54,8 +54,10 @@ def search_row(steps, search, scenes, optimal: dict, is_optimal: bool) -> str:
         elif k in optimal:
             ratios.append(plan.cost / optimal[k])
     worst = f"{max(ratios):.3f}" if ratios else "1"
-    return (f"{solved}/{len(scenes)} | {np.median(lengths):.0f} | {np.median(expanded):.0f} | "
-            f"{np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst}")
+    return (
+        f"{solved}/{len(scenes)} | {np.median(lengths):.0f} | {np.median(expanded):.0f} | "
+        f"{np.median(times):.1f} | {np.percentile(times, 95):.1f} | {worst}"
+    )
 
 
 def random_scene(rng, near: int, far: int, goal=GOAL, far_rng=None) -> dict:
@@ -64,16 +66,28 @@ def random_scene(rng, near: int, far: int, goal=GOAL, far_rng=None) -> dict:
         x, y = rng.uniform(0.15, 1.4), rng.uniform(-0.5, 0.8)
         if math.hypot(x, y) < 0.25 or math.hypot(x - goal[0], y - goal[1]) < 0.2:
             continue
-        obstacles.append({"x": x, "y": y, "length": rng.uniform(0.04, 0.12), "width": rng.uniform(0.04, 0.12),
-                          "yaw_deg": rng.uniform(0, 90)})
+        obstacles.append(
+            {
+                "x": x,
+                "y": y,
+                "length": rng.uniform(0.04, 0.12),
+                "width": rng.uniform(0.04, 0.12),
+                "yaw_deg": rng.uniform(0, 90),
+            }
+        )
     far_rng = far_rng or np.random.default_rng(99)
     while len(obstacles) < near + far:  # elsewhere in a 20 m × 20 m room (own generator: same near layouts)
         x, y = far_rng.uniform(-10, 10, 2)
         if -0.5 < x < 2.0 and -1.5 < y < 2.0:
             continue
         obstacles.append({"x": x, "y": y, "length": 0.1, "width": 0.1, "yaw_deg": 0.0})
-    return {"format": "safemotion.scene/1", "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
-            "goal": {"x": goal[0], "y": goal[1], "tolerance_m": 0.05}, "obstacles": obstacles, "margin_m": 0.01}
+    return {
+        "format": "safemotion.scene/1",
+        "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+        "goal": {"x": goal[0], "y": goal[1], "tolerance_m": 0.05},
+        "obstacles": obstacles,
+        "margin_m": 0.01,
+    }
 
 
 def main() -> None:
@@ -85,47 +99,78 @@ def main() -> None:
     exact = per_pair_ns(C._share_a_point, a, b)
     quick = per_pair_ns(C.overlap_quick, a[:1000], b[:1000])
     grid = per_pair_ns(C.overlap_exact, a[:1000], b[:1000])
-    lines = ["# Footstep planning (HOAP-3 library, 24 steps; this 2-core machine)", "",
-             "| test | ns per pair | thesis |", "|---|---|---|",
-             f"| exact (separating axes), 10⁶ pairs batched | {exact:.0f} | 40,000 |",
-             f"| exact, 1000 × 1000 (footprints × obstacles: trigonometry once per rectangle) | {grid:.0f} | 40,000 |",
-             f"| quick (world-axis projections), 1000 × 1000 | {quick:.1f} | 500 |", ""]
+    lines = [
+        "# Footstep planning (HOAP-3 library, 24 steps; this 2-core machine)",
+        "",
+        "| test | ns per pair | thesis |",
+        "|---|---|---|",
+        f"| exact (separating axes), 10⁶ pairs batched | {exact:.0f} | 40,000 |",
+        f"| exact, 1000 × 1000 (footprints × obstacles: trigonometry once per rectangle) | {grid:.0f} | 40,000 |",
+        f"| quick (world-axis projections), 1000 × 1000 | {quick:.1f} | 500 |",
+        "",
+    ]
     t = time.perf_counter()
     steps.cost_to_go(0.05)
     table_s = time.perf_counter() - t
-    rows = ["| obstacles | search | scenes solved | steps (median) | nodes expanded (median) | time median (ms) | "
-            "time p95 (ms) | cost / optimal (worst) |", "|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| obstacles | search | scenes solved | steps (median) | nodes expanded (median) | time median (ms) | "
+        "time p95 (ms) | cost / optimal (worst) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for far in (0, 90, 990):
         rng = np.random.default_rng(1)
         scenes = [scene_from_dict(random_scene(rng, 10, far)) for _ in range(15)]
         optimal = {}
-        searches = [(f"weighted A*, w = {w:g}" if w > 1 else "A* (optimal)", partial(astar, weight=w))
-                    for w in ((1.0, 1.25, 1.5, 2.0) if far == 0 else (1.0, 1.5))]
+        searches = [
+            (f"weighted A*, w = {w:g}" if w > 1 else "A* (optimal)", partial(astar, weight=w))
+            for w in ((1.0, 1.25, 1.5, 2.0) if far == 0 else (1.0, 1.5))
+        ]
         searches.append(("SMHA* (obstacle-aware guide), bound 2", mha_star))  # bound w1·w2 = 2
         for name, search in searches:
             cells = search_row(steps, search, scenes, optimal, name == "A* (optimal)")
             rows.append(f"| {10 + far} | {name} | {cells} |")
             print(rows[-1], flush=True)
-    lines += [f"Goal {GOAL} m, 10 random obstacles in the walking area (+ others far away), 15 scenes; the "
-              f"heuristic's free-space cost-to-go table (5 mm cells, ±1.6 m, 8 postures) built once in "
-              f"{table_s:.1f} s (then read from the cache):", "", *rows, ""]
+    lines += [
+        f"Goal {GOAL} m, 10 random obstacles in the walking area (+ others far away), 15 scenes; the "
+        f"heuristic's free-space cost-to-go table (5 mm cells, ±1.6 m, 8 postures) built once in "
+        f"{table_s:.1f} s (then read from the cache):",
+        "",
+        *rows,
+        "",
+    ]
     from safemotion.navigate.follow import follow
     from safemotion.navigate.scene import load_scene
-    rows = ["| scene | reached | steps | fallbacks | decision median (ms) | p95 (ms) | max (ms) |",
-            "|---|---|---|---|---|---|---|"]
+
+    rows = [
+        "| scene | reached | steps | fallbacks | decision median (ms) | p95 (ms) | max (ms) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     examples = Path(__file__).parents[1] / "examples"
     for name in ("scene_follow", "scene_cluttered"):
         follow(steps, load_scene(examples / f"{name}.json"))  # warm
         run = follow(steps, load_scene(examples / f"{name}.json"))
         d = np.array(run.decisions_s) * 1e3
-        rows.append(f"| {name} | {run.reached} | {len(run.plan.moves)} | {run.fallbacks} | {np.median(d):.2f} | "
-                    f"{np.percentile(d, 95):.2f} | {d.max():.2f} |")
+        rows.append(
+            f"| {name} | {run.reached} | {len(run.plan.moves)} | {run.fallbacks} | {np.median(d):.2f} | "
+            f"{np.percentile(d, 95):.2f} | {d.max():.2f} |"
+        )
         print(rows[-1], flush=True)
-    lines += ["Following a moving target (`follow`; each decision: read the target, choose, check, and when it "
-              "collides the short-horizon weighted A*):", "", *rows, ""]
+    lines += [
+        "Following a moving target (`follow`; each decision: read the target, choose, check, and when it "
+        "collides the short-horizon weighted A*):",
+        "",
+        *rows,
+        "",
+    ]
     rows = ["| depth | nodes expanded | seconds |", "|---|---|---|"]
-    sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
-                          "goal": {"x": 5.0, "y": 0.0}, "obstacles": []})
+    sc = scene_from_dict(
+        {
+            "format": "safemotion.scene/1",
+            "start": {"support": "right", "x": 0, "y": 0},
+            "goal": {"x": 5.0, "y": 0.0},
+            "obstacles": [],
+        }
+    )
     for depth in range(2, 9):
         t = time.perf_counter()
         try:

@@ -14,9 +14,9 @@ import sys
 import time
 
 import numpy as np
+from _results import write_result
 
 import safemotion as sm
-from _results import write_result
 from safemotion.certify.certificate import Certifier
 from safemotion.certify.constraints import CONE_KINDS, TASK_KINDS, Safety
 from safemotion.errors import SafeMotionError
@@ -25,8 +25,17 @@ from safemotion.plan.problem import Problem
 from safemotion.tasks.step import step_task
 
 GRIDS = (7, 13, 31, 61, 121, 301, 601)
-KIND_LABEL = {"dq": "q̇", "tau": "Γ", "zmp": "ZMP", "friction": "friction", "fz": "F_z", "collision": "collision",
-              "ground": "ground", "q": "q", "cone": "cone"}
+KIND_LABEL = {
+    "dq": "q̇",
+    "tau": "Γ",
+    "zmp": "ZMP",
+    "friction": "friction",
+    "fz": "F_z",
+    "collision": "collision",
+    "ground": "ground",
+    "q": "q",
+    "cone": "cone",
+}
 
 
 def row(label: str, result) -> str:
@@ -36,8 +45,10 @@ def row(label: str, result) -> str:
     worst_text = ", ".join(f"{KIND_LABEL[k]} {v:.3g} %" for k, v in worst.items()) or "—"
     s = result.seconds
     cpu = f"{s['total']:.1f} s ({s['solver']:.1f} + {s['evaluations']:.1f} + {s['certification']:.1f})"
-    return (f"| {label} | {result.n_constraints} | {result.iterations} | {len(result.rounds)} | {result.cost:.6g} | "
-            f"{result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | {cert.status} |")  # open end
+    return (
+        f"| {label} | {result.n_constraints} | {result.iterations} | {len(result.rounds)} | {result.cost:.6g} | "
+        f"{result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | {cert.status} |"
+    )  # open end
 
 
 def run(cost: str, quick: bool) -> str:
@@ -48,20 +59,27 @@ def run(cost: str, quick: bool) -> str:
     cone = Problem.build(robot, step_task(robot, cost=cost))
     cone_check = Certifier.build(robot, "right", 5, CONE_KINDS + TASK_KINDS)
     unit = "s" if cost == "duration" else "J"
-    lines = [f"HOAP-3 step (left foot −5 → +5 cm, right support), cost = {cost} ({unit}); this machine, 2 cores.",
-             "CPU = wall total (IPOPT + our evaluations + interval verification). Violations: limits proven "
-             "exceeded by interval analysis, worst per kind in % of the constraint's range. Left: the thesis's "
-             "contact rows (ZMP + F_x²+F_y² ≤ μ²F_z²), no headroom; *under the cone*: that motion certified "
-             "against the contact wrench cone (no headroom); right: the same method planned under the cone "
-             f"with {cone.task.safety.tau:.0%} torque headroom and a {cone.task.safety.cop_m * 1000:.0f} mm CoP "
-             "inset (the default).", "",
-             f"| method | constraints | iterations | rounds | cost ({unit}) | T (s) | CPU | limits violated | "
-             "worst violations | certificate | under the cone | cone: cost | cone: CPU | cone: violated | "
-             "cone: certificate |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"HOAP-3 step (left foot −5 → +5 cm, right support), cost = {cost} ({unit}); this machine, 2 cores.",
+        "CPU = wall total (IPOPT + our evaluations + interval verification). Violations: limits proven "
+        "exceeded by interval analysis, worst per kind in % of the constraint's range. Left: the thesis's "
+        "contact rows (ZMP + F_x²+F_y² ≤ μ²F_z²), no headroom; *under the cone*: that motion certified "
+        "against the contact wrench cone (no headroom); right: the same method planned under the cone "
+        f"with {cone.task.safety.tau:.0%} torque headroom and a {cone.task.safety.cop_m * 1000:.0f} mm CoP "
+        "inset (the default).",
+        "",
+        f"| method | constraints | iterations | rounds | cost ({unit}) | T (s) | CPU | limits violated | "
+        "worst violations | certificate | under the cone | cone: cost | cone: CPU | cone: violated | "
+        "cone: certificate |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     grids = GRIDS[:4] if quick else GRIDS
     plans = [(f"grid N={n}", lambda p, n=n: methods.grid(p, n)) for n in grids]
-    plans += [("guaranteed K=48", methods.guaranteed), ("hybrid N=61", methods.hybrid),
-              ("exchange N=13", methods.exchange)]
+    plans += [
+        ("guaranteed K=48", methods.guaranteed),
+        ("hybrid N=61", methods.hybrid),
+        ("exchange N=13", methods.exchange),
+    ]
     for label, plan in plans:
         cells = []
         for problem in (thesis, cone):
@@ -80,8 +98,10 @@ def run(cost: str, quick: bool) -> str:
         under = cone_check.certify(r0.motion).status if r0 else ""
         if r1:
             s1 = r1.seconds
-            right = (f"{r1.cost:.6g} | {s1['total']:.1f} s | {len(r1.certificate.violations(proven=True))} | "
-                     f"{r1.certificate.status}")
+            right = (
+                f"{r1.cost:.6g} | {s1['total']:.1f} s | {len(r1.certificate.violations(proven=True))} | "
+                f"{r1.certificate.status}"
+            )
         else:
             right = f"| | | {e1}"
         lines.append(f"{left} {under} | {right} |".replace("| |  ", "| | "))
@@ -92,7 +112,7 @@ def run(cost: str, quick: bool) -> str:
 def main(argv: list[str]) -> None:
     which = argv[0] if argv and not argv[0].startswith("-") else "both"
     quick = "--quick" in argv
-    for cost in (("duration", "energy") if which == "both" else (which,)):
+    for cost in ("duration", "energy") if which == "both" else (which,):
         table = run(cost, quick)
         if not quick:
             write_result(f"plan_{cost}", table)

@@ -13,11 +13,11 @@ fallback (a ball outside every box: full certified re-plan) time. Writes benchma
 from __future__ import annotations
 
 import statistics
-
-import numpy as np
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 from safemotion.model.evaluate import electric_energy
 from safemotion.plan.methods import exchange
@@ -26,17 +26,26 @@ from safemotion.replan.kick import COVERAGE_RECTANGLE, Atlas, Replanner, default
 from safemotion.robot.load import load_robot
 from safemotion.tasks.kick import kick_task
 
-TARGETS = [(0.012, 0.03), (0.008, 0.0305), (0.027, 0.03), (0.031, 0.0295), (0.043, 0.03), (0.01, 0.0215),
-           (-0.008, 0.03)]
+TARGETS = [
+    (0.012, 0.03),
+    (0.008, 0.0305),
+    (0.027, 0.03),
+    (0.031, 0.0295),
+    (0.043, 0.03),
+    (0.01, 0.0215),
+    (-0.008, 0.03),
+]
 
 
 def main(quick: bool = False) -> str:
     robot = load_robot("hoap3")
     atlas = Atlas.load(default_atlas_path())
     replanner = Replanner(robot, atlas)
-    rows = ["| ball x (cm) | h (cm) | box (x, h) | re-plan solve (ms, median of 50) | contact error (mm) "
-            "| re-plan energy (J) | full re-optimisation (J) | its time (s) | gap |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| ball x (cm) | h (cm) | box (x, h) | re-plan solve (ms, median of 50) | contact error (mm) "
+        "| re-plan energy (J) | full re-optimisation (J) | its time (s) | gap |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for x, h in TARGETS[:3] if quick else TARGETS:
         try:
             replanner.solve(x, h)
@@ -53,9 +62,11 @@ def main(quick: bool = False) -> str:
         full = exchange(Problem.build(robot, kick_task(robot, x, h, atlas.support, duration=atlas.duration)))
         seconds = time.perf_counter() - start
         gap = (energy - full.cost) / full.cost * 100
-        rows.append(f"| {x * 100:.2f} | {h * 100:.2f} | ({result.entry.x_m * 100:.1f}, {result.entry.h_m * 100:.1f}) "
-                    f"| {statistics.median(times) * 1000:.2f} | {result.position_error_m * 1000:.1e} | {energy:.4f} "
-                    f"| {full.cost:.4f} ({full.certificate.status}) | {seconds:.1f} | {gap:+.2f} % |")
+        rows.append(
+            f"| {x * 100:.2f} | {h * 100:.2f} | ({result.entry.x_m * 100:.1f}, {result.entry.h_m * 100:.1f}) "
+            f"| {statistics.median(times) * 1000:.2f} | {result.position_error_m * 1000:.1e} | {energy:.4f} "
+            f"| {full.cost:.4f} ({full.certificate.status}) | {seconds:.1f} | {gap:+.2f} % |"
+        )
         print(rows[-1], flush=True)
     (x0, x1), (h0, h1) = COVERAGE_RECTANGLE
     rng = np.random.default_rng(0)
@@ -67,18 +78,32 @@ def main(quick: bool = False) -> str:
     fallback, _ = replanner.full_plan(0.07, 0.03)
     fallback_s = time.perf_counter() - start
     extra = [
-        "", f"1,000 random balls in x ∈ [{x0 * 100:g}, {x1 * 100:g}] cm, h ∈ [{h0 * 100:g}, {h1 * 100:g}] cm: solve "
+        "",
+        f"1,000 random balls in x ∈ [{x0 * 100:g}, {x1 * 100:g}] cm, h ∈ [{h0 * 100:g}, {h1 * 100:g}] cm: solve "
         f"median **{np.median(seconds):.2f} ms**, 95th percentile {np.percentile(seconds, 95):.2f} ms, max {seconds.max():.2f} ms.",
-        "", "| box parameter | half-width min (rad) | median | max |", "|---|---|---|---|",
-        *[f"| {n} | {widths[:, i].min():.4f} | {np.median(widths[:, i]):.4f} | {widths[:, i].max():.4f} |"
-          for i, n in enumerate(atlas.entries[0].box.names)],
-        "", (f"Coverage map: {cov['covered_cells']}/{cov['cells']} cells of 0.5 mm proven "
-             f"({'no hole' if cov['complete'] else 'holes left'}), worst bound {cov['worst_bound_m'] * 1e6:.1f} µm, "
-             f"{cov['boxes_used']} boxes used." if cov else "No coverage map in this atlas."),
-        "", f"Fallback (x = 7 cm, h = 3 cm, outside every box): full certified re-plan in **{fallback_s:.1f} s** "
-        f"({fallback.certificate.status}, {fallback.cost:.4f} J)."]
-    text = (f"Kick re-planning on the shipped atlas ({len(atlas.entries)} boxes, T = {atlas.duration} s), "
-            "this machine.\n\n" + "\n".join(rows + extra) + "\n")
+        "",
+        "| box parameter | half-width min (rad) | median | max |",
+        "|---|---|---|---|",
+        *[
+            f"| {n} | {widths[:, i].min():.4f} | {np.median(widths[:, i]):.4f} | {widths[:, i].max():.4f} |"
+            for i, n in enumerate(atlas.entries[0].box.names)
+        ],
+        "",
+        (
+            f"Coverage map: {cov['covered_cells']}/{cov['cells']} cells of 0.5 mm proven "
+            f"({'no hole' if cov['complete'] else 'holes left'}), worst bound {cov['worst_bound_m'] * 1e6:.1f} µm, "
+            f"{cov['boxes_used']} boxes used."
+            if cov
+            else "No coverage map in this atlas."
+        ),
+        "",
+        f"Fallback (x = 7 cm, h = 3 cm, outside every box): full certified re-plan in **{fallback_s:.1f} s** "
+        f"({fallback.certificate.status}, {fallback.cost:.4f} J).",
+    ]
+    text = (
+        f"Kick re-planning on the shipped atlas ({len(atlas.entries)} boxes, T = {atlas.duration} s), "
+        "this machine.\n\n" + "\n".join(rows + extra) + "\n"
+    )
     out = Path(__file__).parent / "results" / "replan.md"
     out.parent.mkdir(exist_ok=True)
     out.write_text(text)

@@ -41,33 +41,48 @@ def rows(evaluator: str) -> list[str]:
     out = []
     atlas = Atlas.load(default_atlas_path())
     entry = min(atlas.entries, key=lambda e: abs(e.x_m - 0.01) + abs(e.h_m - 0.03))
-    kick = Problem.build(robot, kick_task(robot, entry.x_m, entry.h_m, atlas.support, duration=atlas.duration))
+    kick = Problem.build(
+        robot, kick_task(robot, entry.x_m, entry.h_m, atlas.support, duration=atlas.duration)
+    )
     box = entry.box
     feasible_box(kick.certifier, box.centre, box.indices, box.names, do_expand=False)  # warm-up
-    s, (proven, _) = _median(lambda: feasible_box(kick.certifier, box.centre, box.indices, box.names,
-                                                  do_expand=False))
-    out.append(f"| kick box proof (x = 1 cm, h = 3 cm; 7 parameters, 1,152 pieces) | {evaluator} | {s:.2f} s | "
-               f"certified {proven.certificate.certified}, median half-width {statistics.median(proven.upper_offset):.4f} rad |")
+    s, (proven, _) = _median(
+        lambda: feasible_box(kick.certifier, box.centre, box.indices, box.names, do_expand=False)
+    )
+    out.append(
+        f"| kick box proof (x = 1 cm, h = 3 cm; 7 parameters, 1,152 pieces) | {evaluator} | {s:.2f} s | "
+        f"certified {proven.certificate.certified}, median half-width {statistics.median(proven.upper_offset):.4f} rad |"
+    )
     print(out[-1], flush=True)
 
     step = Problem.build(robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY))
     plan(step, "exchange")  # warm-up
     s, cold = _median(lambda: plan(step, "exchange"))
-    out.append(f"| exchange, minimum-time step, cold | {evaluator} | {s:.2f} s | {cold.iterations} iterations, "
-               f"{len(cold.rounds)} rounds, certified {cold.certified} |")
+    out.append(
+        f"| exchange, minimum-time step, cold | {evaluator} | {s:.2f} s | {cold.iterations} iterations, "
+        f"{len(cold.rounds)} rounds, certified {cold.certified} |"
+    )
     print(out[-1], flush=True)
     s, warm = _median(lambda: plan(step, "exchange", warm=cold.motion))
-    out.append(f"| exchange, the same step, warm (`--warm`) | {evaluator} | {s:.2f} s | {warm.iterations} iterations, "
-               f"{len(warm.rounds)} rounds, certified {warm.certified} |")
+    out.append(
+        f"| exchange, the same step, warm (`--warm`) | {evaluator} | {s:.2f} s | {warm.iterations} iterations, "
+        f"{len(warm.rounds)} rounds, certified {warm.certified} |"
+    )
     print(out[-1], flush=True)
-    longer = Problem.build(robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY, length=0.06))
+    longer = Problem.build(
+        robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY, length=0.06)
+    )
     s, moved = _median(lambda: plan(longer, "exchange", warm=cold.motion))
-    out.append(f"| exchange, a step 1 cm longer, warm from the first | {evaluator} | {s:.2f} s | {moved.iterations} "
-               f"iterations, {len(moved.rounds)} rounds, certified {moved.certified} |")
+    out.append(
+        f"| exchange, a step 1 cm longer, warm from the first | {evaluator} | {s:.2f} s | {moved.iterations} "
+        f"iterations, {len(moved.rounds)} rounds, certified {moved.certified} |"
+    )
     print(out[-1], flush=True)
     s, guaranteed = _median(lambda: plan(step, "guaranteed"), repeat=1)
-    out.append(f"| guaranteed K = 48, minimum-time step | {evaluator} | {s:.1f} s | {guaranteed.iterations} iterations, "
-               f"certified {guaranteed.certified}, T = {guaranteed.cost:.6f} s |")
+    out.append(
+        f"| guaranteed K = 48, minimum-time step | {evaluator} | {s:.1f} s | {guaranteed.iterations} iterations, "
+        f"certified {guaranteed.certified}, T = {guaranteed.cost:.6f} s |"
+    )
     print(out[-1], flush=True)
     return out
 
@@ -75,6 +90,7 @@ def rows(evaluator: str) -> list[str]:
 def main() -> None:
     sys.path.insert(0, os.path.dirname(__file__))
     from _results import write_result
+
     table = ["| case | interval evaluator | time | detail |", "|---|---|---|---|"]
     table += rows("native")
     if "--walker" in sys.argv:

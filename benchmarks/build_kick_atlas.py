@@ -24,9 +24,16 @@ if __name__ == "__main__":
     args = parser.parse_args()
     start = time.perf_counter()
     atlas, failed = build_covering_atlas(
-        load_robot("hoap3"), args.out, workers=args.workers,
-        progress=lambda e: print(f"{e['done']}/{e['total']} {e['job']}: {e['status']} ({e['seconds']:.1f} s)", flush=True),
-        on_round=lambda r, c: print(f"round {r}: {c.summary()}", flush=True))
+        load_robot("hoap3"),
+        args.out,
+        workers=args.workers,
+        progress=lambda e: print(
+            f"{e['done']}/{e['total']} {e['job']}: {e['status']} ({e['seconds']:.1f} s)", flush=True
+        ),
+        on_round=lambda r, c: print(f"round {r}: {c.summary()}", flush=True),
+    )
     jobs = sum(json.loads(f.read_text())["seconds"] for f in (Path(args.out) / "boxes").glob("*.json"))
-    print(f"{len(atlas.entries)} boxes ({len(failed)} failed) in {time.perf_counter() - start:.0f} s with "
-          f"{args.workers or 'all'} workers (jobs' own times: {jobs:.0f} s) → {args.out}/kick_atlas.json")
+    print(
+        f"{len(atlas.entries)} boxes ({len(failed)} failed) in {time.perf_counter() - start:.0f} s with "
+        f"{args.workers or 'all'} workers (jobs' own times: {jobs:.0f} s) → {args.out}/kick_atlas.json"
+    )

@@ -10,6 +10,7 @@ parametrisation, the splines, every bound of every certificate — must be equal
 its lines of times; PNG/HTML/GIF are not compared (renderer versions, timestamps), only that they were
 written.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,8 +46,18 @@ def commands(work: Path) -> list[tuple[str, list[str]]]:
         ("library-list", ["library", "list"]),
         ("library-show", ["library", "show", "R1-L1", "-o", f"{w}/show"]),
         ("walk", ["walk", "examples/scene_obstacles.json", "-o", f"{w}/walk"]),
-        ("walk-mha", ["walk", "examples/scene_obstacles.json", "--method", "mha", "-o", f"{w}/walk-mha",
-                      "--no-report"]),
+        (
+            "walk-mha",
+            [
+                "walk",
+                "examples/scene_obstacles.json",
+                "--method",
+                "mha",
+                "-o",
+                f"{w}/walk-mha",
+                "--no-report",
+            ],
+        ),
         ("simulate-walk", ["simulate", f"{w}/walk/walk.json", "-o", f"{w}/walk/physics"]),
         ("follow", ["follow", "examples/scene_follow.json", "-o", f"{w}/follow"]),
         ("follow-plain", ["follow", "examples/scene_cluttered.json", "--plain", "-o", f"{w}/plain"]),
@@ -86,9 +97,13 @@ def run(out: Path, work: Path) -> None:
     record = {}
     for name, argv in commands(work):
         t = time.perf_counter()
-        p = subprocess.run([sys.executable, "-m", "safemotion.cli", *argv], cwd=ROOT, capture_output=True, text=True)
-        record[name] = {"exit": p.returncode, "stderr_last": (p.stderr.strip().splitlines() or [""])[-1]
-                        .replace(str(work), "<work>")}
+        p = subprocess.run(
+            [sys.executable, "-m", "safemotion.cli", *argv], cwd=ROOT, capture_output=True, text=True
+        )
+        record[name] = {
+            "exit": p.returncode,
+            "stderr_last": (p.stderr.strip().splitlines() or [""])[-1].replace(str(work), "<work>"),
+        }
         print(f"{name:22s} exit {p.returncode}  {time.perf_counter() - t:6.1f} s", flush=True)
     files = {str(f.relative_to(work)): digest(f, work) for f in sorted(work.rglob("*")) if f.is_file()}
     out.write_text(json.dumps({"commands": record, "files": files}, indent=1, sort_keys=True))

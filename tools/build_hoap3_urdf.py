@@ -26,28 +26,82 @@ R_LEG = np.array([[-1, 0, 0], [0, -1, 0], [0, 0, 1]])
 
 # (link, joint, axis, O, R, mass kg, c mm right, c mm left, inertia kg·mm² right: xx xy xz yy yz zz)
 LEG_LINKS = [
-    ("hip_yaw_link", "hip_yaw", "0 0 1", O_YAW, R_HIP, 0.0587,
-     (-3.015, -2.2399, 33.5846), (3.00449, -2.25088, 33.5846),
-     (59.8251, 0.407692, 5.70458, 43.2046, -2.93763, 29.5761)),
-    ("hip_roll_link", "hip_roll", "1 0 0", O_ROLL, R_HIP, 0.210,
-     (-2.72697, 1.13482, 2.37780), (-2.71179, -1.24723, 2.38665),
-     (69.4143, -0.893597, 0.450011, 58.7096, 0.513879, 54.7365)),
-    ("thigh", "hip_pitch", "0 1 0", O_PITCH, R_LEG, 0.519,
-     (-69.8208, 6.16508, -3.26392), (-69.9224, 6.27642, 3.31502),
-     (333.437, -10.4660, 28.6176, 715.435, -18.5334, 669.659)),
-    ("shin", "knee", "0 1 0", O_PITCH, R_LEG, 0.328,
-     (-50.8521, 5.36785, -4.69750), (-50.8386, 5.37031, 4.87773),
-     (214.004, -26.3054, -15.2711, 334.738, -9.48167, 273.483)),
-    ("ankle_pitch_link", "ankle_pitch", "0 1 0", O_PITCH, R_LEG, 0.195,
-     (2.93669, 3.66853, -1.33746), (2.92057, 3.69219, 1.19731),
-     (63.5459, 0.296980, -0.585740, 52.9750, -0.954911, 52.7906)),
-    ("foot", "ankle_roll", "1 0 0", O_ANKLE_ROLL, R_LEG, 0.154,
-     (-29.2236, 3.24167, 8.27642), (-29.2236, -3.34620, 8.27642),
-     (219.262, 3.30179, 16.3411, 178.310, -3.47988, 82.0349)),
+    (
+        "hip_yaw_link",
+        "hip_yaw",
+        "0 0 1",
+        O_YAW,
+        R_HIP,
+        0.0587,
+        (-3.015, -2.2399, 33.5846),
+        (3.00449, -2.25088, 33.5846),
+        (59.8251, 0.407692, 5.70458, 43.2046, -2.93763, 29.5761),
+    ),
+    (
+        "hip_roll_link",
+        "hip_roll",
+        "1 0 0",
+        O_ROLL,
+        R_HIP,
+        0.210,
+        (-2.72697, 1.13482, 2.37780),
+        (-2.71179, -1.24723, 2.38665),
+        (69.4143, -0.893597, 0.450011, 58.7096, 0.513879, 54.7365),
+    ),
+    (
+        "thigh",
+        "hip_pitch",
+        "0 1 0",
+        O_PITCH,
+        R_LEG,
+        0.519,
+        (-69.8208, 6.16508, -3.26392),
+        (-69.9224, 6.27642, 3.31502),
+        (333.437, -10.4660, 28.6176, 715.435, -18.5334, 669.659),
+    ),
+    (
+        "shin",
+        "knee",
+        "0 1 0",
+        O_PITCH,
+        R_LEG,
+        0.328,
+        (-50.8521, 5.36785, -4.69750),
+        (-50.8386, 5.37031, 4.87773),
+        (214.004, -26.3054, -15.2711, 334.738, -9.48167, 273.483),
+    ),
+    (
+        "ankle_pitch_link",
+        "ankle_pitch",
+        "0 1 0",
+        O_PITCH,
+        R_LEG,
+        0.195,
+        (2.93669, 3.66853, -1.33746),
+        (2.92057, 3.69219, 1.19731),
+        (63.5459, 0.296980, -0.585740, 52.9750, -0.954911, 52.7906),
+    ),
+    (
+        "foot",
+        "ankle_roll",
+        "1 0 0",
+        O_ANKLE_ROLL,
+        R_LEG,
+        0.154,
+        (-29.2236, 3.24167, 8.27642),
+        (-29.2236, -3.34620, 8.27642),
+        (219.262, 3.30179, 16.3411, 178.310, -3.47988, 82.0349),
+    ),
 ]
 # Joint origin of each leg joint relative to the previous one (mm); hip yaw is relative to the pelvis.
-LEG_OFFSETS = {"hip_yaw": None, "hip_roll": (0, 0, 0), "hip_pitch": (0, 0, 0),
-               "knee": (0, 0, -105), "ankle_pitch": (0, 0, -105), "ankle_roll": (0, 0, 0)}
+LEG_OFFSETS = {
+    "hip_yaw": None,
+    "hip_roll": (0, 0, 0),
+    "hip_pitch": (0, 0, 0),
+    "knee": (0, 0, -105),
+    "ankle_pitch": (0, 0, -105),
+    "ankle_roll": (0, 0, 0),
+}
 # Limits (deg) [S]; right leg first, left leg second.  Torque: the larger of the two [S] values = [OR].
 LEG_LIMITS = {
     "hip_yaw": ((-91, 31), (-31, 91), 3.0),
@@ -71,10 +125,12 @@ def fmt(v, scale=1.0):
 
 def inertial(mass, com_m, inertia_kgm2):
     i = inertia_kgm2
-    return (f'    <inertial>\n      <origin xyz="{fmt(com_m)}" rpy="0 0 0"/>\n'
-            f'      <mass value="{mass:.9g}"/>\n'
-            f'      <inertia ixx="{i[0, 0]:.9g}" ixy="{i[0, 1]:.9g}" ixz="{i[0, 2]:.9g}" '
-            f'iyy="{i[1, 1]:.9g}" iyz="{i[1, 2]:.9g}" izz="{i[2, 2]:.9g}"/>\n    </inertial>\n')
+    return (
+        f'    <inertial>\n      <origin xyz="{fmt(com_m)}" rpy="0 0 0"/>\n'
+        f'      <mass value="{mass:.9g}"/>\n'
+        f'      <inertia ixx="{i[0, 0]:.9g}" ixy="{i[0, 1]:.9g}" ixz="{i[0, 2]:.9g}" '
+        f'iyy="{i[1, 1]:.9g}" iyz="{i[1, 2]:.9g}" izz="{i[2, 2]:.9g}"/>\n    </inertial>\n'
+    )
 
 
 def shape(kind, xyz_m, size_m):
@@ -87,8 +143,10 @@ def shape(kind, xyz_m, size_m):
     else:
         geometry = f'<sphere radius="{size_m[0]:.9g}"/>'
     origin = f'<origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>'
-    return "".join(f"    <{tag}>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </{tag}>\n"
-                   for tag in ("visual", "collision"))
+    return "".join(
+        f"    <{tag}>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </{tag}>\n"
+        for tag in ("visual", "collision")
+    )
 
 
 def segment(child_offset_m, radius=0.022):
@@ -109,13 +167,17 @@ def link(name, mass=None, com_m=None, inertia_kgm2=None, comment="", shapes=()):
 
 def joint(name, parent, child, xyz_m, axis=None, lower=0.0, upper=0.0, effort=0.0, velocity=0.0):
     if axis is None:
-        return (f'  <joint name="{name}" type="fixed">\n    <parent link="{parent}"/>\n'
-                f'    <child link="{child}"/>\n    <origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>\n  </joint>\n')
-    return (f'  <joint name="{name}" type="revolute">\n    <parent link="{parent}"/>\n'
-            f'    <child link="{child}"/>\n    <origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>\n'
-            f'    <axis xyz="{axis}"/>\n'
-            f'    <limit lower="{lower:.9g}" upper="{upper:.9g}" effort="{effort:.9g}" velocity="{velocity:.9g}"/>\n'
-            f'  </joint>\n')
+        return (
+            f'  <joint name="{name}" type="fixed">\n    <parent link="{parent}"/>\n'
+            f'    <child link="{child}"/>\n    <origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>\n  </joint>\n'
+        )
+    return (
+        f'  <joint name="{name}" type="revolute">\n    <parent link="{parent}"/>\n'
+        f'    <child link="{child}"/>\n    <origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>\n'
+        f'    <axis xyz="{axis}"/>\n'
+        f'    <limit lower="{lower:.9g}" upper="{upper:.9g}" effort="{effort:.9g}" velocity="{velocity:.9g}"/>\n'
+        f"  </joint>\n"
+    )
 
 
 def rod(mass, length_m, radius_m=0.02):
@@ -149,9 +211,14 @@ def leg(side: str) -> str:
         out.append(link(child, mass, com, inertia_world, shapes=shapes))
         out.append(joint(f"{side}_{jname}", parent, child, xyz, axis, lo * DEG, hi * DEG, tau, SPEED_LIMIT))
         parent = child
-    out.append(link(f"{side}_sole", comment="sole frame: on the ground, below the ankle axes (40 mm); "
-                    "the sole plate (108 x 73 mm, 4 mm thick) above it",
-                    shapes=[("box", (0.014, sign * 0.005, 0.002), (0.108, 0.073, 0.004))]))
+    out.append(
+        link(
+            f"{side}_sole",
+            comment="sole frame: on the ground, below the ankle axes (40 mm); "
+            "the sole plate (108 x 73 mm, 4 mm thick) above it",
+            shapes=[("box", (0.014, sign * 0.005, 0.002), (0.108, 0.073, 0.004))],
+        )
+    )
     out.append(joint(f"{side}_sole_joint", parent, f"{side}_sole", np.array((0, 0, -40)) * MM))
     return "".join(out)
 
@@ -167,11 +234,29 @@ def arm(side: str) -> str:
     out, parent = [], "torso"
     for jname, axis, xyz, lname, mass, com, length, lim in pieces:
         child = f"{side}_{lname}"
-        out.append(link(child, mass, np.array(com) * MM, rod(mass, length * MM),
-                        shapes=[("cylinder", (0, 0, -length * MM / 2), (0.02, length * MM))]))
-        lo, hi = (lim if lim else (0, 0))
-        out.append(joint(f"{side}_{jname}", parent, child, np.array(xyz) * MM, axis,
-                         lo * DEG, hi * DEG, 3.0, SPEED_LIMIT))
+        out.append(
+            link(
+                child,
+                mass,
+                np.array(com) * MM,
+                rod(mass, length * MM),
+                shapes=[("cylinder", (0, 0, -length * MM / 2), (0.02, length * MM))],
+            )
+        )
+        lo, hi = lim if lim else (0, 0)
+        out.append(
+            joint(
+                f"{side}_{jname}",
+                parent,
+                child,
+                np.array(xyz) * MM,
+                axis,
+                lo * DEG,
+                hi * DEG,
+                3.0,
+                SPEED_LIMIT,
+            )
+        )
         parent = child
     return "".join(out)
 
@@ -225,21 +310,72 @@ def main() -> str:
     pelvis_i = pelvis_r @ inertia_matrix(660.777, 6.74647, 4.93444, 642.117, -1.51777, 170.178) @ pelvis_r.T
     body_i = inertia_matrix(12195, 295.479, 684.001, 17564, 145.795, 15671)
     parts = [HEADER]
-    parts.append(link("base_link", 0.417, pelvis_r @ np.array((-32.2707, 11.1375, -0.329172)) * MM,
-                      pelvis_i * KGMM2, "pelvis; frame at the waist-pitch joint, 305 mm above the soles",
-                      shapes=[("box", (-0.035, 0, -0.030), (0.070, 0.130, 0.060))]))
-    parts.append(link("torso", 3.26, np.array((-49.489, 0.892912, 84.1741)) * MM, body_i * KGMM2,
-                      shapes=[("box", (-0.045, 0, 0.070), (0.090, 0.180, 0.140))]))
-    parts.append(joint("waist_pitch", "base_link", "torso", (0, 0, 0), "0 1 0", -1 * DEG, 90 * DEG, 4.5,
-                       SPEED_LIMIT))
-    parts.append(link("neck", 0.071, np.array((0, 0, 50)) * MM, rod(0.071, 0.05),
-                      shapes=[("cylinder", (0, 0, 0.05), (0.015, 0.10))]))
-    parts.append(joint("head_pan", "torso", "neck", np.array((-35, 0, 125)) * MM, "0 0 1",
-                       -60 * DEG, 60 * DEG, 1.0, SPEED_LIMIT))
-    parts.append(link("head", 0.412, np.array((0, 0, 40)) * MM, rod(0.412, 0.08, 0.04),
-                      shapes=[("box", (0, 0, 0.040), (0.090, 0.090, 0.080))]))
-    parts.append(joint("head_tilt", "neck", "head", np.array((15, 0, 103)) * MM, "0 1 0",
-                       -15 * DEG, 45 * DEG, 1.0, SPEED_LIMIT))
+    parts.append(
+        link(
+            "base_link",
+            0.417,
+            pelvis_r @ np.array((-32.2707, 11.1375, -0.329172)) * MM,
+            pelvis_i * KGMM2,
+            "pelvis; frame at the waist-pitch joint, 305 mm above the soles",
+            shapes=[("box", (-0.035, 0, -0.030), (0.070, 0.130, 0.060))],
+        )
+    )
+    parts.append(
+        link(
+            "torso",
+            3.26,
+            np.array((-49.489, 0.892912, 84.1741)) * MM,
+            body_i * KGMM2,
+            shapes=[("box", (-0.045, 0, 0.070), (0.090, 0.180, 0.140))],
+        )
+    )
+    parts.append(
+        joint("waist_pitch", "base_link", "torso", (0, 0, 0), "0 1 0", -1 * DEG, 90 * DEG, 4.5, SPEED_LIMIT)
+    )
+    parts.append(
+        link(
+            "neck",
+            0.071,
+            np.array((0, 0, 50)) * MM,
+            rod(0.071, 0.05),
+            shapes=[("cylinder", (0, 0, 0.05), (0.015, 0.10))],
+        )
+    )
+    parts.append(
+        joint(
+            "head_pan",
+            "torso",
+            "neck",
+            np.array((-35, 0, 125)) * MM,
+            "0 0 1",
+            -60 * DEG,
+            60 * DEG,
+            1.0,
+            SPEED_LIMIT,
+        )
+    )
+    parts.append(
+        link(
+            "head",
+            0.412,
+            np.array((0, 0, 40)) * MM,
+            rod(0.412, 0.08, 0.04),
+            shapes=[("box", (0, 0, 0.040), (0.090, 0.090, 0.080))],
+        )
+    )
+    parts.append(
+        joint(
+            "head_tilt",
+            "neck",
+            "head",
+            np.array((15, 0, 103)) * MM,
+            "0 1 0",
+            -15 * DEG,
+            45 * DEG,
+            1.0,
+            SPEED_LIMIT,
+        )
+    )
     parts += [arm("r"), arm("l"), leg("r"), leg("l"), "</robot>\n"]
     return "".join(parts)
 

@@ -27,7 +27,11 @@ from scipy.interpolate import make_interp_spline
 
 ROOT = Path(__file__).resolve().parents[2]
 URDF = ROOT / "src" / "safemotion" / "robot" / "data" / "hoap3.urdf"
-LEGS = [f"{s}_{j}" for s in "rl" for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")]
+LEGS = [
+    f"{s}_{j}"
+    for s in "rl"
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+]
 MU, HALF = 0.5, (0.054, 0.0365)  # friction; the sole's half-length and half-width (m)
 SOLE_CENTRE = np.array([0.014, -0.005, 0.0])  # right sole centre in its frame (m)
 
@@ -55,36 +59,62 @@ def solve(model: pin.Model, duration: float, knots: int, posture: dict):
     rsole, lsole = model.getFrameId("r_sole"), model.getFrameId("l_sole")
     x0 = initial_state(model, posture)
     data = model.createData()
-    pin.framesForwardKinematics(model, data, x0[:model.nq])
+    pin.framesForwardKinematics(model, data, x0[: model.nq])
     left0 = data.oMf[lsole].copy()
     tau_max = np.array([model.effortLimit[model.joints[model.getJointId(n)].idx_v] for n in LEGS])
-    order = np.argsort([model.joints[model.getJointId(n)].idx_v for n in LEGS])  # actuation order = idx_v order
+    order = np.argsort(
+        [model.joints[model.getJointId(n)].idx_v for n in LEGS]
+    )  # actuation order = idx_v order
     u_lim = tau_max[order]
 
     def node(weight_swing: float, target: pin.SE3 | None, height: float | None, terminal: bool = False):
         contacts = crocoddyl.ContactModelMultiple(state, actuation.nu)
-        contacts.addContact("right", crocoddyl.ContactModel6D(state, rsole, pin.SE3.Identity(), pin.LOCAL,
-                                                              actuation.nu, np.array([0.0, 30.0])))
+        contacts.addContact(
+            "right",
+            crocoddyl.ContactModel6D(
+                state, rsole, pin.SE3.Identity(), pin.LOCAL, actuation.nu, np.array([0.0, 30.0])
+            ),
+        )
         costs = crocoddyl.CostModelSum(state, actuation.nu)
         xreg = crocoddyl.ResidualModelState(state, x0, actuation.nu)
         costs.addCost("state", crocoddyl.CostModelResidual(state, xreg), 1e-2 if not terminal else 10.0)
         if not terminal:
-            costs.addCost("control", crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(
-                state, actuation.nu)), 1e-3)
+            costs.addCost(
+                "control",
+                crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelControl(state, actuation.nu)),
+                1e-3,
+            )
             cone = crocoddyl.WrenchCone(np.eye(3), MU / np.sqrt(2), np.array(HALF), 4, True)
             residual = crocoddyl.ResidualModelContactWrenchCone(state, rsole, cone, actuation.nu)
             bounds = crocoddyl.ActivationBounds(cone.lb, cone.ub)
-            costs.addCost("wrench_cone", crocoddyl.CostModelResidual(
-                state, crocoddyl.ActivationModelQuadraticBarrier(bounds), residual), 1e3)
+            costs.addCost(
+                "wrench_cone",
+                crocoddyl.CostModelResidual(
+                    state, crocoddyl.ActivationModelQuadraticBarrier(bounds), residual
+                ),
+                1e3,
+            )
         if target is not None:
-            costs.addCost("swing", crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
-                state, lsole, target, actuation.nu)), weight_swing)
+            costs.addCost(
+                "swing",
+                crocoddyl.CostModelResidual(
+                    state, crocoddyl.ResidualModelFramePlacement(state, lsole, target, actuation.nu)
+                ),
+                weight_swing,
+            )
         if height is not None:  # mid-step: the swing sole flat, `height` up, halfway
             lift = left0.copy()
             lift.translation = np.array([0.0, left0.translation[1], height])
-            costs.addCost("lift", crocoddyl.CostModelResidual(state, crocoddyl.ResidualModelFramePlacement(
-                state, lsole, lift, actuation.nu)), 1e4)
-        dmodel = crocoddyl.DifferentialActionModelContactFwdDynamics(state, actuation, contacts, costs, 0.0, True)
+            costs.addCost(
+                "lift",
+                crocoddyl.CostModelResidual(
+                    state, crocoddyl.ResidualModelFramePlacement(state, lsole, lift, actuation.nu)
+                ),
+                1e4,
+            )
+        dmodel = crocoddyl.DifferentialActionModelContactFwdDynamics(
+            state, actuation, contacts, costs, 0.0, True
+        )
         dmodel.u_lb, dmodel.u_ub = -u_lim, u_lim
         return crocoddyl.IntegratedActionModelRK(dmodel, crocoddyl.RKType.four, duration / knots)
 
@@ -103,18 +133,32 @@ def solve(model: pin.Model, duration: float, knots: int, posture: dict):
     converged = solver.solve([x_start] * (knots + 1), problem.quasiStatic([x_start] * knots), 300)
     seconds = time.perf_counter() - start
     idx_q = [model.joints[model.getJointId(n)].idx_q for n in LEGS]
-    q = np.array([x[:model.nq][idx_q] for x in solver.xs])
-    return {"knots": knots, "converged": bool(converged), "iterations": int(solver.iter), "seconds": seconds,
-            "cost": float(solver.cost), "duration_s": duration}, q
+    q = np.array([x[: model.nq][idx_q] for x in solver.xs])
+    return {
+        "knots": knots,
+        "converged": bool(converged),
+        "iterations": int(solver.iter),
+        "seconds": seconds,
+        "cost": float(solver.cost),
+        "duration_s": duration,
+    }, q
 
 
 def motion_file(q: np.ndarray, duration: float) -> dict:
     t = np.linspace(0, duration, q.shape[0])
     spline = make_interp_spline(t, q, k=3, bc_type=([(1, np.zeros(12))], [(1, np.zeros(12))]))
-    return {"format": "safemotion.motion/1", "robot": "hoap3", "support": "right", "joints": LEGS,
-            "duration": duration, "splines": [{"knots": spline.t.tolist(), "coefficients": spline.c[:, j].tolist(),
-                                               "degree": 3} for j in range(12)],
-            "task": {"name": "step (Crocoddyl)", "continuous": ["q", "dq", "tau", "cone", "fz", "collision"]}}
+    return {
+        "format": "safemotion.motion/1",
+        "robot": "hoap3",
+        "support": "right",
+        "joints": LEGS,
+        "duration": duration,
+        "splines": [
+            {"knots": spline.t.tolist(), "coefficients": spline.c[:, j].tolist(), "degree": 3}
+            for j in range(12)
+        ],
+        "task": {"name": "step (Crocoddyl)", "continuous": ["q", "dq", "tau", "cone", "fz", "collision"]},
+    }
 
 
 if __name__ == "__main__":

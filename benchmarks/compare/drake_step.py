@@ -31,16 +31,30 @@ from pydrake.solvers import Solve
 
 ROOT = Path(__file__).resolve().parents[2]
 URDF = ROOT / "src" / "safemotion" / "robot" / "data" / "hoap3.urdf"
-LEGS = [f"{s}_{j}" for s in "rl" for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")]
+LEGS = [
+    f"{s}_{j}"
+    for s in "rl"
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+]
 SOLE = {"x": (-0.040, 0.068), "y": (-0.0315, 0.0415)}  # left sole (m, sole frame): safemotion's HOAP-3 data
 LEAN = [0, 0.2, -0.15, 0.3, -0.15, -0.2, 0, 0.2, -0.15, 0.3, -0.15, -0.2]  # safemotion's first guess
-TAU_MAX = {"hip_yaw": 3.0, "hip_roll": 4.5, "hip_pitch": 3.0, "knee": 4.5, "ankle_pitch": 4.5, "ankle_roll": 3.0}
+TAU_MAX = {
+    "hip_yaw": 3.0,
+    "hip_roll": 4.5,
+    "hip_pitch": 3.0,
+    "knee": 4.5,
+    "ankle_pitch": 4.5,
+    "ankle_roll": 3.0,
+}
 
 
 def plant_fixed_on_right_sole() -> MultibodyPlant:
     text = URDF.read_text()
-    text = re.sub(r'<joint name="([^"]+)" type="revolute">',
-                  lambda m: m.group(0) if m.group(1) in LEGS else m.group(0).replace("revolute", "fixed"), text)
+    text = re.sub(
+        r'<joint name="([^"]+)" type="revolute">',
+        lambda m: m.group(0) if m.group(1) in LEGS else m.group(0).replace("revolute", "fixed"),
+        text,
+    )
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("r_sole"), RigidTransform())
@@ -70,19 +84,22 @@ def solve(plant, n: int) -> tuple[dict, object]:
     for s, x in ((0.0, -0.05), (1.0, 0.05)):
         p = np.array([x, y, 0.0])
         kto.AddPathPositionConstraint(PositionConstraint(plant, world, p, p, sole, np.zeros(3), ctx), s)
-        kto.AddPathPositionConstraint(OrientationConstraint(plant, world, RotationMatrix(), sole, RotationMatrix(),
-                                                            0.0, ctx), s)
+        kto.AddPathPositionConstraint(
+            OrientationConstraint(plant, world, RotationMatrix(), sole, RotationMatrix(), 0.0, ctx), s
+        )
     corners = [np.array([cx, cy, 0.0]) for cx in SOLE["x"] for cy in SOLE["y"]]
     big = np.full(3, np.inf)
     for s, h in ((0.25, 0.005), (0.5, 0.01), (0.75, 0.005)):
         for c in corners:
-            kto.AddPathPositionConstraint(PositionConstraint(plant, world, np.array([-np.inf, -np.inf, h]), big,
-                                                             sole, c, ctx), s)
+            kto.AddPathPositionConstraint(
+                PositionConstraint(plant, world, np.array([-np.inf, -np.inf, h]), big, sole, c, ctx), s
+            )
     samples = np.linspace(0, 1, n)
     for s in samples[1:-1]:
         for c in corners:
-            kto.AddPathPositionConstraint(PositionConstraint(plant, world, np.array([-np.inf, -np.inf, 0.0]), big,
-                                                             sole, c, ctx), s)
+            kto.AddPathPositionConstraint(
+                PositionConstraint(plant, world, np.array([-np.inf, -np.inf, 0.0]), big, sole, c, ctx), s
+            )
     kto.AddEffortBoundsAtNormalizedTimes(plant, samples, plant_context=ctx)
     prog = kto.get_mutable_prog()
     kto.SetInitialGuess(_guess(kto, q0))
@@ -90,13 +107,19 @@ def solve(plant, n: int) -> tuple[dict, object]:
     result = Solve(prog)
     seconds = time.perf_counter() - start
     traj = kto.ReconstructTrajectory(result)
-    record = {"N": n, "solver": result.get_solver_id().name(), "success": bool(result.is_success()),
-              "seconds": seconds, "duration_s": float(traj.end_time())}
+    record = {
+        "N": n,
+        "solver": result.get_solver_id().name(),
+        "success": bool(result.is_success()),
+        "seconds": seconds,
+        "duration_s": float(traj.end_time()),
+    }
     return record, (traj, index)
 
 
 def _guess(kto, q0):
     from pydrake.trajectories import BsplineTrajectory
+
     basis = kto.basis()
     return BsplineTrajectory(basis, [q0.reshape(-1, 1)] * basis.num_basis_functions())
 
@@ -106,11 +129,18 @@ def motion_file(traj, index) -> dict:
     knots = np.asarray(traj.basis().knots(), float)
     points = np.hstack(traj.control_points())  # (12, n_control) in plant position order
     knots = knots - knots[0]
-    return {"format": "safemotion.motion/1", "robot": "hoap3", "support": "right", "joints": LEGS,
-            "duration": float(knots[-1]),
-            "splines": [{"knots": knots.tolist(), "coefficients": points[i].tolist(), "degree": traj.basis().order() - 1}
-                        for i in index],
-            "task": {"name": "step (Drake KTO)", "continuous": ["q", "dq", "tau", "cone", "fz", "collision"]}}
+    return {
+        "format": "safemotion.motion/1",
+        "robot": "hoap3",
+        "support": "right",
+        "joints": LEGS,
+        "duration": float(knots[-1]),
+        "splines": [
+            {"knots": knots.tolist(), "coefficients": points[i].tolist(), "degree": traj.basis().order() - 1}
+            for i in index
+        ],
+        "task": {"name": "step (Drake KTO)", "continuous": ["q", "dq", "tau", "cone", "fz", "collision"]},
+    }
 
 
 if __name__ == "__main__":

@@ -12,9 +12,22 @@ from safemotion.trajectory.motion import Motion
 def simulate(robot, motion, **options):
     """Replay `motion` in MuJoCo physics (see `safemotion.simulate.replay.simulate`)."""
     from safemotion.simulate.replay import simulate as run
+
     return run(robot, motion, **options)
 
 
-__all__ = ["Evaluator", "JointTrajectory", "Motion", "Robot", "SafeMotionError", "Workspace", "certify",
-           "electric_energy", "evaluate", "inverse_dynamics", "load_robot", "simulate"]
+__all__ = [
+    "Evaluator",
+    "JointTrajectory",
+    "Motion",
+    "Robot",
+    "SafeMotionError",
+    "Workspace",
+    "certify",
+    "electric_energy",
+    "evaluate",
+    "inverse_dynamics",
+    "load_robot",
+    "simulate",
+]
 __version__ = "0.1.0"

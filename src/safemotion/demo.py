@@ -15,19 +15,27 @@ from safemotion.robot.load import load_robot
 from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
 from safemotion.simulate.files import replay_files
 
-INTRO = ("safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot support), "
-         "minimum time, planned by the exchange method and certified by interval analysis, then replayed in "
-         "MuJoCo physics.")
-REPLAY_SECTION = ("\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
-                  "`simulation.json`\n\n![physics replay](simulation.png)\n")
+INTRO = (
+    "safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot support), "
+    "minimum time, planned by the exchange method and certified by interval analysis, then replayed in "
+    "MuJoCo physics."
+)
+REPLAY_SECTION = (
+    "\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
+    "`simulation.json`\n\n![physics replay](simulation.png)\n"
+)
 
 
 def _quiet(message: str) -> None:
     pass
 
 
-def run(out: str | Path, html: bool = True, echo: Callable[[str], None] = print,
-        progress: Callable[[str], None] = _quiet) -> int:
+def run(
+    out: str | Path,
+    html: bool = True,
+    echo: Callable[[str], None] = print,
+    progress: Callable[[str], None] = _quiet,
+) -> int:
     """Plan, certify, replay and report the demo step into `out`, telling `echo` what it did. Returns 0 when
     the step is certified and stays up in physics, 1 otherwise."""
     out = Path(out)

@@ -18,8 +18,19 @@ import numpy as np
 from safemotion.atomic import atomic_path
 from safemotion.errors import InvalidInput
 
-KINDS = ("motion", "scene", "footsteps", "walk", "library", "kick_atlas", "kick_box", "simulation", "rounds",
-         "reachable", "robot")
+KINDS = (
+    "motion",
+    "scene",
+    "footsteps",
+    "walk",
+    "library",
+    "kick_atlas",
+    "kick_box",
+    "simulation",
+    "rounds",
+    "reachable",
+    "robot",
+)
 FORMATS = {kind: f"safemotion.{kind}/1" for kind in KINDS}
 # Read without a tag too: motions as portable splines and robot descriptions (written by people and other
 # tools); simulation.json and an atlas build's box files written before they had one (read back by the
@@ -40,8 +51,13 @@ def check_kind(data: Any, kinds: str | Iterable[str], where: str) -> str:
         for kind in kinds:
             if fmt == FORMATS[kind] or ("format" not in data and kind in UNTAGGED):
                 return kind
-        got = "no 'format' field" if "format" not in data else \
-            fmt if isinstance(fmt, str) and fmt.startswith("safemotion.") else f"format {fmt!r:.80}"
+        got = (
+            "no 'format' field"
+            if "format" not in data
+            else fmt
+            if isinstance(fmt, str) and fmt.startswith("safemotion.")
+            else f"format {fmt!r:.80}"
+        )
     raise InvalidInput(f"{where}: expected a {' or '.join(FORMATS[k] for k in kinds)} file, got {got}")
 
 
@@ -67,8 +83,12 @@ def parse_document(raw: bytes, kinds: str | Iterable[str], where: str) -> dict:
     too deep, NaN/Infinity literals, numbers beyond the float range and anything but an object are
     `InvalidInput` naming `where` (never a RecursionError or OverflowError)."""
     try:
-        data = json.loads(raw.decode("utf-8"), parse_constant=_no_constant, parse_float=_finite_float,
-                          parse_int=_bounded_int)
+        data = json.loads(
+            raw.decode("utf-8"),
+            parse_constant=_no_constant,
+            parse_float=_finite_float,
+            parse_int=_bounded_int,
+        )
     except RecursionError:
         raise InvalidInput(f"cannot read JSON file {where}: nested too deeply") from None
     except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, the guards above

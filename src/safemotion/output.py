@@ -52,8 +52,9 @@ def check_output(target: str | Path) -> Path:
     try:  # the first folder to create goes there: can it?
         os.rmdir(tempfile.mkdtemp(prefix=".safemotion-probe-", dir=ancestor))
     except OSError as exc:
-        raise InvalidInput(f"cannot create output folder {str(target)!r} in {str(ancestor)!r}: "
-                           f"{exc.strerror or exc}") from None
+        raise InvalidInput(
+            f"cannot create output folder {str(target)!r} in {str(ancestor)!r}: {exc.strerror or exc}"
+        ) from None
     return target
 
 

@@ -30,10 +30,16 @@ from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion
 
-COVERS = ("robot model hash, every field of the motion document but the solver record (support, joints, duration, "
-          "splines as written, parametrisation, fixed joints, task, cost, margins) and the certificate: SHA-256 of "
-          "canonical JSON")
-UNBOUND_FIELDS = ("certificate", "certified", "solver")  # the proof itself, a flag derived from it, the planner's log
+COVERS = (
+    "robot model hash, every field of the motion document but the solver record (support, joints, duration, "
+    "splines as written, parametrisation, fixed joints, task, cost, margins) and the certificate: SHA-256 of "
+    "canonical JSON"
+)
+UNBOUND_FIELDS = (
+    "certificate",
+    "certified",
+    "solver",
+)  # the proof itself, a flag derived from it, the planner's log
 
 
 def canonical(obj) -> bytes:
@@ -45,8 +51,11 @@ def digest(robot: Robot | str, motion: dict, certificate: dict) -> str:
     """SHA-256 (hex) of the robot model (a `Robot` or its `model_hash`), every field of motion document
     `motion` but `UNBOUND_FIELDS`, and the certificate without its binding."""
     model = robot if isinstance(robot, str) else model_hash(robot)
-    content = {"model_hash": model, "motion": {k: v for k, v in motion.items() if k not in UNBOUND_FIELDS},
-               "certificate": {k: v for k, v in certificate.items() if k != "binding"}}
+    content = {
+        "model_hash": model,
+        "motion": {k: v for k, v in motion.items() if k not in UNBOUND_FIELDS},
+        "certificate": {k: v for k, v in certificate.items() if k != "binding"},
+    }
     return hashlib.sha256(canonical(content)).hexdigest()
 
 
@@ -65,8 +74,10 @@ def required_kinds(motion) -> tuple[str, ...]:
         raise InvalidInput(f"motion file: task.continuous must be a list of constraint kinds, got {extra!r}")
     unknown = sorted(set(extra) - set(ALL_KINDS))
     if unknown:
-        raise InvalidInput(f"motion file: unknown constraint kinds {unknown} in task.continuous; expected some of "
-                           f"{list(ALL_KINDS)}")
+        raise InvalidInput(
+            f"motion file: unknown constraint kinds {unknown} in task.continuous; expected some of "
+            f"{list(ALL_KINDS)}"
+        )
     thesis_rows = {"zmp", "friction"}  # the thesis's contact rows add nothing once the cone is checked
     kinds = base + tuple(k for k in extra if k not in base and k not in thesis_rows)
     if not double and "ground" not in kinds:  # "ground" (a task's clearance) implies "floor"
@@ -83,7 +94,9 @@ def seal(robot: Robot, data: dict, certificate) -> dict:
 
 def bind(robot: Robot, motion: Motion, certificate) -> Motion:
     """`motion` carrying `certificate` (a `Certificate` of exactly this motion) bound to its content."""
-    return motion.with_(certified=certificate.certified, certificate=seal(robot, motion.to_dict(), certificate))
+    return motion.with_(
+        certified=certificate.certified, certificate=seal(robot, motion.to_dict(), certificate)
+    )
 
 
 @dataclass(frozen=True)
@@ -107,14 +120,26 @@ def status(robot: Robot, data: dict, motion=None, model: str | None = None) -> S
         return Standing(False, "uncertified", "the file holds no certificate (run `safemotion verify`)")
     binding = cert.get("binding")
     if not isinstance(binding, dict) or not isinstance(binding.get("sha256"), str):
-        return Standing(False, "uncertified", "its certificate is not bound to its content (written by an older "
-                                              "version or another tool): run `safemotion verify` to prove it")
+        return Standing(
+            False,
+            "uncertified",
+            "its certificate is not bound to its content (written by an older "
+            "version or another tool): run `safemotion verify` to prove it",
+        )
     if binding.get("model_hash") != model:
-        return Standing(False, "uncertified", f"its certificate is for robot model {binding.get('model_hash')}, "
-                                              f"not this {robot.name!r} model ({model})")
+        return Standing(
+            False,
+            "uncertified",
+            f"its certificate is for robot model {binding.get('model_hash')}, "
+            f"not this {robot.name!r} model ({model})",
+        )
     if digest(model, data, cert) != binding["sha256"]:
-        return Standing(False, "uncertified", "the file was changed after its certificate was computed (its "
-                                              "content no longer has the certified SHA-256)")
+        return Standing(
+            False,
+            "uncertified",
+            "the file was changed after its certificate was computed (its "
+            "content no longer has the certified SHA-256)",
+        )
     verdict = cert.get("status")
     if verdict != "certified":
         return Standing(False, str(verdict), f"its certificate is {verdict}")

@@ -17,8 +17,14 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import (ALL_KINDS, KINDS, MAX_INTERVALS, ConstraintInfo, Safety,
-                                            constraint_expressions)
+from safemotion.certify.constraints import (
+    ALL_KINDS,
+    KINDS,
+    MAX_INTERVALS,
+    ConstraintInfo,
+    Safety,
+    constraint_expressions,
+)
 from safemotion.errors import InvalidInput
 from safemotion.interval.enclose import maximise
 from safemotion.interval.tape import IntervalTape, is_smooth
@@ -72,9 +78,17 @@ class Certificate:
         rows = []
         for i, name in enumerate(self.constraints):
             k = int(np.argmax(self.upper[i]))
-            rows.append({"constraint": name, "kind": self.kinds[i], "upper": float(self.upper[i, k]),
-                         "lower": float(self.lower[i].max()), "margin_pct": float(-self.upper[i, k] / self.scales[i] * 100),
-                         "interval": k, "argmax": [float(v) for v in self.argmax[i, k]]})
+            rows.append(
+                {
+                    "constraint": name,
+                    "kind": self.kinds[i],
+                    "upper": float(self.upper[i, k]),
+                    "lower": float(self.lower[i].max()),
+                    "margin_pct": float(-self.upper[i, k] / self.scales[i] * 100),
+                    "interval": k,
+                    "argmax": [float(v) for v in self.argmax[i, k]],
+                }
+            )
         return rows
 
     def violations(self, proven: bool = False) -> list[dict]:
@@ -108,30 +122,65 @@ class Certificate:
         rigorous bound over the whole motion), the best lower bound and where they were found."""
         rows = np.arange(len(self.constraints))
         k_up, k_lo = np.argmax(self.upper, axis=1), np.argmax(self.lower, axis=1)
-        return Certificate(self.constraints, self.kinds, self.scales, self.cover[[0, -1]],
-                           self.upper[rows, k_up][:, None], self.lower[rows, k_lo][:, None],
-                           self.at[rows, k_lo][:, None], self.argmax[rows, k_up][:, None],
-                           np.all(self.converged, axis=1, keepdims=True), {**self.stats, "summary_of_intervals":
-                                                                           int(self.upper.shape[1])})
+        return Certificate(
+            self.constraints,
+            self.kinds,
+            self.scales,
+            self.cover[[0, -1]],
+            self.upper[rows, k_up][:, None],
+            self.lower[rows, k_lo][:, None],
+            self.at[rows, k_lo][:, None],
+            self.argmax[rows, k_up][:, None],
+            np.all(self.converged, axis=1, keepdims=True),
+            {**self.stats, "summary_of_intervals": int(self.upper.shape[1])},
+        )
 
     def to_dict(self) -> dict:
-        return {"certified": self.certified, "status": self.status, "cover": self.cover.tolist(),
-                "constraints": [{"name": n, "kind": k, "scale": float(s), "upper": u.tolist(), "lower": lo.tolist(),
-                                 "at": a.tolist(), "argmax": am.tolist(), "converged": c.tolist()}
-                                for n, k, s, u, lo, a, am, c in zip(self.constraints, self.kinds, self.scales, self.upper,
-                                                                   self.lower, self.at, self.argmax, self.converged)],
-                "stats": self.stats}
+        return {
+            "certified": self.certified,
+            "status": self.status,
+            "cover": self.cover.tolist(),
+            "constraints": [
+                {
+                    "name": n,
+                    "kind": k,
+                    "scale": float(s),
+                    "upper": u.tolist(),
+                    "lower": lo.tolist(),
+                    "at": a.tolist(),
+                    "argmax": am.tolist(),
+                    "converged": c.tolist(),
+                }
+                for n, k, s, u, lo, a, am, c in zip(
+                    self.constraints,
+                    self.kinds,
+                    self.scales,
+                    self.upper,
+                    self.lower,
+                    self.at,
+                    self.argmax,
+                    self.converged,
+                )
+            ],
+            "stats": self.stats,
+        }
 
     @staticmethod
     def from_dict(d: dict) -> "Certificate":
         cs = d["constraints"]
         try:
-            return Certificate(constraints=[c["name"] for c in cs], kinds=[c["kind"] for c in cs],
-                               scales=np.array([c["scale"] for c in cs], float), cover=np.array(d["cover"], float),
-                               upper=np.array([c["upper"] for c in cs], float),
-                               lower=np.array([c["lower"] for c in cs], float),
-                               at=np.array([c["at"] for c in cs], float), argmax=np.array([c["argmax"] for c in cs], float),
-                               converged=np.array([c["converged"] for c in cs], bool), stats=d.get("stats", {}))
+            return Certificate(
+                constraints=[c["name"] for c in cs],
+                kinds=[c["kind"] for c in cs],
+                scales=np.array([c["scale"] for c in cs], float),
+                cover=np.array(d["cover"], float),
+                upper=np.array([c["upper"] for c in cs], float),
+                lower=np.array([c["lower"] for c in cs], float),
+                at=np.array([c["at"] for c in cs], float),
+                argmax=np.array([c["argmax"] for c in cs], float),
+                converged=np.array([c["converged"] for c in cs], bool),
+                stats=d.get("stats", {}),
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise InvalidInput(f"malformed certificate: {type(exc).__name__}: {exc}") from None
 
@@ -175,7 +224,9 @@ def curvature_tape(x: ca.SX, s: ca.SX, per_box: ca.SX, g: ca.SX, rate: ca.SX) ->
     """The tape of (g, ∂g/∂s, ∂²g/∂s²) for `maximise`'s Taylor form, or None when g has an operation that is
     not C∞ (`interval.tape.NON_SMOOTH`: the Taylor form needs g C² in s on every box)."""
     rate = ca.densify(rate)  # one row per constraint, structural zeros included
-    outputs = ca.cse([g, rate, ca.densify(ca.jacobian(rate, s))])  # shared subexpressions once: −22 % instructions
+    outputs = ca.cse(
+        [g, rate, ca.densify(ca.jacobian(rate, s))]
+    )  # shared subexpressions once: −22 % instructions
     f = ca.Function("constraints_rate_curvature", [x, s, per_box], outputs)
     return IntervalTape.of(f) if is_smooth(f) else None
 
@@ -186,11 +237,18 @@ def method(curvature: IntervalTape | None) -> str:
     return f"interval tape; endpoint mean-value + monotonicity{taylor} ∩ natural; branch and bound"
 
 
-def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarray,
-                  point_tape: IntervalTape | None = None, curvature: IntervalTape | None = None):
+def box_evaluator(
+    tape: IntervalTape,
+    x,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    point_tape: IntervalTape | None = None,
+    curvature: IntervalTape | None = None,
+):
     """`maximise`'s evaluate on boxes of local time s, each with its context's inputs. With `curvature` (the
     tape of g, ∂g/∂s, ∂²g/∂s²) on the boxes and `tape` (g, ∂g/∂s) on the points: the Taylor form; otherwise
     `tape` on the boxes and `point_tape` (g alone: half the instructions; default `tape`) on the points."""
+
     def at(t_lo, t_hi, k):
         return x, (t_lo[None, :], t_hi[None, :]), (span_lo[k].T, span_hi[k].T)
 
@@ -201,12 +259,14 @@ def box_evaluator(tape: IntervalTape, x, span_lo: np.ndarray, span_hi: np.ndarra
             return (g_lo, g_hi, d_lo, d_hi, c_lo, c_hi), (p_lo, p_hi, pd_lo, pd_hi)
         if point_tape is None:
             n = a.size
-            (g_lo, g_hi), (d_lo, d_hi) = tape(*at(np.concatenate([a, points]), np.concatenate([b, points]),
-                                                  np.concatenate([ctx, pctx])))
+            (g_lo, g_hi), (d_lo, d_hi) = tape(
+                *at(np.concatenate([a, points]), np.concatenate([b, points]), np.concatenate([ctx, pctx]))
+            )
             return (g_lo[:, :n], g_hi[:, :n], d_lo[:, :n], d_hi[:, :n]), (g_lo[:, n:], g_hi[:, n:])
         (g_lo, g_hi), (d_lo, d_hi) = tape(*at(a, b, ctx))
-        (p_lo, p_hi), = point_tape(*at(points, points, pctx))
+        ((p_lo, p_hi),) = point_tape(*at(points, points, pctx))
         return (g_lo, g_hi, d_lo, d_hi), (p_lo, p_hi)
+
     return run
 
 
@@ -223,12 +283,21 @@ class Certifier:
     symbols: tuple = field(default=(), repr=False)  # (X, s, span, g): the SX graph behind the tape
     safety: Safety = Safety()
     point_tape: IntervalTape | None = None  # g alone, for point values (default: `tape`)
-    curvature_tape: IntervalTape | None = None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
+    curvature_tape: IntervalTape | None = (
+        None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
+    )
 
     @staticmethod
-    def build(robot: Robot, support: str, n_coefficients: int, kinds=KINDS,
-              model: SymbolicModel | None = None, rows=None, safety: Safety = Safety(),
-              uncertain: bool = False) -> "Certifier":
+    def build(
+        robot: Robot,
+        support: str,
+        n_coefficients: int,
+        kinds=KINDS,
+        model: SymbolicModel | None = None,
+        rows=None,
+        safety: Safety = Safety(),
+        uncertain: bool = False,
+    ) -> "Certifier":
         """`rows(model, values) → (g, infos)` replaces the constraints of `kinds` (to enclose other
         quantities, e.g. the ZMP itself for a plot); `safety` shrinks the limits. With `uncertain`, the
         bodies' masses and CoMs θ (`model.quantities.inertial_parameters`) follow X in the tape's first
@@ -241,22 +310,41 @@ class Certifier:
         s = ca.SX.sym("s")
         span = ca.SX.sym("span", 4 * n_coefficients)
         values = model.span_expressions(basis, x[:n_x], s, span, x[n_x:] if n_theta else None)
-        g, infos = rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
+        g, infos = (
+            rows(model, values) if rows is not None else constraint_expressions(model, values, kinds, safety)
+        )
         rate = ca.densify(ca.jacobian(g, s))  # one row per constraint
         f = ca.Function("constraints_and_rate", [x, s, span], [g, rate])
         exact = exact_span_polynomials(n_coefficients)
         lo = np.array([[round_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[round_up(v) for row in sp for v in row] for sp in exact])
-        return Certifier(model, n_coefficients, infos, IntervalTape.of(f), lo, hi, (x, s, span, g), safety,
-                         IntervalTape.of(ca.Function("constraints", [x, s, span], [g])),
-                         curvature_tape(x, s, span, g, rate))
+        return Certifier(
+            model,
+            n_coefficients,
+            infos,
+            IntervalTape.of(f),
+            lo,
+            hi,
+            (x, s, span, g),
+            safety,
+            IntervalTape.of(ca.Function("constraints", [x, s, span], [g])),
+            curvature_tape(x, s, span, g, rate),
+        )
 
     def _evaluate(self, x: np.ndarray):
         return box_evaluator(self.tape, x, self.span_lo, self.span_hi, self.point_tape, self.curvature_tape)
 
-    def certify(self, motion: Motion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES, decide: bool = True, verdict: bool = False,
-                theta: tuple[np.ndarray, np.ndarray] | None = None, cover: tuple = ()) -> Certificate:
+    def certify(
+        self,
+        motion: Motion,
+        intervals: int | None = None,
+        tightness: float = DEFAULT_TIGHTNESS,
+        pieces: int = DEFAULT_PIECES,
+        decide: bool = True,
+        verdict: bool = False,
+        theta: tuple[np.ndarray, np.ndarray] | None = None,
+        cover: tuple = (),
+    ) -> Certificate:
         """Certificate of `motion` over a cover of [0, T] by `intervals` equal intervals (default: the
         knot spans). `decide=False` stops at `tightness` even when the sign of a bound is unsettled
         (the guaranteed planner's inner evaluations); `verdict=True` stops refining once one
@@ -267,22 +355,36 @@ class Certifier:
         branch and bound from instead of the uniform pieces (any cover of the intervals is sound)."""
         motion = motion.for_robot(self.model.robot)
         if motion.trajectory.coefficients.shape[1] != self.n_coefficients:
-            raise InvalidInput(f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}")
+            raise InvalidInput(
+                f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}"
+            )
         if motion.support != self.model.support:
-            raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+            raise InvalidInput(
+                f"motion stands on the {motion.support} foot, certifier on the {self.model.support}"
+            )
         x = with_theta(self.model, motion.parameters, theta)
-        return self._certify(x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict, cover=cover)
+        return self._certify(
+            x, motion.duration, intervals, tightness, pieces, decide, verdict=verdict, cover=cover
+        )
 
-    def certify_box(self, x_lo: np.ndarray, x_hi: np.ndarray, intervals: int | None = None,
-                    tightness: float = DEFAULT_TIGHTNESS, pieces: int = DEFAULT_PIECES,
-                    max_rounds: int = 12) -> Certificate:
+    def certify_box(
+        self,
+        x_lo: np.ndarray,
+        x_hi: np.ndarray,
+        intervals: int | None = None,
+        tightness: float = DEFAULT_TIGHTNESS,
+        pieces: int = DEFAULT_PIECES,
+        max_rounds: int = 12,
+    ) -> Certificate:
         """One certificate for every motion with parameters X in the box [x_lo, x_hi] (same T): its
         upper bounds hold for all X in the box and all t; a lower bound > 0 means every X in the box
         violates. Time is bisected; the box is not (split it yourself for tighter bounds)."""
         x_lo, x_hi = np.asarray(x_lo, float), np.asarray(x_hi, float)
         n_x = len(self.model.robot.leg_joints) * self.n_coefficients + 1
         if x_lo.shape != (n_x,) or x_hi.shape != (n_x,) or not np.all(x_lo <= x_hi) or x_lo[-1] != x_hi[-1]:
-            raise InvalidInput(f"a parameter box needs x_lo ≤ x_hi of length {n_x} and one duration T (last entry)")
+            raise InvalidInput(
+                f"a parameter box needs x_lo ≤ x_hi of length {n_x} and one duration T (last entry)"
+            )
         if not (np.all(np.isfinite(x_lo)) and np.all(np.isfinite(x_hi))):
             raise InvalidInput("parameter box bounds must be finite")
         return self._certify((x_lo, x_hi), float(x_lo[-1]), intervals, tightness, pieces, True, max_rounds)
@@ -295,11 +397,25 @@ class Certifier:
         if not isinstance(pieces, (int, np.integer)) or pieces < 1:
             raise InvalidInput(f"pieces must be an integer ≥ 1, got {pieces!r}")
         n_spans = self.n_coefficients + 1
-        return local_boxes([Fraction(k, n_spans) for k in range(n_spans + 1)],
-                           [Fraction(j, k_cover) for j in range(k_cover + 1)], pieces, normalise=False)
+        return local_boxes(
+            [Fraction(k, n_spans) for k in range(n_spans + 1)],
+            [Fraction(j, k_cover) for j in range(k_cover + 1)],
+            pieces,
+            normalise=False,
+        )
 
-    def _certify(self, x, duration: float, intervals, tightness, pieces, decide, max_rounds: int = 40,
-                 verdict: bool = False, cover: tuple = ()) -> Certificate:
+    def _certify(
+        self,
+        x,
+        duration: float,
+        intervals,
+        tightness,
+        pieces,
+        decide,
+        max_rounds: int = 40,
+        verdict: bool = False,
+        cover: tuple = (),
+    ) -> Certificate:
         start = time.perf_counter()
         n_spans = self.n_coefficients + 1
         k_cover = int(intervals or n_spans)
@@ -307,26 +423,56 @@ class Certifier:
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp = cover or self.partition(k_cover, pieces)
         tol = tightness * np.array([c.scale for c in self.infos])
-        res = maximise(self._evaluate(x), lo, hi, ctx, grp, k_cover, tol,
-                       decide=decide, max_rounds=max_rounds, verdict=verdict)
+        res = maximise(
+            self._evaluate(x),
+            lo,
+            hi,
+            ctx,
+            grp,
+            k_cover,
+            tol,
+            decide=decide,
+            max_rounds=max_rounds,
+            verdict=verdict,
+        )
         T = duration
         at = T * (res.at_context / n_spans + res.at)  # span-local s → seconds (reporting only)
         arg_lo = T * (res.argmax_context / n_spans + res.argmax_lo)
         arg_hi = T * (res.argmax_context / n_spans + res.argmax_hi)
-        stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
-                 "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
-                 "safety": self.safety.to_dict(),
-                 "method": method(self.curvature_tape)}
-        return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
-                           scales=np.array([c.scale for c in self.infos]),
-                           cover=np.array([T * j / k_cover for j in range(k_cover + 1)]), upper=res.upper,
-                           lower=res.lower, at=at, argmax=np.stack([arg_lo, arg_hi], axis=-1),
-                           converged=res.converged, stats=stats, partition=res.leaves)
+        stats = {
+            "seconds": time.perf_counter() - start,
+            "boxes": res.boxes_evaluated,
+            "points": res.points_evaluated,
+            "rounds": res.rounds,
+            "tightness": tightness,
+            "safety": self.safety.to_dict(),
+            "method": method(self.curvature_tape),
+        }
+        return Certificate(
+            constraints=[c.name for c in self.infos],
+            kinds=[c.kind for c in self.infos],
+            scales=np.array([c.scale for c in self.infos]),
+            cover=np.array([T * j / k_cover for j in range(k_cover + 1)]),
+            upper=res.upper,
+            lower=res.lower,
+            at=at,
+            argmax=np.stack([arg_lo, arg_hi], axis=-1),
+            converged=res.converged,
+            stats=stats,
+            partition=res.leaves,
+        )
 
 
-def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | None = None,
-            tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False,
-            workspace: Workspace | None = None) -> Certificate:
+def certify(
+    robot: Robot,
+    motion: Motion,
+    constraints=KINDS,
+    intervals: int | None = None,
+    tightness: float = DEFAULT_TIGHTNESS,
+    safety: Safety = Safety(),
+    verdict: bool = False,
+    workspace: Workspace | None = None,
+) -> Certificate:
     """Certificate of the continuous constraints of `motion` — `constraints` is a subset of KINDS
     (default: q, dq, tau, the contact wrench cone, fz, collision; "zmp" and "friction" are the thesis's
     contact rows) plus task kinds ("ground") — against the limits shrunk by `safety`, over a cover of
@@ -341,11 +487,25 @@ def certify(robot: Robot, motion: Motion, constraints=KINDS, intervals: int | No
     n_coefficients = motion.trajectory.coefficients.shape[1]
     task = motion.task or {}
     double = tuple(task["chain_target"]) if task.get("phase") == "double" else None
-    key = ("certify.certifier", motion.support, n_coefficients, double, tuple(constraints),
-           repr(safety.to_dict()))
-    certifier = Workspace.of(robot, workspace).cached(key, lambda: Certifier.build(
-        robot, motion.support, n_coefficients, tuple(constraints),
-        model=model_for(robot, motion.support, n_coefficients, motion.task), safety=safety))
+    key = (
+        "certify.certifier",
+        motion.support,
+        n_coefficients,
+        double,
+        tuple(constraints),
+        repr(safety.to_dict()),
+    )
+    certifier = Workspace.of(robot, workspace).cached(
+        key,
+        lambda: Certifier.build(
+            robot,
+            motion.support,
+            n_coefficients,
+            tuple(constraints),
+            model=model_for(robot, motion.support, n_coefficients, motion.task),
+            safety=safety,
+        ),
+    )
     return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
@@ -362,11 +522,20 @@ class SplineCertifier:
     tape: IntervalTape
     safety: Safety = Safety()
     symbols: tuple = field(default=(), repr=False)  # (X, s, piece, g): the SX graph behind the tape
-    curvature_tape: IntervalTape | None = None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
+    curvature_tape: IntervalTape | None = (
+        None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
+    )
 
     @staticmethod
-    def build(robot: Robot, support: str, degree: int, kinds=KINDS, safety: Safety = Safety(),
-              model: SymbolicModel | None = None, uncertain: bool = False) -> "SplineCertifier":
+    def build(
+        robot: Robot,
+        support: str,
+        degree: int,
+        kinds=KINDS,
+        safety: Safety = Safety(),
+        model: SymbolicModel | None = None,
+        uncertain: bool = False,
+    ) -> "SplineCertifier":
         """With `uncertain`, the bodies' masses and CoMs θ follow a placeholder entry in the tape's first
         input (as `Certifier.build`), for `certify(…, theta=(lo, hi))`."""
         model = model or build_model(robot, support, uncertain=uncertain)
@@ -379,31 +548,68 @@ class SplineCertifier:
         inv_h = piece[n * width]
         powers = [s**k for k in range(width)]
         q = ca.vertcat(*[sum(a[k, j] * powers[k] for k in range(width)) for j in range(n)])
-        dq = ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
-        ddq = ca.vertcat(*[sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
-                           for j in range(n)]) * inv_h**2
+        dq = (
+            ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
+        )
+        ddq = (
+            ca.vertcat(
+                *[
+                    sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
+                    for j in range(n)
+                ]
+            )
+            * inv_h**2
+        )
         if model.window_input:
-            raise InvalidInput("a double-support motion is certified from its safemotion motion file (its load "
-                               "ramp K(τ) is part of the task), not from general splines")
+            raise InvalidInput(
+                "a double-support motion is certified from its safemotion motion file (its load "
+                "ramp K(τ) is part of the task), not from general splines"
+            )
         values = model.values(q, dq, ddq, model.window_of(0), x[1:] if n_theta else None)
         g, infos = constraint_expressions(model, values, kinds, safety)
         rate = ca.densify(ca.jacobian(g, s))  # one row per constraint
         f = ca.Function("spline_constraints_and_rate", [x, s, piece], [g, rate])
-        return SplineCertifier(model, degree, infos, IntervalTape.of(f), safety, (x, s, piece, g),
-                               curvature_tape(x, s, piece, g, rate))
+        return SplineCertifier(
+            model,
+            degree,
+            infos,
+            IntervalTape.of(f),
+            safety,
+            (x, s, piece, g),
+            curvature_tape(x, s, piece, g, rate),
+        )
 
     def boxes(self, motion: SplineMotion, intervals: int | None, pieces: int):
         """(box lo, hi, piece, cover interval, per-piece input lo, hi, exact cover) for `motion`."""
         motion = motion.for_robot(self.model.robot)
         if motion.support != self.model.support:
-            raise InvalidInput(f"motion stands on the {motion.support} foot, certifier on the {self.model.support}")
+            raise InvalidInput(
+                f"motion stands on the {motion.support} foot, certifier on the {self.model.support}"
+            )
         if motion.degree > self.degree:
             raise InvalidInput(f"motion has degree {motion.degree}, certifier {self.degree}")
         p_lo, p_hi = motion.piece_enclosures()
         n, width = len(motion.joints), self.degree + 1
         if motion.degree < self.degree:  # pad each joint's coefficients with zeros
-            pad = lambda a: np.concatenate([np.pad(a[:, :-1].reshape(len(a), n, -1), ((0, 0), (0, 0), (  # noqa: E731
-                0, width - motion.degree - 1))).reshape(len(a), -1), a[:, -1:]], axis=1)
+            pad = (
+                lambda a: np.concatenate(
+                    [
+                        np.pad(
+                            a[:, :-1].reshape(len(a), n, -1),
+                            (
+                                (0, 0),
+                                (0, 0),
+                                (  # noqa: E731
+                                    0,
+                                    width - motion.degree - 1,
+                                ),
+                            ),
+                        ).reshape(len(a), -1),
+                        a[:, -1:],
+                    ],
+                    axis=1,
+                )
+            )
             p_lo, p_hi = pad(p_lo), pad(p_hi)
         bp = motion.breakpoints
         T = bp[-1]
@@ -412,9 +618,15 @@ class SplineCertifier:
         exact_cover = [T * Fraction(j, intervals) for j in range(intervals + 1)] if intervals else bp
         return (*local_boxes(bp, exact_cover, pieces, normalise=True), p_lo, p_hi, exact_cover)
 
-    def certify(self, motion: SplineMotion, intervals: int | None = None, tightness: float = DEFAULT_TIGHTNESS,
-                pieces: int = DEFAULT_PIECES, verdict: bool = False,
-                theta: tuple[np.ndarray, np.ndarray] | None = None) -> Certificate:
+    def certify(
+        self,
+        motion: SplineMotion,
+        intervals: int | None = None,
+        tightness: float = DEFAULT_TIGHTNESS,
+        pieces: int = DEFAULT_PIECES,
+        verdict: bool = False,
+        theta: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Certificate:
         """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
         (default: the pieces between knots); an uncertain certifier needs the box `theta` = (lo, hi)."""
         start = time.perf_counter()
@@ -423,37 +635,66 @@ class SplineCertifier:
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)
         bp = motion.breakpoints
-        run = box_evaluator(self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi,
-                            curvature=self.curvature_tape)
+        run = box_evaluator(
+            self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi, curvature=self.curvature_tape
+        )
         k_cover = len(exact_cover) - 1
         tol = tightness * np.array([c.scale for c in self.infos])
         res = maximise(run, lo, hi, ctx, grp, k_cover, tol, decide=True, verdict=verdict)
         u0 = np.array([float(v) for v in bp[:-1]])
         h = np.array([float(bp[i + 1] - bp[i]) for i in range(len(bp) - 1)])
         seconds = lambda c, s: np.where(c >= 0, u0[np.maximum(c, 0)] + s * h[np.maximum(c, 0)], np.nan)  # noqa: E731
-        stats = {"seconds": time.perf_counter() - start, "boxes": res.boxes_evaluated,
-                 "points": res.points_evaluated, "rounds": res.rounds, "tightness": tightness,
-                 "safety": self.safety.to_dict(), "pieces": len(bp) - 1, "degree": motion.degree,
-                 "method": "exact spline pieces (rational), " + method(self.curvature_tape)}
-        return Certificate(constraints=[c.name for c in self.infos], kinds=[c.kind for c in self.infos],
-                           scales=np.array([c.scale for c in self.infos]),
-                           cover=np.array([float(v) for v in exact_cover]), upper=res.upper, lower=res.lower,
-                           at=seconds(res.at_context, res.at),
-                           argmax=np.stack([seconds(res.argmax_context, res.argmax_lo),
-                                            seconds(res.argmax_context, res.argmax_hi)], axis=-1),
-                           converged=res.converged, stats=stats)
+        stats = {
+            "seconds": time.perf_counter() - start,
+            "boxes": res.boxes_evaluated,
+            "points": res.points_evaluated,
+            "rounds": res.rounds,
+            "tightness": tightness,
+            "safety": self.safety.to_dict(),
+            "pieces": len(bp) - 1,
+            "degree": motion.degree,
+            "method": "exact spline pieces (rational), " + method(self.curvature_tape),
+        }
+        return Certificate(
+            constraints=[c.name for c in self.infos],
+            kinds=[c.kind for c in self.infos],
+            scales=np.array([c.scale for c in self.infos]),
+            cover=np.array([float(v) for v in exact_cover]),
+            upper=res.upper,
+            lower=res.lower,
+            at=seconds(res.at_context, res.at),
+            argmax=np.stack(
+                [seconds(res.argmax_context, res.argmax_lo), seconds(res.argmax_context, res.argmax_hi)],
+                axis=-1,
+            ),
+            converged=res.converged,
+            stats=stats,
+        )
 
 
-def certify_splines(robot: Robot, motion: SplineMotion, constraints=KINDS, intervals: int | None = None,
-                    tightness: float = DEFAULT_TIGHTNESS, safety: Safety = Safety(), verdict: bool = False,
-                    workspace: Workspace | None = None) -> Certificate:
+def certify_splines(
+    robot: Robot,
+    motion: SplineMotion,
+    constraints=KINDS,
+    intervals: int | None = None,
+    tightness: float = DEFAULT_TIGHTNESS,
+    safety: Safety = Safety(),
+    verdict: bool = False,
+    workspace: Workspace | None = None,
+) -> Certificate:
     """Certificate of a motion given as any per-joint B-splines (see `SplineCertifier`), its certifier kept
     in `workspace`."""
     unknown = set(constraints) - set(ALL_KINDS)
     if unknown:
         raise InvalidInput(f"unknown constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
-    key = ("certify.spline_certifier", motion.support, motion.degree, tuple(constraints),
-           repr(safety.to_dict()))
-    certifier = Workspace.of(robot, workspace).cached(key, lambda: SplineCertifier.build(
-        robot, motion.support, motion.degree, tuple(constraints), safety))
+    key = (
+        "certify.spline_certifier",
+        motion.support,
+        motion.degree,
+        tuple(constraints),
+        repr(safety.to_dict()),
+    )
+    certifier = Workspace.of(robot, workspace).cached(
+        key, lambda: SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety)
+    )
     return certifier.certify(motion, intervals, tightness, verdict=verdict)

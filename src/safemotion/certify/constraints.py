@@ -52,9 +52,15 @@ TASK_KINDS = ("ground",)  # added by tasks that lift a foot off the floor
 # double support (a model.double_support model): both feet's cones and the closed chain; the feet cannot
 # collide (the chain holds them within CHAIN_POSITION_M of a collision-free posture)
 TRANSFER_KINDS = ("q", "dq", "tau", "cone", "cone_arriving", "fz", "chain")
-FLOOR_KINDS = ("floor",)  # every single-support motion: the swing sole's corners never below z = −GROUND_TOLERANCE
-ALL_KINDS = ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision") + TASK_KINDS + FLOOR_KINDS + \
-    ("cone_arriving", "chain")
+FLOOR_KINDS = (
+    "floor",
+)  # every single-support motion: the swing sole's corners never below z = −GROUND_TOLERANCE
+ALL_KINDS = (
+    ("q", "dq", "tau", "zmp", "friction", "cone", "fz", "collision")
+    + TASK_KINDS
+    + FLOOR_KINDS
+    + ("cone_arriving", "chain")
+)
 CHAIN_POSITION_M = 5e-4  # the arriving sole's origin stays this close (Euclidean) to its target
 CHAIN_ROTATION_RAD = 5e-3  # and its orientation within this angle of the target's
 GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
@@ -108,8 +114,12 @@ class Safety:
 
     def at_least(self, other: "Safety") -> bool:
         """Every limit at least as shrunk as `other`'s (headrooms and inset ≥, friction scale ≤)."""
-        return self.tau >= other.tau and self.dq >= other.dq and self.cop_m >= other.cop_m and \
-            self.mu_scale <= other.mu_scale
+        return (
+            self.tau >= other.tau
+            and self.dq >= other.dq
+            and self.cop_m >= other.cop_m
+            and self.mu_scale <= other.mu_scale
+        )
 
     @staticmethod
     def from_dict(d: dict | None) -> "Safety":
@@ -133,7 +143,9 @@ class Safety:
         for part in filter(None, (p.strip() for p in text.split(","))):
             m = re.fullmatch(r"(tau|dq|cop|zmp|mu)\s*=\s*([0-9.eE+-]+)\s*(%|mm|m)?", part)
             if not m:
-                raise InvalidInput(f"bad safety margin {part!r}; expected e.g. tau=10%, dq=5%, cop=5mm, mu=90%")
+                raise InvalidInput(
+                    f"bad safety margin {part!r}; expected e.g. tau=10%, dq=5%, cop=5mm, mu=90%"
+                )
             key, number, unit = m.group(1), float(m.group(2)), m.group(3)
             if key in ("cop", "zmp"):
                 values["cop_m"] = number / 1000 if unit == "mm" else number
@@ -175,30 +187,49 @@ def cone_rows(wrench, sole: dict, mu: float, inset: float = 0.0) -> list[tuple[o
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     half_x, half_y = (x1 - x0) / 2 - inset, (y1 - y0) / 2 - inset
     if half_x <= 0 or half_y <= 0:
-        raise InvalidInput(f"CoP inset {inset} m leaves no sole (half sizes {half_x + inset}, {half_y + inset} m)")
+        raise InvalidInput(
+            f"CoP inset {inset} m leaves no sole (half sizes {half_x + inset}, {half_y + inset} m)"
+        )
     m = mu / math.sqrt(2)
     fx, fy, fz, mx, my, mz = (wrench[..., i] if hasattr(wrench, "ndim") else wrench[i] for i in range(6))
     tx, ty, tz = mx - cy * fz, my + cx * fz, mz - cx * fy + cy * fx  # moment about the sole centre
     xy = half_x + half_y
-    rows = [(fx - m * fz, "cone_fx_max", m), (-fx - m * fz, "cone_fx_min", m),
-            (fy - m * fz, "cone_fy_max", m), (-fy - m * fz, "cone_fy_min", m),
-            (tx - half_y * fz, "cone_cop_y_max", 2 * half_y), (-tx - half_y * fz, "cone_cop_y_min", 2 * half_y),
-            (-ty - half_x * fz, "cone_cop_x_max", 2 * half_x), (ty - half_x * fz, "cone_cop_x_min", 2 * half_x)]
+    rows = [
+        (fx - m * fz, "cone_fx_max", m),
+        (-fx - m * fz, "cone_fx_min", m),
+        (fy - m * fz, "cone_fy_max", m),
+        (-fy - m * fz, "cone_fy_min", m),
+        (tx - half_y * fz, "cone_cop_y_max", 2 * half_y),
+        (-tx - half_y * fz, "cone_cop_y_min", 2 * half_y),
+        (-ty - half_x * fz, "cone_cop_x_max", 2 * half_x),
+        (ty - half_x * fz, "cone_cop_x_min", 2 * half_x),
+    ]
     for s1 in (1, -1):
         for s2 in (1, -1):
             tag = f"{'+' if s1 > 0 else '-'}{'+' if s2 > 0 else '-'}"
-            rows.append((tz - m * xy * fz + s1 * (half_y * fx + m * tx) + s2 * (half_x * fy + m * ty),
-                         f"cone_yaw_max[{tag}]", m * xy))
-            rows.append((-tz - m * xy * fz + s1 * (half_y * fx - m * tx) + s2 * (half_x * fy - m * ty),
-                         f"cone_yaw_min[{tag}]", m * xy))
+            rows.append(
+                (
+                    tz - m * xy * fz + s1 * (half_y * fx + m * tx) + s2 * (half_x * fy + m * ty),
+                    f"cone_yaw_max[{tag}]",
+                    m * xy,
+                )
+            )
+            rows.append(
+                (
+                    -tz - m * xy * fz + s1 * (half_y * fx - m * tx) + s2 * (half_x * fy - m * ty),
+                    f"cone_yaw_min[{tag}]",
+                    m * xy,
+                )
+            )
     return rows
 
 
 Row = tuple[object, str, str, float]  # (expression ≤ 0, name, kind, scale in the expression's units)
 
 
-def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS,
-                           safety: Safety = Safety()) -> tuple[ca.SX, list[ConstraintInfo]]:
+def constraint_expressions(
+    model: SymbolicModel, values: dict[str, ca.SX], kinds=KINDS, safety: Safety = Safety()
+) -> tuple[ca.SX, list[ConstraintInfo]]:
     """(g, infos): g stacked so that every entry must be ≤ 0, built from model quantities `values`,
     against the limits shrunk by `safety`."""
     robot = model.robot
@@ -207,14 +238,18 @@ def constraint_expressions(model: SymbolicModel, values: dict[str, ca.SX], kinds
     if "collision" in kinds:
         rows.append((-values["collision_distance"], "self_collision", "collision", 0.1))
     if "cone_arriving" in kinds:  # the arriving foot's wrench per unit load, its sole frame
-        rows += [(expr, name.replace("cone_", "cone_arriving_"), "cone_arriving", weight * unit)
-                 for expr, name, unit in cone_rows(values["unit_arriving"], robot.soles[model.swing],
-                                                   safety.mu_scale * robot.mu, safety.cop_m)]
+        rows += [
+            (expr, name.replace("cone_", "cone_arriving_"), "cone_arriving", weight * unit)
+            for expr, name, unit in cone_rows(
+                values["unit_arriving"], robot.soles[model.swing], safety.mu_scale * robot.mu, safety.cop_m
+            )
+        ]
     if "chain" in kinds:
         rows += chain_rows(values)
     rows += swing_sole_rows(robot, model.swing, values, kinds)
-    return ca.vertcat(*(r[0] for r in rows)), [ConstraintInfo(name, kind, float(scale))
-                                                for _, name, kind, scale in rows]
+    return ca.vertcat(*(r[0] for r in rows)), [
+        ConstraintInfo(name, kind, float(scale)) for _, name, kind, scale in rows
+    ]
 
 
 def joint_rows(robot, values: dict[str, ca.SX], kinds, safety: Safety) -> list[Row]:
@@ -238,8 +273,9 @@ def joint_rows(robot, values: dict[str, ca.SX], kinds, safety: Safety) -> list[R
     return rows
 
 
-def support_rows(model: SymbolicModel, values: dict[str, ca.SX], kinds, safety: Safety,
-                 weight: float) -> list[Row]:
+def support_rows(
+    model: SymbolicModel, values: dict[str, ca.SX], kinds, safety: Safety, weight: float
+) -> list[Row]:
     """The support sole's contact rows from the ground wrench (N, N·m; support sole frame): the thesis's
     ZMP and friction, the contact wrench cone, F_z ≥ 0 (module docstring); `weight` m·g (N) scales them."""
     robot, w, rows = model.robot, values["wrench"], []
@@ -248,16 +284,20 @@ def support_rows(model: SymbolicModel, values: dict[str, ca.SX], kinds, safety: 
     (x0, x1), (y0, y1) = sole["x"], sole["y"]
     if "zmp" in kinds:
         d = safety.cop_m
-        rows += [(-my - (x1 - d) * fz, "zmp_x_max", "zmp", weight * (x1 - x0)),
-                 (my + (x0 + d) * fz, "zmp_x_min", "zmp", weight * (x1 - x0)),
-                 (mx - (y1 - d) * fz, "zmp_y_max", "zmp", weight * (y1 - y0)),
-                 ((y0 + d) * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0))]
+        rows += [
+            (-my - (x1 - d) * fz, "zmp_x_max", "zmp", weight * (x1 - x0)),
+            (my + (x0 + d) * fz, "zmp_x_min", "zmp", weight * (x1 - x0)),
+            (mx - (y1 - d) * fz, "zmp_y_max", "zmp", weight * (y1 - y0)),
+            ((y0 + d) * fz - mx, "zmp_y_min", "zmp", weight * (y1 - y0)),
+        ]
     if "friction" in kinds:
         mu = safety.mu_scale * robot.mu
         rows.append((w[0] ** 2 + w[1] ** 2 - mu**2 * fz**2, "friction", "friction", (robot.mu * weight) ** 2))
     if "cone" in kinds:
-        rows += [(expr, name, "cone", weight * unit)
-                 for expr, name, unit in cone_rows(w, sole, safety.mu_scale * robot.mu, safety.cop_m)]
+        rows += [
+            (expr, name, "cone", weight * unit)
+            for expr, name, unit in cone_rows(w, sole, safety.mu_scale * robot.mu, safety.cop_m)
+        ]
     if "fz" in kinds:
         rows.append((-fz, "fz_min", "fz", weight))
     return rows
@@ -272,8 +312,15 @@ def chain_rows(values: dict[str, ca.SX]) -> list[Row]:
     position = (ca.dot(dp, dp) - CHAIN_POSITION_M**2, "chain_position", "chain", CHAIN_POSITION_M**2)
     e = ca.mtimes(ca.reshape(target[3:12], 3, 3), ca.reshape(values["swing_rotation"], 3, 3).T)  # R*ᵀ R
     vee = ca.vertcat(e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]) / 2  # sin θ · axis
-    return [position, (ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2, "chain_rotation", "chain",
-                       math.sin(CHAIN_ROTATION_RAD) ** 2)]
+    return [
+        position,
+        (
+            ca.dot(vee, vee) - math.sin(CHAIN_ROTATION_RAD) ** 2,
+            "chain_rotation",
+            "chain",
+            math.sin(CHAIN_ROTATION_RAD) ** 2,
+        ),
+    ]
 
 
 def swing_sole_rows(robot, swing: str, values: dict[str, ca.SX], kinds) -> list[Row]:

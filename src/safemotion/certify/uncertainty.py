@@ -91,8 +91,9 @@ class Uncertainty:
         return replace(base, mu_scale=min(1.0, self.mu[0] / robot.mu))
 
 
-def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certificate, uncertainty: Uncertainty,
-                  top: int = 3) -> list[dict]:
+def sensitivities(
+    certifier, motion: Motion | SplineMotion, certificate: Certificate, uncertainty: Uncertainty, top: int = 3
+) -> list[dict]:
     """For the constraints with the smallest robust margins: which parameters hurt most — |∂g/∂θ_i|·r_i at
     the instant of the nominal maximum, in % of the constraint's range (first order)."""
     model = certifier.model
@@ -113,19 +114,40 @@ def sensitivities(certifier, motion: Motion | SplineMotion, certificate: Certifi
             continue  # kinematic rows: the inertial parameters do not move them
         k = int(np.argmax(certificate.upper[i]))
         t = float(np.clip(np.mean(certificate.argmax[i, k]), 0, motion.duration))
-        state = [(motion.evaluate([t], d) if isinstance(motion, SplineMotion) else
-                  motion.trajectory.evaluate([t], d))[0] for d in range(3)]
+        state = [
+            (
+                motion.evaluate([t], d)
+                if isinstance(motion, SplineMotion)
+                else motion.trajectory.evaluate([t], d)
+            )[0]
+            for d in range(3)
+        ]
         d = np.abs(np.array(jac(*state, np.zeros(model.theta.numel())))[names.index(name)]) * radius
         j = int(np.argmax(d))
-        out.append({"constraint": name, "robust_margin_pct": float(margins[i]), "at_s": t,
-                    "parameter": model.theta_names[j], "effect_pct": float(d[j] / certificate.scales[i] * 100),
-                    "all_parameters_pct": float(d.sum() / certificate.scales[i] * 100)})
+        out.append(
+            {
+                "constraint": name,
+                "robust_margin_pct": float(margins[i]),
+                "at_s": t,
+                "parameter": model.theta_names[j],
+                "effect_pct": float(d[j] / certificate.scales[i] * 100),
+                "all_parameters_pct": float(d.sum() / certificate.scales[i] * 100),
+            }
+        )
     return out
 
 
-def certify_uncertain(robot: Robot, motion: Motion | SplineMotion, uncertainty: Uncertainty, constraints=KINDS,
-                      intervals: int = 48, tightness: float = 0.005, safety: Safety = Safety(),
-                      pieces: int = 8, verdict: bool = False) -> tuple[Certificate, list[dict]]:
+def certify_uncertain(
+    robot: Robot,
+    motion: Motion | SplineMotion,
+    uncertainty: Uncertainty,
+    constraints=KINDS,
+    intervals: int = 48,
+    tightness: float = 0.005,
+    safety: Safety = Safety(),
+    pieces: int = 8,
+    verdict: bool = False,
+) -> tuple[Certificate, list[dict]]:
     """One certificate of `motion` (our family or any spline motion) for every robot within `uncertainty` (see
     module) over a cover of [0, T] by `intervals` equal intervals, and the parameters that hurt most."""
     start = time.perf_counter()
@@ -133,11 +155,18 @@ def certify_uncertain(robot: Robot, motion: Motion | SplineMotion, uncertainty: 
     safety = uncertainty.safety(safety, robot)
     general = isinstance(motion, SplineMotion)
     if general:
-        certifier = SplineCertifier.build(robot, motion.support, motion.degree, tuple(constraints), safety,
-                                          uncertain=True)
+        certifier = SplineCertifier.build(
+            robot, motion.support, motion.degree, tuple(constraints), safety, uncertain=True
+        )
     else:
-        certifier = Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1],
-                                    tuple(constraints), safety=safety, uncertain=True)
+        certifier = Certifier.build(
+            robot,
+            motion.support,
+            motion.trajectory.coefficients.shape[1],
+            tuple(constraints),
+            safety=safety,
+            uncertain=True,
+        )
     theta_lo, theta_hi = uncertainty.box(certifier.model)
     zero = np.zeros_like(theta_lo)
     nominal = certifier.certify(motion, intervals, tightness, verdict=verdict, theta=(zero, zero))
@@ -147,19 +176,45 @@ def certify_uncertain(robot: Robot, motion: Motion | SplineMotion, uncertainty: 
     else:
         lo, hi, ctx, groups = certifier.partition(intervals, pieces)
         span_lo, span_hi, x = certifier.span_lo, certifier.span_hi, motion.parameters
-    increments = _theta_increments(certifier.symbols, x, (lo, hi, ctx, groups), span_lo, span_hi, intervals,
-                                   theta_lo, theta_hi)
+    increments = _theta_increments(
+        certifier.symbols, x, (lo, hi, ctx, groups), span_lo, span_hi, intervals, theta_lo, theta_hi
+    )
     upper = np.nextafter(nominal.upper + increments, np.inf)
-    stats = {**nominal.stats, "seconds": time.perf_counter() - start, "uncertainty": uncertainty.to_dict(),
-             "safety": safety.to_dict(), "method": "nominal certificate + first-order slope enclosure over "
-             "the inertial-parameter box (certify.uncertainty)", "nominal_upper": nominal.upper.max(axis=1).tolist()}
-    cert = Certificate(nominal.constraints, nominal.kinds, nominal.scales, nominal.cover, upper, nominal.lower,
-                       nominal.at, nominal.argmax, nominal.converged, stats)
+    stats = {
+        **nominal.stats,
+        "seconds": time.perf_counter() - start,
+        "uncertainty": uncertainty.to_dict(),
+        "safety": safety.to_dict(),
+        "method": "nominal certificate + first-order slope enclosure over "
+        "the inertial-parameter box (certify.uncertainty)",
+        "nominal_upper": nominal.upper.max(axis=1).tolist(),
+    }
+    cert = Certificate(
+        nominal.constraints,
+        nominal.kinds,
+        nominal.scales,
+        nominal.cover,
+        upper,
+        nominal.lower,
+        nominal.at,
+        nominal.argmax,
+        nominal.converged,
+        stats,
+    )
     return cert, sensitivities(certifier, motion, cert, uncertainty)
 
 
-def _theta_increments(symbols, x_shared: np.ndarray, boxes, span_lo: np.ndarray, span_hi: np.ndarray,
-                      intervals: int, theta_lo: np.ndarray, theta_hi: np.ndarray, chunk: int = 256) -> np.ndarray:
+def _theta_increments(
+    symbols,
+    x_shared: np.ndarray,
+    boxes,
+    span_lo: np.ndarray,
+    span_hi: np.ndarray,
+    intervals: int,
+    theta_lo: np.ndarray,
+    theta_hi: np.ndarray,
+    chunk: int = 256,
+) -> np.ndarray:
     """Rigorous upper bound of g(θ, t) − g(0, t) over θ ∈ [theta_lo, theta_hi] (containing 0), per
     (constraint, cover interval): Σ_i max(J̄_i·hi_i, J̲_i·lo_i) with [J̲, J̄] ∋ ∂g/∂θ over (Θ × time box).
     `symbols` = (X, s, per-box input, g) of the certifier's tape, θ the last entries of X."""
@@ -175,7 +230,7 @@ def _theta_increments(symbols, x_shared: np.ndarray, boxes, span_lo: np.ndarray,
     for a in range(0, lo.size, chunk):
         b = min(lo.size, a + chunk)
         k = ctx[a:b]
-        (j_lo, j_hi), = tape(xs, (lo[None, a:b], hi[None, a:b]), (span_lo[k].T, span_hi[k].T))
+        ((j_lo, j_hi),) = tape(xs, (lo[None, a:b], hi[None, a:b]), (span_lo[k].T, span_hi[k].T))
         j_lo = j_lo.reshape(n_theta, n_g, b - a)  # dense column-major: entry (row, θ_i) at i·n_g + row
         j_hi = j_hi.reshape(n_theta, n_g, b - a)
         terms = np.maximum(j_hi * theta_hi[:, None, None], j_lo * theta_lo[:, None, None])  # θ_lo ≤ 0 ≤ θ_hi

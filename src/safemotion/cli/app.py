@@ -22,12 +22,26 @@ EXIT_CODES = """exit codes (every command):
 outputs: -o DIR is written all at once when the command succeeds; files of the same name in DIR are
 replaced, others kept."""
 INTERNAL_ERROR = 70  # exit code of an unexpected exception (a bug); EX_SOFTWARE of sysexits.h
-GROUPS = (model, verify, plan, kick, simulate, library, walk, report, demo)  # in the order `--help` lists them
+GROUPS = (
+    model,
+    verify,
+    plan,
+    kick,
+    simulate,
+    library,
+    walk,
+    report,
+    demo,
+)  # in the order `--help` lists them
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="safemotion", description="Humanoid motions proven safe at every instant.",
-                                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="safemotion",
+        description="Humanoid motions proven safe at every instant.",
+        epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     for group in GROUPS:
         group.register(sub)
@@ -39,6 +53,7 @@ def warnings_in_one_line() -> None:
     import warnings
 
     from safemotion.errors import CacheWarning
+
     default = warnings.showwarning
     if getattr(default, "one_line", False):
         return
@@ -48,6 +63,7 @@ def warnings_in_one_line() -> None:
             print(f"warning: {message}", file=sys.stderr)
         else:
             default(message, category, filename, lineno, file, line)
+
     show.one_line = True
     warnings.showwarning = show
 
@@ -75,7 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 — the last resort: a bug, told in one line
         if os.environ.get("SAFEMOTION_DEBUG") == "1":
             import traceback
+
             traceback.print_exc()
         text = " ".join(str(exc).split())
-        print(f"error: internal error (a bug — please report it): {type(exc).__name__}: {text}", file=sys.stderr)
+        print(
+            f"error: internal error (a bug — please report it): {type(exc).__name__}: {text}", file=sys.stderr
+        )
         return INTERNAL_ERROR

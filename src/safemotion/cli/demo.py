@@ -19,9 +19,12 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
 
     from safemotion import demo
+
     console = Console(stderr=True)
     with console.status("building the model and compiling it (cached after the first run)") as status:
+
         def progress(message: str) -> None:
             status.update(message)
             console.log(message)
+
         return demo.run(args.output, html=not args.no_report, progress=progress)

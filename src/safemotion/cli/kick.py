@@ -6,24 +6,41 @@ import argparse
 import time
 from pathlib import Path
 
-from safemotion.cli.options import (add_coefficients, add_contact, add_duration, add_kick_position, add_no_report,
-                                    add_output, add_parallel, add_robot, add_safety, staged_output)
+from safemotion.cli.options import (
+    add_coefficients,
+    add_contact,
+    add_duration,
+    add_kick_position,
+    add_no_report,
+    add_output,
+    add_parallel,
+    add_robot,
+    add_safety,
+    staged_output,
+)
 from safemotion.errors import SafeMotionError
 from safemotion.output import final
 
-
-KICK_METHODS = ("exchange", "hybrid")  # the kick's methods on the command line (grid is not certified; guaranteed
+KICK_METHODS = (
+    "exchange",
+    "hybrid",
+)  # the kick's methods on the command line (grid is not certified; guaranteed
 # takes minutes)
 
 
 def register(sub) -> None:
     from safemotion.plan.methods import METHODS
+
     kick = sub.add_parser("kick", help="the kick: plan, prove a box of safe motions, re-plan fast inside it")
     ks = kick.add_subparsers(dest="kick_command", required=True)
     p = ks.add_parser("plan", help="plan the certified kick and write its report (exit 0 certified, 1 not)")
     add_robot(p)
-    p.add_argument("--method", choices=[m for m in KICK_METHODS if m in METHODS], default="exchange",
-                   help="exchange (default, ours) or hybrid (thesis)")
+    p.add_argument(
+        "--method",
+        choices=[m for m in KICK_METHODS if m in METHODS],
+        default="exchange",
+        help="exchange (default, ours) or hybrid (thesis)",
+    )
     p.add_argument("--cost", choices=["duration", "energy"], default="energy")
     p.add_argument("--support", choices=["right", "left"], default="right")
     add_kick_position(p)
@@ -34,24 +51,42 @@ def register(sub) -> None:
     add_output(p)
     add_no_report(p)
     p.set_defaults(func=run_plan, task="kick")
-    p = ks.add_parser("box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)")
+    p = ks.add_parser(
+        "box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)"
+    )
     add_kick_position(p)
-    p.add_argument("--atlas", action="store_true", help="build the default atlas: boxes at ATLAS_POSITIONS, then at "
-                   "the holes of its coverage map of COVERAGE_RECTANGLE until none is left (93 boxes, ~6 min on 2 "
-                   "workers; resumable: rerun to finish)")
+    p.add_argument(
+        "--atlas",
+        action="store_true",
+        help="build the default atlas: boxes at ATLAS_POSITIONS, then at "
+        "the holes of its coverage map of COVERAGE_RECTANGLE until none is left (93 boxes, ~6 min on 2 "
+        "workers; resumable: rerun to finish)",
+    )
     add_parallel(p, "--atlas: ")
-    p.add_argument("--install", action="store_true", help="make the result the atlas `kick replan` uses by default")
+    p.add_argument(
+        "--install", action="store_true", help="make the result the atlas `kick replan` uses by default"
+    )
     add_output(p)
     p.set_defaults(func=run_box)
-    p = ks.add_parser("replan", help="re-plan the kick for a moved ball inside a proven box (milliseconds); "
-                                     "outside every box, a full certified re-optimisation (seconds)")
+    p = ks.add_parser(
+        "replan",
+        help="re-plan the kick for a moved ball inside a proven box (milliseconds); "
+        "outside every box, a full certified re-optimisation (seconds)",
+    )
     add_kick_position(p, required=True)
     p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
-    p.add_argument("--fast-only", action="store_true", help="refuse (exit 3) a ball outside every box instead of "
-                                                           "re-optimising in full")
-    p.add_argument("--grow-atlas", default=None, metavar="ATLAS.json",
-                   help="after a full re-plan, prove a box around this ball position (~20 s) and add it to this "
-                        "user atlas (created from the --atlas one if missing): the next request nearby is fast")
+    p.add_argument(
+        "--fast-only",
+        action="store_true",
+        help="refuse (exit 3) a ball outside every box instead of re-optimising in full",
+    )
+    p.add_argument(
+        "--grow-atlas",
+        default=None,
+        metavar="ATLAS.json",
+        help="after a full re-plan, prove a box around this ball position (~20 s) and add it to this "
+        "user atlas (created from the --atlas one if missing): the next request nearby is fast",
+    )
     add_output(p)
     add_no_report(p)
     p.set_defaults(func=run_replan)
@@ -60,6 +95,7 @@ def register(sub) -> None:
 @staged_output()
 def run_plan(args: argparse.Namespace) -> int:
     from safemotion.cli.plan import plan_and_report
+
     return plan_and_report(args)
 
 
@@ -69,21 +105,36 @@ def _atlas_progress(args: argparse.Namespace, robot, out: Path):
 
     from safemotion.library.atlas import build_covering_atlas
 
-    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-               TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("failed {task.fields[failed]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns, transient=False) as bar:
         task = bar.add_task("proving boxes", total=1, failed=0)
 
         def progress(e):
-            bar.update(task, completed=e["done"], total=e["total"], failed=e["failed"],
-                       description=f"{e['job']}: {e['status']} ({e['seconds']:.0f} s)")
+            bar.update(
+                task,
+                completed=e["done"],
+                total=e["total"],
+                failed=e["failed"],
+                description=f"{e['job']}: {e['status']} ({e['seconds']:.0f} s)",
+            )
 
         def on_round(r, cover):
             s = cover.summary()
-            bar.console.print(f"round {r}: {s['covered_cells']}/{s['cells']} cells covered"
-                              + ("" if s["complete"] else "; boxes added at the holes"))
-        atlas, failed = build_covering_atlas(robot, out, workers=args.workers, scheduler=args.scheduler,
-                                             progress=progress, on_round=on_round)
+            bar.console.print(
+                f"round {r}: {s['covered_cells']}/{s['cells']} cells covered"
+                + ("" if s["complete"] else "; boxes added at the holes")
+            )
+
+        atlas, failed = build_covering_atlas(
+            robot, out, workers=args.workers, scheduler=args.scheduler, progress=progress, on_round=on_round
+        )
     for f in failed:
         print(f"failed         x = {f['x_m'] * 100:.2f} cm, h = {f['h_m'] * 100:.2f} cm: {f['reason']}")
     return atlas
@@ -105,16 +156,19 @@ def run_box(args: argparse.Namespace) -> int:
     if args.atlas:
         atlas = _atlas_progress(args, robot, out)
     else:
-        atlas, problem, result, before, after = one_box_atlas(robot, args.x_cm / 100, args.h_cm / 100,
-                                                              progress=lambda m: print(m, flush=True))
+        atlas, problem, result, before, after = one_box_atlas(
+            robot, args.x_cm / 100, args.h_cm / 100, progress=lambda m: print(m, flush=True)
+        )
         write_box_page(robot, problem, result, before, after, args.x_cm, args.h_cm, out)
     path, cov = write_atlas_files(Replanner(robot, atlas), out)
     reach = "no hole" if cov["complete"] else "HOLES left" if args.atlas else "one box: its reach"
     print(f"atlas          {final(path)} ({len(atlas.entries)} boxes)")
-    print(f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
-          f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, "
-          f"{cov['h_range_m'][1] * 100:.2f}] cm proven re-plannable ({reach}; worst bound "
-          f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)")
+    print(
+        f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
+        f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, "
+        f"{cov['h_range_m'][1] * 100:.2f}] cm proven re-plannable ({reach}; worst bound "
+        f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)"
+    )
     print(f"reachable set  {final(out / 'reachable.png')}")
     if args.install:
         shutil.copyfile(path, default_atlas_path())
@@ -154,20 +208,35 @@ def _grow_atlas(path: Path, replanner, x: float, h: float) -> None:
     robot = replanner.robot
     atlas = Atlas.load(path) if path.exists() else replanner.atlas
     if (atlas.support, atlas.duration) != (replanner.atlas.support, replanner.atlas.duration):
-        raise SafeMotionError(f"{path} holds boxes for another kick (support {atlas.support}, T = {atlas.duration} s)")
+        raise SafeMotionError(
+            f"{path} holds boxes for another kick (support {atlas.support}, T = {atlas.duration} s)"
+        )
     start = time.perf_counter()
     _, result, before, after = box_kick(robot, x, h, atlas.support, atlas.duration)
-    atlas = Atlas(atlas.robot, atlas.support, atlas.duration, atlas.speed,
-                  atlas.entries + [AtlasEntry(x, h, result.cost, after, before).sealed(
-                      robot, atlas.support, atlas.duration, atlas.speed)], atlas.coverage)
+    atlas = Atlas(
+        atlas.robot,
+        atlas.support,
+        atlas.duration,
+        atlas.speed,
+        atlas.entries
+        + [
+            AtlasEntry(x, h, result.cost, after, before).sealed(
+                robot, atlas.support, atlas.duration, atlas.speed
+            )
+        ],
+        atlas.coverage,
+    )
     atlas.save(path)
-    print(f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
-          f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it")
+    print(
+        f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
+        f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it"
+    )
 
 
 def _full_replan(args: argparse.Namespace, replanner, x: float, h: float, why) -> int:
     """Outside every box: a full certified re-optimisation warm-started from the nearest box centre."""
     from safemotion.report.report import summary_lines, write_report
+
     print(f"fast re-plan   {why}")
     start = time.perf_counter()
     result, entry = replanner.full_plan(x, h)
@@ -175,8 +244,10 @@ def _full_replan(args: argparse.Namespace, replanner, x: float, h: float, why) -
     files = write_report(replanner.robot, result, args.output, html=not args.no_report)
     if args.grow_atlas:
         _grow_atlas(Path(args.grow_atlas), replanner, x, h)
-    print(f"full re-plan   {seconds:.1f} s (exchange, warm start from the box at x = {entry.x_m * 100:.2f} cm, "
-          f"h = {entry.h_m * 100:.2f} cm)")
+    print(
+        f"full re-plan   {seconds:.1f} s (exchange, warm start from the box at x = {entry.x_m * 100:.2f} cm, "
+        f"h = {entry.h_m * 100:.2f} cm)"
+    )
     print("\n".join(summary_lines(result)))
     for key, path in files.items():
         print(f"{key:<13} {final(path)}")

@@ -32,6 +32,7 @@ def register(sub) -> None:
 def default_library_path():
     """The step library shipped for the default robot (`robot.registry`)."""
     from safemotion.robot import registry
+
     return registry.default().step_library
 
 
@@ -46,17 +47,37 @@ def run_build(args: argparse.Namespace) -> int:
     check_output(args.output)  # resumable: written in place, each motion atomically
     robot = load_robot(args.robot)
     steps = args.steps.split(",") if args.steps else None
-    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-               TextColumn("certified {task.fields[certified]} failed {task.fields[failed]}"),
-               TimeElapsedColumn(), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("certified {task.fields[certified]} failed {task.fields[failed]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns, transient=False) as bar:
         task = bar.add_task("planning", total=None, certified=0, failed=0)
 
         def progress(e):
-            bar.update(task, completed=e["done"], total=e["total"], certified=e["certified"], failed=e["failed"],
-                       description=f"{e['job']}: {e['status']}")
-        lib = build_library(robot, args.output, steps, cost=args.cost, safety=Safety.parse(args.safety),
-                            workers=args.workers, scheduler=args.scheduler, progress=progress)
+            bar.update(
+                task,
+                completed=e["done"],
+                total=e["total"],
+                certified=e["certified"],
+                failed=e["failed"],
+                description=f"{e['job']}: {e['status']}",
+            )
+
+        lib = build_library(
+            robot,
+            args.output,
+            steps,
+            cost=args.cost,
+            safety=Safety.parse(args.safety),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
     good = sum(1 for s in lib.steps.values() if s["certified"])
     print(f"library  {lib.folder} ({good}/{len(lib.steps)} steps certified, model {lib.index['model_hash']})")
     for name, entry in lib.steps.items():
@@ -67,17 +88,24 @@ def run_build(args: argparse.Namespace) -> int:
 
 def run_list(args: argparse.Namespace) -> int:
     from safemotion.library.store import Library
+
     lib, _ = Library.open(args.library or default_library_path())  # its files checked against its robot
-    print(f"# Step library {lib.folder} — robot {lib.index['robot']}, model {lib.index['model_hash']}, "
-          f"contact {lib.index['contact']}, cost {lib.index['cost']}\n")
+    print(
+        f"# Step library {lib.folder} — robot {lib.index['robot']}, model {lib.index['model_hash']}, "
+        f"contact {lib.index['contact']}, cost {lib.index['cost']}\n"
+    )
     print("| step | from | to | support | swing (s) | transfer (s) | total (s) | certified |")
     print("|---|---|---|---|---|---|---|---|")
     for name, e in sorted(lib.steps.items()):
         if e["certified"]:
-            print(f"| {name} | {e['from']} | {e['to']} | {e['support']} | {e['swing_duration_s']:.4f} | "
-                  f"{e['transfer_duration_s']:.4f} | {e['duration_s']:.4f} | yes |")
+            print(
+                f"| {name} | {e['from']} | {e['to']} | {e['support']} | {e['swing_duration_s']:.4f} | "
+                f"{e['transfer_duration_s']:.4f} | {e['duration_s']:.4f} | yes |"
+            )
         else:
-            print(f"| {name} | {e['from']} | {e['to']} | {e['support']} | – | – | – | no: {e.get('reason')} |")
+            print(
+                f"| {name} | {e['from']} | {e['to']} | {e['support']} | – | – | – | no: {e.get('reason')} |"
+            )
     return 0
 
 
@@ -88,6 +116,7 @@ def run_show(args: argparse.Namespace) -> int:
     from safemotion.library.store import Library
     from safemotion.output import final
     from safemotion.report.library import plot_step
+
     lib, robot = Library.open(args.library or default_library_path())
     entry = lib.step(args.step)
     if not entry.get("certified"):

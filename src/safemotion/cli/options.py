@@ -10,26 +10,32 @@ from typing import Callable
 
 from safemotion.output import check_output, staged
 
-CONTACT_HELP = ("contact model: cone (default: the sole's full contact wrench cone) or thesis (ZMP in the sole "
-                "+ F_x²+F_y² ≤ μ²F_z², no yaw moment)")
+CONTACT_HELP = (
+    "contact model: cone (default: the sole's full contact wrench cone) or thesis (ZMP in the sole "
+    "+ F_x²+F_y² ≤ μ²F_z², no yaw moment)"
+)
 
 
 def finite_float(lo: float, hi: float, open_low: bool = False) -> Callable[[str], float]:
     """argparse type: a finite number in [lo, hi] (or (lo, hi] with `open_low`); NaN, ∞ and others refused."""
+
     def number(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
         if not (math.isfinite(value) and lo <= value <= hi) or (open_low and value == lo):
-            raise argparse.ArgumentTypeError(f"expected a finite number in {'(' if open_low else '['}{lo:g}, "
-                                             f"{hi:g}], got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"expected a finite number in {'(' if open_low else '['}{lo:g}, {hi:g}], got {text!r}"
+            )
         return value
+
     return number
 
 
 def int_range(lo: int, hi: int) -> Callable[[str], int]:
     """argparse type: an integer in [lo, hi]."""
+
     def integer(text: str) -> int:
         try:
             value = int(text)
@@ -38,12 +44,14 @@ def int_range(lo: int, hi: int) -> Callable[[str], int]:
         if not lo <= value <= hi:
             raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
         return value
+
     return integer
 
 
 def staged_output(resumable: Callable[[argparse.Namespace], bool] = lambda args: False):
     """Decorator of a command's `run`: it writes into a staging folder moved onto `-o` only when it succeeds
     (`safemotion.output`); a resumable build (`resumable(args)`) writes in place, its -o checked first."""
+
     def wrap(func):
         @functools.wraps(func)
         def run(args: argparse.Namespace) -> int:
@@ -52,7 +60,9 @@ def staged_output(resumable: Callable[[argparse.Namespace], bool] = lambda args:
                 return func(args)
             with staged(args.output) as out:
                 return func(argparse.Namespace(**{**vars(args), "output": str(out)}))
+
         return run
+
     return wrap
 
 
@@ -71,23 +81,35 @@ def add_no_report(p: argparse.ArgumentParser) -> None:
 def add_robot(p: argparse.ArgumentParser) -> None:
     """--robot: a bundled robot by name."""
     from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
+
     p.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot (default %(default)s)")
 
 
 def add_robot_file(p: argparse.ArgumentParser) -> None:
     """--robot: a robot description file instead of the one a motion file names."""
-    p.add_argument("--robot", default=None,
-                   help="robot description JSON ({\"urdf\": …, \"leg_joints\": […], \"soles\": {…}, …}) instead of "
-                        "the file's own 'robot'")
+    p.add_argument(
+        "--robot",
+        default=None,
+        help='robot description JSON ({"urdf": …, "leg_joints": […], "soles": {…}, …}) instead of '
+        "the file's own 'robot'",
+    )
 
 
 def add_safety(p: argparse.ArgumentParser, help_text: str | None = None) -> None:
     """--safety: the limits kept free for the controller (default: the library's DEFAULT_SAFETY)."""
     from safemotion.certify.constraints import DEFAULT_SAFETY
+
     text = DEFAULT_SAFETY.to_text()
-    p.add_argument("--safety", default=text, help=(help_text or "limits kept free for the controller, e.g. "
-                                                   "'tau=10%%,dq=5%%,cop=5mm' ('none' for the bare limits)")
-                   + f" (default {text.replace('%', '%%')})")
+    p.add_argument(
+        "--safety",
+        default=text,
+        help=(
+            help_text
+            or "limits kept free for the controller, e.g. "
+            "'tau=10%%,dq=5%%,cop=5mm' ('none' for the bare limits)"
+        )
+        + f" (default {text.replace('%', '%%')})",
+    )
 
 
 def add_contact(p: argparse.ArgumentParser, help_text: str = CONTACT_HELP) -> None:
@@ -100,32 +122,57 @@ def add_library(p: argparse.ArgumentParser) -> None:
 
 def add_parallel(p: argparse.ArgumentParser, prefix: str = "") -> None:
     """--workers and --scheduler of the parallel builds (library, atlas)."""
-    p.add_argument("--workers", type=int_range(1, 1024), default=None,
-                   help=f"{prefix}local processes (default: the machine's cores)")
-    p.add_argument("--scheduler", default=None,
-                   help=f"{prefix}Dask scheduler address (e.g. tcp://host:8786): run there")
+    p.add_argument(
+        "--workers",
+        type=int_range(1, 1024),
+        default=None,
+        help=f"{prefix}local processes (default: the machine's cores)",
+    )
+    p.add_argument(
+        "--scheduler", default=None, help=f"{prefix}Dask scheduler address (e.g. tcp://host:8786): run there"
+    )
 
 
 def add_kick_position(p: argparse.ArgumentParser, required: bool = False, prefix: str = "") -> None:
     """--x-cm, --h-cm: the ball ahead of the support toe and the impact height on it (cm)."""
     from safemotion.tasks.kick import KICK_DEFAULT_H_M, KICK_DEFAULT_X_M, KICK_H_RANGE_M, KICK_X_RANGE_M
+
     (x0, x1), (h0, h1) = (v * 100 for v in KICK_X_RANGE_M), (v * 100 for v in KICK_H_RANGE_M)
     x_default = None if required else KICK_DEFAULT_X_M * 100
     h_default = None if required else KICK_DEFAULT_H_M * 100
     tail = "" if required else ", default %(default)g"
-    p.add_argument("--x-cm", type=finite_float(x0, x1), default=x_default, required=required,
-                   help=f"{prefix}ball this far ahead of the support toe ({x0:g} … {x1:g} cm{tail})")
-    p.add_argument("--h-cm", type=finite_float(h0, h1, open_low=True), default=h_default, required=required,
-                   help=f"{prefix}impact height on the ball ({h0:g} … {h1:g} cm, on the ball{tail})")
+    p.add_argument(
+        "--x-cm",
+        type=finite_float(x0, x1),
+        default=x_default,
+        required=required,
+        help=f"{prefix}ball this far ahead of the support toe ({x0:g} … {x1:g} cm{tail})",
+    )
+    p.add_argument(
+        "--h-cm",
+        type=finite_float(h0, h1, open_low=True),
+        default=h_default,
+        required=required,
+        help=f"{prefix}impact height on the ball ({h0:g} … {h1:g} cm, on the ball{tail})",
+    )
 
 
 def add_coefficients(p: argparse.ArgumentParser) -> None:
     from safemotion.trajectory.bspline import DEFAULT_COEFFICIENTS, MAX_COEFFICIENTS, MIN_COEFFICIENTS
-    p.add_argument("--coefficients", type=int_range(MIN_COEFFICIENTS, MAX_COEFFICIENTS), default=DEFAULT_COEFFICIENTS,
-                   help=f"B-spline coefficients per joint, Ns = {MIN_COEFFICIENTS} … {MAX_COEFFICIENTS} (default "
-                        f"%(default)s: Ns + 1 knot spans)")
+
+    p.add_argument(
+        "--coefficients",
+        type=int_range(MIN_COEFFICIENTS, MAX_COEFFICIENTS),
+        default=DEFAULT_COEFFICIENTS,
+        help=f"B-spline coefficients per joint, Ns = {MIN_COEFFICIENTS} … {MAX_COEFFICIENTS} (default "
+        f"%(default)s: Ns + 1 knot spans)",
+    )
 
 
 def add_duration(p: argparse.ArgumentParser, example: str = "") -> None:
-    p.add_argument("--duration-s", type=finite_float(0.0, 60.0, open_low=True), default=None,
-                   help=f"fix T (s, in (0, 60]){example} instead of optimising it")
+    p.add_argument(
+        "--duration-s",
+        type=finite_float(0.0, 60.0, open_low=True),
+        default=None,
+        help=f"fix T (s, in (0, 60]){example} instead of optimising it",
+    )

@@ -4,8 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from safemotion.cli.options import (add_coefficients, add_contact, add_duration, add_kick_position, add_no_report,
-                                    add_output, add_robot, add_safety, finite_float, int_range, staged_output)
+from safemotion.cli.options import (
+    add_coefficients,
+    add_contact,
+    add_duration,
+    add_kick_position,
+    add_no_report,
+    add_output,
+    add_robot,
+    add_safety,
+    finite_float,
+    int_range,
+    staged_output,
+)
 
 
 def register(sub) -> None:
@@ -14,35 +25,71 @@ def register(sub) -> None:
     from safemotion.plan.methods import METHODS
     from safemotion.plan.request import DEFAULT_INTERVALS
     from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
+
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
     p.add_argument("task", choices=["step", "kick"], help="the task to plan")
     add_robot(p)
-    p.add_argument("--method", choices=sorted(METHODS, key=lambda m: m != "exchange"), default="exchange",
-                   help="exchange (default, ours), hybrid (thesis), grid (uncertified instants, then verified), "
-                        "guaranteed (thesis: interval suprema over K intervals at every evaluation; 1–3 min)")
-    p.add_argument("--cost", choices=["duration", "energy"], default=None,
-                   help="default: duration for the step, energy for the kick")
-    p.add_argument("--grid", type=int_range(2, 1000), default=None,
-                   help="grid size N, 2 … 1000 (default: 31 grid, 61 hybrid, 13 exchange)")
-    p.add_argument("--intervals", type=int_range(1, MAX_INTERVALS), default=DEFAULT_INTERVALS,
-                   help=f"intervals K of the guaranteed method, 1 … {MAX_INTERVALS} (default %(default)s; K = 6 "
-                        "stalls on the HOAP-3 step)")
-    p.add_argument("--margin", type=finite_float(0.0, 0.5), default=DEFAULT_MARGIN,
-                   help="plan this fraction of each range inside its limit, 0 … 0.5 (default %(default)g)")
-    p.add_argument("--warm", default=None, metavar="MOTION.json",
-                   help="exchange: start from this motion planned before (for this or a nearby task) and the "
-                        "constraint-instants and multipliers of its plan (measured: the same step 0.11 s, a step 1 cm "
-                        "longer 0.61 s, cold 0.95 s)")
+    p.add_argument(
+        "--method",
+        choices=sorted(METHODS, key=lambda m: m != "exchange"),
+        default="exchange",
+        help="exchange (default, ours), hybrid (thesis), grid (uncertified instants, then verified), "
+        "guaranteed (thesis: interval suprema over K intervals at every evaluation; 1–3 min)",
+    )
+    p.add_argument(
+        "--cost",
+        choices=["duration", "energy"],
+        default=None,
+        help="default: duration for the step, energy for the kick",
+    )
+    p.add_argument(
+        "--grid",
+        type=int_range(2, 1000),
+        default=None,
+        help="grid size N, 2 … 1000 (default: 31 grid, 61 hybrid, 13 exchange)",
+    )
+    p.add_argument(
+        "--intervals",
+        type=int_range(1, MAX_INTERVALS),
+        default=DEFAULT_INTERVALS,
+        help=f"intervals K of the guaranteed method, 1 … {MAX_INTERVALS} (default %(default)s; K = 6 "
+        "stalls on the HOAP-3 step)",
+    )
+    p.add_argument(
+        "--margin",
+        type=finite_float(0.0, 0.5),
+        default=DEFAULT_MARGIN,
+        help="plan this fraction of each range inside its limit, 0 … 0.5 (default %(default)g)",
+    )
+    p.add_argument(
+        "--warm",
+        default=None,
+        metavar="MOTION.json",
+        help="exchange: start from this motion planned before (for this or a nearby task) and the "
+        "constraint-instants and multipliers of its plan (measured: the same step 0.11 s, a step 1 cm "
+        "longer 0.61 s, cold 0.95 s)",
+    )
     add_contact(p)
     add_safety(p)
-    p.add_argument("--uncertain", default=None,
-                   help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
-                        "(exchange method with room for it)")
+    p.add_argument(
+        "--uncertain",
+        default=None,
+        help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
+        "(exchange method with room for it)",
+    )
     p.add_argument("--support", choices=["right", "left"], default="right")
-    p.add_argument("--length-cm", type=finite_float(0.0, 50.0), default=STEP_LENGTH * 100,
-                   help="swing foot from −L to +L (cm, 0 … 50, default %(default)g)")
-    p.add_argument("--clearance-cm", type=finite_float(0.0, 50.0), default=CLEARANCE * 100,
-                   help="sole corners above the floor at mid-step (cm, 0 … 50, default %(default)g)")
+    p.add_argument(
+        "--length-cm",
+        type=finite_float(0.0, 50.0),
+        default=STEP_LENGTH * 100,
+        help="swing foot from −L to +L (cm, 0 … 50, default %(default)g)",
+    )
+    p.add_argument(
+        "--clearance-cm",
+        type=finite_float(0.0, 50.0),
+        default=CLEARANCE * 100,
+        help="sole corners above the floor at mid-step (cm, 0 … 50, default %(default)g)",
+    )
     add_coefficients(p)
     add_duration(p)
     add_kick_position(p, prefix="kick: ")
@@ -55,12 +102,29 @@ def request_of(args: argparse.Namespace):
     """The `PlanRequest` of a `plan` or `kick plan` command line."""
     from safemotion.certify.constraints import Safety
     from safemotion.plan.request import PlanRequest
-    fields = dict(task=args.task, method=args.method, cost=args.cost, contact=args.contact,
-                  safety=Safety.parse(args.safety), support=args.support, n_coefficients=args.coefficients,
-                  duration_s=args.duration_s, x_m=args.x_cm / 100, h_m=args.h_cm / 100)
+
+    fields = dict(
+        task=args.task,
+        method=args.method,
+        cost=args.cost,
+        contact=args.contact,
+        safety=Safety.parse(args.safety),
+        support=args.support,
+        n_coefficients=args.coefficients,
+        duration_s=args.duration_s,
+        x_m=args.x_cm / 100,
+        h_m=args.h_cm / 100,
+    )
     if args.command == "plan":  # `kick plan` has none of these: the request's defaults
-        fields.update(grid=args.grid, intervals=args.intervals, margin=args.margin, warm=args.warm,
-                      uncertain=args.uncertain, length_m=args.length_cm / 100, clearance_m=args.clearance_cm / 100)
+        fields.update(
+            grid=args.grid,
+            intervals=args.intervals,
+            margin=args.margin,
+            warm=args.warm,
+            uncertain=args.uncertain,
+            length_m=args.length_cm / 100,
+            clearance_m=args.clearance_cm / 100,
+        )
     return PlanRequest(**fields)
 
 
@@ -77,9 +141,11 @@ def plan_and_report(args: argparse.Namespace) -> int:
     request = request_of(args)
     robot = load_robot(args.robot)
     with console.status("building the model and compiling it (cached after the first run)") as status:
+
         def progress(message: str) -> None:
             status.update(message)
             console.log(message)
+
         result = plan_request(robot, request, progress)
         status.update("writing the report")
         files = write_report(robot, result, args.output, html=not args.no_report)

@@ -9,39 +9,82 @@ def register(sub) -> None:
     from safemotion.certify.certificate import DEFAULT_TIGHTNESS
     from safemotion.certify.constraints import MAX_INTERVALS
     from safemotion.cli.options import add_contact, add_robot_file, finite_float, int_range
-    p = sub.add_parser("verify", help="certify a motion file: exit 0 certified, 1 violation proven, 4 undecided "
-                                      "(by default every constraint of the motion's phase, whatever the file says)")
+
+    p = sub.add_parser(
+        "verify",
+        help="certify a motion file: exit 0 certified, 1 violation proven, 4 undecided "
+        "(by default every constraint of the motion's phase, whatever the file says)",
+    )
     p.add_argument("motion", help="motion JSON file (format safemotion.motion/1)")
-    p.add_argument("--intervals", type=int_range(1, MAX_INTERVALS), default=None,
-                   help=f"cover [0, T] by K intervals, 1 … {MAX_INTERVALS} (default: knot spans)")
-    p.add_argument("--tightness", type=finite_float(1e-9, 1.0, open_low=True), default=DEFAULT_TIGHTNESS,
-                   help="bisect until within this fraction of each range, in (0, 1] (default %(default)s)")
-    p.add_argument("--top", type=int_range(1, 1_000_000), default=15,
-                   help="rows to show, tightest first (default %(default)s)")
+    p.add_argument(
+        "--intervals",
+        type=int_range(1, MAX_INTERVALS),
+        default=None,
+        help=f"cover [0, T] by K intervals, 1 … {MAX_INTERVALS} (default: knot spans)",
+    )
+    p.add_argument(
+        "--tightness",
+        type=finite_float(1e-9, 1.0, open_low=True),
+        default=DEFAULT_TIGHTNESS,
+        help="bisect until within this fraction of each range, in (0, 1] (default %(default)s)",
+    )
+    p.add_argument(
+        "--top",
+        type=int_range(1, 1_000_000),
+        default=15,
+        help="rows to show, tightest first (default %(default)s)",
+    )
     p.add_argument("--all", action="store_true", help="show every constraint")
-    p.add_argument("--full", action="store_true",
-                   help="settle every constraint's sign even after a violation is proven (slower on violated motions)")
+    p.add_argument(
+        "--full",
+        action="store_true",
+        help="settle every constraint's sign even after a violation is proven (slower on violated motions)",
+    )
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
-    p.add_argument("--safety", "--margin", dest="safety", default=None,
-                   help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
-                        "(default: the motion's own task safety; 'none' for the bare limits)")
-    p.add_argument("--uncertain", default=None,
-                   help="certify for every robot in e.g. 'mass=5%%,com=5mm,mu=0.4..0.6' (each body's mass and "
-                        "CoM; the friction range)")
+    p.add_argument(
+        "--safety",
+        "--margin",
+        dest="safety",
+        default=None,
+        help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
+        "(default: the motion's own task safety; 'none' for the bare limits)",
+    )
+    p.add_argument(
+        "--uncertain",
+        default=None,
+        help="certify for every robot in e.g. 'mass=5%%,com=5mm,mu=0.4..0.6' (each body's mass and "
+        "CoM; the friction range)",
+    )
     add_robot_file(p)
-    add_contact(p, "contact model to certify: cone (default: the sole's full contact wrench cone) or thesis "
-                   "(ZMP + friction, no yaw moment: a partial check, labelled so)")
-    p.add_argument("--only", default=None, metavar="KINDS",
-                   help="check only these constraint kinds (comma-separated, e.g. q,dq,tau): a partial check, "
-                        "labelled PARTIAL, never CERTIFIED")
+    add_contact(
+        p,
+        "contact model to certify: cone (default: the sole's full contact wrench cone) or thesis "
+        "(ZMP + friction, no yaw moment: a partial check, labelled so)",
+    )
+    p.add_argument(
+        "--only",
+        default=None,
+        metavar="KINDS",
+        help="check only these constraint kinds (comma-separated, e.g. q,dq,tau): a partial check, "
+        "labelled PARTIAL, never CERTIFIED",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from safemotion.certify.verify import verify_file
-    checked = verify_file(args.motion, only=args.only, contact=args.contact, safety=args.safety,
-                          uncertain=args.uncertain, intervals=args.intervals, tightness=args.tightness,
-                          full=args.full, robot_file=args.robot)
+
+    checked = verify_file(
+        args.motion,
+        only=args.only,
+        contact=args.contact,
+        safety=args.safety,
+        uncertain=args.uncertain,
+        intervals=args.intervals,
+        tightness=args.tightness,
+        full=args.full,
+        robot_file=args.robot,
+    )
     print("\n".join(checked.table(None if args.all else args.top) + checked.summary()))
     if args.write:
         checked.write()

@@ -6,46 +6,92 @@ from __future__ import annotations
 import argparse
 import sys
 
-from safemotion.cli.options import (add_library, add_no_report, add_output, add_safety, finite_float, int_range,
-                                    staged_output)
+from safemotion.cli.options import (
+    add_library,
+    add_no_report,
+    add_output,
+    add_safety,
+    finite_float,
+    int_range,
+    staged_output,
+)
 
 REFUSE_WEAKER = "refuse a library built with less headroom than this"
 
 
 def register(sub) -> None:
     from safemotion.navigate.follow import DEFAULT_MAX_STEPS, MAX_STEPS
-    from safemotion.navigate.footsteps import DEFAULT_EXPANSIONS, DEFAULT_TREE_DEPTH, MAX_EXPANSIONS, MAX_TREE_DEPTH
+    from safemotion.navigate.footsteps import (
+        DEFAULT_EXPANSIONS,
+        DEFAULT_TREE_DEPTH,
+        MAX_EXPANSIONS,
+        MAX_TREE_DEPTH,
+    )
     from safemotion.navigate.planners import MHA_BOUND, WALK_METHODS
-    p = sub.add_parser("walk", help="plan footsteps among obstacles with the step library (exit 0 planned, 3 refused)")
+
+    p = sub.add_parser(
+        "walk", help="plan footsteps among obstacles with the step library (exit 0 planned, 3 refused)"
+    )
     p.add_argument("scene", help="scene JSON (format safemotion.scene/1)")
     add_output(p, "output folder (footsteps.json, footsteps.png, summary.md)")
-    p.add_argument("--method", choices=WALK_METHODS, default="astar",
-                   help=f"astar (default: cheapest sequence), mha (obstacle-aware multi-heuristic A*, cost ≤ "
-                        f"--weight × optimal, default {MHA_BOUND:g}), tree (the thesis's exhaustive tree, --depth) or "
-                        "directional (the thesis's step-by-step rule, with our short-horizon fallback)")
-    p.add_argument("--max-steps", type=int_range(1, MAX_STEPS), default=DEFAULT_MAX_STEPS,
-                   help=f"directional: give up after this many steps (1 … {MAX_STEPS}, default %(default)s)")
-    p.add_argument("--weight", type=finite_float(1.0, 100.0), default=1.0,
-                   help="weighted A*: cost ≤ weight × optimal (1 … 100, default %(default)g)")
-    p.add_argument("--depth", type=int_range(1, MAX_TREE_DEPTH), default=DEFAULT_TREE_DEPTH,
-                   help=f"tree search depth limit (1 … {MAX_TREE_DEPTH}: exponential, ≈ 2 s at 12; default "
-                        "%(default)s)")
-    p.add_argument("--max-expansions", type=int_range(1, MAX_EXPANSIONS), default=DEFAULT_EXPANSIONS,
-                   help=f"A* expansion limit (1 … {MAX_EXPANSIONS}, default %(default)s)")
-    p.add_argument("--deadline-s", type=finite_float(0.0, 86400.0, open_low=True), default=None,
-                   help="A* time limit (s, in (0, 86400]; default none)")
+    p.add_argument(
+        "--method",
+        choices=WALK_METHODS,
+        default="astar",
+        help=f"astar (default: cheapest sequence), mha (obstacle-aware multi-heuristic A*, cost ≤ "
+        f"--weight × optimal, default {MHA_BOUND:g}), tree (the thesis's exhaustive tree, --depth) or "
+        "directional (the thesis's step-by-step rule, with our short-horizon fallback)",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int_range(1, MAX_STEPS),
+        default=DEFAULT_MAX_STEPS,
+        help=f"directional: give up after this many steps (1 … {MAX_STEPS}, default %(default)s)",
+    )
+    p.add_argument(
+        "--weight",
+        type=finite_float(1.0, 100.0),
+        default=1.0,
+        help="weighted A*: cost ≤ weight × optimal (1 … 100, default %(default)g)",
+    )
+    p.add_argument(
+        "--depth",
+        type=int_range(1, MAX_TREE_DEPTH),
+        default=DEFAULT_TREE_DEPTH,
+        help=f"tree search depth limit (1 … {MAX_TREE_DEPTH}: exponential, ≈ 2 s at 12; default %(default)s)",
+    )
+    p.add_argument(
+        "--max-expansions",
+        type=int_range(1, MAX_EXPANSIONS),
+        default=DEFAULT_EXPANSIONS,
+        help=f"A* expansion limit (1 … {MAX_EXPANSIONS}, default %(default)s)",
+    )
+    p.add_argument(
+        "--deadline-s",
+        type=finite_float(0.0, 86400.0, open_low=True),
+        default=None,
+        help="A* time limit (s, in (0, 86400]; default none)",
+    )
     add_library(p)
     add_safety(p, REFUSE_WEAKER)
     add_no_report(p)
     p.set_defaults(func=run_walk)
-    p = sub.add_parser("follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, "
-                                      "3 not)")
+    p = sub.add_parser(
+        "follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, 3 not)"
+    )
     p.add_argument("scene", help="scene JSON (format safemotion.scene/1) with a 'target' path or a 'goal'")
     add_output(p, "output folder (footsteps.json, walk.json, footsteps.png, summary.md)")
-    p.add_argument("--plain", action="store_true", help="the thesis's rule alone: no short-horizon search when a "
-                                                        "chosen step would collide")
-    p.add_argument("--max-steps", type=int_range(1, MAX_STEPS), default=DEFAULT_MAX_STEPS,
-                   help=f"give up after this many steps (1 … {MAX_STEPS}, default %(default)s)")
+    p.add_argument(
+        "--plain",
+        action="store_true",
+        help="the thesis's rule alone: no short-horizon search when a chosen step would collide",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int_range(1, MAX_STEPS),
+        default=DEFAULT_MAX_STEPS,
+        help=f"give up after this many steps (1 … {MAX_STEPS}, default %(default)s)",
+    )
     add_library(p)
     add_safety(p, REFUSE_WEAKER)
     add_no_report(p)
@@ -56,6 +102,7 @@ def _walking(args: argparse.Namespace):
     from safemotion.certify.constraints import Safety
     from safemotion.cli.library import default_library_path
     from safemotion.navigate.planners import walking
+
     w = walking(args.scene, args.library or default_library_path(), Safety.parse(args.safety))
     for line in w.demoted:
         print(f"warning: {line}: not used", file=sys.stderr)
@@ -64,8 +111,10 @@ def _walking(args: argparse.Namespace):
 
 def _write(args: argparse.Namespace, w, plan, extra: dict | None = None) -> int:
     from safemotion.report.walk import write_footstep_plan
-    lines = write_footstep_plan(w.robot, w.steps, w.scene, plan, args.output, args.scene, extra,
-                                html=not args.no_report)
+
+    lines = write_footstep_plan(
+        w.robot, w.steps, w.scene, plan, args.output, args.scene, extra, html=not args.no_report
+    )
     print("\n".join(lines))
     return 0
 
@@ -73,9 +122,18 @@ def _write(args: argparse.Namespace, w, plan, extra: dict | None = None) -> int:
 @staged_output()
 def run_walk(args: argparse.Namespace) -> int:
     from safemotion.navigate.planners import plan_footsteps
+
     w = _walking(args)
-    plan = plan_footsteps(w.steps, w.scene, args.method, weight=args.weight, max_expansions=args.max_expansions,
-                          deadline_s=args.deadline_s, depth=args.depth, max_steps=args.max_steps)
+    plan = plan_footsteps(
+        w.steps,
+        w.scene,
+        args.method,
+        weight=args.weight,
+        max_expansions=args.max_expansions,
+        deadline_s=args.deadline_s,
+        depth=args.depth,
+        max_steps=args.max_steps,
+    )
     return _write(args, w, plan)
 
 
@@ -84,12 +142,23 @@ def run_follow(args: argparse.Namespace) -> int:
     import numpy as np
 
     from safemotion.navigate.planners import follow_target
+
     w = _walking(args)
     run = follow_target(w.steps, w.scene, plain=args.plain, max_steps=args.max_steps)
     d = np.array(run.decisions_s or [0.0]) * 1000
-    print(f"following  target reached in {len(run.plan.moves)} steps (the short-horizon search took over "
-          f"{run.fallbacks} times; {run.waits} steps in place while it ran)")
+    print(
+        f"following  target reached in {len(run.plan.moves)} steps (the short-horizon search took over "
+        f"{run.fallbacks} times; {run.waits} steps in place while it ran)"
+    )
     print(f"decisions  median {np.median(d):.2f} ms, max {d.max():.2f} ms")
-    return _write(args, w, run.plan, {"targets": [[float(v) for v in t] for t in run.targets],
-                                      "fallbacks": run.fallbacks, "steps_in_place": run.waits,
-                                      "decision_ms": {"median": float(np.median(d)), "max": float(d.max())}})
+    return _write(
+        args,
+        w,
+        run.plan,
+        {
+            "targets": [[float(v) for v in t] for t in run.targets],
+            "fallbacks": run.fallbacks,
+            "steps_in_place": run.waits,
+            "decision_ms": {"median": float(np.median(d)), "max": float(d.max())},
+        },
+    )

@@ -15,7 +15,6 @@ safemotion imports none of them).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 INF = np.inf
@@ -26,8 +25,10 @@ PI_HI = float(np.nextafter(PI_LO, INF))  # > pi
 def assert_round_to_nearest() -> None:
     one, tiny, half_tiny = np.array([1.0]), np.array([2.0**-53]), np.array([2.0**-54])
     if not ((one + tiny)[0] == 1.0 and (one - half_tiny)[0] == 1.0 and (-one - tiny)[0] == -1.0):
-        raise RuntimeError("the floating-point rounding mode is not round-to-nearest: interval bounds "
-                           "would not be rigorous (did a library change the FPU mode?)")
+        raise RuntimeError(
+            "the floating-point rounding mode is not round-to-nearest: interval bounds "
+            "would not be rigorous (did a library change the FPU mode?)"
+        )
 
 
 assert_round_to_nearest()
@@ -74,8 +75,9 @@ def neg(al, ah):
 
 def mul(al, ah, bl, bh):
     p0, p1, p2, p3 = al * bl, al * bh, ah * bl, ah * bh
-    return _out1(np.minimum(np.minimum(p0, p1), np.minimum(p2, p3)),
-                 np.maximum(np.maximum(p0, p1), np.maximum(p2, p3)))
+    return _out1(
+        np.minimum(np.minimum(p0, p1), np.minimum(p2, p3)), np.maximum(np.maximum(p0, p1), np.maximum(p2, p3))
+    )
 
 
 def inv(al, ah):
@@ -162,7 +164,13 @@ def _periodic(fun, al, ah, max_phase, min_phase):
     with np.errstate(invalid="ignore"):
         fa, fb = fun(al), fun(ah)
     lo, hi = _out4(np.minimum(fa, fb), np.maximum(fa, fb))
-    wide = ~np.isfinite(al) | ~np.isfinite(ah) | (ah - al >= 2 * PI_LO) | (np.abs(al) > 1e15) | (np.abs(ah) > 1e15)
+    wide = (
+        ~np.isfinite(al)
+        | ~np.isfinite(ah)
+        | (ah - al >= 2 * PI_LO)
+        | (np.abs(al) > 1e15)
+        | (np.abs(ah) > 1e15)
+    )
     hi = np.where(wide | _contains_phase(al, ah, max_phase), 1.0, np.minimum(hi, 1.0))
     lo = np.where(wide | _contains_phase(al, ah, min_phase), -1.0, np.maximum(lo, -1.0))
     return lo, hi

@@ -71,7 +71,9 @@ def taylor_upper(ga_hi, da_hi, gb_hi, db_lo, c_hi, a, b) -> np.ndarray:
     g(a + s) ≤ ga_hi + da_hi s + c_hi s²/2 and g(b − s) ≤ gb_hi − db_lo s + c_hi s²/2 for s ∈ [0, b − a];
     the smaller of the two quadratics' maxima (over [0, w], w = b − a rounded up)."""
     w = ia._up(np.asarray(b, dtype=float) - a)
-    return np.minimum(_quadratic_sup(ga_hi, da_hi, c_hi, w), _quadratic_sup(gb_hi, -np.asarray(db_lo), c_hi, w))
+    return np.minimum(
+        _quadratic_sup(ga_hi, da_hi, c_hi, w), _quadratic_sup(gb_hi, -np.asarray(db_lo), c_hi, w)
+    )
 
 
 def box_upper(box: tuple, pa: np.ndarray, pb: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -80,13 +82,17 @@ def box_upper(box: tuple, pa: np.ndarray, pb: np.ndarray, a: np.ndarray, b: np.n
     (pa, pb = (lo, hi, d_lo, d_hi) stacked), the Taylor form. Compiled where the interpreter is."""
     g_hi, d_lo, d_hi = box[1], box[2], box[3]
     if any(np.shape(v) != np.shape(g_hi) for v in (*box, *pa, *pb)):
-        raise ValueError(f"enclosures of different shapes {[np.shape(v) for v in box]}, endpoints {pa.shape[1:]}: "
-                         "every output needs a row in each (densify structural zeros)")
+        raise ValueError(
+            f"enclosures of different shapes {[np.shape(v) for v in box]}, endpoints {pa.shape[1:]}: "
+            "every output needs a row in each (densify structural zeros)"
+        )
     first = native.endpoint_upper(pa[1], pb[1], d_lo, d_hi, a, b)
     ub = np.minimum(g_hi, first if first is not None else endpoint_upper(pa[1], pb[1], d_lo, d_hi, a, b))
     if len(box) == 6 and len(pa) == 4:
         second = native.taylor_upper(pa[1], pa[3], pb[1], pb[2], box[5], a, b)
-        ub = np.minimum(ub, second if second is not None else taylor_upper(pa[1], pa[3], pb[1], pb[2], box[5], a, b))
+        ub = np.minimum(
+            ub, second if second is not None else taylor_upper(pa[1], pa[3], pb[1], pb[2], box[5], a, b)
+        )
     return ub
 
 
@@ -111,9 +117,21 @@ class Maximum:
 Evaluate = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple]
 
 
-def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.ndarray, groups: np.ndarray,
-             n_groups: int, tolerance: np.ndarray, *, decide: bool = False, max_rounds: int = 40,
-             max_boxes: int = 200_000, min_width: float = 1e-13, verdict: bool = False) -> Maximum:
+def maximise(
+    evaluate: Evaluate,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    context: np.ndarray,
+    groups: np.ndarray,
+    n_groups: int,
+    tolerance: np.ndarray,
+    *,
+    decide: bool = False,
+    max_rounds: int = 40,
+    max_boxes: int = 200_000,
+    min_width: float = 1e-13,
+    verdict: bool = False,
+) -> Maximum:
     """Branch and bound for Sup over each group of the boxes [lo, hi] (one variable) of every output.
 
     `evaluate(box_lo, box_hi, box_context, point_t, point_context)` returns (box, point): box = (g_lo, g_hi,
@@ -167,22 +185,43 @@ def maximise(evaluate: Evaluate, lo: np.ndarray, hi: np.ndarray, context: np.nda
         last = proven or rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
         finish = np.ones_like(done) if last else done
         if np.any(finish):
-            _fold(upper, arg_lo, arg_hi, arg_ctx, ub[:, finish], a[finish], b[finish], ctx[finish], grp[finish], cols)
+            _fold(
+                upper,
+                arg_lo,
+                arg_hi,
+                arg_ctx,
+                ub[:, finish],
+                a[finish],
+                b[finish],
+                ctx[finish],
+                grp[finish],
+                cols,
+            )
             leaves.append((a[finish], b[finish], ctx[finish], grp[finish]))
         keep = ~finish
         if not np.any(keep):
             break
         pa, pb = pa[:, :, keep], pb[:, :, keep]
         a, b, ctx, grp, pending_points, pctx = _halves(a[keep], b[keep], ctx[keep], grp[keep])
-    return Maximum(upper=upper, lower=lower, at=at, argmax_lo=arg_lo, argmax_hi=arg_hi, at_context=at_ctx,
-                   argmax_context=arg_ctx,
-                   converged=upper - lower <= tol, boxes_evaluated=n_boxes_total,
-                   points_evaluated=n_points_total, rounds=rounds,
-                   leaves=tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else ())
+    return Maximum(
+        upper=upper,
+        lower=lower,
+        at=at,
+        argmax_lo=arg_lo,
+        argmax_hi=arg_hi,
+        at_context=at_ctx,
+        argmax_context=arg_ctx,
+        converged=upper - lower <= tol,
+        boxes_evaluated=n_boxes_total,
+        points_evaluated=n_points_total,
+        rounds=rounds,
+        leaves=tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else (),
+    )
 
 
-def _distinct_endpoints(lo: np.ndarray, hi: np.ndarray, context: np.ndarray
-                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _distinct_endpoints(
+    lo: np.ndarray, hi: np.ndarray, context: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(points, their contexts, inverse) of the initial boxes' endpoints: adjacent boxes share an endpoint,
     so each distinct (context, point) is evaluated once; `inverse` maps [lo, hi] concatenated to them."""
     keys = np.stack([np.concatenate([context, context]).astype(float), np.concatenate([lo, hi])], axis=1)
@@ -195,12 +234,27 @@ def _halves(a: np.ndarray, b: np.ndarray, ctx: np.ndarray, grp: np.ndarray) -> t
     the new points, their midpoints, with their contexts."""
     mid = a + (b - a) / 2
     ctx2 = np.concatenate([ctx, ctx])
-    return (np.concatenate([a, mid]), np.concatenate([mid, b]), ctx2, np.concatenate([grp, grp]),
-            mid, ctx2[: mid.size])
+    return (
+        np.concatenate([a, mid]),
+        np.concatenate([mid, b]),
+        ctx2,
+        np.concatenate([grp, grp]),
+        mid,
+        ctx2[: mid.size],
+    )
 
 
-def _fold_lower(lower: np.ndarray, at: np.ndarray, at_ctx: np.ndarray, pa: np.ndarray, pb: np.ndarray,
-                a: np.ndarray, b: np.ndarray, ctx: np.ndarray, grp: np.ndarray) -> None:
+def _fold_lower(
+    lower: np.ndarray,
+    at: np.ndarray,
+    at_ctx: np.ndarray,
+    pa: np.ndarray,
+    pb: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    ctx: np.ndarray,
+    grp: np.ndarray,
+) -> None:
     """lower[:, g] = max(lower[:, g], the best endpoint lower bound (pa, pb: (lo, hi, …) at a, b) of the
     boxes of group g), remembering where (`at`, `at_ctx`) it was taken."""
     n_out = lower.shape[0]

@@ -144,9 +144,41 @@ static inline void ifz_(double cl, double ch, double xl, double xh, double* l, d
   *l = c == 1 ? xl : (p == 1 ? mn(xl, 0.0) : 0.0); *h = c == 1 ? xh : (p == 1 ? mx(xh, 0.0) : 0.0); }
 """
 
-OPS = ("const", "input", "output", "copy", "neg", "twice", "add", "sub", "mul", "div", "addc", "mulc", "sq",
-       "sqrt", "inv", "sin", "cos", "tan", "exp", "log", "fabs", "fmin", "fmax", "pow", "constpow", "lt", "le",
-       "eq", "ne", "and", "or", "not", "ifz")
+OPS = (
+    "const",
+    "input",
+    "output",
+    "copy",
+    "neg",
+    "twice",
+    "add",
+    "sub",
+    "mul",
+    "div",
+    "addc",
+    "mulc",
+    "sq",
+    "sqrt",
+    "inv",
+    "sin",
+    "cos",
+    "tan",
+    "exp",
+    "log",
+    "fabs",
+    "fmin",
+    "fmax",
+    "pow",
+    "constpow",
+    "lt",
+    "le",
+    "eq",
+    "ne",
+    "and",
+    "or",
+    "not",
+    "ifz",
+)
 CODE = {name: k for k, name in enumerate(OPS)}
 
 # the interpreter: per block of boxes, per instruction, one loop over the block's lanes (a function per
@@ -258,16 +290,49 @@ void taylor_upper(int rows, int n, const double* ga, const double* da, const dou
 }
 """
 
-SOURCE = (RUNTIME + f"#define BLOCK {BLOCK}\n" + "".join(f"#define OP_{n} {k}\n" for n, k in CODE.items())
-          + "#define KERNEL_TABLE " + ", ".join("0" if n in ("input", "output") else f"k_{n}" for n in OPS) + "\n"
-          + INTERPRETER + ENDPOINT + TAYLOR)
+SOURCE = (
+    RUNTIME
+    + f"#define BLOCK {BLOCK}\n"
+    + "".join(f"#define OP_{n} {k}\n" for n, k in CODE.items())
+    + "#define KERNEL_TABLE "
+    + ", ".join("0" if n in ("input", "output") else f"k_{n}" for n in OPS)
+    + "\n"
+    + INTERPRETER
+    + ENDPOINT
+    + TAYLOR
+)
 
-_BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div", ca.OP_POW: "pow",
-           ca.OP_CONSTPOW: "pow", ca.OP_LT: "lt", ca.OP_LE: "le", ca.OP_EQ: "eq", ca.OP_NE: "ne",
-           ca.OP_AND: "and", ca.OP_OR: "or", ca.OP_IF_ELSE_ZERO: "ifz", ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax"}
-_UNARY = {ca.OP_SQ: "sq", ca.OP_SQRT: "sqrt", ca.OP_INV: "inv", ca.OP_TAN: "tan", ca.OP_EXP: "exp",
-          ca.OP_LOG: "log", ca.OP_FABS: "fabs", ca.OP_NOT: "not", ca.OP_NEG: "neg", ca.OP_TWICE: "twice",
-          ca.OP_SIN: "sin", ca.OP_COS: "cos"}
+_BINARY = {
+    ca.OP_ADD: "add",
+    ca.OP_SUB: "sub",
+    ca.OP_MUL: "mul",
+    ca.OP_DIV: "div",
+    ca.OP_POW: "pow",
+    ca.OP_CONSTPOW: "pow",
+    ca.OP_LT: "lt",
+    ca.OP_LE: "le",
+    ca.OP_EQ: "eq",
+    ca.OP_NE: "ne",
+    ca.OP_AND: "and",
+    ca.OP_OR: "or",
+    ca.OP_IF_ELSE_ZERO: "ifz",
+    ca.OP_FMIN: "fmin",
+    ca.OP_FMAX: "fmax",
+}
+_UNARY = {
+    ca.OP_SQ: "sq",
+    ca.OP_SQRT: "sqrt",
+    ca.OP_INV: "inv",
+    ca.OP_TAN: "tan",
+    ca.OP_EXP: "exp",
+    ca.OP_LOG: "log",
+    ca.OP_FABS: "fabs",
+    ca.OP_NOT: "not",
+    ca.OP_NEG: "neg",
+    ca.OP_TWICE: "twice",
+    ca.OP_SIN: "sin",
+    ca.OP_COS: "cos",
+}
 _ASSIGN = getattr(ca, "OP_ASSIGN", None)
 
 
@@ -307,8 +372,10 @@ def encode(function: ca.Function) -> tuple[np.ndarray, np.ndarray]:
                 row = (CODE[_BINARY[op]], o[0], x, y)
         else:
             name = next((n for n in dir(ca) if n.startswith("OP_") and getattr(ca, n) == op), op)
-            raise UnsupportedOperation(f"{function.name()}: operation {name} (instruction {k}) has no rigorous "
-                                       "interval rule in safemotion.interval")
+            raise UnsupportedOperation(
+                f"{function.name()}: operation {name} (instruction {k}) has no rigorous "
+                "interval rule in safemotion.interval"
+            )
         code.append(row)
         cst.append(c)
         const_in.pop(o[0], None)
@@ -337,8 +404,10 @@ def _interpreter() -> ctypes.CDLL | None:
         try:
             lib = ctypes.CDLL(str(target))
         except OSError as exc:  # truncated or foreign: rebuilt, said in one line
-            warnings.warn(f"interval interpreter cache entry {target} could not be loaded ({exc}); rebuilding it",
-                          CacheWarning)
+            warnings.warn(
+                f"interval interpreter cache entry {target} could not be loaded ({exc}); rebuilding it",
+                CacheWarning,
+            )
             lib = None
     else:
         lib = None
@@ -347,8 +416,9 @@ def _interpreter() -> ctypes.CDLL | None:
             src, out = Path(tmp) / "interpreter.c", Path(tmp) / "interpreter.so"
             src.write_text(SOURCE)
             for flags in (FLAGS, PORTABLE):  # ≈ 3 s, once per machine
-                result = subprocess.run([compiler, *flags, str(src), "-o", str(out), "-lm"], capture_output=True,
-                                        text=True)
+                result = subprocess.run(
+                    [compiler, *flags, str(src), "-o", str(out), "-lm"], capture_output=True, text=True
+                )
                 if result.returncode == 0:
                     break
             else:
@@ -373,7 +443,9 @@ def _bound(kernel: str, rows_arrays: tuple, a, b) -> np.ndarray | None:
         return None
     out = np.empty((rows, n))
     ptr = ctypes.POINTER(ctypes.c_double)
-    getattr(library, kernel)(ctypes.c_int(rows), ctypes.c_int(n), *[v.ctypes.data_as(ptr) for v in (*arrays, a, b, out)])
+    getattr(library, kernel)(
+        ctypes.c_int(rows), ctypes.c_int(n), *[v.ctypes.data_as(ptr) for v in (*arrays, a, b, out)]
+    )
     return out
 
 
@@ -398,10 +470,16 @@ class NativeTape:
         self.code, self.cst = encode(function)
         self.n_slots = max(function.sz_w(), 1)
 
-    def __call__(self, rows: list[tuple[np.ndarray, np.ndarray]], n_boxes: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    def __call__(
+        self, rows: list[tuple[np.ndarray, np.ndarray]], n_boxes: int
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
         f = self.function
-        ins = [(np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)) for lo, hi in rows]
-        outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
+        ins = [
+            (np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)) for lo, hi in rows
+        ]
+        outs = [
+            (np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())
+        ]
         work = np.empty(2 * self.n_slots * BLOCK)
         ptr = ctypes.POINTER(ctypes.c_double)
         il = (ptr * len(ins))(*[lo.ctypes.data_as(ptr) for lo, _ in ins])
@@ -409,9 +487,19 @@ class NativeTape:
         ic = (ctypes.c_int * len(ins))(*[lo.shape[1] for lo, _ in ins])
         ol = (ptr * len(outs))(*[lo.ctypes.data_as(ptr) for lo, _ in outs])
         oh = (ptr * len(outs))(*[hi.ctypes.data_as(ptr) for _, hi in outs])
-        self._run(ctypes.c_int(len(self.code)), self.code.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
-                  self.cst.ctypes.data_as(ptr), ctypes.c_int(self.n_slots), ctypes.c_int(n_boxes), il, ih, ic, ol, oh,
-                  work.ctypes.data_as(ptr))
+        self._run(
+            ctypes.c_int(len(self.code)),
+            self.code.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+            self.cst.ctypes.data_as(ptr),
+            ctypes.c_int(self.n_slots),
+            ctypes.c_int(n_boxes),
+            il,
+            ih,
+            ic,
+            ol,
+            oh,
+            work.ctypes.data_as(ptr),
+        )
         return outs
 
 

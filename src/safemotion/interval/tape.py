@@ -19,15 +19,35 @@ from safemotion.interval import arith as ia
 _OP_NAMES = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
 
 _BINARY = {
-    ca.OP_ADD: ia.add, ca.OP_SUB: ia.sub, ca.OP_MUL: ia.mul, ca.OP_DIV: ia.div,
-    ca.OP_FMIN: ia.fmin, ca.OP_FMAX: ia.fmax, ca.OP_POW: ia.pow_, ca.OP_CONSTPOW: ia.pow_,
-    ca.OP_LT: ia.lt, ca.OP_LE: ia.le, ca.OP_EQ: ia.eq, ca.OP_NE: ia.ne, ca.OP_AND: ia.and_, ca.OP_OR: ia.or_,
+    ca.OP_ADD: ia.add,
+    ca.OP_SUB: ia.sub,
+    ca.OP_MUL: ia.mul,
+    ca.OP_DIV: ia.div,
+    ca.OP_FMIN: ia.fmin,
+    ca.OP_FMAX: ia.fmax,
+    ca.OP_POW: ia.pow_,
+    ca.OP_CONSTPOW: ia.pow_,
+    ca.OP_LT: ia.lt,
+    ca.OP_LE: ia.le,
+    ca.OP_EQ: ia.eq,
+    ca.OP_NE: ia.ne,
+    ca.OP_AND: ia.and_,
+    ca.OP_OR: ia.or_,
     ca.OP_IF_ELSE_ZERO: ia.if_else_zero,
 }
 _UNARY = {
-    ca.OP_NEG: ia.neg, ca.OP_SQ: ia.sq, ca.OP_TWICE: ia.twice, ca.OP_SQRT: ia.sqrt, ca.OP_INV: ia.inv,
-    ca.OP_SIN: ia.sin, ca.OP_COS: ia.cos, ca.OP_TAN: ia.tan, ca.OP_EXP: ia.exp, ca.OP_LOG: ia.log,
-    ca.OP_FABS: ia.fabs, ca.OP_NOT: ia.not_,
+    ca.OP_NEG: ia.neg,
+    ca.OP_SQ: ia.sq,
+    ca.OP_TWICE: ia.twice,
+    ca.OP_SQRT: ia.sqrt,
+    ca.OP_INV: ia.inv,
+    ca.OP_SIN: ia.sin,
+    ca.OP_COS: ia.cos,
+    ca.OP_TAN: ia.tan,
+    ca.OP_EXP: ia.exp,
+    ca.OP_LOG: ia.log,
+    ca.OP_FABS: ia.fabs,
+    ca.OP_NOT: ia.not_,
 }
 _ASSIGN = getattr(ca, "OP_ASSIGN", None)
 
@@ -37,12 +57,14 @@ def _mul_const(c: float):
         if c >= 0:
             return ia._out1(al * c, ah * c)
         return ia._out1(ah * c, al * c)
+
     return f
 
 
 def _add_const(c: float):
     def f(al, ah):
         return ia._out1(al + c, ah + c)
+
     return f
 
 
@@ -65,9 +87,11 @@ class IntervalTape:
             raise InvalidInput(f"interval evaluation needs an SX Function, got {function.class_name()}")
         if native is None:
             import os
+
             native = os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy"
         if native:
             from safemotion.interval.native import native_tape
+
             compiled = native_tape(function)
             if compiled is not None:  # the walker's program is built when asked for (`walker()`)
                 return IntervalTape(function, (), function.sz_w(), compiled)
@@ -107,14 +131,18 @@ class IntervalTape:
             else:
                 raise UnsupportedOperation(
                     f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
-                    "rigorous interval rule in safemotion.interval")
+                    "rigorous interval rule in safemotion.interval"
+                )
             const_in.pop(outs[0], None)
         return IntervalTape(function, tuple(code), function.sz_w(), None)
 
     def walker(self) -> "IntervalTape":
         """This tape without its compiled program: the NumPy reference."""
-        return IntervalTape(self.function, self.code, self.n_slots, None) if self.code or self.native is None \
+        return (
+            IntervalTape(self.function, self.code, self.n_slots, None)
+            if self.code or self.native is None
             else IntervalTape.of(self.function, native=False)
+        )
 
     def __call__(self, *inputs) -> list[tuple[np.ndarray, np.ndarray]]:
         """Evaluate on interval inputs, one per Function input: each a pair (lo, hi) of arrays of shape
@@ -131,7 +159,9 @@ class IntervalTape:
             lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
             nnz = f.nnz_in(i)
             if lo.shape != hi.shape or lo.shape[:1] != (nnz,) or lo.ndim > 2:
-                raise InvalidInput(f"input {f.name_in(i)!r} must have shape ({nnz},) or ({nnz}, N), got {lo.shape}")
+                raise InvalidInput(
+                    f"input {f.name_in(i)!r} must have shape ({nnz},) or ({nnz}, N), got {lo.shape}"
+                )
             if np.any(lo > hi):
                 raise InvalidInput(f"input {f.name_in(i)!r} has an empty interval (lo > hi)")
             if lo.ndim == 1:
@@ -145,7 +175,9 @@ class IntervalTape:
             return self.native(rows, n_boxes)
         wl: list = [None] * self.n_slots
         wh: list = [None] * self.n_slots
-        outs = [(np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())]
+        outs = [
+            (np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())
+        ]
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # ±inf and NaN are handled
             self._run(rows, wl, wh, outs)
         for lo, hi in outs:
@@ -174,8 +206,21 @@ class IntervalTape:
 
 
 # operations that are not C∞ on an open domain (kinks and jumps)
-NON_SMOOTH = frozenset({ca.OP_FMIN, ca.OP_FMAX, ca.OP_FABS, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND,
-                        ca.OP_OR, ca.OP_NOT, ca.OP_IF_ELSE_ZERO})
+NON_SMOOTH = frozenset(
+    {
+        ca.OP_FMIN,
+        ca.OP_FMAX,
+        ca.OP_FABS,
+        ca.OP_LT,
+        ca.OP_LE,
+        ca.OP_EQ,
+        ca.OP_NE,
+        ca.OP_AND,
+        ca.OP_OR,
+        ca.OP_NOT,
+        ca.OP_IF_ELSE_ZERO,
+    }
+)
 
 
 def is_smooth(function: ca.Function) -> bool:

@@ -12,29 +12,50 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
-from typing import Callable
 
 from safemotion.errors import SafeMotionError
 from safemotion.io import read_document, write_document
-from safemotion.library.build import tell_waiting, locked
+from safemotion.library.build import locked, tell_waiting
 from safemotion.library.executor import run_jobs
 from safemotion.library.store import model_hash
 from safemotion.replan.box import box_parameters
 from safemotion.replan.coverage import GRID_STEP, CoverageMap, coverage_map
-from safemotion.replan.kick import (ATLAS_POSITIONS, BOX_DURATION, BOX_ROOM, COVERAGE_RECTANGLE, Atlas, AtlasEntry,
-                                    Replanner, box_kick)
+from safemotion.replan.kick import (
+    ATLAS_POSITIONS,
+    BOX_DURATION,
+    BOX_ROOM,
+    COVERAGE_RECTANGLE,
+    Atlas,
+    AtlasEntry,
+    Replanner,
+    box_kick,
+)
 from safemotion.robot.load import Robot, robot_from_description
 from safemotion.tasks.kick import IMPACT_SPEED
 
 
-def atlas_jobs(robot: Robot, positions: list[tuple[float, float]], support: str = "right",
-               duration: float = BOX_DURATION, room: float = BOX_ROOM) -> list[dict]:
-    base = {"robot": robot.description, "model_hash": model_hash(robot), "support": support,
-            "duration_s": duration, "room_rad": room, "parameters": box_parameters(robot.leg_joints, support)[0]}
-    return [{**base, "x_m": float(x), "h_m": float(h), "file": f"boxes/x{x * 1000:+.3f}mm_h{h * 1000:.3f}mm.json"}
-            for x, h in positions]
+def atlas_jobs(
+    robot: Robot,
+    positions: list[tuple[float, float]],
+    support: str = "right",
+    duration: float = BOX_DURATION,
+    room: float = BOX_ROOM,
+) -> list[dict]:
+    base = {
+        "robot": robot.description,
+        "model_hash": model_hash(robot),
+        "support": support,
+        "duration_s": duration,
+        "room_rad": room,
+        "parameters": box_parameters(robot.leg_joints, support)[0],
+    }
+    return [
+        {**base, "x_m": float(x), "h_m": float(h), "file": f"boxes/x{x * 1000:+.3f}mm_h{h * 1000:.3f}mm.json"}
+        for x, h in positions
+    ]
 
 
 def atlas_job(job: dict) -> dict:
@@ -42,8 +63,9 @@ def atlas_job(job: dict) -> dict:
     start = time.perf_counter()
     try:
         robot = robot_from_description(job["robot"])
-        _, result, before, after = box_kick(robot, job["x_m"], job["h_m"], job["support"], job["duration_s"],
-                                            job["room_rad"])
+        _, result, before, after = box_kick(
+            robot, job["x_m"], job["h_m"], job["support"], job["duration_s"], job["room_rad"]
+        )
         entry = AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before)
         out = {"entry": entry.sealed(robot, job["support"], job["duration_s"], IMPACT_SPEED).to_dict()}
     except SafeMotionError as exc:
@@ -63,10 +85,17 @@ def _done(folder: Path, job: dict) -> dict | None:
     return data if data.get("job") == _spec(job) and "entry" in data else None
 
 
-def build_atlas_parallel(robot: Robot, folder: str | Path, positions: list[tuple[float, float]],
-                         support: str = "right", duration: float = BOX_DURATION, room: float = BOX_ROOM,
-                         workers: int | None = None, scheduler=None,
-                         progress: Callable[[dict], None] = lambda _: None) -> tuple[Atlas, list[dict]]:
+def build_atlas_parallel(
+    robot: Robot,
+    folder: str | Path,
+    positions: list[tuple[float, float]],
+    support: str = "right",
+    duration: float = BOX_DURATION,
+    room: float = BOX_ROOM,
+    workers: int | None = None,
+    scheduler=None,
+    progress: Callable[[dict], None] = lambda _: None,
+) -> tuple[Atlas, list[dict]]:
     """(the atlas of every proven box, the failed jobs with their reasons); `OUT/kick_atlas.json` written."""
     folder = Path(folder)
     (folder / "boxes").mkdir(parents=True, exist_ok=True)
@@ -76,13 +105,22 @@ def build_atlas_parallel(robot: Robot, folder: str | Path, positions: list[tuple
     for job, out in run_jobs(atlas_job, todo, workers, scheduler):
         counts["done"] += 1
         if "entry" in out:
-            write_document(folder / job["file"], "kick_box",
-                           {"job": _spec(job), "entry": out["entry"], "seconds": out["seconds"]})
+            write_document(
+                folder / job["file"],
+                "kick_box",
+                {"job": _spec(job), "entry": out["entry"], "seconds": out["seconds"]},
+            )
         else:
             counts["failed"] += 1
             failed.append({**job, "reason": out["reason"]})
-        progress({**counts, "job": f"x = {job['x_m'] * 100:.2f} cm, h = {job['h_m'] * 100:.2f} cm",
-                  "status": "proven" if "entry" in out else "failed", "seconds": out["seconds"]})
+        progress(
+            {
+                **counts,
+                "job": f"x = {job['x_m'] * 100:.2f} cm, h = {job['h_m'] * 100:.2f} cm",
+                "status": "proven" if "entry" in out else "failed",
+                "seconds": out["seconds"],
+            }
+        )
     entries = [AtlasEntry.from_dict(d["entry"]) for d in (_done(folder, j) for j in jobs) if d is not None]
     atlas = Atlas(robot.name, support, duration, IMPACT_SPEED, entries)
     atlas.save(folder / "kick_atlas.json")
@@ -98,8 +136,17 @@ _EXPECTED_REACH = (0.003, 0.001, 0.4)
 def hole_positions(cover: CoverageMap, taken: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """New box centres (m, on a 0.1 mm grid) for the uncovered cells of `cover`, none within 0.2 mm of `taken`."""
     holes = np.argwhere(~cover.covered)
-    centres = np.stack([(cover.x[holes[:, 1]] + cover.x[holes[:, 1] + 1]) / 2,
-                        (cover.h[holes[:, 0]] + cover.h[holes[:, 0] + 1]) / 2], axis=1) if holes.size else np.zeros((0, 2))
+    centres = (
+        np.stack(
+            [
+                (cover.x[holes[:, 1]] + cover.x[holes[:, 1] + 1]) / 2,
+                (cover.h[holes[:, 0]] + cover.h[holes[:, 0] + 1]) / 2,
+            ],
+            axis=1,
+        )
+        if holes.size
+        else np.zeros((0, 2))
+    )
     left = np.ones(len(centres), bool)
     out, taken = [], [tuple(t) for t in taken]
     rx, rh, slope = _EXPECTED_REACH
@@ -114,18 +161,26 @@ def hole_positions(cover: CoverageMap, taken: list[tuple[float, float]]) -> list
     return out
 
 
-def build_covering_atlas(robot: Robot, folder: str | Path, rectangle=COVERAGE_RECTANGLE,
-                         positions: list[tuple[float, float]] = ATLAS_POSITIONS, rounds: int = 4,
-                         step: float = GRID_STEP, workers: int | None = None, scheduler=None,
-                         progress: Callable[[dict], None] = lambda _: None,
-                         on_round: Callable[[int, CoverageMap], None] = lambda *_: None) -> tuple[Atlas, list[dict]]:
+def build_covering_atlas(
+    robot: Robot,
+    folder: str | Path,
+    rectangle=COVERAGE_RECTANGLE,
+    positions: list[tuple[float, float]] = ATLAS_POSITIONS,
+    rounds: int = 4,
+    step: float = GRID_STEP,
+    workers: int | None = None,
+    scheduler=None,
+    progress: Callable[[dict], None] = lambda _: None,
+    on_round: Callable[[int, CoverageMap], None] = lambda *_: None,
+) -> tuple[Atlas, list[dict]]:
     """Boxes at `positions`, then at the holes of the coverage map of `rectangle` ((x range, h range), m),
     for at most `rounds` more rounds; the atlas (with its coverage map) saved as `OUT/kick_atlas.json`."""
     positions = list(positions)
     with locked(Path(folder), tell_waiting):  # builds into one folder take turns
         for r in range(rounds + 1):
-            atlas, failed = build_atlas_parallel(robot, folder, positions, workers=workers, scheduler=scheduler,
-                                                 progress=progress)
+            atlas, failed = build_atlas_parallel(
+                robot, folder, positions, workers=workers, scheduler=scheduler, progress=progress
+            )
             atlas.coverage = coverage_map(Replanner(robot, atlas), *rectangle, step)
             atlas.save(Path(folder) / "kick_atlas.json")
             on_round(r, atlas.coverage)

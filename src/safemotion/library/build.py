@@ -15,8 +15,8 @@ import os
 import sys
 import time
 from contextlib import contextmanager
-from functools import partial
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -29,14 +29,33 @@ from safemotion.library.executor import run_jobs
 from safemotion.library.store import INDEX, Library, model_hash
 from safemotion.robot.load import Robot, robot_from_description
 from safemotion.robot.workspace import Workspace
-from safemotion.tasks.postures import (COM_MARGIN_M, PELVIS_HEIGHT_RANGE_M, PELVIS_YAW_FRACTION, placement,
-                                       postures, stance, step as step_named, step_graph)
+from safemotion.tasks.postures import (
+    COM_MARGIN_M,
+    PELVIS_HEIGHT_RANGE_M,
+    PELVIS_YAW_FRACTION,
+    placement,
+    postures,
+    stance,
+    step_graph,
+)
+from safemotion.tasks.postures import step as step_named
 from safemotion.trajectory.motion import Motion
 
-def jobs_for(robot: Robot, steps: list[str], cost: str = "duration", safety: Safety = DEFAULT_SAFETY,
-             n_coefficients: int = 5) -> list[dict]:
+
+def jobs_for(
+    robot: Robot,
+    steps: list[str],
+    cost: str = "duration",
+    safety: Safety = DEFAULT_SAFETY,
+    n_coefficients: int = 5,
+) -> list[dict]:
     """The swing of every step in `steps` and the transfer of every posture they end in."""
-    base = {"robot": robot.description, "cost": cost, "safety": safety.to_dict(), "n_coefficients": n_coefficients}
+    base = {
+        "robot": robot.description,
+        "cost": cost,
+        "safety": safety.to_dict(),
+        "n_coefficients": n_coefficients,
+    }
     out, transfers = [], []
     for name in steps:
         s = step_named(name)
@@ -51,15 +70,26 @@ def job_task(job: dict, workspace: Workspace | None = None):
     """(robot, the task a job plans: swing of a step, or transfer of a posture), its postures kept in
     `workspace` (then the workspace's robot, which must be the job's; default: a new one)."""
     from safemotion.tasks.walk import swing_task, transfer_task
+
     if workspace is not None and workspace.robot.description != job["robot"]:
-        raise InvalidInput(f"job for robot {job['robot']!r} given the workspace of "
-                           f"{workspace.robot.description!r}")
+        raise InvalidInput(
+            f"job for robot {job['robot']!r} given the workspace of {workspace.robot.description!r}"
+        )
     ws = workspace or Workspace(robot_from_description(job["robot"]))
     make = swing_task if job["kind"] == "swing" else transfer_task
-    s = step_named(job["name"]) if job["kind"] == "swing" else \
-        next(v for v in step_graph().values() if v.end.name == job["name"])
-    return ws.robot, make(ws.robot, s, cost=job["cost"], n_coefficients=job["n_coefficients"],
-                          safety=Safety.from_dict(job["safety"]), workspace=ws)
+    s = (
+        step_named(job["name"])
+        if job["kind"] == "swing"
+        else next(v for v in step_graph().values() if v.end.name == job["name"])
+    )
+    return ws.robot, make(
+        ws.robot,
+        s,
+        cost=job["cost"],
+        n_coefficients=job["n_coefficients"],
+        safety=Safety.from_dict(job["safety"]),
+        workspace=ws,
+    )
 
 
 def plan_job(job: dict, workspace: Workspace | None = None) -> dict:
@@ -67,6 +97,7 @@ def plan_job(job: dict, workspace: Workspace | None = None) -> dict:
     "seconds"}. Any process runs it; the building process passes its `workspace` (the postures solved)."""
     from safemotion.plan.methods import exchange
     from safemotion.plan.problem import Problem
+
     start = time.perf_counter()
     try:
         robot, task = job_task(job, workspace)
@@ -81,13 +112,24 @@ def plan_job(job: dict, workspace: Workspace | None = None) -> dict:
                 if i == len(attempts) - 1:
                     raise
     except InvalidInput as exc:
-        return {"status": "failed", "motion": None, "reason": str(exc), "seconds": time.perf_counter() - start}
+        return {
+            "status": "failed",
+            "motion": None,
+            "reason": str(exc),
+            "seconds": time.perf_counter() - start,
+        }
     except Exception as exc:  # a solver failure in a worker: reported, never written as a result
-        return {"status": "failed", "motion": None, "reason": f"{type(exc).__name__}: {exc}",
-                "seconds": time.perf_counter() - start}
+        return {
+            "status": "failed",
+            "motion": None,
+            "reason": f"{type(exc).__name__}: {exc}",
+            "seconds": time.perf_counter() - start,
+        }
     seconds = time.perf_counter() - start
     if not result.certified:
-        worst = ", ".join(f"{v['constraint']} {v['margin_pct']:.3g} %" for v in result.certificate.violations()[:3])
+        worst = ", ".join(
+            f"{v['constraint']} {v['margin_pct']:.3g} %" for v in result.certificate.violations()[:3]
+        )
         return {"status": "failed", "motion": None, "reason": f"not certified ({worst})", "seconds": seconds}
     return {"status": "certified", "motion": result.motion.to_dict(), "reason": "", "seconds": seconds}
 
@@ -96,6 +138,7 @@ def _proven_entry(folder: Path, job: dict, ws: Workspace) -> dict | None:
     """The index entry of this job's file as it is on disk — its certificate bound to its content and
     certified, for exactly the task this job would plan (same postures, bounds, safety) — or None."""
     from safemotion.certify.binding import status
+
     path = folder / job["file"]
     if not path.is_file():
         return None
@@ -110,13 +153,23 @@ def _proven_entry(folder: Path, job: dict, ws: Workspace) -> dict | None:
         return None
     c = m.trajectory.coefficients
     ends = np.asarray(task.fixed_ends, float)
-    same = m.task == json_ready(task.describe()) and c.shape[1] == job["n_coefficients"] and \
-        c.shape[0] == ends.shape[1] and np.abs(c[:, 0] - ends[0]).max() <= 1e-9 and \
-        np.abs(c[:, -1] - ends[1]).max() <= 1e-9
+    same = (
+        m.task == json_ready(task.describe())
+        and c.shape[1] == job["n_coefficients"]
+        and c.shape[0] == ends.shape[1]
+        and np.abs(c[:, 0] - ends[0]).max() <= 1e-9
+        and np.abs(c[:, -1] - ends[1]).max() <= 1e-9
+    )
     if not same or not isinstance(m.cost, dict):
         return None
-    return {"file": job["file"], "status": "certified", "reason": "", "cost": m.cost.get("value"),
-            "duration": m.duration, "sha256": hashlib.sha256(raw).hexdigest()}
+    return {
+        "file": job["file"],
+        "status": "certified",
+        "reason": "",
+        "cost": m.cost.get("value"),
+        "duration": m.duration,
+        "sha256": hashlib.sha256(raw).hexdigest(),
+    }
 
 
 def _still_on_disk(folder: Path, entry) -> bool:
@@ -153,54 +206,101 @@ def tell_waiting(message: str) -> None:
     print(f"library build: {message}", file=sys.stderr, flush=True)
 
 
-def _index(ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: float, workers,
-           scheduler) -> dict:
+def _index(
+    ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler
+) -> dict:
     robot, table = ws.robot, postures()
     graph = step_graph()
     steps = {}
     for name, s in graph.items():
-        swing, transfer = motions.get(f"motions/swing_{name}.json"), motions.get(f"motions/transfer_{s.end.name}.json")
+        swing, transfer = (
+            motions.get(f"motions/swing_{name}.json"),
+            motions.get(f"motions/transfer_{s.end.name}.json"),
+        )
         if swing is None:  # not asked for (a subset build)
             continue
         ok = bool(swing and transfer and swing["status"] == transfer["status"] == "certified")
-        entry = {"from": s.start.name, "to": s.end.name, "support": s.support, "swing_foot": s.swing,
-                 "swing": swing["file"] if swing and swing["status"] == "certified" else None,
-                 "transfer": transfer["file"] if transfer and transfer["status"] == "certified" else None,
-                 "certified": ok}
+        entry = {
+            "from": s.start.name,
+            "to": s.end.name,
+            "support": s.support,
+            "swing_foot": s.swing,
+            "swing": swing["file"] if swing and swing["status"] == "certified" else None,
+            "transfer": transfer["file"] if transfer and transfer["status"] == "certified" else None,
+            "certified": ok,
+        }
         if ok:
-            entry.update(cost=swing["cost"] + transfer["cost"], duration_s=swing["duration"] + transfer["duration"],
-                         swing_duration_s=swing["duration"], transfer_duration_s=transfer["duration"])
+            entry.update(
+                cost=swing["cost"] + transfer["cost"],
+                duration_s=swing["duration"] + transfer["duration"],
+                swing_duration_s=swing["duration"],
+                transfer_duration_s=transfer["duration"],
+            )
         else:
-            entry["reason"] = "; ".join(m["reason"] for m in (swing, transfer) if m and m["status"] != "certified") \
+            entry["reason"] = (
+                "; ".join(m["reason"] for m in (swing, transfer) if m and m["status"] != "certified")
                 or "not built yet"
+            )
         steps[name] = entry
     pose = {}
     for name, p in table.items():
         x, y, yaw = placement(robot, p, ws)
-        pose[name] = {"number": p.number, "support": p.support, "L_m": p.length_m, "gap_m": p.gap_m,
-                      "alpha_rad": p.yaw_rad, "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw}, "stances": {}}
+        pose[name] = {
+            "number": p.number,
+            "support": p.support,
+            "L_m": p.length_m,
+            "gap_m": p.gap_m,
+            "alpha_rad": p.yaw_rad,
+            "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw},
+            "stances": {},
+        }
         for loaded in ("support", "placed"):
             st = stance(robot, name, loaded, ws)
-            pose[name]["stances"][loaded] = {"q": dict(zip(robot.leg_joints, st.q.tolist())),
-                                             "com_m": st.com_m.tolist(), "pelvis_height_m": st.pelvis_height_m,
-                                             "static_torque_ratio": st.torque_ratio}
-    return {"robot": robot.description, "model_hash": model_hash(robot), "contact": "cone",
-            "safety": safety.to_dict(), "cost": cost,
-            "conventions": {"l": "gap between the two sole rectangles (m)", "frame": "support sole frame",
-                            "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
-                                       f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
-                                       f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
-                                       "sole; chosen to minimise the worst static torque / limit"},
-            "rules": ["the support foot changes every step", "no two turns in a row in opposite directions",
-                      "no two support changes in a row"],
-            "postures": pose, "steps": steps, "motions": motions,
-            "build": {"seconds": seconds, "workers": workers, "scheduler": scheduler}}
+            pose[name]["stances"][loaded] = {
+                "q": dict(zip(robot.leg_joints, st.q.tolist())),
+                "com_m": st.com_m.tolist(),
+                "pelvis_height_m": st.pelvis_height_m,
+                "static_torque_ratio": st.torque_ratio,
+            }
+    return {
+        "robot": robot.description,
+        "model_hash": model_hash(robot),
+        "contact": "cone",
+        "safety": safety.to_dict(),
+        "cost": cost,
+        "conventions": {
+            "l": "gap between the two sole rectangles (m)",
+            "frame": "support sole frame",
+            "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
+            f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
+            f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
+            "sole; chosen to minimise the worst static torque / limit",
+        },
+        "rules": [
+            "the support foot changes every step",
+            "no two turns in a row in opposite directions",
+            "no two support changes in a row",
+        ],
+        "postures": pose,
+        "steps": steps,
+        "motions": motions,
+        "build": {"seconds": seconds, "workers": workers, "scheduler": scheduler},
+    }
 
 
-def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = None, cost: str = "duration",
-                  safety: Safety = DEFAULT_SAFETY, n_coefficients: int = 5, workers: int | None = None,
-                  scheduler=None, progress: Callable[[dict], None] | None = None,
-                  on_wait: Callable[[str], None] = tell_waiting, workspace: Workspace | None = None) -> Library:
+def build_library(
+    robot: Robot,
+    folder: str | Path,
+    steps: list[str] | None = None,
+    cost: str = "duration",
+    safety: Safety = DEFAULT_SAFETY,
+    n_coefficients: int = 5,
+    workers: int | None = None,
+    scheduler=None,
+    progress: Callable[[dict], None] | None = None,
+    on_wait: Callable[[str], None] = tell_waiting,
+    workspace: Workspace | None = None,
+) -> Library:
     """Plan every step of `steps` (default: the whole graph) into `folder` (see module). `progress` gets
     {"done", "total", "certified", "failed", "job", "status", "elapsed_s"} after each job. Builds into one
     folder take turns (`locked`; `on_wait` is told when this one waits); what a build keeps from the folder
@@ -214,25 +314,43 @@ def build_library(robot: Robot, folder: str | Path, steps: list[str] | None = No
         stance(robot, p, "support", ws), stance(robot, p, "placed", ws)
     if folder.exists() and not folder.is_dir():
         raise InvalidInput(f"{str(folder)!r} is a file: build into a new or empty folder")
-    if not (folder / INDEX).exists() and folder.exists() and any(p.name not in (LOCK, "motions")
-                                                                  for p in folder.iterdir()):
-        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
+    if (
+        not (folder / INDEX).exists()
+        and folder.exists()
+        and any(p.name not in (LOCK, "motions") for p in folder.iterdir())
+    ):
+        raise InvalidInput(
+            f"{str(folder)!r} exists and is not a step library: build into a new or empty folder"
+        )
     with locked(folder, on_wait):  # (another build may have made it a library meanwhile: `_build` reads it)
         _build(ws, folder, names, cost, safety, n_coefficients, workers, scheduler, progress)
     return Library.load(folder, robot)
 
 
-def _build(ws: Workspace, folder: Path, names: list[str], cost: str, safety: Safety, n_coefficients: int,
-           workers, scheduler, progress) -> None:
+def _build(
+    ws: Workspace,
+    folder: Path,
+    names: list[str],
+    cost: str,
+    safety: Safety,
+    n_coefficients: int,
+    workers,
+    scheduler,
+    progress,
+) -> None:
     """`build_library`'s work, under the folder's lock."""
     robot = ws.robot
     motions, previous = {}, None
     if not (folder / INDEX).exists() and any(p.name not in (LOCK, "motions") for p in folder.iterdir()):
-        raise InvalidInput(f"{str(folder)!r} exists and is not a step library: build into a new or empty folder")
+        raise InvalidInput(
+            f"{str(folder)!r} exists and is not a step library: build into a new or empty folder"
+        )
     if (folder / INDEX).exists():
         old = Library.load(folder)
         if old.index.get("model_hash") != model_hash(robot):
-            raise InvalidInput(f"{str(folder)!r} holds a library for another robot model; build into a new folder")
+            raise InvalidInput(
+                f"{str(folder)!r} holds a library for another robot model; build into a new folder"
+            )
         recorded = old.index.get("motions") if isinstance(old.index.get("motions"), dict) else {}
         motions = {k: v for k, v in recorded.items() if _still_on_disk(folder, v)}
         previous = old.index.get("build")
@@ -251,22 +369,39 @@ def _build(ws: Workspace, folder: Path, names: list[str], cost: str, safety: Saf
     here = workers == 1 and scheduler is None  # jobs run in this process: they share the build's workspace
     job_function = partial(plan_job, workspace=ws) if here else plan_job
     for job, result in run_jobs(job_function, todo, workers, scheduler):
-        entry = {"file": job["file"], "status": result["status"], "reason": result["reason"],
-                 "seconds": result["seconds"]}
+        entry = {
+            "file": job["file"],
+            "status": result["status"],
+            "reason": result["reason"],
+            "seconds": result["seconds"],
+        }
         if result["status"] == "certified":
             motion = Motion.from_dict(result["motion"])
             path = motion.save(folder / job["file"])
-            entry.update(cost=motion.cost["value"], duration=motion.duration,
-                         sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+            entry.update(
+                cost=motion.cost["value"],
+                duration=motion.duration,
+                sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+            )
         counts[result["status"]] += 1
         done += 1
         motions[job["file"]] = entry
         elapsed = time.perf_counter() - start
         write_document(folder / INDEX, "library", _index(ws, safety, cost, motions, elapsed, workers, sched))
         if progress:
-            progress({"done": done, "total": len(jobs), **counts, "job": f"{job['kind']} {job['name']}",
-                      "status": result["status"], "elapsed_s": time.perf_counter() - start})
+            progress(
+                {
+                    "done": done,
+                    "total": len(jobs),
+                    **counts,
+                    "job": f"{job['kind']} {job['name']}",
+                    "status": result["status"],
+                    "elapsed_s": time.perf_counter() - start,
+                }
+            )
     index = _index(ws, safety, cost, motions, time.perf_counter() - start, workers, sched)
-    if not todo and isinstance(previous, dict):  # nothing planned: the record of the build that made the files
+    if not todo and isinstance(
+        previous, dict
+    ):  # nothing planned: the record of the build that made the files
         index["build"] = previous
     write_document(folder / INDEX, "library", index)

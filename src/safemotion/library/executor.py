@@ -14,8 +14,9 @@ from safemotion.errors import InvalidInput
 WATCHDOG_S = 0.5  # s between a worker's checks that its parent is alive
 
 
-def run_jobs(function: Callable[[Any], Any], jobs: list, workers: int | None = None,
-             scheduler: str | None = None) -> Iterator[tuple[Any, Any]]:
+def run_jobs(
+    function: Callable[[Any], Any], jobs: list, workers: int | None = None, scheduler: str | None = None
+) -> Iterator[tuple[Any, Any]]:
     """Yield (job, function(job)) as jobs complete. `function` must be importable (a module-level function)
     and its jobs and results picklable. `workers`: local processes (default: the machine's cores; 1 runs
     in this process). `scheduler`: address of a Dask scheduler ("tcp://host:8786"), or a
@@ -32,8 +33,9 @@ def run_jobs(function: Callable[[Any], Any], jobs: list, workers: int | None = N
         for job in jobs:
             yield job, function(job)
         return
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=watch_parent,
-                               initargs=(os.getpid(),))
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)), initializer=watch_parent, initargs=(os.getpid(),)
+    )
     finished = False
     try:
         pending = {pool.submit(function, job): job for job in jobs}
@@ -62,10 +64,12 @@ def stop(pool: ProcessPoolExecutor) -> None:
 def watch_parent(parent: int, period_s: float = WATCHDOG_S) -> None:
     """A pool worker's initializer: exit as soon as the process that started the pool is gone — a SIGKILL
     runs no cleanup in it, and its workers would otherwise plan on for minutes with nobody to tell."""
+
     def watch() -> None:
         while os.getppid() == parent:
             time.sleep(period_s)
         os._exit(1)
+
     threading.Thread(target=watch, name="safemotion-parent-watchdog", daemon=True).start()
 
 
@@ -73,7 +77,9 @@ def _dask(function, jobs, scheduler):
     try:
         from dask.distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - a dependency of the package
-        raise InvalidInput("a Dask scheduler needs the 'distributed' package (pip install dask[distributed])") from exc
+        raise InvalidInput(
+            "a Dask scheduler needs the 'distributed' package (pip install dask[distributed])"
+        ) from exc
     own = not isinstance(scheduler, Client)
     try:
         client = Client(scheduler, timeout=10) if own else scheduler

@@ -33,6 +33,7 @@ _STEP_NUMBERS = ("cost", "duration_s", "swing_duration_s", "transfer_duration_s"
 
 def _check_index(index: dict, where: str) -> None:
     """The shape of an index: the fields the commands read, each of the expected type (else InvalidInput)."""
+
     def bad(field_: str, value, expected: str):
         return InvalidInput(f"{where}: {field_} is {value!r:.80}; expected {expected}")
 
@@ -60,7 +61,11 @@ def _check_index(index: dict, where: str) -> None:
                     raise bad(f"steps[{name!r}].{key}", e.get(key), "a motion file path inside the library")
             for key in _STEP_NUMBERS:
                 v = e.get(key)
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                if (
+                    isinstance(v, bool)
+                    or not isinstance(v, (int, float))
+                    or not (math.isfinite(v) and v >= 0)
+                ):
                     raise bad(f"steps[{name!r}].{key}", v, "a finite number ≥ 0")
 
 
@@ -84,9 +89,11 @@ class Library:
         _check_index(index, f"step library {str(folder)!r}: {INDEX}")
         lib = Library(folder, index)
         if robot is not None and index.get("model_hash") != model_hash(robot):
-            raise InvalidInput(f"library {str(folder)!r} was built for robot model {index.get('model_hash')} "
-                               f"({index.get('robot')!r}), not for this {robot.name!r} model ({model_hash(robot)}): "
-                               "rebuild it with `safemotion library build`")
+            raise InvalidInput(
+                f"library {str(folder)!r} was built for robot model {index.get('model_hash')} "
+                f"({index.get('robot')!r}), not for this {robot.name!r} model ({model_hash(robot)}): "
+                "rebuild it with `safemotion library build`"
+            )
         if robot is not None:
             lib.demoted = lib._check_files(robot)
         return lib
@@ -95,18 +102,23 @@ class Library:
     def open(folder: str | Path) -> tuple["Library", Robot]:
         """A library folder and the robot its index describes, its files checked against that robot."""
         from safemotion.robot.load import robot_from_description
+
         robot = robot_from_description(Library.load(folder).index["robot"])
         return Library.load(folder, robot), robot
 
     def require(self, safety: Safety, contact: str = "cone") -> None:
         """Refuse a library built under another contact model, or a safety weaker than `safety` in any part."""
         if self.index.get("contact") != contact:
-            raise InvalidInput(f"library {str(self.folder)!r} was built under contact model "
-                               f"{self.index.get('contact')!r}, not {contact!r}: rebuild it")
+            raise InvalidInput(
+                f"library {str(self.folder)!r} was built under contact model "
+                f"{self.index.get('contact')!r}, not {contact!r}: rebuild it"
+            )
         built = Safety.from_dict(self.index.get("safety"))
         if not built.at_least(safety):
-            raise InvalidInput(f"library {str(self.folder)!r} was built with safety {built.to_dict()}, weaker than "
-                               f"the {safety.to_dict()} asked for: rebuild it with `--safety`, or ask for less")
+            raise InvalidInput(
+                f"library {str(self.folder)!r} was built with safety {built.to_dict()}, weaker than "
+                f"the {safety.to_dict()} asked for: rebuild it with `--safety`, or ask for less"
+            )
 
     def _check_files(self, robot: Robot) -> list[str]:
         """Mark uncertified every step whose swing or transfer file is not the one the index recorded (SHA-256
@@ -130,6 +142,7 @@ class Library:
 
     def _file_problem(self, robot: Robot, model: str, rel, sha256, safety) -> str | None:
         from safemotion.certify.binding import status
+
         if not isinstance(rel, str):
             return "no file named"
         path = self.folder / rel
@@ -165,8 +178,10 @@ class Library:
             raise InvalidInput(f"part must be 'swing' or 'transfer', got {part!r}")
         entry = self.step(name)
         if not entry.get(part):
-            raise InvalidInput(f"step {name!r} has no {part} motion in this library (failed: "
-                               f"{entry.get('reason', 'not built')})")
+            raise InvalidInput(
+                f"step {name!r} has no {part} motion in this library (failed: "
+                f"{entry.get('reason', 'not built')})"
+            )
         return Motion.load(self.folder / entry[part])
 
     def save(self) -> Path:

@@ -36,19 +36,24 @@ def compiled(function: ca.Function) -> ca.Function:
         try:
             return ca.external(name, str(target))
         except RuntimeError as exc:  # truncated or foreign: rebuilt, said in one line
-            warnings.warn(f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
-                          "rebuilding it", CacheWarning)
+            warnings.warn(
+                f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
+                "rebuilding it",
+                CacheWarning,
+            )
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         gen.add(function)
         gen.generate(tmp + os.sep)
         out = Path(tmp) / f"{name}.so"
-        result = subprocess.run([compiler, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
-                                capture_output=True, text=True)
+        result = subprocess.run(
+            [compiler, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
+            capture_output=True,
+            text=True,
+        )
         if result.returncode != 0:
             warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}")
             return function
         with atomic_path(target, 0o777) as partial:  # concurrent processes never load a half-written file
             shutil.copyfile(out, partial)
     return ca.external(name, str(target))
-

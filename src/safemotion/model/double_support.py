@@ -112,14 +112,23 @@ def _split(robot: Robot, tree, departing: str, q, dq, ddq, k) -> dict:
 
     # the arriving foot's CoP on its own sole plane, from its wrench (= R_arrᵀ (CoP − p_arr) when it is flat)
     cop_arr_local = ca.vertcat(-m_arr_unit[1], m_arr_unit[0]) / f_arr_unit[2]
-    return {"tau": tau, "wrench_total": ca.vertcat(force, moment),
-            "wrench_departing": (1 - k) * unit_dep, "wrench_arriving": ca.vertcat(f_arr_sole, m_arr_sole),
-            "cop_departing": cop_dep, "cop_arriving": cop_arr, "zmp": zmp,
-            "corners_departing": _bilinear(cop_dep, sole_d, (1 - k) * fz),
-            "corners_arriving": _bilinear(cop_arr_local, sole_a, k * fz),
-            "arriving_position": p_arr, "arriving_rotation": ca.reshape(r_arr.T, 9, 1),
-            "departing_from_rnea": ca.vertcat(loaded.root_force, loaded.root_moment),
-            "unit_departing": unit_dep, "unit_arriving": ca.vertcat(f_arr_unit, m_arr_unit), "_free": free}
+    return {
+        "tau": tau,
+        "wrench_total": ca.vertcat(force, moment),
+        "wrench_departing": (1 - k) * unit_dep,
+        "wrench_arriving": ca.vertcat(f_arr_sole, m_arr_sole),
+        "cop_departing": cop_dep,
+        "cop_arriving": cop_arr,
+        "zmp": zmp,
+        "corners_departing": _bilinear(cop_dep, sole_d, (1 - k) * fz),
+        "corners_arriving": _bilinear(cop_arr_local, sole_a, k * fz),
+        "arriving_position": p_arr,
+        "arriving_rotation": ca.reshape(r_arr.T, 9, 1),
+        "departing_from_rnea": ca.vertcat(loaded.root_force, loaded.root_moment),
+        "unit_departing": unit_dep,
+        "unit_arriving": ca.vertcat(f_arr_unit, m_arr_unit),
+        "_free": free,
+    }
 
 
 def build_double_support(robot: Robot, departing: str = "right") -> DoubleSupportModel:
@@ -130,8 +139,9 @@ def build_double_support(robot: Robot, departing: str = "right") -> DoubleSuppor
     q, dq, ddq, k = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n), ca.SX.sym("K")
     outputs = _split(robot, tree, departing, q, dq, ddq, k)
     names = list(QUANTITIES) + ["departing_from_rnea"]
-    pointwise = ca.Function("double_support", [q, dq, ddq, k], [outputs[n] for n in names],
-                            ["q", "dq", "ddq", "K"], names)
+    pointwise = ca.Function(
+        "double_support", [q, dq, ddq, k], [outputs[n] for n in names], ["q", "dq", "ddq", "K"], names
+    )
     return DoubleSupportModel(robot, departing, q, dq, ddq, k, outputs, pointwise)
 
 
@@ -143,8 +153,16 @@ def evaluate_double_support(model: DoubleSupportModel, q, dq, ddq, load) -> dict
 
 
 # the double-support outputs of a SymbolicModel beyond single support's names
-EXTRA = ("load", "unit_arriving", "wrench_departing", "wrench_arriving", "cop_departing", "cop_arriving",
-         "corners_departing", "corners_arriving")
+EXTRA = (
+    "load",
+    "unit_arriving",
+    "wrench_departing",
+    "wrench_arriving",
+    "cop_departing",
+    "cop_arriving",
+    "corners_departing",
+    "corners_arriving",
+)
 
 
 def ramp_coefficients(n_coefficients: int) -> np.ndarray:
@@ -165,7 +183,9 @@ def double_support_model(robot: Robot, departing: str, chain_target, n_coefficie
     departing = check_foot(departing)
     target = np.asarray(chain_target, float).ravel()
     if target.shape != (12,) or not np.all(np.isfinite(target)):
-        raise ValueError(f"chain target must be 12 finite numbers (position, rotation row-major), got {chain_target!r}")
+        raise ValueError(
+            f"chain target must be 12 finite numbers (position, rotation row-major), got {chain_target!r}"
+        )
     tree = support_tree(robot, departing)
     n = len(robot.leg_joints)
     q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
@@ -174,16 +194,40 @@ def double_support_model(robot: Robot, departing: str, chain_target, n_coefficie
     out = _split(robot, tree, departing, q, dq, ddq, k)
     force = out["wrench_total"][:3]
     kin = swing_kinematics(robot, tree, out["_free"], departing)
-    outputs = {"tau": out["tau"], "wrench": out["unit_departing"], "zmp": out["zmp"],
-               "friction": force[0] ** 2 + force[1] ** 2 - robot.mu**2 * force[2] ** 2, "fz": force[2], **kin,
-               "power": ca.sum1(robot.motor_coefficient * out["tau"] ** 2 + out["tau"] * dq), "load": k,
-               **{name: out[name] for name in EXTRA[1:]}}
+    outputs = {
+        "tau": out["tau"],
+        "wrench": out["unit_departing"],
+        "zmp": out["zmp"],
+        "friction": force[0] ** 2 + force[1] ** 2 - robot.mu**2 * force[2] ** 2,
+        "fz": force[2],
+        **kin,
+        "power": ca.sum1(robot.motor_coefficient * out["tau"] ** 2 + out["tau"] * dq),
+        "load": k,
+        **{name: out[name] for name in EXTRA[1:]},
+    }
     names = tuple(SINGLE) + EXTRA
-    pointwise = ca.Function("double_support_pointwise", [q, dq, ddq, window], [outputs[m] for m in names],
-                            ["q", "dq", "ddq", "window"], list(names))
-    return SymbolicModel(robot=robot, support=departing, tree=tree, q=q, dq=dq, ddq=ddq, outputs=outputs,
-                         pointwise=pointwise, window=window, names=names,
-                         window_coefficients=ramp_coefficients(n_coefficients), constants=target, window_input=True)
+    pointwise = ca.Function(
+        "double_support_pointwise",
+        [q, dq, ddq, window],
+        [outputs[m] for m in names],
+        ["q", "dq", "ddq", "window"],
+        list(names),
+    )
+    return SymbolicModel(
+        robot=robot,
+        support=departing,
+        tree=tree,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        outputs=outputs,
+        pointwise=pointwise,
+        window=window,
+        names=names,
+        window_coefficients=ramp_coefficients(n_coefficients),
+        constants=target,
+        window_input=True,
+    )
 
 
 def model_for(robot: Robot, support: str, n_coefficients: int, task: dict | None = None) -> SymbolicModel:

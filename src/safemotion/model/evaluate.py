@@ -22,7 +22,9 @@ def _as_rows(name: str, a, n: int) -> np.ndarray:
     if a.ndim != 2 or a.shape[1] != n:
         raise InvalidInput(f"{name} must have shape (n, {n}), got {np.shape(a)}")
     if not np.all(np.isfinite(a)):
-        raise InvalidInput(f"{name} contains NaN or infinite values (row {int(np.argwhere(~np.isfinite(a))[0, 0])})")
+        raise InvalidInput(
+            f"{name} contains NaN or infinite values (row {int(np.argwhere(~np.isfinite(a))[0, 0])})"
+        )
     return a
 
 
@@ -36,7 +38,7 @@ def _split(stacked: ca.DM, sizes: dict[str, int]) -> dict[str, np.ndarray]:
     rows = stacked.full().T
     out, i = {}, 0
     for name, size in sizes.items():
-        out[name] = rows[:, i:i + size]
+        out[name] = rows[:, i : i + size]
         i += size
     return out
 
@@ -82,7 +84,9 @@ class Evaluator:
     def at_times(self, motion: Motion, times) -> dict[str, np.ndarray]:
         """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size)."""
         if motion.support != self.model.support:
-            raise InvalidInput(f"motion stands on the {motion.support} foot, this evaluator on the {self.model.support}")
+            raise InvalidInput(
+                f"motion stands on the {motion.support} foot, this evaluator on the {self.model.support}"
+            )
         motion = motion.for_robot(self.model.robot)  # joints mapped by name
         t = motion.trajectory._times(times)
         f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
@@ -97,27 +101,43 @@ def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = 
     return float(f(motion.parameters))
 
 
-def motion_evaluator(robot: Robot, support: str, task: dict | None = None, n_coefficients: int = 5,
-                     workspace: Workspace | None = None) -> Evaluator:
+def motion_evaluator(
+    robot: Robot,
+    support: str,
+    task: dict | None = None,
+    n_coefficients: int = 5,
+    workspace: Workspace | None = None,
+) -> Evaluator:
     """The planner's model of a motion: single support on `support`, or the double support its `task`
     describes (phase "double", its chain target); kept in `workspace`."""
     from safemotion.model.double_support import model_for
+
     task = task or {}
     double = task.get("phase") == "double"
-    key = ("evaluate.motion", support, tuple(task["chain_target"]), n_coefficients) if double \
+    key = (
+        ("evaluate.motion", support, tuple(task["chain_target"]), n_coefficients)
+        if double
         else ("evaluate.motion", support)
-    build = (lambda: Evaluator(model_for(robot, support, n_coefficients, task), native=False)) if double \
+    )
+    build = (
+        (lambda: Evaluator(model_for(robot, support, n_coefficients, task), native=False))
+        if double
         else (lambda: Evaluator.build(robot, support))
+    )
     return Workspace.of(robot, workspace).cached(key, build)
 
 
-def evaluate(robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
+def evaluate(
+    robot: Robot, motion: Motion, times, evaluator: Evaluator | None = None
+) -> dict[str, np.ndarray]:
     """Every model quantity of `motion` at `times` (s). Pass an `Evaluator` to reuse compiled code."""
     evaluator = evaluator or Evaluator.build(robot, motion.support)
     return evaluator.at_times(motion, times)
 
 
-def inverse_dynamics(robot: Robot, support: str, q, dq, ddq, evaluator: Evaluator | None = None) -> dict[str, np.ndarray]:
+def inverse_dynamics(
+    robot: Robot, support: str, q, dq, ddq, evaluator: Evaluator | None = None
+) -> dict[str, np.ndarray]:
     """Single-support inverse dynamics: `tau` (n, 12) N·m, `wrench` (n, 6) ground on the support foot
     (force N, moment N·m, at the support sole origin, sole frame), `zmp` (n, 2) m in the sole frame."""
     evaluator = evaluator or Evaluator.build(robot, support, native=False)

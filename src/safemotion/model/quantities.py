@@ -61,11 +61,15 @@ class SymbolicModel:
     outputs: dict[str, ca.SX]
     pointwise: ca.Function = field(repr=False)
     window: ca.SX = field(default_factory=lambda: ca.SX.sym("window"), repr=False)  # (w(τ), constants…)
-    theta: ca.SX | None = field(default=None, repr=False)  # uncertain inertial parameters (inputs of pointwise)
+    theta: ca.SX | None = field(
+        default=None, repr=False
+    )  # uncertain inertial parameters (inputs of pointwise)
     theta_names: tuple[str, ...] = ()
     names: tuple[str, ...] = tuple(QUANTITIES)  # the outputs of pointwise, in order
     window_coefficients: np.ndarray | None = None  # B-spline coefficients of w(τ); None: the swing window
-    constants: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the task's numbers after w in `window`
+    constants: np.ndarray = field(
+        default_factory=lambda: np.zeros(0)
+    )  # the task's numbers after w in `window`
     window_input: bool = False  # pointwise takes `window` as its last input (double support: w = the load K)
 
     @property
@@ -85,7 +89,11 @@ class SymbolicModel:
     def values(self, q=None, dq=None, ddq=None, window=None, theta=None) -> dict:
         """Every quantity by name, plus q, dq, ddq, window (w(τ), a scalar) and constants (default: the
         model's own symbols)."""
-        q, dq, ddq = (self.q if q is None else q), (self.dq if dq is None else dq), (self.ddq if ddq is None else ddq)
+        q, dq, ddq = (
+            (self.q if q is None else q),
+            (self.dq if dq is None else dq),
+            (self.ddq if ddq is None else ddq),
+        )
         window = self.window if window is None else window
         out = dict(zip(self.names, self.state_quantities(q, dq, ddq, theta, window)))
         out.update(q=q, dq=dq, ddq=ddq, window=window[0], constants=window[1:])
@@ -93,13 +101,21 @@ class SymbolicModel:
 
     def window_spline(self, basis: SplineBasis) -> np.ndarray:
         """(Ns,) coefficients of w(τ) in `basis`."""
-        return basis.window_coefficients if self.window_coefficients is None else np.asarray(self.window_coefficients)
+        return (
+            basis.window_coefficients
+            if self.window_coefficients is None
+            else np.asarray(self.window_coefficients)
+        )
 
-    def window_values(self, basis: SplineBasis, tau: np.ndarray, matrix: np.ndarray | None = None) -> np.ndarray:
+    def window_values(
+        self, basis: SplineBasis, tau: np.ndarray, matrix: np.ndarray | None = None
+    ) -> np.ndarray:
         """(1 + constants, N) numeric window input at τ (N,); `matrix` = basis.matrix(τ) if already at hand."""
         tau = np.atleast_1d(np.asarray(tau, float))
         m = basis.matrix(tau) if matrix is None else matrix
-        return np.vstack([m @ self.window_spline(basis), np.repeat(self.constants[:, None], tau.size, axis=1)])
+        return np.vstack(
+            [m @ self.window_spline(basis), np.repeat(self.constants[:, None], tau.size, axis=1)]
+        )
 
     def window_of(self, w) -> ca.SX:
         """The window input for a value (SX or number) of w(τ)."""
@@ -121,7 +137,9 @@ class SymbolicModel:
         q, dq, ddq = [], [], []
         for j in range(n):
             pj = p[j, :].T
-            coeff = [[ca.mtimes(ca.DM(polys[k, d][None, :]), pj) for d in range(4)] for k in range(basis.n_spans)]
+            coeff = [
+                [ca.mtimes(ca.DM(polys[k, d][None, :]), pj) for d in range(4)] for k in range(basis.n_spans)
+            ]
 
             def select(poly):
                 expr = poly(basis.n_spans - 1)
@@ -131,15 +149,27 @@ class SymbolicModel:
 
             def s(k):
                 return tau - u[k]
-            q.append(select(lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]))
-            dq.append(select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration)
+
+            q.append(
+                select(
+                    lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]
+                )
+            )
+            dq.append(
+                select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration
+            )
             ddq.append(select(lambda k: 6 * coeff[k][3] * s(k) + 2 * coeff[k][2]) / duration**2)
         pw = ca.DM(self.window_spline(basis))
-        wc = [[float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)] for k in range(basis.n_spans)]
+        wc = [
+            [float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)]
+            for k in range(basis.n_spans)
+        ]
         window = select(lambda k: ((wc[k][3] * s(k) + wc[k][2]) * s(k) + wc[k][1]) * s(k) + wc[k][0])
         return self.values(ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq), self.window_of(window))
 
-    def span_expressions(self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX, theta=None) -> dict[str, ca.SX]:
+    def span_expressions(
+        self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX, theta=None
+    ) -> dict[str, ca.SX]:
         """Every quantity on one knot span, without branches (for interval analysis).
 
         `span` (4·Ns,) holds that span's polynomial matrix `basis.span_polynomials[k]` row-major, `s` is
@@ -174,8 +204,13 @@ class SymbolicModel:
     def energy_function(self, n_coefficients: int, nodes_per_span: int = 8) -> ca.Function:
         """Function X → electric energy (J) of the motion with parameters X."""
         x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
-        return ca.Function("energy", [x], [self.energy_expression(SplineBasis(n_coefficients), x, nodes_per_span)],
-                           ["X"], ["energy"])
+        return ca.Function(
+            "energy",
+            [x],
+            [self.energy_expression(SplineBasis(n_coefficients), x, nodes_per_span)],
+            ["X"],
+            ["energy"],
+        )
 
     def trajectory_function(self, n_coefficients: int) -> ca.Function:
         """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients."""
@@ -196,13 +231,15 @@ def inertial_parameters(tree: SupportTree) -> tuple[ca.SX, tuple[str, ...], dict
     theta = ca.SX.sym("theta", 4 * len(bodies))
     names, inertial = [], {}
     for k, (name, mass, com, inertia) in enumerate(bodies):
-        dm, dc = theta[4 * k], theta[4 * k + 1: 4 * k + 4]
+        dm, dc = theta[4 * k], theta[4 * k + 1 : 4 * k + 4]
         inertial[name] = (mass * (1 + dm), ca.SX(ca.DM(com)) + dc, ca.SX(ca.DM(inertia)) * (1 + dm))
         names += [f"mass[{name}]", f"com_x[{name}]", f"com_y[{name}]", f"com_z[{name}]"]
     return theta, tuple(names), inertial
 
 
-def swing_kinematics(robot: Robot, tree: SupportTree, res, support: str, inertial: dict | None = None) -> dict:
+def swing_kinematics(
+    robot: Robot, tree: SupportTree, res, support: str, inertial: dict | None = None
+) -> dict:
     """The swing sole's pose and velocity, the feet's self-collision distance and the CoM (QUANTITIES'
     names) from an RNEA pass `res` over the support-rooted `tree`."""
     inertial = inertial or {}
@@ -232,8 +269,14 @@ def swing_kinematics(robot: Robot, tree: SupportTree, res, support: str, inertia
         m_b, c_b = mass_com(body.name, body.mass, body.com)
         com += m_b * (ca.mtimes(res.world[i].R, c_b) + res.world[i].p)
         total += m_b
-    return {"swing_position": p_sole, "swing_rotation": ca.reshape(r_sole.T, 9, 1), "swing_velocity": v_sole,
-            "swing_angular_velocity": w_sole, "collision_distance": distance, "com": com / total}
+    return {
+        "swing_position": p_sole,
+        "swing_rotation": ca.reshape(r_sole.T, 9, 1),
+        "swing_velocity": v_sole,
+        "swing_angular_velocity": w_sole,
+        "collision_distance": distance,
+        "com": com / total,
+    }
 
 
 def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -> SymbolicModel:
@@ -252,12 +295,28 @@ def build_model(robot: Robot, support: str = "right", uncertain: bool = False) -
 
     kin = swing_kinematics(robot, tree, res, support, inertial)
     power = ca.sum1(robot.motor_coefficient * tau**2 + tau * dq)
-    outputs = {"tau": tau, "wrench": ca.vertcat(force, moment), "zmp": zmp, "friction": friction, "fz": fz,
-               **kin, "power": power}
+    outputs = {
+        "tau": tau,
+        "wrench": ca.vertcat(force, moment),
+        "zmp": zmp,
+        "friction": friction,
+        "fz": fz,
+        **kin,
+        "power": power,
+    }
     inputs, names = [q, dq, ddq], ["q", "dq", "ddq"]
     if uncertain:
         inputs, names = inputs + [theta], names + ["theta"]
     pointwise = ca.Function("pointwise", inputs, [outputs[k] for k in QUANTITIES], names, list(QUANTITIES))
-    return SymbolicModel(robot=robot, support=support, tree=tree, q=q, dq=dq, ddq=ddq, outputs=outputs,
-                         pointwise=pointwise, theta=theta, theta_names=theta_names)
-
+    return SymbolicModel(
+        robot=robot,
+        support=support,
+        tree=tree,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        outputs=outputs,
+        pointwise=pointwise,
+        theta=theta,
+        theta_names=theta_names,
+    )

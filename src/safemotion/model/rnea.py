@@ -78,8 +78,14 @@ class RneaResult:
     velocity: list  # per body: (v, ω) spatial velocity in body frame
 
 
-def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | None = None,
-         external: dict | None = None) -> RneaResult:
+def rnea(
+    tree: SupportTree,
+    q: ca.SX,
+    dq: ca.SX,
+    ddq: ca.SX,
+    inertial: dict | None = None,
+    external: dict | None = None,
+) -> RneaResult:
     """Joint torques and ground wrench for the fixed-support tree; q, dq, ddq are (12,) SX in leg order.
     `inertial` maps body names (and the root's) to (mass, com, inertia) replacing the tree's own;
     `external` maps body indices to a force and moment (body frame, at its origin) applied *on* the body
@@ -95,7 +101,11 @@ def rnea(tree: SupportTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, inertial: dict | No
     frames, world, vel, acc, forces = [], [], [], [], []
     for body in tree.bodies:
         qi = q[body.leg_index] * body.sign
-        f = Frame.const(body.before) * Frame(rotation(body.axis, qi), ca.SX.zeros(3)) * Frame.const(body.after)
+        f = (
+            Frame.const(body.before)
+            * Frame(rotation(body.axis, qi), ca.SX.zeros(3))
+            * Frame.const(body.after)
+        )
         if body.parent < 0:
             vp, wp, ap, alp, wparent = zero, zero, g_root, zero, world_root
         else:

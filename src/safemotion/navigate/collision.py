@@ -38,8 +38,13 @@ def corners(rects: np.ndarray) -> np.ndarray:
     hl, hw = r[..., 3], r[..., 4]
     local = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1)], float)
     lx, ly = local[:, 0] * hl[..., None], local[:, 1] * hw[..., None]
-    return np.stack([r[..., 0, None] + c[..., None] * lx - s[..., None] * ly,
-                     r[..., 1, None] + s[..., None] * lx + c[..., None] * ly], axis=-1)
+    return np.stack(
+        [
+            r[..., 0, None] + c[..., None] * lx - s[..., None] * ly,
+            r[..., 1, None] + s[..., None] * lx + c[..., None] * ly,
+        ],
+        axis=-1,
+    )
 
 
 def _half_extents_on(rects: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
@@ -79,8 +84,12 @@ def separated_not(a, b, ca, sa, cb, sb) -> np.ndarray:
     c, s = np.abs(ca * cb + sa * sb), np.abs(sa * cb - ca * sb)  # |cos|, |sin| of the relative yaw
     la, wa, lb, wb = a[..., 3], a[..., 4], b[..., 3], b[..., 4]
     # on a's axes (b's half extents projected by the relative yaw), then on b's axes
-    return ((np.abs(dx * ca + dy * sa) <= la + lb * c + wb * s) & (np.abs(dy * ca - dx * sa) <= wa + lb * s + wb * c) &
-            (np.abs(dx * cb + dy * sb) <= lb + la * c + wa * s) & (np.abs(dy * cb - dx * sb) <= wb + la * s + wa * c))
+    return (
+        (np.abs(dx * ca + dy * sa) <= la + lb * c + wb * s)
+        & (np.abs(dy * ca - dx * sa) <= wa + lb * s + wb * c)
+        & (np.abs(dx * cb + dy * sb) <= lb + la * c + wa * s)
+        & (np.abs(dy * cb - dx * sb) <= wb + la * s + wa * c)
+    )
 
 
 def collides(a: np.ndarray, b: np.ndarray) -> np.ndarray:

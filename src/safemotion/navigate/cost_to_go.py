@@ -56,8 +56,14 @@ class CostToGo:
         return 0.0
 
 
-def build(moves: dict[str, list], tol: float, outside, cell_m: float = CELL_M, extent_m: float = EXTENT_M,
-          max_iterations: int = 2000) -> CostToGo:
+def build(
+    moves: dict[str, list],
+    tol: float,
+    outside,
+    cell_m: float = CELL_M,
+    extent_m: float = EXTENT_M,
+    max_iterations: int = 2000,
+) -> CostToGo:
     """`moves[n]`: the moves from posture n (`.placement` (x, y, yaw), `.cost`, `.end`); `outside(d, n)`:
     a consistent admissible bound for a goal at distance ≥ d from the loaded sole in posture n
     (vectorised over d)."""
@@ -97,15 +103,30 @@ def build(moves: dict[str, list], tol: float, outside, cell_m: float = CELL_M, e
     raise RuntimeError(f"cost-to-go did not converge in {max_iterations} iterations")
 
 
-def cached(moves: dict[str, list], tol: float, outside, outside_key: list, cell_m: float = CELL_M,
-           extent_m: float = EXTENT_M) -> CostToGo:
+def cached(
+    moves: dict[str, list],
+    tol: float,
+    outside,
+    outside_key: list,
+    cell_m: float = CELL_M,
+    extent_m: float = EXTENT_M,
+) -> CostToGo:
     """`build`, stored on disk (float32 rounded down: still lower bounds) under a hash of everything it
     depends on: the moves' placements, costs and end postures, the tolerance, the grid and `outside_key`
     (the numbers `outside` is made of)."""
     from safemotion.model.compiled import CacheWarning, cache_dir
-    spec = {"version": VERSION, "tol": tol, "cell": cell_m, "extent": extent_m, "outside": outside_key,
-            "moves": {n: [[list(map(float, m.placement)), float(m.cost), m.end] for m in ms]
-                      for n, ms in sorted(moves.items())}}
+
+    spec = {
+        "version": VERSION,
+        "tol": tol,
+        "cell": cell_m,
+        "extent": extent_m,
+        "outside": outside_key,
+        "moves": {
+            n: [[list(map(float, m.placement)), float(m.cost), m.end] for m in ms]
+            for n, ms in sorted(moves.items())
+        },
+    }
     digest = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:20]
     path = cache_dir() / "cost_to_go" / f"{digest}.npz"
     if path.exists():
@@ -116,9 +137,14 @@ def cached(moves: dict[str, list], tol: float, outside, outside_key: list, cell_
                     raise ValueError(f"tables for {sorted(tables)}, expected {sorted(moves)}")
                 return CostToGo(tables, cell_m, extent_m, int(data["iterations"]))
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:  # truncated, foreign
-            warnings.warn(f"cost-to-go cache entry {path} could not be loaded ({exc}); rebuilding it", CacheWarning)
+            warnings.warn(
+                f"cost-to-go cache entry {path} could not be loaded ({exc}); rebuilding it", CacheWarning
+            )
     result = build(moves, tol, outside, cell_m, extent_m)
-    down = {f"t_{n}": np.nextafter(t.astype(np.float32), np.float32(-np.inf)).clip(min=0) for n, t in result.table.items()}
+    down = {
+        f"t_{n}": np.nextafter(t.astype(np.float32), np.float32(-np.inf)).clip(min=0)
+        for n, t in result.table.items()
+    }
     with atomic_path(path) as tmp:  # a unique name: two cold processes may build the same table at once
         np.savez_compressed(tmp, iterations=result.iterations, **down)
     return result

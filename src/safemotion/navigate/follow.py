@@ -34,14 +34,28 @@ import numpy as np
 
 from safemotion.errors import InvalidInput
 from safemotion.navigate.collision import corners
-from safemotion.navigate.footsteps import (AStar, Move, Obstacles, Plan, StepSet, state_key, compose, invert,
-                                           start_state, valid_moves)
+from safemotion.navigate.footsteps import (
+    AStar,
+    Move,
+    Obstacles,
+    Plan,
+    StepSet,
+    compose,
+    invert,
+    start_state,
+    state_key,
+    valid_moves,
+)
 from safemotion.navigate.scene import Scene
 from safemotion.tasks.postures import placement, posture
 
 FALLBACK_EXPANSIONS = 5000  # the short-horizon search's budget
-DECISION_BUDGET_S = 1.4e-3  # s: a decision's time, the search's slice included (the rest of a decision: ≈ 0.3 ms)
-MIN_SLICE_EXPANSIONS = 10  # a slice's floor, whatever the clock says (≈ 0.5 ms here): a slow machine still gets on
+DECISION_BUDGET_S = (
+    1.4e-3  # s: a decision's time, the search's slice included (the rest of a decision: ≈ 0.3 ms)
+)
+MIN_SLICE_EXPANSIONS = (
+    10  # a slice's floor, whatever the clock says (≈ 0.5 ms here): a slow machine still gets on
+)
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
 LOOK_AHEAD = 3  # a directional step is taken only if this many valid steps in a row can follow it (1 and 2
@@ -121,8 +135,9 @@ class Decider:
         self.fallbacks = self.waits = 0  # times the search took over; steps in place taken while it went on
         self.reason = ""
 
-    def next_move(self, pose: np.ndarray, name: str, target: np.ndarray, tick: float,
-                  taken: int) -> Move | None:
+    def next_move(
+        self, pose: np.ndarray, name: str, target: np.ndarray, tick: float, taken: int
+    ) -> Move | None:
         """The step to take from (pose, posture `name`) after `taken` steps, the target at `target` (m), the
         decision begun at perf_counter `tick`; None when there is none (see `reason`)."""
         move = None
@@ -145,8 +160,9 @@ class Decider:
             raise AssertionError(f"internal error: planned step {move.name} is not valid here")
         return move
 
-    def _directional(self, pose: np.ndarray, name: str, target: np.ndarray, tick: float,
-                     taken: int) -> Move | None:
+    def _directional(
+        self, pose: np.ndarray, name: str, target: np.ndarray, tick: float, taken: int
+    ) -> Move | None:
         """The directional rule's step if it is valid (and, with the fallback, no dead end); otherwise the
         short-horizon search's first step, or without the fallback None."""
         steps, obstacles = self.steps, self.obstacles
@@ -158,8 +174,9 @@ class Decider:
         if ok:
             return move
         if not self.fallback:
-            return self._stop(f"step {taken + 1} ({move.name}) chosen by the directional rule touches an "
-                              "obstacle")
+            return self._stop(
+                f"step {taken + 1} ({move.name}) chosen by the directional rule touches an obstacle"
+            )
         self.fallbacks += 1
         move = self._take(_search(steps, self.scene, obstacles, pose, name, target, tick))
         if move is None:
@@ -177,14 +194,19 @@ class Decider:
         self.reason = reason
 
 
-def follow(steps: StepSet, scene: Scene, fallback: bool = True,
-           max_steps: int = DEFAULT_MAX_STEPS) -> Following:
+def follow(
+    steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = DEFAULT_MAX_STEPS
+) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
     rule (module docstring) until a sole origin is within its tolerance, or stop with the reason."""
     if scene.target is None and scene.goal is None:
         raise InvalidInput("following needs a scene with a 'target' path or a 'goal'")
     t0 = time.perf_counter()
-    at = (lambda t: scene.target.at(t)) if scene.target is not None else (lambda t: np.asarray(scene.goal, float))
+    at = (
+        (lambda t: scene.target.at(t))
+        if scene.target is not None
+        else (lambda t: np.asarray(scene.goal, float))
+    )
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
     pose, name = start_state(steps, scene)
     if fallback:
@@ -224,20 +246,33 @@ def _escapes(steps: StepSet, obstacles: Obstacles, pose, name, depth: int) -> bo
         return True
     if name not in steps.moves:
         return False
-    return any(fine and _escapes(steps, obstacles, compose(pose, move.placement), move.end, depth - 1)
-               for move, fine in zip(steps.moves[name], valid_moves(steps, obstacles, pose, name)))
+    return any(
+        fine and _escapes(steps, obstacles, compose(pose, move.placement), move.end, depth - 1)
+        for move, fine in zip(steps.moves[name], valid_moves(steps, obstacles, pose, name))
+    )
 
 
 def _local(scene: Scene, pose, name, target) -> Scene:
-    return replace(scene, start=tuple(float(v) for v in pose), start_posture=name, support=posture(name).placed,
-                   goal=(float(target[0]), float(target[1])), target=None)
+    return replace(
+        scene,
+        start=tuple(float(v) for v in pose),
+        start_posture=name,
+        support=posture(name).placed,
+        goal=(float(target[0]), float(target[1])),
+        target=None,
+    )
 
 
 def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name, ahead: int = 1) -> Move | None:
     """The valid move that does not advance (to feet side by side: no forward displacement, no turn) after
     which `ahead` more such moves are valid in turn (stepping in place must not walk into a dead end), or None."""
     for move, fine in zip(steps.moves.get(name, []), valid_moves(steps, obstacles, pose, name)):
-        if fine and move.end in steps.moves and abs(move.placement[0]) < 1e-12 and abs(move.placement[2]) < 1e-12:
+        if (
+            fine
+            and move.end in steps.moves
+            and abs(move.placement[0]) < 1e-12
+            and abs(move.placement[2]) < 1e-12
+        ):
             if ahead == 0 or _wait_move(steps, obstacles, compose(pose, move.placement), move.end, ahead - 1):
                 return move
     return None
@@ -255,12 +290,18 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
     finished → (the wait move, (the scene of a search rooted where it lands, its root key, goal), [], None);
     no wait move → the search run to its end. (None, …) when no plan exists."""
     search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT, obstacles=obstacles)
-    plan = search.run(max(DECISION_BUDGET_S * 0.6 - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS,
-                      MIN_SLICE_EXPANSIONS)
+    plan = search.run(
+        max(DECISION_BUDGET_S * 0.6 - (time.perf_counter() - tick), 0.0),
+        FALLBACK_EXPANSIONS,
+        MIN_SLICE_EXPANSIONS,
+    )
     if plan is None and not search.exhausted and search.expansions < FALLBACK_EXPANSIONS:
         wait = _wait_move(steps, obstacles, pose, name, ahead=2)  # there, then back and forth
         if wait is not None:
-            root = (compose(pose, wait.placement), wait.end)  # the search from there starts at the next decision
+            root = (
+                compose(pose, wait.placement),
+                wait.end,
+            )  # the search from there starts at the next decision
             return wait, (_local(scene, *root, target), state_key(*root), target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
     queued = _finish(plan or search.partial())
@@ -274,13 +315,17 @@ def _continue(steps, obstacles, pending, pose, name, tick):
     if not isinstance(search, AStar):  # its scene: the search starts now
         search = AStar(steps, search, FALLBACK_WEIGHT, obstacles=obstacles)
         pending = (search, root, goal)
-    plan = search.run(max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS, MIN_SLICE_EXPANSIONS)
+    plan = search.run(
+        max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS, MIN_SLICE_EXPANSIONS
+    )
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
     if done and state_key(pose, name) == root:
         queued = _finish(plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)
-    if wait is None:  # off the root with no step in place (its swept foot meets an obstacle): search from here
+    if (
+        wait is None
+    ):  # off the root with no step in place (its swept foot meets an obstacle): search from here
         search = AStar(steps, _local(search.scene, pose, name, goal), FALLBACK_WEIGHT, obstacles=obstacles)
         queued = _finish(search.run(None, FALLBACK_EXPANSIONS) or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal

@@ -30,13 +30,15 @@ import numpy as np
 from safemotion.errors import InfeasibleTask, InvalidInput
 from safemotion.io import FORMATS
 from safemotion.library.store import Library
-from safemotion.navigate.collision import separated_not, collides, corners
-from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo, cached as cached_cost_to_go
+from safemotion.navigate.collision import collides, corners, separated_not
+from safemotion.navigate.cost_to_go import CELL_M, EXTENT_M, CostToGo
+from safemotion.navigate.cost_to_go import cached as cached_cost_to_go
 from safemotion.navigate.scene import Scene
 from safemotion.navigate.swept import swept_footprint
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
-from safemotion.tasks.postures import placement, posture, step as graph_step
+from safemotion.tasks.postures import placement, posture
+from safemotion.tasks.postures import step as graph_step
 
 SWEPT_INTERVALS = 16  # time intervals of the swing whose sole enclosures make up the swept footprint
 MAX_TREE_DEPTH = 12  # tree_search: measured 0.4 s at depth 10, 2.2 s at 12, 16 s at 14 (×≈3 a level)
@@ -49,16 +51,24 @@ def compose(pose, local) -> np.ndarray:
     """World pose (x, y, yaw) of a frame at `local` (x, y, yaw) in the frame at `pose`; broadcasts."""
     pose, local = np.asarray(pose, float), np.asarray(local, float)
     c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
-    return np.stack([pose[..., 0] + c * local[..., 0] - s * local[..., 1],
-                     pose[..., 1] + s * local[..., 0] + c * local[..., 1],
-                     _wrap(pose[..., 2] + local[..., 2])], axis=-1)
+    return np.stack(
+        [
+            pose[..., 0] + c * local[..., 0] - s * local[..., 1],
+            pose[..., 1] + s * local[..., 0] + c * local[..., 1],
+            _wrap(pose[..., 2] + local[..., 2]),
+        ],
+        axis=-1,
+    )
 
 
 def compose_one(pose, local) -> tuple[float, float, float]:
     """`compose` of one pose, in plain floats (the search's inner loop)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
-    return (pose[0] + c * local[0] - s * local[1], pose[1] + s * local[0] + c * local[1],
-            math.remainder(pose[2] + local[2], 2 * math.pi))
+    return (
+        pose[0] + c * local[0] - s * local[1],
+        pose[1] + s * local[0] + c * local[1],
+        math.remainder(pose[2] + local[2], 2 * math.pi),
+    )
 
 
 def invert(local) -> np.ndarray:
@@ -90,8 +100,9 @@ class StepSet:
     """The certified steps of a library as moves, with the robot's sole rectangles; `workspace` keeps the
     placements and swept-footprint certifiers (default: the step set's own)."""
 
-    def __init__(self, robot: Robot, library: Library, cost: str = "library",
-                 workspace: Workspace | None = None):
+    def __init__(
+        self, robot: Robot, library: Library, cost: str = "library", workspace: Workspace | None = None
+    ):
         self.robot, self.library = robot, library
         self.workspace = ws = Workspace.of(robot, workspace)
         self.soles = {f: _sole_rectangle(robot, f) for f in ("right", "left")}
@@ -101,30 +112,54 @@ class StepSet:
                 continue
             s = graph_step(name)
             swing = library.motion(name, "swing")
-            move = Move(name, s.start.name, s.end.name, s.support, s.swing, placement(robot, s.end, ws),
-                        float(entry["cost"]) if cost == "library" else float(entry["duration_s"]),
-                        float(entry["duration_s"]), swept_footprint(robot, swing, workspace=ws))
+            move = Move(
+                name,
+                s.start.name,
+                s.end.name,
+                s.support,
+                s.swing,
+                placement(robot, s.end, ws),
+                float(entry["cost"]) if cost == "library" else float(entry["duration_s"]),
+                float(entry["duration_s"]),
+                swept_footprint(robot, swing, workspace=ws),
+            )
             self.moves.setdefault(s.start.name, []).append(move)
         if not self.moves:
-            raise InvalidInput(f"library {str(library.folder)!r} has no certified step to plan footsteps with")
+            raise InvalidInput(
+                f"library {str(library.folder)!r} has no certified step to plan footsteps with"
+            )
         every = [m for ms in self.moves.values() for m in ms]
         self.cheapest, self.costliest = min(m.cost for m in every), max(m.cost for m in every)
         # the other foot (the one the next step moves), in the loaded sole's frame, for each posture
         self.other = {n: invert(placement(robot, posture(n), ws)) for n in self.moves}
-        self.reach2_m = max(math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2]))
-                            for n, ms in self.moves.items() for m in ms)
+        self.reach2_m = max(
+            math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2]))
+            for n, ms in self.moves.items()
+            for m in ms
+        )
         self.bounds = {m.name: self._bounding_circle(m) for m in every}
         # per posture, every move's landing footprint and swept footprint in the support sole frame, stacked
-        self.local_shapes = {n: np.stack([np.vstack([self.footprint(m.landed, m.placement)[None], m.swept])
-                                          for m in ms]) for n, ms in self.moves.items()}
+        self.local_shapes = {
+            n: np.stack([np.vstack([self.footprint(m.landed, m.placement)[None], m.swept]) for m in ms])
+            for n, ms in self.moves.items()
+        }
         self.local_circles = {n: np.array([self.bounds[m.name] for m in ms]) for n, ms in self.moves.items()}
-        self.local_reach = {n: float(np.max(np.hypot(c[:, 0], c[:, 1]) + c[:, 2])) for n, c in self.local_circles.items()}
-        self.local_circles_list = {n: [tuple(map(float, row)) for row in c] for n, c in self.local_circles.items()}
+        self.local_reach = {
+            n: float(np.max(np.hypot(c[:, 0], c[:, 1]) + c[:, 2])) for n, c in self.local_circles.items()
+        }
+        self.local_circles_list = {
+            n: [tuple(map(float, row)) for row in c] for n, c in self.local_circles.items()
+        }
         self.local_trig = {n: (np.cos(v[..., 2]), np.sin(v[..., 2])) for n, v in self.local_shapes.items()}
         # cost per metre: a foot's two-step move of length δ costs at least the two steps' cost
-        incoming = {n: min(m.cost for ms in self.moves.values() for m in ms if m.end == n) for n in self.moves}
-        moved = [(incoming[n] + m.cost, math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2])))
-                 for n, ms in self.moves.items() for m in ms]
+        incoming = {
+            n: min(m.cost for ms in self.moves.values() for m in ms if m.end == n) for n in self.moves
+        }
+        moved = [
+            (incoming[n] + m.cost, math.hypot(*(np.asarray(m.placement[:2]) - self.other[n][:2])))
+            for n, ms in self.moves.items()
+            for m in ms
+        ]
         self.cost_per_m = min(c / d for c, d in moved if d > 1e-9)
         self._cost_to_go: dict[tuple, CostToGo] = {}
 
@@ -135,8 +170,9 @@ class StepSet:
         if key not in self._cost_to_go:
             w = max(math.hypot(*o[:2]) for o in self.other.values())  # the other sole's farthest offset
             far = lambda d, n: np.maximum(0.0, self.cost_per_m * (d - w - tol) - self.costliest)  # noqa: E731
-            self._cost_to_go[key] = cached_cost_to_go(self.moves, tol, far, [self.cost_per_m, w, self.costliest],
-                                                      cell_m, extent_m)
+            self._cost_to_go[key] = cached_cost_to_go(
+                self.moves, tol, far, [self.cost_per_m, w, self.costliest], cell_m, extent_m
+            )
         return self._cost_to_go[key]
 
     def _bounding_circle(self, move: Move) -> tuple[float, float, float]:
@@ -170,8 +206,10 @@ def start_state(steps: StepSet, scene: Scene) -> tuple[np.ndarray, str]:
     name = scene.start_posture or ("L4" if scene.support == "right" else "R4")
     p = posture(name)
     if p.placed != scene.support:
-        raise InvalidInput(f"start posture {name!r} has the weight on its {p.placed} foot, the scene's start is the "
-                           f"{scene.support} sole: use a posture whose placed foot is the {scene.support} one")
+        raise InvalidInput(
+            f"start posture {name!r} has the weight on its {p.placed} foot, the scene's start is the "
+            f"{scene.support} sole: use a posture whose placed foot is the {scene.support} one"
+        )
     pose = np.asarray(scene.start, float)
     other = compose(pose, invert(placement(steps.robot, p, steps.workspace)))
     feet = np.stack([steps.footprint(scene.support, pose), steps.footprint(p.support, other)])
@@ -192,7 +230,11 @@ class Obstacles:
         self.centres = self.rects[:, :2]
         self.radii = np.hypot(self.rects[:, 3], self.rects[:, 4])
         self.count = len(self.rects)
-        self.cx, self.cy, self.rr = self.centres[:, 0].tolist(), self.centres[:, 1].tolist(), self.radii.tolist()
+        self.cx, self.cy, self.rr = (
+            self.centres[:, 0].tolist(),
+            self.centres[:, 1].tolist(),
+            self.radii.tolist(),
+        )
         self.reach, self.buckets = reach, None
         if len(self.rects) >= self.BUCKETS_FROM:
             lo = np.floor((self.centres - (self.radii + reach)[:, None]) / reach).astype(int)
@@ -255,8 +297,9 @@ def valid_moves(steps: StepSet, obstacles: Obstacles, support_pose, posture_name
         m, o = np.array(pairs_m), np.array(pairs_o)
         ca, sa = steps.local_trig[posture_name]
         b = rects[o][:, None, :]
-        hit = separated_not(steps.local_shapes[posture_name][m], b, ca[m], sa[m], np.cos(b[..., 2]),
-                             np.sin(b[..., 2])).any(axis=1)
+        hit = separated_not(
+            steps.local_shapes[posture_name][m], b, ca[m], sa[m], np.cos(b[..., 2]), np.sin(b[..., 2])
+        ).any(axis=1)
         for i in m[hit].tolist():
             ok[i] = False
     return ok
@@ -267,8 +310,12 @@ _ROUND = 6755399441055744.0  # 1.5 · 2⁵²: (v + _ROUND) − _ROUND rounds v t
 
 def state_key(pose, name: str) -> tuple:
     """The state's identity: pose to 1 µm / 1 µrad, and posture."""
-    return ((pose[0] * 1e6 + _ROUND) - _ROUND, (pose[1] * 1e6 + _ROUND) - _ROUND,
-            (math.remainder(pose[2], 2 * math.pi) * 1e6 + _ROUND) - _ROUND, name)
+    return (
+        (pose[0] * 1e6 + _ROUND) - _ROUND,
+        (pose[1] * 1e6 + _ROUND) - _ROUND,
+        (math.remainder(pose[2], 2 * math.pi) * 1e6 + _ROUND) - _ROUND,
+        name,
+    )
 
 
 @dataclass
@@ -285,16 +332,25 @@ def goal_check(scene: Scene):
     if scene.goal is None:
         raise InvalidInput("footstep search needs a scene with a 'goal' (a moving 'target' is for `follow`)")
     goal = np.asarray(scene.goal, float)
-    if len(scene.inflated) and np.any(collides(np.array([[goal[0], goal[1], 0.0, 0.0, 0.0]]), scene.inflated)):
-        raise InfeasibleTask(f"the goal ({goal[0]:.3f}, {goal[1]:.3f}) m lies inside an obstacle (inflated by "
-                             f"the margin)")
+    if len(scene.inflated) and np.any(
+        collides(np.array([[goal[0], goal[1], 0.0, 0.0, 0.0]]), scene.inflated)
+    ):
+        raise InfeasibleTask(
+            f"the goal ({goal[0]:.3f}, {goal[1]:.3f}) m lies inside an obstacle (inflated by the margin)"
+        )
     return goal
 
 
 def admissible_heuristic(steps: StepSet, goal, tol: float, table: CostToGo | None):
     """h(pose, posture): a consistent lower bound of the cost to bring the loaded sole origin within `tol`
     of `goal` (module docstring): the analytic bound, and the table's when given."""
-    gx, gy, cheapest, per_m, costliest = float(goal[0]), float(goal[1]), steps.cheapest, steps.cost_per_m, steps.costliest
+    gx, gy, cheapest, per_m, costliest = (
+        float(goal[0]),
+        float(goal[1]),
+        steps.cheapest,
+        steps.cost_per_m,
+        steps.costliest,
+    )
     others = {k: (float(v[0]), float(v[1])) for k, v in steps.other.items()}
     d2 = steps.reach2_m
 
@@ -315,11 +371,19 @@ def admissible_heuristic(steps: StepSet, goal, tol: float, table: CostToGo | Non
         if table is not None:
             bound = max(bound, table.lookup(ux, uy, n))
         return bound
+
     return h
 
 
-def astar(steps: StepSet, scene: Scene, weight: float = 1.0, max_expansions: int = DEFAULT_EXPANSIONS,
-          deadline_s: float | None = None, partial: bool = False, heuristic: str = "table") -> Plan:
+def astar(
+    steps: StepSet,
+    scene: Scene,
+    weight: float = 1.0,
+    max_expansions: int = DEFAULT_EXPANSIONS,
+    deadline_s: float | None = None,
+    partial: bool = False,
+    heuristic: str = "table",
+) -> Plan:
     """Cheapest footstep sequence from the scene's start to its goal (A*, module docstring; `heuristic`
     "table" adds the free-space cost-to-go table of `navigate.cost_to_go` to the analytic bound); with
     `weight` w > 1 (weighted A*: f = g + w·h) a sequence costing at most w × the cheapest, found sooner.
@@ -338,20 +402,31 @@ class AStar:
     """(Weighted) A* over footstep states that can be run in slices (`run`): the follower spreads one
     search over several decisions, stepping in place meanwhile."""
 
-    def __init__(self, steps: StepSet, scene: Scene, weight: float = 1.0, heuristic: str = "table",
-                 obstacles: "Obstacles | None" = None):
+    def __init__(
+        self,
+        steps: StepSet,
+        scene: Scene,
+        weight: float = 1.0,
+        heuristic: str = "table",
+        obstacles: "Obstacles | None" = None,
+    ):
         if not (math.isfinite(weight) and weight >= 1.0):
             raise InvalidInput(f"weight must be a number ≥ 1 (1: optimal), got {weight!r}")
         if heuristic not in ("table", "analytic"):
-            raise InvalidInput(f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}")
+            raise InvalidInput(
+                f"heuristic must be 'table' (free-space cost-to-go) or 'analytic', got {heuristic!r}"
+            )
         t0 = time.perf_counter()
         self.steps, self.scene, self.weight = steps, scene, weight
         self.goal = goal_check(scene)
         self.start = start_state(steps, scene)
-        self.obstacles = obstacles or Obstacles(scene, max(steps.local_reach.values()))  # the scene's, inflated
+        self.obstacles = obstacles or Obstacles(
+            scene, max(steps.local_reach.values())
+        )  # the scene's, inflated
         self.tol = scene.tolerance_m
-        self.h = admissible_heuristic(steps, self.goal, self.tol, steps.cost_to_go(self.tol) if heuristic == "table"
-                                      else None)
+        self.h = admissible_heuristic(
+            steps, self.goal, self.tol, steps.cost_to_go(self.tol) if heuristic == "table" else None
+        )
         pose, name = self.start
         h0 = self.h(pose, name)
         self.tie = 0
@@ -363,7 +438,9 @@ class AStar:
         self.nearest = (math.inf, 0.0, None, None)  # (h, g, key, pose) of the expanded state nearest the goal
         self.reason = ""
         self.seconds = time.perf_counter() - t0
-        self.plan: Plan | None = Plan([], [pose], 0.0, self.method, 0, self.seconds) if self._reached(pose) else None
+        self.plan: Plan | None = (
+            Plan([], [pose], 0.0, self.method, 0, self.seconds) if self._reached(pose) else None
+        )
 
     def _reached(self, p) -> bool:
         return math.hypot(p[0] - self.goal[0], p[1] - self.goal[1]) <= self.tol
@@ -375,14 +452,23 @@ class AStar:
             return None
         return unwind(self.parents, key, pose, g, self.method + " (partial)", self.expansions, self.seconds)
 
-    def run(self, seconds: float | None = None, max_expansions: int = 200_000, min_expansions: int = 0) -> Plan | None:
+    def run(
+        self, seconds: float | None = None, max_expansions: int = 200_000, min_expansions: int = 0
+    ) -> Plan | None:
         """Search on for at most `seconds` (None: no limit; not before `min_expansions` in this slice) and
         until `max_expansions` in all: the plan, or None (not found yet, or never: `reason` says which and
         `exhausted` is set)."""
         if self.plan is not None:
             return self.plan
         t0 = time.perf_counter()
-        steps, weight, h, frontier, parents, best_g = self.steps, self.weight, self.h, self.frontier, self.parents, self.best_g
+        steps, weight, h, frontier, parents, best_g = (
+            self.steps,
+            self.weight,
+            self.h,
+            self.frontier,
+            self.parents,
+            self.best_g,
+        )
         floor = self.expansions + min_expansions
         try:
             while frontier:
@@ -396,8 +482,15 @@ class AStar:
                     continue
                 if self._reached(p):
                     parents[key] = via
-                    self.plan = unwind(parents, key, p, g, self.method, self.expansions,
-                                        self.seconds + time.perf_counter() - t0)
+                    self.plan = unwind(
+                        parents,
+                        key,
+                        p,
+                        g,
+                        self.method,
+                        self.expansions,
+                        self.seconds + time.perf_counter() - t0,
+                    )
                     return self.plan
                 if self.expansions >= max_expansions:
                     heapq.heappush(frontier, item)  # still to expand if the search is resumed with more
@@ -420,9 +513,13 @@ class AStar:
                     best_g[k2] = g2
                     self.tie += 1
                     h2 = h(landing, move.end)
-                    heapq.heappush(frontier, (g2 + weight * h2, g2, self.tie, landing, move.end, (key, move, p), h2))
-            self.reason = (f"no footstep sequence reaches the goal: the reachable states ({self.expansions}) "
-                           "are exhausted")
+                    heapq.heappush(
+                        frontier, (g2 + weight * h2, g2, self.tie, landing, move.end, (key, move, p), h2)
+                    )
+            self.reason = (
+                f"no footstep sequence reaches the goal: the reachable states ({self.expansions}) "
+                "are exhausted"
+            )
             return None
         finally:
             self.seconds += time.perf_counter() - t0
@@ -448,8 +545,10 @@ def tree_search(steps: StepSet, scene: Scene, depth: int = DEFAULT_TREE_DEPTH) -
     """The thesis's tree search: every sequence of ≤ `depth` valid steps, breadth first, no pruning; the
     cheapest one that reaches the goal (ties: the shortest). Exponential in `depth` (≤ MAX_TREE_DEPTH)."""
     if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= MAX_TREE_DEPTH:
-        raise InvalidInput(f"tree search depth must be an integer in [1, {MAX_TREE_DEPTH}] (exponential: "
-                           f"depth {MAX_TREE_DEPTH} takes seconds), got {depth!r}")
+        raise InvalidInput(
+            f"tree search depth must be an integer in [1, {MAX_TREE_DEPTH}] (exponential: "
+            f"depth {MAX_TREE_DEPTH} takes seconds), got {depth!r}"
+        )
     t0 = time.perf_counter()
     goal = goal_check(scene)
     pose, name = start_state(steps, scene)
@@ -484,14 +583,36 @@ def footsteps_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
     """The `safemotion.footsteps/1` form of a plan: world poses of the sole frames, times, the soles."""
     out, t = [], 0.0
     for move, pose, landing in zip(plan.moves, plan.poses, plan.poses[1:]):
-        out.append({"step": move.name, "support": move.support, "support_pose": [float(v) for v in pose],
-                    "landing_pose": [float(v) for v in landing], "t_start": t, "t_end": t + move.duration_s})
+        out.append(
+            {
+                "step": move.name,
+                "support": move.support,
+                "support_pose": [float(v) for v in pose],
+                "landing_pose": [float(v) for v in landing],
+                "t_start": t,
+                "t_end": t + move.duration_s,
+            }
+        )
         t += move.duration_s
-    soles = {f: {"x": list(steps.robot.soles[f]["x"]), "y": list(steps.robot.soles[f]["y"])} for f in steps.soles}
-    return {"format": FORMATS["footsteps"], "robot": steps.robot.name, "library": str(steps.library.folder),
-            "start": {"support": scene.support, "pose": [float(v) for v in scene.start],
-                      "posture": scene.start_posture or ("L4" if scene.support == "right" else "R4")},
-            "goal": list(scene.goal) if scene.goal is not None else None, "tolerance_m": scene.tolerance_m,
-            "steps": out, "cost": plan.cost, "duration_s": t, "method": plan.method,
-            "expansions": plan.expansions, "seconds": plan.seconds,
-            "soles": {**soles, "frame": "sole frame: x forward, y left (m)"}}
+    soles = {
+        f: {"x": list(steps.robot.soles[f]["x"]), "y": list(steps.robot.soles[f]["y"])} for f in steps.soles
+    }
+    return {
+        "format": FORMATS["footsteps"],
+        "robot": steps.robot.name,
+        "library": str(steps.library.folder),
+        "start": {
+            "support": scene.support,
+            "pose": [float(v) for v in scene.start],
+            "posture": scene.start_posture or ("L4" if scene.support == "right" else "R4"),
+        },
+        "goal": list(scene.goal) if scene.goal is not None else None,
+        "tolerance_m": scene.tolerance_m,
+        "steps": out,
+        "cost": plan.cost,
+        "duration_s": t,
+        "method": plan.method,
+        "expansions": plan.expansions,
+        "seconds": plan.seconds,
+        "soles": {**soles, "frame": "sole frame: x forward, y left (m)"},
+    }

@@ -21,24 +21,39 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from safemotion.errors import InfeasibleTask, InvalidInput
-from safemotion.navigate.footsteps import (DEFAULT_EXPANSIONS, Obstacles, Plan, StepSet, goal_check, state_key, unwind, admissible_heuristic,
-                                           compose_one, start_state, valid_moves)
+from safemotion.navigate.footsteps import (
+    DEFAULT_EXPANSIONS,
+    Obstacles,
+    Plan,
+    StepSet,
+    admissible_heuristic,
+    compose_one,
+    goal_check,
+    start_state,
+    state_key,
+    unwind,
+    valid_moves,
+)
 from safemotion.navigate.scene import Scene
 
 DETOUR_CELL_M = 0.05
 GUIDE_FACTOR = 4 / 3  # w₂ of the command line's `--method mha` (w₁ = the bound / w₂)
-GUIDE_SLOPE = 2.0  # × the cheapest cost per metre: what the guide charges per metre of detour (tuned: p95 ÷ 2)
+GUIDE_SLOPE = (
+    2.0  # × the cheapest cost per metre: what the guide charges per metre of detour (tuned: p95 ÷ 2)
+)
 
 
 class Detour:
     """Extra length (m) of a disc's shortest way to the goal around obstacles over the straight line, on a
     grid of DETOUR_CELL_M cells around the start and goal (0 outside it, or where no way is found)."""
 
-    def __init__(self, scene: Scene, goal, start, radius: float, pad: float = 0.5, cell: float = DETOUR_CELL_M):
+    def __init__(
+        self, scene: Scene, goal, start, radius: float, pad: float = 0.5, cell: float = DETOUR_CELL_M
+    ):
         lo = np.minimum(goal, start[:2]) - pad
         hi = np.maximum(goal, start[:2]) + pad
         self.lo, self.cell, self.goal = lo, cell, np.asarray(goal, float)
-        nx, ny = (np.ceil((hi - lo) / cell).astype(int) + 1)
+        nx, ny = np.ceil((hi - lo) / cell).astype(int) + 1
         self.shape = (nx, ny)
         cx = lo[0] + cell * np.arange(nx)
         cy = lo[1] + cell * np.arange(ny)
@@ -46,8 +61,12 @@ class Detour:
         blocked = np.zeros((nx, ny), bool)
         rects = scene.inflated
         reach_all = np.hypot(rects[:, 3], rects[:, 4]) + radius
-        inside = ((rects[:, 0] + reach_all >= lo[0]) & (rects[:, 0] - reach_all <= hi[0])
-                  & (rects[:, 1] + reach_all >= lo[1]) & (rects[:, 1] - reach_all <= hi[1]))
+        inside = (
+            (rects[:, 0] + reach_all >= lo[0])
+            & (rects[:, 0] - reach_all <= hi[0])
+            & (rects[:, 1] + reach_all >= lo[1])
+            & (rects[:, 1] - reach_all <= hi[1])
+        )
         for x, y, yaw, hl, hw in rects[inside]:  # cells whose centre is within `radius` of the rectangle
             reach = math.hypot(hl, hw) + radius
             i0, i1 = np.searchsorted(cx, [x - reach, x + reach])
@@ -64,8 +83,8 @@ class Detour:
         index = np.arange(nx * ny).reshape(nx, ny)
         rows, cols, weights = [], [], []
         for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):  # 8-connected: each undirected edge once
-            a = index[0:nx - di, 0:ny - dj] if dj >= 0 else index[0:nx - di, -dj:ny]
-            b = index[di:nx, dj:ny] if dj >= 0 else index[di:nx, 0:ny + dj]
+            a = index[0 : nx - di, 0 : ny - dj] if dj >= 0 else index[0 : nx - di, -dj:ny]
+            b = index[di:nx, dj:ny] if dj >= 0 else index[di:nx, 0 : ny + dj]
             a, b = a.ravel(), b.ravel()
             ok = free[a] & free[b]
             rows.append(a[ok])
@@ -99,8 +118,17 @@ class SharedSearch:
     by the anchor and the guide queue — each a heap of (key, g, tie, state key) and its closed set — and the
     expansions. Poses are (x m, y m, yaw rad) of the loaded sole in the scene's frame."""
 
-    def __init__(self, steps: StepSet, obstacles: Obstacles, goal: np.ndarray, tol: float, h0,
-                 detour: Detour | None, per_m: float, w1: float):
+    def __init__(
+        self,
+        steps: StepSet,
+        obstacles: Obstacles,
+        goal: np.ndarray,
+        tol: float,
+        h0,
+        detour: Detour | None,
+        per_m: float,
+        w1: float,
+    ):
         self.steps, self.obstacles, self.goal, self.tol = steps, obstacles, goal, tol
         self.h0, self.detour, self.per_m, self.w1 = h0, detour, per_m, w1
 
@@ -168,8 +196,10 @@ class SharedSearch:
             if k2 not in self.anchor[1]:
                 heapq.heappush(self.anchor[0], (g2 + self.w1 * self.hs[k2], g2, self.tie, k2))
             if k2 not in self.guide[1]:
-                heapq.heappush(self.guide[0],
-                               (g2 + self.w1 * self.guide_heuristic(landing, self.hs[k2]), g2, self.tie, k2))
+                heapq.heappush(
+                    self.guide[0],
+                    (g2 + self.w1 * self.guide_heuristic(landing, self.hs[k2]), g2, self.tie, k2),
+                )
 
     def run(self, w2: float, max_expansions: int, deadline_s: float | None, t0: float) -> None:
         """Expand the guide while its best key is within w₂ × the anchor's, else the anchor, until the best
@@ -187,13 +217,20 @@ class SharedSearch:
             if self.expansions > max_expansions:
                 raise InfeasibleTask(f"no footstep sequence found within {max_expansions} expansions")
             if deadline_s is not None and time.perf_counter() - t0 > deadline_s:
-                raise InfeasibleTask(f"deadline of {deadline_s} s exceeded after {self.expansions} "
-                                     "expansions")
+                raise InfeasibleTask(
+                    f"deadline of {deadline_s} s exceeded after {self.expansions} expansions"
+                )
 
 
-def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FACTOR,
-             max_expansions: int = DEFAULT_EXPANSIONS, deadline_s: float | None = None,
-             guide_slope: float = GUIDE_SLOPE) -> Plan:
+def mha_star(
+    steps: StepSet,
+    scene: Scene,
+    w1: float = 1.5,
+    w2: float = GUIDE_FACTOR,
+    max_expansions: int = DEFAULT_EXPANSIONS,
+    deadline_s: float | None = None,
+    guide_slope: float = GUIDE_SLOPE,
+) -> Plan:
     """A footstep sequence from the scene's start to its goal costing at most w₁·w₂ × the cheapest (module
     docstring). Raises `InfeasibleTask` with the reason when none is found."""
     for name, w in (("w1", w1), ("w2", w2)):
@@ -214,7 +251,15 @@ def mha_star(steps: StepSet, scene: Scene, w1: float = 1.5, w2: float = GUIDE_FA
     search.start(pose, name)
     search.run(w2, max_expansions, deadline_s, t0)
     if search.goal_key is None:
-        raise InfeasibleTask("no footstep sequence reaches the goal: the reachable states "
-                             f"({search.expansions}) are exhausted")
-    return unwind(search.parents, search.goal_key, search.state[search.goal_key][0], search.best_goal, method,
-                  search.expansions, time.perf_counter() - t0)
+        raise InfeasibleTask(
+            f"no footstep sequence reaches the goal: the reachable states ({search.expansions}) are exhausted"
+        )
+    return unwind(
+        search.parents,
+        search.goal_key,
+        search.state[search.goal_key][0],
+        search.best_goal,
+        method,
+        search.expansions,
+        time.perf_counter() - t0,
+    )

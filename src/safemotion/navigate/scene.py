@@ -80,15 +80,20 @@ def scene_from_dict(d: dict) -> Scene:
     support = start.get("support", "right")
     if support not in ("right", "left"):
         raise InvalidInput(f"scene: start.support must be 'right' or 'left', got {support!r}")
-    pose = (_number(start, "x", "start"), _number(start, "y", "start"),
-            math.radians(_number(start, "yaw_deg", "start", default=0.0)))
+    pose = (
+        _number(start, "x", "start"),
+        _number(start, "y", "start"),
+        math.radians(_number(start, "yaw_deg", "start", default=0.0)),
+    )
     posture = start.get("posture")
     if posture is not None and not isinstance(posture, str):
         raise InvalidInput(f"scene: start.posture must be a posture name, got {posture!r}")
     goal = target = None
     tolerance = 0.05
     if ("goal" in d) == ("target" in d):
-        raise InvalidInput("scene: give exactly one of 'goal' {x, y, tolerance_m} and 'target' {path: [[t, x, y], …]}")
+        raise InvalidInput(
+            "scene: give exactly one of 'goal' {x, y, tolerance_m} and 'target' {path: [[t, x, y], …]}"
+        )
     if "goal" in d:
         g = d["goal"]
         if not isinstance(g, dict):
@@ -100,20 +105,31 @@ def scene_from_dict(d: dict) -> Scene:
         if not isinstance(t, dict):
             raise InvalidInput(f"scene: 'target' must be an object {{path: [[t_s, x, y], …]}}, got {t!r}")
         raw = t.get("path")
-        if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_TARGET_POINTS or not all(
-                isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p) for p in raw):
-            raise InvalidInput(f"scene: target.path must be a list of 1 to {MAX_TARGET_POINTS} points [t_s, x, y] "
-                               "(numbers)")
+        if (
+            not isinstance(raw, list)
+            or not 1 <= len(raw) <= MAX_TARGET_POINTS
+            or not all(isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p) for p in raw)
+        ):
+            raise InvalidInput(
+                f"scene: target.path must be a list of 1 to {MAX_TARGET_POINTS} points [t_s, x, y] (numbers)"
+            )
         path = np.asarray(raw, float)
-        if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1 or not np.all(np.isfinite(path)) or \
-                np.any(np.diff(path[:, 0]) <= 0):
+        if (
+            path.ndim != 2
+            or path.shape[1] != 3
+            or len(path) < 1
+            or not np.all(np.isfinite(path))
+            or np.any(np.diff(path[:, 0]) <= 0)
+        ):
             raise InvalidInput("scene: target.path must be [[t_s, x, y], …], finite, times increasing")
         target = Target(path[:, 0], path[:, 1:])
         tolerance = _number(t, "tolerance_m", "target", default=0.05, positive=True)
     raw_obstacles = d.get("obstacles", [])
     if not isinstance(raw_obstacles, list):
-        raise InvalidInput(f"scene: 'obstacles' must be a list of {{x, y, length, width, yaw_deg}} objects, "
-                           f"got {raw_obstacles!r}")
+        raise InvalidInput(
+            f"scene: 'obstacles' must be a list of {{x, y, length, width, yaw_deg}} objects, "
+            f"got {raw_obstacles!r}"
+        )
     if len(raw_obstacles) > MAX_OBSTACLES:
         raise InvalidInput(f"scene: {len(raw_obstacles)} obstacles; at most {MAX_OBSTACLES} are supported")
     robot = d.get("robot", registry.DEFAULT)
@@ -124,12 +140,26 @@ def scene_from_dict(d: dict) -> Scene:
         if not isinstance(o, dict):
             raise InvalidInput(f"scene: obstacles[{i}] must be an object {{x, y, length, width, yaw_deg}}")
         w = f"obstacles[{i}]"
-        obstacles.append(rectangle(_number(o, "x", w), _number(o, "y", w),
-                                   math.radians(_number(o, "yaw_deg", w, default=0.0)),
-                                   _number(o, "length", w, positive=True), _number(o, "width", w, positive=True)))
-    return Scene(robot=robot, support=support, start=pose, start_posture=posture, goal=goal,
-                 tolerance_m=tolerance, target=target, obstacles=np.array(obstacles).reshape(-1, 5),
-                 margin_m=_number(d, "margin_m", "scene", default=0.0, non_negative=True))
+        obstacles.append(
+            rectangle(
+                _number(o, "x", w),
+                _number(o, "y", w),
+                math.radians(_number(o, "yaw_deg", w, default=0.0)),
+                _number(o, "length", w, positive=True),
+                _number(o, "width", w, positive=True),
+            )
+        )
+    return Scene(
+        robot=robot,
+        support=support,
+        start=pose,
+        start_posture=posture,
+        goal=goal,
+        tolerance_m=tolerance,
+        target=target,
+        obstacles=np.array(obstacles).reshape(-1, 5),
+        margin_m=_number(d, "margin_m", "scene", default=0.0, non_negative=True),
+    )
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -35,18 +35,22 @@ def _certifier(robot: Robot, support: str, n_coefficients: int) -> Certifier:
                 g += [e, -e]
                 infos += [ConstraintInfo(f"{sign}{axis}{i}", "envelope", 0.01) for sign in "+-"]
         return ca.vertcat(*g), infos
+
     return Certifier.build(robot, support, n_coefficients, rows=rows)
 
 
-def swept_footprint(robot: Robot, swing: Motion, intervals: int = 16,
-                    workspace: Workspace | None = None) -> np.ndarray:
+def swept_footprint(
+    robot: Robot, swing: Motion, intervals: int = 16, workspace: Workspace | None = None
+) -> np.ndarray:
     """(intervals, 5) rectangles (x, y, yaw = 0, half length, half width), m, in the swing's support sole
     frame: the swing sole lies in rectangle k throughout the k-th of `intervals` equal parts of [0, T].
     The certifier (one per support foot and spline size) is kept in `workspace`."""
     swing = swing.for_robot(robot)
     n_coefficients = swing.trajectory.coefficients.shape[1]
-    c = Workspace.of(robot, workspace).cached(("swept.certifier", swing.support, n_coefficients),
-                                             lambda: _certifier(robot, swing.support, n_coefficients))
+    c = Workspace.of(robot, workspace).cached(
+        ("swept.certifier", swing.support, n_coefficients),
+        lambda: _certifier(robot, swing.support, n_coefficients),
+    )
     cert = c.certify(swing, intervals=intervals, tightness=TIGHTNESS, decide=False)
     u = cert.upper.reshape(4, 2, 2, intervals)  # corner, axis, sign (+, −), interval
     hi = u[:, :, 0, :].max(axis=0)  # (axis, interval)

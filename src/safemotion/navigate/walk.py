@@ -38,10 +38,16 @@ def walk_dict(steps: StepSet, scene: Scene, plan: Plan) -> dict:
             motion.pop("solver", None)
             entry[part] = {"library_file": rel, "sha256": _sha256(lib.folder / rel), "motion": motion}
         entries.append(entry)
-    return {"format": FORMATS["walk"], "footsteps": footsteps_dict(steps, scene, plan),
-            "library": str(lib.folder), "library_model_hash": lib.index.get("model_hash"), "steps": entries,
-            "obstacles": [[float(v) for v in r] for r in scene.obstacles], "margin_m": float(scene.margin_m),
-            "world": "x forward, y left (m); support_pose places each motion's support sole frame"}
+    return {
+        "format": FORMATS["walk"],
+        "footsteps": footsteps_dict(steps, scene, plan),
+        "library": str(lib.folder),
+        "library_model_hash": lib.index.get("model_hash"),
+        "steps": entries,
+        "obstacles": [[float(v) for v in r] for r in scene.obstacles],
+        "margin_m": float(scene.margin_m),
+        "world": "x forward, y left (m); support_pose places each motion's support sole frame",
+    }
 
 
 def walk_motions(d: dict) -> tuple[list[Motion], np.ndarray]:
@@ -67,6 +73,7 @@ def walk_standing(robot, d: dict) -> list[tuple[str, str, object]]:
     motion embedded in the walk (an edited embedded motion, or an edited library file, is uncertified)."""
     from safemotion.certify.binding import Standing, status
     from safemotion.robot.identity import model_hash
+
     model = model_hash(robot)
     folder = Path(d.get("library") or "")
     out = []
@@ -75,15 +82,30 @@ def walk_standing(robot, d: dict) -> list[tuple[str, str, object]]:
             ref = entry[part]
             path = folder / str(ref.get("library_file"))
             if not path.is_file():
-                out.append((entry["step"], part, Standing(False, "uncertified", f"library file {path} not found")))
+                out.append(
+                    (entry["step"], part, Standing(False, "uncertified", f"library file {path} not found"))
+                )
                 continue
             raw = path.read_bytes()
             if hashlib.sha256(raw).hexdigest() != ref.get("sha256"):
-                out.append((entry["step"], part, Standing(False, "uncertified", f"library file {path} changed since "
-                                                                                 "the walk was planned")))
+                out.append(
+                    (
+                        entry["step"],
+                        part,
+                        Standing(
+                            False, "uncertified", f"library file {path} changed since the walk was planned"
+                        ),
+                    )
+                )
                 continue
             certificate = parse_document(raw, "motion", repr(str(path))).get("certificate")
-            out.append((entry["step"], part, status(robot, {**ref["motion"], "certificate": certificate}, model=model)))
+            out.append(
+                (
+                    entry["step"],
+                    part,
+                    status(robot, {**ref["motion"], "certificate": certificate}, model=model),
+                )
+            )
     return out
 
 
@@ -94,6 +116,7 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
     from safemotion.model.evaluate import motion_evaluator
     from safemotion.navigate.footsteps import compose
     from safemotion.robot.workspace import Workspace
+
     workspace = Workspace(robot)  # one evaluator per model of the walk's motions
     out = {"t": [], "com": [], "zmp": []}
     t0 = 0.0
@@ -102,8 +125,9 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
         for part in ("swing", "transfer"):
             m = Motion.from_dict(entry[part]["motion"]).for_robot(robot)
             t = np.linspace(0.0, m.duration, max(2, int(m.duration * rate_hz)))
-            v = motion_evaluator(robot, m.support, m.task, m.trajectory.coefficients.shape[1],
-                                 workspace).at_times(m, t)
+            v = motion_evaluator(
+                robot, m.support, m.task, m.trajectory.coefficients.shape[1], workspace
+            ).at_times(m, t)
             for key in ("com", "zmp"):
                 xy = np.c_[v[key][:, :2], np.zeros(len(t))]
                 out[key].append(compose(np.broadcast_to(pose, xy.shape), xy)[:, :2])

@@ -16,9 +16,17 @@ from safemotion.plan.solve import SolveOptions, solve
 from safemotion.trajectory.motion import Motion
 
 
-def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
-             max_rounds: int = 12, max_iter: int = 500, progress: Progress = quiet, accept: float = 0.5,
-             warm: Motion | None = None) -> PlanResult:
+def exchange(
+    problem: Problem,
+    n: int = 13,
+    margin: Margin = DEFAULT_MARGIN,
+    x0: np.ndarray | None = None,
+    max_rounds: int = 12,
+    max_iter: int = 500,
+    progress: Progress = quiet,
+    accept: float = 0.5,
+    warm: Motion | None = None,
+) -> PlanResult:
     """Grid N (every row), then for each constraint whose certified bound over an interval is above
     −accept·margin of its range (at its maximiser), that constraint (only) at its maximiser instant;
     repeat until certified and no such bound is left (or no new instant). `warm`: a motion planned before
@@ -37,14 +45,24 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
     for r in range(1, max_rounds + 1):
         rows = InstantRows.grid_and_extra(problem, base, extra_tau, extra_row)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = solve(problem, rows, instant_limits(margin, rows.tau, n_g)[rows.flat], x,
-                    SolveOptions(max_iter, warm=r > 1 or warm is not None,
-                                 previous=rounds[-1].nlp if rounds else previous, predict=True))
+        res = solve(
+            problem,
+            rows,
+            instant_limits(margin, rows.tau, n_g)[rows.flat],
+            x,
+            SolveOptions(
+                max_iter,
+                warm=r > 1 or warm is not None,
+                previous=rounds[-1].nlp if rounds else previous,
+                predict=True,
+            ),
+        )
         x = res.x
         cert = certify(problem, x, n - 1)
         at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
-        wanted = margin_at(margin, at.ravel(), n_g)[np.arange(at.size),
-                                                    np.repeat(np.arange(n_g), at.shape[1])]
+        wanted = margin_at(margin, at.ravel(), n_g)[
+            np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])
+        ]
         row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
         new_tau = _peaks(problem, x, at[row, interval], row, interval, n - 1)
         fresh = _fresh(new_tau, row, extra_tau, extra_row)
@@ -55,15 +73,29 @@ def exchange(problem: Problem, n: int = 13, margin: Margin = DEFAULT_MARGIN, x0:
         extra_tau = np.concatenate([extra_tau, [t for t, _ in fresh]])
         extra_row = np.concatenate([extra_row, [i for _, i in fresh]]).astype(int)
     last = rounds[-1].nlp
-    return finish(problem, "exchange", cert, rounds, start, rows.size, margin,
-                  {"grid": n, "added": [{"tau": float(t), "constraint": problem.infos[i].name}
-                                        for t, i in zip(extra_tau, extra_row)],
-                   "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
-                   if last.lam_g is not None else None})
+    return finish(
+        problem,
+        "exchange",
+        cert,
+        rounds,
+        start,
+        rows.size,
+        margin,
+        {
+            "grid": n,
+            "added": [
+                {"tau": float(t), "constraint": problem.infos[i].name} for t, i in zip(extra_tau, extra_row)
+            ],
+            "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
+            if last.lam_g is not None
+            else None,
+        },
+    )
 
 
-def _fresh(tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows: np.ndarray,
-           close: float = 1e-6) -> list[tuple[float, int]]:
+def _fresh(
+    tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows: np.ndarray, close: float = 1e-6
+) -> list[tuple[float, int]]:
     """The (instant, row) pairs not within `close` (normalised time) of one already held for that row, nor
     of each other (a peak at a knot is found from both sides: one constraint, not two)."""
     out: list[tuple[float, int]] = []
@@ -75,8 +107,9 @@ def _fresh(tau: np.ndarray, rows: np.ndarray, known_tau: np.ndarray, known_rows:
     return out
 
 
-def _peaks(problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, intervals: np.ndarray,
-           k: int) -> np.ndarray:
+def _peaks(
+    problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, intervals: np.ndarray, k: int
+) -> np.ndarray:
     """The local maximum of each row next to its certificate's point `at` (normalised time; the best of the
     points its branch and bound evaluated), polished inside the smooth piece around it: its cover interval
     (of k) between the knots on either side. Instants where the rows peak, not on a dyadic grid: the same
@@ -94,8 +127,9 @@ def _peaks(problem: Problem, x: np.ndarray, at: np.ndarray, rows: np.ndarray, in
     return out
 
 
-def _warm_start(problem: Problem,
-                warm: Motion) -> tuple[np.ndarray, np.ndarray, np.ndarray, NLPResult | None]:
+def _warm_start(
+    problem: Problem, warm: Motion
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, NLPResult | None]:
     """(x0, instants τ ∈ [0, 1], row indices, its final solve's multipliers) from a motion planned before, its
     joints read by name. The multipliers (IPOPT's, in the final solve's row order: the grid's, then the added
     instants') start the first solve where the instants are the same: without them IPOPT leaves the
@@ -103,13 +137,18 @@ def _warm_start(problem: Problem,
     motion = warm.for_robot(problem.robot)
     x0 = motion.parameters
     if x0.shape != problem.initial_guess().shape or motion.support != problem.task.support:
-        raise InvalidInput(f"the warm-start motion ({motion.support} support, {x0.size} parameters) does not "
-                           f"fit this problem ({problem.task.support} support, "
-                           f"{problem.initial_guess().size} parameters)")
+        raise InvalidInput(
+            f"the warm-start motion ({motion.support} support, {x0.size} parameters) does not "
+            f"fit this problem ({problem.task.support} support, "
+            f"{problem.initial_guess().size} parameters)"
+        )
     rows = {info.name: k for k, info in enumerate(problem.infos)}
     solver = motion.solver or {}
-    added = [(float(a["tau"]), rows[a["constraint"]]) for a in solver.get("added", [])
-             if a.get("constraint") in rows and 0.0 <= float(a.get("tau", -1.0)) <= 1.0]
+    added = [
+        (float(a["tau"]), rows[a["constraint"]])
+        for a in solver.get("added", [])
+        if a.get("constraint") in rows and 0.0 <= float(a.get("tau", -1.0)) <= 1.0
+    ]
     multipliers = solver.get("multipliers") or {}
     previous = None
     if len(multipliers.get("bounds", [])) == x0.size:  # (only exchange records them)

@@ -20,13 +20,24 @@ def coarse_start(problem: Problem, margin: Margin, max_iter: int, progress: Prog
     solution for finer grids; its iterations and time count in their result)."""
     progress(f"{label}: start point from grid N={COARSE}")
     coarse = grid_times(COARSE)
-    pre = solve(problem, InstantRows(problem, coarse), instant_limits(margin, coarse, len(problem.infos)),
-                problem.initial_guess(), SolveOptions(max_iter))
+    pre = solve(
+        problem,
+        InstantRows(problem, coarse),
+        instant_limits(margin, coarse, len(problem.infos)),
+        problem.initial_guess(),
+        SolveOptions(max_iter),
+    )
     return Round.of(pre, None, instants=COARSE, note="start point")
 
 
-def grid(problem: Problem, n: int = 31, margin: Margin = DEFAULT_MARGIN, x0: np.ndarray | None = None,
-         max_iter: int = 500, progress: Progress = quiet) -> PlanResult:
+def grid(
+    problem: Problem,
+    n: int = 31,
+    margin: Margin = DEFAULT_MARGIN,
+    x0: np.ndarray | None = None,
+    max_iter: int = 500,
+    progress: Progress = quiet,
+) -> PlanResult:
     """Continuous constraints at N grid instants only; then certified over the N − 1 grid intervals.
     From the task's first guess, a grid finer than COARSE starts from `coarse_start`."""
     tau, margin = grid_times(n), check_margin(margin)
@@ -36,8 +47,13 @@ def grid(problem: Problem, n: int = 31, margin: Margin = DEFAULT_MARGIN, x0: np.
     rounds = [coarse_start(problem, margin, max_iter, progress, f"grid N={n}")] if coarse else []
     x0 = rounds[0].nlp.x if rounds else problem.initial_guess() if x0 is None else x0
     progress(f"grid N={n}: optimising ({n * n_g} constraint rows)")
-    res = solve(problem, InstantRows(problem, tau), instant_limits(margin, tau, n_g), x0,
-                SolveOptions(max_iter, warm=bool(rounds)))
+    res = solve(
+        problem,
+        InstantRows(problem, tau),
+        instant_limits(margin, tau, n_g),
+        x0,
+        SolveOptions(max_iter, warm=bool(rounds)),
+    )
     progress(f"grid N={n}: {res.iterations} iterations, cost {res.cost:.5g}; certifying")
     cert = certify(problem, res.x, n - 1)
     rounds.append(Round.of(res, cert, instants=n))

@@ -43,14 +43,22 @@ class SupremumRows:
         self.seconds, self.fallbacks, self.evaluations, self._key, self._grads = 0.0, 0, 0, None, None
         self._partition = ()  # the last branch and bound's final boxes: the next one starts from them
         k, knots = intervals, problem.basis.breakpoints
-        grids = [np.unique(np.concatenate([np.linspace(j / k, (j + 1) / k, self.GRID + 1),
-                                           knots[(knots > j / k) & (knots < (j + 1) / k)]]))
-                 for j in range(k)]
+        grids = [
+            np.unique(
+                np.concatenate(
+                    [
+                        np.linspace(j / k, (j + 1) / k, self.GRID + 1),
+                        knots[(knots > j / k) & (knots < (j + 1) / k)],
+                    ]
+                )
+            )
+            for j in range(k)
+        ]
         grids = [g[np.r_[True, np.diff(g) > 1e-9]] for g in grids]  # a knot on a grid point counts once
         width = max(g.size for g in grids)
         self._grid = np.full((k, width), np.nan)  # (K, G) τ, NaN-padded
         for j, g in enumerate(grids):
-            self._grid[j, :g.size] = g
+            self._grid[j, : g.size] = g
 
     @property
     def size(self) -> int:
@@ -71,14 +79,16 @@ class SupremumRows:
     def _g(self, x: np.ndarray, tau: np.ndarray, rows: np.ndarray) -> np.ndarray:
         return row_values(self.problem, x, tau, rows)
 
-    def _polish(self, x: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _polish(
+        self, x: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Newton steps on g_rows(X, ·) inside [lo, hi] from τ (`polish_maxima`); whether each is interior."""
         tau, g = polish_maxima(self.problem, x, tau, lo, hi, rows, self.STEP)
         return tau, g, (tau > lo + 2 * self.STEP) & (tau < hi - 2 * self.STEP)
 
-    def _candidates(self, x: np.ndarray, bb_tau: np.ndarray,
-                    bb_value: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _candidates(
+        self, x: np.ndarray, bb_tau: np.ndarray, bb_value: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The polished local maxima of every (interval, row): group (= row k·R + i), τ, g/scale, interior."""
         k, n_r = self.intervals, len(self.problem.infos)
         flat = self._grid.ravel()
@@ -96,8 +106,11 @@ class SupremumRows:
         best = None
         for lo, hi in ((tau_l, tau_p), (tau_p, tau_r)):  # the two smooth segments next to the grid point
             t, g, inner = self._polish(x, tau_p, lo, hi, r)
-            best = (t, g, inner) if best is None else tuple(np.where(g > best[1], new, old)
-                                                             for new, old in zip((t, g, inner), best))
+            best = (
+                (t, g, inner)
+                if best is None
+                else tuple(np.where(g > best[1], new, old) for new, old in zip((t, g, inner), best))
+            )
         group = j * n_r + r
         tau, value, interior = best
         # A maximum the grid missed (narrower than its spacing): the branch and bound's point, polished
@@ -125,9 +138,13 @@ class SupremumRows:
         key = x.tobytes()
         if key != self._key:
             start = time.perf_counter()
-            cert = self.problem.certifier.certify(self.problem.motion(x), intervals=self.intervals,
-                                                  tightness=self.tightness, decide=False,
-                                                  cover=self._partition)
+            cert = self.problem.certifier.certify(
+                self.problem.motion(x),
+                intervals=self.intervals,
+                tightness=self.tightness,
+                decide=False,
+                cover=self._partition,
+            )
             self._partition = cert.partition if cert.partition[0].size <= self.MAX_START_BOXES else ()
             bb_tau = np.clip(np.nan_to_num(cert.at / x[-1], nan=0.0), 0.0, 1.0).T.ravel()  # interval-major
             bb_value = (cert.lower / self.problem.scales[:, None]).T.ravel()
@@ -143,9 +160,11 @@ class SupremumRows:
             self.seconds += time.perf_counter() - start
             self.evaluations += 1
             if self.evaluations % 10 == 0:
-                self.progress(f"guaranteed: {self.evaluations} evaluations of the suprema "
-                              f"({self.seconds:.0f} s of interval analysis), T = {x[-1]:.5g} s, "
-                              f"worst row {self._value.max():+.2e}")
+                self.progress(
+                    f"guaranteed: {self.evaluations} evaluations of the suprema "
+                    f"({self.seconds:.0f} s of interval analysis), T = {x[-1]:.5g} s, "
+                    f"worst row {self._value.max():+.2e}"
+                )
         return self._value
 
     def _candidate_gradients(self, x: np.ndarray) -> np.ndarray:
@@ -176,8 +195,10 @@ class SupremumRows:
         sel = np.flatnonzero(interior & (lam != 0))
         if sel.size:  # implicit τ_c(X) at interior maxima: + λ g_Xτ g_Xτᵀ / (−g_ττ)
             t, rs = tau[sel], rows[sel]
-            g_xt = (problem.continuous.pair_gradients(x, t + h, rs)
-                    - problem.continuous.pair_gradients(x, t - h, rs)) / (2 * h)
+            g_xt = (
+                problem.continuous.pair_gradients(x, t + h, rs)
+                - problem.continuous.pair_gradients(x, t - h, rs)
+            ) / (2 * h)
             g = [self._g(x, t + d, rs) for d in (-h, 0.0, h)]
             g_tt = (g[0] - 2 * g[1] + g[2]) / h**2 * problem.scales[rs]
             c = np.where(g_tt < 0, lam[sel] / problem.scales[rs] / np.where(g_tt < 0, -g_tt, 1.0), 0.0)
@@ -191,8 +212,14 @@ class SupremumRows:
         return out
 
 
-def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MARGIN,
-               x0: np.ndarray | None = None, max_iter: int = 150, progress: Progress = quiet) -> PlanResult:
+def guaranteed(
+    problem: Problem,
+    intervals: int = 48,
+    margin: float = DEFAULT_MARGIN,
+    x0: np.ndarray | None = None,
+    max_iter: int = 150,
+    progress: Progress = quiet,
+) -> PlanResult:
     """Thesis §4.5: the optimiser sees the suprema of every continuous constraint over K intervals,
     each evaluation an interval branch and bound (to a quarter of the margin), as smooth rows
     (`SupremumRows`). Starts from the COARSE-grid optimum (counted in the result).
@@ -208,8 +235,9 @@ def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MA
     if not isinstance(intervals, (int, np.integer)) or intervals < 1:
         raise InvalidInput(f"intervals K must be an integer ≥ 1, got {intervals!r}")
     if margin <= 0:
-        raise InvalidInput("the guaranteed method needs a margin > 0 "
-                           "(the bisection tolerance is a quarter of it)")
+        raise InvalidInput(
+            "the guaranteed method needs a margin > 0 (the bisection tolerance is a quarter of it)"
+        )
     start = time.perf_counter()
     rounds = [coarse_start(problem, margin, max_iter, progress, "guaranteed")] if x0 is None else []
     x0 = rounds[0].nlp.x if rounds else x0
@@ -219,5 +247,13 @@ def guaranteed(problem: Problem, intervals: int = 48, margin: float = DEFAULT_MA
     cert = certify(problem, res.x, intervals)
     rounds.append(Round.of(res, cert, intervals=intervals, interval_analysis_s=sup.seconds))
     progress(f"guaranteed: cost {res.cost:.5g}, {cert.status}")
-    return finish(problem, "guaranteed", cert, rounds, start, sup.size, margin,
-                  {"intervals": intervals, "tightness": margin / 4})
+    return finish(
+        problem,
+        "guaranteed",
+        cert,
+        rounds,
+        start,
+        sup.size,
+        margin,
+        {"intervals": intervals, "tightness": margin / 4},
+    )

@@ -27,8 +27,12 @@ class RowMargins:
     def __post_init__(self) -> None:
         check_margin(self.base)
         shaped = self.tau.ndim == 1 and self.extra.ndim == 2 and self.extra.shape[:1] == self.tau.shape
-        if not shaped or not np.all(np.isfinite(self.extra)) or np.any(self.extra < 0) \
-                or np.any(self.base + self.extra >= 0.5):
+        if (
+            not shaped
+            or not np.all(np.isfinite(self.extra))
+            or np.any(self.extra < 0)
+            or np.any(self.base + self.extra >= 0.5)
+        ):
             raise InvalidInput("row margins must be finite fractions in [0, 0.5) tabulated on increasing τ")
 
     def __call__(self, tau: np.ndarray) -> np.ndarray:
@@ -48,8 +52,9 @@ def check_margin(margin: Margin) -> Margin:
     if isinstance(margin, RowMargins):
         return margin
     if not (isinstance(margin, (int, float, np.floating)) and math.isfinite(margin) and 0 <= margin < 0.5):
-        raise InvalidInput(f"margin must be a fraction in [0, 0.5) of each constraint's range, "
-                           f"got {margin!r}")
+        raise InvalidInput(
+            f"margin must be a fraction in [0, 0.5) of each constraint's range, got {margin!r}"
+        )
     return float(margin)
 
 

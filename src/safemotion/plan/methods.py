@@ -19,7 +19,6 @@ The parts they share: `rows` (which constraint rows at which instants), `margins
 solve), `result` (rounds, the result and its record).
 """
 
-
 from __future__ import annotations
 
 from typing import Callable
@@ -33,7 +32,11 @@ from safemotion.plan.problem import Problem
 from safemotion.plan.result import PlanResult, Progress, quiet
 
 METHODS: dict[str, Callable[..., PlanResult]] = {  # in the thesis's order (as listed above)
-    "grid": grid, "guaranteed": guaranteed, "hybrid": hybrid, "exchange": exchange}
+    "grid": grid,
+    "guaranteed": guaranteed,
+    "hybrid": hybrid,
+    "exchange": exchange,
+}
 
 __all__ = ["METHODS", "exchange", "grid", "guaranteed", "hybrid", "plan"]
 

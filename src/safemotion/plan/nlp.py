@@ -71,8 +71,16 @@ def _sparsity(pattern: np.ndarray | None, shape: tuple[int, int]) -> ca.Sparsity
 class _Jacobian(ca.Callback):
     """The constraints' Jacobian, dense or with a declared sparsity `pattern` (m, n) bool."""
 
-    def __init__(self, name, timed: _Timed, n_x: int, n_out: int, opts, pattern: np.ndarray | None,
-                 sparsity: ca.Sparsity):
+    def __init__(
+        self,
+        name,
+        timed: _Timed,
+        n_x: int,
+        n_out: int,
+        opts,
+        pattern: np.ndarray | None,
+        sparsity: ca.Sparsity,
+    ):
         ca.Callback.__init__(self)
         self.timed, self.n_x, self.n_out, self.sparsity = timed, n_x, n_out, sparsity
         self.pattern_t = None if pattern is None else pattern.T
@@ -159,8 +167,12 @@ class _Hessian(ca.Callback):
         return 1
 
     def get_sparsity_in(self, i):
-        return [ca.Sparsity.dense(self.n_x, 1), ca.Sparsity.dense(0, 1), ca.Sparsity.dense(1, 1),
-                ca.Sparsity.dense(self.n_g, 1)][i]
+        return [
+            ca.Sparsity.dense(self.n_x, 1),
+            ca.Sparsity.dense(0, 1),
+            ca.Sparsity.dense(1, 1),
+            ca.Sparsity.dense(self.n_g, 1),
+        ][i]
 
     def get_sparsity_out(self, i):
         return ca.Sparsity.upper(self.n_x)
@@ -181,11 +193,25 @@ class _Hessian(ca.Callback):
 Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 
 
-def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
-          lbg: np.ndarray, ubg: np.ndarray, max_iter: int = 500, tol: float = 1e-7, warm: bool = False,
-          hessian: Hessian | None = None, options: dict | None = None, lam_g0: np.ndarray | None = None,
-          lam_x0: np.ndarray | None = None, pattern: np.ndarray | None = None,
-          predict: bool = False) -> NLPResult:
+def solve(
+    cost: Rows,
+    constraints: Rows,
+    n_constraints: int,
+    x0: np.ndarray,
+    lbx: np.ndarray,
+    ubx: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    max_iter: int = 500,
+    tol: float = 1e-7,
+    warm: bool = False,
+    hessian: Hessian | None = None,
+    options: dict | None = None,
+    lam_g0: np.ndarray | None = None,
+    lam_x0: np.ndarray | None = None,
+    pattern: np.ndarray | None = None,
+    predict: bool = False,
+) -> NLPResult:
     """Minimise cost(x) s.t. lbg ≤ constraints(x) ≤ ubg, lbx ≤ x ≤ ubx, from x0 (exact Hessian of the
     Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
     sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
@@ -196,10 +222,25 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     if predict and hessian is not None and lam_g0 is not None:
         step = sqp_step(cost, constraints, hessian, x0, lam_g0, lbx, ubx, lbg, ubg)
         if step is not None:  # its point and row multipliers; the bounds' from before (the QP's too: one
-            try:              # atlas kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
-                result = solve(cost, constraints, n_constraints, step[0], lbx, ubx, lbg, ubg,
-                               min(max_iter, PREDICTED_MAX_ITER), tol, warm, hessian, options, step[1],
-                               lam_x0, pattern)
+            try:  # atlas kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
+                result = solve(
+                    cost,
+                    constraints,
+                    n_constraints,
+                    step[0],
+                    lbx,
+                    ubx,
+                    lbg,
+                    ubg,
+                    min(max_iter, PREDICTED_MAX_ITER),
+                    tol,
+                    warm,
+                    hessian,
+                    options,
+                    step[1],
+                    lam_x0,
+                    pattern,
+                )
                 result.seconds = time.perf_counter() - start  # the SQP step's time counts as the solver's
                 return result
             except (SolverFailed, InfeasibleTask) as exc:  # then from the start point as given
@@ -207,23 +248,36 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
     g_cb = _Function("constraints", constraints, n_x, n_constraints, pattern)
     x = ca.MX.sym("X", n_x)
-    opts = {"ipopt.hessian_approximation": "limited-memory" if hessian is None else "exact",
-            "ipopt.max_iter": int(max_iter),
-            "ipopt.tol": tol, "ipopt.constr_viol_tol": 1e-8, "ipopt.acceptable_tol": 1e-5,
-            "ipopt.acceptable_constr_viol_tol": 1e-7, "ipopt.print_level": 0, "ipopt.sb": "yes",
-            "print_time": False, "ipopt.bound_relax_factor": 0.0,
-            "ipopt.mu_strategy": "adaptive"}  # measured: ~half the iterations of "monotone" on our grids
+    opts = {
+        "ipopt.hessian_approximation": "limited-memory" if hessian is None else "exact",
+        "ipopt.max_iter": int(max_iter),
+        "ipopt.tol": tol,
+        "ipopt.constr_viol_tol": 1e-8,
+        "ipopt.acceptable_tol": 1e-5,
+        "ipopt.acceptable_constr_viol_tol": 1e-7,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "ipopt.bound_relax_factor": 0.0,
+        "ipopt.mu_strategy": "adaptive",
+    }  # measured: ~half the iterations of "monotone" on our grids
     if warm:
         opts["ipopt.mu_init"] = 1e-4
     if lam_g0 is not None:  # primal-dual warm start from a neighbouring problem's solution
-        opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
-                     "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
-                     "ipopt.warm_start_mult_bound_push": 1e-9,
-                     # next to an optimum with more active rows than variables (the minimum-time step: 64 and
-                     # 2 bounds for 61), a permanent δ_c on the constraint block: measured 26 → 22 iterations
-                     # and a third of IPOPT's time on a step 1 cm longer (fewer inertia corrections); no gain
-                     # from a cold start
-                     "ipopt.perturb_always_cd": "yes"})
+        opts.update(
+            {
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": 1e-6,
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_slack_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+                # next to an optimum with more active rows than variables (the minimum-time step: 64 and
+                # 2 bounds for 61), a permanent δ_c on the constraint block: measured 26 → 22 iterations
+                # and a third of IPOPT's time on a step 1 cm longer (fewer inertia corrections); no gain
+                # from a cold start
+                "ipopt.perturb_always_cd": "yes",
+            }
+        )
     opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
     h_cb = None
     if hessian is not None:
@@ -240,21 +294,45 @@ def solve(cost: Rows, constraints: Rows, n_constraints: int, x0: np.ndarray, lbx
     status = str(stats.get("return_status"))
     iterations = int(stats.get("iter_count", -1))
     if status in INFEASIBLE:
-        raise InfeasibleTask(f"IPOPT: {status} after {iterations} iterations — the task's constraints cannot "
-                             "all be met (check step length, limits, margins)", iterations=iterations)
+        raise InfeasibleTask(
+            f"IPOPT: {status} after {iterations} iterations — the task's constraints cannot "
+            "all be met (check step length, limits, margins)",
+            iterations=iterations,
+        )
     if status not in SUCCESS:
-        raise SolverFailed(f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})",
-                           x=np.asarray(sol["x"]).ravel(), iterations=iterations, seconds=seconds)
+        raise SolverFailed(
+            f"IPOPT: {status} after {iterations} iterations (max_iter={max_iter})",
+            x=np.asarray(sol["x"]).ravel(),
+            iterations=iterations,
+            seconds=seconds,
+        )
     xs = np.asarray(sol["x"]).ravel()
     evaluation_seconds = f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0)
-    return NLPResult(x=xs, cost=float(sol["f"]), status=status, iterations=iterations + wasted,
-                     seconds=seconds, evaluation_seconds=evaluation_seconds, evaluations=g_cb.timed.calls,
-                     lam_g=np.asarray(sol["lam_g"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel())
+    return NLPResult(
+        x=xs,
+        cost=float(sol["f"]),
+        status=status,
+        iterations=iterations + wasted,
+        seconds=seconds,
+        evaluation_seconds=evaluation_seconds,
+        evaluations=g_cb.timed.calls,
+        lam_g=np.asarray(sol["lam_g"]).ravel(),
+        lam_x=np.asarray(sol["lam_x"]).ravel(),
+    )
 
 
-def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam_g: np.ndarray,
-             lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-             near: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def sqp_step(
+    cost: Rows,
+    constraints: Rows,
+    hessian: Hessian,
+    x: np.ndarray,
+    lam_g: np.ndarray,
+    lbx: np.ndarray,
+    ubx: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    near: float = 0.1,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """One step of sequential quadratic programming from (x, λ): min ½dᵀHd + ∇fᵀd over the rows linearised
     at x, lbg ≤ g + Jd ≤ ubg and lbx ≤ x + d ≤ ubx; H = ∇²L(x, λ) with its eigenvalues floored at 10⁻⁶ of the
     largest (a convex QP), only the rows within `near` of a bound (one step of a nearby task does not reach
@@ -271,11 +349,21 @@ def sqp_step(cost: Rows, constraints: Rows, hessian: Hessian, x: np.ndarray, lam
     h = (v * np.maximum(w, 1e-6 * max(1.0, float(np.abs(w).max())))) @ v.T
     rows = np.flatnonzero((g > ubg - near) | (g < lbg + near))
     big = 1e20  # a finite infinity for the QP solver (qpOASES took ~30 % longer with np.inf)
-    qp = ca.conic("sqp_step", "proxqp", {"h": ca.Sparsity.dense(x.size, x.size),
-                                         "a": ca.Sparsity.dense(rows.size, x.size)},
-                  {"proxqp": {"eps_abs": 1e-9}, "error_on_fail": False})
-    sol = qp(h=h, g=grad, a=jac[rows], lba=np.maximum(lbg[rows] - g[rows], -big),
-             uba=np.minimum(ubg[rows] - g[rows], big), lbx=lbx - x, ubx=ubx - x)
+    qp = ca.conic(
+        "sqp_step",
+        "proxqp",
+        {"h": ca.Sparsity.dense(x.size, x.size), "a": ca.Sparsity.dense(rows.size, x.size)},
+        {"proxqp": {"eps_abs": 1e-9}, "error_on_fail": False},
+    )
+    sol = qp(
+        h=h,
+        g=grad,
+        a=jac[rows],
+        lba=np.maximum(lbg[rows] - g[rows], -big),
+        uba=np.minimum(ubg[rows] - g[rows], big),
+        lbx=lbx - x,
+        ubx=ubx - x,
+    )
     if not qp.stats().get("success", False):
         return None
     lam = np.zeros(g.size)

@@ -27,16 +27,20 @@ from safemotion.trajectory.bspline import SplineBasis
 from safemotion.trajectory.motion import Motion
 
 
-def _state_functions(name: str, model: SymbolicModel, rows: ca.SX,
-                     native: bool) -> tuple[ca.Function, ca.Function]:
+def _state_functions(
+    name: str, model: SymbolicModel, rows: ca.SX, native: bool
+) -> tuple[ca.Function, ca.Function]:
     """(q, q̇, q̈, window) → (rows, d rows/ds) and (q, q̇, q̈, window, w) → d²(wᵀ rows)/ds², s = (q, q̇, q̈);
     compiled. `window` is the swing window w(τ), a known function of the instant (not of X). (The rows
     alone: `StateRows.values_function`, compiled when first needed.)"""
     state = ca.vertcat(model.q, model.dq, model.ddq)
     w = ca.SX.sym("w", rows.shape[0])
     f = ca.Function(name, [model.q, model.dq, model.ddq, model.window], [rows, ca.jacobian(rows, state)])
-    h = ca.Function(f"{name}_hessian", [model.q, model.dq, model.ddq, model.window, w],
-                    [ca.densify(ca.hessian(ca.dot(w, rows), state)[0])])
+    h = ca.Function(
+        f"{name}_hessian",
+        [model.q, model.dq, model.ddq, model.window, w],
+        [ca.densify(ca.hessian(ca.dot(w, rows), state)[0])],
+    )
     return (compiled(f), compiled(h)) if native else (f, h)
 
 
@@ -54,8 +58,10 @@ class _Numeric:
     def __init__(self, f: ca.Function):
         self.buffer, self.run = f.buffer()
         self.shapes = [f.sparsity_out(i).shape for i in range(f.n_out())]
-        self.nonzeros = [np.array(f.sparsity_out(i).row()) + shape[0] * np.array(f.sparsity_out(i).get_col())
-                         for i, shape in enumerate(self.shapes)]  # column-major flat index of each nonzero
+        self.nonzeros = [
+            np.array(f.sparsity_out(i).row()) + shape[0] * np.array(f.sparsity_out(i).get_col())
+            for i, shape in enumerate(self.shapes)
+        ]  # column-major flat index of each nonzero
         self.results = [np.zeros(flat.size) for flat in self.nonzeros]
         for i, r in enumerate(self.results):
             self.buffer.set_res(i, memoryview(r))
@@ -140,7 +146,7 @@ class StateRows:
         support = [self.basis.matrix(tau, d) != 0 for d in range(3)]  # (N, ns) each
         out = np.zeros((len(tau), self.n_rows, nj, ns), bool)
         for d in range(3):
-            out |= dep[None, :, d * nj:(d + 1) * nj, None] & support[d][:, None, None, :]
+            out |= dep[None, :, d * nj : (d + 1) * nj, None] & support[d][:, None, None, :]
         t_dep = np.broadcast_to(dep[:, nj:].any(axis=1), (len(tau), self.n_rows))
         return np.concatenate([out.reshape(len(tau), self.n_rows, nj * ns), t_dep[:, :, None]], axis=2)
 
@@ -172,7 +178,7 @@ class StateRows:
         out[:-1, :-1] = h_pp.reshape(nj * ns, nj * ns)
         out[:-1, -1] = out[-1, :-1] = np.einsum("ndi,ndj->ji", a, u).ravel()
         out[-1, -1] = np.einsum("ndj,ndj->", c, u)
-        g_d, g_a = gamma[:, nj:2 * nj], gamma[:, 2 * nj:]  # (N, nj)
+        g_d, g_a = gamma[:, nj : 2 * nj], gamma[:, 2 * nj :]  # (N, nj)
         cross = -(g_d.T @ b1 / duration**2 + 2 * (g_a.T @ b2) / duration**3).ravel()
         out[:-1, -1] += cross
         out[-1, :-1] += cross
@@ -192,10 +198,12 @@ class StateRows:
         p, duration, (b0, b1, b2), (q, dq, ddq, window), values, jac = evaluated
         nj = p.shape[0]
         jac = jac[rows, instants]  # (C, 3·n_j)
-        jq, jdq, jddq = jac[:, :nj], jac[:, nj:2 * nj], jac[:, 2 * nj:]
-        d_p = (jq[:, :, None] * b0[instants][:, None, :]
-               + jdq[:, :, None] * b1[instants][:, None, :] / duration
-               + jddq[:, :, None] * b2[instants][:, None, :] / duration**2).reshape(rows.size, -1)
+        jq, jdq, jddq = jac[:, :nj], jac[:, nj : 2 * nj], jac[:, 2 * nj :]
+        d_p = (
+            jq[:, :, None] * b0[instants][:, None, :]
+            + jdq[:, :, None] * b1[instants][:, None, :] / duration
+            + jddq[:, :, None] * b2[instants][:, None, :] / duration**2
+        ).reshape(rows.size, -1)
         d_t = -(np.sum(jdq * dq.T[instants], axis=1) + 2 * np.sum(jddq * ddq.T[instants], axis=1)) / duration
         return values[rows, instants], np.concatenate([d_p, d_t[:, None]], axis=1)
 
@@ -212,9 +220,12 @@ class StateRows:
         values = values.T  # (N, R)
         nj, ns = p.shape
         jac = jac.transpose(1, 0, 2)  # (N, R, 36)
-        jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj:2 * nj], jac[:, :, 2 * nj:]
-        d_p = (np.einsum("nrj,ni->nrji", jq, b0) + np.einsum("nrj,ni->nrji", jdq, b1) / duration
-               + np.einsum("nrj,ni->nrji", jddq, b2) / duration**2).reshape(n, self.n_rows, nj * ns)
+        jq, jdq, jddq = jac[:, :, :nj], jac[:, :, nj : 2 * nj], jac[:, :, 2 * nj :]
+        d_p = (
+            np.einsum("nrj,ni->nrji", jq, b0)
+            + np.einsum("nrj,ni->nrji", jdq, b1) / duration
+            + np.einsum("nrj,ni->nrji", jddq, b2) / duration**2
+        ).reshape(n, self.n_rows, nj * ns)
         d_t = -(np.einsum("nrj,jn->nr", jdq, dq) + 2 * np.einsum("nrj,jn->nr", jddq, ddq)) / duration
         return values, np.concatenate([d_p, d_t[:, :, None]], axis=2)
 
@@ -244,16 +255,32 @@ class Problem:
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
         power = StateRows.build("plan_power", model, values["power"], basis, native)
-        conditions = [StateRows.build(_condition_name(model, c.quantity(values)), model, c.quantity(values),
-                                      basis, native) for c in task.conditions]
+        conditions = [
+            StateRows.build(
+                _condition_name(model, c.quantity(values)), model, c.quantity(values), basis, native
+            )
+            for c in task.conditions
+        ]
         nodes, weights = np.polynomial.legendre.leggauss(8)
         u = basis.breakpoints
         tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         w = np.concatenate([weights / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
-        certifier = Certifier.build(robot, task.support, task.n_coefficients, task.continuous, model=model,
-                                    safety=task.safety)
-        return Problem(robot, task, model, basis, infos, np.array([c.scale for c in infos]), continuous,
-                       power, conditions, certifier, (tau, w))
+        certifier = Certifier.build(
+            robot, task.support, task.n_coefficients, task.continuous, model=model, safety=task.safety
+        )
+        return Problem(
+            robot,
+            task,
+            model,
+            basis,
+            infos,
+            np.array([c.scale for c in infos]),
+            continuous,
+            power,
+            conditions,
+            certifier,
+            (tau, w),
+        )
 
     @property
     def n_x(self) -> int:
@@ -275,8 +302,9 @@ class Problem:
         g, _ = self.continuous(x, rng.uniform(size=5), False)
         width = np.zeros(len(names))
         width[i] = -(g[0, i] + g[0, twin[i]]) / self.scales[i]
-        if not np.allclose(g[:, i] + g[:, twin[i]] + width[i] * self.scales[i], 0.0,
-                           atol=1e-9 * self.scales[i].max()):
+        if not np.allclose(
+            g[:, i] + g[:, twin[i]] + width[i] * self.scales[i], 0.0, atol=1e-9 * self.scales[i].max()
+        ):
             raise AssertionError("rows named as the two sides of one bound are not mirror images")
         return twin, width
 
@@ -321,8 +349,9 @@ class Problem:
             for end, column in zip(self.task.fixed_ends, (0, ns - 1)):
                 idx = np.arange(len(end)) * ns + column
                 if np.any(np.asarray(end) < lo[idx] - 1e-12) or np.any(np.asarray(end) > hi[idx] + 1e-12):
-                    raise InvalidInput(f"fixed end posture {np.round(end, 4).tolist()} rad is outside the "
-                                       "joint limits")
+                    raise InvalidInput(
+                        f"fixed end posture {np.round(end, 4).tolist()} rad is outside the joint limits"
+                    )
                 lo[idx] = hi[idx] = end
         return lo, hi
 
@@ -340,17 +369,25 @@ class Problem:
                 p[:, 0], p[:, -1] = self.task.fixed_ends
                 inner = path - np.outer(m[:, 0], p[:, 0]) - np.outer(m[:, -1], p[:, -1])
                 p[:, 1:-1] = np.linalg.lstsq(m[:, 1:-1], inner, rcond=None)[0].T
-            return np.concatenate([np.clip(p, lo[:, None], hi[:, None]).ravel(),
-                                   [self.task.initial_duration]])
+            return np.concatenate(
+                [np.clip(p, lo[:, None], hi[:, None]).ravel(), [self.task.initial_duration]]
+            )
         if self.task.fixed_ends is not None:  # straight from one end to the other
             a, b = (np.asarray(e, float) for e in self.task.fixed_ends)
             s = np.linspace(0.0, 1.0, self.basis.n_coefficients)
-            return np.concatenate([(a[:, None] + (b - a)[:, None] * s[None, :]).ravel(),
-                                   [self.task.initial_duration]])
+            return np.concatenate(
+                [(a[:, None] + (b - a)[:, None] * s[None, :]).ravel(), [self.task.initial_duration]]
+            )
         return np.concatenate([np.repeat(posture, self.basis.n_coefficients), [self.task.initial_duration]])
 
     def motion(self, x: np.ndarray, **fields) -> Motion:
-        return Motion.from_parameters(x, self.basis.n_coefficients, robot=self.robot.description,
-                                      support=self.task.support, joints=tuple(self.robot.leg_joints),
-                                      fixed_joints=dict(self.robot.fixed_joints), task=self.task.describe(),
-                                      **fields)
+        return Motion.from_parameters(
+            x,
+            self.basis.n_coefficients,
+            robot=self.robot.description,
+            support=self.task.support,
+            joints=tuple(self.robot.leg_joints),
+            fixed_joints=dict(self.robot.fixed_joints),
+            task=self.task.describe(),
+            **fields,
+        )

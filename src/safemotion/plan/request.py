@@ -49,8 +49,10 @@ class PlanRequest:
     def options(self) -> dict:
         """The keyword options of the method's function; refuses the combinations that do not apply."""
         if self.task not in TASKS or self.method not in METHODS:
-            raise SafeMotionError(f"unknown task {self.task!r} or method {self.method!r}: expected one of "
-                                  f"{TASKS} and one of {tuple(METHODS)}")
+            raise SafeMotionError(
+                f"unknown task {self.task!r} or method {self.method!r}: expected one of "
+                f"{TASKS} and one of {tuple(METHODS)}"
+            )
         options: dict = {"margin": self.margin}
         if self.grid is not None:
             if self.method == "guaranteed":
@@ -60,9 +62,11 @@ class PlanRequest:
             options["intervals"] = self.intervals
         if self.warm is not None:
             from safemotion.trajectory.motion import Motion
+
             if self.method != "exchange" or self.uncertain:
-                raise SafeMotionError("--warm starts the exchange method (--method exchange, "
-                                      "without --uncertain)")
+                raise SafeMotionError(
+                    "--warm starts the exchange method (--method exchange, without --uncertain)"
+                )
             options["warm"] = Motion.load(self.warm)
         if self.uncertain and self.method != "exchange":
             raise SafeMotionError("--uncertain plans with the exchange method (--method exchange)")
@@ -73,13 +77,31 @@ class PlanRequest:
         cost = self.cost or DEFAULT_COST[self.task]
         if self.task == "kick":
             from safemotion.tasks.kick import kick_task
-            return kick_task(robot, x=self.x_m, h=self.h_m, support=self.support, cost=cost,
-                             duration=self.duration_s, contact=self.contact, safety=self.safety,
-                             n_coefficients=self.n_coefficients)
+
+            return kick_task(
+                robot,
+                x=self.x_m,
+                h=self.h_m,
+                support=self.support,
+                cost=cost,
+                duration=self.duration_s,
+                contact=self.contact,
+                safety=self.safety,
+                n_coefficients=self.n_coefficients,
+            )
         from safemotion.tasks.step import step_task
-        return step_task(robot, support=self.support, cost=cost, length=self.length_m,
-                         clearance=self.clearance_m, contact=self.contact, safety=self.safety,
-                         n_coefficients=self.n_coefficients, duration=self.duration_s)
+
+        return step_task(
+            robot,
+            support=self.support,
+            cost=cost,
+            length=self.length_m,
+            clearance=self.clearance_m,
+            contact=self.contact,
+            safety=self.safety,
+            n_coefficients=self.n_coefficients,
+            duration=self.duration_s,
+        )
 
 
 def plan_request(robot: Robot, request: PlanRequest, progress: Progress = quiet) -> PlanResult:
@@ -89,6 +111,7 @@ def plan_request(robot: Robot, request: PlanRequest, progress: Progress = quiet)
     if request.uncertain:
         from safemotion.certify.uncertainty import Uncertainty
         from safemotion.plan.robust import robust_exchange
+
         options.pop("intervals", None)
         return robust_exchange(problem, Uncertainty.parse(request.uncertain), progress=progress, **options)
     return plan(problem, request.method, progress=progress, **options)

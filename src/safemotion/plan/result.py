@@ -52,17 +52,34 @@ class Round:
     @staticmethod
     def of(solved: NLPResult, cert: Certificate | None, **details) -> "Round":
         """The round of the solve `solved`, its optimum certified by `cert` (None: not certified)."""
-        proven = {} if cert is None else {"certification_s": cert.stats["seconds"],
-                                          "certificate": cert.status,
-                                          "worst_margin_pct": float(cert.margins().min())}
-        return Round(solved, solved.iterations, solved.cost, solved.status, solved.rows,
-                     solved.seconds - solved.evaluation_seconds, solved.evaluation_seconds,
-                     **proven, **details)
+        proven = (
+            {}
+            if cert is None
+            else {
+                "certification_s": cert.stats["seconds"],
+                "certificate": cert.status,
+                "worst_margin_pct": float(cert.margins().min()),
+            }
+        )
+        return Round(
+            solved,
+            solved.iterations,
+            solved.cost,
+            solved.status,
+            solved.rows,
+            solved.seconds - solved.evaluation_seconds,
+            solved.evaluation_seconds,
+            **proven,
+            **details,
+        )
 
     def record(self) -> dict:
         """The JSON-ready entry (key order: the fields')."""
-        return {f.name: getattr(self, f.name) for f in fields(self)
-                if f.metadata.get("recorded", True) and getattr(self, f.name) is not None}
+        return {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.metadata.get("recorded", True) and getattr(self, f.name) is not None
+        }
 
 
 @dataclass
@@ -89,27 +106,50 @@ def certify(problem: Problem, x: np.ndarray, intervals: int) -> Certificate:
     return problem.certifier.certify(motion, intervals=intervals, pieces=max(2, math.ceil(96 / intervals)))
 
 
-def finish(problem: Problem, method: str, cert: Certificate, rounds: list[Round], start: float,
-           n_continuous: int, margin: Margin, details: dict | None = None) -> PlanResult:
+def finish(
+    problem: Problem,
+    method: str,
+    cert: Certificate,
+    rounds: list[Round],
+    start: float,
+    n_continuous: int,
+    margin: Margin,
+    details: dict | None = None,
+) -> PlanResult:
     """The result of a plan: the last round's optimum with its certificate `cert`, bound; `start`: the
     `time.perf_counter()` when the plan started; `n_continuous`: continuous rows in the last round (before
     `ipopt_rows`); `details`: the method's own entries of the solver record."""
     x = rounds[-1].nlp.x
     records = [r.record() for r in rounds]
-    seconds = {"solver": sum(r.solver_s for r in rounds), "evaluations": sum(r.evaluations_s for r in rounds),
-               "certification": sum(r.certification_s for r in rounds), "total": time.perf_counter() - start}
+    seconds = {
+        "solver": sum(r.solver_s for r in rounds),
+        "evaluations": sum(r.evaluations_s for r in rounds),
+        "certification": sum(r.certification_s for r in rounds),
+        "total": time.perf_counter() - start,
+    }
     iterations = sum(r.iterations for r in rounds)
     n_constraints = n_continuous + Conditions(problem).size
     cost = problem.cost(x, False)[0]
-    solver = {"method": method, "nlp": "IPOPT (CasADi nlpsol), exact gradients and Hessian",
-              "iterations": iterations, "rounds": records, "cpu_s": seconds, "n_constraints": n_constraints,
-              **(details or {})}
+    solver = {
+        "method": method,
+        "nlp": "IPOPT (CasADi nlpsol), exact gradients and Hessian",
+        "iterations": iterations,
+        "rounds": records,
+        "cpu_s": seconds,
+        "n_constraints": n_constraints,
+        **(details or {}),
+    }
     unit = "s" if problem.task.cost == "duration" else "J"
     fraction = margin if isinstance(margin, float) else margin.describe()
-    motion = problem.motion(x, cost={"name": problem.task.cost, "value": cost, "unit": unit},
-                            margins={"fraction_of_range": fraction,
-                                     "planned_against": "limits shrunk by the margin",
-                                     "certified_against": "true limits"},
-                            solver=solver)
+    motion = problem.motion(
+        x,
+        cost={"name": problem.task.cost, "value": cost, "unit": unit},
+        margins={
+            "fraction_of_range": fraction,
+            "planned_against": "limits shrunk by the margin",
+            "certified_against": "true limits",
+        },
+        solver=solver,
+    )
     motion = bind(problem.robot, motion, cert)
     return PlanResult(method, motion, cert, cost, iterations, n_constraints, seconds, records)

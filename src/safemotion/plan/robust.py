@@ -36,8 +36,11 @@ def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
     model = build_model(problem.robot, task.support, uncertain=True)
     values = model.values()
     g, _ = constraint_expressions(model, values, task.continuous, task.safety)
-    f = ca.Function("dg_dtheta", [model.q, model.dq, model.ddq, model.window, model.theta],
-                    [ca.densify(ca.jacobian(g, model.theta))]).map(INSTANTS)
+    f = ca.Function(
+        "dg_dtheta",
+        [model.q, model.dq, model.ddq, model.window, model.theta],
+        [ca.densify(ca.jacobian(g, model.theta))],
+    ).map(INSTANTS)
     lo, hi = uncertainty.box(model)
     radius = (hi - lo) / 2
     tau = np.linspace(0.0, 1.0, INSTANTS)
@@ -51,11 +54,18 @@ def uncertainty_room(problem: Problem, uncertainty: Uncertainty):
         jac = np.array(f(*states, window, np.zeros((radius.size, INSTANTS))))
         jac = jac.reshape(g.numel(), INSTANTS, radius.size)  # mapped: columns [J(τ_0) | J(τ_1) | …]
         return (np.abs(jac) @ radius).T / problem.scales[None, :]
+
     return room
 
 
-def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, margin: float = DEFAULT_MARGIN,
-                    max_rounds: int = 5, progress: Progress = quiet) -> PlanResult:
+def robust_exchange(
+    problem: Problem,
+    uncertainty: Uncertainty,
+    n: int = 13,
+    margin: float = DEFAULT_MARGIN,
+    max_rounds: int = 5,
+    progress: Progress = quiet,
+) -> PlanResult:
     """The exchange method with room for `uncertainty` until the motion is certified for the whole box."""
     safety = uncertainty.safety(problem.task.safety, problem.robot)
     if safety != problem.task.safety:
@@ -65,25 +75,42 @@ def robust_exchange(problem: Problem, uncertainty: Uncertainty, n: int = 13, mar
     factor = 1.0
     for r in range(1, max_rounds + 1):
         room = np.minimum(factor * room_at(result.motion.parameters), 0.45 - margin)
-        progress(f"robust round {r}: room ×{factor:g} for {uncertainty.to_dict()} "
-                 f"(up to {room.max() * 100:.2g} % of a range)")
+        progress(
+            f"robust round {r}: room ×{factor:g} for {uncertainty.to_dict()} "
+            f"(up to {room.max() * 100:.2g} % of a range)"
+        )
         try:
-            result = exchange(problem, n, RowMargins(margin, np.linspace(0.0, 1.0, INSTANTS), room),
-                              x0=result.motion.parameters, progress=progress)
+            result = exchange(
+                problem,
+                n,
+                RowMargins(margin, np.linspace(0.0, 1.0, INSTANTS), room),
+                x0=result.motion.parameters,
+                progress=progress,
+            )
         except InfeasibleTask as exc:
-            raise InfeasibleTask(f"no motion of this task leaves room for the uncertainty "
-                                 f"{uncertainty.to_dict()} (×{factor:g} of the first-order change): "
-                                 f"{exc}") from exc
-        cert, sensitivity = certify_uncertain(problem.robot, result.motion, uncertainty,
-                                              problem.task.continuous, safety=problem.task.safety)
+            raise InfeasibleTask(
+                f"no motion of this task leaves room for the uncertainty "
+                f"{uncertainty.to_dict()} (×{factor:g} of the first-order change): "
+                f"{exc}"
+            ) from exc
+        cert, sensitivity = certify_uncertain(
+            problem.robot, result.motion, uncertainty, problem.task.continuous, safety=problem.task.safety
+        )
         progress(f"robust round {r}: cost {result.cost:.5g}, {cert.status} for every robot in the box")
         if cert.certified:
             task = {**result.motion.task, "uncertainty": uncertainty.to_dict()}
             motion = bind(problem.robot, result.motion.with_(task=task), cert)
-            return replace(result, method="exchange (robust)", motion=motion, certificate=cert,
-                           rounds=result.rounds + [{"robust_round": r, "room_factor": factor,
-                                                    "sensitivity": sensitivity}])
+            return replace(
+                result,
+                method="exchange (robust)",
+                motion=motion,
+                certificate=cert,
+                rounds=result.rounds
+                + [{"robust_round": r, "room_factor": factor, "sensitivity": sensitivity}],
+            )
         factor *= 2
-    raise SafeMotionError(f"no motion certified for every robot in {uncertainty.to_dict()} after "
-                          f"{max_rounds} robust rounds; the last one was not (try a smaller uncertainty or a "
-                          "slower task)")
+    raise SafeMotionError(
+        f"no motion certified for every robot in {uncertainty.to_dict()} after "
+        f"{max_rounds} robust rounds; the last one was not (try a smaller uncertainty or a "
+        "slower task)"
+    )

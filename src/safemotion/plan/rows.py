@@ -53,7 +53,7 @@ class Conditions:
     def hessian(self, x: np.ndarray, lam: np.ndarray) -> np.ndarray:
         out, start = np.zeros((x.size, x.size)), self.periodic.shape[0]
         for cond, rows in zip(self.problem.task.conditions, self.problem.conditions):
-            out += rows.hessian(x, np.array([cond.tau]), lam[None, start:start + cond.size])
+            out += rows.hessian(x, np.array([cond.tau]), lam[None, start : start + cond.size])
             start += cond.size
         return out
 
@@ -76,13 +76,14 @@ class InstantRows:
         self.flat = np.flatnonzero(self.mask.ravel())
 
     @staticmethod
-    def grid_and_extra(problem: Problem, grid: np.ndarray, tau: np.ndarray,
-                       rows: np.ndarray) -> "InstantRows":
+    def grid_and_extra(
+        problem: Problem, grid: np.ndarray, tau: np.ndarray, rows: np.ndarray
+    ) -> "InstantRows":
         """Every row at the instants `grid`, then row rows[c] alone at instant tau[c] (the exchange
         method's rows)."""
         instants = np.concatenate([grid, tau])
         mask = np.zeros((instants.size, len(problem.infos)), bool)
-        mask[:grid.size] = True
+        mask[: grid.size] = True
         mask[grid.size + np.arange(tau.size), rows] = True
         return InstantRows(problem, instants, mask)
 
@@ -118,8 +119,9 @@ class InstantRows:
         return self.problem.continuous.hessian(x, self.tau, weights)
 
 
-def ipopt_rows(problem: Problem, rows: ContinuousRows,
-               upper: np.ndarray) -> tuple[ContinuousRows, np.ndarray, np.ndarray, np.ndarray]:
+def ipopt_rows(
+    problem: Problem, rows: ContinuousRows, upper: np.ndarray
+) -> tuple[ContinuousRows, np.ndarray, np.ndarray, np.ndarray]:
     """The rows handed to IPOPT: (rows to evaluate, indices of the handed ones among them, their lower and
     upper limits), for `rows` ≤ `upper`.
 
@@ -157,8 +159,15 @@ def row_values(problem: Problem, x: np.ndarray, tau: np.ndarray, rows: np.ndarra
     return values[index, rows] / problem.scales[rows]
 
 
-def polish_maxima(problem: Problem, x: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                  rows: np.ndarray, step: float = 1e-5) -> tuple[np.ndarray, np.ndarray]:
+def polish_maxima(
+    problem: Problem,
+    x: np.ndarray,
+    tau: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    rows: np.ndarray,
+    step: float = 1e-5,
+) -> tuple[np.ndarray, np.ndarray]:
     """Newton steps on g_rows(X, ·) inside [lo, hi] (normalised time; g smooth there) from τ, each accepted
     only if g increases: (τ, g/scale) of the local maxima, all pairs at once."""
     h = step

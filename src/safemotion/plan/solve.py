@@ -22,8 +22,13 @@ class SolveOptions:
     predict: bool = False  # IPOPT starts one SQP step from `previous` (`nlp.sqp_step`)
 
 
-def solve(problem: Problem, rows: ContinuousRows, upper: np.ndarray, x0: np.ndarray,
-          options: SolveOptions = SolveOptions()) -> nlp.NLPResult:
+def solve(
+    problem: Problem,
+    rows: ContinuousRows,
+    upper: np.ndarray,
+    x0: np.ndarray,
+    options: SolveOptions = SolveOptions(),
+) -> nlp.NLPResult:
     """IPOPT from X = x0 on the task's conditions and the continuous `rows` ≤ `upper` (fractions of each
     range), as handed over by `ipopt_rows`, with the declared Jacobian sparsity (a smaller KKT system for
     MUMPS) and the exact Hessian. The result's `rows`: how many continuous rows IPOPT saw."""
@@ -44,14 +49,27 @@ def solve(problem: Problem, rows: ContinuousRows, upper: np.ndarray, x0: np.ndar
 
     def hessian(x: np.ndarray, sigma: float, lam: np.ndarray) -> np.ndarray:
         full = np.zeros(rows.size)
-        full[idx] = lam[cond.size:]  # a two-sided row's signed multiplier acts on its max row
-        return sigma * problem.cost_hessian(x) + cond.hessian(x, lam[:cond.size]) + rows.hessian(x, full)
+        full[idx] = lam[cond.size :]  # a two-sided row's signed multiplier acts on its max row
+        return sigma * problem.cost_hessian(x) + cond.hessian(x, lam[: cond.size]) + rows.hessian(x, full)
 
     lbg = np.concatenate([cond.lower, lower])
     ubg = np.concatenate([cond.upper, upper])
-    result = nlp.solve(problem.cost, values, lbg.size, x0, lbx, ubx, lbg, ubg, max_iter=options.max_iter,
-                       warm=options.warm, hessian=hessian, pattern=pattern, predict=options.predict,
-                       **_warm_multipliers(options.previous, lbg.size))
+    result = nlp.solve(
+        problem.cost,
+        values,
+        lbg.size,
+        x0,
+        lbx,
+        ubx,
+        lbg,
+        ubg,
+        max_iter=options.max_iter,
+        warm=options.warm,
+        hessian=hessian,
+        pattern=pattern,
+        predict=options.predict,
+        **_warm_multipliers(options.previous, lbg.size),
+    )
     result.rows = int(idx.size)
     return result
 
@@ -61,5 +79,5 @@ def _warm_multipliers(previous: nlp.NLPResult | None, n_rows: int) -> dict:
     if previous is None or previous.lam_g is None or previous.lam_g.size > n_rows:
         return {}
     lam = np.zeros(n_rows)
-    lam[:previous.lam_g.size] = previous.lam_g
+    lam[: previous.lam_g.size] = previous.lam_g
     return {"lam_g0": lam, "lam_x0": previous.lam_x}

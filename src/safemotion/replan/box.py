@@ -31,14 +31,17 @@ from safemotion.errors import InvalidInput
 from safemotion.interval.tape import IntervalTape
 
 SAGITTAL = ("ankle_pitch", "knee", "hip_pitch")  # thesis order of faces: swing ankle, knee, hip, then support
-LATERAL = "hip_roll"  # of the swing leg: the pitch joints alone cannot hold the contact point's lateral position
+LATERAL = (
+    "hip_roll"  # of the swing leg: the pitch joints alone cannot hold the contact point's lateral position
+)
 DEFAULT_INTERVALS = 144  # cover of [0, T]: the centre bound and the slopes meet per interval
 DEFAULT_PIECES = 8  # slope pieces per (span ∩ cover interval)
 FACE_TRIAL = 0.05  # rad: the box whose slopes give every face's extent alone (shape W)
 
 
-def box_parameters(joints, support: str, coefficient: int | None = None, n_coefficients: int = 5,
-                   lateral: bool = True):
+def box_parameters(
+    joints, support: str, coefficient: int | None = None, n_coefficients: int = 5, lateral: bool = True
+):
     """Names and X indices of the middle coefficient (or `coefficient`, 0-based) of hip pitch, knee and
     ankle pitch of both legs, in the thesis's order (swing ankle, swing knee, swing hip, support hip,
     support knee, support ankle), then — with `lateral` — the swing hip roll. Joint names are `r_`/`l_` +
@@ -49,17 +52,25 @@ def box_parameters(joints, support: str, coefficient: int | None = None, n_coeff
     thin band of ball positions (≈ 6 mm² per box, measured), six + the swing hip roll ≈ 10 times more."""
     coefficient = n_coefficients // 2 if coefficient is None else coefficient
     if not (1 <= coefficient <= n_coefficients - 2):
-        raise InvalidInput(f"coefficient must be an interior one, in [1, {n_coefficients - 2}], got {coefficient!r} "
-                           "(the first and last fix the start and end postures)")
+        raise InvalidInput(
+            f"coefficient must be an interior one, in [1, {n_coefficients - 2}], got {coefficient!r} "
+            "(the first and last fix the start and end postures)"
+        )
     swing, stance = ("l_", "r_") if support == "right" else ("r_", "l_")
-    wanted = [swing + j for j in SAGITTAL] + [stance + j for j in reversed(SAGITTAL)] + ([swing + LATERAL] * lateral)
+    wanted = (
+        [swing + j for j in SAGITTAL]
+        + [stance + j for j in reversed(SAGITTAL)]
+        + ([swing + LATERAL] * lateral)
+    )
     missing = [j for j in wanted if j not in joints]
     if missing:
-        raise InvalidInput(f"joints {missing} not in the motion's joints {list(joints)}; "
-                           "pass the parameters explicitly")
+        raise InvalidInput(
+            f"joints {missing} not in the motion's joints {list(joints)}; pass the parameters explicitly"
+        )
     joints = list(joints)
-    return [f"{j}[{coefficient}]" for j in wanted], np.array([joints.index(j) * n_coefficients + coefficient
-                                                            for j in wanted])
+    return [f"{j}[{coefficient}]" for j in wanted], np.array(
+        [joints.index(j) * n_coefficients + coefficient for j in wanted]
+    )
 
 
 @dataclass
@@ -97,52 +108,89 @@ class ParameterBox:
         x = np.asarray(x, float)
         fixed = np.ones(self.centre.size, bool)
         fixed[self.indices] = False
-        return bool(x.shape == self.centre.shape and np.array_equal(x[fixed], self.centre[fixed])
-                    and np.all(x >= self.lower) and np.all(x <= self.upper))
+        return bool(
+            x.shape == self.centre.shape
+            and np.array_equal(x[fixed], self.centre[fixed])
+            and np.all(x >= self.lower)
+            and np.all(x <= self.upper)
+        )
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, n_x) parameter vectors drawn uniformly from the box."""
         out = np.repeat(self.centre[None, :], n, axis=0)
-        out[:, self.indices] = rng.uniform(self.lower[self.indices], self.upper[self.indices], (n, self.indices.size))
+        out[:, self.indices] = rng.uniform(
+            self.lower[self.indices], self.upper[self.indices], (n, self.indices.size)
+        )
         return out
 
     def to_dict(self) -> dict:
-        return {"centre": self.centre.tolist(), "indices": self.indices.tolist(), "names": list(self.names),
-                "lower_offset": self.lower_offset.tolist(), "upper_offset": self.upper_offset.tolist(),
-                "certified": self.certified, "seconds": self.seconds, "history": self.history,
-                "certificate": self.certificate.summary().to_dict() if self.certificate is not None else None}
+        return {
+            "centre": self.centre.tolist(),
+            "indices": self.indices.tolist(),
+            "names": list(self.names),
+            "lower_offset": self.lower_offset.tolist(),
+            "upper_offset": self.upper_offset.tolist(),
+            "certified": self.certified,
+            "seconds": self.seconds,
+            "history": self.history,
+            "certificate": self.certificate.summary().to_dict() if self.certificate is not None else None,
+        }
 
     @staticmethod
     def from_dict(d: dict) -> "ParameterBox":
         cert = d.get("certificate")
-        return ParameterBox(np.array(d["centre"], float), np.array(d["indices"], int), list(d["names"]),
-                            np.array(d["lower_offset"], float), np.array(d["upper_offset"], float),
-                            Certificate.from_dict(cert) if cert else None, list(d.get("history", [])),
-                            float(d.get("seconds", 0.0)))
+        return ParameterBox(
+            np.array(d["centre"], float),
+            np.array(d["indices"], int),
+            list(d["names"]),
+            np.array(d["lower_offset"], float),
+            np.array(d["upper_offset"], float),
+            Certificate.from_dict(cert) if cert else None,
+            list(d.get("history", [])),
+            float(d.get("seconds", 0.0)),
+        )
 
 
 class BoxCertifier:
     """Proves parameter boxes for one certifier (robot, support, constraints) and one set of indices."""
 
-    def __init__(self, certifier: Certifier, indices: np.ndarray, intervals: int = DEFAULT_INTERVALS,
-                 pieces: int = DEFAULT_PIECES):
+    def __init__(
+        self,
+        certifier: Certifier,
+        indices: np.ndarray,
+        intervals: int = DEFAULT_INTERVALS,
+        pieces: int = DEFAULT_PIECES,
+    ):
         x, s, span, g = certifier.symbols
         indices = np.asarray(indices, int)
         n_x = x.numel()
-        if indices.ndim != 1 or indices.size == 0 or len(set(indices.tolist())) != indices.size \
-                or np.any(indices < 0) or np.any(indices >= n_x - 1):
-            raise InvalidInput(f"box parameters must be distinct coefficient indices in [0, {n_x - 1}), got {indices}")
+        if (
+            indices.ndim != 1
+            or indices.size == 0
+            or len(set(indices.tolist())) != indices.size
+            or np.any(indices < 0)
+            or np.any(indices >= n_x - 1)
+        ):
+            raise InvalidInput(
+                f"box parameters must be distinct coefficient indices in [0, {n_x - 1}), got {indices}"
+            )
         jac = ca.jacobian(g, ca.vertcat(*[x[int(i)] for i in indices]))
-        f = ca.Function("parameter_slopes", [x, s, span], [ca.densify(jac[:, i]) for i in range(indices.size)])
+        f = ca.Function(
+            "parameter_slopes", [x, s, span], [ca.densify(jac[:, i]) for i in range(indices.size)]
+        )
         self.certifier, self.indices, self.intervals = certifier, indices, int(intervals)
         self.tape = IntervalTape.of(f)
         self.lo, self.hi, self.ctx, self.groups = certifier.partition(self.intervals, pieces)
         self.evaluations = 0
 
-    def centre_bounds(self, x: np.ndarray, tightness: float = DEFAULT_TIGHTNESS, decide: bool = True) -> Certificate:
+    def centre_bounds(
+        self, x: np.ndarray, tightness: float = DEFAULT_TIGHTNESS, decide: bool = True
+    ) -> Certificate:
         """The centre's certificate on this box certifier's cover (`decide=False`: bounds to `tightness`
         without settling signs, for quantities that are not constraints)."""
-        return self.certifier._certify(np.asarray(x, float), float(x[-1]), self.intervals, tightness, 8, decide)
+        return self.certifier._certify(
+            np.asarray(x, float), float(x[-1]), self.intervals, tightness, 8, decide
+        )
 
     def slopes(self, x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures [J̲, J̄] of ∂g/∂X_i over the box × each time piece: arrays (m, n_g, n_pieces)."""
@@ -150,8 +198,9 @@ class BoxCertifier:
         x_lo[self.indices] -= lower
         x_hi[self.indices] += upper
         c = self.certifier
-        out = self.tape((x_lo, x_hi), (self.lo[None, :], self.hi[None, :]),
-                        (c.span_lo[self.ctx].T, c.span_hi[self.ctx].T))
+        out = self.tape(
+            (x_lo, x_hi), (self.lo[None, :], self.hi[None, :]), (c.span_lo[self.ctx].T, c.span_hi[self.ctx].T)
+        )
         self.evaluations += 1
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
@@ -171,21 +220,37 @@ class BoxCertifier:
         """Upper bounds (n_g, K) of every constraint over the box, from the centre's certificate."""
         return np.nextafter(centre.upper + self.increments(slopes, lower, upper), np.inf)
 
-    def certificate(self, centre: Certificate, lower: np.ndarray, upper: np.ndarray, x: np.ndarray) -> Certificate:
+    def certificate(
+        self, centre: Certificate, lower: np.ndarray, upper: np.ndarray, x: np.ndarray
+    ) -> Certificate:
         """The box's certificate: its own slopes, upper bounds for every X in the box; the centre's
         lower bounds (the centre is in the box)."""
         upper_bounds = self.prove(centre, self.slopes(x, lower, upper), lower, upper)
-        return Certificate(centre.constraints, centre.kinds, centre.scales, centre.cover, upper_bounds, centre.lower,
-                           centre.at, centre.argmax, centre.converged,
-                           {"method": "centre certificate + first-order slope enclosure over the box (replan.box)",
-                            "intervals": self.intervals, "pieces": int(self.lo.size)})
+        return Certificate(
+            centre.constraints,
+            centre.kinds,
+            centre.scales,
+            centre.cover,
+            upper_bounds,
+            centre.lower,
+            centre.at,
+            centre.argmax,
+            centre.converged,
+            {
+                "method": "centre certificate + first-order slope enclosure over the box (replan.box)",
+                "intervals": self.intervals,
+                "pieces": int(self.lo.size),
+            },
+        )
 
 
 def _check_centre(centre: Certificate) -> None:
     if not centre.certified:
         worst = min(centre.worst(), key=lambda r: r["margin_pct"])
-        raise InvalidInput(f"the box centre is not certified ({centre.status}: {worst['constraint']} margin "
-                           f"{worst['margin_pct']:.3g} %); a feasible box needs a certified centre")
+        raise InvalidInput(
+            f"the box centre is not certified ({centre.status}: {worst['constraint']} margin "
+            f"{worst['margin_pct']:.3g} %); a feasible box needs a certified centre"
+        )
 
 
 def _allowed(bc: BoxCertifier, slopes, room: np.ndarray, shape: np.ndarray) -> float:
@@ -195,9 +260,16 @@ def _allowed(bc: BoxCertifier, slopes, room: np.ndarray, shape: np.ndarray) -> f
         return float(np.where(per_unit > 0, room / per_unit, np.inf).min()) * (1 - 1e-9)
 
 
-def largest_delta(bc: BoxCertifier, centre_x: np.ndarray, shape: np.ndarray | None = None, delta_max: float = 0.5,
-                  iterations: int = 24, centre: Certificate | None = None, start: float = 1e-3,
-                  tolerance: float = 0.01) -> tuple[float, Certificate, list[dict]]:
+def largest_delta(
+    bc: BoxCertifier,
+    centre_x: np.ndarray,
+    shape: np.ndarray | None = None,
+    delta_max: float = 0.5,
+    iterations: int = 24,
+    centre: Certificate | None = None,
+    start: float = 1e-3,
+    tolerance: float = 0.01,
+) -> tuple[float, Certificate, list[dict]]:
     """Largest δ (rad) found such that X̃ ± δ·W is proven feasible, to `tolerance` (relative). Slopes over
     a trial box δ_t give, in closed form, the δ_a they prove (valid up to δ_t: that box contains the
     smaller ones); δ_a − δ_t decreases with δ_t and the answer is where it crosses 0. From `start` (a
@@ -236,9 +308,17 @@ def largest_delta(bc: BoxCertifier, centre_x: np.ndarray, shape: np.ndarray | No
     return best, cert, history
 
 
-def expand(bc: BoxCertifier, centre_x: np.ndarray, lower: np.ndarray, upper: np.ndarray, centre: Certificate,
-           order: list[tuple[int, int]] | None = None, growth: float = 1.5, rounds: int = 12,
-           limit: float = 0.5) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+def expand(
+    bc: BoxCertifier,
+    centre_x: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    centre: Certificate,
+    order: list[tuple[int, int]] | None = None,
+    growth: float = 1.5,
+    rounds: int = 12,
+    limit: float = 0.5,
+) -> tuple[np.ndarray, np.ndarray, list[dict]]:
     """Grow the box one face at a time (parameter i, direction +1 upper / −1 lower) in `order`
     (default: each parameter's upper then lower face, parameters in their given order), each step at
     most `growth`× (so that the first faces do not take all the room), in rounds until no face grows;
@@ -274,13 +354,17 @@ def expand(bc: BoxCertifier, centre_x: np.ndarray, lower: np.ndarray, upper: np.
                 side[i] = current  # never keep an unproven step
                 continue
             grew = True
-            history.append({"round": r + 1, "parameter": int(i), "direction": direction, "extent": float(extent)})
+            history.append(
+                {"round": r + 1, "parameter": int(i), "direction": direction, "extent": float(extent)}
+            )
         if not grew:
             break
     return lower, upper, history
 
 
-def face_extents(bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, trial: float = 0.05) -> np.ndarray:
+def face_extents(
+    bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, trial: float = 0.05
+) -> np.ndarray:
     """(m, 2) largest proven extent of each face alone (parameter i, − then +): the thesis's shape W
     ("distance from X̃ to the boundary of the feasible set" per component). Both faces of a parameter from
     one slope enclosure over X̃ᵢ ± `trial` (it contains either one-face box): m enclosures."""
@@ -300,9 +384,18 @@ def face_extents(bc: BoxCertifier, centre_x: np.ndarray, centre: Certificate, tr
     return out
 
 
-def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray, names: list[str],
-                 shape: np.ndarray | None = None, delta_max: float = 0.5, order=None, do_expand: bool = True,
-                 intervals: int = DEFAULT_INTERVALS, progress=lambda _: None) -> tuple[ParameterBox, ParameterBox]:
+def feasible_box(
+    certifier: Certifier,
+    centre_x: np.ndarray,
+    indices: np.ndarray,
+    names: list[str],
+    shape: np.ndarray | None = None,
+    delta_max: float = 0.5,
+    order=None,
+    do_expand: bool = True,
+    intervals: int = DEFAULT_INTERVALS,
+    progress=lambda _: None,
+) -> tuple[ParameterBox, ParameterBox]:
     """The box X̃ ± δ·W with the largest proven δ, and the same box expanded face by face (docs/SPEC.md §5.3).
     Default W: each parameter's smaller one-face extent, normalised to max 1. Returns (before, after)
     expansion, each with its certificate."""
@@ -324,8 +417,16 @@ def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray
         shape_v = np.asarray(shape, float)
     progress("box: largest δ")
     delta, cert, hist = largest_delta(bc, centre_x, shape_v, delta_max, centre=centre, start=delta_start)
-    before = ParameterBox(centre_x, bc.indices, list(names), delta * shape_v, delta * shape_v, cert,
-                          [{"step": "delta", **h} for h in hist], time.perf_counter() - start)
+    before = ParameterBox(
+        centre_x,
+        bc.indices,
+        list(names),
+        delta * shape_v,
+        delta * shape_v,
+        cert,
+        [{"step": "delta", **h} for h in hist],
+        time.perf_counter() - start,
+    )
     if not do_expand:
         return before, before
     progress(f"box: δ = {delta:.4g} rad; expanding face by face")
@@ -333,13 +434,28 @@ def feasible_box(certifier: Certifier, centre_x: np.ndarray, indices: np.ndarray
     cert = bc.certificate(centre, lower, upper, centre_x)
     if not cert.certified:
         raise RuntimeError("internal error: the expanded box does not re-prove")
-    after = ParameterBox(centre_x, bc.indices, list(names), lower, upper, cert,
-                         before.history + [{"step": "expand", **h} for h in grow], time.perf_counter() - start)
+    after = ParameterBox(
+        centre_x,
+        bc.indices,
+        list(names),
+        lower,
+        upper,
+        cert,
+        before.history + [{"step": "expand", **h} for h in grow],
+        time.perf_counter() - start,
+    )
     return before, after
 
 
-def box_margins(problem, x: np.ndarray, indices: np.ndarray, delta: float, shape: np.ndarray | None = None,
-                base: float = 1e-3, instants: int = 241):
+def box_margins(
+    problem,
+    x: np.ndarray,
+    indices: np.ndarray,
+    delta: float,
+    shape: np.ndarray | None = None,
+    base: float = 1e-3,
+    instants: int = 241,
+):
     """Planning margins that leave room for the box X ± δ·W: per row and instant, the first-order change
     δ Σ_i W_i |∂g/∂X_i| (in fractions of each range) at X, plus `base`."""
     from safemotion.plan.margins import RowMargins

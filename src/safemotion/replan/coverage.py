@@ -37,7 +37,9 @@ SEARCH_RADIUS = (0.012, 0.008)  # m (x, h): boxes whose centre is farther from a
 def grid(lo: float, hi: float, step: float = GRID_STEP) -> np.ndarray:
     """Cell corners from lo to hi (m), `step` apart, hi included (the last cell may be shorter)."""
     if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo and step > 0):
-        raise InvalidInput(f"a coverage range must be finite with hi > lo and a positive step, got [{lo}, {hi}], {step}")
+        raise InvalidInput(
+            f"a coverage range must be finite with hi > lo and a positive step, got [{lo}, {hi}], {step}"
+        )
     n = int(math.ceil((hi - lo) / step - 1e-9))
     out = np.minimum(lo + step * np.arange(n + 1), hi)
     out[-1] = hi
@@ -89,22 +91,37 @@ class CoverageMap:
 
     def summary(self) -> dict:
         cov = self.covered
-        return {"x_range_m": [float(self.x[0]), float(self.x[-1])], "h_range_m": [float(self.h[0]), float(self.h[-1])],
-                "cells": int(cov.size), "covered_cells": int(cov.sum()), "complete": self.complete,
-                "tolerance_m": self.tolerance,
-                "worst_bound_m": float(self.bound[cov].max()) if cov.any() else None,
-                "boxes_used": int(np.unique(self.box[cov]).size)}
+        return {
+            "x_range_m": [float(self.x[0]), float(self.x[-1])],
+            "h_range_m": [float(self.h[0]), float(self.h[-1])],
+            "cells": int(cov.size),
+            "covered_cells": int(cov.sum()),
+            "complete": self.complete,
+            "tolerance_m": self.tolerance,
+            "worst_bound_m": float(self.bound[cov].max()) if cov.any() else None,
+            "boxes_used": int(np.unique(self.box[cov]).size),
+        }
 
     def to_dict(self) -> dict:
-        return {"x_m": self.x.tolist(), "h_m": self.h.tolist(), "box": self.box.tolist(),
-                "bound_m": [[b if math.isfinite(b) else None for b in row] for row in self.bound.tolist()],
-                "tolerance_m": self.tolerance, "summary": self.summary()}
+        return {
+            "x_m": self.x.tolist(),
+            "h_m": self.h.tolist(),
+            "box": self.box.tolist(),
+            "bound_m": [[b if math.isfinite(b) else None for b in row] for row in self.bound.tolist()],
+            "tolerance_m": self.tolerance,
+            "summary": self.summary(),
+        }
 
     @staticmethod
     def from_dict(d: dict) -> "CoverageMap":
         bound = np.array([[np.inf if b is None else b for b in row] for row in d["bound_m"]], float)
-        return CoverageMap(np.array(d["x_m"], float), np.array(d["h_m"], float), np.array(d["box"], int), bound,
-                           float(d.get("tolerance_m", COVERAGE_TOLERANCE)))
+        return CoverageMap(
+            np.array(d["x_m"], float),
+            np.array(d["h_m"], float),
+            np.array(d["box"], int),
+            bound,
+            float(d.get("tolerance_m", COVERAGE_TOLERANCE)),
+        )
 
 
 class CellProver:
@@ -114,7 +131,7 @@ class CellProver:
         robot, support = replanner.robot, replanner.atlas.support
         n_q = len(robot.leg_joints)
         w, corners, xh = ca.SX.sym("w", 2), ca.SX.sym("q_corners", 4 * n_q), ca.SX.sym("xh", 4)
-        q = blend([corners[k * n_q:(k + 1) * n_q] for k in range(4)], w[0], w[1])
+        q = blend([corners[k * n_q : (k + 1) * n_q] for k in range(4)], w[0], w[1])
         x, h = xh[0] + w[0] * (xh[1] - xh[0]), xh[2] + w[1] * (xh[3] - xh[2])
         r = replanner.ball_diameter / 2
         toe = robot.soles[support]["x"][1]
@@ -136,14 +153,22 @@ class CellProver:
         (e_lo, e_hi), _ = self.tape((lo + hi) / 2, qc, xh)  # the squares' centres (exact: dyadic)
         _, (j_lo, j_hi) = self.tape((lo, hi), qc, xh)
         value = np.maximum(np.abs(e_lo), np.abs(e_hi))  # (3, N·s²)
-        slope = np.maximum(np.abs(j_lo), np.abs(j_hi)).reshape(2, 3, -1)  # column-major 3 × 2: w₀ rows, w₁ rows
+        slope = np.maximum(np.abs(j_lo), np.abs(j_hi)).reshape(
+            2, 3, -1
+        )  # column-major 3 × 2: w₀ rows, w₁ rows
         per_axis = value + (slope[0] + slope[1]) / (2 * splits)
-        norm = np.sqrt((per_axis ** 2).sum(axis=0)).reshape(n, -1).max(axis=1)
+        norm = np.sqrt((per_axis**2).sum(axis=0)).reshape(n, -1).max(axis=1)
         return np.nextafter(norm * (1 + 1e-12), np.inf)  # covers the rounding of these few float operations
 
 
-def coverage_map(replanner, x_range: tuple[float, float], h_range: tuple[float, float], step: float = GRID_STEP,
-                 hint: CoverageMap | None = None, progress: Callable[[float], None] = lambda _: None) -> CoverageMap:
+def coverage_map(
+    replanner,
+    x_range: tuple[float, float],
+    h_range: tuple[float, float],
+    step: float = GRID_STEP,
+    hint: CoverageMap | None = None,
+    progress: Callable[[float], None] = lambda _: None,
+) -> CoverageMap:
     """The certified coverage map of `replanner.atlas` over the rectangle (module docstring). `hint`: a
     previous map of the same grid, whose box per cell is tried first (re-proving a stored map)."""
     xs, hs = grid(*x_range, step), grid(*h_range, step)
@@ -167,11 +192,16 @@ def coverage_map(replanner, x_range: tuple[float, float], h_range: tuple[float, 
         previous = None
         for j in range(n_x):
             cx, ch = (xs[j] + xs[j + 1]) / 2, (hs[i] + hs[i + 1]) / 2
-            near = np.flatnonzero((np.abs(centres[:, 0] - cx) <= SEARCH_RADIUS[0])
-                                  & (np.abs(centres[:, 1] - ch) <= SEARCH_RADIUS[1]))
+            near = np.flatnonzero(
+                (np.abs(centres[:, 0] - cx) <= SEARCH_RADIUS[0])
+                & (np.abs(centres[:, 1] - ch) <= SEARCH_RADIUS[1])
+            )
             near = near[np.argsort((centres[near, 0] - cx) ** 2 + (centres[near, 1] - ch) ** 2)].tolist()
-            first = ([int(hint.box[i, j])] if hint is not None and hint.box.shape == box.shape
-                     and 0 <= hint.box[i, j] < len(entries) else [])
+            first = (
+                [int(hint.box[i, j])]
+                if hint is not None and hint.box.shape == box.shape and 0 <= hint.box[i, j] < len(entries)
+                else []
+            )
             above = [int(box[i - 1, j])] if i > 0 and box[i - 1, j] >= 0 else []
             order = list(dict.fromkeys(first + ([previous] if previous is not None else []) + above + near))
             orders[i, j] = order

@@ -31,14 +31,16 @@ class FastReplan:
 
     def lines(self, replanner: Replanner) -> list[str]:
         r, atlas = self.result, replanner.atlas
-        return [f"solve          {r.seconds * 1000:.2f} ms ({r.iterations} Gauss-Newton iterations, box of the ball "
-                f"at x = {r.entry.x_m * 100:.1f} cm, h = {r.entry.h_m * 100:.1f} cm)",
-                f"impact         contact point {r.position_error_m * 1000:.4f} mm from the target, velocity "
-                f"{r.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward",
-                f"energy         {self.energy_j:.4f} J (box centre {r.entry.energy_j:.4f} J)",
-                f"certified      {self.proof.status.upper()} — the written motion proven again in "
-                f"{self.proof_s * 1000:.0f} ms (its box's bound proof covers every motion in the box; "
-                f"{len(replanner.unbound)} unbound boxes ignored)"]
+        return [
+            f"solve          {r.seconds * 1000:.2f} ms ({r.iterations} Gauss-Newton iterations, box of the ball "
+            f"at x = {r.entry.x_m * 100:.1f} cm, h = {r.entry.h_m * 100:.1f} cm)",
+            f"impact         contact point {r.position_error_m * 1000:.4f} mm from the target, velocity "
+            f"{r.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward",
+            f"energy         {self.energy_j:.4f} J (box centre {r.entry.energy_j:.4f} J)",
+            f"certified      {self.proof.status.upper()} — the written motion proven again in "
+            f"{self.proof_s * 1000:.0f} ms (its box's bound proof covers every motion in the box; "
+            f"{len(replanner.unbound)} unbound boxes ignored)",
+        ]
 
 
 def fast_replan(replanner: Replanner, x: float, h: float) -> FastReplan:
@@ -50,10 +52,17 @@ def fast_replan(replanner: Replanner, x: float, h: float) -> FastReplan:
     motion = replanner.motion(result, x, h)
     energy = electric_energy(robot, motion)
     start = time.perf_counter()
-    motion, proof = certified(robot, motion.with_(cost={"name": "energy", "value": energy, "unit": "J"}),
-                              replanner.workspace)
+    motion, proof = certified(
+        robot, motion.with_(cost={"name": "energy", "value": energy, "unit": "J"}), replanner.workspace
+    )
     proof_s = time.perf_counter() - start
     box = result.entry.box
-    centre = Motion.from_parameters(box.centre, replanner.basis.n_coefficients, robot=robot.name,
-                                    support=atlas.support, joints=tuple(robot.leg_joints), task=motion.task)
+    centre = Motion.from_parameters(
+        box.centre,
+        replanner.basis.n_coefficients,
+        robot=robot.name,
+        support=atlas.support,
+        joints=tuple(robot.leg_joints),
+        task=motion.task,
+    )
     return FastReplan(result, motion, proof, proof_s, energy, centre)

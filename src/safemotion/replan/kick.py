@@ -33,12 +33,12 @@ from safemotion.plan.methods import exchange
 from safemotion.plan.problem import Problem
 from safemotion.replan.box import ParameterBox, box_margins, box_parameters, feasible_box
 from safemotion.replan.coverage import CORNERS, CoverageMap, blend
-from safemotion.robot.identity import model_hash
 from safemotion.robot import registry
+from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
-from safemotion.tasks.step import lateral_offset
 from safemotion.tasks.kick import kick_target, kick_task, point_state
+from safemotion.tasks.step import lateral_offset
 from safemotion.trajectory.bspline import SplineBasis
 from safemotion.trajectory.motion import Motion
 
@@ -49,7 +49,9 @@ FAST_ITERATIONS = 15  # Gauss–Newton iterations in a covered cell's box before
 # The shipped HOAP-3 atlas (m): a box (7 parameters) reaches a slanted band of ball positions ≈ ±6 mm in x
 # and ±1.5 mm in h about its line h − h₀ ≈ 0.4 (x − x₀); centres every 8 mm in x and 2 mm in h cover the
 # rectangle x ∈ [−1, 5] cm, h ∈ [2, 3.7] cm (`COVERAGE_RECTANGLE`); the build then fills what is left.
-ATLAS_POSITIONS = [(round(-0.010 + 0.008 * i, 4), round(0.018 + 0.002 * j, 4)) for i in range(8) for j in range(11)]
+ATLAS_POSITIONS = [
+    (round(-0.010 + 0.008 * i, 4), round(0.018 + 0.002 * j, 4)) for i in range(8) for j in range(11)
+]
 COVERAGE_RECTANGLE = ((-0.010, 0.050), (0.020, 0.037))  # (x range, h range), m: covered with no hole
 
 
@@ -57,8 +59,16 @@ class OutsideBoxes(SafeMotionError):
     """No box of the atlas holds a motion that meets the requested ball position."""
 
 
-def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration: float = BOX_DURATION,
-             room: float = BOX_ROOM, progress=lambda _: None, expand: bool = False):
+def box_kick(
+    robot: Robot,
+    x: float,
+    h: float,
+    support: str = "right",
+    duration: float = BOX_DURATION,
+    room: float = BOX_ROOM,
+    progress=lambda _: None,
+    expand: bool = False,
+):
     """Plan the certified kick for (x, h) with room for a box, and prove its box (with `expand`, also
     expanded face by face: the thesis's tables; it gained nothing on 83 of the atlas's 93 boxes and
     ≤ 0.2 % on the rest, for 15 of a proof's 37 slope enclosures). Returns (problem, plan result, box
@@ -71,13 +81,19 @@ def box_kick(robot: Robot, x: float, h: float, support: str = "right", duration:
     coefficient_room = np.zeros(problem.n_x)
     coefficient_room[indices] = room
     progress(f"kick x={x * 100:.1f} cm h={h * 100:.1f} cm: optimum with room for ±{room} rad")
-    result = exchange(replace(problem, room=coefficient_room),
-                      margin=box_margins(problem, first.motion.parameters, indices, room),
-                      x0=first.motion.parameters, accept=1.0)
+    result = exchange(
+        replace(problem, room=coefficient_room),
+        margin=box_margins(problem, first.motion.parameters, indices, room),
+        x0=first.motion.parameters,
+        accept=1.0,
+    )
     if not result.certified:
-        raise SafeMotionError(f"the box centre for x={x}, h={h} is not certified ({result.certificate.status})")
-    before, after = feasible_box(problem.certifier, result.motion.parameters, indices, names, do_expand=expand,
-                                 progress=progress)
+        raise SafeMotionError(
+            f"the box centre for x={x}, h={h} is not certified ({result.certificate.status})"
+        )
+    before, after = feasible_box(
+        problem.certifier, result.motion.parameters, indices, names, do_expand=expand, progress=progress
+    )
     return problem, result, before, after
 
 
@@ -88,20 +104,35 @@ class AtlasEntry:
     energy_j: float  # of the box centre
     box: ParameterBox
     before: ParameterBox | None = None  # the box before expansion (for the tables)
-    raw: dict | None = field(default=None, repr=False, compare=False)  # as read or sealed: written back unchanged
+    raw: dict | None = field(
+        default=None, repr=False, compare=False
+    )  # as read or sealed: written back unchanged
 
     def to_dict(self) -> dict:
         if self.raw is not None:
             return self.raw
-        return {"x_m": self.x_m, "h_m": self.h_m, "energy_j": self.energy_j, "box": self.box.to_dict(),
-                "before_expansion": ({"lower_offset": self.before.lower_offset.tolist(),
-                                      "upper_offset": self.before.upper_offset.tolist()} if self.before else None)}
+        return {
+            "x_m": self.x_m,
+            "h_m": self.h_m,
+            "energy_j": self.energy_j,
+            "box": self.box.to_dict(),
+            "before_expansion": (
+                {
+                    "lower_offset": self.before.lower_offset.tolist(),
+                    "upper_offset": self.before.upper_offset.tolist(),
+                }
+                if self.before
+                else None
+            ),
+        }
 
     def sealed(self, robot: Robot, support: str, duration: float, speed: float) -> "AtlasEntry":
         """This entry, just proven by this process, with its proof bound to its content (`entry_digest`)."""
         d = json_ready(self.to_dict())
-        d["binding"] = {"sha256": entry_digest(model_hash(robot), support, duration, speed, d),
-                        "model_hash": model_hash(robot)}
+        d["binding"] = {
+            "sha256": entry_digest(model_hash(robot), support, duration, speed, d),
+            "model_hash": model_hash(robot),
+        }
         return replace(self, raw=d)
 
     @staticmethod
@@ -109,8 +140,17 @@ class AtlasEntry:
         try:
             box = ParameterBox.from_dict(d["box"])
             b = d.get("before_expansion")
-            before = ParameterBox(box.centre, box.indices, box.names, np.array(b["lower_offset"], float),
-                                  np.array(b["upper_offset"], float)) if b else None
+            before = (
+                ParameterBox(
+                    box.centre,
+                    box.indices,
+                    box.names,
+                    np.array(b["lower_offset"], float),
+                    np.array(b["upper_offset"], float),
+                )
+                if b
+                else None
+            )
             return AtlasEntry(float(d["x_m"]), float(d["h_m"]), float(d["energy_j"]), box, before, raw=d)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise InvalidInput(f"malformed kick atlas entry: {type(exc).__name__}: {exc}") from None
@@ -119,9 +159,15 @@ class AtlasEntry:
 def entry_digest(model: str, support: str, duration: float, speed: float, entry: dict) -> str:
     """SHA-256 of the robot model hash, the atlas's kick (support, T, impact speed, contact, safety) and the
     entry as written (centre, box, its certificate) minus its binding: what the box's proof depends on."""
-    content = {"model_hash": model, "support": support, "duration_s": float(duration), "speed_m_s": float(speed),
-               "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
-               "entry": {k: v for k, v in entry.items() if k != "binding"}}
+    content = {
+        "model_hash": model,
+        "support": support,
+        "duration_s": float(duration),
+        "speed_m_s": float(speed),
+        "contact": "cone",
+        "safety": DEFAULT_SAFETY.to_dict(),
+        "entry": {k: v for k, v in entry.items() if k != "binding"},
+    }
     return hashlib.sha256(canonical(content)).hexdigest()
 
 
@@ -137,8 +183,12 @@ class AtlasCheck:
 
     def number(self, field_: str, value, positive: bool = False) -> float:
         """`value` as a float, once it is checked to be a finite number (and > 0 if `positive`)."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or \
-                (positive and value <= 0):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not np.isfinite(value)
+            or (positive and value <= 0)
+        ):
             raise self.bad(field_, value, "a finite number" + (" > 0" if positive else ""))
         return float(value)
 
@@ -150,22 +200,34 @@ class AtlasCheck:
         for i, e in enumerate(raw):
             at = f"entries[{i}]"
             if not isinstance(e, dict) or not isinstance(e.get("box"), dict):
-                raise self.bad(at, e, "an object {x_m, h_m, energy_j, box: {centre, indices, names, "
-                                      "lower_offset, upper_offset}}")
+                raise self.bad(
+                    at,
+                    e,
+                    "an object {x_m, h_m, energy_j, box: {centre, indices, names, "
+                    "lower_offset, upper_offset}}",
+                )
             for key in ("x_m", "h_m", "energy_j"):
                 self.number(f"{at}.{key}", e.get(key))
             size, n_indices = self.box(at, e["box"], size)
             before = e.get("before_expansion")
-            if before is not None and not (isinstance(before, dict) and all(
+            if before is not None and not (
+                isinstance(before, dict)
+                and all(
                     isinstance(before.get(k), list) and len(before[k]) == n_indices
-                    for k in ("lower_offset", "upper_offset"))):
-                raise self.bad(f"{at}.before_expansion", before,
-                               f"null or {{lower_offset, upper_offset}}: {n_indices} each")
+                    for k in ("lower_offset", "upper_offset")
+                )
+            ):
+                raise self.bad(
+                    f"{at}.before_expansion",
+                    before,
+                    f"null or {{lower_offset, upper_offset}}: {n_indices} each",
+                )
             try:
                 entries.append(AtlasEntry.from_dict(e))
             except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
-                raise InvalidInput(f"{self.where}: {at}.box.certificate is malformed ({type(exc).__name__}: "
-                                   f"{exc})") from None
+                raise InvalidInput(
+                    f"{self.where}: {at}.box.certificate is malformed ({type(exc).__name__}: {exc})"
+                ) from None
         return entries
 
     def box(self, at: str, box: dict, size: int | None) -> tuple[int, int]:
@@ -175,24 +237,35 @@ class AtlasCheck:
         vectors = {}
         for key in ("centre", "indices", "lower_offset", "upper_offset"):
             v = box.get(key)
-            if not isinstance(v, list) or not all(not isinstance(x, bool) and isinstance(x, (int, float))
-                                                  and np.isfinite(x) for x in v):
+            if not isinstance(v, list) or not all(
+                not isinstance(x, bool) and isinstance(x, (int, float)) and np.isfinite(x) for x in v
+            ):
                 raise self.bad(f"{at}.box.{key}", v, "a list of finite numbers")
             vectors[key] = v
         centre, indices = vectors["centre"], vectors["indices"]
         size = len(centre) if size is None else size
         if len(centre) != size or (size - 1) % 12 or size < 13:
-            raise self.bad(f"{at}.box.centre", f"{len(centre)} numbers",
-                           f"12·Ns + 1 numbers, as entries[0] ({size})")
-        if not indices or not all(isinstance(k, int) and 0 <= k < size - 1 for k in indices) or \
-                len(set(indices)) != len(indices):
-            raise self.bad(f"{at}.box.indices", indices,
-                           f"distinct integers in [0, {size - 2}] (coefficient positions)")
+            raise self.bad(
+                f"{at}.box.centre", f"{len(centre)} numbers", f"12·Ns + 1 numbers, as entries[0] ({size})"
+            )
+        if (
+            not indices
+            or not all(isinstance(k, int) and 0 <= k < size - 1 for k in indices)
+            or len(set(indices)) != len(indices)
+        ):
+            raise self.bad(
+                f"{at}.box.indices", indices, f"distinct integers in [0, {size - 2}] (coefficient positions)"
+            )
         names = box.get("names")
-        if not isinstance(names, list) or len(names) != len(indices) or \
-                len(vectors["lower_offset"]) != len(indices) or len(vectors["upper_offset"]) != len(indices):
-            raise self.bad(f"{at}.box", "names/lower_offset/upper_offset",
-                           f"{len(indices)} each, one per index")
+        if (
+            not isinstance(names, list)
+            or len(names) != len(indices)
+            or len(vectors["lower_offset"]) != len(indices)
+            or len(vectors["upper_offset"]) != len(indices)
+        ):
+            raise self.bad(
+                f"{at}.box", "names/lower_offset/upper_offset", f"{len(indices)} each, one per index"
+            )
         if min(vectors["lower_offset"] + vectors["upper_offset"]) < 0:
             raise self.bad(f"{at}.box offsets", "a negative offset", "offsets ≥ 0 (rad)")
         return size, len(indices)
@@ -200,28 +273,50 @@ class AtlasCheck:
     def coverage(self, c, n_entries: int) -> CoverageMap:
         """The coverage map: nested lists of numbers on an increasing grid, each cell's box −1 (none) or an
         entry index."""
+
         def leaves(v):
             return [x for item in v for x in leaves(item)] if isinstance(v, list) else [v]
+
         for key in ("x_m", "h_m", "box", "bound_m"):
-            if not isinstance(c, dict) or not isinstance(c.get(key), list) or not all(
+            if (
+                not isinstance(c, dict)
+                or not isinstance(c.get(key), list)
+                or not all(
                     (x is None and key == "bound_m")
-                    or (not isinstance(x, bool) and isinstance(x, (int, float))) for x in leaves(c[key])):
-                raise self.bad(f"coverage.{key}", c.get(key) if isinstance(c, dict) else c,
-                               "a (nested) list of numbers")
+                    or (not isinstance(x, bool) and isinstance(x, (int, float)))
+                    for x in leaves(c[key])
+                )
+            ):
+                raise self.bad(
+                    f"coverage.{key}", c.get(key) if isinstance(c, dict) else c, "a (nested) list of numbers"
+                )
         try:
             coverage = CoverageMap.from_dict(c)
         except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as exc:
-            raise InvalidInput(f"{self.where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
-                               "{x_m, h_m, box, bound_m, tolerance_m}") from None
+            raise InvalidInput(
+                f"{self.where}: coverage is malformed ({type(exc).__name__}: {exc}); expected "
+                "{x_m, h_m, box, bound_m, tolerance_m}"
+            ) from None
         n_h, n_x = coverage.h.size - 1, coverage.x.size - 1
-        if coverage.x.ndim != 1 or coverage.h.ndim != 1 or n_h < 1 or n_x < 1 or \
-                coverage.box.shape != (n_h, n_x) or coverage.bound.shape != (n_h, n_x) or \
-                not (np.all(np.diff(coverage.x) > 0) and np.all(np.diff(coverage.h) > 0)):
-            raise InvalidInput(f"{self.where}: coverage grid is malformed; expected increasing x_m, h_m and "
-                               "box, bound_m of (len(h_m) − 1) × (len(x_m) − 1)")
+        if (
+            coverage.x.ndim != 1
+            or coverage.h.ndim != 1
+            or n_h < 1
+            or n_x < 1
+            or coverage.box.shape != (n_h, n_x)
+            or coverage.bound.shape != (n_h, n_x)
+            or not (np.all(np.diff(coverage.x) > 0) and np.all(np.diff(coverage.h) > 0))
+        ):
+            raise InvalidInput(
+                f"{self.where}: coverage grid is malformed; expected increasing x_m, h_m and "
+                "box, bound_m of (len(h_m) − 1) × (len(x_m) − 1)"
+            )
         if coverage.box.size and not (coverage.box.min() >= -1 and coverage.box.max() < n_entries):
-            raise self.bad("coverage.box", f"entries from {coverage.box.min()} to {coverage.box.max()}",
-                           f"−1 (none) or an entry index in [0, {n_entries - 1}]")
+            raise self.bad(
+                "coverage.box",
+                f"entries from {coverage.box.min()} to {coverage.box.max()}",
+                f"−1 (none) or an entry index in [0, {n_entries - 1}]",
+            )
         return coverage
 
 
@@ -234,14 +329,25 @@ class Atlas:
     duration: float
     speed: float
     entries: list[AtlasEntry] = field(default_factory=list)
-    coverage: CoverageMap | None = None  # which box re-plans each cell of a rectangle, proven (`replan.coverage`)
+    coverage: CoverageMap | None = (
+        None  # which box re-plans each cell of a rectangle, proven (`replan.coverage`)
+    )
 
     def save(self, path: str | Path) -> Path:
-        return write_document(path, "kick_atlas", {
-            "robot": self.robot, "support": self.support, "duration_s": self.duration,
-            "impact_speed_m_s": self.speed, "contact": "cone", "safety": DEFAULT_SAFETY.to_dict(),
-            "entries": [e.to_dict() for e in self.entries],
-            "coverage": self.coverage.to_dict() if self.coverage is not None else None})
+        return write_document(
+            path,
+            "kick_atlas",
+            {
+                "robot": self.robot,
+                "support": self.support,
+                "duration_s": self.duration,
+                "impact_speed_m_s": self.speed,
+                "contact": "cone",
+                "safety": DEFAULT_SAFETY.to_dict(),
+                "entries": [e.to_dict() for e in self.entries],
+                "coverage": self.coverage.to_dict() if self.coverage is not None else None,
+            },
+        )
 
     @staticmethod
     def load(path: str | Path) -> "Atlas":
@@ -250,10 +356,12 @@ class Atlas:
         except InvalidInput as e:
             raise InvalidInput(f"cannot read the kick atlas: {e}") from None
         if d.get("contact") != "cone" or Safety.from_dict(d.get("safety")) != DEFAULT_SAFETY:
-            raise InvalidInput(f"{path} was built under another contact model or safety margins "
-                               f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "
-                               f"today's kick (cone, {DEFAULT_SAFETY.to_dict()}): rebuild it with "
-                               "`safemotion kick box --atlas --install`")
+            raise InvalidInput(
+                f"{path} was built under another contact model or safety margins "
+                f"({d.get('contact', 'thesis')!r}, {d.get('safety')}); its boxes do not hold for "
+                f"today's kick (cone, {DEFAULT_SAFETY.to_dict()}): rebuild it with "
+                "`safemotion kick box --atlas --install`"
+            )
         return Atlas.from_dict(d, str(path))
 
     @staticmethod
@@ -291,8 +399,9 @@ class Replanner:
     """Kinematics of the contact point at T/2 as a function of the box parameters, and the solve; its
     `workspace` keeps what `certified` builds (one per robot, as long as the replanner)."""
 
-    def __init__(self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06,
-                 workspace: Workspace | None = None):
+    def __init__(
+        self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06, workspace: Workspace | None = None
+    ):
         if robot.name != atlas.robot:
             raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
         self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
@@ -304,11 +413,18 @@ class Replanner:
         self.lateral = lateral_offset(robot, atlas.support)
         contact, _ = kick_target(robot, 0.01, 0.03, atlas.support, ball_diameter, self.lateral)
         state = point_state(contact)(values)
-        self._f = ca.Function("impact_state", [model.q, model.dq, model.ddq],
-                              [state, ca.jacobian(state, model.q), ca.jacobian(state, model.dq)])
-        self.contact_position = ca.Function("contact_position", [model.q], [state[:3]])  # m, support sole frame
+        self._f = ca.Function(
+            "impact_state",
+            [model.q, model.dq, model.ddq],
+            [state, ca.jacobian(state, model.q), ca.jacobian(state, model.dq)],
+        )
+        self.contact_position = ca.Function(
+            "contact_position", [model.q], [state[:3]]
+        )  # m, support sole frame
         self.position_tolerance = POSITION_TOLERANCE
-        self.basis = SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
+        self.basis = (
+            SplineBasis(atlas.entries[0].box.centre.size // len(robot.leg_joints)) if atlas.entries else None
+        )
         b = [self.basis.matrix(np.array([0.5]), d)[0] for d in range(2)] if self.basis else None
         self._b = b
 
@@ -316,8 +432,13 @@ class Replanner:
         """The entry's proof is bound to its content, this robot model and this atlas's kick."""
         d = entry.raw or {}
         b = d.get("binding") if isinstance(d, dict) else None
-        return isinstance(b, dict) and b.get("model_hash") == model and b.get("sha256") == entry_digest(
-            model, self.atlas.support, self.atlas.duration, self.atlas.speed, d) and entry.box.certified
+        return (
+            isinstance(b, dict)
+            and b.get("model_hash") == model
+            and b.get("sha256")
+            == entry_digest(model, self.atlas.support, self.atlas.duration, self.atlas.speed, d)
+            and entry.box.certified
+        )
 
     def usable(self) -> list[AtlasEntry]:
         """The entries whose proof is bound to their content (the others are never used)."""
@@ -386,29 +507,39 @@ class Replanner:
         best = None
         usable = self.usable()
         if not usable:
-            raise OutsideBoxes(f"no box of the atlas has its proof bound to its content ({len(self.unbound)} edited "
-                               "or unsealed): rebuild it with `safemotion kick box --atlas --install`")
+            raise OutsideBoxes(
+                f"no box of the atlas has its proof bound to its content ({len(self.unbound)} edited "
+                "or unsealed): rebuild it with `safemotion kick box --atlas --install`"
+            )
         for entry in sorted(usable, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2):
             xs, err_p, err_v, it = self.solve_in(entry, target, velocity)
             if err_p <= POSITION_TOLERANCE:
                 return Replan(xs, entry, err_p, err_v, it, time.perf_counter() - start)
             best = err_p if best is None else min(best, err_p)
-        raise OutsideBoxes(f"ball at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm is outside every box of the atlas "
-                           f"({len(usable)} usable boxes; nearest reach misses by {best * 1000:.2f} mm); plan it "
-                           "in full with `safemotion kick plan`")
+        raise OutsideBoxes(
+            f"ball at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm is outside every box of the atlas "
+            f"({len(usable)} usable boxes; nearest reach misses by {best * 1000:.2f} mm); plan it "
+            "in full with `safemotion kick plan`"
+        )
 
     def _witness(self, entry: AtlasEntry, x: float, h: float, velocity: np.ndarray):
         """(X, position error, velocity error) of the coverage proof's witness for (x, h): the corners of its
         cell solved in `entry`'s box, blended bilinearly (in the box: it is convex)."""
         cover = self.atlas.coverage
         i, j = cover.cell(x, h)
-        corners = [self.solve_in(entry, self.target(cover.x[j + b], cover.h[i + a])[1], velocity)[0]
-                   for a, b in CORNERS]
+        corners = [
+            self.solve_in(entry, self.target(cover.x[j + b], cover.h[i + a])[1], velocity)[0]
+            for a, b in CORNERS
+        ]
         w0 = (x - cover.x[j]) / (cover.x[j + 1] - cover.x[j])
         w1 = (h - cover.h[i]) / (cover.h[i + 1] - cover.h[i])
         xs = np.clip(blend(corners, w0, w1), entry.box.lower, entry.box.upper)
         s, _ = self._state(xs, entry.box.indices)
-        return xs, float(np.linalg.norm(s[:3] - self.target(x, h)[1])), float(np.linalg.norm(s[3:] - velocity))
+        return (
+            xs,
+            float(np.linalg.norm(s[:3] - self.target(x, h)[1])),
+            float(np.linalg.norm(s[3:] - velocity)),
+        )
 
     def full_plan(self, x: float, h: float):
         """The fallback outside every box: the atlas's kick task for (x, h) re-optimised in full and
@@ -417,25 +548,54 @@ class Replanner:
         if not self.atlas.entries:
             raise OutsideBoxes("the atlas holds no box to start from")
         nearest = min(self.atlas.entries, key=lambda e: (e.x_m - x) ** 2 + (e.h_m - h) ** 2)
-        task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
-                         speed=self.atlas.speed, ball_diameter=self.ball_diameter)
+        task = kick_task(
+            self.robot,
+            x,
+            h,
+            self.atlas.support,
+            duration=self.atlas.duration,
+            speed=self.atlas.speed,
+            ball_diameter=self.ball_diameter,
+        )
         return exchange(Problem.build(self.robot, task), x0=nearest.box.centre), nearest
 
     def motion(self, result: Replan, x: float, h: float) -> Motion:
         """The re-planned motion, its task record (impact contract) and the box's provenance; no certificate
         (`certified` gives it one of its own)."""
-        task = kick_task(self.robot, x, h, self.atlas.support, duration=self.atlas.duration,
-                         speed=self.atlas.speed, ball_diameter=self.ball_diameter)
+        task = kick_task(
+            self.robot,
+            x,
+            h,
+            self.atlas.support,
+            duration=self.atlas.duration,
+            speed=self.atlas.speed,
+            ball_diameter=self.ball_diameter,
+        )
         ns = self.basis.n_coefficients
         box = result.entry.box
         return Motion.from_parameters(
-            result.x, ns, robot=self.robot.description, support=self.atlas.support, joints=tuple(self.robot.leg_joints),
-            fixed_joints=dict(self.robot.fixed_joints), task=task.describe(),
-            solver={"method": "replan (kinematics only, inside a proven box)", "iterations": result.iterations,
-                    "seconds": result.seconds, "position_error_m": result.position_error_m,
-                    "velocity_error_m_s": result.velocity_error_m_s,
-                    "box": {"x_m": result.entry.x_m, "h_m": result.entry.h_m, "names": box.names,
-                            "lower": box.lower[box.indices].tolist(), "upper": box.upper[box.indices].tolist()}})
+            result.x,
+            ns,
+            robot=self.robot.description,
+            support=self.atlas.support,
+            joints=tuple(self.robot.leg_joints),
+            fixed_joints=dict(self.robot.fixed_joints),
+            task=task.describe(),
+            solver={
+                "method": "replan (kinematics only, inside a proven box)",
+                "iterations": result.iterations,
+                "seconds": result.seconds,
+                "position_error_m": result.position_error_m,
+                "velocity_error_m_s": result.velocity_error_m_s,
+                "box": {
+                    "x_m": result.entry.x_m,
+                    "h_m": result.entry.h_m,
+                    "names": box.names,
+                    "lower": box.lower[box.indices].tolist(),
+                    "upper": box.upper[box.indices].tolist(),
+                },
+            },
+        )
 
 
 def certified(robot: Robot, motion: Motion, workspace: Workspace | None = None):
@@ -444,6 +604,12 @@ def certified(robot: Robot, motion: Motion, workspace: Workspace | None = None):
     Pass the `Replanner.workspace` to re-prove many: its certifier is built once."""
     from safemotion.certify.binding import bind, required_kinds
     from safemotion.certify.certificate import certify
-    cert = certify(robot, motion, constraints=required_kinds(motion),
-                   safety=Safety.from_dict(motion.task.get("safety")), workspace=workspace)
+
+    cert = certify(
+        robot,
+        motion,
+        constraints=required_kinds(motion),
+        safety=Safety.from_dict(motion.task.get("safety")),
+        workspace=workspace,
+    )
     return bind(robot, motion, cert), cert

@@ -18,13 +18,15 @@ from safemotion.report.plots import save_figure  # noqa: E402
 FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
 
-def plot_footsteps(steps, scene, plan, path: Path, title: str = "", paths: dict | None = None,
-                   targets=None) -> Path:
+def plot_footsteps(
+    steps, scene, plan, path: Path, title: str = "", paths: dict | None = None, targets=None
+) -> Path:
     """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`; `paths` ({"com", "zmp"}: (n, 2) m,
-    world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground; `targets` (n, 2) the
-positions a followed target had when each step was chosen."""
+        world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground; `targets` (n, 2) the
+    positions a followed target had when each step was chosen."""
     from safemotion.navigate.footsteps import compose, invert
     from safemotion.tasks.postures import placement, posture
+
     fig, ax = plt.subplots(figsize=(9, 7))
     for rect, grown in zip(scene.obstacles, scene.inflated):
         ax.add_patch(Polygon(corners(grown), closed=True, fill=False, ls="--", ec="0.4", lw=0.8))
@@ -34,20 +36,36 @@ positions a followed target had when each step was chosen."""
     start = np.asarray(scene.start, float)
     other = compose(start, invert(placement(steps.robot, p, steps.workspace)))
     for foot, pose in ((scene.support, start), (p.support, other)):
-        ax.add_patch(Polygon(corners(steps.footprint(foot, pose)), closed=True, fc="none",
-                             ec=FOOT_COLOURS[foot], lw=2))
+        ax.add_patch(
+            Polygon(corners(steps.footprint(foot, pose)), closed=True, fc="none", ec=FOOT_COLOURS[foot], lw=2)
+        )
     for i, (move, pose, landing) in enumerate(zip(plan.moves, plan.poses, plan.poses[1:])):
         for r in steps.swept_world(move, pose):
-            ax.add_patch(Polygon(corners(r), closed=True, fc=FOOT_COLOURS[move.landed], alpha=0.03, ec="none"))
-        ax.add_patch(Polygon(corners(steps.footprint(move.landed, landing)), closed=True,
-                             fc=FOOT_COLOURS[move.landed], alpha=0.35, ec=FOOT_COLOURS[move.landed]))
+            ax.add_patch(
+                Polygon(corners(r), closed=True, fc=FOOT_COLOURS[move.landed], alpha=0.03, ec="none")
+            )
+        ax.add_patch(
+            Polygon(
+                corners(steps.footprint(move.landed, landing)),
+                closed=True,
+                fc=FOOT_COLOURS[move.landed],
+                alpha=0.35,
+                ec=FOOT_COLOURS[move.landed],
+            )
+        )
         ax.text(landing[0], landing[1], str(i + 1), fontsize=7, ha="center", va="center")
     if scene.goal is not None:
         ax.add_patch(Circle(scene.goal, scene.tolerance_m, fc="tab:green", alpha=0.3, ec="tab:green"))
         ax.plot(*scene.goal, "x", color="tab:green")
     if scene.target is not None:
-        ax.plot(scene.target.points[:, 0], scene.target.points[:, 1], "-", color="tab:green", lw=1,
-                label="target path")
+        ax.plot(
+            scene.target.points[:, 0],
+            scene.target.points[:, 1],
+            "-",
+            color="tab:green",
+            lw=1,
+            label="target path",
+        )
     if targets is not None and len(targets):
         tg = np.asarray(targets, float)
         ax.plot(tg[:, 0], tg[:, 1], ".", color="tab:green", ms=4, label="target, read before each step")
@@ -63,15 +81,19 @@ positions a followed target had when each step was chosen."""
     ax.plot([], [], "s", color=FOOT_COLOURS["left"], alpha=0.5, label="left sole")
     ax.plot([], [], "s", color="0.55", label="obstacle (dashed: + margin)")
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(title or f"{len(plan.moves)} steps, cost {plan.cost:.2f} ({plan.method}, {plan.expansions} "
-                          f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
-                 fontsize=10)
+    ax.set_title(
+        title
+        or f"{len(plan.moves)} steps, cost {plan.cost:.2f} ({plan.method}, {plan.expansions} "
+        f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
+        fontsize=10,
+    )
     return save_figure(fig, path)
 
 
 def plot_walk_timeline(robot, walk: dict, path: Path) -> Path:
     """The planned CoM and ZMP of a whole walk file against time (world x and y, m), step boundaries dashed."""
     from safemotion.navigate.walk import ground_paths
+
     g = ground_paths(robot, walk)
     fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
     for k, (ax, axis) in enumerate(zip(axes, "xy")):

@@ -43,7 +43,9 @@ def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
         r, h = shape.radius, shape.halfLength
         ring = np.c_[r * np.cos(_RING), r * np.sin(_RING)]
         bottom, top = np.c_[ring, np.full(len(ring), -h)], np.c_[ring, np.full(len(ring), h)]
-        faces = [bottom, top] + [np.array([bottom[k], bottom[k - 1], top[k - 1], top[k]]) for k in range(len(ring))]
+        faces = [bottom, top] + [
+            np.array([bottom[k], bottom[k - 1], top[k - 1], top[k]]) for k in range(len(ring))
+        ]
     elif kind == "Sphere":
         r = shape.radius  # an octahedron: enough at this scale
         v = r * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
@@ -53,8 +55,9 @@ def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
     return [f @ placement.rotation.T + placement.translation for f in faces]
 
 
-def write_gif(robot: Robot, pieces: list[Placed], path: Path, floor: list[np.ndarray] | None = None,
-              title: str = "") -> Path:
+def write_gif(
+    robot: Robot, pieces: list[Placed], path: Path, floor: list[np.ndarray] | None = None, title: str = ""
+) -> Path:
     """Write `path` (GIF, ≤ FRAMES_MAX frames at FPS, played at the speed that fits them) atomically.
     `floor`: world polygons ((k, 2) m) drawn on the floor (support polygons, footprints, obstacles)."""
     model = robot.pin_model
@@ -111,8 +114,11 @@ def write_gif(robot: Robot, pieces: list[Placed], path: Path, floor: list[np.nda
     anim = FuncAnimation(fig, frame, frames=len(times), blit=False)
     path = Path(path)
     try:
-        with atomic_path(path) as tmp, np.errstate(over="ignore", invalid="ignore"):  # mplot3d's pane projection
-            anim.save(tmp, writer=PillowWriter(fps=FPS))                           # overflows harmlessly
+        with (
+            atomic_path(path) as tmp,
+            np.errstate(over="ignore", invalid="ignore"),
+        ):  # mplot3d's pane projection
+            anim.save(tmp, writer=PillowWriter(fps=FPS))  # overflows harmlessly
     finally:
         plt.close(fig)
     return path

@@ -23,7 +23,9 @@ SAMPLES = 400
 
 def _evaluate(robot: Robot, motion) -> tuple[np.ndarray, dict]:
     t = np.linspace(0.0, motion.duration, SAMPLES)
-    ev = Evaluator(model_for(robot, motion.support, motion.trajectory.coefficients.shape[1], motion.task), native=False)
+    ev = Evaluator(
+        model_for(robot, motion.support, motion.trajectory.coefficients.shape[1], motion.task), native=False
+    )
     return t, ev.at_times(motion, t)
 
 
@@ -41,8 +43,13 @@ def _panel_pressure(ax, robot: Robot, transfer, d: dict, swing_zmp: np.ndarray |
     support, arriving = transfer.support, "left" if transfer.support == "right" else "right"
     target, yaw = _landed_yaw(transfer)
     _outline(ax, sole_polygon(robot, support), color="k", label=f"{support} sole (support)")
-    _outline(ax, sole_polygon(robot, arriving, target[0], target[1], yaw), color="0.5", ls="--",
-             label=f"{arriving} sole (landed)")
+    _outline(
+        ax,
+        sole_polygon(robot, arriving, target[0], target[1], yaw),
+        color="0.5",
+        ls="--",
+        label=f"{arriving} sole (landed)",
+    )
     if swing_zmp is not None:
         ax.plot(*swing_zmp.T, label="ZMP, swing", color="C0")
     ax.plot(*d["zmp"].T, label="ZMP, transfer", color="C1")
@@ -74,6 +81,7 @@ def _panel_corners(ax, tt: np.ndarray, d: dict):
 def plot_double_support(robot: Robot, transfer, path: str | Path) -> Path:
     """A double-support motion alone: ZMP and CoPs against both soles, corner forces and load ramp."""
     from safemotion.report.plots import save_figure
+
     tt, d = _evaluate(robot, transfer)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     _panel_pressure(axes[0], robot, transfer, d)

@@ -17,8 +17,10 @@ from safemotion.io import write_text
 
 def image(path: Path, caption: str) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode()
-    return (f'<figure><img class="plot" alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    return (
+        f'<figure><img class="plot" alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
 
 
 def certificate_table(cert: Certificate) -> str:
@@ -28,18 +30,28 @@ def certificate_table(cert: Certificate) -> str:
     for r in sorted(cert.worst(), key=lambda r: r["margin_pct"]):
         lo, hi = r["argmax"]
         state = "ok" if r["upper"] <= 0 else ("violated" if r["lower"] > 0 else "undecided")
-        rows.append(f'<tr class="{state}"><td>{html.escape(r["constraint"])}</td><td>{html.escape(r["kind"])}</td>'
-                    f'<td data-v="{r["margin_pct"]:.9g}">{r["margin_pct"]:.3f}</td>'
-                    f'<td data-v="{r["upper"]:.9g}">{r["upper"]:.5g}</td>'
-                    f'<td data-v="{lo:.9g}">[{lo:.4f}, {hi:.4f}]</td><td>{state}</td></tr>')
+        rows.append(
+            f'<tr class="{state}"><td>{html.escape(r["constraint"])}</td><td>{html.escape(r["kind"])}</td>'
+            f'<td data-v="{r["margin_pct"]:.9g}">{r["margin_pct"]:.3f}</td>'
+            f'<td data-v="{r["upper"]:.9g}">{r["upper"]:.5g}</td>'
+            f'<td data-v="{lo:.9g}">[{lo:.4f}, {hi:.4f}]</td><td>{state}</td></tr>'
+        )
     st = cert.stats
-    caption = (f"{cert.status.upper()}: {len(cert.constraints)} continuous constraints × {cert.upper.shape[1]} "
-               f"intervals, {st.get('boxes', '?')} interval boxes, {st.get('points', '?')} points. Margin: how far "
-               "the rigorous bound stays inside the limit, in % of the constraint's range. Click a heading to sort.")
-    head = "".join(f'<th data-col="{i}">{h}</th>' for i, h in enumerate(
-        ("constraint", "kind", "worst margin (%)", "upper bound of g", "where (s)", "verdict")))
-    return (f'<table id="certificate" class="sortable"><caption>{html.escape(caption)}</caption>'
-            f'<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>')
+    caption = (
+        f"{cert.status.upper()}: {len(cert.constraints)} continuous constraints × {cert.upper.shape[1]} "
+        f"intervals, {st.get('boxes', '?')} interval boxes, {st.get('points', '?')} points. Margin: how far "
+        "the rigorous bound stays inside the limit, in % of the constraint's range. Click a heading to sort."
+    )
+    head = "".join(
+        f'<th data-col="{i}">{h}</th>'
+        for i, h in enumerate(
+            ("constraint", "kind", "worst margin (%)", "upper bound of g", "where (s)", "verdict")
+        )
+    )
+    return (
+        f'<table id="certificate" class="sortable"><caption>{html.escape(caption)}</caption>'
+        f"<thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    )
 
 
 def record(title: str, data) -> str:

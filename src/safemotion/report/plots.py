@@ -26,6 +26,7 @@ from safemotion.trajectory.motion import Motion  # noqa: E402
 def zmp_rows(model, values):
     """p_x, −p_x, p_y, −p_y (m): their suprema bound the ZMP from both sides."""
     import casadi as ca
+
     z = values["zmp"]
     infos = [ConstraintInfo(n, "zmp", 0.01) for n in ("px", "-px", "py", "-py")]
     return ca.vertcat(z[0], -z[0], z[1], -z[1]), infos
@@ -33,8 +34,9 @@ def zmp_rows(model, values):
 
 def zmp_bounds(robot: Robot, motion: Motion, intervals: int, certifier: Certifier | None = None):
     """(cover (K+1,) s, lower (2, K), upper (2, K)) rigorous ZMP enclosures (m, support sole frame)."""
-    certifier = certifier or Certifier.build(robot, motion.support, motion.trajectory.coefficients.shape[1],
-                                             rows=zmp_rows)
+    certifier = certifier or Certifier.build(
+        robot, motion.support, motion.trajectory.coefficients.shape[1], rows=zmp_rows
+    )
     cert = certifier.certify(motion, intervals=intervals, tightness=0.02, decide=False)
     return cert.cover, -cert.upper[[1, 3]], cert.upper[[0, 2]]
 
@@ -43,8 +45,14 @@ def _sole_limits(robot: Robot, support: str):
     return robot.soles[support]["x"], robot.soles[support]["y"]
 
 
-def plot_zmp(robot: Robot, motion: Motion, path: Path, instants: np.ndarray | None = None, intervals: int = 30,
-             evaluator: Evaluator | None = None) -> Path:
+def plot_zmp(
+    robot: Robot,
+    motion: Motion,
+    path: Path,
+    instants: np.ndarray | None = None,
+    intervals: int = 30,
+    evaluator: Evaluator | None = None,
+) -> Path:
     """ZMP in the sagittal (x) and frontal (y) planes over time, against the support sole's edges."""
     evaluator = evaluator or Evaluator.build(robot, motion.support)
     t = np.linspace(0, motion.duration, 2000)
@@ -54,8 +62,15 @@ def plot_zmp(robot: Robot, motion: Motion, path: Path, instants: np.ndarray | No
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i, (ax, label) in enumerate(zip(axes, ("sagittal: ZMP x (mm)", "frontal: ZMP y (mm)"))):
         for k in range(cover.size - 1):
-            ax.fill_between([cover[k], cover[k + 1]], 1e3 * lo[i, k], 1e3 * hi[i, k], color="tab:green", alpha=0.25,
-                            lw=0, label="certified bounds (interval analysis)" if k == 0 else None)
+            ax.fill_between(
+                [cover[k], cover[k + 1]],
+                1e3 * lo[i, k],
+                1e3 * hi[i, k],
+                color="tab:green",
+                alpha=0.25,
+                lw=0,
+                label="certified bounds (interval analysis)" if k == 0 else None,
+            )
         ax.plot(t, 1e3 * zmp[:, i], color="tab:blue", lw=1.2, label="ZMP (2000 samples)")
         if instants is not None:
             tk = np.asarray(instants) * motion.duration
@@ -67,13 +82,16 @@ def plot_zmp(robot: Robot, motion: Motion, path: Path, instants: np.ndarray | No
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"ZMP against the {motion.support} sole (red): {motion.task.get('name', 'motion')}, "
-                 f"T = {motion.duration:.4f} s")
+    fig.suptitle(
+        f"ZMP against the {motion.support} sole (red): {motion.task.get('name', 'motion')}, "
+        f"T = {motion.duration:.4f} s"
+    )
     return save_figure(fig, path)
 
 
-def plot_limits(robot: Robot, motion: Motion, certificate: Certificate, path: Path,
-                evaluator: Evaluator | None = None) -> Path:
+def plot_limits(
+    robot: Robot, motion: Motion, certificate: Certificate, path: Path, evaluator: Evaluator | None = None
+) -> Path:
     """Joint torques and speeds as fractions of their limits (±1), with each constraint's certified
     worst bound per interval."""
     evaluator = evaluator or Evaluator.build(robot, motion.support)
@@ -95,8 +113,11 @@ def plot_limits(robot: Robot, motion: Motion, certificate: Certificate, path: Pa
         ax.grid(alpha=0.3)
     axes[0].legend(ncol=4, fontsize=7, loc="lower left")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"Torques and joint speeds against their limits (dashed: with the headroom kept); black: "
-                 f"certified worst bound per interval ({certificate.status})", fontsize=10)
+    fig.suptitle(
+        f"Torques and joint speeds against their limits (dashed: with the headroom kept); black: "
+        f"certified worst bound per interval ({certificate.status})",
+        fontsize=10,
+    )
     return save_figure(fig, path)
 
 
@@ -109,26 +130,29 @@ def _certified_envelope(ax, cert: Certificate, kind: str, robot: Robot):
     for i, name in enumerate(cert.constraints):
         if cert.kinds[i] != kind:
             continue
-        joint = name[name.index("[") + 1:-1]
+        joint = name[name.index("[") + 1 : -1]
         lim = robot.limits[joint][key]
         if name.startswith(f"{kind}_max"):
             up = np.maximum(up, kept + cert.upper[i] / lim)  # g = v − kept·lim ≤ u ⇒ v/lim ≤ kept + u/lim
         else:
             down = np.minimum(down, -kept - cert.upper[i] / lim)
     for k in range(cover.size - 1):
-        ax.plot(cover[k:k + 2], [up[k]] * 2, color="black", lw=1.5)
-        ax.plot(cover[k:k + 2], [down[k]] * 2, color="black", lw=1.5)
+        ax.plot(cover[k : k + 2], [up[k]] * 2, color="black", lw=1.5)
+        ax.plot(cover[k : k + 2], [down[k]] * 2, color="black", lw=1.5)
 
 
 def plot_swing_foot(robot: Robot, motion: Motion, path: Path, evaluator: Evaluator | None = None) -> Path:
     """Swing sole origin in the sagittal plane (x, z) and its lowest corner height over time."""
     from safemotion.certify.constraints import sole_corners
+
     evaluator = evaluator or Evaluator.build(robot, motion.support)
     t = np.linspace(0, motion.duration, 1000)
     out = evaluator.at_times(motion, t)
     p, r = out["swing_position"], out["swing_rotation"]
     swing = "left" if motion.support == "right" else "right"
-    corners = np.stack([p[:, 2] + r[:, 6] * cx + r[:, 7] * cy for cx, cy in sole_corners(robot, swing).values()])
+    corners = np.stack(
+        [p[:, 2] + r[:, 6] * cx + r[:, 7] * cy for cx, cy in sole_corners(robot, swing).values()]
+    )
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     axes[0].plot(1e3 * p[:, 0], 1e3 * p[:, 2])
     axes[0].set_xlabel("x (mm)")

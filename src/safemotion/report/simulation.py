@@ -36,9 +36,15 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     weight = sim.model["mass_kg"] * 9.81  # N
     for foot, colour in (("right", "tab:red"), ("left", "tab:blue")):
         loaded = s[f"fz_{foot}"] >= LOADED_SHARE * weight
-        ax.plot(t, 1e3 * loaded_slip_series(s[f"xy_{foot}"], loaded), color=colour,
-                label=f"{foot} sole slip while loaded (mm)")
-        ax.plot(t, s[f"fz_{foot}"] / weight, color=colour, lw=0.7, ls="--", label=f"{foot} sole load / weight")
+        ax.plot(
+            t,
+            1e3 * loaded_slip_series(s[f"xy_{foot}"], loaded),
+            color=colour,
+            label=f"{foot} sole slip while loaded (mm)",
+        )
+        ax.plot(
+            t, s[f"fz_{foot}"] / weight, color=colour, lw=0.7, ls="--", label=f"{foot} sole load / weight"
+        )
     if not walk:
         ax.plot(t, np.abs(s["yaw"]), label="support yaw (°)")
         ax.plot(t, s["tilt"], label="support tilt (°)")
@@ -55,8 +61,10 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     verdict = "FELL" if sim.fell else "stayed up"
-    fig.suptitle(f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}{' and what follows' if sim.duration_s > motion.duration else ''} (T = {sim.duration_s:.3f} s, then "
-                 f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}")
+    fig.suptitle(
+        f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}{' and what follows' if sim.duration_s > motion.duration else ''} (T = {sim.duration_s:.3f} s, then "
+        f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}"
+    )
     return save_figure(fig, path)
 
 
@@ -65,6 +73,7 @@ def write_replay(replayed, out: str | Path) -> tuple[Path, Path]:
     simulation.png of a `simulate.files.FileReplay`, into `out`."""
     from safemotion.io import write_document
     from safemotion.output import final
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = replayed.files

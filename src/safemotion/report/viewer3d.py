@@ -91,7 +91,9 @@ class Scene3D:
         self._visual = visual
         self._pin = MeshcatVisualizer(robot.pin_model, visual, visual)
         self._pin.initViewer(viewer=self.viewer)
-        self._pin.loadViewerModel(rootNodeName="robot", visual_color=[0.78, 0.78, 0.82, 0.55])  # see-through: the floor marks show
+        self._pin.loadViewerModel(
+            rootNodeName="robot", visual_color=[0.78, 0.78, 0.82, 0.55]
+        )  # see-through: the floor marks show
         self._pin.displayCollisions(False)
         self._pin.displayVisuals(True)
         self._ghost = None
@@ -103,31 +105,39 @@ class Scene3D:
     def line(self, name: str, xyz: np.ndarray, colour: int, loop: bool = False, width: float = 2.0) -> None:
         points = np.asarray(xyz, float).T.astype(np.float32)
         kind = mg.LineLoop if loop else mg.Line
-        self.viewer["decor"][name].set_object(kind(mg.PointsGeometry(points), mg.LineBasicMaterial(
-            color=colour, linewidth=width)))
+        self.viewer["decor"][name].set_object(
+            kind(mg.PointsGeometry(points), mg.LineBasicMaterial(color=colour, linewidth=width))
+        )
 
     def outline(self, name: str, xy: np.ndarray, colour: int, z: float = FLOOR_Z) -> None:
         xy = np.asarray(xy, float)
         self.line(name, np.c_[xy, np.full(len(xy), z)], colour, loop=True)
 
-    def polygon(self, name: str, xy: np.ndarray, colour: int, z: float = FLOOR_Z, opacity: float = 0.5) -> None:
+    def polygon(
+        self, name: str, xy: np.ndarray, colour: int, z: float = FLOOR_Z, opacity: float = 0.5
+    ) -> None:
         """A filled convex polygon lying on the floor (its vertices in order, world xy, m)."""
         xy = np.asarray(xy, float)
         vertices = np.c_[xy, np.full(len(xy), z)]
         faces = np.array([[0, k, k + 1] for k in range(1, len(xy) - 1)])
-        self.viewer["decor"][name].set_object(mg.TriangularMeshGeometry(vertices, faces), mg.MeshBasicMaterial(
-            color=colour, opacity=opacity, transparent=opacity < 1, side=2))
+        self.viewer["decor"][name].set_object(
+            mg.TriangularMeshGeometry(vertices, faces),
+            mg.MeshBasicMaterial(color=colour, opacity=opacity, transparent=opacity < 1, side=2),
+        )
 
     def sphere(self, name: str, centre, radius: float, colour: int, opacity: float = 1.0) -> None:
         node = self.viewer["decor"][name]
-        node.set_object(mg.Sphere(radius), mg.MeshLambertMaterial(color=colour, opacity=opacity,
-                                                                  transparent=opacity < 1))
+        node.set_object(
+            mg.Sphere(radius), mg.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1)
+        )
         node.set_transform(pin.SE3(np.eye(3), np.asarray(centre, float)).homogeneous)
 
     def box(self, name: str, centre, size, yaw: float, colour: int, opacity: float = 0.6) -> None:
         node = self.viewer["decor"][name]
-        node.set_object(mg.Box([float(s) for s in size]), mg.MeshLambertMaterial(
-            color=colour, opacity=opacity, transparent=opacity < 1))
+        node.set_object(
+            mg.Box([float(s) for s in size]),
+            mg.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1),
+        )
         node.set_transform(pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.asarray(centre, float)).homogeneous)
 
     # the animation ----------------------------------------------------------------------------------
@@ -141,8 +151,12 @@ class Scene3D:
         self._ghost.displayVisuals(True)
         self._ghost_track = (np.asarray(times, float), np.asarray(base_pose, float), np.asarray(q, float))
 
-    def animate(self, pieces: list[Placed], marker: tuple[np.ndarray, np.ndarray] | None = None,
-                rate_hz: float = 100.0) -> None:
+    def animate(
+        self,
+        pieces: list[Placed],
+        marker: tuple[np.ndarray, np.ndarray] | None = None,
+        rate_hz: float = 100.0,
+    ) -> None:
         """One clip of every piece back to back, sampled at `rate_hz` (clip time = motion time, s);
         `marker` = (times (n,) s, points (n, 3) world): a small sphere that follows them (the ZMP); the
         replay robot of `simulated`, if any, at the nearest recorded instant."""
@@ -153,7 +167,9 @@ class Scene3D:
         times = np.arange(0.0, end + 0.5 / rate_hz, 1.0 / rate_hz)
         times[-1] = min(times[-1], end)
         if marker is not None:
-            self.viewer["decor"]["marker"].set_object(mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xD62728))
+            self.viewer["decor"]["marker"].set_object(
+                mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xD62728)
+            )
             mark = np.stack([np.interp(times, marker[0], marker[1][:, k]) for k in range(3)], axis=1)
         anim = Animation(default_framerate=rate_hz)
         q = pin.neutral(model)
@@ -194,14 +210,21 @@ class Scene3D:
 
     def floor(self, centre, size) -> None:
         """A light floor tile (world, m) under the scene so outlines on the floor stand out."""
-        self.box("floor", [centre[0], centre[1], -0.0015], [size[0], size[1], 0.003], 0.0, 0xF2F2F2, opacity=1.0)
+        self.box(
+            "floor", [centre[0], centre[1], -0.0015], [size[0], size[1], 0.003], 0.0, 0xF2F2F2, opacity=1.0
+        )
 
     def page(self, title: str, speed: float) -> str:
         """The viewer page: meshcat with its commands, and a play/pause/scrub bar played at `speed` × real
         time (a 0.2 s step is shown slowed down)."""
         commands = ",".join(f'"{base64.b64encode(c).decode()}"' for c in self._window.commands)
-        return VIEWER_PAGE.format(title=html.escape(title), js=VIEWER_JS.read_text(), commands=commands,
-                                  duration=self.duration, speed=speed)
+        return VIEWER_PAGE.format(
+            title=html.escape(title),
+            js=VIEWER_JS.read_text(),
+            commands=commands,
+            duration=self.duration,
+            speed=speed,
+        )
 
 
 VIEWER_PAGE = """<!DOCTYPE html>

@@ -39,7 +39,9 @@ class Robot:
     motor_coefficient: float  # R/(K_em K_r)², W/(N·m)², of the electric power model (docs/SPEC.md §3.3)
     collision_radius: float  # m, radius of each foot's self-collision cylinder (docs/SPEC.md §3.7)
     pin_model: pin.Model = field(repr=False, compare=False)
-    options: Mapping[str, object] = field(default_factory=dict, repr=False, compare=False)  # load_robot keywords given
+    options: Mapping[str, object] = field(
+        default_factory=dict, repr=False, compare=False
+    )  # load_robot keywords given
 
     @property
     def description(self) -> str | dict:
@@ -50,10 +52,21 @@ class Robot:
             return self.name
         head = {"name": self.name} if bundled else {"urdf": str(Path(self.urdf_path).resolve())}
         if not bundled:
-            head.update(leg_joints=list(self.leg_joints),
-                        soles={f: {"frame": v["frame"], "x": list(v["x"]), "y": list(v["y"])} for f, v in self.soles.items()})
-        return {**head, **{k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, tuple) else v)
-                           for k, v in self.options.items() if k not in ("leg_joints", "soles")}}
+            head.update(
+                leg_joints=list(self.leg_joints),
+                soles={
+                    f: {"frame": v["frame"], "x": list(v["x"]), "y": list(v["y"])}
+                    for f, v in self.soles.items()
+                },
+            )
+        return {
+            **head,
+            **{
+                k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, tuple) else v)
+                for k, v in self.options.items()
+                if k not in ("leg_joints", "soles")
+            },
+        }
 
     @property
     def spec(self) -> registry.RobotSpec | None:
@@ -99,7 +112,9 @@ def check_foot(foot: str) -> str:
     return foot
 
 
-def robot_from_description(description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None):
+def robot_from_description(
+    description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None
+):
     """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
     {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
     "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's folder)."""
@@ -107,28 +122,50 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
         if description in registry.REGISTRY:
             return load_robot(description, fixed_joints=fixed_joints or None)
         path = Path(description)
-        return load_robot(path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None)
+        return load_robot(
+            path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None
+        )
     if not isinstance(description, Mapping):
-        raise InvalidInput(f"robot must be a bundled name, a URDF path or a description object, got {description!r}")
+        raise InvalidInput(
+            f"robot must be a bundled name, a URDF path or a description object, got {description!r}"
+        )
     if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
-        raise InvalidInput(f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}")
+        raise InvalidInput(
+            f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}"
+        )
     if "format" in description:  # a `safemotion.robot/1` file
         check_kind(dict(description), "robot", "robot description")
         description = {k: v for k, v in description.items() if k != "format"}
-    allowed = {"name", "urdf", "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
-               "collision_radius", "fixed_joints"}
+    allowed = {
+        "name",
+        "urdf",
+        "leg_joints",
+        "soles",
+        "mu",
+        "dq_max",
+        "tau_max",
+        "motor_coefficient",
+        "collision_radius",
+        "fixed_joints",
+    }
     unknown = set(description) - allowed
     if unknown:
-        raise InvalidInput(f"robot description has unknown fields {sorted(unknown)}; expected some of {sorted(allowed)}")
+        raise InvalidInput(
+            f"robot description has unknown fields {sorted(unknown)}; expected some of {sorted(allowed)}"
+        )
     if ("urdf" in description) == ("name" in description):
-        raise InvalidInput("robot description needs exactly one of 'urdf' (a path) or 'name' (a bundled robot)")
+        raise InvalidInput(
+            "robot description needs exactly one of 'urdf' (a path) or 'name' (a bundled robot)"
+        )
     for key in ("urdf", "name"):
         if key in description and not isinstance(description[key], str):
             raise InvalidInput(f"robot description: {key!r} must be a string, got {description[key]!r}")
     for key in ("soles", "fixed_joints"):
         if description.get(key) is not None and not isinstance(description[key], Mapping):
-            raise InvalidInput(f"robot description: {key!r} must be an object keyed by "
-                               f"{'foot' if key == 'soles' else 'joint name'}, got {description[key]!r}")
+            raise InvalidInput(
+                f"robot description: {key!r} must be an object keyed by "
+                f"{'foot' if key == 'soles' else 'joint name'}, got {description[key]!r}"
+            )
     if "urdf" in description:
         path = Path(str(description["urdf"]))
         target = path if path.is_absolute() else Path(base_dir) / path
@@ -137,18 +174,26 @@ def robot_from_description(description, base_dir: str | Path = ".", fixed_joints
     else:
         target = str(description["name"])
         if target not in registry.REGISTRY:
-            raise InvalidInput(f"robot description: {target!r} is not a bundled robot "
-                               f"({', '.join(registry.REGISTRY)})")
+            raise InvalidInput(
+                f"robot description: {target!r} is not a bundled robot ({', '.join(registry.REGISTRY)})"
+            )
     kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
-    for given in (description.get("fixed_joints") or {}, fixed_joints or {}):  # each, even one overridden below
+    for given in (
+        description.get("fixed_joints") or {},
+        fixed_joints or {},
+    ):  # each, even one overridden below
         for joint, value in given.items():
             number(value, f"fixed joint {joint!r} angle (rad)")
     if fixed_joints:
         kwargs["fixed_joints"] = {**kwargs.get("fixed_joints", {}), **fixed_joints}
     soles = kwargs.get("soles")
     if soles is not None:
-        kwargs["soles"] = {f: {**v, **{a: tuple(v[a]) for a in ("x", "y") if isinstance(v.get(a), list)}}
-                           if isinstance(v, Mapping) else v for f, v in soles.items()}
+        kwargs["soles"] = {
+            f: {**v, **{a: tuple(v[a]) for a in ("x", "y") if isinstance(v.get(a), list)}}
+            if isinstance(v, Mapping)
+            else v
+            for f, v in soles.items()
+        }
     return load_robot(target, **kwargs)
 
 
@@ -160,27 +205,37 @@ def _urdf_of(name_or_path: str | Path) -> tuple[Path, str, dict]:
         return spec.urdf, key, spec.defaults()
     path = Path(key)
     if not path.is_file():
-        raise InvalidInput(f"robot {key!r} is neither a bundled robot ({', '.join(registry.REGISTRY)}) "
-                           "nor a URDF file")
+        raise InvalidInput(
+            f"robot {key!r} is neither a bundled robot ({', '.join(registry.REGISTRY)}) nor a URDF file"
+        )
     return path, path.stem, {}
 
 
 def _check_leg_joints(leg_joints) -> tuple[str, ...]:
     """The 12 leg joint names as a tuple; anything else refused, naming what was given."""
-    if isinstance(leg_joints, str) or not isinstance(leg_joints, (list, tuple)) or \
-            not all(isinstance(j, str) for j in leg_joints):
+    if (
+        isinstance(leg_joints, str)
+        or not isinstance(leg_joints, (list, tuple))
+        or not all(isinstance(j, str) for j in leg_joints)
+    ):
         raise InvalidInput(f"leg_joints must be a list of 12 distinct joint names, got {leg_joints!r}")
     if len(leg_joints) != 12 or len(set(leg_joints)) != 12:
         raise InvalidInput(f"leg_joints must be 12 distinct joint names, got {list(leg_joints)!r}")
     return tuple(leg_joints)
 
 
-def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, ...] | None = None,
-               soles: Mapping[str, Mapping[str, object]] | None = None,
-               fixed_joints: Mapping[str, float] | None = None, mu: float | None = None,
-               dq_max: float | Mapping[str, float] | None = None,
-               tau_max: float | Mapping[str, float] | None = None,
-               motor_coefficient: float | None = None, collision_radius: float | None = None) -> Robot:
+def load_robot(
+    name_or_path: str | Path,
+    *,
+    leg_joints: list[str] | tuple[str, ...] | None = None,
+    soles: Mapping[str, Mapping[str, object]] | None = None,
+    fixed_joints: Mapping[str, float] | None = None,
+    mu: float | None = None,
+    dq_max: float | Mapping[str, float] | None = None,
+    tau_max: float | Mapping[str, float] | None = None,
+    motor_coefficient: float | None = None,
+    collision_radius: float | None = None,
+) -> Robot:
     """Load a bundled robot by name (`"hoap3"`) or any humanoid URDF by path.
 
     For a URDF path, `leg_joints` (12 names: any order, it becomes the order of every q array) and
@@ -188,27 +243,46 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
     required. Joints other than the legs are held at `fixed_joints` (rad; default 0 clipped into
     their limits). `dq_max`/`tau_max` override the URDF's speed (rad/s) and torque (N·m) limits.
     """
-    given = {"leg_joints": leg_joints, "soles": soles, "mu": mu, "dq_max": dq_max, "tau_max": tau_max,
-             "motor_coefficient": motor_coefficient, "collision_radius": collision_radius}
+    given = {
+        "leg_joints": leg_joints,
+        "soles": soles,
+        "mu": mu,
+        "dq_max": dq_max,
+        "tau_max": tau_max,
+        "motor_coefficient": motor_coefficient,
+        "collision_radius": collision_radius,
+    }
     path, name, defaults = _urdf_of(name_or_path)
     leg_joints = _check_leg_joints(leg_joints if leg_joints is not None else defaults.get("leg_joints", ()))
     soles = soles if soles is not None else defaults.get("soles")
     if soles is None:
-        raise InvalidInput("soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}")
+        raise InvalidInput(
+            "soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}"
+        )
     if not isinstance(soles, Mapping):
         raise InvalidInput(f"soles must be an object {{'right': {{…}}, 'left': {{…}}}}, got {soles!r}")
     if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
-        raise InvalidInput(f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}")
+        raise InvalidInput(
+            f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}"
+        )
     mu = number(defaults.get("mu", 0.5) if mu is None else mu, "friction coefficient mu", positive=True)
-    motor = number(defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient,
-                   "motor_coefficient", positive=True)
-    radius = number(defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius,
-                    "collision_radius (m)", positive=True)
+    motor = number(
+        defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient,
+        "motor_coefficient",
+        positive=True,
+    )
+    radius = number(
+        defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius,
+        "collision_radius (m)",
+        positive=True,
+    )
     for key, value in (("dq_max", dq_max), ("tau_max", tau_max)):
         if isinstance(value, Mapping):
             unknown = sorted(set(value) - set(leg_joints))
             if unknown:
-                raise InvalidInput(f"{key} names {unknown[0]!r}, not a leg joint; expected some of {list(leg_joints)}")
+                raise InvalidInput(
+                    f"{key} names {unknown[0]!r}, not a leg joint; expected some of {list(leg_joints)}"
+                )
 
     _check_urdf_inertials(path)
     try:
@@ -221,19 +295,29 @@ def load_robot(name_or_path: str | Path, *, leg_joints: list[str] | tuple[str, .
             raise UnknownJoint(joint, names[2:])
         j = full.getJointId(joint)
         if full.joints[j].shortname() not in _REVOLUTE:
-            raise InvalidModel(f"leg joint {joint!r} is a {full.joints[j].shortname()}; only revolute "
-                               "joints with limits are supported")
+            raise InvalidModel(
+                f"leg joint {joint!r} is a {full.joints[j].shortname()}; only revolute "
+                "joints with limits are supported"
+            )
     lock_ids, q_lock, fixed = _locked_posture(full, set(leg_joints), fixed_joints or {})
     model = pin.buildReducedModel(full, lock_ids, q_lock)
     _check_inertias(model, path)
 
     soles_checked = _check_soles(model, soles, radius)
     limits = _limits(model, leg_joints, dq_max, tau_max)
-    return Robot(name=name, urdf_path=str(path), leg_joints=leg_joints,
-                 limits=MappingProxyType(limits), soles=MappingProxyType(soles_checked),
-                 fixed_joints=MappingProxyType(fixed), mu=mu, motor_coefficient=motor,
-                 collision_radius=radius, pin_model=model,
-                 options=MappingProxyType({k: v for k, v in given.items() if v is not None}))
+    return Robot(
+        name=name,
+        urdf_path=str(path),
+        leg_joints=leg_joints,
+        limits=MappingProxyType(limits),
+        soles=MappingProxyType(soles_checked),
+        fixed_joints=MappingProxyType(fixed),
+        mu=mu,
+        motor_coefficient=motor,
+        collision_radius=radius,
+        pin_model=model,
+        options=MappingProxyType({k: v for k, v in given.items() if v is not None}),
+    )
 
 
 def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, float]):
@@ -252,14 +336,18 @@ def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, 
         lock_ids.append(j)
         if full.joints[j].nq != 1:
             if joint in fixed_joints:
-                raise InvalidInput(f"joint {joint!r} is a {full.joints[j].shortname()}; only 1-dof "
-                                   "joints can be set in fixed_joints")
+                raise InvalidInput(
+                    f"joint {joint!r} is a {full.joints[j].shortname()}; only 1-dof "
+                    "joints can be set in fixed_joints"
+                )
             continue
         idx = full.joints[j].idx_q
         lo, hi = full.lowerPositionLimit[idx], full.upperPositionLimit[idx]
         value = number(fixed_joints.get(joint, min(max(0.0, lo), hi)), f"fixed joint {joint!r} angle (rad)")
         if not lo <= value <= hi:
-            raise InvalidInput(f"fixed joint {joint!r} angle {value!r} rad is outside its limits [{lo:g}, {hi:g}] rad")
+            raise InvalidInput(
+                f"fixed joint {joint!r} angle {value!r} rad is outside its limits [{lo:g}, {hi:g}] rad"
+            )
         q[idx] = value
         fixed[joint] = value
     return lock_ids, q, fixed
@@ -273,8 +361,10 @@ def _check_soles(model: pin.Model, soles: Mapping[str, Mapping[str, object]], ra
             raise InvalidInput(f"soles must describe both feet ('right', 'left'); missing {foot!r}")
         spec = soles[foot]
         if not isinstance(spec, Mapping):
-            raise InvalidInput(f"soles[{foot!r}] must be an object {{'frame': name, 'x': [min, max], 'y': [min, max]}} "
-                               f"(m, sole frame), got {spec!r}")
+            raise InvalidInput(
+                f"soles[{foot!r}] must be an object {{'frame': name, 'x': [min, max], 'y': [min, max]}} "
+                f"(m, sole frame), got {spec!r}"
+            )
         frame = spec.get("frame", "")
         if not isinstance(frame, str):
             raise InvalidInput(f"soles[{foot!r}].frame must be a frame name, got {frame!r}")
@@ -284,18 +374,24 @@ def _check_soles(model: pin.Model, soles: Mapping[str, Mapping[str, object]], ra
         for axis in ("x", "y"):
             pair = spec.get(axis)
             if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                raise InvalidInput(f"sole {foot!r} {axis} range must be a pair [min, max] (m, sole frame), got {pair!r}")
+                raise InvalidInput(
+                    f"sole {foot!r} {axis} range must be a pair [min, max] (m, sole frame), got {pair!r}"
+                )
             lo, hi = (number(v, f"sole {foot!r} {axis} range bound") for v in pair)
             if not (lo < 0 < hi):
-                raise InvalidInput(f"sole {foot!r} {axis} range must be finite with min < 0 < max (m, sole "
-                                   f"frame), got {spec.get(axis)!r}")
+                raise InvalidInput(
+                    f"sole {foot!r} {axis} range must be finite with min < 0 < max (m, sole "
+                    f"frame), got {spec.get(axis)!r}"
+                )
             rect[axis] = (lo, hi)
         parent = model.frames[model.getFrameId(frame)].parentJoint
         if parent < 2:
             raise InvalidModel(f"sole frame {frame!r} of the {foot} foot is not carried by a leg joint")
         half_length = (rect["x"][1] - rect["x"][0]) / 2
         if radius <= half_length:
-            raise InvalidInput(f"collision_radius {radius} m must exceed half the sole length {half_length} m")
+            raise InvalidInput(
+                f"collision_radius {radius} m must exceed half the sole length {half_length} m"
+            )
         out[foot] = {"frame": frame, "x": rect["x"], "y": rect["y"]}
     if out["right"]["frame"] == out["left"]["frame"]:
         raise InvalidInput("the right and left soles must be different frames")
@@ -306,6 +402,7 @@ def _check_urdf_inertials(path: Path) -> None:
     """Each link's <inertial>, as written: <mass value> finite and ≥ 0, <inertia> six finite numbers (the URDF
     parser would otherwise drop a malformed one silently and plan with that link massless)."""
     import xml.etree.ElementTree as ET
+
     try:
         root = ET.parse(path).getroot()
     except (ET.ParseError, OSError, ValueError) as exc:
@@ -326,8 +423,10 @@ def _check_urdf_inertials(path: Path) -> None:
             except (TypeError, ValueError):
                 v = math.nan
             if not math.isfinite(v) or (key == "mass" and v < 0):
-                raise InvalidModel(f"{where} <inertial> {key} is {text!r}; expected a finite number"
-                                   f"{' ≥ 0 (kg)' if key == 'mass' else ' (kg·m²)'}")
+                raise InvalidModel(
+                    f"{where} <inertial> {key} is {text!r}; expected a finite number"
+                    f"{' ≥ 0 (kg)' if key == 'mass' else ' (kg·m²)'}"
+                )
 
 
 def _check_inertias(model: pin.Model, path: Path) -> None:
@@ -340,14 +439,20 @@ def _check_inertias(model: pin.Model, path: Path) -> None:
         where = f"URDF {str(path)!r}: the body moved by joint {model.names[j]!r}"
         if not (math.isfinite(mass) and mass >= 0):
             raise InvalidModel(f"{where} has mass {mass!r}; expected a finite mass ≥ 0 (kg)")
-        if not np.all(np.isfinite(inertia)) or np.linalg.eigvalsh(inertia).min() < -1e-9 * max(1.0, abs(inertia).max()):
-            raise InvalidModel(f"{where} has a rotational inertia with eigenvalues "
-                               f"{np.round(np.linalg.eigvalsh(inertia), 6).tolist()}; expected a finite positive "
-                               "semi-definite matrix (kg·m²)")
+        if not np.all(np.isfinite(inertia)) or np.linalg.eigvalsh(inertia).min() < -1e-9 * max(
+            1.0, abs(inertia).max()
+        ):
+            raise InvalidModel(
+                f"{where} has a rotational inertia with eigenvalues "
+                f"{np.round(np.linalg.eigvalsh(inertia), 6).tolist()}; expected a finite positive "
+                "semi-definite matrix (kg·m²)"
+            )
         total += mass
     if not total > 0:
-        raise InvalidModel(f"URDF {str(path)!r}: total mass {total} kg; expected > 0 (give its links <inertial> "
-                           "elements with <mass> and <inertia>: the dynamics need them)")
+        raise InvalidModel(
+            f"URDF {str(path)!r}: total mass {total} kg; expected > 0 (give its links <inertial> "
+            "elements with <mass> and <inertia>: the dynamics need them)"
+        )
 
 
 def _limits(model: pin.Model, leg_joints, dq_max, tau_max) -> dict:
@@ -364,13 +469,18 @@ def _limits(model: pin.Model, leg_joints, dq_max, tau_max) -> dict:
     for joint in leg_joints:
         j = model.getJointId(joint)
         iq, iv = model.joints[j].idx_q, model.joints[j].idx_v
-        lim = {"q_min": float(model.lowerPositionLimit[iq]), "q_max": float(model.upperPositionLimit[iq]),
-               "dq_max": override(dq_max, joint, "dq_max") or float(model.velocityLimit[iv]),
-               "tau_max": override(tau_max, joint, "tau_max") or float(model.effortLimit[iv])}
+        lim = {
+            "q_min": float(model.lowerPositionLimit[iq]),
+            "q_max": float(model.upperPositionLimit[iq]),
+            "dq_max": override(dq_max, joint, "dq_max") or float(model.velocityLimit[iv]),
+            "tau_max": override(tau_max, joint, "tau_max") or float(model.effortLimit[iv]),
+        }
         for key, v in lim.items():
             if not math.isfinite(v) or (key in ("dq_max", "tau_max") and v <= 0):
-                raise InvalidModel(f"joint {joint!r} has no usable {key} ({v}); give it in the URDF or "
-                                   f"as load_robot({key}=…)")
+                raise InvalidModel(
+                    f"joint {joint!r} has no usable {key} ({v}); give it in the URDF or "
+                    f"as load_robot({key}=…)"
+                )
         if lim["q_min"] >= lim["q_max"]:
             raise InvalidModel(f"joint {joint!r} position limits [{lim['q_min']}, {lim['q_max']}] are empty")
         limits[joint] = MappingProxyType(lim)

@@ -68,8 +68,13 @@ class RobotSpec:
 
     def defaults(self) -> dict:
         """The `load_robot` keywords this spec fills in."""
-        return {"leg_joints": self.leg_joints, "soles": self.soles, "mu": self.mu,
-                "motor_coefficient": self.motor_coefficient, "collision_radius": self.collision_radius}
+        return {
+            "leg_joints": self.leg_joints,
+            "soles": self.soles,
+            "mu": self.mu,
+            "motor_coefficient": self.motor_coefficient,
+            "collision_radius": self.collision_radius,
+        }
 
     def posture(self, name: str, leg_joints: tuple[str, ...]) -> tuple[float, ...]:
         """Posture `name` (rad) in the order `leg_joints`; an unknown posture or joint name is an error."""
@@ -78,8 +83,10 @@ class RobotSpec:
         angles = self.postures[name]
         unknown = sorted(set(angles) - set(leg_joints))
         if unknown:
-            raise InvalidInput(f"posture {name!r} of {self.name!r} names {unknown[0]!r}, not a leg joint "
-                               f"of this model ({list(leg_joints)})")
+            raise InvalidInput(
+                f"posture {name!r} of {self.name!r} names {unknown[0]!r}, not a leg joint "
+                f"of this model ({list(leg_joints)})"
+            )
         return tuple(float(angles.get(j, 0.0)) for j in leg_joints)
 
 
@@ -88,24 +95,43 @@ def _lean(support: str) -> dict[str, float]:
     lean = 0.2 if support == "right" else -0.2
     out = {}
     for side in "rl":
-        out.update({f"{side}_hip_roll": lean, f"{side}_ankle_roll": -lean, f"{side}_hip_pitch": -0.15,
-                    f"{side}_knee": 0.3, f"{side}_ankle_pitch": -0.15})
+        out.update(
+            {
+                f"{side}_hip_roll": lean,
+                f"{side}_ankle_roll": -lean,
+                f"{side}_hip_pitch": -0.15,
+                f"{side}_knee": 0.3,
+                f"{side}_ankle_pitch": -0.15,
+            }
+        )
     return out
 
 
 HOAP3 = RobotSpec(
     name="hoap3",
     urdf_file="package:robot/data/hoap3.urdf",
-    leg_joints=tuple(f"{s}_{j}" for s in "rl"
-                     for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")),
+    leg_joints=tuple(
+        f"{s}_{j}"
+        for s in "rl"
+        for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+    ),
     # [SL]: 108 x 73 mm sole; x about the ankle axis, inner edge 31.5 mm from it.
-    soles=MappingProxyType({"right": {"frame": "r_sole", "x": (-0.040, 0.068), "y": (-0.0415, 0.0315)},
-                            "left": {"frame": "l_sole", "x": (-0.040, 0.068), "y": (-0.0315, 0.0415)}}),
+    soles=MappingProxyType(
+        {
+            "right": {"frame": "r_sole", "x": (-0.040, 0.068), "y": (-0.0415, 0.0315)},
+            "left": {"frame": "l_sole", "x": (-0.040, 0.068), "y": (-0.0315, 0.0415)},
+        }
+    ),
     mu=0.5,  # not given in the thesis; conservative for a rubber sole on a hard floor
     motor_coefficient=0.1,  # thesis annex A
     collision_radius=0.2,  # thesis §3.7
-    postures=MappingProxyType({"stand": MappingProxyType({}), "lean_right": MappingProxyType(_lean("right")),
-                               "lean_left": MappingProxyType(_lean("left"))}),
+    postures=MappingProxyType(
+        {
+            "stand": MappingProxyType({}),
+            "lean_right": MappingProxyType(_lean("right")),
+            "lean_left": MappingProxyType(_lean("left")),
+        }
+    ),
     library_folder="package:data/step_library_hoap3",
     atlas_file="package:data/kick_atlas_hoap3.json",
 )

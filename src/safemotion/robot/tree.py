@@ -127,13 +127,32 @@ def support_tree(robot: Robot, support: str) -> SupportTree:
             w = -placement.rotation @ a
             s = snap(np.concatenate([np.cross(placement.translation, w), w]))
         inertia = model.inertias[b]
-        bodies.append(Body(name=model.names[b], parent=position[p], leg_index=leg_index[model.names[joint]],
-                           reversed=joint != b, before=before, axis=a, sign=sign, after=after,
-                           motion_subspace=s, mass=float(inertia.mass), com=snap(inertia.lever),
-                           inertia=np.array(inertia.inertia)))
+        bodies.append(
+            Body(
+                name=model.names[b],
+                parent=position[p],
+                leg_index=leg_index[model.names[joint]],
+                reversed=joint != b,
+                before=before,
+                axis=a,
+                sign=sign,
+                after=after,
+                motion_subspace=s,
+                mass=float(inertia.mass),
+                com=snap(inertia.lever),
+                inertia=np.array(inertia.inertia),
+            )
+        )
     root_inertia = model.inertias[root]
-    return SupportTree(support=support, root_name=model.names[root], root_mass=float(root_inertia.mass),
-                       root_com=snap(root_inertia.lever), root_inertia=np.array(root_inertia.inertia),
-                       world_from_root=Placement.of(sole.placement).inverse(), bodies=tuple(bodies),
-                       swing_body=position[swing_sole.parentJoint], swing_sole=Placement.of(swing_sole.placement),
-                       gravity=np.array(model.gravity.linear))
+    return SupportTree(
+        support=support,
+        root_name=model.names[root],
+        root_mass=float(root_inertia.mass),
+        root_com=snap(root_inertia.lever),
+        root_inertia=np.array(root_inertia.inertia),
+        world_from_root=Placement.of(sole.placement).inverse(),
+        bodies=tuple(bodies),
+        swing_body=position[swing_sole.parentJoint],
+        swing_sole=Placement.of(swing_sole.placement),
+        gravity=np.array(model.gravity.linear),
+    )

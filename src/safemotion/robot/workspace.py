@@ -33,8 +33,10 @@ class Workspace:
         if workspace is None:
             return cls(robot)
         if workspace.robot is not robot and model_hash(workspace.robot) != model_hash(robot):
-            raise InvalidInput(f"this workspace is for robot {workspace.robot.name!r} (model "
-                               f"{model_hash(workspace.robot)}), not {robot.name!r} ({model_hash(robot)})")
+            raise InvalidInput(
+                f"this workspace is for robot {workspace.robot.name!r} (model "
+                f"{model_hash(workspace.robot)}), not {robot.name!r} ({model_hash(robot)})"
+            )
         return workspace
 
     def cached(self, key: Hashable, factory: Callable[[], T]) -> T:

@@ -38,8 +38,10 @@ class FileReplay:
         bad = [st.reason for st in self.standings if not st.certified]
         if not bad:
             return f"every replayed motion CERTIFIED ({len(self.standings)}; bound to its content by SHA-256)"
-        return (f"{len(bad)} of {len(self.standings)} replayed motions NOT certified ({bad[0]}): the replay is "
-                "physics only")
+        return (
+            f"{len(bad)} of {len(self.standings)} replayed motions NOT certified ({bad[0]}): the replay is "
+            "physics only"
+        )
 
     def final_foot(self) -> tuple[str, np.ndarray, float, float | None]:
         """A walk's last swing sole where physics left it: (foot, its world (x, y, yaw), its distance (m) to
@@ -56,18 +58,24 @@ class FileReplay:
     def lines(self) -> list[str]:
         """What the replay measured, as printed by `safemotion simulate`."""
         sim = self.simulation
-        lines = [f"physics replay  {'FELL' if sim.fell else 'stayed up'} ({sim.duration_s:.3f} s motion + "
-                 f"{sim.hold_s:.1f} s hold, MuJoCo, {sim.model['timestep_s'] * 1000:.2f} ms steps, torques "
-                 f"{'clipped at' if self.controller.clip else 'not clipped to'} the limits; {sim.seconds:.2f} s wall)"]
+        lines = [
+            f"physics replay  {'FELL' if sim.fell else 'stayed up'} ({sim.duration_s:.3f} s motion + "
+            f"{sim.hold_s:.1f} s hold, MuJoCo, {sim.model['timestep_s'] * 1000:.2f} ms steps, torques "
+            f"{'clipped at' if self.controller.clip else 'not clipped to'} the limits; {sim.seconds:.2f} s wall)"
+        ]
         if len({m.support for m in self.motions}) == 1:
-            lines.append(f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f}"
-                         f" mm while loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at "
-                         f"any load), yaw {sim.support_yaw_max_deg:.3f}°")
+            lines.append(
+                f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f}"
+                f" mm while loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at "
+                f"any load), yaw {sim.support_yaw_max_deg:.3f}°"
+            )
         if len(sim.landings) > 1:
             worst = max(sim.landings, key=lambda x: x["error_mm"])
-            lines.append(f"steps           {len(sim.landings)} landings, worst {worst['error_mm']:.2f} mm and "
-                         f"{max(x['yaw_error_deg'] for x in sim.landings):.3f}° from the plan; soles slipped ≤ "
-                         f"{sim.loaded_slip_max_mm:.3f} mm and turned ≤ {sim.loaded_yaw_max_deg:.3f}° while loaded")
+            lines.append(
+                f"steps           {len(sim.landings)} landings, worst {worst['error_mm']:.2f} mm and "
+                f"{max(x['yaw_error_deg'] for x in sim.landings):.3f}° from the plan; soles slipped ≤ "
+                f"{sim.loaded_slip_max_mm:.3f} mm and turned ≤ {sim.loaded_yaw_max_deg:.3f}° while loaded"
+            )
         if self.walk is not None:
             foot, end, miss, to_goal = self.final_foot()
             line = f"final foot      {foot} sole at ({end[0]:.4f}, {end[1]:.4f}) m, {miss * 1e3:.2f} mm from its plan"
@@ -75,14 +83,20 @@ class FileReplay:
                 line += f", {to_goal:.4f} m from the goal (tolerance {self.walk['footsteps'].get('tolerance_m')} m)"
             lines.append(line)
         elif len(self.motions) > 1:
-            lines.append(f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from the "
-                         f"plan; then slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded "
-                         f"({sim.placed_slip_max_mm:.3f} mm at any load), yaw {sim.placed_yaw_max_deg:.3f}°")
-        lines.append(f"tracking        max {sim.tracking_error_max_deg:.3f}°, CoP vs planned ZMP "
-                     f"{sim.cop_vs_zmp_rms_mm:.2f} mm RMS, peak torque demand {sim.torque_ratio_max:.3f} × limit")
+            lines.append(
+                f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from the "
+                f"plan; then slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded "
+                f"({sim.placed_slip_max_mm:.3f} mm at any load), yaw {sim.placed_yaw_max_deg:.3f}°"
+            )
+        lines.append(
+            f"tracking        max {sim.tracking_error_max_deg:.3f}°, CoP vs planned ZMP "
+            f"{sim.cop_vs_zmp_rms_mm:.2f} mm RMS, peak torque demand {sim.torque_ratio_max:.3f} × limit"
+        )
         if sim.impact_error_mm is not None:
-            lines.append(f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
-                         f"forward speed {sim.impact_speed_m_s:.3f} m/s")
+            lines.append(
+                f"impact          contact point {sim.impact_error_mm:.2f} mm from the target, "
+                f"forward speed {sim.impact_speed_m_s:.3f} m/s"
+            )
         lines.append(f"certificate     {self.standing_line()}")
         return lines
 
@@ -102,9 +116,13 @@ def read_replayed(files: list[str | Path]) -> tuple[list, dict | None]:
     return motions, walk
 
 
-def replay_files(files: list[str | Path], controller: Controller = Controller(),
-                 options: PhysicsOptions = PhysicsOptions(), hold_s: float = 1.0,
-                 robot_file: str | None = None) -> FileReplay:
+def replay_files(
+    files: list[str | Path],
+    controller: Controller = Controller(),
+    options: PhysicsOptions = PhysicsOptions(),
+    hold_s: float = 1.0,
+    robot_file: str | None = None,
+) -> FileReplay:
     """Replay `files` back to back in MuJoCo (the final posture held `hold_s` s) on the robot the first one
     names (or the description `robot_file`)."""
     files = [str(f) for f in files]

@@ -40,9 +40,16 @@ class PhysicsOptions:
     mu_scale: float = 1.0
 
     def __post_init__(self):
-        for name, (lo, hi), unit in (("timestep_s", TIMESTEP_RANGE_S, " s"), ("mu_scale", MU_SCALE_RANGE, "")):
+        for name, (lo, hi), unit in (
+            ("timestep_s", TIMESTEP_RANGE_S, " s"),
+            ("mu_scale", MU_SCALE_RANGE, ""),
+        ):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not (math.isfinite(v) and lo <= v <= hi)
+            ):
                 raise InvalidInput(f"physics {name} must be a number in [{lo:g}, {hi:g}]{unit}, got {v!r}")
 
     def to_dict(self) -> dict:
@@ -69,7 +76,7 @@ def _axis(model: pin.Model, j: int) -> tuple:
 def _inertial(inertia: pin.Inertia) -> str:
     i = inertia.inertia
     full = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
-    return (f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.12g}" fullinertia="{_vec(full)}"/>')
+    return f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.12g}" fullinertia="{_vec(full)}"/>'
 
 
 def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
@@ -89,41 +96,55 @@ def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
         (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
         placement = frame.placement
         centre = placement.act(np.array([(x0 + x1) / 2, (y0 + y1) / 2, h / 2]))
-        sites.setdefault(frame.parentJoint, []).extend([
-            f'<site name="{foot}_sole" pos="{_vec(placement.translation)}" quat="{_quat(placement.rotation)}" '
-            f'size="0.005"/>',
-            f'<geom name="{foot}_sole" type="box" size="{_vec([(x1 - x0) / 2, (y1 - y0) / 2, h / 2])}" '
-            f'pos="{_vec(centre)}" quat="{_quat(placement.rotation)}" contype="1" conaffinity="0" condim="3" '
-            f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}" rgba="0.8 0.3 0.2 1"/>'])
+        sites.setdefault(frame.parentJoint, []).extend(
+            [
+                f'<site name="{foot}_sole" pos="{_vec(placement.translation)}" quat="{_quat(placement.rotation)}" '
+                f'size="0.005"/>',
+                f'<geom name="{foot}_sole" type="box" size="{_vec([(x1 - x0) / 2, (y1 - y0) / 2, h / 2])}" '
+                f'pos="{_vec(centre)}" quat="{_quat(placement.rotation)}" contype="1" conaffinity="0" condim="3" '
+                f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}" rgba="0.8 0.3 0.2 1"/>',
+            ]
+        )
 
     def body(j: int, indent: str) -> list[str]:
         placement = model.jointPlacements[j]
         name = model.names[j]
-        lines = [f'{indent}<body name={quoteattr(name)} pos="{_vec(placement.translation)}" '
-                 f'quat="{_quat(placement.rotation)}">',
-                 f"{indent}  {_inertial(model.inertias[j])}"]
+        lines = [
+            f'{indent}<body name={quoteattr(name)} pos="{_vec(placement.translation)}" '
+            f'quat="{_quat(placement.rotation)}">',
+            f"{indent}  {_inertial(model.inertias[j])}",
+        ]
         if j == 1:
             lines.append(f'{indent}  <freejoint name="base"/>')
         else:
-            lines.append(f'{indent}  <joint name={quoteattr(name)} type="hinge" axis="{_vec(_axis(model, j))}"/>')
+            lines.append(
+                f'{indent}  <joint name={quoteattr(name)} type="hinge" axis="{_vec(_axis(model, j))}"/>'
+            )
         lines += [f"{indent}  {s}" for s in sites.get(j, [])]
         for c in children.get(j, []):
             lines += body(c, indent + "  ")
         lines.append(f"{indent}</body>")
         return lines
 
-    motors = [f'<motor name={quoteattr(j)} joint={quoteattr(j)} ctrllimited="true" '
-              f'ctrlrange="{-robot.limits[j]["tau_max"]:.9g} {robot.limits[j]["tau_max"]:.9g}"/>'
-              for j in robot.leg_joints]
-    return "\n".join([
-        f'<mujoco model={quoteattr(robot.name)}>',
-        '  <compiler angle="radian" boundmass="1e-6" boundinertia="1e-10"/>',
-        f'  <option timestep="{options.timestep_s:.9g}" integrator="implicitfast" cone="elliptic" '
-        f'impratio="{options.impratio:.9g}"/>',
-        "  <worldbody>",
-        f'    <geom name="floor" type="plane" size="2 2 0.1" contype="0" conaffinity="1" '
-        f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}"/>',
-        *body(1, "    "),
-        "  </worldbody>",
-        "  <actuator>", *[f"    {m}" for m in motors], "  </actuator>",
-        "</mujoco>"])
+    motors = [
+        f'<motor name={quoteattr(j)} joint={quoteattr(j)} ctrllimited="true" '
+        f'ctrlrange="{-robot.limits[j]["tau_max"]:.9g} {robot.limits[j]["tau_max"]:.9g}"/>'
+        for j in robot.leg_joints
+    ]
+    return "\n".join(
+        [
+            f"<mujoco model={quoteattr(robot.name)}>",
+            '  <compiler angle="radian" boundmass="1e-6" boundinertia="1e-10"/>',
+            f'  <option timestep="{options.timestep_s:.9g}" integrator="implicitfast" cone="elliptic" '
+            f'impratio="{options.impratio:.9g}"/>',
+            "  <worldbody>",
+            f'    <geom name="floor" type="plane" size="2 2 0.1" contype="0" conaffinity="1" '
+            f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}"/>',
+            *body(1, "    "),
+            "  </worldbody>",
+            "  <actuator>",
+            *[f"    {m}" for m in motors],
+            "  </actuator>",
+            "</mujoco>",
+        ]
+    )

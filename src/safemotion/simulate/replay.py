@@ -53,8 +53,15 @@ class Controller:
     def to_dict(self) -> dict:
         return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
 
-    def torque(self, q_ref: np.ndarray, dq_ref: np.ndarray | float, ff: np.ndarray, q: np.ndarray,
-               dq: np.ndarray, tau_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    def torque(
+        self,
+        q_ref: np.ndarray,
+        dq_ref: np.ndarray | float,
+        ff: np.ndarray,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau_max: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
         """(Γ N·m, |Γ demanded| / tau_max per joint, whether some joint was clipped) for the state q (rad),
         q̇ (rad/s) against the reference q_ref, dq_ref and the feed-forward `ff` (N·m)."""
         tau = (ff if self.feed_forward else 0.0) + self.kp * (q_ref - q) + self.kd * (dq_ref - dq)
@@ -90,7 +97,9 @@ class Simulation:
     placed_yaw_max_deg: float
     support_slip_loaded_max_mm: float  # support sole's slip while it carries ≥ LOADED_SHARE of the weight
     placed_slip_loaded_max_mm: float  # the landed sole's slip while loaded, from where it took the load
-    loaded_slip_max_mm: float  # either sole, within any stretch it carries ≥ LOADED_SHARE, from that stretch's start
+    loaded_slip_max_mm: (
+        float  # either sole, within any stretch it carries ≥ LOADED_SHARE, from that stretch's start
+    )
     loaded_yaw_max_deg: float
     landings: list  # per single-support motion: {"motion", "foot", "error_mm", "yaw_error_deg"} at its end
     duration_s: float
@@ -107,12 +116,19 @@ class Simulation:
         s = self.series
         if len(s.get("t", ())) and len(s.get("q", ())):
             step = max(1, int(round(1.0 / (TRAJECTORY_HZ * max(float(np.median(np.diff(s["t"]))), 1e-9)))))
-            keep = np.r_[np.arange(0, len(s["t"]), step), len(s["t"]) - 1] if len(s["t"]) > 1 else np.zeros(1, int)
+            keep = (
+                np.r_[np.arange(0, len(s["t"]), step), len(s["t"]) - 1]
+                if len(s["t"]) > 1
+                else np.zeros(1, int)
+            )
             keep = np.unique(keep)
-            out["trajectory"] = {"t": s["t"][keep].tolist(), "base_pose": np.round(s["base_pose"][keep], 7).tolist(),
-                                 "q": np.round(s["q"][keep], 7).tolist(),
-                                 "frame": "world = the first motion's support sole frame at t = 0; base_pose = "
-                                          "(x, y, z, qw, qx, qy, qz) of the free base; q in the leg_joints order"}
+            out["trajectory"] = {
+                "t": s["t"][keep].tolist(),
+                "base_pose": np.round(s["base_pose"][keep], 7).tolist(),
+                "q": np.round(s["q"][keep], 7).tolist(),
+                "frame": "world = the first motion's support sole frame at t = 0; base_pose = "
+                "(x, y, z, qw, qx, qy, qz) of the free base; q in the leg_joints order",
+            }
         return out
 
 
@@ -130,9 +146,12 @@ def _to_world(piece: dict, placement: np.ndarray) -> dict:
     c, s = math.cos(placement[2]), math.sin(placement[2])
     rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     rot = piece["swing_rotation"].reshape(-1, 3, 3)
-    return {**piece, "zmp": piece["zmp"] @ rz[:2, :2].T + placement[:2],
-            "swing_position": piece["swing_position"] @ rz.T + np.r_[placement[:2], 0.0],
-            "swing_rotation": (rz @ rot).reshape(-1, 9)}
+    return {
+        **piece,
+        "zmp": piece["zmp"] @ rz[:2, :2].T + placement[:2],
+        "swing_position": piece["swing_position"] @ rz.T + np.r_[placement[:2], 0.0],
+        "swing_rotation": (rz @ rot).reshape(-1, 9),
+    }
 
 
 def loaded_slip_series(xy: np.ndarray, loaded: np.ndarray) -> np.ndarray:
@@ -199,8 +218,9 @@ class Replay:
     """A MuJoCo model of `robot` (built once) that replays motions; the evaluators of the planned motions
     are kept in `workspace` (default: the replay's own)."""
 
-    def __init__(self, robot: Robot, options: PhysicsOptions = PhysicsOptions(),
-                 workspace: Workspace | None = None):
+    def __init__(
+        self, robot: Robot, options: PhysicsOptions = PhysicsOptions(), workspace: Workspace | None = None
+    ):
         self.robot, self.options = robot, options
         self.workspace = Workspace.of(robot, workspace)
         self.model = mujoco.MjModel.from_xml_string(mjcf(robot, options))
@@ -225,7 +245,9 @@ class Replay:
             state = [motion.evaluate(times, d) for d in range(3)]
             return {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
         task = motion.task or {}
-        return self.evaluator(motion.support, task, motion.trajectory.coefficients.shape[1]).at_times(motion, times)
+        return self.evaluator(motion.support, task, motion.trajectory.coefficients.shape[1]).at_times(
+            motion, times
+        )
 
     def start(self, motion: Motion, q0: np.ndarray) -> mujoco.MjData:
         data = mujoco.MjData(self.model)
@@ -259,8 +281,9 @@ class Replay:
             return np.full(2, np.nan)
         return (fa * np.nan_to_num(ca_) + fb * np.nan_to_num(cb)) / total
 
-    def run(self, motion, controller: Controller = Controller(), hold_s: float = 1.0,
-            record_every: int = 10) -> Simulation:
+    def run(
+        self, motion, controller: Controller = Controller(), hold_s: float = 1.0, record_every: int = 10
+    ) -> Simulation:
         """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
         its steps; see `Stitched`) — then hold the last posture for `hold_s` seconds (static feed-forward:
         the plan's torques at rest at its end), recording every `record_every` physics steps. World: the
@@ -291,8 +314,10 @@ class Replay:
             raise InvalidInput(f"hold_s must be a number of seconds in [0, {MAX_HOLD_S:g}], got {hold_s!r}")
         n_steps = (sum(mo.duration for mo in motions) + hold_s) / dt
         if not n_steps <= MAX_STEPS:
-            raise InvalidInput(f"the replay would take {n_steps:.3g} physics steps of {dt * 1000:g} ms; at most "
-                               f"{MAX_STEPS} (a larger timestep or a shorter hold)")
+            raise InvalidInput(
+                f"the replay would take {n_steps:.3g} physics steps of {dt * 1000:g} ms; at most "
+                f"{MAX_STEPS} (a larger timestep or a shorter hold)"
+            )
         return motions
 
     def stitch(self, motions: list, dt: float) -> Stitched:
@@ -306,11 +331,15 @@ class Replay:
             if i:
                 gap = np.abs(piece["q"][0] - pieces[-1]["q"][-1]).max()
                 if gap > 1e-6:
-                    raise InvalidInput(f"motion {i + 1} does not start where motion {i} ends ({gap:.2e} rad apart)")
+                    raise InvalidInput(
+                        f"motion {i + 1} does not start where motion {i} ends ({gap:.2e} rad apart)"
+                    )
                 if mo.support == motions[i - 1].support:
                     placements.append(placements[-1])
                 else:  # it stands on the other sole of the previous motion, where that one planned it (world)
-                    placements.append(_planar(pieces[-1]["swing_position"][-1], pieces[-1]["swing_rotation"][-1]))
+                    placements.append(
+                        _planar(pieces[-1]["swing_position"][-1], pieces[-1]["swing_rotation"][-1])
+                    )
                 piece = {k: v[1:] for k, v in piece.items()}
             pieces.append(_to_world(piece, placements[-1]))
             offset += mo.duration
@@ -325,8 +354,10 @@ class Replay:
         m, st = self.model, rec.stitched
         T, T0 = st.duration_s, st.first.duration
         weight = float(np.sum(m.body_mass)) * float(np.linalg.norm(m.opt.gravity))
-        episodes = {f: _episodes_slip(s[f"xy_{f}"], s[f"yaw_{f}"], s[f"fz_{f}"] >= LOADED_SHARE * weight)
-                    for f in ("right", "left")}
+        episodes = {
+            f: _episodes_slip(s[f"xy_{f}"], s[f"yaw_{f}"], s[f"fz_{f}"] >= LOADED_SHARE * weight)
+            for f in ("right", "left")
+        }
         in_motion = s["t"] <= T
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
@@ -344,27 +375,45 @@ class Replay:
             impact_speed = float(rec.impact_velocity[0])
         landing, landing_yaw = _landing_error(rec.landed, st.plan, st.n_first)
         return Simulation(
-            fell=fell, support_tilt_max_deg=float(np.max(s["tilt"])),
+            fell=fell,
+            support_tilt_max_deg=float(np.max(s["tilt"])),
             support_slip_max_mm=float(np.max(s["slip"]) * 1e3),
             support_yaw_max_deg=float(np.max(np.abs(s["yaw"]))),
             cop_vs_zmp_rms_mm=float(np.sqrt(np.mean(cop_err**2)) * 1e3) if cop_err.size else math.nan,
             tracking_error_max_deg=float(np.degrees(np.max(np.abs(s["q_err"])))),
-            torque_ratio_max=float(np.max(s["ratio"])), saturated_fraction=rec.saturated / rec.n_total,
-            base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3), base_tilt_max_deg=float(np.max(s["base_tilt"])),
-            swing_touchdown_s=rec.touchdown, touchdown_early_ms=early, touchdown_force_max_n=force,
+            torque_ratio_max=float(np.max(s["ratio"])),
+            saturated_fraction=rec.saturated / rec.n_total,
+            base_drop_max_mm=float(np.max(s["base_drop"]) * 1e3),
+            base_tilt_max_deg=float(np.max(s["base_tilt"])),
+            swing_touchdown_s=rec.touchdown,
+            touchdown_early_ms=early,
+            touchdown_force_max_n=force,
             swing_floor_force_mid_max_n=float(np.max(s["swing_fz"][middle])) if np.any(middle) else 0.0,
-            impact_error_mm=impact_error, impact_speed_m_s=impact_speed,
-            landing_error_mm=landing, landing_yaw_error_deg=landing_yaw,
-            placed_slip_max_mm=rec.placed_slip * 1e3, placed_yaw_max_deg=rec.placed_yaw,
+            impact_error_mm=impact_error,
+            impact_speed_m_s=impact_speed,
+            landing_error_mm=landing,
+            landing_yaw_error_deg=landing_yaw,
+            placed_slip_max_mm=rec.placed_slip * 1e3,
+            placed_yaw_max_deg=rec.placed_yaw,
             support_slip_loaded_max_mm=episodes[rec.support][0] * 1e3,
             placed_slip_loaded_max_mm=episodes[rec.swing][0] * 1e3,
             loaded_slip_max_mm=max(v[0] for v in episodes.values()) * 1e3,
-            loaded_yaw_max_deg=max(v[1] for v in episodes.values()), landings=rec.landings, duration_s=T,
-            hold_s=hold_s, controller=controller.to_dict(),
-            model={"engine": f"MuJoCo {mujoco.__version__}", **self.options.to_dict(),
-                   "friction": self.options.mu_scale * self.robot.mu, "mass_kg": float(np.sum(m.body_mass)),
-                   "free_base": True, "collision": "one box per sole, floor plane"},
-            seconds=time.perf_counter() - start, series=s)
+            loaded_yaw_max_deg=max(v[1] for v in episodes.values()),
+            landings=rec.landings,
+            duration_s=T,
+            hold_s=hold_s,
+            controller=controller.to_dict(),
+            model={
+                "engine": f"MuJoCo {mujoco.__version__}",
+                **self.options.to_dict(),
+                "friction": self.options.mu_scale * self.robot.mu,
+                "mass_kg": float(np.sum(m.body_mass)),
+                "free_base": True,
+                "collision": "one box per sole, floor plane",
+            },
+            seconds=time.perf_counter() - start,
+            series=s,
+        )
 
     def sole_pose(self, data, foot: str) -> tuple[np.ndarray, float]:
         """World position (m) and yaw (rad) of `foot`'s sole frame now."""
@@ -398,12 +447,33 @@ class Recorder:
     of the series below (world frame, SI units or degrees as named); at each single-support motion's end its
     landing; the swing sole's drift once the first motion put it down, its touch-down, the impact point."""
 
-    SERIES = ("t", "q_err", "ratio", "tilt", "slip", "yaw", "cop", "zmp", "base_drop", "base_tilt",
-              "swing_fz", "support_fz", "placed_slip", "xy_right", "xy_left", "yaw_right", "yaw_left",
-              "fz_right", "fz_left", "base_pose", "q")
+    SERIES = (
+        "t",
+        "q_err",
+        "ratio",
+        "tilt",
+        "slip",
+        "yaw",
+        "cop",
+        "zmp",
+        "base_drop",
+        "base_tilt",
+        "swing_fz",
+        "support_fz",
+        "placed_slip",
+        "xy_right",
+        "xy_left",
+        "yaw_right",
+        "yaw_left",
+        "fz_right",
+        "fz_left",
+        "base_pose",
+        "q",
+    )
 
-    def __init__(self, replay: Replay, stitched: Stitched, data: mujoco.MjData, record_every: int,
-                 n_total: int):
+    def __init__(
+        self, replay: Replay, stitched: Stitched, data: mujoco.MjData, record_every: int, n_total: int
+    ):
         first, self.dt = stitched.first, replay.options.timestep_s
         self.replay, self.stitched, self.record_every, self.n_total = replay, stitched, record_every, n_total
         self.support, self.swing = first.support, "left" if first.support == "right" else "right"
@@ -419,8 +489,9 @@ class Recorder:
         self.landed = None  # (position, yaw) of the swing sole at the end of the first motion
         self.placed_slip = self.placed_yaw = 0.0
 
-    def observe(self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray,
-                clipped: bool) -> None:
+    def observe(
+        self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray, clipped: bool
+    ) -> None:
         """Physics step `k`, before it is taken: `ratio` = |torque demanded| / tau_max per joint, `clipped`:
         some joint's torque was clipped."""
         self.saturated += clipped
@@ -443,9 +514,14 @@ class Recorder:
         foot = "left" if st.motions[i].support == "right" else "right"
         pos, yaw = self.replay.sole_pose(data, foot)
         want = _planar(st.plan["swing_position"][k], st.plan["swing_rotation"][k])
-        self.landings.append({"motion": i, "foot": foot,
-                              "error_mm": float(np.linalg.norm(pos[:2] - want[:2]) * 1e3),
-                              "yaw_error_deg": abs(math.degrees(math.remainder(yaw - want[2], 2 * math.pi)))})
+        self.landings.append(
+            {
+                "motion": i,
+                "foot": foot,
+                "error_mm": float(np.linalg.norm(pos[:2] - want[:2]) * 1e3),
+                "yaw_error_deg": abs(math.degrees(math.remainder(yaw - want[2], 2 * math.pi))),
+            }
+        )
 
     def _placed_drift(self, data: mujoco.MjData) -> float:
         """The swing sole's distance (m) from where the first motion landed it (NaN before), and the largest
@@ -458,8 +534,9 @@ class Recorder:
         self.placed_yaw = max(self.placed_yaw, abs(math.degrees(yaw - self.landed[1])))
         return drift
 
-    def _sample(self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray,
-                drift: float) -> None:
+    def _sample(
+        self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray, drift: float
+    ) -> None:
         """One sample of every series at step `k`; the swing sole's touch-down: its first contact after it
         lifted off."""
         rec, replay, support, plan = self.series, self.replay, self.support, self.stitched.plan
@@ -493,7 +570,12 @@ class Recorder:
             self.touchdown = k * self.dt
 
 
-def simulate(robot: Robot, motion: Motion, controller: Controller = Controller(),
-             options: PhysicsOptions = PhysicsOptions(), hold_s: float = 1.0) -> Simulation:
+def simulate(
+    robot: Robot,
+    motion: Motion,
+    controller: Controller = Controller(),
+    options: PhysicsOptions = PhysicsOptions(),
+    hold_s: float = 1.0,
+) -> Simulation:
     """Replay `motion` on `robot` in MuJoCo (see module); build a `Replay` to reuse the model."""
     return Replay(robot, options).run(motion, controller, hold_s)

@@ -23,7 +23,10 @@ from safemotion.tasks.task import Task, equal
 
 BALL_DIAMETER = 0.06  # m
 IMPACT_SPEED = 0.5  # m/s, forward (support sole frame x)
-KICK_X_RANGE_M = (-1.0, 1.0)  # ball position accepted ahead of the support toe, m (the atlas covers −1 … 5 cm;
+KICK_X_RANGE_M = (
+    -1.0,
+    1.0,
+)  # ball position accepted ahead of the support toe, m (the atlas covers −1 … 5 cm;
 # beyond the leg's reach the full re-plan proves the kick infeasible in seconds)
 KICK_DEFAULT_X_M, KICK_DEFAULT_H_M = 0.01, 0.03  # the thesis's kick: ball 1 cm ahead, hit 3 cm up
 KICK_H_RANGE_M = (0.0, BALL_DIAMETER)  # impact height on the ball, exclusive (kick_target checks it)
@@ -36,13 +39,22 @@ def point_state(point: np.ndarray):
     def quantity(values):
         r = ca.reshape(values["swing_rotation"], 3, 3).T
         offset = ca.mtimes(r, c)
-        return ca.vertcat(values["swing_position"] + offset,
-                          values["swing_velocity"] + ca.cross(values["swing_angular_velocity"], offset))
+        return ca.vertcat(
+            values["swing_position"] + offset,
+            values["swing_velocity"] + ca.cross(values["swing_angular_velocity"], offset),
+        )
+
     return quantity
 
 
-def kick_target(robot: Robot, x: float, h: float, support: str = "right", ball_diameter: float = BALL_DIAMETER,
-                lateral: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def kick_target(
+    robot: Robot,
+    x: float,
+    h: float,
+    support: str = "right",
+    ball_diameter: float = BALL_DIAMETER,
+    lateral: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """(contact point in the swing sole frame, target in the support sole frame), m. `lateral`: the
     swing foot's lateral offset (default: computed from the robot's zero posture)."""
     support = check_foot(support)
@@ -61,9 +73,19 @@ def kick_target(robot: Robot, x: float, h: float, support: str = "right", ball_d
     return contact, target
 
 
-def kick_task(robot: Robot, x: float = KICK_DEFAULT_X_M, h: float = KICK_DEFAULT_H_M, support: str = "right", cost: str = "energy",
-              speed: float = IMPACT_SPEED, ball_diameter: float = BALL_DIAMETER, n_coefficients: int = 5,
-              duration: float | None = None, contact: str = "cone", safety: Safety = DEFAULT_SAFETY) -> Task:
+def kick_task(
+    robot: Robot,
+    x: float = KICK_DEFAULT_X_M,
+    h: float = KICK_DEFAULT_H_M,
+    support: str = "right",
+    cost: str = "energy",
+    speed: float = IMPACT_SPEED,
+    ball_diameter: float = BALL_DIAMETER,
+    n_coefficients: int = 5,
+    duration: float | None = None,
+    contact: str = "cone",
+    safety: Safety = DEFAULT_SAFETY,
+) -> Task:
     """Kick a ball x (m) ahead of the support toe, at height h (m), at T/2, foot moving forward at
     `speed` (m/s). `duration` (s) fixes T (default: T is optimised). `contact` model "cone" (default) or
     "thesis"; limits shrunk by `safety`."""
@@ -80,11 +102,31 @@ def kick_task(robot: Robot, x: float = KICK_DEFAULT_X_M, h: float = KICK_DEFAULT
         equal("start_pose", 0.0, swing_pose, [0.0, y, 0, 0, 0, 0]),
         equal("impact", 0.5, point_state(contact), np.concatenate([target, [speed, 0.0, 0.0]])),
     )
-    impact = {"tau": 0.5, "contact_point_swing_sole_m": contact.tolist(), "target_support_sole_m": target.tolist(),
-              "velocity_m_s": [speed, 0.0, 0.0]}
-    return Task(name="kick", support=support, conditions=conditions, cost=cost, continuous=kinds, safety=safety,
-                n_coefficients=n_coefficients, initial_posture=robot.posture(f"lean_{support}"),
-                initial_duration=duration or 1.0, periodic=True, impact=impact,
-                **({"duration_bounds": (duration, duration)} if duration else {}),
-                parameters={"x_m": x, "h_m": h, "ball_diameter_m": ball_diameter, "swing": swing,
-                            "width_m": y, "duration_s": duration})
+    impact = {
+        "tau": 0.5,
+        "contact_point_swing_sole_m": contact.tolist(),
+        "target_support_sole_m": target.tolist(),
+        "velocity_m_s": [speed, 0.0, 0.0],
+    }
+    return Task(
+        name="kick",
+        support=support,
+        conditions=conditions,
+        cost=cost,
+        continuous=kinds,
+        safety=safety,
+        n_coefficients=n_coefficients,
+        initial_posture=robot.posture(f"lean_{support}"),
+        initial_duration=duration or 1.0,
+        periodic=True,
+        impact=impact,
+        **({"duration_bounds": (duration, duration)} if duration else {}),
+        parameters={
+            "x_m": x,
+            "h_m": h,
+            "ball_diameter_m": ball_diameter,
+            "swing": swing,
+            "width_m": y,
+            "duration_s": duration,
+        },
+    )

@@ -37,8 +37,12 @@ from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 
 # Table 6.1: number → (L (m), l (m), α (rad), what the thesis calls it)
-TABLE_6_1 = {1: (0.05, 0.02, 0.0, "foot forward"), 2: (0.05, 0.02, math.radians(30), "foot forward, turned out"),
-             3: (0.0, 0.02, math.radians(30), "foot beside, turned out"), 4: (0.0, 0.02, 0.0, "foot beside")}
+TABLE_6_1 = {
+    1: (0.05, 0.02, 0.0, "foot forward"),
+    2: (0.05, 0.02, math.radians(30), "foot forward, turned out"),
+    3: (0.0, 0.02, math.radians(30), "foot beside, turned out"),
+    4: (0.0, 0.02, 0.0, "foot beside"),
+}
 PELVIS_HEIGHT_RANGE_M = (0.24, 0.28)  # m above the floor (HOAP-3 at the zero posture: 0.305 m)
 PELVIS_YAW_FRACTION = 0.5  # the pelvis yaw, as a fraction of the placed foot's: halfway between the feet
 COM_MARGIN_M = 0.02  # the CoM above the loaded sole, at least this far inside each of its edges
@@ -114,8 +118,12 @@ def rule_violations(a: Posture, b: Posture) -> list[str]:
 def step_graph() -> dict[str, Step]:
     """The steps allowed by `rule_violations` among the 8 postures (24: 12 and their mirror images)."""
     table = postures()
-    return {f"{a}-{b}": Step(f"{a}-{b}", table[a], table[b]) for a in table for b in table
-            if not rule_violations(table[a], table[b])}
+    return {
+        f"{a}-{b}": Step(f"{a}-{b}", table[a], table[b])
+        for a in table
+        for b in table
+        if not rule_violations(table[a], table[b])
+    }
 
 
 def step(name: str) -> Step:
@@ -147,10 +155,13 @@ def sole_gap(robot: Robot, support: str, pose: tuple[float, float, float]) -> fl
         edges = [(poly[(i + 1) % 4] - poly[i], pt - poly[i]) for i in range(4)]
         signs = [e[0] * d[1] - e[1] * d[0] for e, d in edges]
         return all(s >= 0 for s in signs) or all(s <= 0 for s in signs)
+
     if any(inside(v, q) for v in p) or any(inside(v, p) for v in q):
         return 0.0
-    return min(min(_segment_distance(v, a[i], a[(i + 1) % 4]) for v in b for i in range(4))
-               for a, b in ((p, q), (q, p)))
+    return min(
+        min(_segment_distance(v, a[i], a[(i + 1) % 4]) for v in b for i in range(4))
+        for a, b in ((p, q), (q, p))
+    )
 
 
 def placement(robot: Robot, p: Posture, workspace: Workspace | None = None) -> tuple[float, float, float]:
@@ -193,8 +204,11 @@ def _ik_function(robot: Robot, support: str) -> ca.Function:
     pelvis = [b.name for b in tree.bodies].index(robot.pin_model.names[1])  # the free base (URDF root link)
     values = dict(zip(model.names, model.pointwise(q, zero, zero)))
     w = res.world[pelvis]
-    return ca.Function("posture_ik", [q], [values["swing_position"], values["swing_rotation"], values["com"],
-                                           w.p, ca.reshape(w.R.T, 9, 1)])
+    return ca.Function(
+        "posture_ik",
+        [q],
+        [values["swing_position"], values["swing_rotation"], values["com"], w.p, ca.reshape(w.R.T, 9, 1)],
+    )
 
 
 @dataclass(frozen=True)
@@ -228,8 +242,14 @@ def transfer_path(robot: Robot, name: str, fractions, workspace: Workspace | Non
     a, b = stance(robot, name, "support", ws), stance(robot, name, "placed", ws)
     out, guess = [], a.q
     for f in map(float, fractions):
-        guess = _ik(robot, name, (1 - f) * a.com_m + f * b.com_m,
-                    (1 - f) * a.pelvis_height_m + f * b.pelvis_height_m, guess, ws)
+        guess = _ik(
+            robot,
+            name,
+            (1 - f) * a.com_m + f * b.com_m,
+            (1 - f) * a.pelvis_height_m + f * b.pelvis_height_m,
+            guess,
+            ws,
+        )
         out.append(guess)
     return np.array(out)
 
@@ -278,20 +298,32 @@ def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     lbg = np.r_[np.zeros(9), x0 + m, y0 + m, h0, -inf, np.zeros(n)]
     ubg = np.r_[np.zeros(9), x1 - m, y1 - m, h1, np.zeros(n), inf]
     cost = t + 0.1 * ca.sumsqr(ratio) / n + 10.0 * ca.sumsqr(com_sole - ca.DM(sole_centre(robot, foot)))
-    solver = ca.nlpsol("stance", "ipopt", {"x": ca.vertcat(q, t), "f": cost, "g": g},
-                       {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10})
+    solver = ca.nlpsol(
+        "stance",
+        "ipopt",
+        {"x": ca.vertcat(q, t), "f": cost, "g": g},
+        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10},
+    )
     lo, hi = robot.limit_array("q_min") + JOINT_ROOM, robot.limit_array("q_max") - JOINT_ROOM
     if np.any(lo >= hi):
-        raise InvalidInput(f"joints {[j for j, a, b in zip(robot.leg_joints, lo, hi) if a >= b]} have less than "
-                           f"2 × {JOINT_ROOM} rad of range: no posture keeps {JOINT_ROOM} rad inside their limits")
+        raise InvalidInput(
+            f"joints {[j for j, a, b in zip(robot.leg_joints, lo, hi) if a >= b]} have less than "
+            f"2 × {JOINT_ROOM} rad of range: no posture keeps {JOINT_ROOM} rad inside their limits"
+        )
     inner = 1e-4  # rad: room for the polish below to stay JOINT_ROOM inside
-    sol = solver(x0=np.r_[np.clip(_bent_knees(robot), lo, hi), 1.0], lbx=np.r_[lo + inner, 0.0],
-                 ubx=np.r_[hi - inner, np.inf],
-                 lbg=lbg, ubg=ubg)
+    sol = solver(
+        x0=np.r_[np.clip(_bent_knees(robot), lo, hi), 1.0],
+        lbx=np.r_[lo + inner, 0.0],
+        ubx=np.r_[hi - inner, np.inf],
+        lbg=lbg,
+        ubg=ubg,
+    )
     status = solver.stats()["return_status"]
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        raise InvalidInput(f"posture {name} ({loaded}) is unreachable by {robot.name}: no static configuration "
-                           f"with the CoM {COM_MARGIN_M} m inside the sole and the pelvis at {h0}–{h1} m ({status})")
+        raise InvalidInput(
+            f"posture {name} ({loaded}) is unreachable by {robot.name}: no static configuration "
+            f"with the CoM {COM_MARGIN_M} m inside the sole and the pelvis at {h0}–{h1} m ({status})"
+        )
     q_best = np.asarray(sol["x"]).ravel()[:n]
     _, _, com_v, pp_v, _ = (np.asarray(v).ravel() for v in f(q_best))
     q_exact = _ik(robot, name, com_v[:2], float(pp_v[2]), q_best, ws)
@@ -308,8 +340,9 @@ def _bent_knees(robot: Robot) -> np.ndarray:
     return guess
 
 
-def _ik(robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, guess: np.ndarray,
-        ws: Workspace) -> np.ndarray:
+def _ik(
+    robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, guess: np.ndarray, ws: Workspace
+) -> np.ndarray:
     """Least-squares IK of posture `name`: both soles flat at the placement, the CoM (x, y) at `com_target`
     and the pelvis upright at `pelvis_height` (m, support sole frame) and its yaw; raises `InvalidInput` if
     the residual exceeds IK_TOLERANCE or a joint ends within JOINT_ROOM of its limits."""
@@ -320,17 +353,34 @@ def _ik(robot: Robot, name: str, com_target: np.ndarray, pelvis_height: float, g
 
     def residual(q):
         pos, rot, com, pp, pr = (np.asarray(v).ravel() for v in f(q))
-        return np.concatenate([pos - [x, y, 0.0], rot - target_r.ravel(), com[:2] - com_target,
-                               [pp[2] - pelvis_height], pr - pelvis_r.ravel()])
+        return np.concatenate(
+            [
+                pos - [x, y, 0.0],
+                rot - target_r.ravel(),
+                com[:2] - com_target,
+                [pp[2] - pelvis_height],
+                pr - pelvis_r.ravel(),
+            ]
+        )
 
     lo, hi = robot.limit_array("q_min"), robot.limit_array("q_max")
-    sol = least_squares(residual, np.clip(guess, lo + 1e-6, hi - 1e-6), jac=lambda q: np.asarray(jf(q))[sel],
-                        bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
+    sol = least_squares(
+        residual,
+        np.clip(guess, lo + 1e-6, hi - 1e-6),
+        jac=lambda q: np.asarray(jf(q))[sel],
+        bounds=(lo, hi),
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=2000,
+    )
     q = sol.x
     err = np.abs(residual(q)).max()
     if not np.isfinite(err) or err > IK_TOLERANCE:
-        raise InvalidInput(f"posture {name} is unreachable by {robot.name}: IK residual {err:.2e} (m, rad) "
-                           f"with the CoM at {np.round(com_target, 4).tolist()} m, pelvis at {pelvis_height:.4f} m")
+        raise InvalidInput(
+            f"posture {name} is unreachable by {robot.name}: IK residual {err:.2e} (m, rad) "
+            f"with the CoM at {np.round(com_target, 4).tolist()} m, pelvis at {pelvis_height:.4f} m"
+        )
     if np.any(q < lo + JOINT_ROOM) or np.any(q > hi - JOINT_ROOM):
         bad = [robot.leg_joints[i] for i in np.flatnonzero((q < lo + JOINT_ROOM) | (q > hi - JOINT_ROOM))]
         raise InvalidInput(f"posture {name} needs joints {bad} within {JOINT_ROOM} rad of their limits")

@@ -6,8 +6,14 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from safemotion.certify.constraints import (DEFAULT_SAFETY, TASK_KINDS, Safety, contact_kinds, corner_height,
-                                            sole_corners)
+from safemotion.certify.constraints import (
+    DEFAULT_SAFETY,
+    TASK_KINDS,
+    Safety,
+    contact_kinds,
+    corner_height,
+    sole_corners,
+)
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.robot.load import Robot, check_foot
@@ -20,8 +26,9 @@ CLEARANCE = 0.01  # m, every sole corner above the floor at mid-step (half of it
 def swing_pose(values: dict) -> ca.SX:
     """Swing sole position (m, support sole frame) and orientation error vee(R − Rᵀ)/2 (rad, ≈ angles)."""
     r = ca.reshape(values["swing_rotation"], 3, 3).T  # stored row-major
-    return ca.vertcat(values["swing_position"], (r[2, 1] - r[1, 2]) / 2, (r[0, 2] - r[2, 0]) / 2,
-                      (r[1, 0] - r[0, 1]) / 2)
+    return ca.vertcat(
+        values["swing_position"], (r[2, 1] - r[1, 2]) / 2, (r[0, 2] - r[2, 0]) / 2, (r[1, 0] - r[0, 1]) / 2
+    )
 
 
 def swing_corner_heights(robot: Robot, swing: str):
@@ -33,7 +40,9 @@ def _static(robot: Robot, support: str, posture) -> dict:
     model = build_model(robot, support)
     n = len(robot.leg_joints)
     q = np.zeros(n) if posture is None else np.asarray(posture, float)
-    return {k: np.asarray(v).ravel() for k, v in zip(model.names, model.pointwise(q, np.zeros(n), np.zeros(n)))}
+    return {
+        k: np.asarray(v).ravel() for k, v in zip(model.names, model.pointwise(q, np.zeros(n), np.zeros(n)))
+    }
 
 
 def lateral_offset(robot: Robot, support: str) -> float:
@@ -42,9 +51,18 @@ def lateral_offset(robot: Robot, support: str) -> float:
     return float(_static(robot, support, robot.posture("stand"))["swing_position"][1])
 
 
-def step_task(robot: Robot, support: str = "right", cost: str = "duration", length: float = STEP_LENGTH,
-              clearance: float = CLEARANCE, n_coefficients: int = 5, width: float | None = None,
-              contact: str = "cone", safety: Safety = DEFAULT_SAFETY, duration: float | None = None) -> Task:
+def step_task(
+    robot: Robot,
+    support: str = "right",
+    cost: str = "duration",
+    length: float = STEP_LENGTH,
+    clearance: float = CLEARANCE,
+    n_coefficients: int = 5,
+    width: float | None = None,
+    contact: str = "cone",
+    safety: Safety = DEFAULT_SAFETY,
+    duration: float | None = None,
+) -> Task:
     """A forward step of the swing foot from −length to +length (m, support sole frame x), at lateral
     offset `width` (m; default: the feet's offset at the zero posture), lifting every sole corner
     `clearance` (m) at mid-step; `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`;
@@ -66,15 +84,32 @@ def step_task(robot: Robot, support: str = "right", cost: str = "duration", leng
         at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
     ]
     posture = robot.posture(f"lean_{support}")  # the first guess: the CoM over the support sole, if known
-    parameters = {"length_m": length, "width_m": y, "clearance_m": clearance, "swing": swing, "duration_s": duration}
+    parameters = {
+        "length_m": length,
+        "width_m": y,
+        "clearance_m": clearance,
+        "swing": swing,
+        "duration_s": duration,
+    }
     if cost == "energy":
         # The ground does no work: ∫ Σ Γ q̇ dt = m g Δz_CoM. Fixing the CoM height at both ends (to the
         # first guess's) makes that term vanish, so the optimiser cannot "earn" energy by crouching.
         height = float(_static(robot, support, posture)["com"][2])
         com_z = lambda values: values["com"][2]  # noqa: E731
-        conditions += [equal("com_height_start", 0.0, com_z, height), equal("com_height_end", 1.0, com_z, height)]
+        conditions += [
+            equal("com_height_start", 0.0, com_z, height),
+            equal("com_height_end", 1.0, com_z, height),
+        ]
         parameters["com_height_m"] = height
-    return Task(name="step", support=support, conditions=tuple(conditions), cost=cost,
-                continuous=contact_kinds(contact) + TASK_KINDS, safety=safety,
-                n_coefficients=n_coefficients, initial_posture=posture, parameters=parameters,
-                **({"duration_bounds": (duration, duration), "initial_duration": duration} if duration else {}))
+    return Task(
+        name="step",
+        support=support,
+        conditions=tuple(conditions),
+        cost=cost,
+        continuous=contact_kinds(contact) + TASK_KINDS,
+        safety=safety,
+        n_coefficients=n_coefficients,
+        initial_posture=posture,
+        parameters=parameters,
+        **({"duration_bounds": (duration, duration), "initial_duration": duration} if duration else {}),
+    )

@@ -37,11 +37,15 @@ class Condition:
 
     def __post_init__(self):
         if not (0.0 <= float(self.tau) <= 1.0):
-            raise InvalidInput(f"condition {self.name!r}: tau (fraction of T) must be in [0, 1], got {self.tau!r}")
+            raise InvalidInput(
+                f"condition {self.name!r}: tau (fraction of T) must be in [0, 1], got {self.tau!r}"
+            )
         lo, hi = np.asarray(self.lower, float), np.asarray(self.upper, float)
         if lo.shape != hi.shape or np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-            raise InvalidInput(f"condition {self.name!r}: bounds must be same-length with lower ≤ upper, "
-                               f"got {self.lower} and {self.upper}")
+            raise InvalidInput(
+                f"condition {self.name!r}: bounds must be same-length with lower ≤ upper, "
+                f"got {self.lower} and {self.upper}"
+            )
 
     @property
     def size(self) -> int:
@@ -72,13 +76,19 @@ class Task:
     initial_posture: tuple[float, ...] | None = None  # rad, leg_joints order: the first guess
     initial_duration: float = 0.6  # s
     periodic: bool = False  # end in the start posture: q(T) = q(0) for every joint
-    impact: dict[str, Any] | None = None  # time (s fraction), contact point (swing sole frame), target (support sole frame)
+    impact: dict[str, Any] | None = (
+        None  # time (s fraction), contact point (swing sole frame), target (support sole frame)
+    )
     parameters: dict[str, Any] = field(default_factory=dict)  # what the task was built from (for the file)
     safety: Safety = Safety()  # limits shrunk for the controller: torque headroom, CoP inset, friction scale
     phase: str = "single"  # "single" support (rooted at `support`) or "double" (weight moves off `support`)
     chain_target: tuple[float, ...] | None = None  # double: arriving sole position (m) + rotation row-major
-    fixed_ends: tuple[tuple[float, ...], tuple[float, ...]] | None = None  # q(0), q(T) (rad, leg_joints order)
-    initial_path: tuple[tuple[float, ...], ...] | None = None  # first guess: q at evenly spaced τ (rad), fitted
+    fixed_ends: tuple[tuple[float, ...], tuple[float, ...]] | None = (
+        None  # q(0), q(T) (rad, leg_joints order)
+    )
+    initial_path: tuple[tuple[float, ...], ...] | None = (
+        None  # first guess: q at evenly spaced τ (rad), fitted
+    )
 
     def __post_init__(self):
         if self.phase not in ("single", "double"):
@@ -97,25 +107,42 @@ class Task:
             raise InvalidInput(f"cost must be one of {COSTS}, got {self.cost!r}")
         unknown = set(self.continuous) - set(ALL_KINDS)
         if unknown:
-            raise InvalidInput(f"unknown continuous constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}")
+            raise InvalidInput(
+                f"unknown continuous constraint kinds {sorted(unknown)}; expected a subset of {ALL_KINDS}"
+            )
         t0, t1 = self.duration_bounds
         if not (0 < t0 <= t1 < math.inf):
-            raise InvalidInput("duration bounds must satisfy 0 < T_min ≤ T_max (equal: a fixed duration), "
-                               f"got {self.duration_bounds}")
+            raise InvalidInput(
+                "duration bounds must satisfy 0 < T_min ≤ T_max (equal: a fixed duration), "
+                f"got {self.duration_bounds}"
+            )
         if not (t0 <= self.initial_duration <= t1):
-            raise InvalidInput(f"initial duration {self.initial_duration} s outside the bounds {self.duration_bounds}")
+            raise InvalidInput(
+                f"initial duration {self.initial_duration} s outside the bounds {self.duration_bounds}"
+            )
 
     def with_cost(self, cost: str) -> "Task":
         from dataclasses import replace
+
         return replace(self, cost=cost)
 
     def describe(self) -> dict[str, Any]:
         """The task as stored in a motion file's `task` field."""
-        return {"name": self.name, **self.parameters, "support": self.support, "cost": self.cost,
-                "continuous": list(self.continuous), "contact": contact_of(self.continuous),
-                "safety": self.safety.to_dict(), "periodic": self.periodic, "phase": self.phase,
-                "duration_bounds_s": list(self.duration_bounds),
-                **({"chain_target": list(self.chain_target)} if self.chain_target is not None else {}),
-                **({"impact": self.impact} if self.impact else {}),
-                "conditions": [{"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
-                               for c in self.conditions]}
+        return {
+            "name": self.name,
+            **self.parameters,
+            "support": self.support,
+            "cost": self.cost,
+            "continuous": list(self.continuous),
+            "contact": contact_of(self.continuous),
+            "safety": self.safety.to_dict(),
+            "periodic": self.periodic,
+            "phase": self.phase,
+            "duration_bounds_s": list(self.duration_bounds),
+            **({"chain_target": list(self.chain_target)} if self.chain_target is not None else {}),
+            **({"impact": self.impact} if self.impact else {}),
+            "conditions": [
+                {"name": c.name, "tau": c.tau, "lower": list(c.lower), "upper": list(c.upper)}
+                for c in self.conditions
+            ],
+        }

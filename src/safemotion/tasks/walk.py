@@ -11,9 +11,9 @@ from safemotion.model.double_support import ramp_coefficients
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import Step, configuration, placement_pose, transfer_path
-from safemotion.trajectory.bspline import SplineBasis
 from safemotion.tasks.step import CLEARANCE, swing_corner_heights
 from safemotion.tasks.task import Task, at_least
+from safemotion.trajectory.bspline import SplineBasis
 
 # s: the shortest weight transfer. The minimum-time transfers (0.48–0.55 s) move the whole weight in ≈ 0.15 s
 # with the ZMP at the soles' corners; certified for the model, but in MuJoCo (joint PD on the closed chain,
@@ -22,9 +22,15 @@ from safemotion.tasks.task import Task, at_least
 TRANSFER_MIN_DURATION_S = 0.8
 
 
-def swing_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients: int = 5,
-               safety: Safety = DEFAULT_SAFETY, clearance: float = CLEARANCE,
-               workspace: Workspace | None = None) -> Task:
+def swing_task(
+    robot: Robot,
+    step: Step,
+    cost: str = "duration",
+    n_coefficients: int = 5,
+    safety: Safety = DEFAULT_SAFETY,
+    clearance: float = CLEARANCE,
+    workspace: Workspace | None = None,
+) -> Task:
     """Single support on `step.support`: from posture A loaded on that foot to posture B loaded on it, both
     postures exact (first and last coefficients fixed), every swing-sole corner `clearance` (m) above the
     floor at mid-swing (half of it at ¼ and ¾), the full contact wrench cone, ground and self-collision.
@@ -33,18 +39,39 @@ def swing_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients:
     heights = swing_corner_heights(robot, step.swing)
     start = configuration(robot, step.start.name, "placed", ws)
     end = configuration(robot, step.end.name, "support", ws)
-    conditions = (at_least("clearance_mid", 0.5, heights, [clearance] * 4),
-                  at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
-                  at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4))
-    return Task(name="swing", support=step.support, conditions=conditions, cost=cost,
-                continuous=contact_kinds("cone") + TASK_KINDS, safety=safety, n_coefficients=n_coefficients,
-                initial_duration=0.6, fixed_ends=(tuple(start), tuple(end)),
-                parameters={"step": step.name, "from": step.start.name, "to": step.end.name, "swing": step.swing,
-                            "clearance_m": clearance})
+    conditions = (
+        at_least("clearance_mid", 0.5, heights, [clearance] * 4),
+        at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
+        at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
+    )
+    return Task(
+        name="swing",
+        support=step.support,
+        conditions=conditions,
+        cost=cost,
+        continuous=contact_kinds("cone") + TASK_KINDS,
+        safety=safety,
+        n_coefficients=n_coefficients,
+        initial_duration=0.6,
+        fixed_ends=(tuple(start), tuple(end)),
+        parameters={
+            "step": step.name,
+            "from": step.start.name,
+            "to": step.end.name,
+            "swing": step.swing,
+            "clearance_m": clearance,
+        },
+    )
 
 
-def transfer_task(robot: Robot, step: Step, cost: str = "duration", n_coefficients: int = 5,
-                  safety: Safety = DEFAULT_SAFETY, workspace: Workspace | None = None) -> Task:
+def transfer_task(
+    robot: Robot,
+    step: Step,
+    cost: str = "duration",
+    n_coefficients: int = 5,
+    safety: Safety = DEFAULT_SAFETY,
+    workspace: Workspace | None = None,
+) -> Task:
     """Double support in posture B: the weight moves from `step.support` (departing; the tree's root) onto
     the foot that just landed, from B loaded on the support to B loaded on the placed foot; the load ramp
     K(τ) on the arriving foot, both feet's wrench cones, torques, speeds, limits and the closed chain
@@ -57,10 +84,23 @@ def transfer_task(robot: Robot, step: Step, cost: str = "duration", n_coefficien
     basis_tau = np.linspace(0.0, 1.0, 11)
     fractions = SplineBasis(n_coefficients).matrix(basis_tau) @ ramp_coefficients(n_coefficients)
     path = transfer_path(robot, posture.name, fractions, ws)
-    return Task(name="transfer", support=posture.support, conditions=(), cost=cost, continuous=TRANSFER_KINDS,
-                safety=safety, n_coefficients=n_coefficients, phase="double",
-                duration_bounds=(TRANSFER_MIN_DURATION_S, 5.0), initial_duration=TRANSFER_MIN_DURATION_S,
-                chain_target=tuple(placement_pose(robot, posture.name, ws)),
-                fixed_ends=(tuple(start), tuple(end)), initial_path=tuple(map(tuple, path)),
-                parameters={"posture": posture.name, "arriving": posture.placed,
-                            "load_ramp": "B-spline, coefficients (0, 0, …, 1, 1)"})
+    return Task(
+        name="transfer",
+        support=posture.support,
+        conditions=(),
+        cost=cost,
+        continuous=TRANSFER_KINDS,
+        safety=safety,
+        n_coefficients=n_coefficients,
+        phase="double",
+        duration_bounds=(TRANSFER_MIN_DURATION_S, 5.0),
+        initial_duration=TRANSFER_MIN_DURATION_S,
+        chain_target=tuple(placement_pose(robot, posture.name, ws)),
+        fixed_ends=(tuple(start), tuple(end)),
+        initial_path=tuple(map(tuple, path)),
+        parameters={
+            "posture": posture.name,
+            "arriving": posture.placed,
+            "load_ramp": "B-spline, coefficients (0, 0, …, 1, 1)",
+        },
+    )

@@ -30,9 +30,15 @@ class SplineBasis:
 
     def __post_init__(self):
         ns = self.n_coefficients
-        if isinstance(ns, bool) or not isinstance(ns, (int, np.integer)) or not MIN_COEFFICIENTS <= ns <= MAX_COEFFICIENTS:
-            raise InvalidInput(f"Ns (coefficients per joint) must be an integer in [{MIN_COEFFICIENTS}, "
-                               f"{MAX_COEFFICIENTS}], got {ns!r}")
+        if (
+            isinstance(ns, bool)
+            or not isinstance(ns, (int, np.integer))
+            or not MIN_COEFFICIENTS <= ns <= MAX_COEFFICIENTS
+        ):
+            raise InvalidInput(
+                f"Ns (coefficients per joint) must be an integer in [{MIN_COEFFICIENTS}, "
+                f"{MAX_COEFFICIENTS}], got {ns!r}"
+            )
 
     @property
     def n_control(self) -> int:
@@ -59,8 +65,8 @@ class SplineBasis:
         ns = self.n_coefficients
         e = np.zeros((self.n_control, ns))
         e[0:3, 0] = 1
-        e[3:ns + 1, 1:ns - 1] = np.eye(ns - 2)
-        e[ns + 1:, ns - 1] = 1
+        e[3 : ns + 1, 1 : ns - 1] = np.eye(ns - 2)
+        e[ns + 1 :, ns - 1] = 1
         return e
 
     @cached_property
@@ -83,8 +89,13 @@ class SplineBasis:
     def span_polynomials(self) -> np.ndarray:
         """(n_spans, 4, Ns) array A: on span k, q(τ) = Σ_d (A[k, d] @ p) (τ − u_k)^d."""
         starts = self.breakpoints[:-1]  # Taylor expansion at the left end of each span (right limits)
-        coeffs = np.stack([self._basis.derivative(d)(starts) / math.factorial(d) if d else self._basis(starts)
-                           for d in range(4)], axis=1)  # (n_spans, 4, n_control)
+        coeffs = np.stack(
+            [
+                self._basis.derivative(d)(starts) / math.factorial(d) if d else self._basis(starts)
+                for d in range(4)
+            ],
+            axis=1,
+        )  # (n_spans, 4, n_control)
         return coeffs @ self.expansion
 
     @cached_property
@@ -141,7 +152,9 @@ def check_coefficients(coefficients: np.ndarray, n_joints: int | None = None) ->
         raise InvalidInput(f"coefficients must have one row per joint ({n_joints}), got {c.shape[0]}")
     if not np.all(np.isfinite(c)):
         bad = np.argwhere(~np.isfinite(c))[0]
-        raise InvalidInput(f"coefficient [{bad[0]}, {bad[1]}] is {c[tuple(bad)]}; coefficients must be finite")
+        raise InvalidInput(
+            f"coefficient [{bad[0]}, {bad[1]}] is {c[tuple(bad)]}; coefficients must be finite"
+        )
     if c.shape[1] > MAX_COEFFICIENTS:
         raise InvalidInput(f"{c.shape[1]} coefficients per joint: at most {MAX_COEFFICIENTS} are supported")
     SplineBasis(c.shape[1])
@@ -203,8 +216,8 @@ class JointTrajectory:
         u = self.basis.knots
         d = 3 * np.diff(c, axis=1) / (u[4:-1] - u[1:-4]) / self.duration  # (joints, n_control - 1)
         n = self.basis.n_spans
-        qk = np.stack([c[:, k:k + 4] for k in range(n)], axis=1)  # (joints, spans, 4) — span k = knot 3+k
-        dk = np.stack([d[:, k:k + 3] for k in range(n)], axis=1)
+        qk = np.stack([c[:, k : k + 4] for k in range(n)], axis=1)  # (joints, spans, 4) — span k = knot 3+k
+        dk = np.stack([d[:, k : k + 3] for k in range(n)], axis=1)
         return {"q_min": qk.min(2), "q_max": qk.max(2), "dq_min": dk.min(2), "dq_max": dk.max(2)}
 
     def scipy_splines(self) -> list[BSpline]:
@@ -221,14 +234,19 @@ class JointTrajectory:
         joint, the coefficients by power of s ∈ [0, 1] (s = (t − u_i)/h_i) — the form of
         `trajectory.spline.SplineMotion.exact_pieces`, to compare a file's splines with exactly."""
         from fractions import Fraction
+
         ns, m = self.coefficients.shape[1], self.basis.n_spans
         T = Fraction(self.duration)
         p = [[Fraction(float(v)) for v in row] for row in self.coefficients]
         pieces = []
         for span in exact_span_polynomials(ns):  # [power][coefficient], power of τ − u_k, τ ∈ [0, 1]
             scale = [Fraction(1, m) ** d for d in range(4)]
-            pieces.append([[sum((a * c for a, c in zip(span[d], row)), Fraction(0)) * scale[d] for d in range(4)]
-                           for row in p])
+            pieces.append(
+                [
+                    [sum((a * c for a, c in zip(span[d], row)), Fraction(0)) * scale[d] for d in range(4)]
+                    for row in p
+                ]
+            )
         return [T * Fraction(j, m) for j in range(m + 1)], pieces
 
 
@@ -284,9 +302,13 @@ def exact_span_polynomials(n_coefficients: int) -> list:
         for i in range(n_control):
             c = basis[i][k] + [Fraction(0)] * (4 - len(basis[i][k]))
             # Taylor shift: coefficient of s^d = Σ_{e≥d} c_e C(e, d) u^(e−d)
-            shifted.append([sum(c[e] * math.comb(e, d) * u ** (e - d) for e in range(d, 4)) for d in range(4)])
+            shifted.append(
+                [sum(c[e] * math.comb(e, d) * u ** (e - d) for e in range(d, 4)) for d in range(4)]
+            )
         rows = []
         for d in range(4):
-            rows.append([sum(shifted[i][d] * int(expansion[i, j]) for i in range(n_control)) for j in range(ns)])
+            rows.append(
+                [sum(shifted[i][d] * int(expansion[i, j]) for i in range(n_control)) for j in range(ns)]
+            )
         result.append(rows)
     return result

@@ -34,7 +34,9 @@ class Motion:
         if self.support not in ("right", "left"):
             raise InvalidInput(f"support must be 'right' or 'left', got {self.support!r}")
         if len(self.joints) != self.trajectory.coefficients.shape[0]:
-            raise InvalidInput(f"{len(self.joints)} joint names for {self.trajectory.coefficients.shape[0]} trajectories")
+            raise InvalidInput(
+                f"{len(self.joints)} joint names for {self.trajectory.coefficients.shape[0]} trajectories"
+            )
         repeated = sorted({j for j in self.joints if list(self.joints).count(j) > 1})
         if repeated:
             raise InvalidInput(f"motion names joint(s) {repeated} more than once")
@@ -44,6 +46,7 @@ class Motion:
         decision 9): a name that is no leg joint of the robot, or a leg joint the motion leaves out, is an
         error."""
         from safemotion.trajectory.spline import joint_order
+
         order = joint_order(self.joints, robot)
         names = list(robot.leg_joints)
         if tuple(self.joints) == tuple(names):
@@ -73,16 +76,30 @@ class Motion:
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        splines = [{"knots": s.t.tolist(), "coefficients": s.c.tolist(), "degree": DEGREE}
-                   for s in self.trajectory.scipy_splines()]
-        return {"format": FORMATS["motion"], "robot": self.robot, "support": self.support,
-                "joints": list(self.joints), "duration": self.duration, "splines": splines,
-                "parametrisation": {"kind": "clamped uniform cubic B-spline, 3 tied control points at each end",
-                                    "n_coefficients": self.trajectory.coefficients.shape[1],
-                                    "coefficients": self.trajectory.coefficients.tolist()},
-                "fixed_joints": dict(self.fixed_joints), "task": self.task, "cost": self.cost,
-                "margins": self.margins, "certified": self.certified, "certificate": self.certificate,
-                "solver": self.solver}
+        splines = [
+            {"knots": s.t.tolist(), "coefficients": s.c.tolist(), "degree": DEGREE}
+            for s in self.trajectory.scipy_splines()
+        ]
+        return {
+            "format": FORMATS["motion"],
+            "robot": self.robot,
+            "support": self.support,
+            "joints": list(self.joints),
+            "duration": self.duration,
+            "splines": splines,
+            "parametrisation": {
+                "kind": "clamped uniform cubic B-spline, 3 tied control points at each end",
+                "n_coefficients": self.trajectory.coefficients.shape[1],
+                "coefficients": self.trajectory.coefficients.tolist(),
+            },
+            "fixed_joints": dict(self.fixed_joints),
+            "task": self.task,
+            "cost": self.cost,
+            "margins": self.margins,
+            "certified": self.certified,
+            "certificate": self.certificate,
+            "solver": self.solver,
+        }
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> "Motion":
@@ -94,8 +111,10 @@ class Motion:
             if key not in d:
                 raise InvalidInput(f"motion file is missing field {key!r}")
         if not isinstance(d["robot"], (str, dict)):
-            raise InvalidInput(f"motion file: 'robot' must be a bundled robot name or a robot description object, "
-                               f"got {d['robot']!r}")
+            raise InvalidInput(
+                f"motion file: 'robot' must be a bundled robot name or a robot description object, "
+                f"got {d['robot']!r}"
+            )
         joints = d["joints"]
         if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
             raise InvalidInput(f"motion file: 'joints' must be a list of joint names, got {joints!r}")
@@ -106,19 +125,35 @@ class Motion:
         duration = numbers(d["duration"], "duration", ndim=0)
         traj = JointTrajectory(coefficients, float(duration))
         if traj.duration != float(duration):
-            raise InvalidInput(f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
-                               f"writes (its knots j·T/{coefficients.shape[1] + 1} must be exact doubles; nearest "
-                               f"{traj.duration!r} s): the file was not written by safemotion or was edited")
+            raise InvalidInput(
+                f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
+                f"writes (its knots j·T/{coefficients.shape[1] + 1} must be exact doubles; nearest "
+                f"{traj.duration!r} s): the file was not written by safemotion or was edited"
+            )
         fixed = d.get("fixed_joints") or {}
-        if not isinstance(fixed, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                  and math.isfinite(v) for v in fixed.values()):
-            raise InvalidInput(f"motion file: 'fixed_joints' must map joint names to finite angles (rad), got {fixed!r}")
+        if not isinstance(fixed, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in fixed.values()
+        ):
+            raise InvalidInput(
+                f"motion file: 'fixed_joints' must map joint names to finite angles (rad), got {fixed!r}"
+            )
         for key in ("task", "certificate", "cost", "margins", "solver"):
             if d.get(key) is not None and not isinstance(d[key], dict):
                 raise InvalidInput(f"motion file: {key!r} must be an object, got {type(d[key]).__name__}")
-        motion = Motion(robot=d["robot"], support=d["support"], joints=tuple(joints), trajectory=traj,
-                        fixed_joints=fixed, task=d.get("task") or {}, cost=d.get("cost"), margins=d.get("margins"),
-                        certified=d.get("certified"), certificate=d.get("certificate"), solver=d.get("solver"))
+        motion = Motion(
+            robot=d["robot"],
+            support=d["support"],
+            joints=tuple(joints),
+            trajectory=traj,
+            fixed_joints=fixed,
+            task=d.get("task") or {},
+            cost=d.get("cost"),
+            margins=d.get("margins"),
+            certified=d.get("certified"),
+            certificate=d.get("certificate"),
+            solver=d.get("solver"),
+        )
         if d.get("splines") is not None:
             check_same_curve(motion, d)
         return motion
@@ -151,38 +186,51 @@ def check_same_curve(motion: Motion, d: dict) -> None:
     """Refuse a motion file whose portable `splines` are not exactly its parametrisation's curve: the same
     breakpoints and the same polynomial on every piece, in exact rationals (the floats as written)."""
     from safemotion.trajectory.spline import SplineMotion
-    portable = SplineMotion.from_dict({"support": d["support"], "joints": d["joints"], "splines": d["splines"],
-                                       "duration": d["duration"]})
+
+    portable = SplineMotion.from_dict(
+        {"support": d["support"], "joints": d["joints"], "splines": d["splines"], "duration": d["duration"]}
+    )
     # The same knot vector and the same coefficients: the same curve (a B-spline's coefficients on given knots
     # are unique). Compared as the doubles written, so exactly; anything else goes to the rational comparison.
     ours = dict(zip(motion.joints, motion.trajectory.scipy_splines()))
-    if all(s.degree == DEGREE and name in ours and np.array_equal(s.knots, ours[name].t)
-           and np.array_equal(s.coefficients, ours[name].c) for name, s in zip(portable.joints, portable.splines)) \
-            and set(ours) == set(portable.joints):
+    if all(
+        s.degree == DEGREE
+        and name in ours
+        and np.array_equal(s.knots, ours[name].t)
+        and np.array_equal(s.coefficients, ours[name].c)
+        for name, s in zip(portable.joints, portable.splines)
+    ) and set(ours) == set(portable.joints):
         return
     breakpoints, pieces = motion.trajectory.exact_pieces()
     if portable.breakpoints != breakpoints or portable.degree != DEGREE:
-        raise InvalidInput("motion file: its portable 'splines' are not the curve of its 'parametrisation' (other "
-                           f"knots or degree: breakpoints {[float(b) for b in portable.breakpoints][:8]}, expected "
-                           f"{[float(b) for b in breakpoints][:8]}); refused: which one would be the motion?")
+        raise InvalidInput(
+            "motion file: its portable 'splines' are not the curve of its 'parametrisation' (other "
+            f"knots or degree: breakpoints {[float(b) for b in portable.breakpoints][:8]}, expected "
+            f"{[float(b) for b in breakpoints][:8]}); refused: which one would be the motion?"
+        )
     exact = portable.exact_pieces
     row = {name: j for j, name in enumerate(motion.joints)}
     if set(row) != set(portable.joints):
-        raise InvalidInput(f"motion file: its portable 'splines' name joints {sorted(portable.joints)}, its "
-                           f"parametrisation {sorted(row)}")
+        raise InvalidInput(
+            f"motion file: its portable 'splines' name joints {sorted(portable.joints)}, its "
+            f"parametrisation {sorted(row)}"
+        )
     for i, (got, want) in enumerate(zip(exact, pieces)):
         for j, name in enumerate(portable.joints):
             if got[j] != want[row[name]]:
                 diff = max(abs(float(a - b)) for a, b in zip(got[j], want[row[name]]))
-                raise InvalidInput(f"motion file: the portable spline of {name!r} differs from its parametrisation on "
-                                   f"piece {i} (a polynomial coefficient off by {diff:.3g} rad); refused: which one "
-                                   "would be the motion?")
+                raise InvalidInput(
+                    f"motion file: the portable spline of {name!r} differs from its parametrisation on "
+                    f"piece {i} (a polynomial coefficient off by {diff:.3g} rad); refused: which one "
+                    "would be the motion?"
+                )
 
 
 def read_motion(path: str | Path):
     """A motion file as a `Motion` (written by safemotion: it has `parametrisation`) or, from its portable
     `splines` field alone, as a `trajectory.spline.SplineMotion` (any planner's B-splines)."""
     from safemotion.trajectory.spline import SplineMotion
+
     data = read_document(path, "motion")
     return Motion.from_dict(data) if "parametrisation" in data else SplineMotion.from_dict(data)
 
@@ -192,5 +240,10 @@ def rest_motion(robot, support: str, duration: float, n_coefficients: int = 5, p
     posture = np.zeros(len(robot.leg_joints)) if posture is None else np.asarray(posture, dtype=float)
     SplineBasis(n_coefficients)
     coeffs = np.repeat(posture[:, None], n_coefficients, axis=1)
-    return Motion(robot=robot.description, support=support, joints=tuple(robot.leg_joints),
-                  trajectory=JointTrajectory(coeffs, duration), fixed_joints=dict(robot.fixed_joints))
+    return Motion(
+        robot=robot.description,
+        support=support,
+        joints=tuple(robot.leg_joints),
+        trajectory=JointTrajectory(coeffs, duration),
+        fixed_joints=dict(robot.fixed_joints),
+    )

@@ -81,8 +81,10 @@ def joint_order(joints, robot) -> list[int]:
     names = list(robot.leg_joints)
     unknown = [j for j in joints if j not in names]
     if unknown:
-        raise InvalidInput(f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
-                           f"(expected the names {names})")
+        raise InvalidInput(
+            f"motion joint {unknown[0]!r} is not a leg joint of robot {robot.name!r} "
+            f"(expected the names {names})"
+        )
     missing = [j for j in names if j not in joints]
     if missing:
         raise InvalidInput(f"motion has no trajectory for leg joint(s) {missing} of robot {robot.name!r}")
@@ -100,13 +102,19 @@ class JointSpline:
     @staticmethod
     def parse(name: str, d) -> "JointSpline":
         if not isinstance(d, dict) or not {"knots", "coefficients", "degree"} <= set(d):
-            raise InvalidInput(f"spline of joint {name!r} must be an object with knots, coefficients and degree")
+            raise InvalidInput(
+                f"spline of joint {name!r} must be an object with knots, coefficients and degree"
+            )
         degree = d["degree"]
         if not isinstance(degree, int) or isinstance(degree, bool) or not 1 <= degree <= MAX_DEGREE:
-            raise InvalidInput(f"spline of joint {name!r}: degree must be an integer in [1, {MAX_DEGREE}] (q̇ must "
-                               f"exist), got {degree!r}")
+            raise InvalidInput(
+                f"spline of joint {name!r}: degree must be an integer in [1, {MAX_DEGREE}] (q̇ must "
+                f"exist), got {degree!r}"
+            )
         if isinstance(d["knots"], list) and len(d["knots"]) > MAX_KNOTS:
-            raise InvalidInput(f"spline of joint {name!r}: {len(d['knots'])} knots; at most {MAX_KNOTS} are supported")
+            raise InvalidInput(
+                f"spline of joint {name!r}: {len(d['knots'])} knots; at most {MAX_KNOTS} are supported"
+            )
         knots = _numbers(d["knots"], f"spline of joint {name!r}: knots")
         coeffs = _numbers(d["coefficients"], f"spline of joint {name!r}: coefficients")
         if knots.ndim != 1 or coeffs.ndim != 1:
@@ -116,8 +124,10 @@ class JointSpline:
         if np.any(np.diff(knots) < 0):
             raise InvalidInput(f"spline of joint {name!r}: knots must be non-decreasing")
         if coeffs.size != knots.size - degree - 1 or coeffs.size < degree + 1:
-            raise InvalidInput(f"spline of joint {name!r}: {knots.size} knots at degree {degree} need "
-                               f"{knots.size - degree - 1} ≥ {degree + 1} coefficients, got {coeffs.size}")
+            raise InvalidInput(
+                f"spline of joint {name!r}: {knots.size} knots at degree {degree} need "
+                f"{knots.size - degree - 1} ≥ {degree + 1} coefficients, got {coeffs.size}"
+            )
         if not knots[degree] < knots[-degree - 1]:
             raise InvalidInput(f"spline of joint {name!r}: its base interval [t_k, t_(n)] is empty")
         return JointSpline(knots, coeffs, degree)
@@ -161,20 +171,26 @@ class SplineMotion:
                 raise InvalidInput(f"motion file: {len(field_)} splines for {len(joints)} names in 'joints'")
             raw = field_
         else:
-            raise InvalidInput("motion file needs 'splines': a list (in 'joints' order) or an object keyed by joint name")
+            raise InvalidInput(
+                "motion file needs 'splines': a list (in 'joints' order) or an object keyed by joint name"
+            )
         if len(set(joints)) != len(joints):
             raise InvalidInput("motion file names a joint more than once")
         splines = tuple(JointSpline.parse(j, s) for j, s in zip(joints, raw))
         domains = {s.domain for s in splines}
         starts, ends = {a for a, _ in domains}, {b for _, b in domains}
         if starts != {0.0} or len(ends) != 1:
-            raise InvalidInput(f"every spline must cover the same t ∈ [0, T] s; got domains {sorted(domains)}")
+            raise InvalidInput(
+                f"every spline must cover the same t ∈ [0, T] s; got domains {sorted(domains)}"
+            )
         end = ends.pop()
         duration = d.get("duration", end)
         if isinstance(duration, bool) or not isinstance(duration, (int, float)):
             raise InvalidInput(f"motion file: duration must be a number of seconds, got {duration!r:.80}")
         if not (math.isfinite(duration) and duration > 0) or abs(duration - end) > 1e-12 * max(1.0, end):
-            raise InvalidInput(f"motion duration {d.get('duration')!r} s differs from the splines' end {end} s")
+            raise InvalidInput(
+                f"motion duration {d.get('duration')!r} s differs from the splines' end {end} s"
+            )
         return SplineMotion(d.get("robot"), d["support"], joints, splines, end, d.get("task"))
 
     def for_robot(self, robot) -> "SplineMotion":
@@ -225,9 +241,11 @@ class SplineMotion:
                 dq_right = right[1] / h1
                 if q_left != q_right or dq_left != dq_right:
                     what = "q" if q_left != q_right else "q̇"
-                    raise InvalidInput(f"joint {name!r}: {what} jumps at t = {float(bp[i]):.9g} s (a knot of too high "
-                                       f"multiplicity for its degree): the torque is unbounded there; a "
-                                       "certifiable motion is C¹")
+                    raise InvalidInput(
+                        f"joint {name!r}: {what} jumps at t = {float(bp[i]):.9g} s (a knot of too high "
+                        f"multiplicity for its degree): the torque is unbounded there; a "
+                        "certifiable motion is C¹"
+                    )
 
     def piece_enclosures(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi), (n_pieces, n_joints·(degree+1) + 1): each piece's coefficients row-major by joint, then
