@@ -90,7 +90,8 @@ def contact_models(robot, motions) -> str:
     cases = [(f"random motion {i} (T = {m.duration} s)", m) for i, m in enumerate(motions)]
     cases.append((f"certified minimum-time step (T = {step.duration:.4f} s, constraints active)", step))
     lines = [
-        "| motion | thesis rows: time (s) | cone rows: time (s) | cone / thesis | thesis verdict | cone verdict |",
+        "| motion | thesis rows: time (s) | cone rows: time (s) | cone / thesis | thesis verdict | cone "
+        "verdict |",
         "|---|---|---|---|---|---|",
     ]
     builds = {
@@ -143,8 +144,8 @@ def main() -> str:
         rows.append((min(times), cert.stats["boxes"], cert.stats["points"], tight, cert.status))
     for i, (t, boxes, points, tight, status) in enumerate(rows):
         lines.append(
-            f"| adaptive branch and bound, 1 % target (motion {i}, T = {motions[i].duration} s) | {boxes} boxes + "
-            f"{points} points | {t:.3f} | {tight:.3f} | {status} |"
+            f"| adaptive branch and bound, 1 % target (motion {i}, T = {motions[i].duration} s) | {boxes} "
+            f"boxes + {points} points | {t:.3f} | {tight:.3f} | {status} |"
         )
     motion = motions[0]
     cert = certifier.certify(motion)

@@ -57,8 +57,8 @@ def certify_time(certifier, motion, verdict: bool, repeat: int = 3):
 def main() -> None:
     robot = sm.load_robot("hoap3")
     rows = [
-        "| motion | evaluator | bound | verdict | full: boxes | points | time (ms) | tightness (% of range) | "
-        "fast verdict: boxes | time (ms) |",
+        "| motion | evaluator | bound | verdict | full: boxes | points | time (ms) | tightness (% of range) "
+        "| fast verdict: boxes | time (ms) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, motion in motions(robot):
@@ -80,11 +80,13 @@ def main() -> None:
             full_s, full = certify_time(certifier, motion, False)
             fast_s, fast = certify_time(certifier, motion, True)
             assert full.status == fast.status
-            # tightness: upper − lower over the constraint's range, worst (max) and median over (row, interval)
+            # tightness: upper − lower over the constraint's range, worst (max) and median over
+            # (row, interval)
             gap = (full.upper - full.lower) / full.scales[:, None] * 100
             rows.append(
-                f"| {name} | {evaluator} | {bound} | {full.status} | {full.stats['boxes']} | {full.stats['points']} | "
-                f"{full_s * 1e3:.0f} | max {gap.max():.3f}, median {np.median(gap):.1e} | "
+                f"| {name} | {evaluator} | {bound} | {full.status} | {full.stats['boxes']} | "
+                f"{full.stats['points']} | {full_s * 1e3:.0f} | max {gap.max():.3f}, median "
+                f"{np.median(gap):.1e} | "
                 f"{fast.stats['boxes']} | {fast_s * 1e3:.0f} |"
             )
             print(rows[-1], flush=True)

@@ -40,8 +40,8 @@ def main(quick: bool) -> str:
     robot = sm.load_robot("hoap3")
     replay = Replay(robot)
     lines = [
-        "| cost | contact | headroom Γ | CoP inset | T (s) | cost | plan (s) | own certificate | cone, no headroom "
-        "| MuJoCo | yaw ° | slip mm | tilt ° | CoP−ZMP RMS mm | peak demand / limit | clipped |",
+        "| cost | contact | headroom Γ | CoP inset | T (s) | cost | plan (s) | own certificate | cone, no "
+        "headroom | MuJoCo | yaw ° | slip mm | tilt ° | CoP−ZMP RMS mm | peak demand / limit | clipped |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     cases = [("thesis", 0.0, 0.0)] + [("cone", h, 0.005) for h in HEADROOMS] + [("cone", 0.10, 0.0)]
@@ -65,8 +65,9 @@ def main(quick: bool) -> str:
             sim = replay.run(result.motion)
             unit = "s" if cost == "duration" else "J"
             lines.append(
-                f"| {cost} | {contact} | {headroom:.0%} | {inset * 1000:.0f} mm | {result.motion.duration:.4f} | "
-                f"{result.cost:.4f} {unit} | {seconds:.1f} | {result.certificate.status} | {cone} | "
+                f"| {cost} | {contact} | {headroom:.0%} | {inset * 1000:.0f} mm | "
+                f"{result.motion.duration:.4f} | {result.cost:.4f} {unit} | {seconds:.1f} | "
+                f"{result.certificate.status} | {cone} | "
                 f"{sim_cells(sim)} |"
             )
             print(lines[-1], flush=True)
@@ -75,8 +76,8 @@ def main(quick: bool) -> str:
     table = "\n".join(lines)
     if default_motion is not None:
         rows = [
-            "| replay of the default step | MuJoCo | yaw ° | slip mm | tilt ° | CoP−ZMP RMS mm | peak demand / limit "
-            "| clipped | wall s |",
+            "| replay of the default step | MuJoCo | yaw ° | slip mm | tilt ° | CoP−ZMP RMS mm | peak demand "
+            "/ limit | clipped | wall s |",
             "|---|---|---|---|---|---|---|---|---|",
         ]
         variants = [

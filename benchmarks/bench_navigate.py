@@ -105,7 +105,8 @@ def main() -> None:
         "| test | ns per pair | thesis |",
         "|---|---|---|",
         f"| exact (separating axes), 10⁶ pairs batched | {exact:.0f} | 40,000 |",
-        f"| exact, 1000 × 1000 (footprints × obstacles: trigonometry once per rectangle) | {grid:.0f} | 40,000 |",
+        f"| exact, 1000 × 1000 (footprints × obstacles: trigonometry once per rectangle) | {grid:.0f} | "
+        "40,000 |",
         f"| quick (world-axis projections), 1000 × 1000 | {quick:.1f} | 500 |",
         "",
     ]
@@ -113,8 +114,8 @@ def main() -> None:
     steps.cost_to_go(0.05)
     table_s = time.perf_counter() - t
     rows = [
-        "| obstacles | search | scenes solved | steps (median) | nodes expanded (median) | time median (ms) | "
-        "time p95 (ms) | cost / optimal (worst) |",
+        "| obstacles | search | scenes solved | steps (median) | nodes expanded (median) | time median (ms) "
+        "| time p95 (ms) | cost / optimal (worst) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for far in (0, 90, 990):

@@ -46,8 +46,9 @@ def row(label: str, result) -> str:
     s = result.seconds
     cpu = f"{s['total']:.1f} s ({s['solver']:.1f} + {s['evaluations']:.1f} + {s['certification']:.1f})"
     return (
-        f"| {label} | {result.n_constraints} | {result.iterations} | {len(result.rounds)} | {result.cost:.6g} | "
-        f"{result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | {cert.status} |"
+        f"| {label} | {result.n_constraints} | {result.iterations} | {len(result.rounds)} | "
+        f"{result.cost:.6g} | {result.motion.duration:.4f} | {cpu} | {len(proven)} | {worst_text} | "
+        f"{cert.status} |"
     )  # open end
 
 

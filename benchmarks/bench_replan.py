@@ -79,8 +79,9 @@ def main(quick: bool = False) -> str:
     fallback_s = time.perf_counter() - start
     extra = [
         "",
-        f"1,000 random balls in x ∈ [{x0 * 100:g}, {x1 * 100:g}] cm, h ∈ [{h0 * 100:g}, {h1 * 100:g}] cm: solve "
-        f"median **{np.median(seconds):.2f} ms**, 95th percentile {np.percentile(seconds, 95):.2f} ms, max {seconds.max():.2f} ms.",
+        f"1,000 random balls in x ∈ [{x0 * 100:g}, {x1 * 100:g}] cm, h ∈ [{h0 * 100:g}, {h1 * 100:g}] cm: "
+        f"solve median **{np.median(seconds):.2f} ms**, 95th percentile {np.percentile(seconds, 95):.2f} ms, "
+        f"max {seconds.max():.2f} ms.",
         "",
         "| box parameter | half-width min (rad) | median | max |",
         "|---|---|---|---|",
@@ -91,8 +92,8 @@ def main(quick: bool = False) -> str:
         "",
         (
             f"Coverage map: {cov['covered_cells']}/{cov['cells']} cells of 0.5 mm proven "
-            f"({'no hole' if cov['complete'] else 'holes left'}), worst bound {cov['worst_bound_m'] * 1e6:.1f} µm, "
-            f"{cov['boxes_used']} boxes used."
+            f"({'no hole' if cov['complete'] else 'holes left'}), worst bound "
+            f"{cov['worst_bound_m'] * 1e6:.1f} µm, {cov['boxes_used']} boxes used."
             if cov
             else "No coverage map in this atlas."
         ),

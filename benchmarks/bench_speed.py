@@ -2,7 +2,8 @@
 meet: the kick's box proof, the minimum-time step planned by exchange (cold, and warm from the motion
 planned before: the same task, and a step 1 cm longer) and by the guaranteed method.
 
-    python benchmarks/bench_speed.py [--walker]   (≈ 2 min; --walker adds the NumPy walker's rows, ≈ 3 min more)
+    python benchmarks/bench_speed.py [--walker]
+        (≈ 2 min; --walker adds the NumPy walker's rows, ≈ 3 min more)
 
 Each time is the median of 3 runs (the guaranteed method: one), wall clock on this machine, after a warm-up
 (compilation cached). Certifying the hard cases alone: benchmarks/bench_certify_hard.py. Writes
@@ -51,7 +52,8 @@ def rows(evaluator: str) -> list[str]:
     )
     out.append(
         f"| kick box proof (x = 1 cm, h = 3 cm; 7 parameters, 1,152 pieces) | {evaluator} | {s:.2f} s | "
-        f"certified {proven.certificate.certified}, median half-width {statistics.median(proven.upper_offset):.4f} rad |"
+        f"certified {proven.certificate.certified}, median half-width "
+        f"{statistics.median(proven.upper_offset):.4f} rad |"
     )
     print(out[-1], flush=True)
 
@@ -65,8 +67,8 @@ def rows(evaluator: str) -> list[str]:
     print(out[-1], flush=True)
     s, warm = _median(lambda: plan(step, "exchange", warm=cold.motion))
     out.append(
-        f"| exchange, the same step, warm (`--warm`) | {evaluator} | {s:.2f} s | {warm.iterations} iterations, "
-        f"{len(warm.rounds)} rounds, certified {warm.certified} |"
+        f"| exchange, the same step, warm (`--warm`) | {evaluator} | {s:.2f} s | {warm.iterations} "
+        f"iterations, {len(warm.rounds)} rounds, certified {warm.certified} |"
     )
     print(out[-1], flush=True)
     longer = Problem.build(
@@ -80,8 +82,8 @@ def rows(evaluator: str) -> list[str]:
     print(out[-1], flush=True)
     s, guaranteed = _median(lambda: plan(step, "guaranteed"), repeat=1)
     out.append(
-        f"| guaranteed K = 48, minimum-time step | {evaluator} | {s:.1f} s | {guaranteed.iterations} iterations, "
-        f"certified {guaranteed.certified}, T = {guaranteed.cost:.6f} s |"
+        f"| guaranteed K = 48, minimum-time step | {evaluator} | {s:.1f} s | {guaranteed.iterations} "
+        f"iterations, certified {guaranteed.certified}, T = {guaranteed.cost:.6f} s |"
     )
     print(out[-1], flush=True)
     return out

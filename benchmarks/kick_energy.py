@@ -24,9 +24,12 @@ if __name__ == "__main__":
     mechanical = np.trapezoid((v["tau"] * v["dq"]).sum(axis=1), t)
     ceiling = robot.motor_coefficient * (robot.limit_array("tau_max") ** 2).sum()
     print(
-        f"| quantity | value |\n|---|---|\n| kick (atlas centre x = 1 cm, h = 3 cm) T | {motion.duration:.3f} s |\n"
+        "| quantity | value |\n|---|---|\n| kick (atlas centre x = 1 cm, h = 3 cm) T | "
+        f"{motion.duration:.3f} s |\n"
         f"| ∫ Σ Γ² dt | {joule:.4f} N²·m²·s |\n| ∫ Σ Γ q̇ dt | {mechanical:.3g} J |\n"
-        f"| energy with the coefficient {robot.motor_coefficient} | {robot.motor_coefficient * joule + mechanical:.4f} J |\n"
+        f"| energy with the coefficient {robot.motor_coefficient} | "
+        f"{robot.motor_coefficient * joule + mechanical:.4f} J |\n"
         f"| coefficient for {THESIS_J} J | {(THESIS_J - mechanical) / joule:.2f} |\n"
-        f"| Joule power, every joint at its peak torque | {ceiling:.2f} W ({THESIS_J / ceiling:.2f} s for {THESIS_J} J) |"
+        f"| Joule power, every joint at its peak torque | {ceiling:.2f} W ({THESIS_J / ceiling:.2f} s for "
+        f"{THESIS_J} J) |"
     )

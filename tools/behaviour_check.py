@@ -1,5 +1,7 @@
-"""Behaviour before and after a refactor: run the README's commands and the examples, record every exit code and
-a digest of every file they write (JSON canonicalised with wall-clock fields dropped), then compare two records.
+"""Behaviour before and after a refactor: run the README's commands and the examples, \
+record every exit code and
+a digest of every file they write (JSON canonicalised with wall-clock fields dropped), then compare two
+records.
 
     python tools/behaviour_check.py run OUT.json [--work DIR]    # with the safemotion on sys.path
     python tools/behaviour_check.py compare BEFORE.json AFTER.json
@@ -86,7 +88,7 @@ def digest(path: Path, work: Path) -> str:
     if path.suffix == ".json":
         data = json.dumps(_clean(json.loads(data), str(work)), sort_keys=True).encode()
     elif path.suffix == ".md":
-        data = "\n".join(l for l in data.decode().splitlines() if not VOLATILE_LINE.search(l)).encode()
+        data = "\n".join(ln for ln in data.decode().splitlines() if not VOLATILE_LINE.search(ln)).encode()
     else:
         return "written"
     return hashlib.sha256(data).hexdigest()

@@ -175,7 +175,8 @@ def joint(name, parent, child, xyz_m, axis=None, lower=0.0, upper=0.0, effort=0.
         f'  <joint name="{name}" type="revolute">\n    <parent link="{parent}"/>\n'
         f'    <child link="{child}"/>\n    <origin xyz="{fmt(xyz_m)}" rpy="0 0 0"/>\n'
         f'    <axis xyz="{axis}"/>\n'
-        f'    <limit lower="{lower:.9g}" upper="{upper:.9g}" effort="{effort:.9g}" velocity="{velocity:.9g}"/>\n'
+        f'    <limit lower="{lower:.9g}" upper="{upper:.9g}" effort="{effort:.9g}" '
+        f'velocity="{velocity:.9g}"/>\n'
         f"  </joint>\n"
     )
 

@@ -8,9 +8,9 @@ START.json: {"duration_s": T, "posture": {leg joint: rad}} — the start posture
 on the floor) and duration of our certified energy step, so that both solve the same task: the swing sole
 to 5 cm ahead, flat, 12 mm up at mid-step, on a fixed horizon T. KNOTS nodes (default 20 40), RK4.
 Export: the exact cubic spline through the knot states' joint positions (scipy `make_interp_spline`, q̇ = 0
-at both ends) — the motion the knots describe, not a fit to our family. The swing sole tracks the usual Crocoddyl
-reference (flat, x from −5 to +5 cm, a 12 mm sine arc: our task's clearance at mid-step); the cost is
-Crocoddyl's own; the energy reported is safemotion's electric energy of the exported motion.
+at both ends) — the motion the knots describe, not a fit to our family. The swing sole tracks the usual
+Crocoddyl reference (flat, x from −5 to +5 cm, a 12 mm sine arc: our task's clearance at mid-step); the
+cost is Crocoddyl's own; the energy reported is safemotion's electric energy of the exported motion.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ the splines they wrote and checked densely, side by side with our own certified 
 
     python -m venv .venv-compare && .venv-compare/bin/pip install drake                      # once, ≈ 430 MB
     python -m venv .venv-croc && .venv-croc/bin/pip install crocoddyl "pin==4.0.0" scipy     # once
-    .venv/bin/python benchmarks/compare/run.py [--python .venv-compare/bin/python] [--croc .venv-croc/bin/python]
+    .venv/bin/python benchmarks/compare/run.py [--python .venv-compare/bin/python]
+        [--croc .venv-croc/bin/python]
 
 Writes benchmarks/results/compare.md. Verification is `safemotion.certify.certify_splines` on the exact
 splines in each file (thesis rows and the contact wrench cone, no safety margins); the dense check samples
@@ -126,8 +127,9 @@ def main(argv: list[str]) -> str:
     robot = sm.load_robot("hoap3")
     evaluator = sm.Evaluator.build(robot, "right")
     lines = [
-        "| planner (minimum time) | solve (s) | T | verify (s) | thesis rows (ZMP, friction) | contact wrench cone | "
-        "max \\|Γ\\|/Γ_max (10⁵ samples) | ZMP / sole half-size (10⁵ samples) | MuJoCo, torques clipped |",
+        "| planner (minimum time) | solve (s) | T | verify (s) | thesis rows (ZMP, friction) | contact "
+        "wrench cone | max \\|Γ\\|/Γ_max (10⁵ samples) | ZMP / sole half-size (10⁵ samples) | MuJoCo, "
+        "torques clipped |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     proc = subprocess.run(

@@ -16,9 +16,9 @@ from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
 from safemotion.simulate.files import replay_files
 
 INTRO = (
-    "safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot support), "
-    "minimum time, planned by the exchange method and certified by interval analysis, then replayed in "
-    "MuJoCo physics."
+    "safemotion demo: the HOAP-3 step of the thesis (left foot 5 cm behind → 5 cm ahead, right foot "
+    "support), minimum time, planned by the exchange method and certified by interval analysis, then "
+    "replayed in MuJoCo physics."
 )
 REPLAY_SECTION = (
     "\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"

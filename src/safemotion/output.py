@@ -7,9 +7,10 @@ Ctrl-C) the staging folder is removed and the target is as it was.
         print(final(out / "motion.json"))   # the path the file will have
 
 A new target is the staging folder renamed (one atomic step); into an existing one, each file is moved
-(each atomically; the staging folder is made inside the target when its parent is not writable). The few files the reports read back from their output folder (`CARRIED`) are copied into
-the staging folder first. A `staged` inside another one on the same folder (a command calling another)
-writes straight into the outer staging folder.
+(each atomically; the staging folder is made inside the target when its parent is not writable). The
+few files the reports read back from their output folder (`CARRIED`) are copied into the staging folder
+first. A `staged` inside another one on the same folder (a command calling another) writes straight into
+the outer staging folder.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ def _make_parents(folder: Path) -> list[Path]:
 
 @contextmanager
 def staged(target: str | Path) -> Iterator[Path]:
-    """The staging folder of `target` (module docstring); moved into place when the block ends without error."""
+    """The staging folder of `target` (module docstring); moved into place when the block ends without
+    error."""
     if final(target) != Path(target):  # already inside a staging folder: its command owns the move
         yield Path(target)
         return

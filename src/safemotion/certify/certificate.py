@@ -591,25 +591,18 @@ class SplineCertifier:
         p_lo, p_hi = motion.piece_enclosures()
         n, width = len(motion.joints), self.degree + 1
         if motion.degree < self.degree:  # pad each joint's coefficients with zeros
-            pad = (
-                lambda a: np.concatenate(
+
+            def pad(a):
+                return np.concatenate(
                     [
                         np.pad(
-                            a[:, :-1].reshape(len(a), n, -1),
-                            (
-                                (0, 0),
-                                (0, 0),
-                                (  # noqa: E731
-                                    0,
-                                    width - motion.degree - 1,
-                                ),
-                            ),
+                            a[:, :-1].reshape(len(a), n, -1), ((0, 0), (0, 0), (0, width - motion.degree - 1))
                         ).reshape(len(a), -1),
                         a[:, -1:],
                     ],
                     axis=1,
                 )
-            )
+
             p_lo, p_hi = pad(p_lo), pad(p_hi)
         bp = motion.breakpoints
         T = bp[-1]

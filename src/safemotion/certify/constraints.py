@@ -11,7 +11,8 @@ Contact models (`CONTACT_MODELS`):
   |f_x|, |f_y| ≤ μ' f_z. μ' = μ·mu_scale/√2 inscribes the pyramid in the circular cone of coefficient μ,
   so the rows are conservative. Closed form, 16 rows linear in the wrench taken at the sole's centre:
   |f_x|, |f_y| ≤ μ' f_z, |τ_x| ≤ Y f_z, |τ_y| ≤ X f_z and τ_min ≤ τ_z ≤ τ_max with
-  τ_min = −μ'(X+Y)f_z + |Y f_x − μ'τ_x| + |X f_y − μ'τ_y|, τ_max = μ'(X+Y)f_z − |Y f_x + μ'τ_x| − |X f_y + μ'τ_y|
+  τ_min = −μ'(X+Y)f_z + |Y f_x − μ'τ_x| + |X f_y − μ'τ_y|,
+  τ_max = μ'(X+Y)f_z − |Y f_x + μ'τ_x| − |X f_y + μ'τ_y|
   (X, Y: the sole's half-length and half-width, each reduced by the CoP inset). It covers CoP-in-sole,
   sliding and the yaw moment a flat sole can carry.
 - "thesis": the thesis's rows — ZMP in the sole (four forms linear in F_z, M_x, M_y) and
@@ -66,7 +67,9 @@ CHAIN_ROTATION_RAD = 5e-3  # and its orientation within this angle of the target
 GROUND_TOLERANCE = 2e-5  # m, allowed below the floor where the swing window is closed (the rest ends)
 SWING_CLEARANCE = 1e-3  # m, required above the floor where the swing window is open (mid-swing)
 PYRAMID_FACES = 4
-MAX_INTERVALS = 2_000  # cover of [0, T] accepted from a user (verify --intervals): measured 3.9 s / 0.4 GB at 1000, 38 s / 2.6 GB at 10 000
+# cover of [0, T] accepted from a user (verify --intervals): measured 3.9 s / 0.4 GB at 1000,
+# 38 s / 2.6 GB at 10 000
+MAX_INTERVALS = 2_000
 
 
 def contact_kinds(contact: str) -> tuple[str, ...]:

@@ -38,7 +38,8 @@ from safemotion.trajectory.spline import SplineMotion
 
 @dataclass(frozen=True)
 class Uncertainty:
-    """mass: ± fraction of every body's mass; com_m: ± m of every body's CoM (per axis); mu: (μ_min, μ_max)."""
+    """mass: ± fraction of every body's mass; com_m: ± m of every body's CoM (per axis);
+    mu: (μ_min, μ_max)."""
 
     mass: float = 0.0
     com_m: float = 0.0

@@ -62,7 +62,8 @@ def family_text(task: dict) -> str | None:
 
 @dataclass
 class Verification:
-    """A motion file checked: its data as read, the motion, the robot, the kinds checked and the certificate."""
+    """A motion file checked: its data as read, the motion, the robot, the kinds checked and the
+    certificate."""
 
     path: Path
     data: dict

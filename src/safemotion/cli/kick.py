@@ -164,8 +164,9 @@ def run_box(args: argparse.Namespace) -> int:
     reach = "no hole" if cov["complete"] else "HOLES left" if args.atlas else "one box: its reach"
     print(f"atlas          {final(path)} ({len(atlas.entries)} boxes)")
     print(
-        f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ [{cov['x_range_m'][0] * 100:.2f}, "
-        f"{cov['x_range_m'][1] * 100:.2f}] cm, h ∈ [{cov['h_range_m'][0] * 100:.2f}, "
+        f"coverage       {cov['covered_cells']}/{cov['cells']} cells of x ∈ "
+        f"[{cov['x_range_m'][0] * 100:.2f}, {cov['x_range_m'][1] * 100:.2f}] cm, h ∈ "
+        f"[{cov['h_range_m'][0] * 100:.2f}, "
         f"{cov['h_range_m'][1] * 100:.2f}] cm proven re-plannable ({reach}; worst bound "
         f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)"
     )
@@ -229,7 +230,8 @@ def _grow_atlas(path: Path, replanner, x: float, h: float) -> None:
     atlas.save(path)
     print(
         f"atlas grown    {path}: box at x = {x * 100:.2f} cm, h = {h * 100:.2f} cm proven in "
-        f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` uses it"
+        f"{time.perf_counter() - start:.1f} s ({len(atlas.entries)} boxes); `kick replan --atlas {path}` "
+        "uses it"
     )
 
 

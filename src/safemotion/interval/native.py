@@ -40,7 +40,10 @@ PORTABLE = ("-O3", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
 FLAGS = (*PORTABLE, "-march=native", "-mprefer-vector-width=512")
 BLOCK = 128  # boxes per block: a block's work slots stay in cache
 
-RUNTIME = r"""
+# The C sources below are plain (not raw) strings: a backslash ending a line joins it to the next in the
+# string itself, so long lines are split without changing the source (hashed for the cache). Put no other
+# backslash in them.
+RUNTIME = """
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -52,7 +55,8 @@ RUNTIME = r"""
    whose products do not underflow. Written branch-free (selects), so that lane loops vectorise. */
 #define TINY 1.4916681462400413e-154
 static inline double UP(double x) {
-  uint64_t i; memcpy(&i, &x, 8); i += 1 - ((i >> 63) << 1); double r; memcpy(&r, &i, 8);  /* ±1 ulp away from 0 */
+  uint64_t i; memcpy(&i, &x, 8); i += 1 - ((i >> 63) << 1); double r; memcpy(&r, &i, 8); \
+ /* ±1 ulp away from 0 */
   r = (x > -TINY && x < TINY) ? (x < 0 ? 0.0 : TINY) : r;
   return (x != x || x == INFINITY) ? x : r; }
 static inline double DN(double x) { return -UP(-x); }
@@ -66,8 +70,10 @@ static inline double mx(double a, double b) { return a != a ? a : (b != b ? b : 
    cost the CPU ~100 cycles per operation from then on. */
 static inline double DZ(double x) { return x == 0 ? 0.0 : DN(x); }
 static inline double UZ(double x) { return x == 0 ? 0.0 : UP(x); }
-static inline void add_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DZ(al + bl); *h = UZ(ah + bh); }
-static inline void sub_(double al, double ah, double bl, double bh, double* l, double* h) { *l = DZ(al - bh); *h = UZ(ah - bl); }
+static inline void add_(double al, double ah, double bl, double bh, double* l, double* h) { \
+*l = DZ(al + bl); *h = UZ(ah + bh); }
+static inline void sub_(double al, double ah, double bl, double bh, double* l, double* h) { \
+*l = DZ(al - bh); *h = UZ(ah - bl); }
 static inline void mul_(double al, double ah, double bl, double bh, double* l, double* h) {
   double p0 = al * bl, p1 = al * bh, p2 = ah * bl, p3 = ah * bh;
   *l = DN(mn(mn(p0, p1), mn(p2, p3))); *h = UP(mx(mx(p0, p1), mx(p2, p3))); }
@@ -85,7 +91,8 @@ static inline void sq_(double al, double ah, double* l, double* h) {
 static inline void sqrt_(double al, double ah, double* l, double* h) {
   if (ah < 0) { *l = -INFINITY; *h = INFINITY; return; }
   *l = mx(DN(sqrt(mx(al, 0.0))), 0.0); *h = UP(sqrt(mx(ah, 0.0))); }
-static inline void exp_(double al, double ah, double* l, double* h) { *l = mx(dn4(exp(al)), 0.0); *h = up4(exp(ah)); }
+static inline void exp_(double al, double ah, double* l, double* h) { \
+*l = mx(dn4(exp(al)), 0.0); *h = up4(exp(ah)); }
 static inline void log_(double al, double ah, double* l, double* h) {
   double lo = dn4(log(mx(al, 0.0))), hi = up4(log(mx(ah, 0.0)));
   *l = (ah < 0 || al <= 0) ? -INFINITY : lo; *h = (ah < 0) ? INFINITY : hi; }
@@ -104,8 +111,10 @@ static inline void periodic_(int is_sin, double al, double ah, double* l, double
   *l = (wide || phase_(al, ah, bottom)) ? -1.0 : mx(lo, -1.0); }
 static inline void tan_(double al, double ah, double* l, double* h) {
   double lo = dn4(tan(al)), hi = up4(tan(ah));
-  double kl = (al - PI_LO / 2) / PI_LO, kh = (ah - PI_LO / 2) / PI_LO, slack = 1e-12 * (1.0 + fabs(kl) + fabs(kh));
-  int pole = floor(kh + slack) >= ceil(kl - slack) || fabs(al) > 1e15 || fabs(ah) > 1e15 || !isfinite(al) || !isfinite(ah);
+  double kl = (al - PI_LO / 2) / PI_LO, kh = (ah - PI_LO / 2) / PI_LO, \
+slack = 1e-12 * (1.0 + fabs(kl) + fabs(kh));
+  int pole = floor(kh + slack) >= ceil(kl - slack) || fabs(al) > 1e15 || fabs(ah) > 1e15 || !isfinite(al) \
+|| !isfinite(ah);
   *l = pole ? -INFINITY : lo; *h = pole ? INFINITY : hi; }
 static void constpow_(double al, double ah, double c, double* l, double* h) {
   if (fabs(c) <= 64 && c == (double)(long)c) {
@@ -127,8 +136,10 @@ static inline void pow_(double al, double ah, double bl, double bh, double* l, d
 static inline void truth_(double al, double ah, double* certain, double* possible) {
   int may_be_zero = !((al > 0) || (ah < 0)), is_zero = (al == 0) && (ah == 0);
   *certain = may_be_zero ? 0.0 : 1.0; *possible = is_zero ? 0.0 : 1.0; }
-static inline void lt_(double al, double ah, double bl, double bh, double* l, double* h) { *l = ah < bl; *h = !(al >= bh); }
-static inline void le_(double al, double ah, double bl, double bh, double* l, double* h) { *l = ah <= bl; *h = !(al > bh); }
+static inline void lt_(double al, double ah, double bl, double bh, double* l, double* h) { \
+*l = ah < bl; *h = !(al >= bh); }
+static inline void le_(double al, double ah, double bl, double bh, double* l, double* h) { \
+*l = ah <= bl; *h = !(al > bh); }
 static inline void eq_(double al, double ah, double bl, double bh, double* l, double* h) {
   *l = (al == ah) && (bl == bh) && (al == bl); *h = !((al > bh) || (bl > ah)); }
 static inline void ne_(double al, double ah, double bl, double bh, double* l, double* h) {
@@ -136,9 +147,11 @@ static inline void ne_(double al, double ah, double bl, double bh, double* l, do
 static inline void not_(double al, double ah, double* l, double* h) {
   double c, p; truth_(al, ah, &c, &p); *l = 1.0 - p; *h = 1.0 - c; }
 static inline void and_(double al, double ah, double bl, double bh, double* l, double* h) {
-  double ac, ap, bc, bp; truth_(al, ah, &ac, &ap); truth_(bl, bh, &bc, &bp); *l = mn(ac, bc); *h = mn(ap, bp); }
+  double ac, ap, bc, bp; truth_(al, ah, &ac, &ap); truth_(bl, bh, &bc, &bp); *l = mn(ac, bc); \
+*h = mn(ap, bp); }
 static inline void or_(double al, double ah, double bl, double bh, double* l, double* h) {
-  double ac, ap, bc, bp; truth_(al, ah, &ac, &ap); truth_(bl, bh, &bc, &bp); *l = mx(ac, bc); *h = mx(ap, bp); }
+  double ac, ap, bc, bp; truth_(al, ah, &ac, &ap); truth_(bl, bh, &bc, &bp); *l = mx(ac, bc); \
+*h = mx(ap, bp); }
 static inline void ifz_(double cl, double ch, double xl, double xh, double* l, double* h) {
   double c, p; truth_(cl, ch, &c, &p);
   *l = c == 1 ? xl : (p == 1 ? mn(xl, 0.0) : 0.0); *h = c == 1 ? xh : (p == 1 ? mx(xh, 0.0) : 0.0); }
@@ -184,13 +197,17 @@ CODE = {name: k for k, name in enumerate(OPS)}
 # the interpreter: per block of boxes, per instruction, one loop over the block's lanes (a function per
 # operation: each loop is vectorised on its own; `ivdep`: an output slot may be an argument slot, lane
 # for lane, never across lanes)
-INTERPRETER = r"""
+INTERPRETER = """
 #define LANES _Pragma("GCC ivdep") for (int j = 0; j < nb; j++)
-#define ARGS int nb, double c, double* OL, double* OH, const double* AL, const double* AH, const double* BL, const double* BH
-#define UFN(name, f) static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+#define ARGS int nb, double c, double* OL, double* OH, const double* AL, const double* AH, const double* BL, \
+const double* BH
+#define UFN(name, f) static void k_##name(ARGS) { \
+LANES { double l, h; f(AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
 #define SCALAR __attribute__((optimize("no-tree-vectorize")))  /* gcc 12 -O3 fails vectorising these */
-#define BFN_SCALAR(name, f) SCALAR static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
-#define BFN(name, f) static void k_##name(ARGS) { LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+#define BFN_SCALAR(name, f) SCALAR static void k_##name(ARGS) { \
+LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
+#define BFN(name, f) static void k_##name(ARGS) { \
+LANES { double l, h; f(AL[j], AH[j], BL[j], BH[j], &l, &h); OL[j] = l; OH[j] = h; } }
 static void k_const(ARGS) { LANES { OL[j] = c; OH[j] = c; } }
 static void k_copy(ARGS) { LANES { double l = AL[j], h = AH[j]; OL[j] = l; OH[j] = h; } }
 static void k_neg(ARGS) { LANES { double l = -AH[j], h = -AL[j]; OL[j] = l; OH[j] = h; } }
@@ -200,13 +217,17 @@ static void k_addc(ARGS) { LANES { double l = DZ(AL[j] + c), h = UZ(AH[j] + c); 
 static inline double DM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : DN(p); }
 static inline double UM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : UP(p); }
 static void k_mulc(ARGS) {
-  if (c >= 0) { LANES { double l = DM(AL[j] * c, AL[j], c), h = UM(AH[j] * c, AH[j], c); OL[j] = l; OH[j] = h; } }
+  if (c >= 0) { \
+LANES { double l = DM(AL[j] * c, AL[j], c), h = UM(AH[j] * c, AH[j], c); OL[j] = l; OH[j] = h; } }
   else { LANES { double l = DM(AH[j] * c, AH[j], c), h = UM(AL[j] * c, AL[j], c); OL[j] = l; OH[j] = h; } } }
-static void k_fmin(ARGS) { LANES { double l = mn(AL[j], BL[j]), h = mn(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
-static void k_fmax(ARGS) { LANES { double l = mx(AL[j], BL[j]), h = mx(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
+static void k_fmin(ARGS) { \
+LANES { double l = mn(AL[j], BL[j]), h = mn(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
+static void k_fmax(ARGS) { \
+LANES { double l = mx(AL[j], BL[j]), h = mx(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
 static void k_sin(ARGS) { LANES { double l, h; periodic_(1, AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
 static void k_cos(ARGS) { LANES { double l, h; periodic_(0, AL[j], AH[j], &l, &h); OL[j] = l; OH[j] = h; } }
-static void k_constpow(ARGS) { LANES { double l, h; constpow_(AL[j], AH[j], c, &l, &h); OL[j] = l; OH[j] = h; } }
+static void k_constpow(ARGS) { \
+LANES { double l, h; constpow_(AL[j], AH[j], c, &l, &h); OL[j] = l; OH[j] = h; } }
 static inline double lo2(double a, double b) { return a < b ? a : b; }  /* NaN handled by the caller */
 static inline double hi2(double a, double b) { return a > b ? a : b; }
 static void k_mul(ARGS) {  /* mul_ with NaN tested once (vectorises better) and exact zeros kept (DM) */
@@ -220,7 +241,8 @@ static void k_mul(ARGS) {  /* mul_ with NaN tested once (vectorises better) and 
           OL[j] = bad ? NAN : l; OH[j] = bad ? NAN : h; } }
 BFN(add, add_) BFN(sub, sub_) BFN(div, div_) BFN(pow, pow_) BFN(lt, lt_) BFN(le, le_) BFN(eq, eq_)
 BFN(ne, ne_) BFN_SCALAR(and, and_) BFN_SCALAR(or, or_) BFN(ifz, ifz_)
-UFN(sq, sq_) UFN(sqrt, sqrt_) UFN(inv, inv_) UFN(tan, tan_) UFN(exp, exp_) UFN(log, log_) UFN(fabs, fabs_) UFN(not, not_)
+UFN(sq, sq_) UFN(sqrt, sqrt_) UFN(inv, inv_) UFN(tan, tan_) UFN(exp, exp_) UFN(log, log_) \
+UFN(fabs, fabs_) UFN(not, not_)
 typedef void (*kernel_fn)(ARGS);
 static const kernel_fn KERNELS[] = {KERNEL_TABLE};
 
@@ -235,13 +257,16 @@ void run(int n_code, const int* code, const double* cst, int n_slots, int n_boxe
       const double* AL = work + (size_t)a * BLOCK; const double* AH = work + (size_t)(n_slots + a) * BLOCK;
       if (op == OP_input) {
         if (ic[a] == 1) { const double l = il[a][b], h = ih[a][b]; LANES { OL[j] = l; OH[j] = h; } }
-        else { const double* l = il[a] + (size_t)b * ic[a] + b0; const double* h = ih[a] + (size_t)b * ic[a] + b0;
+        else { \
+const double* l = il[a] + (size_t)b * ic[a] + b0; const double* h = ih[a] + (size_t)b * ic[a] + b0;
                memcpy(OL, l, nb * sizeof(double)); memcpy(OH, h, nb * sizeof(double)); }
       } else if (op == OP_output) {
         double* l = ol[o] + (size_t)b * n_boxes + b0; double* h = oh[o] + (size_t)b * n_boxes + b0;
-        LANES { int bad = AL[j] != AL[j] || AH[j] != AH[j]; l[j] = bad ? -INFINITY : AL[j]; h[j] = bad ? INFINITY : AH[j]; }
+        LANES { \
+int bad = AL[j] != AL[j] || AH[j] != AH[j]; l[j] = bad ? -INFINITY : AL[j]; h[j] = bad ? INFINITY : AH[j]; }
       } else {
-        KERNELS[op](nb, cst[k], OL, OH, AL, AH, work + (size_t)b * BLOCK, work + (size_t)(n_slots + b) * BLOCK);
+        KERNELS[op](nb, cst[k], OL, OH, AL, AH, work + (size_t)b * BLOCK, \
+work + (size_t)(n_slots + b) * BLOCK);
       }
     }
   }
@@ -249,11 +274,12 @@ void run(int n_code, const int* code, const double* cst, int n_slots, int n_boxe
 """
 
 # enclose.endpoint_upper (see there) over rows × boxes, with the same rounding
-ENDPOINT = r"""
+ENDPOINT = """
 void endpoint_upper(int rows, int n, const double* ga, const double* gb, const double* dl, const double* dh,
                     const double* a, const double* b, double* out) {
   for (int r = 0; r < rows; r++) {
-    const double *GA = ga + (size_t)r * n, *GB = gb + (size_t)r * n, *DL = dl + (size_t)r * n, *DH = dh + (size_t)r * n;
+    const double *GA = ga + (size_t)r * n, *GB = gb + (size_t)r * n, *DL = dl + (size_t)r * n, \
+*DH = dh + (size_t)r * n;
     double* O = out + (size_t)r * n;
     _Pragma("GCC ivdep") for (int j = 0; j < n; j++) {
       double d_hi = DH[j], neg_lo = -DL[j], w = UP(b[j] - a[j]);
@@ -407,6 +433,7 @@ def _interpreter() -> ctypes.CDLL | None:
             warnings.warn(
                 f"interval interpreter cache entry {target} could not be loaded ({exc}); rebuilding it",
                 CacheWarning,
+                stacklevel=2,
             )
             lib = None
     else:
@@ -431,8 +458,8 @@ def _interpreter() -> ctypes.CDLL | None:
 
 
 def _bound(kernel: str, rows_arrays: tuple, a, b) -> np.ndarray | None:
-    """Run a compiled bound `kernel` over arrays (rows, n) and box ends a, b (n,); None without the interpreter
-    (or with SAFEMOTION_INTERVAL=numpy, or shapes it does not take)."""
+    """Run a compiled bound `kernel` over arrays (rows, n) and box ends a, b (n,); None without the
+    interpreter (or with SAFEMOTION_INTERVAL=numpy, or shapes it does not take)."""
     library = _interpreter() if os.environ.get("SAFEMOTION_INTERVAL", "native") != "numpy" else None
     if library is None:
         return None
@@ -462,7 +489,8 @@ def taylor_upper(ga_hi, da_hi, gb_hi, db_lo, c_hi, a, b) -> np.ndarray | None:
 
 
 class NativeTape:
-    """A tape for the compiled interpreter: call(inputs (lo, hi) of shape (nnz, 1 or N)) → outputs (lo, hi) (nnz, N)."""
+    """A tape for the compiled interpreter: call(inputs (lo, hi) of shape (nnz, 1 or N)) → outputs (lo, hi)
+    (nnz, N)."""
 
     def __init__(self, function: ca.Function, library: ctypes.CDLL):
         self.function = function

@@ -134,7 +134,8 @@ _EXPECTED_REACH = (0.003, 0.001, 0.4)
 
 
 def hole_positions(cover: CoverageMap, taken: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """New box centres (m, on a 0.1 mm grid) for the uncovered cells of `cover`, none within 0.2 mm of `taken`."""
+    """New box centres (m, on a 0.1 mm grid) for the uncovered cells of `cover`, none within 0.2 mm of
+    `taken`."""
     holes = np.argwhere(~cover.covered)
     centres = (
         np.stack(

@@ -101,7 +101,8 @@ def plan_job(job: dict, workspace: Workspace | None = None) -> dict:
     start = time.perf_counter()
     try:
         robot, task = job_task(job, workspace)
-        # a transfer's first guess matters (local infeasibility): the closed-chain IK path, then a straight line
+        # a transfer's first guess matters (local infeasibility): the closed-chain IK path, then a
+        # straight line
         attempts = [task] + ([replace(task, initial_path=None)] if task.initial_path is not None else [])
         for i, attempt in enumerate(attempts):
             try:

@@ -107,7 +107,8 @@ class Library:
         return Library.load(folder, robot), robot
 
     def require(self, safety: Safety, contact: str = "cone") -> None:
-        """Refuse a library built under another contact model, or a safety weaker than `safety` in any part."""
+        """Refuse a library built under another contact model, or a safety weaker than `safety` in any
+        part."""
         if self.index.get("contact") != contact:
             raise InvalidInput(
                 f"library {str(self.folder)!r} was built under contact model "
@@ -160,7 +161,10 @@ class Library:
         if not standing.certified:
             return standing.reason
         if (data["certificate"].get("stats") or {}).get("safety") != safety:
-            return f"certified with safety {(data['certificate'].get('stats') or {}).get('safety')}, not the index's {safety}"
+            return (
+                f"certified with safety {(data['certificate'].get('stats') or {}).get('safety')}, not the "
+                f"index's {safety}"
+            )
         return None
 
     @property

@@ -27,7 +27,9 @@ def compiled(function: ca.Function) -> ca.Function:
     """The same Function as native code; falls back (with a warning) to CasADi's VM without a C compiler."""
     compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if compiler is None:
-        warnings.warn("no C compiler found: model evaluation runs in CasADi's virtual machine (slower)")
+        warnings.warn(
+            "no C compiler found: model evaluation runs in CasADi's virtual machine (slower)", stacklevel=2
+        )
         return function
     digest = hashlib.sha256(function.serialize().encode() + " ".join(FLAGS).encode()).hexdigest()[:20]
     name = function.name()
@@ -40,6 +42,7 @@ def compiled(function: ca.Function) -> ca.Function:
                 f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
                 "rebuilding it",
                 CacheWarning,
+                stacklevel=2,
             )
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
@@ -52,7 +55,7 @@ def compiled(function: ca.Function) -> ca.Function:
             text=True,
         )
         if result.returncode != 0:
-            warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}")
+            warnings.warn(f"compiling {name} failed, using CasADi's VM: {result.stderr[-500:]}", stacklevel=2)
             return function
         with atomic_path(target, 0o777) as partial:  # concurrent processes never load a half-written file
             shutil.copyfile(out, partial)

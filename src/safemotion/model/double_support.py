@@ -40,7 +40,8 @@ QUANTITIES = {
     "cop_departing": 2,  # m, world frame
     "cop_arriving": 2,
     "zmp": 2,  # m, world frame
-    "corners_departing": 4,  # N, normal corner forces (sole_corners order: toe_left, toe_right, heel_left, heel_right)
+    # N, normal corner forces (sole_corners order: toe_left, toe_right, heel_left, heel_right)
+    "corners_departing": 4,
     "corners_arriving": 4,
     "arriving_position": 3,  # m, arriving sole origin in the world frame
     "arriving_rotation": 9,  # world ← arriving sole, row-major
@@ -132,7 +133,8 @@ def _split(robot: Robot, tree, departing: str, q, dq, ddq, k) -> dict:
 
 
 def build_double_support(robot: Robot, departing: str = "right") -> DoubleSupportModel:
-    """SX model of double support with the tree rooted at the `departing` sole, K a plain input (see module)."""
+    """SX model of double support with the tree rooted at the `departing` sole, K a plain input (see
+    module)."""
     departing = check_foot(departing)
     tree = support_tree(robot, departing)
     n = len(robot.leg_joints)

@@ -61,7 +61,8 @@ class Evaluator:
 
     def pointwise(self, q, dq, ddq, window=None) -> dict[str, np.ndarray]:
         """Every quantity of the model at rows of (q, q̇, q̈), arrays (n, 12); a double-support model also
-        needs `window` (n, 1 + constants): the load K and the task's constants (`SymbolicModel.window_values`)."""
+        needs `window` (n, 1 + constants): the load K and the task's constants
+        (`SymbolicModel.window_values`)."""
         n_joints = len(self.model.robot.leg_joints)
         q, dq, ddq = (_as_rows(k, v, n_joints) for k, v in (("q", q), ("dq", dq), ("ddq", ddq)))
         if not (q.shape == dq.shape == ddq.shape):

@@ -110,7 +110,8 @@ class SymbolicModel:
     def window_values(
         self, basis: SplineBasis, tau: np.ndarray, matrix: np.ndarray | None = None
     ) -> np.ndarray:
-        """(1 + constants, N) numeric window input at τ (N,); `matrix` = basis.matrix(τ) if already at hand."""
+        """(1 + constants, N) numeric window input at τ (N,); `matrix` = basis.matrix(τ) if already at
+        hand."""
         tau = np.atleast_1d(np.asarray(tau, float))
         m = basis.matrix(tau) if matrix is None else matrix
         return np.vstack(
@@ -150,15 +151,14 @@ class SymbolicModel:
             def s(k):
                 return tau - u[k]
 
+            # each lambda is called by `select` at once, in this iteration: c=coeff binds it explicitly (B023)
             q.append(
-                select(
-                    lambda k: ((coeff[k][3] * s(k) + coeff[k][2]) * s(k) + coeff[k][1]) * s(k) + coeff[k][0]
-                )
+                select(lambda k, c=coeff: ((c[k][3] * s(k) + c[k][2]) * s(k) + c[k][1]) * s(k) + c[k][0])
             )
             dq.append(
-                select(lambda k: (3 * coeff[k][3] * s(k) + 2 * coeff[k][2]) * s(k) + coeff[k][1]) / duration
+                select(lambda k, c=coeff: (3 * c[k][3] * s(k) + 2 * c[k][2]) * s(k) + c[k][1]) / duration
             )
-            ddq.append(select(lambda k: 6 * coeff[k][3] * s(k) + 2 * coeff[k][2]) / duration**2)
+            ddq.append(select(lambda k, c=coeff: 6 * c[k][3] * s(k) + 2 * c[k][2]) / duration**2)
         pw = ca.DM(self.window_spline(basis))
         wc = [
             [float(ca.mtimes(ca.DM(polys[k, d][None, :]), pw)) for d in range(4)]

@@ -26,10 +26,10 @@ def rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
     if sorted(abs(v) for v in (x, y, z)) == [0.0, 0.0, 1.0]:
         i = int(np.argmax(np.abs(axis)))
         r = ca.SX.eye(3)
-        j, l = (i + 1) % 3, (i + 2) % 3  # cyclic, so that r[j, l] = −sin
+        j, m = (i + 1) % 3, (i + 2) % 3  # cyclic, so that r[j, m] = −sin
         sign = float(np.sign(axis[i]))
-        r[j, j], r[l, l] = c, c
-        r[j, l], r[l, j] = -sign * s, sign * s
+        r[j, j], r[m, m] = c, c
+        r[j, m], r[m, j] = -sign * s, sign * s
         return r
     return ca.SX.eye(3) + s * k + (1 - c) * ca.mtimes(k, k)
 

@@ -138,7 +138,9 @@ def cached(
                 return CostToGo(tables, cell_m, extent_m, int(data["iterations"]))
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:  # truncated, foreign
             warnings.warn(
-                f"cost-to-go cache entry {path} could not be loaded ({exc}); rebuilding it", CacheWarning
+                f"cost-to-go cache entry {path} could not be loaded ({exc}); rebuilding it",
+                CacheWarning,
+                stacklevel=2,
             )
     result = build(moves, tol, outside, cell_m, extent_m)
     down = {

@@ -12,8 +12,8 @@ The thesis's rule never checks the step it picks; in a cluttered scene it walks 
 Fig. 6.13). Here every chosen step is checked (landing and certified swept footprints): with
 `fallback=False` a colliding choice ends the run with the reason; with `fallback=True` (the default) a
 choice is also refused when no LOOK_AHEAD valid steps in a row could follow it (a pocket: the library has no
-backward step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies the next
-steps — all of its plan (re-planned if the target moves away from the goal it was made for), each
+backward step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies
+the next steps — all of its plan (re-planned if the target moves away from the goal it was made for), each
 re-checked — before the directional rule resumes.
 
 Every decision stays within DECISION_BUDGET_S: a search not finished in what is left of it goes on at
@@ -265,7 +265,8 @@ def _local(scene: Scene, pose, name, target) -> Scene:
 
 def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name, ahead: int = 1) -> Move | None:
     """The valid move that does not advance (to feet side by side: no forward displacement, no turn) after
-    which `ahead` more such moves are valid in turn (stepping in place must not walk into a dead end), or None."""
+    which `ahead` more such moves are valid in turn (stepping in place must not walk into a dead end), or
+    None."""
     for move, fine in zip(steps.moves.get(name, []), valid_moves(steps, obstacles, pose, name)):
         if (
             fine

@@ -50,9 +50,9 @@ CORNERS = ((0, 0), (0, 1), (1, 0), (1, 1))  # (h, x) index offsets of a cell's c
 
 
 def blend(corners, w0, w1):
-    """The bilinear blend Σ φ_k c_k of a cell's corner values c₀ (x₀, h₀), c₁ (x₁, h₀), c₂ (x₀, h₁), c₃ (x₁, h₁)
-    at w ∈ [0, 1]², written around c₀ so that intervals of w give intervals as narrow as the cell (NumPy or
-    CasADi values alike)."""
+    """The bilinear blend Σ φ_k c_k of a cell's corner values c₀ (x₀, h₀), c₁ (x₁, h₀), c₂ (x₀, h₁),
+    c₃ (x₁, h₁) at w ∈ [0, 1]², written around c₀ so that intervals of w give intervals as narrow as the
+    cell (NumPy or CasADi values alike)."""
     c0, c1, c2, c3 = corners
     return c0 + w0 * (c1 - c0) + w1 * (c2 - c0) + w0 * w1 * (c3 - c2 - c1 + c0)
 

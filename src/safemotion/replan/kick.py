@@ -473,7 +473,7 @@ class Replanner:
         z0 = x[idx].copy()
         w_p, w_v, w_r = 1e4, 1.0, 1e-2
         it, last = 0, np.inf
-        for it in range(1, max_iter + 1):
+        for it in range(1, max_iter + 1):  # noqa: B007 — `it` is returned after the loop (iterations run)
             s, jac = self._state(x, idx)
             if last < 1e-7 and np.linalg.norm(s[:3] - target) <= 1e-3 * POSITION_TOLERANCE:
                 break  # the contact point is there; further steps only polish the soft velocity term

@@ -91,7 +91,8 @@ def plot_footsteps(
 
 
 def plot_walk_timeline(robot, walk: dict, path: Path) -> Path:
-    """The planned CoM and ZMP of a whole walk file against time (world x and y, m), step boundaries dashed."""
+    """The planned CoM and ZMP of a whole walk file against time (world x and y, m), step boundaries
+    dashed."""
     from safemotion.navigate.walk import ground_paths
 
     g = ground_paths(robot, walk)

@@ -65,8 +65,8 @@ def plot_coverage(replanner: Replanner, cover: CoverageMap, path: Path) -> Path:
     s = cover.summary()
     state = "no hole" if s["complete"] else f"{s['cells'] - s['covered_cells']} cells NOT covered (red)"
     ax.set_title(
-        f"Certified coverage: {s['covered_cells']}/{s['cells']} cells of {(cover.x[1] - cover.x[0]) * 1000:.1f} mm, "
-        f"{state} ({len(replanner.atlas.entries)} boxes)",
+        f"Certified coverage: {s['covered_cells']}/{s['cells']} cells of "
+        f"{(cover.x[1] - cover.x[0]) * 1000:.1f} mm, {state} ({len(replanner.atlas.entries)} boxes)",
         fontsize=10,
     )
     ax.legend(loc="upper right", fontsize=8)
@@ -218,8 +218,9 @@ def write_fast_replan(replanner: Replanner, fast, out: Path, html: bool = True) 
             motion_summary(fast.motion, fast.proof)
             + [
                 f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
-                f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm (its bound proof covers every "
-                f"motion in it), then this motion proven again in {fast.proof_s * 1000:.0f} ms (the table)"
+                f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm (its bound proof "
+                f"covers every motion in it), then this motion proven again in {fast.proof_s * 1000:.0f} ms "
+                "(the table)"
             ],
             plots,
             captions={
@@ -236,8 +237,9 @@ def write_box_page(robot, problem, result, before, after, x_cm: float, h_cm: flo
     out = Path(out)
     write_report(robot, result, out / "centre")
     text = (
-        f"# Feasible box around the kick x = {x_cm} cm, h = {h_cm} cm (T = {problem.task.duration_bounds[0]} s)"
-        f"\n\n{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy {result.cost:.4f} J\n"
+        f"# Feasible box around the kick x = {x_cm} cm, h = {h_cm} cm (T = {problem.task.duration_bounds[0]} "
+        f"s)\n\n{box_table(after, before)}\n\nproven in {after.seconds:.1f} s; centre energy "
+        f"{result.cost:.4f} J\n"
     )
     write_text(out / "box.md", text)
 

@@ -81,7 +81,8 @@ def write_page(path: Path, title: str, viewer_page: str, sections: list[tuple[st
 
 PAGE = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; img-src data:; style-src 'unsafe-inline';
+<meta http-equiv="Content-Security-Policy" content="default-src 'none'; img-src data:; \
+style-src 'unsafe-inline';
  script-src 'unsafe-inline'; frame-src 'self' about: data:; child-src 'self' about: data:">
 <style>
 body {{font: 14px/1.4 system-ui, sans-serif; margin: 0 auto; max-width: 1200px; padding: 0 16px; color: #222}}

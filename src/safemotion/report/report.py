@@ -38,8 +38,8 @@ def summary_lines(result) -> list[str]:
         f"certificate   {cert.status.upper()} — {len(cert.constraints)} continuous constraints × "
         f"{cert.upper.shape[1]} intervals, worst margin {cert.margins().min():.4g} % of range",
         f"iterations    {result.iterations} (IPOPT, {len(result.rounds)} round(s))",
-        f"time          {sec['total']:.2f} s (IPOPT {sec['solver']:.2f}, evaluations {sec['evaluations']:.2f}, "
-        f"interval analysis {sec['certification']:.2f})",
+        f"time          {sec['total']:.2f} s (IPOPT {sec['solver']:.2f}, evaluations "
+        f"{sec['evaluations']:.2f}, interval analysis {sec['certification']:.2f})",
     ]
     proven = cert.violations(proven=True)
     if proven:
@@ -157,8 +157,8 @@ def motion_summary(motion: Motion, certificate: Certificate | None) -> list[str]
     """The summary of a motion read from its file (no planner run at hand)."""
     cost = motion.cost or {}
     lines = [
-        f"task          {(motion.task or {}).get('name', 'motion')} ({(motion.task or {}).get('phase', 'single')} "
-        f"support on the {motion.support} sole)",
+        f"task          {(motion.task or {}).get('name', 'motion')} "
+        f"({(motion.task or {}).get('phase', 'single')} support on the {motion.support} sole)",
         f"duration      T = {motion.duration:.5f} s",
     ]
     if cost:
@@ -247,8 +247,8 @@ def report_walk_file(
     standings = walk_standing(robot, walk)
     bad = [f"{step} {part}: {st.reason}" for step, part, st in standings if not st.certified]
     summary = [
-        f"walk          {len(walk['steps'])} steps, {fs.get('duration_s', 0):.3f} s, cost {fs.get('cost', 0):.4f} "
-        f"({fs.get('method')})",
+        f"walk          {len(walk['steps'])} steps, {fs.get('duration_s', 0):.3f} s, cost "
+        f"{fs.get('cost', 0):.4f} ({fs.get('method')})",
         f"library       {walk.get('library')} (model {walk.get('library_model_hash')})",
         f"certificates  {len(standings) - len(bad)}/{len(standings)} motions certified (each the content of "
         "its library file, bound to its certificate by SHA-256)"

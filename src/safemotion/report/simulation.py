@@ -62,7 +62,9 @@ def plot_simulation(robot: Robot, motion: Motion, sim: Simulation, path: Path) -
     ax.grid(alpha=0.3)
     verdict = "FELL" if sim.fell else "stayed up"
     fig.suptitle(
-        f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}{' and what follows' if sim.duration_s > motion.duration else ''} (T = {sim.duration_s:.3f} s, then "
+        f"MuJoCo replay of {(motion.task or {}).get('name', 'motion')}"
+        f"{' and what follows' if sim.duration_s > motion.duration else ''} "
+        f"(T = {sim.duration_s:.3f} s, then "
         f"{sim.hold_s:.1f} s hold): {verdict}; torques clipped at the limits: {sim.controller['clip']}"
     )
     return save_figure(fig, path)

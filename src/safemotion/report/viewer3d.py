@@ -235,7 +235,8 @@ VIEWER_PAGE = """<!DOCTYPE html>
   background: rgba(255,255,255,.85); padding: 4px 8px; border-radius: 4px}}
 #scrub {{flex: 1}}</style></head>
 <body><div id="meshcat-pane"></div>
-<div id="bar"><button id="play">pause</button><input id="scrub" type="range" min="0" max="{duration}" step="0.001"
+<div id="bar"><button id="play">pause</button>\
+<input id="scrub" type="range" min="0" max="{duration}" step="0.001"
  value="0"><span id="clock"></span><label>speed <select id="speed"><option>0.1</option><option>0.25</option>
 <option>0.5</option><option>1</option></select></label></div>
 <script>{js}</script>
@@ -254,9 +255,11 @@ setSpeed({speed});
 speed.onchange = () => setSpeed(parseFloat(speed.value));
 play.onclick = () => {{ if (animator.playing) {{ animator.pause(); play.textContent = "play"; }}
                         else {{ animator.play(); play.textContent = "pause"; }} }};
-scrub.oninput = () => {{ animator.pause(); play.textContent = "play"; animator.seek(parseFloat(scrub.value)); }};
+scrub.oninput = () => {{ animator.pause(); play.textContent = "play"; \
+animator.seek(parseFloat(scrub.value)); }};
 function motionTime() {{ const a = animator.actions[0]; return a ? a.time : 0; }}
 (function tick() {{ const t = motionTime(); if (animator.playing) scrub.value = t;
-  clock.textContent = "t = " + t.toFixed(3) + " s of " + T.toFixed(3) + " s"; requestAnimationFrame(tick); }})();
+  clock.textContent = "t = " + t.toFixed(3) + " s of " + T.toFixed(3) + " s"; \
+requestAnimationFrame(tick); }})();
 </script></body></html>
 """

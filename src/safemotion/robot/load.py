@@ -117,7 +117,8 @@ def robot_from_description(
 ):
     """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
     {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
-    "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's folder)."""
+    "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's
+    folder)."""
     if isinstance(description, str):
         if description in registry.REGISTRY:
             return load_robot(description, fixed_joints=fixed_joints or None)

@@ -1,6 +1,6 @@
-"""The bundled robots (docs/DESIGN.md, decision 12): per robot its URDF, leg joints, soles, named postures (by joint
-name), step library and kick atlas. `load_robot(name)` reads its spec here, and no code outside `robot/`
-tests a robot's name: it asks the robot (`Robot.spec`, `Robot.posture`).
+"""The bundled robots (docs/DESIGN.md, decision 12): per robot its URDF, leg joints, soles, named postures
+(by joint name), step library and kick atlas. `load_robot(name)` reads its spec here, and no code outside
+`robot/` tests a robot's name: it asks the robot (`Robot.spec`, `Robot.posture`).
 
 Files are named `"<root>:<relative path>"`: root `package` (shipped in `safemotion`, found by
 `importlib.resources`, the one way the package finds its data) or `example-robot-data` (its robot files,

@@ -1,7 +1,8 @@
-"""A robot's workspace (docs/DESIGN.md, decision 14: Pinocchio's Model/Data split): the long-lived objects built for
-one robot — certifiers, evaluators, swept-footprint certifiers, solved postures — held by the caller, not in
-module globals. Each layer keeps its own entries in it, under keys that start with the layer's name
-("certify…", "postures…"); this module knows none of them, so no layer imports another through it.
+"""A robot's workspace (docs/DESIGN.md, decision 14: Pinocchio's Model/Data split): the long-lived objects
+built for one robot — certifiers, evaluators, swept-footprint certifiers, solved postures — held by the
+caller, not in module globals. Each layer keeps its own entries in it, under keys that start with the
+layer's name ("certify…", "postures…"); this module knows none of them, so no layer imports another
+through it.
 
 A function that uses entries takes `workspace: Workspace | None = None` and, given None, builds a temporary
 one (nothing is shared between calls then); a caller that calls it many times holds one and passes it."""

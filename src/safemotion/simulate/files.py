@@ -61,13 +61,14 @@ class FileReplay:
         lines = [
             f"physics replay  {'FELL' if sim.fell else 'stayed up'} ({sim.duration_s:.3f} s motion + "
             f"{sim.hold_s:.1f} s hold, MuJoCo, {sim.model['timestep_s'] * 1000:.2f} ms steps, torques "
-            f"{'clipped at' if self.controller.clip else 'not clipped to'} the limits; {sim.seconds:.2f} s wall)"
+            f"{'clipped at' if self.controller.clip else 'not clipped to'} the limits; {sim.seconds:.2f} s "
+            "wall)"
         ]
         if len({m.support for m in self.motions}) == 1:
             lines.append(
-                f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip {sim.support_slip_loaded_max_mm:.3f}"
-                f" mm while loaded (≥ {LOADED_SHARE:.0%} of the weight; {sim.support_slip_max_mm:.3f} mm at "
-                f"any load), yaw {sim.support_yaw_max_deg:.3f}°"
+                f"support foot    tilt {sim.support_tilt_max_deg:.3f}°, slip "
+                f"{sim.support_slip_loaded_max_mm:.3f} mm while loaded (≥ {LOADED_SHARE:.0%} of the weight; "
+                f"{sim.support_slip_max_mm:.3f} mm at any load), yaw {sim.support_yaw_max_deg:.3f}°"
             )
         if len(sim.landings) > 1:
             worst = max(sim.landings, key=lambda x: x["error_mm"])
@@ -78,14 +79,20 @@ class FileReplay:
             )
         if self.walk is not None:
             foot, end, miss, to_goal = self.final_foot()
-            line = f"final foot      {foot} sole at ({end[0]:.4f}, {end[1]:.4f}) m, {miss * 1e3:.2f} mm from its plan"
+            line = (
+                f"final foot      {foot} sole at ({end[0]:.4f}, {end[1]:.4f}) m, {miss * 1e3:.2f} mm from "
+                "its plan"
+            )
             if to_goal is not None:
-                line += f", {to_goal:.4f} m from the goal (tolerance {self.walk['footsteps'].get('tolerance_m')} m)"
+                line += (
+                    f", {to_goal:.4f} m from the goal "
+                    f"(tolerance {self.walk['footsteps'].get('tolerance_m')} m)"
+                )
             lines.append(line)
         elif len(self.motions) > 1:
             lines.append(
-                f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from the "
-                f"plan; then slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded "
+                f"landed foot     {sim.landing_error_mm:.3f} mm and {sim.landing_yaw_error_deg:.3f}° from "
+                f"the plan; then slip {sim.placed_slip_loaded_max_mm:.3f} mm while loaded "
                 f"({sim.placed_slip_max_mm:.3f} mm at any load), yaw {sim.placed_yaw_max_deg:.3f}°"
             )
         lines.append(

@@ -98,11 +98,11 @@ def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
         centre = placement.act(np.array([(x0 + x1) / 2, (y0 + y1) / 2, h / 2]))
         sites.setdefault(frame.parentJoint, []).extend(
             [
-                f'<site name="{foot}_sole" pos="{_vec(placement.translation)}" quat="{_quat(placement.rotation)}" '
-                f'size="0.005"/>',
+                f'<site name="{foot}_sole" pos="{_vec(placement.translation)}" '
+                f'quat="{_quat(placement.rotation)}" size="0.005"/>',
                 f'<geom name="{foot}_sole" type="box" size="{_vec([(x1 - x0) / 2, (y1 - y0) / 2, h / 2])}" '
-                f'pos="{_vec(centre)}" quat="{_quat(placement.rotation)}" contype="1" conaffinity="0" condim="3" '
-                f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}" rgba="0.8 0.3 0.2 1"/>',
+                f'pos="{_vec(centre)}" quat="{_quat(placement.rotation)}" contype="1" conaffinity="0" '
+                f'condim="3" friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}" rgba="0.8 0.3 0.2 1"/>',
             ]
         )
 

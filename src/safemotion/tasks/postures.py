@@ -13,9 +13,10 @@ such configurations, the one with the most torque headroom: the CoM (at least CO
 edge of the loaded sole) and the pelvis height (within PELVIS_HEIGHT_RANGE_M) are chosen to minimise the
 worst static |Γ_i| / Γ_max,i. (With one fixed pelvis height and the CoM over the sole centre, HOAP-3's knee
 needs 95 % of its limit standing on the turned forward foot of posture 2 — more than the planner's
-10 % headroom leaves; minimised, every stance needs ≤ 83 %.) A step A → B (`Step`) is the swing from A "placed" to B "support" (the foot A stands on — B's
-support — carries the robot; the other foot moves from where A leaves it to B), then the double-support
-transfer from B "support" to B "placed". So the end of every step is exactly the start of the next.
+10 % headroom leaves; minimised, every stance needs ≤ 83 %.) A step A → B (`Step`) is the swing from A
+"placed" to B "support" (the foot A stands on — B's support — carries the robot; the other foot moves from
+where A leaves it to B), then the double-support transfer from B "support" to B "placed". So the end of
+every step is exactly the start of the next.
 
 Names: posture k ∈ 1…4 of Table 6.1 on support foot "L" or "R" is "L1" … "R4" ("L1": the right foot 5 cm
 ahead of the left); a step is "A-B", e.g. "R1-L1" (the thesis's straight step of the right foot).
@@ -214,7 +215,8 @@ def _ik_function(robot: Robot, support: str) -> ca.Function:
 @dataclass(frozen=True)
 class Stance:
     """A solved posture: joint angles (rad, leg_joints order), the CoM (x, y) and pelvis height (m) in the
-    posture's support sole frame, and the worst static torque |Γ_i| / Γ_max,i with the robot on the loaded foot."""
+    posture's support sole frame, and the worst static torque |Γ_i| / Γ_max,i with the robot on the loaded
+    foot."""
 
     q: np.ndarray
     com_m: np.ndarray

@@ -207,7 +207,8 @@ class JointTrajectory:
         return self.coefficients @ self.basis.expansion.T
 
     def hull_bounds(self) -> dict[str, np.ndarray]:
-        """Exact convex-hull bounds per knot span: q_min, q_max (rad), dq_min, dq_max (rad/s), (joints, spans).
+        """Exact convex-hull bounds per knot span: q_min, q_max (rad), dq_min, dq_max (rad/s),
+        (joints, spans).
 
         On span k the cubic uses control points k..k+3, its derivative (a quadratic spline) the
         derivative control points k..k+2; the curve lies in their convex hull.

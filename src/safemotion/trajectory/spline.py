@@ -8,7 +8,8 @@ enclosed in floating-point intervals (rounded outward), which is what makes a ce
 exact spline.
 
 Pieces: the union of every joint's distinct knots cuts [0, T] into intervals [u_i, u_{i+1}] on which every
-joint is one polynomial; on piece i, q_j(t) = Σ_k a_ijk s^k with s = (t − u_i)/h_i ∈ [0, 1], h_i = u_{i+1} − u_i.
+joint is one polynomial; on piece i, q_j(t) = Σ_k a_ijk s^k with s = (t − u_i)/h_i ∈ [0, 1],
+h_i = u_{i+1} − u_i.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from scipy.interpolate import BSpline
 
 from safemotion.errors import InvalidInput
 
-MAX_KNOTS = 1000  # knots per joint spline read from a file: exact pieces (fractions); measured: verify 3 s at 200, 21 s at 1000
+# knots per joint spline read from a file: exact pieces (fractions); measured: verify 3 s at 200,
+# 21 s at 1000
+MAX_KNOTS = 1000
 MAX_DEGREE = 9  # polynomial degree of a joint spline read from a file
 
 
