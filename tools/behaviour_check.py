@@ -1,5 +1,7 @@
-"""Behaviour before and after a refactor: run the README's commands and the examples, record every exit code and
-a digest of every file they write (JSON canonicalised with wall-clock fields dropped), then compare two records.
+"""Behaviour before and after a refactor: run the README's commands and the examples, \
+record every exit code and
+a digest of every file they write (JSON canonicalised with wall-clock fields dropped), then compare two
+records.
 
     python tools/behaviour_check.py run OUT.json [--work DIR]    # with the safemotion on sys.path
     python tools/behaviour_check.py compare BEFORE.json AFTER.json
@@ -10,6 +12,7 @@ parametrisation, the splines, every bound of every certificate — must be equal
 its lines of times; PNG/HTML/GIF are not compared (renderer versions, timestamps), only that they were
 written.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,8 +48,18 @@ def commands(work: Path) -> list[tuple[str, list[str]]]:
         ("library-list", ["library", "list"]),
         ("library-show", ["library", "show", "R1-L1", "-o", f"{w}/show"]),
         ("walk", ["walk", "examples/scene_obstacles.json", "-o", f"{w}/walk"]),
-        ("walk-mha", ["walk", "examples/scene_obstacles.json", "--method", "mha", "-o", f"{w}/walk-mha",
-                      "--no-report"]),
+        (
+            "walk-mha",
+            [
+                "walk",
+                "examples/scene_obstacles.json",
+                "--method",
+                "mha",
+                "-o",
+                f"{w}/walk-mha",
+                "--no-report",
+            ],
+        ),
         ("simulate-walk", ["simulate", f"{w}/walk/walk.json", "-o", f"{w}/walk/physics"]),
         ("follow", ["follow", "examples/scene_follow.json", "-o", f"{w}/follow"]),
         ("follow-plain", ["follow", "examples/scene_cluttered.json", "--plain", "-o", f"{w}/plain"]),
@@ -81,7 +94,7 @@ def digest(path: Path, work: Path) -> str:
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest() + " " + \
             hashlib.sha256(json.dumps(untagged, sort_keys=True).encode()).hexdigest()
     elif path.suffix == ".md":
-        data = "\n".join(l for l in data.decode().splitlines() if not VOLATILE_LINE.search(l)).encode()
+        data = "\n".join(ln for ln in data.decode().splitlines() if not VOLATILE_LINE.search(ln)).encode()
     else:
         return "written"
     return hashlib.sha256(data).hexdigest()
@@ -92,9 +105,13 @@ def run(out: Path, work: Path) -> None:
     record = {}
     for name, argv in commands(work):
         t = time.perf_counter()
-        p = subprocess.run([sys.executable, "-m", "safemotion.cli", *argv], cwd=ROOT, capture_output=True, text=True)
-        record[name] = {"exit": p.returncode, "stderr_last": (p.stderr.strip().splitlines() or [""])[-1]
-                        .replace(str(work), "<work>")}
+        p = subprocess.run(
+            [sys.executable, "-m", "safemotion.cli", *argv], cwd=ROOT, capture_output=True, text=True
+        )
+        record[name] = {
+            "exit": p.returncode,
+            "stderr_last": (p.stderr.strip().splitlines() or [""])[-1].replace(str(work), "<work>"),
+        }
         print(f"{name:22s} exit {p.returncode}  {time.perf_counter() - t:6.1f} s", flush=True)
     out.write_text(json.dumps({"commands": record, "files": digests(work)}, indent=1, sort_keys=True))
 

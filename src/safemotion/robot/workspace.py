@@ -1,7 +1,8 @@
-"""A robot's workspace (docs/DESIGN.md, decision 14: Pinocchio's Model/Data split): the long-lived objects built for
-one robot — certifiers, evaluators, swept-footprint certifiers, solved postures — held by the caller, not in
-module globals. Each layer keeps its own entries in it, under keys that start with the layer's name
-("certify…", "postures…"); this module knows none of them, so no layer imports another through it.
+"""A robot's workspace (docs/DESIGN.md, decision 14: Pinocchio's Model/Data split): the long-lived objects
+built for one robot — certifiers, evaluators, swept-footprint certifiers, solved postures — held by the
+caller, not in module globals. Each layer keeps its own entries in it, under keys that start with the
+layer's name ("certify…", "postures…"); this module knows none of them, so no layer imports another
+through it.
 
 A function that uses entries takes `workspace: Workspace | None = None` and, given None, builds a temporary
 one (nothing is shared between calls then); a caller that calls it many times holds one and passes it."""
@@ -33,8 +34,10 @@ class Workspace:
         if workspace is None:
             return cls(robot)
         if workspace.robot is not robot and model_hash(workspace.robot) != model_hash(robot):
-            raise InvalidInput(f"this workspace is for robot {workspace.robot.name!r} (model "
-                               f"{model_hash(workspace.robot)}), not {robot.name!r} ({model_hash(robot)})")
+            raise InvalidInput(
+                f"this workspace is for robot {workspace.robot.name!r} (model "
+                f"{model_hash(workspace.robot)}), not {robot.name!r} ({model_hash(robot)})"
+            )
         return workspace
 
     def cached(self, key: Hashable, factory: Callable[[], T]) -> T:
