@@ -91,8 +91,11 @@ def digest(path: Path, work: Path) -> str:
     if path.suffix == ".json":
         doc = _clean(json.loads(data), str(work))
         untagged = {k: v for k, v in doc.items() if k != "format"} if isinstance(doc, dict) else doc
-        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest() + " " + \
-            hashlib.sha256(json.dumps(untagged, sort_keys=True).encode()).hexdigest()
+        return (
+            hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+            + " "
+            + hashlib.sha256(json.dumps(untagged, sort_keys=True).encode()).hexdigest()
+        )
     elif path.suffix == ".md":
         data = "\n".join(ln for ln in data.decode().splitlines() if not VOLATILE_LINE.search(ln)).encode()
     else:
@@ -138,8 +141,10 @@ def compare(a: Path, b: Path) -> int:
             bad += 1
             print(f"file differs: {f}: {str(da)[:12]} -> {str(db)[:12]}")
     n = len(ra["files"])
-    print(f"{len(ra['commands'])} commands, {n} files compared: {bad} differences ({tagged} files only gained "
-          "their format tag)")
+    print(
+        f"{len(ra['commands'])} commands, {n} files compared: {bad} differences ({tagged} files only gained "
+        "their format tag)"
+    )
     return 1 if bad else 0
 
 
