@@ -29,10 +29,16 @@ KICK_METHODS = (
 
 
 def register(sub) -> None:
-    from safemotion.plan.methods import METHODS
-
     kick = sub.add_parser("kick", help="the kick: plan, prove a box of safe motions, re-plan fast inside it")
     ks = kick.add_subparsers(dest="kick_command", required=True)
+    register_plan(ks)
+    register_box(ks)
+    register_replan(ks)
+
+
+def register_plan(ks) -> None:
+    from safemotion.plan.methods import METHODS
+
     p = ks.add_parser("plan", help="plan the certified kick and write its report (exit 0 certified, 1 not)")
     add_robot(p)
     p.add_argument(
@@ -51,6 +57,9 @@ def register(sub) -> None:
     add_output(p)
     add_no_report(p)
     p.set_defaults(func=run_plan, task="kick")
+
+
+def register_box(ks) -> None:
     p = ks.add_parser(
         "box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)"
     )
@@ -68,6 +77,9 @@ def register(sub) -> None:
     )
     add_output(p)
     p.set_defaults(func=run_box)
+
+
+def register_replan(ks) -> None:
     p = ks.add_parser(
         "replan",
         help="re-plan the kick for a moved ball inside a proven box (milliseconds); "

@@ -24,7 +24,6 @@ def register(sub) -> None:
     from safemotion.plan.margins import DEFAULT_MARGIN
     from safemotion.plan.methods import METHODS
     from safemotion.plan.request import DEFAULT_INTERVALS
-    from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
 
     p = sub.add_parser("plan", help="plan a certified motion and write its report (exit 0 certified, 1 not)")
     p.add_argument("task", choices=["step", "kick"], help="the task to plan")
@@ -77,6 +76,16 @@ def register(sub) -> None:
         help="plan a motion certified for every robot in e.g. 'mass=2%%,com=2mm,mu=0.45..0.55' "
         "(exchange method with room for it)",
     )
+    add_task_options(p)
+    add_output(p)
+    add_no_report(p)
+    p.set_defaults(func=run)
+
+
+def add_task_options(p) -> None:
+    """The task's own: support, step length and clearance, Ns, T, the kick's ball."""
+    from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
+
     p.add_argument("--support", choices=["right", "left"], default="right")
     p.add_argument(
         "--length-cm",
@@ -93,9 +102,6 @@ def register(sub) -> None:
     add_coefficients(p)
     add_duration(p)
     add_kick_position(p, prefix="kick: ")
-    add_output(p)
-    add_no_report(p)
-    p.set_defaults(func=run)
 
 
 def request_of(args: argparse.Namespace):

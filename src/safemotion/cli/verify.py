@@ -8,7 +8,7 @@ import argparse
 def register(sub) -> None:
     from safemotion.certify.certificate import DEFAULT_TIGHTNESS
     from safemotion.certify.constraints import MAX_INTERVALS
-    from safemotion.cli.options import add_contact, add_robot_file, finite_float, int_range
+    from safemotion.cli.options import finite_float, int_range
 
     p = sub.add_parser(
         "verify",
@@ -35,6 +35,14 @@ def register(sub) -> None:
         help="rows to show, tightest first (default %(default)s)",
     )
     p.add_argument("--all", action="store_true", help="show every constraint")
+    add_check_options(p)
+    p.set_defaults(func=run)
+
+
+def add_check_options(p) -> None:
+    """What is checked: --full, --write, --safety, --uncertain, --robot, --contact, --only."""
+    from safemotion.cli.options import add_contact, add_robot_file
+
     p.add_argument(
         "--full",
         action="store_true",
@@ -68,7 +76,6 @@ def register(sub) -> None:
         help="check only these constraint kinds (comma-separated, e.g. q,dq,tau): a partial check, "
         "labelled PARTIAL, never CERTIFIED",
     )
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

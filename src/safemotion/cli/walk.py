@@ -20,6 +20,11 @@ REFUSE_WEAKER = "refuse a library built with less headroom than this"
 
 
 def register(sub) -> None:
+    register_walk(sub)
+    register_follow(sub)
+
+
+def register_walk(sub) -> None:
     from safemotion.navigate.follow import DEFAULT_MAX_STEPS, MAX_STEPS
     from safemotion.navigate.footsteps import (
         DEFAULT_EXPANSIONS,
@@ -76,6 +81,11 @@ def register(sub) -> None:
     add_safety(p, REFUSE_WEAKER)
     add_no_report(p)
     p.set_defaults(func=run_walk)
+
+
+def register_follow(sub) -> None:
+    from safemotion.navigate.follow import DEFAULT_MAX_STEPS, MAX_STEPS
+
     p = sub.add_parser(
         "follow", help="follow a (moving) target step by step, directional rule (exit 0 reached, 3 not)"
     )
