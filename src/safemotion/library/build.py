@@ -207,10 +207,36 @@ def tell_waiting(message: str) -> None:
     print(f"library build: {message}", file=sys.stderr, flush=True)
 
 
-def _index(
-    ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler
-) -> dict:
-    robot, table = ws.robot, postures()
+def _step_entry(s, swing: dict | None, transfer: dict | None) -> dict:
+    """The index entry of step `s` from the entries of its swing and its end posture's transfer:
+    certified with cost and durations (s) when both are, else the reasons they are not."""
+    ok = bool(swing and transfer and swing["status"] == transfer["status"] == "certified")
+    entry = {
+        "from": s.start.name,
+        "to": s.end.name,
+        "support": s.support,
+        "swing_foot": s.swing,
+        "swing": swing["file"] if swing and swing["status"] == "certified" else None,
+        "transfer": transfer["file"] if transfer and transfer["status"] == "certified" else None,
+        "certified": ok,
+    }
+    if ok:
+        entry.update(
+            cost=swing["cost"] + transfer["cost"],
+            duration_s=swing["duration"] + transfer["duration"],
+            swing_duration_s=swing["duration"],
+            transfer_duration_s=transfer["duration"],
+        )
+    else:
+        entry["reason"] = (
+            "; ".join(m["reason"] for m in (swing, transfer) if m and m["status"] != "certified")
+            or "not built yet"
+        )
+    return entry
+
+
+def _step_entries(motions: dict) -> dict:
+    """{step name: index entry} of every step of the graph whose swing is among `motions`."""
     graph = step_graph()
     steps = {}
     for name, s in graph.items():
@@ -220,29 +246,13 @@ def _index(
         )
         if swing is None:  # not asked for (a subset build)
             continue
-        ok = bool(swing and transfer and swing["status"] == transfer["status"] == "certified")
-        entry = {
-            "from": s.start.name,
-            "to": s.end.name,
-            "support": s.support,
-            "swing_foot": s.swing,
-            "swing": swing["file"] if swing and swing["status"] == "certified" else None,
-            "transfer": transfer["file"] if transfer and transfer["status"] == "certified" else None,
-            "certified": ok,
-        }
-        if ok:
-            entry.update(
-                cost=swing["cost"] + transfer["cost"],
-                duration_s=swing["duration"] + transfer["duration"],
-                swing_duration_s=swing["duration"],
-                transfer_duration_s=transfer["duration"],
-            )
-        else:
-            entry["reason"] = (
-                "; ".join(m["reason"] for m in (swing, transfer) if m and m["status"] != "certified")
-                or "not built yet"
-            )
-        steps[name] = entry
+        steps[name] = _step_entry(s, swing, transfer)
+    return steps
+
+
+def _posture_entries(robot: Robot, table: dict, ws: Workspace) -> dict:
+    """{posture name: its parameters, placement (m, rad; support sole frame) and its two stances (q rad,
+    CoM m, pelvis height m, static torque ratio)}."""
     pose = {}
     for name, p in table.items():
         x, y, yaw = placement(robot, p, ws)
@@ -263,20 +273,36 @@ def _index(
                 "pelvis_height_m": st.pelvis_height_m,
                 "static_torque_ratio": st.torque_ratio,
             }
+    return pose
+
+
+def _conventions() -> dict:
+    """The index's `conventions`: what its fields mean."""
+    return {
+        "l": "gap between the two sole rectangles (m)",
+        "frame": "support sole frame",
+        "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
+        f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
+        f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
+        "sole; chosen to minimise the worst static torque / limit",
+    }
+
+
+def _index(
+    ws: Workspace, safety: Safety, cost: str, motions: dict, seconds: float, workers, scheduler
+) -> dict:
+    """The library index: robot, settings, postures, steps and motion entries, and the build's record
+    (`seconds` of planning)."""
+    robot, table = ws.robot, postures()
+    steps = _step_entries(motions)
+    pose = _posture_entries(robot, table, ws)
     return {
         "robot": robot.description,
         "model_hash": model_hash(robot),
         "contact": "cone",
         "safety": safety.to_dict(),
         "cost": cost,
-        "conventions": {
-            "l": "gap between the two sole rectangles (m)",
-            "frame": "support sole frame",
-            "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
-            f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
-            f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
-            "sole; chosen to minimise the worst static torque / limit",
-        },
+        "conventions": _conventions(),
         "rules": [
             "the support foot changes every step",
             "no two turns in a row in opposite directions",
@@ -328,19 +354,9 @@ def build_library(
     return Library.load(folder, robot)
 
 
-def _build(
-    ws: Workspace,
-    folder: Path,
-    names: list[str],
-    cost: str,
-    safety: Safety,
-    n_coefficients: int,
-    workers,
-    scheduler,
-    progress,
-) -> None:
-    """`build_library`'s work, under the folder's lock."""
-    robot = ws.robot
+def _earlier_motions(folder: Path, robot: Robot) -> tuple[dict, dict | None]:
+    """(the motion entries of the folder's index still true of its files, the index's build record), or
+    ({}, None) without an index; a folder that is neither a library nor new is refused."""
     motions, previous = {}, None
     if not (folder / INDEX).exists() and any(p.name not in (LOCK, "motions") for p in folder.iterdir()):
         raise InvalidInput(
@@ -355,7 +371,11 @@ def _build(
         recorded = old.index.get("motions") if isinstance(old.index.get("motions"), dict) else {}
         motions = {k: v for k, v in recorded.items() if _still_on_disk(folder, v)}
         previous = old.index.get("build")
-    jobs = jobs_for(robot, names, cost, safety, n_coefficients)
+    return motions, previous
+
+
+def _jobs_to_plan(folder: Path, jobs: list[dict], ws: Workspace, motions: dict) -> list[dict]:
+    """The jobs whose files on disk do not prove them; the others' entries are recorded in `motions`."""
     todo = []
     for job in jobs:  # what the files on disk prove, not what an index says
         entry = _proven_entry(folder, job, ws)
@@ -363,6 +383,44 @@ def _build(
             todo.append(job)
         else:
             motions[job["file"]] = {**motions.get(job["file"], {}), **entry}
+    return todo
+
+
+def _record_result(folder: Path, job: dict, result: dict) -> dict:
+    """The motion entry of a planned job; a certified motion is saved to its file first (atomically)."""
+    entry = {
+        "file": job["file"],
+        "status": result["status"],
+        "reason": result["reason"],
+        "seconds": result["seconds"],
+    }
+    if result["status"] == "certified":
+        motion = Motion.from_dict(result["motion"])
+        path = motion.save(folder / job["file"])
+        entry.update(
+            cost=motion.cost["value"],
+            duration=motion.duration,
+            sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+        )
+    return entry
+
+
+def _build(
+    ws: Workspace,
+    folder: Path,
+    names: list[str],
+    cost: str,
+    safety: Safety,
+    n_coefficients: int,
+    workers,
+    scheduler,
+    progress,
+) -> None:
+    """`build_library`'s work, under the folder's lock."""
+    robot = ws.robot
+    motions, previous = _earlier_motions(folder, robot)
+    jobs = jobs_for(robot, names, cost, safety, n_coefficients)
+    todo = _jobs_to_plan(folder, jobs, ws, motions)
     start = time.perf_counter()
     counts = {"certified": len(jobs) - len(todo), "failed": 0}
     done = counts["certified"]
@@ -370,20 +428,7 @@ def _build(
     here = workers == 1 and scheduler is None  # jobs run in this process: they share the build's workspace
     job_function = partial(plan_job, workspace=ws) if here else plan_job
     for job, result in run_jobs(job_function, todo, workers, scheduler):
-        entry = {
-            "file": job["file"],
-            "status": result["status"],
-            "reason": result["reason"],
-            "seconds": result["seconds"],
-        }
-        if result["status"] == "certified":
-            motion = Motion.from_dict(result["motion"])
-            path = motion.save(folder / job["file"])
-            entry.update(
-                cost=motion.cost["value"],
-                duration=motion.duration,
-                sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
-            )
+        entry = _record_result(folder, job, result)
         counts[result["status"]] += 1
         done += 1
         motions[job["file"]] = entry

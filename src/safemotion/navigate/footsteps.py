@@ -461,14 +461,7 @@ class AStar:
         if self.plan is not None:
             return self.plan
         t0 = time.perf_counter()
-        steps, weight, h, frontier, parents, best_g = (
-            self.steps,
-            self.weight,
-            self.h,
-            self.frontier,
-            self.parents,
-            self.best_g,
-        )
+        frontier, parents = self.frontier, self.parents
         floor = self.expansions + min_expansions
         try:
             while frontier:
@@ -500,22 +493,7 @@ class AStar:
                 if via is not None and (hp, g) < self.nearest[:2]:
                     self.nearest = (hp, g, key, p)
                 self.expansions += 1
-                moves = steps.moves.get(n, [])
-                ok = valid_moves(steps, self.obstacles, p, n) if moves else ()
-                for move, fine in zip(moves, ok):
-                    if not fine:
-                        continue
-                    landing = compose_one(p, move.placement)
-                    k2 = state_key(landing, move.end)
-                    g2 = g + move.cost
-                    if k2 in parents or g2 >= best_g.get(k2, math.inf):
-                        continue
-                    best_g[k2] = g2
-                    self.tie += 1
-                    h2 = h(landing, move.end)
-                    heapq.heappush(
-                        frontier, (g2 + weight * h2, g2, self.tie, landing, move.end, (key, move, p), h2)
-                    )
+                self._expand(key, g, p, n)
             self.reason = (
                 f"no footstep sequence reaches the goal: the reachable states ({self.expansions}) "
                 "are exhausted"
@@ -523,6 +501,33 @@ class AStar:
             return None
         finally:
             self.seconds += time.perf_counter() - t0
+
+    def _expand(self, key: tuple, g: float, p, n: str) -> None:
+        """Push onto the frontier every valid move from state `key` (support sole pose `p` = (x m, y m,
+        yaw rad) in the world frame, posture `n`, reached at cost `g`) to a state not expanded yet and
+        reached more cheaply than before."""
+        steps, weight, h, frontier, parents, best_g = (
+            self.steps,
+            self.weight,
+            self.h,
+            self.frontier,
+            self.parents,
+            self.best_g,
+        )
+        moves = steps.moves.get(n, [])
+        ok = valid_moves(steps, self.obstacles, p, n) if moves else ()
+        for move, fine in zip(moves, ok):
+            if not fine:
+                continue
+            landing = compose_one(p, move.placement)
+            k2 = state_key(landing, move.end)
+            g2 = g + move.cost
+            if k2 in parents or g2 >= best_g.get(k2, math.inf):
+                continue
+            best_g[k2] = g2
+            self.tie += 1
+            h2 = h(landing, move.end)
+            heapq.heappush(frontier, (g2 + weight * h2, g2, self.tie, landing, move.end, (key, move, p), h2))
 
     @property
     def exhausted(self) -> bool:

@@ -71,9 +71,8 @@ def _number(d: dict, key: str, where: str, default=None, positive: bool = False,
     return float(v)
 
 
-def scene_from_dict(d: dict) -> Scene:
-    """Validate a scene dict (the file's JSON); every error names the bad field and what was expected."""
-    check_kind(d, "scene", "scene")
+def _start(d: dict) -> tuple[str, tuple[float, float, float], str | None]:
+    """(support foot, start pose (x m, y m, yaw rad) of its sole frame, posture name or None) of `start`."""
     start = d.get("start")
     if not isinstance(start, dict):
         raise InvalidInput("scene: 'start' must be an object {support, x, y, yaw_deg[, posture]}")
@@ -88,6 +87,36 @@ def scene_from_dict(d: dict) -> Scene:
     posture = start.get("posture")
     if posture is not None and not isinstance(posture, str):
         raise InvalidInput(f"scene: start.posture must be a posture name, got {posture!r}")
+    return support, pose, posture
+
+
+def _target(t) -> tuple[Target, float]:
+    """The moving target of `target` {path: [[t_s, x, y], …], tolerance_m} and its tolerance (m)."""
+    if not isinstance(t, dict):
+        raise InvalidInput(f"scene: 'target' must be an object {{path: [[t_s, x, y], …]}}, got {t!r}")
+    raw = t.get("path")
+    if (
+        not isinstance(raw, list)
+        or not 1 <= len(raw) <= MAX_TARGET_POINTS
+        or not all(isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p) for p in raw)
+    ):
+        raise InvalidInput(
+            f"scene: target.path must be a list of 1 to {MAX_TARGET_POINTS} points [t_s, x, y] (numbers)"
+        )
+    path = np.asarray(raw, float)
+    if (
+        path.ndim != 2
+        or path.shape[1] != 3
+        or len(path) < 1
+        or not np.all(np.isfinite(path))
+        or np.any(np.diff(path[:, 0]) <= 0)
+    ):
+        raise InvalidInput("scene: target.path must be [[t_s, x, y], …], finite, times increasing")
+    return Target(path[:, 0], path[:, 1:]), _number(t, "tolerance_m", "target", default=0.05, positive=True)
+
+
+def _goal_or_target(d: dict) -> tuple[tuple[float, float] | None, Target | None, float]:
+    """(goal (x, y) m or None, moving target or None, tolerance m): exactly one of `goal`, `target`."""
     goal = target = None
     tolerance = 0.05
     if ("goal" in d) == ("target" in d):
@@ -101,29 +130,12 @@ def scene_from_dict(d: dict) -> Scene:
         goal = (_number(g, "x", "goal"), _number(g, "y", "goal"))
         tolerance = _number(g, "tolerance_m", "goal", default=0.05, positive=True)
     else:
-        t = d["target"]
-        if not isinstance(t, dict):
-            raise InvalidInput(f"scene: 'target' must be an object {{path: [[t_s, x, y], …]}}, got {t!r}")
-        raw = t.get("path")
-        if (
-            not isinstance(raw, list)
-            or not 1 <= len(raw) <= MAX_TARGET_POINTS
-            or not all(isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p) for p in raw)
-        ):
-            raise InvalidInput(
-                f"scene: target.path must be a list of 1 to {MAX_TARGET_POINTS} points [t_s, x, y] (numbers)"
-            )
-        path = np.asarray(raw, float)
-        if (
-            path.ndim != 2
-            or path.shape[1] != 3
-            or len(path) < 1
-            or not np.all(np.isfinite(path))
-            or np.any(np.diff(path[:, 0]) <= 0)
-        ):
-            raise InvalidInput("scene: target.path must be [[t_s, x, y], …], finite, times increasing")
-        target = Target(path[:, 0], path[:, 1:])
-        tolerance = _number(t, "tolerance_m", "target", default=0.05, positive=True)
+        target, tolerance = _target(d["target"])
+    return goal, target, tolerance
+
+
+def _obstacle_list(d: dict) -> list:
+    """The raw `obstacles` list (default empty), refused when not a list or longer than MAX_OBSTACLES."""
     raw_obstacles = d.get("obstacles", [])
     if not isinstance(raw_obstacles, list):
         raise InvalidInput(
@@ -132,9 +144,11 @@ def scene_from_dict(d: dict) -> Scene:
         )
     if len(raw_obstacles) > MAX_OBSTACLES:
         raise InvalidInput(f"scene: {len(raw_obstacles)} obstacles; at most {MAX_OBSTACLES} are supported")
-    robot = d.get("robot", registry.DEFAULT)
-    if not isinstance(robot, str):
-        raise InvalidInput(f"scene: 'robot' must be a robot name, got {robot!r}")
+    return raw_obstacles
+
+
+def _obstacle_rectangles(raw_obstacles: list) -> np.ndarray:
+    """(K, 5) rectangles (x m, y m, yaw rad, half length m, half width m) of the obstacle objects."""
     obstacles = []
     for i, o in enumerate(raw_obstacles):
         if not isinstance(o, dict):
@@ -149,6 +163,19 @@ def scene_from_dict(d: dict) -> Scene:
                 _number(o, "width", w, positive=True),
             )
         )
+    return np.array(obstacles).reshape(-1, 5)
+
+
+def scene_from_dict(d: dict) -> Scene:
+    """Validate a scene dict (the file's JSON); every error names the bad field and what was expected."""
+    check_kind(d, "scene", "scene")
+    support, pose, posture = _start(d)
+    goal, target, tolerance = _goal_or_target(d)
+    raw_obstacles = _obstacle_list(d)
+    robot = d.get("robot", registry.DEFAULT)
+    if not isinstance(robot, str):
+        raise InvalidInput(f"scene: 'robot' must be a robot name, got {robot!r}")
+    obstacles = _obstacle_rectangles(raw_obstacles)
     return Scene(
         robot=robot,
         support=support,
@@ -157,7 +184,7 @@ def scene_from_dict(d: dict) -> Scene:
         goal=goal,
         tolerance_m=tolerance,
         target=target,
-        obstacles=np.array(obstacles).reshape(-1, 5),
+        obstacles=obstacles,
         margin_m=_number(d, "margin_m", "scene", default=0.0, non_negative=True),
     )
 

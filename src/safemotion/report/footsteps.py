@@ -18,19 +18,19 @@ from safemotion.report.plots import save_figure  # noqa: E402
 FOOT_COLOURS = {"right": "tab:red", "left": "tab:blue"}
 
 
-def plot_footsteps(
-    steps, scene, plan, path: Path, title: str = "", paths: dict | None = None, targets=None
-) -> Path:
-    """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`; `paths` ({"com", "zmp"}: (n, 2) m,
-        world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground; `targets` (n, 2) the
-    positions a followed target had when each step was chosen."""
-    from safemotion.navigate.footsteps import compose, invert
-    from safemotion.tasks.postures import placement, posture
-
-    fig, ax = plt.subplots(figsize=(9, 7))
+def _draw_obstacles(ax, scene) -> None:
+    """Each obstacle filled grey, its margin-inflated outline dashed (world frame, m)."""
     for rect, grown in zip(scene.obstacles, scene.inflated):
         ax.add_patch(Polygon(corners(grown), closed=True, fill=False, ls="--", ec="0.4", lw=0.8))
         ax.add_patch(Polygon(corners(rect), closed=True, fc="0.55", ec="0.2"))
+
+
+def _draw_start(ax, steps, scene) -> None:
+    """Outlines of the two soles at the start: the support's at `scene.start`, the other's placed by the
+    start posture (default: feet side by side)."""
+    from safemotion.navigate.footsteps import compose, invert
+    from safemotion.tasks.postures import placement, posture
+
     name = scene.start_posture or ("L4" if scene.support == "right" else "R4")
     p = posture(name)
     start = np.asarray(scene.start, float)
@@ -39,6 +39,10 @@ def plot_footsteps(
         ax.add_patch(
             Polygon(corners(steps.footprint(foot, pose)), closed=True, fc="none", ec=FOOT_COLOURS[foot], lw=2)
         )
+
+
+def _draw_steps(ax, steps, plan) -> None:
+    """Each step's swept swing footprints (faint) and its landing footprint, numbered from 1."""
     for i, (move, pose, landing) in enumerate(zip(plan.moves, plan.poses, plan.poses[1:])):
         for r in steps.swept_world(move, pose):
             ax.add_patch(
@@ -54,6 +58,11 @@ def plot_footsteps(
             )
         )
         ax.text(landing[0], landing[1], str(i + 1), fontsize=7, ha="center", va="center")
+
+
+def _draw_goal(ax, scene, targets, paths: dict | None) -> None:
+    """The goal and its tolerance circle, or the target's path and where it was read; the planned ZMP and
+    CoM on the ground when `paths` is given (world frame, m)."""
     if scene.goal is not None:
         ax.add_patch(Circle(scene.goal, scene.tolerance_m, fc="tab:green", alpha=0.3, ec="tab:green"))
         ax.plot(*scene.goal, "x", color="tab:green")
@@ -72,6 +81,10 @@ def plot_footsteps(
     if paths is not None:
         ax.plot(paths["zmp"][:, 0], paths["zmp"][:, 1], "-", color="tab:orange", lw=0.8, label="planned ZMP")
         ax.plot(paths["com"][:, 0], paths["com"][:, 1], "-", color="k", lw=1.2, label="planned CoM")
+
+
+def _finish_axes(ax, plan, title: str) -> None:
+    """Equal axes in metres (world frame), grid, legend and the title (default: the plan's summary)."""
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_xlabel("x (m, world)")
@@ -87,6 +100,20 @@ def plot_footsteps(
         f"expansions, {plan.seconds * 1e3:.0f} ms)\nshaded: the swings' certified swept footprints",
         fontsize=10,
     )
+
+
+def plot_footsteps(
+    steps, scene, plan, path: Path, title: str = "", paths: dict | None = None, targets=None
+) -> Path:
+    """Top view of `plan` (a `navigate.footsteps.Plan`) in `scene`; `paths` ({"com", "zmp"}: (n, 2) m,
+        world, `navigate.walk.ground_paths`) adds the planned CoM and ZMP on the ground; `targets` (n, 2) the
+    positions a followed target had when each step was chosen."""
+    fig, ax = plt.subplots(figsize=(9, 7))
+    _draw_obstacles(ax, scene)
+    _draw_start(ax, steps, scene)
+    _draw_steps(ax, steps, plan)
+    _draw_goal(ax, scene, targets, paths)
+    _finish_axes(ax, plan, title)
     return save_figure(fig, path)
 
 

@@ -55,6 +55,42 @@ def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
     return [f @ placement.rotation.T + placement.translation for f in faces]
 
 
+def _view_box(
+    first: list[np.ndarray], floor: list[np.ndarray] | None, pieces: list[Placed]
+) -> tuple[np.ndarray, float]:
+    """(centre (3,) m, half side m) of the cube in view: the robot's first polygons and the floor's, or
+    for a walk (several pieces) the whole path of its poses."""
+    pts = np.vstack(first + [np.c_[f, np.zeros(len(f))] for f in floor or []])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre, half = (lo + hi) / 2, max(0.3, float((hi - lo).max()) / 2 + 0.05)
+    if len(pieces) > 1:  # a walk: the whole path in view
+        xy = np.vstack([p.pose[:2] for p in pieces])
+        centre[:2] = (xy.min(axis=0) + xy.max(axis=0)) / 2
+        half = max(half, float(np.ptp(xy, axis=0).max()) / 2 + 0.2)
+    return centre, half
+
+
+def _figure(first: list[np.ndarray], floor: list[np.ndarray] | None, centre: np.ndarray, half: float):
+    """(figure, the robot's Poly3DCollection drawn with `first`, the title text): 3D axes on the cube
+    `centre` ± `half` (m, world frame, z from 0), the floor polygons outlined in green."""
+    fig = plt.figure(figsize=(5, 5), dpi=80)
+    ax = fig.add_subplot(projection="3d")
+    body = Poly3DCollection(first, facecolor=(0.72, 0.74, 0.8), edgecolor=(0.3, 0.3, 0.35), linewidths=0.3)
+    ax.add_collection3d(body, autolim=False)  # the limits are set below, from the whole scene
+    for poly in floor or []:
+        ring = np.vstack([poly, poly[:1]])
+        ax.plot(ring[:, 0], ring[:, 1], np.zeros(len(ring)), color="tab:green", lw=1)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(0.0, 2 * half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=20, azim=-60)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    label = ax.set_title("")
+    return fig, body, label
+
+
 def write_gif(
     robot: Robot, pieces: list[Placed], path: Path, floor: list[np.ndarray] | None = None, title: str = ""
 ) -> Path:
@@ -83,28 +119,8 @@ def write_gif(
     first = polygons(0.0)
     if not all(np.all(np.isfinite(f)) for f in first):
         raise InvalidInput(f"the robot's visual geometry is not finite at t = 0 (joints {q[idx].tolist()})")
-    pts = np.vstack(first + [np.c_[f, np.zeros(len(f))] for f in floor or []])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    centre, half = (lo + hi) / 2, max(0.3, float((hi - lo).max()) / 2 + 0.05)
-    if len(pieces) > 1:  # a walk: the whole path in view
-        xy = np.vstack([p.pose[:2] for p in pieces])
-        centre[:2] = (xy.min(axis=0) + xy.max(axis=0)) / 2
-        half = max(half, float(np.ptp(xy, axis=0).max()) / 2 + 0.2)
-    fig = plt.figure(figsize=(5, 5), dpi=80)
-    ax = fig.add_subplot(projection="3d")
-    body = Poly3DCollection(first, facecolor=(0.72, 0.74, 0.8), edgecolor=(0.3, 0.3, 0.35), linewidths=0.3)
-    ax.add_collection3d(body, autolim=False)  # the limits are set below, from the whole scene
-    for poly in floor or []:
-        ring = np.vstack([poly, poly[:1]])
-        ax.plot(ring[:, 0], ring[:, 1], np.zeros(len(ring)), color="tab:green", lw=1)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(0.0, 2 * half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=20, azim=-60)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    label = ax.set_title("")
+    centre, half = _view_box(first, floor, pieces)
+    fig, body, label = _figure(first, floor, centre, half)
 
     def frame(k: int):
         body.set_verts(polygons(float(times[k])))

@@ -112,43 +112,35 @@ def check_foot(foot: str) -> str:
     return foot
 
 
-def robot_from_description(
-    description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None
-):
-    """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
-    {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
-    "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's
-    folder)."""
-    if isinstance(description, str):
-        if description in registry.REGISTRY:
-            return load_robot(description, fixed_joints=fixed_joints or None)
-        path = Path(description)
-        return load_robot(
-            path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None
-        )
-    if not isinstance(description, Mapping):
-        raise InvalidInput(
-            f"robot must be a bundled name, a URDF path or a description object, got {description!r}"
-        )
+_DESCRIPTION_FIELDS = {
+    "name",
+    "urdf",
+    "leg_joints",
+    "soles",
+    "mu",
+    "dq_max",
+    "tau_max",
+    "motor_coefficient",
+    "collision_radius",
+    "fixed_joints",
+}
+
+
+def _check_fixed_joints_object(fixed_joints) -> None:
+    """Refuse `fixed_joints` unless None or a mapping {joint name: angle (rad)}."""
     if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
         raise InvalidInput(
             f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}"
         )
+
+
+def _description_fields(description: Mapping) -> Mapping:
+    """The description without its `format` tag (checked), after checking which fields it has and
+    the types of `urdf`, `name`, `soles`, `fixed_joints`."""
     if "format" in description:  # a `safemotion.robot/1` file
         check_kind(dict(description), "robot", "robot description")
         description = {k: v for k, v in description.items() if k != "format"}
-    allowed = {
-        "name",
-        "urdf",
-        "leg_joints",
-        "soles",
-        "mu",
-        "dq_max",
-        "tau_max",
-        "motor_coefficient",
-        "collision_radius",
-        "fixed_joints",
-    }
+    allowed = _DESCRIPTION_FIELDS
     unknown = set(description) - allowed
     if unknown:
         raise InvalidInput(
@@ -167,6 +159,12 @@ def robot_from_description(
                 f"robot description: {key!r} must be an object keyed by "
                 f"{'foot' if key == 'soles' else 'joint name'}, got {description[key]!r}"
             )
+    return description
+
+
+def _description_target(description: Mapping, base_dir: str | Path) -> Path | str:
+    """What `load_robot` loads: the URDF path (relative ones against `base_dir`, must exist) or the
+    bundled robot's name."""
     if "urdf" in description:
         path = Path(str(description["urdf"]))
         target = path if path.is_absolute() else Path(base_dir) / path
@@ -178,6 +176,12 @@ def robot_from_description(
             raise InvalidInput(
                 f"robot description: {target!r} is not a bundled robot ({', '.join(registry.REGISTRY)})"
             )
+    return target
+
+
+def _description_kwargs(description: Mapping, fixed_joints: Mapping[str, float] | None) -> dict:
+    """The `load_robot` keywords of a description: `fixed_joints` merged over the description's (every
+    angle checked, even an overridden one), sole ranges given as lists turned into tuples."""
     kwargs = {k: v for k, v in description.items() if k not in ("name", "urdf")}
     for given in (
         description.get("fixed_joints") or {},
@@ -195,7 +199,31 @@ def robot_from_description(
             else v
             for f, v in soles.items()
         }
-    return load_robot(target, **kwargs)
+    return kwargs
+
+
+def robot_from_description(
+    description, base_dir: str | Path = ".", fixed_joints: Mapping[str, float] | None = None
+):
+    """The robot of a motion file's `robot` field: a bundled name, a URDF path, or a description
+    {"urdf"|"name": …, "leg_joints", "soles", "mu", "dq_max", "tau_max", "motor_coefficient",
+    "collision_radius", "fixed_joints"}. Relative URDF paths resolve against `base_dir` (the file's
+    folder)."""
+    if isinstance(description, str):
+        if description in registry.REGISTRY:
+            return load_robot(description, fixed_joints=fixed_joints or None)
+        path = Path(description)
+        return load_robot(
+            path if path.is_absolute() else Path(base_dir) / path, fixed_joints=fixed_joints or None
+        )
+    if not isinstance(description, Mapping):
+        raise InvalidInput(
+            f"robot must be a bundled name, a URDF path or a description object, got {description!r}"
+        )
+    _check_fixed_joints_object(fixed_joints)
+    description = _description_fields(description)
+    target = _description_target(description, base_dir)
+    return load_robot(target, **_description_kwargs(description, fixed_joints))
 
 
 def _urdf_of(name_or_path: str | Path) -> tuple[Path, str, dict]:
@@ -223,6 +251,73 @@ def _check_leg_joints(leg_joints) -> tuple[str, ...]:
     if len(leg_joints) != 12 or len(set(leg_joints)) != 12:
         raise InvalidInput(f"leg_joints must be 12 distinct joint names, got {list(leg_joints)!r}")
     return tuple(leg_joints)
+
+
+def _check_soles_object(soles) -> Mapping:
+    """`soles` (given or the registry's) refused when missing or not an object keyed by foot."""
+    if soles is None:
+        raise InvalidInput(
+            "soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}"
+        )
+    if not isinstance(soles, Mapping):
+        raise InvalidInput(f"soles must be an object {{'right': {{…}}, 'left': {{…}}}}, got {soles!r}")
+    return soles
+
+
+def _coefficients(
+    defaults: dict, mu: float | None, motor_coefficient: float | None, collision_radius: float | None
+) -> tuple[float, float, float]:
+    """(friction coefficient mu, motor coefficient W/(N·m)², collision radius m), each given or the
+    registry's default, checked finite and > 0."""
+    mu = number(defaults.get("mu", 0.5) if mu is None else mu, "friction coefficient mu", positive=True)
+    motor = number(
+        defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient,
+        "motor_coefficient",
+        positive=True,
+    )
+    radius = number(
+        defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius,
+        "collision_radius (m)",
+        positive=True,
+    )
+    return mu, motor, radius
+
+
+def _check_override_joints(leg_joints: tuple[str, ...], dq_max, tau_max) -> None:
+    """Per-joint `dq_max`/`tau_max` mappings may only name leg joints."""
+    for key, value in (("dq_max", dq_max), ("tau_max", tau_max)):
+        if isinstance(value, Mapping):
+            unknown = sorted(set(value) - set(leg_joints))
+            if unknown:
+                raise InvalidInput(
+                    f"{key} names {unknown[0]!r}, not a leg joint; expected some of {list(leg_joints)}"
+                )
+
+
+def _leg_model(
+    path: Path, leg_joints: tuple[str, ...], fixed_joints: Mapping[str, float]
+) -> tuple[pin.Model, dict]:
+    """(floating-base Pinocchio model of the URDF reduced to the leg joints, {locked joint: angle (rad)})
+    after checking the URDF's inertials, that the leg joints are revolute, and the reduced inertias."""
+    _check_urdf_inertials(path)
+    try:
+        full = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with its own text
+        raise InvalidModel(f"cannot parse URDF {str(path)!r}: {exc}") from exc
+    names = list(full.names)
+    for joint in leg_joints:
+        if joint not in names:
+            raise UnknownJoint(joint, names[2:])
+        j = full.getJointId(joint)
+        if full.joints[j].shortname() not in _REVOLUTE:
+            raise InvalidModel(
+                f"leg joint {joint!r} is a {full.joints[j].shortname()}; only revolute "
+                "joints with limits are supported"
+            )
+    lock_ids, q_lock, fixed = _locked_posture(full, set(leg_joints), fixed_joints)
+    model = pin.buildReducedModel(full, lock_ids, q_lock)
+    _check_inertias(model, path)
+    return model, fixed
 
 
 def load_robot(
@@ -255,55 +350,12 @@ def load_robot(
     }
     path, name, defaults = _urdf_of(name_or_path)
     leg_joints = _check_leg_joints(leg_joints if leg_joints is not None else defaults.get("leg_joints", ()))
-    soles = soles if soles is not None else defaults.get("soles")
-    if soles is None:
-        raise InvalidInput(
-            "soles must be given for a URDF: {'right': {'frame': …, 'x': (min, max), 'y': …}, 'left': …}"
-        )
-    if not isinstance(soles, Mapping):
-        raise InvalidInput(f"soles must be an object {{'right': {{…}}, 'left': {{…}}}}, got {soles!r}")
-    if fixed_joints is not None and not isinstance(fixed_joints, Mapping):
-        raise InvalidInput(
-            f"fixed_joints must be an object {{joint name: angle (rad)}}, got {fixed_joints!r}"
-        )
-    mu = number(defaults.get("mu", 0.5) if mu is None else mu, "friction coefficient mu", positive=True)
-    motor = number(
-        defaults.get("motor_coefficient", 0.1) if motor_coefficient is None else motor_coefficient,
-        "motor_coefficient",
-        positive=True,
-    )
-    radius = number(
-        defaults.get("collision_radius", 0.2) if collision_radius is None else collision_radius,
-        "collision_radius (m)",
-        positive=True,
-    )
-    for key, value in (("dq_max", dq_max), ("tau_max", tau_max)):
-        if isinstance(value, Mapping):
-            unknown = sorted(set(value) - set(leg_joints))
-            if unknown:
-                raise InvalidInput(
-                    f"{key} names {unknown[0]!r}, not a leg joint; expected some of {list(leg_joints)}"
-                )
+    soles = _check_soles_object(soles if soles is not None else defaults.get("soles"))
+    _check_fixed_joints_object(fixed_joints)
+    mu, motor, radius = _coefficients(defaults, mu, motor_coefficient, collision_radius)
+    _check_override_joints(leg_joints, dq_max, tau_max)
 
-    _check_urdf_inertials(path)
-    try:
-        full = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with its own text
-        raise InvalidModel(f"cannot parse URDF {str(path)!r}: {exc}") from exc
-    names = list(full.names)
-    for joint in leg_joints:
-        if joint not in names:
-            raise UnknownJoint(joint, names[2:])
-        j = full.getJointId(joint)
-        if full.joints[j].shortname() not in _REVOLUTE:
-            raise InvalidModel(
-                f"leg joint {joint!r} is a {full.joints[j].shortname()}; only revolute "
-                "joints with limits are supported"
-            )
-    lock_ids, q_lock, fixed = _locked_posture(full, set(leg_joints), fixed_joints or {})
-    model = pin.buildReducedModel(full, lock_ids, q_lock)
-    _check_inertias(model, path)
-
+    model, fixed = _leg_model(path, leg_joints, fixed_joints or {})
     soles_checked = _check_soles(model, soles, radius)
     limits = _limits(model, leg_joints, dq_max, tau_max)
     return Robot(

@@ -85,18 +85,9 @@ def _axis(model: pin.Model, data: pin.Data, j: int) -> np.ndarray:
     return snap(s[3:] / np.linalg.norm(s[3:]))
 
 
-def support_tree(robot: Robot, support: str) -> SupportTree:
-    """Re-root the robot's leg model at the `support` ("right"/"left") sole frame."""
-    check_foot(support)
-    swing = "left" if support == "right" else "right"
-    model = robot.pin_model
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
-    leg_index = {name: i for i, name in enumerate(robot.leg_joints)}
-    sole = model.frames[model.getFrameId(robot.sole_frame(support))]
-    swing_sole = model.frames[model.getFrameId(robot.sole_frame(swing))]
-    root = sole.parentJoint
-
+def _breadth_first(model: pin.Model, root: int) -> tuple[list[int], dict[int, int]]:
+    """(joint indices in breadth-first order from `root`, {joint: its parent in the re-rooted tree},
+    the root's parent -1), walking the undirected tree of the model's joints 1…njoints-1."""
     neighbours: dict[int, list[int]] = {j: [] for j in range(1, model.njoints)}
     for j in range(2, model.njoints):
         neighbours[j].append(model.parents[j])
@@ -110,39 +101,55 @@ def support_tree(robot: Robot, support: str) -> SupportTree:
             if n not in parent_of:
                 parent_of[n] = b
                 queue.append(n)
-    position = {b: i - 1 for i, b in enumerate(order)}  # root at -1
+    return order, parent_of
 
-    bodies = []
-    for b in order[1:]:
-        p = parent_of[b]
-        if model.parents[b] == p:  # forward: original joint b
-            joint, placement = b, Placement.of(model.jointPlacements[b])
-            a = _axis(model, data, b)
-            before, after, sign = placement, Placement(np.eye(3), np.zeros(3)), 1.0
-            s = np.concatenate([np.zeros(3), a])
-        else:  # reversed: original joint p, from its child p back to its parent b
-            joint, placement = p, Placement.of(model.jointPlacements[p])
-            a = _axis(model, data, p)
-            before, after, sign = Placement(np.eye(3), np.zeros(3)), placement.inverse(), -1.0
-            w = -placement.rotation @ a
-            s = snap(np.concatenate([np.cross(placement.translation, w), w]))
-        inertia = model.inertias[b]
-        bodies.append(
-            Body(
-                name=model.names[b],
-                parent=position[p],
-                leg_index=leg_index[model.names[joint]],
-                reversed=joint != b,
-                before=before,
-                axis=a,
-                sign=sign,
-                after=after,
-                motion_subspace=s,
-                mass=float(inertia.mass),
-                com=snap(inertia.lever),
-                inertia=np.array(inertia.inertia),
-            )
-        )
+
+def _body(model: pin.Model, data: pin.Data, b: int, p: int, parent: int, leg_index: dict[str, int]) -> Body:
+    """Body `b` of the re-rooted tree hung from `p` (model joint indices; `parent` is p's index in
+    SupportTree.bodies): forward through joint b when p is b's model parent, else reversed through p."""
+    if model.parents[b] == p:  # forward: original joint b
+        joint, placement = b, Placement.of(model.jointPlacements[b])
+        a = _axis(model, data, b)
+        before, after, sign = placement, Placement(np.eye(3), np.zeros(3)), 1.0
+        s = np.concatenate([np.zeros(3), a])
+    else:  # reversed: original joint p, from its child p back to its parent b
+        joint, placement = p, Placement.of(model.jointPlacements[p])
+        a = _axis(model, data, p)
+        before, after, sign = Placement(np.eye(3), np.zeros(3)), placement.inverse(), -1.0
+        w = -placement.rotation @ a
+        s = snap(np.concatenate([np.cross(placement.translation, w), w]))
+    inertia = model.inertias[b]
+    return Body(
+        name=model.names[b],
+        parent=parent,
+        leg_index=leg_index[model.names[joint]],
+        reversed=joint != b,
+        before=before,
+        axis=a,
+        sign=sign,
+        after=after,
+        motion_subspace=s,
+        mass=float(inertia.mass),
+        com=snap(inertia.lever),
+        inertia=np.array(inertia.inertia),
+    )
+
+
+def support_tree(robot: Robot, support: str) -> SupportTree:
+    """Re-root the robot's leg model at the `support` ("right"/"left") sole frame."""
+    check_foot(support)
+    swing = "left" if support == "right" else "right"
+    model = robot.pin_model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    leg_index = {name: i for i, name in enumerate(robot.leg_joints)}
+    sole = model.frames[model.getFrameId(robot.sole_frame(support))]
+    swing_sole = model.frames[model.getFrameId(robot.sole_frame(swing))]
+    root = sole.parentJoint
+
+    order, parent_of = _breadth_first(model, root)
+    position = {b: i - 1 for i, b in enumerate(order)}  # root at -1
+    bodies = [_body(model, data, b, parent_of[b], position[parent_of[b]], leg_index) for b in order[1:]]
     root_inertia = model.inertias[root]
     return SupportTree(
         support=support,
