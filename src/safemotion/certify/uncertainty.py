@@ -154,31 +154,13 @@ def certify_uncertain(
     start = time.perf_counter()
     motion = motion.for_robot(robot)
     safety = uncertainty.safety(safety, robot)
-    general = isinstance(motion, SplineMotion)
-    if general:
-        certifier = SplineCertifier.build(
-            robot, motion.support, motion.degree, tuple(constraints), safety, uncertain=True
-        )
-    else:
-        certifier = Certifier.build(
-            robot,
-            motion.support,
-            motion.trajectory.coefficients.shape[1],
-            tuple(constraints),
-            safety=safety,
-            uncertain=True,
-        )
+    certifier = _uncertain_certifier(robot, motion, tuple(constraints), safety)
     theta_lo, theta_hi = uncertainty.box(certifier.model)
     zero = np.zeros_like(theta_lo)
     nominal = certifier.certify(motion, intervals, tightness, verdict=verdict, theta=(zero, zero))
-    if general:
-        lo, hi, ctx, groups, span_lo, span_hi, _ = certifier.boxes(motion, intervals, pieces)
-        x = np.zeros(1)
-    else:
-        lo, hi, ctx, groups = certifier.partition(intervals, pieces)
-        span_lo, span_hi, x = certifier.span_lo, certifier.span_hi, motion.parameters
+    boxes, span_lo, span_hi, x = _time_boxes(certifier, motion, intervals, pieces)
     increments = _theta_increments(
-        certifier.symbols, x, (lo, hi, ctx, groups), span_lo, span_hi, intervals, theta_lo, theta_hi
+        certifier.symbols, x, boxes, span_lo, span_hi, intervals, theta_lo, theta_hi
     )
     upper = np.nextafter(nominal.upper + increments, np.inf)
     stats = {
@@ -190,7 +172,45 @@ def certify_uncertain(
         "the inertial-parameter box (certify.uncertainty)",
         "nominal_upper": nominal.upper.max(axis=1).tolist(),
     }
-    cert = Certificate(
+    cert = _with_upper(nominal, upper, stats)
+    return cert, sensitivities(certifier, motion, cert, uncertainty)
+
+
+def _uncertain_certifier(
+    robot: Robot, motion: Motion | SplineMotion, constraints: tuple, safety: Safety
+) -> Certifier | SplineCertifier:
+    """The certifier of `motion`'s kind (a general spline motion or our family), its tape with the
+    inertial parameters θ as inputs."""
+    if isinstance(motion, SplineMotion):
+        return SplineCertifier.build(
+            robot, motion.support, motion.degree, constraints, safety, uncertain=True
+        )
+    return Certifier.build(
+        robot,
+        motion.support,
+        motion.trajectory.coefficients.shape[1],
+        constraints,
+        safety=safety,
+        uncertain=True,
+    )
+
+
+def _time_boxes(
+    certifier: Certifier | SplineCertifier, motion: Motion | SplineMotion, intervals: int, pieces: int
+) -> tuple[tuple, np.ndarray, np.ndarray, np.ndarray]:
+    """((lo, hi, context, group) of the time boxes: `pieces` per each of the `intervals` cover intervals,
+    their knot spans' inputs (span_lo, span_hi), the parameters shared by every box (the motion's own for
+    our family; a placeholder for a spline motion, whose spans carry its coefficients))."""
+    if isinstance(motion, SplineMotion):
+        lo, hi, ctx, groups, span_lo, span_hi, _ = certifier.boxes(motion, intervals, pieces)
+        return (lo, hi, ctx, groups), span_lo, span_hi, np.zeros(1)
+    lo, hi, ctx, groups = certifier.partition(intervals, pieces)
+    return (lo, hi, ctx, groups), certifier.span_lo, certifier.span_hi, motion.parameters
+
+
+def _with_upper(nominal: Certificate, upper: np.ndarray, stats: dict) -> Certificate:
+    """The nominal certificate with its upper bounds (constraint, cover interval) and stats replaced."""
+    return Certificate(
         nominal.constraints,
         nominal.kinds,
         nominal.scales,
@@ -202,7 +222,6 @@ def certify_uncertain(
         nominal.converged,
         stats,
     )
-    return cert, sensitivities(certifier, motion, cert, uncertainty)
 
 
 def _theta_increments(

@@ -149,13 +149,8 @@ def maximise(
     at its limit) is settled: bisection cannot decide its sign.
     """
     tol = np.asarray(tolerance, dtype=float)[:, None]
-    n_out = tol.shape[0]
-    upper = np.full((n_out, n_groups), -np.inf)
-    lower = np.full((n_out, n_groups), -np.inf)
-    at = np.full((n_out, n_groups), np.nan)
-    arg_lo, arg_hi = np.full((n_out, n_groups), np.nan), np.full((n_out, n_groups), np.nan)
-    at_ctx, arg_ctx = np.full((n_out, n_groups), -1), np.full((n_out, n_groups), -1)
-    cols = np.arange(n_out)[:, None]
+    best = _Bests.empty(tol.shape[0], n_groups)
+    cols = np.arange(tol.shape[0])[:, None]
 
     # Endpoint values of the initial boxes; afterwards only midpoints are new.
     pending_points, pctx, inverse = _distinct_endpoints(lo, hi, context)
@@ -169,54 +164,96 @@ def maximise(
         point = np.stack(point)
         n_boxes_total += a.size
         n_points_total += pending_points.size
-        if pa is None:
-            n = a.size
-            point = point[:, :, inverse]
-            pa, pb = point[:, :, :n], point[:, :, n:]
-        else:  # children of split boxes: (left, right) pairs sharing the new midpoint
-            pa, pb = np.concatenate([pa, point], axis=2), np.concatenate([point, pb], axis=2)
+        pa, pb = _endpoint_enclosures(point, pa, pb, inverse, a.size)
         ub = box_upper(box, pa, pb, a, b)
-        _fold_lower(lower, at, at_ctx, pa, pb, a, b, ctx, grp)
-        settled = ub <= lower[:, grp] + tol
-        proven = verdict and bool(np.any(lower > 0))
-        if decide and not proven:
-            settled &= (ub <= 0) | (lower[:, grp] > 0) | (ub <= lower[:, grp] + 1e-12 * tol)
+        _fold_lower(best.lower, best.at, best.at_ctx, pa, pb, a, b, ctx, grp)
+        proven = verdict and bool(np.any(best.lower > 0))
+        settled = _settled(ub, best.lower[:, grp], tol, decide and not proven)
         done = np.all(settled, axis=0) | ((b - a) <= min_width)
         last = proven or rounds >= max_rounds or 2 * np.count_nonzero(~done) > max_boxes
         finish = np.ones_like(done) if last else done
         if np.any(finish):
-            _fold(
-                upper,
-                arg_lo,
-                arg_hi,
-                arg_ctx,
-                ub[:, finish],
-                a[finish],
-                b[finish],
-                ctx[finish],
-                grp[finish],
-                cols,
-            )
-            leaves.append((a[finish], b[finish], ctx[finish], grp[finish]))
+            retired = (a[finish], b[finish], ctx[finish], grp[finish])  # (lo, hi, context, group)
+            best.fold_upper(ub[:, finish], retired, cols)
+            leaves.append(retired)
         keep = ~finish
         if not np.any(keep):
             break
         pa, pb = pa[:, :, keep], pb[:, :, keep]
         a, b, ctx, grp, pending_points, pctx = _halves(a[keep], b[keep], ctx[keep], grp[keep])
-    return Maximum(
-        upper=upper,
-        lower=lower,
-        at=at,
-        argmax_lo=arg_lo,
-        argmax_hi=arg_hi,
-        at_context=at_ctx,
-        argmax_context=arg_ctx,
-        converged=upper - lower <= tol,
-        boxes_evaluated=n_boxes_total,
-        points_evaluated=n_points_total,
-        rounds=rounds,
-        leaves=tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else (),
-    )
+    cover = tuple(np.concatenate(parts) for parts in zip(*leaves)) if leaves else ()
+    return best.maximum(tol, n_boxes_total, n_points_total, rounds, cover)
+
+
+@dataclass
+class _Bests:
+    """The running bounds of `maximise`, arrays (n_outputs, n_groups): the best upper bound so far of the
+    boxes retired and its box (`arg_lo`, `arg_hi`, `arg_ctx`), the best point lower bound so far and where
+    (`at`, `at_ctx`) it was taken."""
+
+    upper: np.ndarray
+    lower: np.ndarray
+    at: np.ndarray
+    arg_lo: np.ndarray
+    arg_hi: np.ndarray
+    at_ctx: np.ndarray
+    arg_ctx: np.ndarray
+
+    @staticmethod
+    def empty(n_out: int, n_groups: int) -> "_Bests":
+        """No box seen: bounds −∞, places NaN, contexts −1."""
+        upper = np.full((n_out, n_groups), -np.inf)
+        lower = np.full((n_out, n_groups), -np.inf)
+        at = np.full((n_out, n_groups), np.nan)
+        arg_lo, arg_hi = np.full((n_out, n_groups), np.nan), np.full((n_out, n_groups), np.nan)
+        at_ctx, arg_ctx = np.full((n_out, n_groups), -1), np.full((n_out, n_groups), -1)
+        return _Bests(upper, lower, at, arg_lo, arg_hi, at_ctx, arg_ctx)
+
+    def fold_upper(self, ub: np.ndarray, boxes: tuple, cols: np.ndarray) -> None:
+        """Fold the upper bounds `ub` (n_outputs, n_boxes) of the retired `boxes` (lo, hi, context, group)
+        into the best per group, remembering the argmax box (`_fold`)."""
+        _fold(self.upper, self.arg_lo, self.arg_hi, self.arg_ctx, ub, *boxes, cols)
+
+    def maximum(self, tol: np.ndarray, boxes: int, points: int, rounds: int, leaves: tuple) -> Maximum:
+        """The result, `converged` where upper − lower ≤ tol (n_outputs, 1)."""
+        return Maximum(
+            upper=self.upper,
+            lower=self.lower,
+            at=self.at,
+            argmax_lo=self.arg_lo,
+            argmax_hi=self.arg_hi,
+            at_context=self.at_ctx,
+            argmax_context=self.arg_ctx,
+            converged=self.upper - self.lower <= tol,
+            boxes_evaluated=boxes,
+            points_evaluated=points,
+            rounds=rounds,
+            leaves=leaves,
+        )
+
+
+def _endpoint_enclosures(
+    point: np.ndarray, pa: np.ndarray | None, pb: np.ndarray | None, inverse: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(pa, pb): the enclosures at the left and right ends of the n current boxes, (2 or 4, n_outputs, n),
+    from the values at this round's points `point`: in the first round (pa None) the distinct endpoints,
+    mapped back by `inverse`; afterwards the midpoints of the boxes split, each the right end of a left half
+    and the left end of a right half."""
+    if pa is None:
+        point = point[:, :, inverse]
+        return point[:, :, :n], point[:, :, n:]
+    # children of split boxes: (left, right) pairs sharing the new midpoint
+    return np.concatenate([pa, point], axis=2), np.concatenate([point, pb], axis=2)
+
+
+def _settled(ub: np.ndarray, lower: np.ndarray, tol: np.ndarray, decide: bool) -> np.ndarray:
+    """Which boxes' bounds `ub` (n_outputs, n_boxes) need no more splitting: within `tol` of their group's
+    point lower bound `lower` (n_outputs, n_boxes); with `decide`, also only once the sign is settled (ub ≤ 0,
+    or a point value > 0), or ub is within rounding (10⁻¹² tol) of the lower bound."""
+    settled = ub <= lower + tol
+    if decide:
+        settled &= (ub <= 0) | (lower > 0) | (ub <= lower + 1e-12 * tol)
+    return settled
 
 
 def _distinct_endpoints(

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from safemotion.certify.certificate import Certificate
 from safemotion.errors import InvalidInput
 from safemotion.plan.margins import DEFAULT_MARGIN, Margin, check_margin, instant_limits, margin_at
 from safemotion.plan.nlp import NLPResult
@@ -45,26 +46,13 @@ def exchange(
     for r in range(1, max_rounds + 1):
         rows = InstantRows.grid_and_extra(problem, base, extra_tau, extra_row)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
-        res = solve(
-            problem,
-            rows,
-            instant_limits(margin, rows.tau, n_g)[rows.flat],
-            x,
-            SolveOptions(
-                max_iter,
-                warm=r > 1 or warm is not None,
-                previous=rounds[-1].nlp if rounds else previous,
-                predict=True,
-            ),
-        )
+        limits = instant_limits(margin, rows.tau, n_g)[rows.flat]
+        previous_nlp = rounds[-1].nlp if rounds else previous
+        options = SolveOptions(max_iter, warm=r > 1 or warm is not None, previous=previous_nlp, predict=True)
+        res = solve(problem, rows, limits, x, options)
         x = res.x
         cert = certify(problem, x, n - 1)
-        at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
-        wanted = margin_at(margin, at.ravel(), n_g)[
-            np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])
-        ]
-        row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
-        new_tau = _peaks(problem, x, at[row, interval], row, interval, n - 1)
+        new_tau, row = _near_binding(problem, x, cert, margin, accept, n - 1)
         fresh = _fresh(new_tau, row, extra_tau, extra_row)
         rounds.append(Round.of(res, cert, instants=int(rows.tau.size), added=len(fresh)))
         progress(f"exchange round {r}: cost {res.cost:.5g}, {cert.status}, +{len(fresh)} constraint-instants")
@@ -81,16 +69,38 @@ def exchange(
         start,
         rows.size,
         margin,
-        {
-            "grid": n,
-            "added": [
-                {"tau": float(t), "constraint": problem.infos[i].name} for t, i in zip(extra_tau, extra_row)
-            ],
-            "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
-            if last.lam_g is not None
-            else None,
-        },
+        _solver_record(problem, n, extra_tau, extra_row, last),
     )
+
+
+def _near_binding(
+    problem: Problem, x: np.ndarray, cert: Certificate, margin: Margin, accept: float, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(instants τ ∈ [0, 1], row indices) of the constraints whose certified bound over one of the k
+    intervals of `cert` is above −accept·margin of their range (the margin at their maximiser): each
+    instant that row's local maximum next to its maximiser (`_peaks`)."""
+    n_g = len(problem.infos)
+    at = np.clip(np.nan_to_num(cert.at / x[-1]), 0.0, 1.0)  # (R, K) maximiser instants
+    wanted = margin_at(margin, at.ravel(), n_g)[np.arange(at.size), np.repeat(np.arange(n_g), at.shape[1])]
+    row, interval = np.nonzero(cert.upper > -accept * wanted.reshape(at.shape) * problem.scales[:, None])
+    return _peaks(problem, x, at[row, interval], row, interval, k), row
+
+
+def _solver_record(
+    problem: Problem, n: int, extra_tau: np.ndarray, extra_row: np.ndarray, last: NLPResult
+) -> dict:
+    """The method's entry in the motion's `solver` record: grid size N, the constraint-instants added (τ
+    normalised, constraint by name) and the final solve's multipliers (for a later warm start; None when
+    IPOPT gave none)."""
+    return {
+        "grid": n,
+        "added": [
+            {"tau": float(t), "constraint": problem.infos[i].name} for t, i in zip(extra_tau, extra_row)
+        ],
+        "multipliers": {"rows": last.lam_g.tolist(), "bounds": last.lam_x.tolist()}
+        if last.lam_g is not None
+        else None,
+    }
 
 
 def _fresh(

@@ -193,6 +193,25 @@ class _Hessian(ca.Callback):
 Hessian = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 
 
+@dataclass(frozen=True)
+class _Problem:
+    """What one solve passes unchanged to IPOPT however it starts (from a predicted point or from x0): the
+    functions, the bounds on x and on the constraints' rows, the tolerance and the caller's options."""
+
+    cost: Rows
+    constraints: Rows
+    n_constraints: int
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    tol: float
+    warm: bool
+    hessian: Hessian | None
+    options: dict | None
+    pattern: np.ndarray | None
+
+
 def solve(
     cost: Rows,
     constraints: Rows,
@@ -217,39 +236,97 @@ def solve(
     sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
     Hessian and multipliers `lam_g0`): IPOPT starts from `sqp_step`'s point and multipliers, and if it does
     not finish from there in PREDICTED_MAX_ITER iterations, from x0 (the iterations of both are counted)."""
-    n_x, start, wasted = x0.size, time.perf_counter(), 0
+    start, wasted = time.perf_counter(), 0
     x0 = np.clip(x0, lbx, ubx)
+    problem = _Problem(
+        cost, constraints, n_constraints, lbx, ubx, lbg, ubg, tol, warm, hessian, options, pattern
+    )
     if predict and hessian is not None and lam_g0 is not None:
-        step = sqp_step(cost, constraints, hessian, x0, lam_g0, lbx, ubx, lbg, ubg)
-        if step is not None:  # its point and row multipliers; the bounds' from before (the QP's too: one
-            try:  # atlas kick crept, steps cut to 4·10⁻³, for 500 iterations; with these, 10)
-                result = solve(
-                    cost,
-                    constraints,
-                    n_constraints,
-                    step[0],
-                    lbx,
-                    ubx,
-                    lbg,
-                    ubg,
-                    min(max_iter, PREDICTED_MAX_ITER),
-                    tol,
-                    warm,
-                    hessian,
-                    options,
-                    step[1],
-                    lam_x0,
-                    pattern,
-                )
-                result.seconds = time.perf_counter() - start  # the SQP step's time counts as the solver's
-                return result
-            except (SolverFailed, InfeasibleTask) as exc:  # then from the start point as given
-                wasted = exc.iterations or 0
-    f_cb = _Function("cost", lambda x, grad: _scalar(cost, x, grad), n_x, 1)
-    g_cb = _Function("constraints", constraints, n_x, n_constraints, pattern)
+        result, wasted = _solve_from_sqp_step(problem, x0, lam_g0, lam_x0, max_iter, start)
+        if result is not None:
+            return result
+    return _ipopt(problem, x0, lam_g0, lam_x0, max_iter, start, wasted)
+
+
+def _solve_from_sqp_step(
+    problem: _Problem,
+    x0: np.ndarray,
+    lam_g0: np.ndarray,
+    lam_x0: np.ndarray | None,
+    max_iter: int,
+    start: float,
+) -> tuple[NLPResult | None, int]:
+    """IPOPT from `sqp_step`'s point and row multipliers (the bounds' `lam_x0` as given), at most
+    PREDICTED_MAX_ITER iterations: (its result, 0), its `seconds` counted from `start` (s, `perf_counter`:
+    the SQP step's time counts as the solver's); (None, 0) when the QP fails; (None, the iterations spent)
+    when IPOPT does (the caller then solves from x0)."""
+    p = problem
+    step = sqp_step(p.cost, p.constraints, p.hessian, x0, lam_g0, p.lbx, p.ubx, p.lbg, p.ubg)
+    if step is None:
+        return None, 0
+    # its point and row multipliers; the bounds' from before (the QP's too: one atlas kick crept, steps cut
+    # to 4·10⁻³, for 500 iterations; with these, 10)
+    try:
+        step_start = time.perf_counter()
+        x = np.clip(step[0], p.lbx, p.ubx)
+        result = _ipopt(p, x, step[1], lam_x0, min(max_iter, PREDICTED_MAX_ITER), step_start, 0)
+        result.seconds = time.perf_counter() - start  # the SQP step's time counts as the solver's
+        return result, 0
+    except (SolverFailed, InfeasibleTask) as exc:  # then from the start point as given
+        return None, exc.iterations or 0
+
+
+def _ipopt(
+    problem: _Problem,
+    x0: np.ndarray,
+    lam_g0: np.ndarray | None,
+    lam_x0: np.ndarray | None,
+    max_iter: int,
+    start: float,
+    wasted: int,
+) -> NLPResult:
+    """One IPOPT run from x0 (within the bounds), primal-dual warm started when `lam_g0` is given; its
+    `seconds` counted from `start` (s, `perf_counter`), `wasted` iterations (of an earlier attempt) added to
+    its own."""
+    p, n_x = problem, x0.size
+    f_cb = _Function("cost", lambda x, grad: _scalar(p.cost, x, grad), n_x, 1)
+    g_cb = _Function("constraints", p.constraints, n_x, p.n_constraints, p.pattern)
     x = ca.MX.sym("X", n_x)
+    opts = _ipopt_options(p.hessian is None, max_iter, p.tol, p.warm, lam_g0 is not None, p.options)
+    h_cb = None
+    if p.hessian is not None:
+        h_cb = _Hessian(p.hessian, n_x, p.n_constraints)
+        opts["hess_lag"] = h_cb
+    solver = ca.nlpsol("plan", "ipopt", {"x": x, "f": f_cb(x), "g": g_cb(x)}, opts)
+    try:
+        warm_args = {} if lam_g0 is None else {"lam_g0": lam_g0, "lam_x0": lam_x0}
+        sol = solver(x0=x0, lbx=p.lbx, ubx=p.ubx, lbg=p.lbg, ubg=p.ubg, **warm_args)
+    except RuntimeError as exc:
+        raise SolverFailed(f"IPOPT stopped on an evaluation error: {exc}") from exc
+    seconds = time.perf_counter() - start
+    status, iterations = _checked_status(solver.stats(), sol, max_iter, seconds)
+    evaluation_seconds = f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0)
+    return NLPResult(
+        x=np.asarray(sol["x"]).ravel(),
+        cost=float(sol["f"]),
+        status=status,
+        iterations=iterations + wasted,
+        seconds=seconds,
+        evaluation_seconds=evaluation_seconds,
+        evaluations=g_cb.timed.calls,
+        lam_g=np.asarray(sol["lam_g"]).ravel(),
+        lam_x=np.asarray(sol["lam_x"]).ravel(),
+    )
+
+
+def _ipopt_options(
+    limited_memory: bool, max_iter: int, tol: float, warm: bool, primal_dual: bool, options: dict | None
+) -> dict:
+    """`nlpsol` options of one IPOPT solve: L-BFGS when `limited_memory` (no Hessian given), a smaller
+    initial barrier when `warm`, a primal-dual warm start when `primal_dual` (row multipliers given), then
+    the caller's IPOPT `options` (names without the `ipopt.` prefix) over these."""
     opts = {
-        "ipopt.hessian_approximation": "limited-memory" if hessian is None else "exact",
+        "ipopt.hessian_approximation": "limited-memory" if limited_memory else "exact",
         "ipopt.max_iter": int(max_iter),
         "ipopt.tol": tol,
         "ipopt.constr_viol_tol": 1e-8,
@@ -263,7 +340,7 @@ def solve(
     }  # measured: ~half the iterations of "monotone" on our grids
     if warm:
         opts["ipopt.mu_init"] = 1e-4
-    if lam_g0 is not None:  # primal-dual warm start from a neighbouring problem's solution
+    if primal_dual:  # primal-dual warm start from a neighbouring problem's solution
         opts.update(
             {
                 "ipopt.warm_start_init_point": "yes",
@@ -279,18 +356,13 @@ def solve(
             }
         )
     opts.update({f"ipopt.{k}": v for k, v in (options or {}).items()})
-    h_cb = None
-    if hessian is not None:
-        h_cb = _Hessian(hessian, n_x, n_constraints)
-        opts["hess_lag"] = h_cb
-    solver = ca.nlpsol("plan", "ipopt", {"x": x, "f": f_cb(x), "g": g_cb(x)}, opts)
-    try:
-        warm_args = {} if lam_g0 is None else {"lam_g0": lam_g0, "lam_x0": lam_x0}
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **warm_args)
-    except RuntimeError as exc:
-        raise SolverFailed(f"IPOPT stopped on an evaluation error: {exc}") from exc
-    seconds = time.perf_counter() - start
-    stats = solver.stats()
+    return opts
+
+
+def _checked_status(stats: dict, sol: dict, max_iter: int, seconds: float) -> tuple[str, int]:
+    """(IPOPT's return status, its iteration count) of a successful solve; raises `InfeasibleTask` when
+    IPOPT found the constraints infeasible, `SolverFailed` (with its last point `sol["x"]` and the solve's
+    wall time `seconds`, s) on any other unsuccessful return."""
     status = str(stats.get("return_status"))
     iterations = int(stats.get("iter_count", -1))
     if status in INFEASIBLE:
@@ -306,19 +378,7 @@ def solve(
             iterations=iterations,
             seconds=seconds,
         )
-    xs = np.asarray(sol["x"]).ravel()
-    evaluation_seconds = f_cb.timed.seconds + g_cb.timed.seconds + (h_cb.seconds if h_cb else 0.0)
-    return NLPResult(
-        x=xs,
-        cost=float(sol["f"]),
-        status=status,
-        iterations=iterations + wasted,
-        seconds=seconds,
-        evaluation_seconds=evaluation_seconds,
-        evaluations=g_cb.timed.calls,
-        lam_g=np.asarray(sol["lam_g"]).ravel(),
-        lam_x=np.asarray(sol["lam_x"]).ravel(),
-    )
+    return status, iterations
 
 
 def sqp_step(

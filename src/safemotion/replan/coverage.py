@@ -174,39 +174,17 @@ def coverage_map(
     xs, hs = grid(*x_range, step), grid(*h_range, step)
     entries = replanner.atlas.entries
     centres = np.array([[e.x_m, e.h_m] for e in entries]) if entries else np.zeros((0, 2))
-    velocity = np.array([replanner.atlas.speed, 0.0, 0.0])
-    solved: dict = {}
-
-    def reach(i: int, j: int, e: int):
-        key = (i, j, e)
-        if key not in solved:
-            _, target = replanner.target(float(xs[j]), float(hs[i]))
-            x, err, _, _ = replanner.solve_in(entries[e], target, velocity)
-            solved[key] = replanner.joint_angles(x) if err <= replanner.position_tolerance else None
-        return solved[key]
-
+    corners = _CornerSolutions(replanner, xs, hs)
     n_h, n_x = hs.size - 1, xs.size - 1
     box = np.full((n_h, n_x), -1)
     q_cells, xh_cells, where, orders = [], [], [], {}
     for i in range(n_h):
         previous = None
         for j in range(n_x):
-            cx, ch = (xs[j] + xs[j + 1]) / 2, (hs[i] + hs[i + 1]) / 2
-            near = np.flatnonzero(
-                (np.abs(centres[:, 0] - cx) <= SEARCH_RADIUS[0])
-                & (np.abs(centres[:, 1] - ch) <= SEARCH_RADIUS[1])
-            )
-            near = near[np.argsort((centres[near, 0] - cx) ** 2 + (centres[near, 1] - ch) ** 2)].tolist()
-            first = (
-                [int(hint.box[i, j])]
-                if hint is not None and hint.box.shape == box.shape and 0 <= hint.box[i, j] < len(entries)
-                else []
-            )
-            above = [int(box[i - 1, j])] if i > 0 and box[i - 1, j] >= 0 else []
-            order = list(dict.fromkeys(first + ([previous] if previous is not None else []) + above + near))
+            order = _box_order(i, j, xs, hs, centres, box, previous, hint, len(entries))
             orders[i, j] = order
             for e in order:
-                qs = [reach(i + a, j + b, e) for a, b in CORNERS]
+                qs = corners.of_cell(i, j, e)
                 if all(q is not None for q in qs):
                     box[i, j], previous = e, e
                     q_cells.append(np.stack(qs))
@@ -218,11 +196,75 @@ def coverage_map(
     prover = CellProver(replanner)
     if where:
         bound[tuple(np.array(where).T)] = prover.bounds(np.array(q_cells), np.array(xh_cells))
-    # cells left: every candidate box again, each proven on its own with finer squares
+    _prove_left_cells(prover, corners, orders, box, bound)
+    return CoverageMap(xs, hs, box, bound)
+
+
+class _CornerSolutions:
+    """The joint angles X reaching the ball at each grid corner (i: index in hs, j: in xs, m) from the atlas
+    entry e's box (None when the solve does not meet it within the replanner's position tolerance), each
+    solved once."""
+
+    def __init__(self, replanner, xs: np.ndarray, hs: np.ndarray):
+        self.replanner, self.xs, self.hs = replanner, xs, hs
+        self.entries = replanner.atlas.entries
+        self.velocity = np.array([replanner.atlas.speed, 0.0, 0.0])
+        self.solved: dict = {}
+
+    def reach(self, i: int, j: int, e: int) -> np.ndarray | None:
+        """X at corner (i, j) from entry e's box, or None."""
+        key = (i, j, e)
+        if key not in self.solved:
+            replanner = self.replanner
+            _, target = replanner.target(float(self.xs[j]), float(self.hs[i]))
+            x, err, _, _ = replanner.solve_in(self.entries[e], target, self.velocity)
+            self.solved[key] = replanner.joint_angles(x) if err <= replanner.position_tolerance else None
+        return self.solved[key]
+
+    def of_cell(self, i: int, j: int, e: int) -> list[np.ndarray | None]:
+        """`reach` at the four corners of cell (i, j), in the order of CORNERS."""
+        return [self.reach(i + a, j + b, e) for a, b in CORNERS]
+
+
+def _box_order(
+    i: int,
+    j: int,
+    xs: np.ndarray,
+    hs: np.ndarray,
+    centres: np.ndarray,
+    box: np.ndarray,
+    previous: int | None,
+    hint: CoverageMap | None,
+    n_entries: int,
+) -> list[int]:
+    """The atlas entries to try for cell (i, j), each once, in order: the `hint` map's box for it, the box
+    of the cell before it in its row (`previous`), the box of the cell at i − 1, then every entry whose
+    centre (x, h; m, `centres`) is within SEARCH_RADIUS of the cell's centre, nearest first."""
+    cx, ch = (xs[j] + xs[j + 1]) / 2, (hs[i] + hs[i + 1]) / 2
+    near = np.flatnonzero(
+        (np.abs(centres[:, 0] - cx) <= SEARCH_RADIUS[0]) & (np.abs(centres[:, 1] - ch) <= SEARCH_RADIUS[1])
+    )
+    near = near[np.argsort((centres[near, 0] - cx) ** 2 + (centres[near, 1] - ch) ** 2)].tolist()
+    first = (
+        [int(hint.box[i, j])]
+        if hint is not None and hint.box.shape == box.shape and 0 <= hint.box[i, j] < n_entries
+        else []
+    )
+    above = [int(box[i - 1, j])] if i > 0 and box[i - 1, j] >= 0 else []
+    return list(dict.fromkeys(first + ([previous] if previous is not None else []) + above + near))
+
+
+def _prove_left_cells(
+    prover: CellProver, corners: _CornerSolutions, orders: dict, box: np.ndarray, bound: np.ndarray
+) -> None:
+    """The cells whose bound (m) is still above COVERAGE_TOLERANCE: every candidate box (`orders`) again,
+    each proven on its own with finer squares; `box` and `bound` updated in place with the best, stopping at
+    the first within the tolerance."""
+    xs, hs = corners.xs, corners.hs
     for i, j in np.argwhere(bound > COVERAGE_TOLERANCE):
         xh = np.array([[xs[j], xs[j + 1], hs[i], hs[i + 1]]])
         for e in orders[i, j]:
-            qs = [reach(i + a, j + b, e) for a, b in CORNERS]
+            qs = corners.of_cell(i, j, e)
             if any(q is None for q in qs):
                 continue
             b = float(prover.bounds(np.array([qs]), xh, splits=3 * SPLITS)[0])
@@ -230,4 +272,3 @@ def coverage_map(
                 box[i, j], bound[i, j] = e, b
             if b <= COVERAGE_TOLERANCE:
                 break
-    return CoverageMap(xs, hs, box, bound)

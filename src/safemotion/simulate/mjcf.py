@@ -82,10 +82,41 @@ def _inertial(inertia: pin.Inertia) -> str:
 def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
     """The MJCF text of `robot` standing on a floor (the base placed by the caller through qpos)."""
     model = robot.pin_model
-    sole_frames = {robot.soles[f]["frame"]: f for f in FEET}
     children: dict[int, list[int]] = {}
     for j in range(2, model.njoints):
         children.setdefault(model.parents[j], []).append(j)
+    sites = _sole_elements(robot, options)
+    mu = options.mu_scale * robot.mu
+    motors = [
+        f'<motor name={quoteattr(j)} joint={quoteattr(j)} ctrllimited="true" '
+        f'ctrlrange="{-robot.limits[j]["tau_max"]:.9g} {robot.limits[j]["tau_max"]:.9g}"/>'
+        for j in robot.leg_joints
+    ]
+    return "\n".join(
+        [
+            f"<mujoco model={quoteattr(robot.name)}>",
+            '  <compiler angle="radian" boundmass="1e-6" boundinertia="1e-10"/>',
+            f'  <option timestep="{options.timestep_s:.9g}" integrator="implicitfast" cone="elliptic" '
+            f'impratio="{options.impratio:.9g}"/>',
+            "  <worldbody>",
+            f'    <geom name="floor" type="plane" size="2 2 0.1" contype="0" conaffinity="1" '
+            f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}"/>',
+            *_body(model, 1, "    ", children, sites),
+            "  </worldbody>",
+            "  <actuator>",
+            *[f"    {m}" for m in motors],
+            "  </actuator>",
+            "</mujoco>",
+        ]
+    )
+
+
+def _sole_elements(robot: Robot, options: PhysicsOptions) -> dict[int, list[str]]:
+    """Per Pinocchio joint index, the MJCF elements of the soles on its body: a site at each sole frame and
+    the sole's collision box (thickness `options.sole_thickness_m`, its bottom face the sole plane), with
+    the floor friction mu_scale·robot.mu."""
+    model = robot.pin_model
+    sole_frames = {robot.soles[f]["frame"]: f for f in FEET}
     sites: dict[int, list[str]] = {}
     mu = options.mu_scale * robot.mu
     h = options.sole_thickness_m
@@ -105,46 +136,27 @@ def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
                 f'condim="3" friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}" rgba="0.8 0.3 0.2 1"/>',
             ]
         )
+    return sites
 
-    def body(j: int, indent: str) -> list[str]:
-        placement = model.jointPlacements[j]
-        name = model.names[j]
-        lines = [
-            f'{indent}<body name={quoteattr(name)} pos="{_vec(placement.translation)}" '
-            f'quat="{_quat(placement.rotation)}">',
-            f"{indent}  {_inertial(model.inertias[j])}",
-        ]
-        if j == 1:
-            lines.append(f'{indent}  <freejoint name="base"/>')
-        else:
-            lines.append(
-                f'{indent}  <joint name={quoteattr(name)} type="hinge" axis="{_vec(_axis(model, j))}"/>'
-            )
-        lines += [f"{indent}  {s}" for s in sites.get(j, [])]
-        for c in children.get(j, []):
-            lines += body(c, indent + "  ")
-        lines.append(f"{indent}</body>")
-        return lines
 
-    motors = [
-        f'<motor name={quoteattr(j)} joint={quoteattr(j)} ctrllimited="true" '
-        f'ctrlrange="{-robot.limits[j]["tau_max"]:.9g} {robot.limits[j]["tau_max"]:.9g}"/>'
-        for j in robot.leg_joints
+def _body(
+    model: pin.Model, j: int, indent: str, children: dict[int, list[int]], sites: dict[int, list[str]]
+) -> list[str]:
+    """The MJCF lines of joint j's body and, nested, its children's: placement (parent frame), inertia,
+    a free joint for the base (j = 1), else a hinge about the joint's axis, and its sole elements."""
+    placement = model.jointPlacements[j]
+    name = model.names[j]
+    lines = [
+        f'{indent}<body name={quoteattr(name)} pos="{_vec(placement.translation)}" '
+        f'quat="{_quat(placement.rotation)}">',
+        f"{indent}  {_inertial(model.inertias[j])}",
     ]
-    return "\n".join(
-        [
-            f"<mujoco model={quoteattr(robot.name)}>",
-            '  <compiler angle="radian" boundmass="1e-6" boundinertia="1e-10"/>',
-            f'  <option timestep="{options.timestep_s:.9g}" integrator="implicitfast" cone="elliptic" '
-            f'impratio="{options.impratio:.9g}"/>',
-            "  <worldbody>",
-            f'    <geom name="floor" type="plane" size="2 2 0.1" contype="0" conaffinity="1" '
-            f'friction="{mu:.6g} 0 0" solref="{_vec(options.solref)}"/>',
-            *body(1, "    "),
-            "  </worldbody>",
-            "  <actuator>",
-            *[f"    {m}" for m in motors],
-            "  </actuator>",
-            "</mujoco>",
-        ]
-    )
+    if j == 1:
+        lines.append(f'{indent}  <freejoint name="base"/>')
+    else:
+        lines.append(f'{indent}  <joint name={quoteattr(name)} type="hinge" axis="{_vec(_axis(model, j))}"/>')
+    lines += [f"{indent}  {s}" for s in sites.get(j, [])]
+    for c in children.get(j, []):
+        lines += _body(model, c, indent + "  ", children, sites)
+    lines.append(f"{indent}</body>")
+    return lines

@@ -363,16 +363,8 @@ class Replay:
         cop_err = cop_err[np.isfinite(cop_err)]
         fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
         middle = (s["t"] >= T0 / 3) & (s["t"] <= 2 * T0 / 3)
-        early = force = None
-        if rec.touchdown is not None:
-            early = (T0 - rec.touchdown) * 1e3
-            near = (s["t"] >= rec.touchdown) & (s["t"] <= rec.touchdown + 0.05)
-            force = float(np.max(s["swing_fz"][near]))
-        impact_error = impact_speed = None
-        if rec.impact_point is not None:
-            target = np.asarray(rec.impact["target_support_sole_m"])  # support sole frame at t = 0 = world
-            impact_error = float(np.linalg.norm(rec.impact_point - target) * 1e3)
-            impact_speed = float(rec.impact_velocity[0])
+        early, force = _touchdown(rec, s, T0)
+        impact_error, impact_speed = _impact(rec)
         landing, landing_yaw = _landing_error(rec.landed, st.plan, st.n_first)
         return Simulation(
             fell=fell,
@@ -403,17 +395,21 @@ class Replay:
             duration_s=T,
             hold_s=hold_s,
             controller=controller.to_dict(),
-            model={
-                "engine": f"MuJoCo {mujoco.__version__}",
-                **self.options.to_dict(),
-                "friction": self.options.mu_scale * self.robot.mu,
-                "mass_kg": float(np.sum(m.body_mass)),
-                "free_base": True,
-                "collision": "one box per sole, floor plane",
-            },
+            model=self._model_record(),
             seconds=time.perf_counter() - start,
             series=s,
         )
+
+    def _model_record(self) -> dict:
+        """The simulation's `model` record: engine, options, friction coefficient, total mass (kg)."""
+        return {
+            "engine": f"MuJoCo {mujoco.__version__}",
+            **self.options.to_dict(),
+            "friction": self.options.mu_scale * self.robot.mu,
+            "mass_kg": float(np.sum(self.model.body_mass)),
+            "free_base": True,
+            "collision": "one box per sole, floor plane",
+        }
 
     def sole_pose(self, data, foot: str) -> tuple[np.ndarray, float]:
         """World position (m) and yaw (rad) of `foot`'s sole frame now."""
@@ -432,6 +428,25 @@ class Replay:
         com = data.xipos[body]  # mj_objectVelocity is taken at the body's centre of mass, world axes
         v = vel[3:] + np.cross(vel[:3], p - com)
         return p, v
+
+
+def _touchdown(rec: Recorder, s: dict, T0: float) -> tuple[float | None, float | None]:
+    """(how early the swing sole touched the floor before the first motion's end T0 (ms), the largest
+    floor force on it (N) in the 50 ms after), or (None, None) when it did not touch; `s` the series."""
+    if rec.touchdown is None:
+        return None, None
+    early = (T0 - rec.touchdown) * 1e3
+    near = (s["t"] >= rec.touchdown) & (s["t"] <= rec.touchdown + 0.05)
+    return early, float(np.max(s["swing_fz"][near]))
+
+
+def _impact(rec: Recorder) -> tuple[float | None, float | None]:
+    """(distance (mm) of the measured impact point from the planned target, its speed (m/s, world x)), or
+    (None, None) without an impact."""
+    if rec.impact_point is None:
+        return None, None
+    target = np.asarray(rec.impact["target_support_sole_m"])  # support sole frame at t = 0 = world
+    return float(np.linalg.norm(rec.impact_point - target) * 1e3), float(rec.impact_velocity[0])
 
 
 def _landing_error(landed: tuple[np.ndarray, float], plan: dict, n_first: int) -> tuple[float, float]:
