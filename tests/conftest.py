@@ -5,9 +5,8 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from reference import TALOS_LEGS, TALOS_SOLES, talos_urdf  # noqa: E402
-
 import safemotion as sm  # noqa: E402
+from reference import TALOS_LEGS, TALOS_SOLES, talos_urdf  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -14,15 +14,23 @@ from safemotion.robot.load import Robot
 
 def talos_urdf() -> str:
     for root in sys.path:
-        hits = glob.glob(os.path.join(root, "cmeel.prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"))
+        hits = glob.glob(
+            os.path.join(
+                root, "cmeel.prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
+            )
+        )
         if hits:
             return hits[0]
-    raise FileNotFoundError("example-robot-data's talos_reduced.urdf not found (pip install example-robot-data)")
+    raise FileNotFoundError(
+        "example-robot-data's talos_reduced.urdf not found (pip install example-robot-data)"
+    )
 
 
 TALOS_LEGS = [f"leg_{s}_{i}_joint" for s in ("right", "left") for i in range(1, 7)]
-TALOS_SOLES = {"right": {"frame": "right_sole_link", "x": (-0.10, 0.10), "y": (-0.065, 0.065)},
-               "left": {"frame": "left_sole_link", "x": (-0.10, 0.10), "y": (-0.065, 0.065)}}
+TALOS_SOLES = {
+    "right": {"frame": "right_sole_link", "x": (-0.10, 0.10), "y": (-0.065, 0.065)},
+    "left": {"frame": "left_sole_link", "x": (-0.10, 0.10), "y": (-0.065, 0.065)},
+}
 
 
 def floating_state(robot: Robot, support: str, q, dq, ddq):
@@ -60,7 +68,8 @@ def pinocchio_dynamics(robot: Robot, support: str, q, dq, ddq):
     # The ground wrench (sole frame) supplies the base's generalised force: J_baseᵀ f = τ_base.
     wrench = np.linalg.solve(jac[:, :6].T, tau_full[:6])
     tau = np.array([tau_full[idx[n][1]] for n in robot.leg_joints]) - np.array(
-        [jac[:, idx[n][1]] @ wrench for n in robot.leg_joints])
+        [jac[:, idx[n][1]] @ wrench for n in robot.leg_joints]
+    )
     return tau, wrench
 
 
@@ -90,7 +99,10 @@ def sole_points(robot: Robot, support: str, qs, point) -> np.ndarray:
     model = robot.pin_model
     data = model.createData()
     swing = "left" if support == "right" else "right"
-    f_support, f_swing = model.getFrameId(robot.sole_frame(support)), model.getFrameId(robot.sole_frame(swing))
+    f_support, f_swing = (
+        model.getFrameId(robot.sole_frame(support)),
+        model.getFrameId(robot.sole_frame(swing)),
+    )
     idx = {model.names[j]: model.joints[j].idx_q for j in range(2, model.njoints)}
     out = []
     for q in np.atleast_2d(qs):

@@ -10,7 +10,8 @@ from safemotion.trajectory.bspline import JointTrajectory, SplineBasis
 from safemotion.trajectory.motion import Motion
 
 coefficient_arrays = st.integers(4, 9).flatmap(
-    lambda ns: arrays(float, (3, ns), elements=st.floats(-3, 3, allow_nan=False)))
+    lambda ns: arrays(float, (3, ns), elements=st.floats(-3, 3, allow_nan=False))
+)
 durations = st.floats(0.05, 20)
 
 
@@ -62,7 +63,9 @@ def test_hull_bounds_hold_and_are_attained_at_ends(c, T):
     eps = 1e-12 * (1 + np.abs(c).max())
     for j in range(c.shape[0]):
         assert np.all(q[:, j] <= hull["q_max"][j, k] + eps) and np.all(q[:, j] >= hull["q_min"][j, k] - eps)
-        assert np.all(dq[:, j] <= hull["dq_max"][j, k] + eps / T) and np.all(dq[:, j] >= hull["dq_min"][j, k] - eps / T)
+        assert np.all(dq[:, j] <= hull["dq_max"][j, k] + eps / T) and np.all(
+            dq[:, j] >= hull["dq_min"][j, k] - eps / T
+        )
 
 
 def test_linear_map_derivative_is_basis():
@@ -76,13 +79,16 @@ def test_linear_map_derivative_is_basis():
         assert np.allclose(JointTrajectory(d, 2).q(t)[:, 0] - base[:, 0], b.matrix(t / 2)[:, i])
 
 
-@pytest.mark.parametrize("bad, message", [
-    (dict(c=np.zeros((2, 3)), T=1.0), "Ns"),
-    (dict(c=np.zeros((2, 5)), T=0.0), "duration"),
-    (dict(c=np.zeros((2, 5)), T=-1.0), "duration"),
-    (dict(c=np.zeros((2, 5)), T=float("nan")), "duration"),
-    (dict(c=np.full((2, 5), np.nan), T=1.0), "finite"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (dict(c=np.zeros((2, 3)), T=1.0), "Ns"),
+        (dict(c=np.zeros((2, 5)), T=0.0), "duration"),
+        (dict(c=np.zeros((2, 5)), T=-1.0), "duration"),
+        (dict(c=np.zeros((2, 5)), T=float("nan")), "duration"),
+        (dict(c=np.full((2, 5), np.nan), T=1.0), "finite"),
+    ],
+)
 def test_bad_trajectories(bad, message):
     with pytest.raises(InvalidInput, match=message):
         JointTrajectory(bad["c"], bad["T"])
@@ -103,11 +109,15 @@ def test_motion_round_trip(tmp_path, hoap3):
     back = Motion.load(path)
     assert np.array_equal(back.parameters, m.parameters)
     import json
+
     from scipy.interpolate import BSpline
+
     d = json.loads(path.read_text())
     s = d["splines"][3]
     t = np.linspace(0, 0.7, 11)
-    assert np.allclose(BSpline(s["knots"], s["coefficients"], s["degree"])(t), m.trajectory.q(t)[:, 3], atol=1e-14)
+    assert np.allclose(
+        BSpline(s["knots"], s["coefficients"], s["degree"])(t), m.trajectory.q(t)[:, 3], atol=1e-14
+    )
 
 
 def test_evaluate_vectorised_matches_trajectory(hoap3):

@@ -30,7 +30,9 @@ def random_motion(robot, seed, scale=0.05, duration=1.0):
     base = standing()
     c = base[:, None] + rng.normal(scale=scale, size=(12, 5))
     c[:, 0] = c[:, -1] = base
-    return sm.Motion(robot="hoap3", support="right", joints=robot.leg_joints, trajectory=JointTrajectory(c, duration))
+    return sm.Motion(
+        robot="hoap3", support="right", joints=robot.leg_joints, trajectory=JointTrajectory(c, duration)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +43,9 @@ def certifier(hoap3):
 @pytest.fixture(scope="module")
 def dense_constraints(certifier):
     x, t = ca.SX.sym("x", 61), ca.SX.sym("t")
-    g, _ = constraint_expressions(certifier.model, certifier.model.trajectory_expressions(SplineBasis(5), x, t))
+    g, _ = constraint_expressions(
+        certifier.model, certifier.model.trajectory_expressions(SplineBasis(5), x, t)
+    )
     return ca.Function("g", [x, t], [g])
 
 
@@ -66,8 +70,9 @@ def test_bounds_hold_and_are_tight_against_dense_samples(certifier, dense_constr
     assert cert.certified == bool(np.all(cert.upper <= 0))
 
 
-def test_a_certificate_started_from_a_nearby_motions_cover_holds_against_dense_samples(certifier, dense_constraints,
-                                                                                        hoap3):
+def test_a_certificate_started_from_a_nearby_motions_cover_holds_against_dense_samples(
+    certifier, dense_constraints, hoap3
+):
     """`cover=`: the branch and bound starts from another certificate's final boxes (what the guaranteed
     planner does between iterates): its bounds still hold at 10⁵ instants, to the same tightness."""
     first = random_motion(hoap3, 3, duration=1.0)
@@ -97,7 +102,9 @@ def test_standing_still_is_certified_and_file_round_trip(hoap3, certifier, tmp_p
 def test_fast_swing_violation_is_proven(hoap3, tmp_path, capsys):
     c = np.repeat(standing()[:, None], 5, axis=1)
     c[9, 2] = 1.2  # left knee flexes 1.2 rad and back in 0.2 s
-    motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2))
+    motion = sm.Motion(
+        robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2)
+    )
     path = motion.save(tmp_path / "fast.json")
     assert main(["verify", str(path), "--write"]) == 1
     out = capsys.readouterr().out
@@ -111,7 +118,9 @@ def test_fast_verdict_of_a_violated_motion_agrees_with_the_full_certificate(hoap
     the limit, every bound still above every proven point value, a fraction of the work."""
     c = np.repeat(standing()[:, None], 5, axis=1)
     c[9, 2] = 1.2
-    motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2))
+    motion = sm.Motion(
+        robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=JointTrajectory(c, 0.2)
+    )
     fast = sm.certify(hoap3, motion, verdict=True, workspace=workspace)
     full = sm.certify(hoap3, motion, workspace=workspace)
     assert fast.status == full.status == "violated"
@@ -168,8 +177,9 @@ def test_joints_are_read_by_name_not_position(certifier, hoap3, tmp_path, capsys
     rng = np.random.default_rng(0)
     names, coeffs = list(motion.joints), motion.trajectory.coefficients
     order = rng.permutation(12)
-    shuffled = motion.with_(joints=tuple(names[i] for i in order),
-                            trajectory=JointTrajectory(coeffs[order], motion.duration))
+    shuffled = motion.with_(
+        joints=tuple(names[i] for i in order), trajectory=JointTrajectory(coeffs[order], motion.duration)
+    )
     assert np.array_equal(certifier.certify(shuffled).upper, base.upper)
     i, j = names.index("r_knee"), names.index("l_knee")
     swapped_names = list(names)

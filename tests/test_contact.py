@@ -17,8 +17,14 @@ MU = 0.5
 
 def corners(sole, inset=0.0):
     (x0, x1), (y0, y1) = sole["x"], sole["y"]
-    return np.array([(x0 + inset, y0 + inset), (x0 + inset, y1 - inset), (x1 - inset, y0 + inset),
-                     (x1 - inset, y1 - inset)])
+    return np.array(
+        [
+            (x0 + inset, y0 + inset),
+            (x0 + inset, y1 - inset),
+            (x1 - inset, y0 + inset),
+            (x1 - inset, y1 - inset),
+        ]
+    )
 
 
 def generated_by_corners(wrench, sole, mu, inset=0.0) -> bool:
@@ -41,19 +47,33 @@ def generated_by_corners(wrench, sole, mu, inset=0.0) -> bool:
                 row = np.zeros(12)
                 row[3 * i + axis], row[3 * i + 2] = sign, -m
                 a_ub.append(row)
-    res = linprog(np.zeros(12), A_ub=np.array(a_ub), b_ub=np.zeros(len(a_ub)), A_eq=a_eq, b_eq=wrench,
-                  bounds=[(None, None)] * 12, method="highs")
+    res = linprog(
+        np.zeros(12),
+        A_ub=np.array(a_ub),
+        b_ub=np.zeros(len(a_ub)),
+        A_eq=a_eq,
+        b_eq=wrench,
+        bounds=[(None, None)] * 12,
+        method="highs",
+    )
     return res.status == 0
 
 
 def random_wrenches(rng, n):
     """Wrenches around the cone's boundary: sums of random corner forces (inside), scaled and perturbed."""
     pts = corners(SOLE)
-    f = rng.uniform(0, 1, size=(n, 4, 1)) * np.concatenate([rng.uniform(-0.45, 0.45, size=(n, 4, 2)),
-                                                            np.ones((n, 4, 1))], axis=2)
+    f = rng.uniform(0, 1, size=(n, 4, 1)) * np.concatenate(
+        [rng.uniform(-0.45, 0.45, size=(n, 4, 2)), np.ones((n, 4, 1))], axis=2
+    )
     force = f.sum(axis=1)
-    moment = np.stack([np.sum(pts[:, 1] * f[:, :, 2], 1), -np.sum(pts[:, 0] * f[:, :, 2], 1),
-                       np.sum(pts[:, 0] * f[:, :, 1] - pts[:, 1] * f[:, :, 0], 1)], axis=1)
+    moment = np.stack(
+        [
+            np.sum(pts[:, 1] * f[:, :, 2], 1),
+            -np.sum(pts[:, 0] * f[:, :, 2], 1),
+            np.sum(pts[:, 0] * f[:, :, 1] - pts[:, 1] * f[:, :, 0], 1),
+        ],
+        axis=1,
+    )
     w = np.concatenate([force, moment], axis=1) * rng.uniform(1, 20, size=(n, 1))
     w[:, [0, 1, 3, 4, 5]] *= rng.uniform(0.6, 1.8, size=(n, 5))  # push some outside
     return w

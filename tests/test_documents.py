@@ -88,8 +88,13 @@ def test_written_documents_are_valid(hoap3, shipped_atlas, tmp_path, monkeypatch
 
 def _robot_description(hoap3) -> dict:
     """A robot description with every field kind: HOAP-3 by name, friction and limits overridden."""
-    return {"name": "hoap3", "mu": 0.4, "dq_max": 5.0, "tau_max": {j: 3.0 for j in hoap3.leg_joints},
-            "fixed_joints": {"head_pan": 0.0}}
+    return {
+        "name": "hoap3",
+        "mu": 0.4,
+        "dq_max": 5.0,
+        "tau_max": {j: 3.0 for j in hoap3.leg_joints},
+        "fixed_joints": {"head_pan": 0.0},
+    }
 
 
 def test_verify_write_tags_an_untagged_file_before_sealing_it(hoap3, tmp_path):
@@ -132,22 +137,29 @@ def test_a_file_of_another_kind_is_named(hoap3, tmp_path, capsys):
     for read, kind in ((load_scene, "scene"), (load_walk, "walk"), (Atlas.load, "kick_atlas")):
         with pytest.raises(InvalidInput) as exc:
             read(motion)
-        assert f"{str(motion)!r}: expected a safemotion.{kind}/1 file, got safemotion.motion/1" in \
-            str(exc.value)
+        assert f"{str(motion)!r}: expected a safemotion.{kind}/1 file, got safemotion.motion/1" in str(
+            exc.value
+        )
     (tmp_path / "index.json").write_bytes(motion.read_bytes())
     with pytest.raises(InvalidInput, match="expected a safemotion.library/1 file, got safemotion.motion/1"):
         Library.load(tmp_path)
     code = main(["verify", str(motion), "--robot", str(motion)])
-    assert code == 3 and f"{str(motion)!r}: expected a safemotion.robot/1 file, got safemotion.motion/1" in \
-        capsys.readouterr().err
+    assert (
+        code == 3
+        and f"{str(motion)!r}: expected a safemotion.robot/1 file, got safemotion.motion/1"
+        in capsys.readouterr().err
+    )
 
 
-@pytest.mark.parametrize("raw,words", [
-    (b"[1, 2]", "must hold a JSON object, got a list"),
-    (b"{,}", "cannot read JSON file"),
-    (b'{"format": 5}', "expected a safemotion.scene/1 file, got format 5"),
-    (b" " * 65 + b"{}", "too large"),
-])
+@pytest.mark.parametrize(
+    "raw,words",
+    [
+        (b"[1, 2]", "must hold a JSON object, got a list"),
+        (b"{,}", "cannot read JSON file"),
+        (b'{"format": 5}', "expected a safemotion.scene/1 file, got format 5"),
+        (b" " * 65 + b"{}", "too large"),
+    ],
+)
 def test_reader_errors_name_the_file(tmp_path, monkeypatch, raw, words):
     monkeypatch.setattr(io, "MAX_BYTES", 64)
     path = tmp_path / "doc.json"
@@ -161,8 +173,10 @@ def test_reader_errors_name_the_file(tmp_path, monkeypatch, raw, words):
 
 def test_write_document_tags_first_and_refuses_another_kind(tmp_path):
     path = io.write_document(tmp_path / "r.json", "rounds", {"method": "grid", "rounds": [], "t": math.inf})
-    assert path.read_text() == \
-        '{\n "format": "safemotion.rounds/1",\n "method": "grid",\n "rounds": [],\n "t": "inf"\n}'
+    assert (
+        path.read_text()
+        == '{\n "format": "safemotion.rounds/1",\n "method": "grid",\n "rounds": [],\n "t": "inf"\n}'
+    )
     with pytest.raises(ValueError, match="safemotion.motion/1"):
         io.write_document(tmp_path / "r.json", "rounds", {"format": io.FORMATS["motion"]})
     assert [p.name for p in tmp_path.iterdir()] == ["r.json"]  # no temporary file left

@@ -5,8 +5,8 @@ feet's wrenches as external forces (zero residual on the floating base)."""
 import numpy as np
 import pinocchio as pin
 import pytest
-from reference import floating_state
 
+from reference import floating_state
 from safemotion.certify.constraints import sole_corners
 from safemotion.model.double_support import build_double_support, evaluate_double_support, smooth_ramp
 
@@ -44,7 +44,9 @@ def test_split_sums_to_the_total_wrench_with_the_combined_cop_at_the_zmp(hoap3, 
         assert np.isclose(f_arr[2], k * total[2]) and np.isclose(dep[2], (1 - k) * total[2])
         combined = (1 - k) * out["cop_departing"] + k * out["cop_arriving"]
         assert np.allclose(combined, out["zmp"], atol=1e-12)
-        assert np.allclose(out["departing_from_rnea"], dep, atol=1e-9 * scale)  # the RNEA agrees with the split
+        assert np.allclose(
+            out["departing_from_rnea"], dep, atol=1e-9 * scale
+        )  # the RNEA agrees with the split
 
 
 def test_corner_forces_reproduce_each_foot_load_and_are_nonnegative_iff_its_cop_is_in_its_sole(hoap3, model):
@@ -64,7 +66,7 @@ def test_corner_forces_reproduce_each_foot_load_and_are_nonnegative_iff_its_cop_
 
 
 def test_torques_equal_pinocchio_with_both_feet_wrenches(hoap3, model):
-    for q, dq, ddq, k, out in random_cases(model, hoap3, 2, 30):
+    for q, dq, ddq, _k, out in random_cases(model, hoap3, 2, 30):
         pm, data, qf, vf, af, fid, idx = floating_state(hoap3, model.departing, q, dq, ddq)
         fext = [pin.Force.Zero() for _ in range(pm.njoints)]
         for foot, key in ((model.departing, "wrench_departing"), (model.arriving, "wrench_arriving")):

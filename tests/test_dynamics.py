@@ -75,7 +75,7 @@ def test_static_posture_zmp_is_com_projection(robot):
         assert np.allclose(out["fz"][:, 0], weight, rtol=1e-12)
         assert np.allclose(out["zmp"], out["com"][:, :2], atol=1e-12)
         assert np.allclose(out["wrench"][:, :2], 0, atol=1e-9)
-        assert np.allclose(out["friction"][:, 0], -(robot.mu * weight) ** 2)
+        assert np.allclose(out["friction"][:, 0], -((robot.mu * weight) ** 2))
 
 
 def test_rerooted_mass_and_com_equal_urdf(robot):
@@ -124,8 +124,9 @@ def test_native_and_vm_agree(hoap3):
 
 def test_electric_energy_matches_dense_quadrature(hoap3):
     c = np.random.default_rng(7).normal(scale=0.1, size=(12, 5))
-    motion = sm.Motion(robot="hoap3", support="right", joints=hoap3.leg_joints,
-                       trajectory=sm.JointTrajectory(c, 0.8))
+    motion = sm.Motion(
+        robot="hoap3", support="right", joints=hoap3.leg_joints, trajectory=sm.JointTrajectory(c, 0.8)
+    )
     t = np.linspace(0, 0.8, 200_001)
     power = sm.evaluate(hoap3, motion, t)["power"][:, 0]
     dense = float(np.sum((power[1:] + power[:-1]) / 2 * np.diff(t)))

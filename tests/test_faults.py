@@ -39,8 +39,9 @@ def warm_cache_copy(folder: Path, without: tuple[str, ...] = ("cost_to_go",)) ->
 
 def run(args: list[str], cache: Path | None = None, **kwargs) -> subprocess.Popen:
     env = {**os.environ, **({"SAFEMOTION_CACHE": str(cache)} if cache else {})}
-    return subprocess.Popen(CLI + args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=ROOT, **kwargs)
+    return subprocess.Popen(
+        CLI + args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, **kwargs
+    )
 
 
 def test_two_builds_into_one_folder_take_turns_and_the_index_lists_both(hoap3, tmp_path):
@@ -62,8 +63,10 @@ def test_two_builds_into_one_folder_take_turns_and_the_index_lists_both(hoap3, t
 
 def test_a_killed_build_leaves_no_worker_and_resumes(hoap3, tmp_path):
     folder = tmp_path / "lib"
-    build = run(["library", "build", "-o", str(folder), "--steps", "R1-L1,L2-R1", "--workers", "2"],
-                start_new_session=True)
+    build = run(
+        ["library", "build", "-o", str(folder), "--steps", "R1-L1,L2-R1", "--workers", "2"],
+        start_new_session=True,
+    )
     parent = psutil.Process(build.pid)
     deadline = time.time() + 120
     while time.time() < deadline and len(parent.children()) < 2:
@@ -104,9 +107,15 @@ def test_an_unreadable_cost_to_go_entry_is_rebuilt_with_one_warning(tmp_path, ca
         warnings.showwarning = warnings._showwarning_orig
         assert main(["walk", str(SCENE), "-o", str(tmp_path / "b"), "--no-report"]) == 0
     lines = [line for line in capsys.readouterr().err.splitlines() if "cache entry" in line]
-    assert len(lines) == 1 and lines[0].startswith("warning: cost-to-go cache entry") and "rebuilding" in lines[0]
-    assert json.loads((tmp_path / "a" / "footsteps.json").read_text())["steps"] == \
-        json.loads((tmp_path / "b" / "footsteps.json").read_text())["steps"]
+    assert (
+        len(lines) == 1
+        and lines[0].startswith("warning: cost-to-go cache entry")
+        and "rebuilding" in lines[0]
+    )
+    assert (
+        json.loads((tmp_path / "a" / "footsteps.json").read_text())["steps"]
+        == json.loads((tmp_path / "b" / "footsteps.json").read_text())["steps"]
+    )
 
 
 def test_a_truncated_compiled_model_is_rebuilt_with_one_warning(tmp_path, monkeypatch):
@@ -128,8 +137,9 @@ def tiny_disk(tmp_path):
     output's monkeypatched write failures are tested in test_fuzz_inputs.py)."""
     where = tmp_path / "disk"
     where.mkdir()
-    result = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(where)], capture_output=True,
-                            text=True)
+    result = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(where)], capture_output=True, text=True
+    )
     if result.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
     yield where
@@ -137,9 +147,9 @@ def tiny_disk(tmp_path):
 
 
 def test_a_full_disk_leaves_nothing_behind(hoap3, tmp_path, tiny_disk, capsys):
+    from safemotion.trajectory.motion import rest_motion
     from test_certify import standing
 
-    from safemotion.trajectory.motion import rest_motion
     motion = rest_motion(hoap3, "right", 1.0, posture=standing())
     (tiny_disk / "ballast").write_bytes(b"\0" * 700_000)  # what is left cannot hold the report
     path = motion.save(tmp_path / "m.json")
@@ -165,6 +175,7 @@ def test_interrupting_a_pool_stops_its_workers():
     """Ctrl-C (or any error) in the caller terminates the pool's workers at once; the jobs are lost, the
     build resumes from its files."""
     from safemotion.library.executor import run_jobs
+
     gen = run_jobs(time.sleep, [0.0, 30.0, 30.0, 30.0], workers=2)
     before = set(psutil.Process().children())
     start = time.time()
@@ -179,24 +190,32 @@ def test_interrupting_a_pool_stops_its_workers():
 def test_a_cache_warning_is_one_line(capsys):
     import safemotion.cli.app as cli
     from safemotion.errors import CacheWarning as Warned
+
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         warnings.showwarning = warnings._showwarning_orig  # what a plain run has (pytest records instead)
         cli.warnings_in_one_line()
-        warnings.warn("cost-to-go cache entry X could not be loaded (truncated); rebuilding it", Warned)
-    assert capsys.readouterr().err == "warning: cost-to-go cache entry X could not be loaded (truncated); rebuilding it\n"
+        warnings.warn(
+            "cost-to-go cache entry X could not be loaded (truncated); rebuilding it", Warned, stacklevel=1
+        )
+    assert (
+        capsys.readouterr().err
+        == "warning: cost-to-go cache entry X could not be loaded (truncated); rebuilding it\n"
+    )
 
 
 def test_two_cold_verifies_on_one_empty_cache(hoap3, tmp_path):
     """Both compile the interval interpreter into the same empty cache at once (unique temporary names, an
     atomic rename): both certify, and the cache holds one whole library and no temporary file."""
+    from safemotion.trajectory.motion import rest_motion
     from test_certify import standing
 
-    from safemotion.trajectory.motion import rest_motion
     path = rest_motion(hoap3, "right", 1.0, posture=standing()).save(tmp_path / "still.json")
     cache = tmp_path / "empty-cache"
     procs = [run(["verify", str(path)], cache) for _ in range(2)]
     for p in procs:
         out, err = p.communicate(timeout=600)
         assert p.returncode == 0 and "CERTIFIED" in out, err[-2000:]
-    assert list(cache.glob("interval_interpreter_*.so")) and not [p for p in cache.iterdir() if ".tmp" in p.name]
+    assert list(cache.glob("interval_interpreter_*.so")) and not [
+        p for p in cache.iterdir() if ".tmp" in p.name
+    ]

@@ -47,24 +47,56 @@ def files(tmp_path_factory, hoap3) -> dict:
     rest_motion(hoap3, "right", 0.6).save(root / "motion.json")
     motion = read_document(root / "motion.json", "motion")
     portable = {k: motion[k] for k in ("robot", "support", "joints", "splines")}
-    robot = {"name": "hoap3", "mu": 0.5, "dq_max": 6.0, "tau_max": {j: 3.0 for j in hoap3.leg_joints},
-             "soles": {f: {"frame": s["frame"], "x": list(s["x"]), "y": list(s["y"])} for f, s in hoap3.soles.items()},
-             "fixed_joints": {"head_pan": 0.0}}
+    robot = {
+        "name": "hoap3",
+        "mu": 0.5,
+        "dq_max": 6.0,
+        "tau_max": {j: 3.0 for j in hoap3.leg_joints},
+        "soles": {
+            f: {"frame": s["frame"], "x": list(s["x"]), "y": list(s["y"])} for f, s in hoap3.soles.items()
+        },
+        "fixed_joints": {"head_pan": 0.0},
+    }
     atlas = read_document(DATA / "kick_atlas_hoap3.json", "kick_atlas")
     atlas = {**atlas, "entries": atlas["entries"][:2], "coverage": None}  # small: read fast
     library = root / "library"
     shutil.copytree(DATA / "step_library_hoap3", library)
-    return {"root": root, "motion": motion, "portable": portable, "robot": robot,
-            "scene": read_document(EXAMPLES / "scene_obstacles.json", "scene"), "atlas": atlas,
-            "index": read_document(library / "index.json", "library"), "library": library}
+    return {
+        "root": root,
+        "motion": motion,
+        "portable": portable,
+        "robot": robot,
+        "scene": read_document(EXAMPLES / "scene_obstacles.json", "scene"),
+        "atlas": atlas,
+        "index": read_document(library / "index.json", "library"),
+        "library": library,
+    }
 
 
 # ------------------------------------------------------------------ mutations
 
 DEEP = "__deep__"  # replaced, in the written text, by JSON nested 100 000 deep
 NOT_FINITE = {"__nan__": "NaN", "__inf__": "Infinity", "__big__": "1" + "0" * 400, "__bigf__": "1e400"}
-VALUES = [None, True, "x", "0.2", "", -1, 0, 1e308, -1e308, 1e-320, 2**70, [], {}, [1, "a"], {"extra": 1},
-          [[1, 2], [3]], DEEP, *NOT_FINITE]
+VALUES = [
+    None,
+    True,
+    "x",
+    "0.2",
+    "",
+    -1,
+    0,
+    1e308,
+    -1e308,
+    1e-320,
+    2**70,
+    [],
+    {},
+    [1, "a"],
+    {"extra": 1},
+    [[1, 2], [3]],
+    DEEP,
+    *NOT_FINITE,
+]
 
 
 def paths(doc, prefix=(), depth=0) -> list[tuple]:
@@ -121,8 +153,12 @@ def mutation(doc, only=lambda path: True):
     def made(t):
         note(f"mutation: {t[1]} at {t[0]} with {t[2]!r}")
         return mutate(doc, *t), t
-    return st.tuples(st.sampled_from(candidates), st.sampled_from(["replace", "delete", "wrap", "extra"]),
-                     st.sampled_from(VALUES)).map(made)
+
+    return st.tuples(
+        st.sampled_from(candidates),
+        st.sampled_from(["replace", "delete", "wrap", "extra"]),
+        st.sampled_from(VALUES),
+    ).map(made)
 
 
 def run(capsys, argv: list[str], out: Path | None = None, allowed=VERDICTS) -> tuple[int, str]:
@@ -135,13 +171,20 @@ def run(capsys, argv: list[str], out: Path | None = None, allowed=VERDICTS) -> t
         assert err.startswith("error:") or "\nerror:" in err, err
         if out is not None:
             assert not out.exists(), f"exit 3 but {out} was written"
-            assert not [p for p in out.parent.iterdir() if ".staging-" in p.name], "staging folder left behind"
+            assert not [p for p in out.parent.iterdir() if ".staging-" in p.name], (
+                "staging folder left behind"
+            )
     return code, err
 
 
 SCALE = float(os.environ.get("SAFEMOTION_FUZZ_SCALE", "1"))  # × the examples per test (e.g. 20 to explore)
-FUZZ = settings(max_examples=int(20 * SCALE), deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=int(20 * SCALE),
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 
 def fresh() -> Path:
@@ -158,8 +201,11 @@ def test_fuzz_robot_description(files, capsys, data):
     doc, what = data.draw(mutation(files["robot"]))
     tmp = fresh()
     motion = {**files["motion"], "robot": doc}
-    code, err = run(capsys, ["simulate", write(tmp / "m.json", motion), "-o", tmp / "out", "--hold-s", "0",
-                             "--timestep-ms", "1"], tmp / "out")
+    code, err = run(
+        capsys,
+        ["simulate", write(tmp / "m.json", motion), "-o", tmp / "out", "--hold-s", "0", "--timestep-ms", "1"],
+        tmp / "out",
+    )
     shutil.rmtree(tmp)
 
 
@@ -168,8 +214,11 @@ def test_fuzz_robot_description(files, capsys, data):
 def test_fuzz_motion_file_robot_fields(files, capsys, data):
     """A motion file's fields read outside `Motion.from_dict`: robot, fixed_joints, task.safety (verify)."""
     motion = {**files["motion"], "task": {"safety": {"tau": 0.1, "cop_m": 0.005}}}
-    doc, (path, how, _) = data.draw(mutation(motion, only=lambda p: p[:1] in (("robot",), ("fixed_joints",))
-                                             or p[:2] == ("task", "safety")))
+    doc, (path, how, _) = data.draw(
+        mutation(
+            motion, only=lambda p: p[:1] in (("robot",), ("fixed_joints",)) or p[:2] == ("task", "safety")
+        )
+    )
     assume(not (path == ("robot",) and how == "delete"))  # a missing robot: Motion.from_dict's (motion.py)
     tmp = fresh()
     run(capsys, ["verify", write(tmp / "m.json", doc)], allowed=VERDICTS | {2})
@@ -213,8 +262,24 @@ def test_fuzz_kick_atlas(files, capsys, data):
     doc, what = data.draw(mutation(files["atlas"], only=lambda p: "history" not in p))
     e = files["atlas"]["entries"][0]
     tmp = fresh()
-    run(capsys, ["kick", "replan", "--atlas", write(tmp / "atlas.json", doc), "--x-cm", e["x_m"] * 100,
-                 "--h-cm", e["h_m"] * 100, "--fast-only", "--no-report", "-o", tmp / "out"], tmp / "out")
+    run(
+        capsys,
+        [
+            "kick",
+            "replan",
+            "--atlas",
+            write(tmp / "atlas.json", doc),
+            "--x-cm",
+            e["x_m"] * 100,
+            "--h-cm",
+            e["h_m"] * 100,
+            "--fast-only",
+            "--no-report",
+            "-o",
+            tmp / "out",
+        ],
+        tmp / "out",
+    )
     shutil.rmtree(tmp)
 
 
@@ -241,7 +306,10 @@ ROBOT_CASES = [  # (robot description change, words the message must contain)
     ({"fixed_joints": {"head_pan": "x"}}, "head_pan"),
     ({"fixed_joints": [1, 2]}, "fixed_joints"),
     ({"soles": {"right": 5, "left": 5}}, "soles['right']"),
-    ({"soles": {"right": {"frame": "r_sole", "x": [0.1, 0.2], "y": [-0.04, 0.03]}, "left": {}}}, "sole 'right' x"),
+    (
+        {"soles": {"right": {"frame": "r_sole", "x": [0.1, 0.2], "y": [-0.04, 0.03]}, "left": {}}},
+        "sole 'right' x",
+    ),
     ({"soles": [1]}, "soles"),
     ({"leg_joints": "abc"}, "leg_joints"),
 ]
@@ -254,40 +322,53 @@ def test_bad_robot_description_named(files, capsys, tmp_path, change, words):
     assert words in err, err
 
 
-@pytest.mark.parametrize("change,words", [
-    ({"fixed_joints": {"head_pan": "x"}}, "head_pan"),
-    ({"task": {"safety": {"tau": "x"}}}, "safety tau"),
-    ({"task": {"safety": {"tau": "0.1"}}}, "safety tau"),
-    ({"task": {"safety": [1]}}, "safety must be an object"),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        ({"fixed_joints": {"head_pan": "x"}}, "head_pan"),
+        ({"task": {"safety": {"tau": "x"}}}, "safety tau"),
+        ({"task": {"safety": {"tau": "0.1"}}}, "safety tau"),
+        ({"task": {"safety": [1]}}, "safety must be an object"),
+    ],
+)
 def test_bad_motion_file_fields_named(files, capsys, tmp_path, change, words):
-    code, err = run(capsys, ["verify", write(tmp_path / "m.json", _motion_with(files, **change))], allowed={3})
+    code, err = run(
+        capsys, ["verify", write(tmp_path / "m.json", _motion_with(files, **change))], allowed={3}
+    )
     assert words in err, err
 
 
-@pytest.mark.parametrize("change,words", [
-    ({"duration": "1.0"}, "duration"),
-    ({"support": ...}, "support"),
-    ({"robot": ...}, "robot"),
-    ({"task": [1, 2]}, "task"),
-    ({"parametrisation": {"coefficients": [[0.0] * 5] * 11 + [[0.0] * 4]}}, "equal-length rows"),
-    ({"parametrisation": {"coefficients": [["0.1"] * 5] * 12}}, "numbers"),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        ({"duration": "1.0"}, "duration"),
+        ({"support": ...}, "support"),
+        ({"robot": ...}, "robot"),
+        ({"task": [1, 2]}, "task"),
+        ({"parametrisation": {"coefficients": [[0.0] * 5] * 11 + [[0.0] * 4]}}, "equal-length rows"),
+        ({"parametrisation": {"coefficients": [["0.1"] * 5] * 12}}, "numbers"),
+    ],
+)
 def test_bad_motion_fields_owned_by_motion_from_dict(files, capsys, tmp_path, change, words):
-    code, err = run(capsys, ["verify", write(tmp_path / "m.json", _motion_with(files, **change))], allowed={3})
+    code, err = run(
+        capsys, ["verify", write(tmp_path / "m.json", _motion_with(files, **change))], allowed={3}
+    )
     assert words in err, err
 
 
-@pytest.mark.parametrize("text,words", [
-    (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
-    (b'{"duration": 1' + b"0" * 400 + b"}", "401 digits"),
-    (b'{"duration": 1e400}', "float range"),
-    (b'{"duration": NaN}', "NaN"),
-    (b'{"duration": -Infinity}', "Infinity"),
-    (b"[1, 2]", "JSON object"),
-    (b'\xff\xfe{"a": 1}', "cannot read JSON"),
-    (b'{"a": ', "cannot read JSON"),
-])
+@pytest.mark.parametrize(
+    "text,words",
+    [
+        (b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
+        (b'{"duration": 1' + b"0" * 400 + b"}", "401 digits"),
+        (b'{"duration": 1e400}', "float range"),
+        (b'{"duration": NaN}', "NaN"),
+        (b'{"duration": -Infinity}', "Infinity"),
+        (b"[1, 2]", "JSON object"),
+        (b'\xff\xfe{"a": 1}', "cannot read JSON"),
+        (b'{"a": ', "cannot read JSON"),
+    ],
+)
 def test_unreadable_json_named(capsys, tmp_path, text, words):
     (tmp_path / "m.json").write_bytes(text)
     code, err = run(capsys, ["verify", tmp_path / "m.json"], allowed={3})
@@ -300,61 +381,97 @@ def _spline(files, **change):
     return d
 
 
-@pytest.mark.parametrize("make,words", [
-    (lambda f: _spline(f, knots=[0.0] * 4 + [i / 20_000 for i in range(1, 20_000)] + [1.0] * 4), "at most 1000"),
-    (lambda f: _spline(f, coefficients=["0.2"] * 9), "coefficients[0] must be a finite number"),
-    (lambda f: _spline(f, knots="abc"), "knots must be a list"),
-    (lambda f: _spline(f, degree=40), "degree"),
-    (lambda f: {**f["portable"], "duration": "0.6"}, "duration"),
-    (lambda f: {**f["portable"], "joints": "abc"}, "joints"),
-])
+@pytest.mark.parametrize(
+    "make,words",
+    [
+        (
+            lambda f: _spline(f, knots=[0.0] * 4 + [i / 20_000 for i in range(1, 20_000)] + [1.0] * 4),
+            "at most 1000",
+        ),
+        (lambda f: _spline(f, coefficients=["0.2"] * 9), "coefficients[0] must be a finite number"),
+        (lambda f: _spline(f, knots="abc"), "knots must be a list"),
+        (lambda f: _spline(f, degree=40), "degree"),
+        (lambda f: {**f["portable"], "duration": "0.6"}, "duration"),
+        (lambda f: {**f["portable"], "joints": "abc"}, "joints"),
+    ],
+)
 def test_bad_portable_splines_named(files, capsys, tmp_path, make, words):
     code, err = run(capsys, ["verify", write(tmp_path / "m.json", make(files))], allowed={3})
     assert words in err, err
 
 
-@pytest.mark.parametrize("change,words", [
-    ({"obstacles": 5}, "'obstacles' must be a list"),
-    ({"obstacles": None}, "'obstacles' must be a list"),
-    ({"obstacles": [{"x": 0.0, "y": 9.0, "length": 0.01, "width": 0.01}] * 100_000}, "at most 1000"),
-    ({"obstacles": [{"x": "0.2", "y": 0.0, "length": 0.1, "width": 0.1}]}, "obstacles[0].x"),
-    ({"robot": 5}, "'robot'"),
-    ({"goal": None, "target": {"path": [["0", 1, 2]]}}, "target.path"),
-    ({"goal": None, "target": 5}, "'target' must be an object"),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        ({"obstacles": 5}, "'obstacles' must be a list"),
+        ({"obstacles": None}, "'obstacles' must be a list"),
+        ({"obstacles": [{"x": 0.0, "y": 9.0, "length": 0.01, "width": 0.01}] * 100_000}, "at most 1000"),
+        ({"obstacles": [{"x": "0.2", "y": 0.0, "length": 0.1, "width": 0.1}]}, "obstacles[0].x"),
+        ({"robot": 5}, "'robot'"),
+        ({"goal": None, "target": {"path": [["0", 1, 2]]}}, "target.path"),
+        ({"goal": None, "target": 5}, "'target' must be an object"),
+    ],
+)
 def test_bad_scene_named(files, capsys, tmp_path, change, words):
     scene = {**files["scene"], **change}
     if scene.get("goal") is None:
         scene.pop("goal", None)
     out = tmp_path / "out"
-    code, err = run(capsys, ["walk", write(tmp_path / "s.json", scene), "-o", out, "--no-report"], out, allowed={3})
+    code, err = run(
+        capsys, ["walk", write(tmp_path / "s.json", scene), "-o", out, "--no-report"], out, allowed={3}
+    )
     assert words in err, err
 
 
-@pytest.mark.parametrize("change,words", [
-    (lambda a: a.pop("entries"), "entries is None"),
-    (lambda a: a["entries"][0]["box"].update(indices=[0, 1, 10_000]), "indices"),
-    (lambda a: a["entries"][0]["box"].update(indices=[-1]), "indices"),
-    (lambda a: a["entries"][0].update(x_m="0.01"), "entries[0].x_m"),
-    (lambda a: a.update(duration_s="1.5"), "duration_s"),
-    (lambda a: a.update(coverage={"x_m": [0, 1], "h_m": [0, 1], "box": [[5]], "bound_m": [[0.0]]}), "coverage.box"),
-    (lambda a: a.update(coverage={"x_m": 3}), "coverage.x_m"),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        (lambda a: a.pop("entries"), "entries is None"),
+        (lambda a: a["entries"][0]["box"].update(indices=[0, 1, 10_000]), "indices"),
+        (lambda a: a["entries"][0]["box"].update(indices=[-1]), "indices"),
+        (lambda a: a["entries"][0].update(x_m="0.01"), "entries[0].x_m"),
+        (lambda a: a.update(duration_s="1.5"), "duration_s"),
+        (
+            lambda a: a.update(coverage={"x_m": [0, 1], "h_m": [0, 1], "box": [[5]], "bound_m": [[0.0]]}),
+            "coverage.box",
+        ),
+        (lambda a: a.update(coverage={"x_m": 3}), "coverage.x_m"),
+    ],
+)
 def test_bad_atlas_named(files, capsys, tmp_path, change, words):
     atlas = copy.deepcopy(files["atlas"])
     change(atlas)
     out = tmp_path / "out"
-    code, err = run(capsys, ["kick", "replan", "--atlas", write(tmp_path / "a.json", atlas), "--x-cm", "1",
-                             "--h-cm", "3", "--fast-only", "-o", out], out, allowed={3})
+    code, err = run(
+        capsys,
+        [
+            "kick",
+            "replan",
+            "--atlas",
+            write(tmp_path / "a.json", atlas),
+            "--x-cm",
+            "1",
+            "--h-cm",
+            "3",
+            "--fast-only",
+            "-o",
+            out,
+        ],
+        out,
+        allowed={3},
+    )
     assert words in err, err
 
 
-@pytest.mark.parametrize("change,words", [
-    (lambda i: i.update(steps=[1, 2]), "steps is [1, 2]"),
-    (lambda i: next(iter(i["steps"].values())).pop("from"), ".from is None"),
-    (lambda i: next(iter(i["steps"].values())).update(duration_s="1"), ".duration_s"),
-    (lambda i: i.update(robot=5), "robot is 5"),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        (lambda i: i.update(steps=[1, 2]), "steps is [1, 2]"),
+        (lambda i: next(iter(i["steps"].values())).pop("from"), ".from is None"),
+        (lambda i: next(iter(i["steps"].values())).update(duration_s="1"), ".duration_s"),
+        (lambda i: i.update(robot=5), "robot is 5"),
+    ],
+)
 def test_bad_library_index_named(files, capsys, tmp_path, change, words):
     index = copy.deepcopy(files["index"])
     change(index)
@@ -413,8 +530,11 @@ COMMANDS_WITH_OUTPUT = [
 @pytest.mark.parametrize("where", ["file", "under a file", "uncreatable"])
 def test_bad_output_refused_before_any_work(files, capsys, tmp_path, command, where):
     (tmp_path / "a_file").write_text("keep")
-    out = {"file": tmp_path / "a_file", "under a file": tmp_path / "a_file" / "sub",
-           "uncreatable": Path("/proc/no/such/folder")}[where]
+    out = {
+        "file": tmp_path / "a_file",
+        "under a file": tmp_path / "a_file" / "sub",
+        "uncreatable": Path("/proc/no/such/folder"),
+    }[where]
     code, err = run(capsys, command(files, out), allowed={3})
     assert str(out if where != "under a file" else out) in err or "a_file" in err, err
     assert (tmp_path / "a_file").read_text() == "keep"
@@ -426,6 +546,7 @@ def test_output_is_all_or_nothing(files, capsys, tmp_path, monkeypatch):
 
     def broken(*a, **k):
         raise OSError(28, "No space left on device", str(k.get("path", "simulation.png")))
+
     monkeypatch.setattr(sim_report, "plot_simulation", broken)
     out = tmp_path / "out"
     argv = ["simulate", files["root"] / "motion.json", "-o", out, "--hold-s", "0", "--timestep-ms", "1"]
@@ -434,7 +555,9 @@ def test_output_is_all_or_nothing(files, capsys, tmp_path, monkeypatch):
     out.mkdir()
     (out / "simulation.json").write_text("old")
     code, err = run(capsys, argv, allowed={3})
-    assert (out / "simulation.json").read_text() == "old" and sorted(p.name for p in out.iterdir()) == ["simulation.json"]
+    assert (out / "simulation.json").read_text() == "old" and sorted(p.name for p in out.iterdir()) == [
+        "simulation.json"
+    ]
     assert not [p for p in tmp_path.iterdir() if ".staging-" in p.name]
     monkeypatch.undo()
     code, err = run(capsys, argv, allowed={0, 1})
@@ -447,9 +570,21 @@ def test_keyboard_interrupt_leaves_nothing(files, capsys, tmp_path, monkeypatch)
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(sim_report, "plot_simulation", interrupted)
     out = tmp_path / "out"
-    code = main(["simulate", str(files["root"] / "motion.json"), "-o", str(out), "--hold-s", "0", "--timestep-ms", "1"])
+    code = main(
+        [
+            "simulate",
+            str(files["root"] / "motion.json"),
+            "-o",
+            str(out),
+            "--hold-s",
+            "0",
+            "--timestep-ms",
+            "1",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 130 and err.strip().startswith("error: interrupted") and len(err.strip().splitlines()) == 1
     assert not out.exists() and not [p for p in tmp_path.iterdir() if ".staging-" in p.name]
@@ -461,11 +596,13 @@ def test_internal_error_is_one_line_exit_70(capsys, monkeypatch, files):
 
     def bug(args):
         raise ZeroDivisionError("division by zero\nsecond line")
+
     monkeypatch.setattr(safemotion.cli.model, "run", bug)
     code = cli.main(["model"])
     err = capsys.readouterr().err
-    assert code == 70 and err == ("error: internal error (a bug — please report it): ZeroDivisionError: division by "
-                                  "zero second line\n")
+    assert code == 70 and err == (
+        "error: internal error (a bug — please report it): ZeroDivisionError: division by zero second line\n"
+    )
     monkeypatch.setenv("SAFEMOTION_DEBUG", "1")
     assert cli.main(["model"]) == 70 and "Traceback" in capsys.readouterr().err
 
@@ -475,24 +612,33 @@ def test_replay_steps_and_tree_depth_limits(files, capsys, hoap3):
     from safemotion.simulate.mjcf import PhysicsOptions
     from safemotion.simulate.replay import MAX_STEPS, Replay
     from safemotion.trajectory.motion import Motion
+
     motion = Motion.load(files["root"] / "motion.json")
     with pytest.raises(InvalidInput, match=f"at most {MAX_STEPS}"):
         Replay(hoap3, PhysicsOptions(timestep_s=1e-5)).run(motion, hold_s=59.0)
     with pytest.raises(InvalidInput, match="timestep_s"):
         PhysicsOptions(timestep_s=1e-10)
     from safemotion.navigate.footsteps import MAX_TREE_DEPTH, tree_search
+
     with pytest.raises(InvalidInput, match="depth"):
         tree_search(None, None, depth=MAX_TREE_DEPTH + 1)
     from safemotion.trajectory.bspline import SplineBasis
+
     with pytest.raises(InvalidInput, match="Ns"):
         SplineBasis(200)
 
 
 URDF_CASES = [  # (change of the HOAP-3 URDF text, words of the InvalidModel)
-    (lambda t: __import__("re").sub(r"<inertial>.*?</inertial>", "", t, flags=__import__("re").S), "total mass 0"),
+    (
+        lambda t: __import__("re").sub(r"<inertial>.*?</inertial>", "", t, flags=__import__("re").S),
+        "total mass 0",
+    ),
     (lambda t: t.replace('<mass value="', '<mass value="-', 1), "mass is '-"),
     (lambda t: __import__("re").sub(r'ixx="[^"]*"', 'ixx="nan"', t, count=1), "ixx is 'nan'"),
-    (lambda t: __import__("re").sub(r'<mass value="[^"]*"', '<mass value="abc"', t, count=1), "mass is 'abc'"),
+    (
+        lambda t: __import__("re").sub(r'<mass value="[^"]*"', '<mass value="abc"', t, count=1),
+        "mass is 'abc'",
+    ),
 ]
 
 
@@ -501,6 +647,7 @@ def test_urdf_physical_sanity(tmp_path, change, words):
     from safemotion.errors import InvalidModel
     from safemotion.robot.load import load_robot
     from safemotion.robot.registry import bundled
+
     spec = bundled("hoap3")
     (tmp_path / "r.urdf").write_text(change(spec.urdf.read_text()))
     with pytest.raises(InvalidModel, match=__import__("re").escape(words)):
@@ -510,6 +657,7 @@ def test_urdf_physical_sanity(tmp_path, change, words):
 def test_staged_output_all_or_nothing_nested_and_final(tmp_path):
     from safemotion.errors import InvalidInput
     from safemotion.output import final, staged
+
     target = tmp_path / "new" / "deeper"
     with pytest.raises(RuntimeError):
         with staged(target) as out:
@@ -538,6 +686,7 @@ def test_an_atlas_with_an_infinite_coverage_cell_is_refused_by_name():
 
     from safemotion.errors import InvalidInput
     from safemotion.replan.kick import Atlas, default_atlas_path
+
     d = json.loads(default_atlas_path().read_text())
     d["coverage"]["box"][0][0] = float("inf")
     with pytest.raises(InvalidInput, match=r"coverage is malformed \(OverflowError"):

@@ -19,18 +19,28 @@ def test_no_private_name_is_imported_from_another_module():
     for path in modules():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("safemotion"):
-                found += [f"{path.relative_to(PACKAGE)}: from {node.module} import {a.name}"
-                          for a in node.names if a.name.startswith("_")]
+                found += [
+                    f"{path.relative_to(PACKAGE)}: from {node.module} import {a.name}"
+                    for a in node.names
+                    if a.name.startswith("_")
+                ]
     assert not found, "\n".join(found)
 
 
 def code_lines(node: ast.FunctionDef, lines: list[str]) -> int:
     first = node.body[0]
     doc = set()
-    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+    if (
+        isinstance(first, ast.Expr)
+        and isinstance(first.value, ast.Constant)
+        and isinstance(first.value.value, str)
+    ):
         doc = set(range(first.lineno, first.end_lineno + 1))
-    return sum(1 for i in range(node.lineno, node.end_lineno + 1)
-               if i not in doc and lines[i - 1].strip() and not lines[i - 1].strip().startswith("#"))
+    return sum(
+        1
+        for i in range(node.lineno, node.end_lineno + 1)
+        if i not in doc and lines[i - 1].strip() and not lines[i - 1].strip().startswith("#")
+    )
 
 
 def test_no_function_is_longer_than_60_lines_of_code():

@@ -24,9 +24,9 @@ F4_RATE = ca.Function("f4_rate", [t], [F1 - F2, ca.jacobian(F1 - F2, t)])
 
 def test_thesis_worked_example():
     tape = IntervalTape.of(F4)
-    (lo, hi), = tape((np.array([0.0]), np.array([1.0])))
+    ((lo, hi),) = tape((np.array([0.0]), np.array([1.0])))
     assert lo[0, 0] == pytest.approx(1) and hi[0, 0] == pytest.approx(6)  # natural: [1, 6]
-    (lo, hi), = tape((np.array([[0.0, 0.5]]), np.array([[0.5, 1.0]])))  # one bisection
+    ((lo, hi),) = tape((np.array([[0.0, 0.5]]), np.array([[0.5, 1.0]])))  # one bisection
     assert lo.min() == pytest.approx(2) and hi.max() == pytest.approx(5)  # [2, 5]
     rate = IntervalTape.of(F4_RATE)
     (_, _), (d_lo, d_hi) = rate((np.array([0.0]), np.array([1.0])))
@@ -55,8 +55,19 @@ def test_rounding_of_correctly_rounded_ops_contains_exact():
     assert exact(lo[0]) ** 2 <= 2 <= exact(hi[0]) ** 2
 
 
-@pytest.mark.parametrize("name, x", [("sin", 1e-300), ("sin", 1.0), ("cos", 1e-8), ("cos", 1.5707963267948966),
-                                     ("exp", 0.1), ("log", 3.0), ("tan", 1.5), ("sin", 3.141592653589793)])
+@pytest.mark.parametrize(
+    "name, x",
+    [
+        ("sin", 1e-300),
+        ("sin", 1.0),
+        ("cos", 1e-8),
+        ("cos", 1.5707963267948966),
+        ("exp", 0.1),
+        ("log", 3.0),
+        ("tan", 1.5),
+        ("sin", 3.141592653589793),
+    ],
+)
 def test_libm_enclosures_contain_exact(name, x):
     mpmath.mp.prec = 200
     lo, hi = getattr(ia, name)(*ia.point([x]))
@@ -89,7 +100,7 @@ def test_unsupported_operation_refused():
 def test_if_else_hulls_undecided_branches():
     x = ca.SX.sym("x")
     f = IntervalTape.of(ca.Function("f", [x], [ca.if_else(x < 0, -1 - x**2, 2 + x)]))
-    (lo, hi), = f((np.array([[-1.0, 0.5, -0.5]]), np.array([[-0.5, 1.0, 0.5]])))
+    ((lo, hi),) = f((np.array([[-1.0, 0.5, -0.5]]), np.array([[-0.5, 1.0, 0.5]])))
     assert lo[0, 0] <= -2 and hi[0, 0] >= -1.25 and hi[0, 0] < 0  # decided: true branch only
     assert lo[0, 1] >= 2.5 - 1e-12  # decided: false branch only
     assert lo[0, 2] <= -1.25 and hi[0, 2] >= 2.5  # undecided: both branches
@@ -97,14 +108,39 @@ def test_if_else_hulls_undecided_branches():
 
 # Random expressions over every supported operation, evaluated on random boxes; sampled points
 # must fall inside the enclosure.
-UNARY = [ca.sin, ca.cos, ca.exp, lambda a: ca.log(1 + a**2), ca.fabs, lambda a: a**2, lambda a: -a,
-         lambda a: ca.sqrt(ca.fabs(a)), lambda a: a**3, lambda a: 2 * a, lambda a: ca.tan(a / 4),
-         lambda a: 1 / (2 + a**2), lambda a: a**4, lambda a: ca.fabs(a) ** 1.5,
-         lambda a: (1 + a**2) ** ca.fmin(a, 1.0), lambda a: a ** -3]
-BINARY = [lambda a, b: a + b, lambda a, b: a - b, lambda a, b: a * b, lambda a, b: a / (1.5 + b**2),
-          ca.fmin, ca.fmax, lambda a, b: ca.if_else(a < b, a * b, a - b), lambda a, b: ca.if_else(a <= b, a, b),
-          lambda a, b: ca.logic_and(a > 0, b > 0) * a, lambda a, b: ca.logic_or(a > 0, b > 0) + b,
-          lambda a, b: (a == b) + a, lambda a, b: (a != b) * b, lambda a, b: ca.logic_not(a > b) * a]
+UNARY = [
+    ca.sin,
+    ca.cos,
+    ca.exp,
+    lambda a: ca.log(1 + a**2),
+    ca.fabs,
+    lambda a: a**2,
+    lambda a: -a,
+    lambda a: ca.sqrt(ca.fabs(a)),
+    lambda a: a**3,
+    lambda a: 2 * a,
+    lambda a: ca.tan(a / 4),
+    lambda a: 1 / (2 + a**2),
+    lambda a: a**4,
+    lambda a: ca.fabs(a) ** 1.5,
+    lambda a: (1 + a**2) ** ca.fmin(a, 1.0),
+    lambda a: a**-3,
+]
+BINARY = [
+    lambda a, b: a + b,
+    lambda a, b: a - b,
+    lambda a, b: a * b,
+    lambda a, b: a / (1.5 + b**2),
+    ca.fmin,
+    ca.fmax,
+    lambda a, b: ca.if_else(a < b, a * b, a - b),
+    lambda a, b: ca.if_else(a <= b, a, b),
+    lambda a, b: ca.logic_and(a > 0, b > 0) * a,
+    lambda a, b: ca.logic_or(a > 0, b > 0) + b,
+    lambda a, b: (a == b) + a,
+    lambda a, b: (a != b) * b,
+    lambda a, b: ca.logic_not(a > b) * a,
+]
 X = ca.SX.sym("x", 2)
 
 
@@ -115,7 +151,9 @@ def expressions(draw, depth=4):
         return leaves[draw(st.integers(0, 2))]
     if draw(st.booleans()):
         return UNARY[draw(st.integers(0, len(UNARY) - 1))](draw(expressions(depth - 1)))
-    return BINARY[draw(st.integers(0, len(BINARY) - 1))](draw(expressions(depth - 1)), draw(expressions(depth - 1)))
+    return BINARY[draw(st.integers(0, len(BINARY) - 1))](
+        draw(expressions(depth - 1)), draw(expressions(depth - 1))
+    )
 
 
 boxes = st.tuples(st.sampled_from([1e-300, 1e-8, 0.01, 1.0, 5.0, 0.0]), st.floats(-4, 4), st.floats(-4, 4))
@@ -128,7 +166,7 @@ def test_random_expressions_are_enclosed(expr, box0, box1):
     tape = IntervalTape.of(f)
     lo = np.array([box0[1], box1[1]])
     hi = lo + np.array([box0[0], box1[0]])
-    (elo, ehi), = tape((lo, hi))
+    ((elo, ehi),) = tape((lo, hi))
     rng = np.random.default_rng(0)
     pts = rng.uniform(lo, hi, (10_000, 2)).T
     pts[:, :4] = np.array([[lo[0], hi[0], lo[0], hi[0]], [lo[1], hi[1], hi[1], lo[1]]])
@@ -157,7 +195,10 @@ def test_mean_value_and_branch_and_bound_on_a_wiggle():
         assert res.argmax_lo[0, grp] <= res.at[0, grp] + 1e-3
     (gm, _), (d_lo, d_hi) = f(np.array([1.0]))[0], f((np.array([0.9]), np.array([1.1])))[1]
     mv_lo, mv_hi = mean_value((gm, gm), (d_lo, d_hi), np.array([0.9]), np.array([1.1]))
-    vals = np.sin(5 * np.linspace(0.9, 1.1, 1001)) * np.linspace(0.9, 1.1, 1001) - 0.3 * np.linspace(0.9, 1.1, 1001) ** 2
+    vals = (
+        np.sin(5 * np.linspace(0.9, 1.1, 1001)) * np.linspace(0.9, 1.1, 1001)
+        - 0.3 * np.linspace(0.9, 1.1, 1001) ** 2
+    )
     assert mv_lo[0, 0] <= vals.min() and vals.max() <= mv_hi[0, 0]
 
 
@@ -170,6 +211,7 @@ def test_endpoint_upper_bounds_its_formula_computed_exactly():
     (`interval.native`), against the same formula in exact rational arithmetic on 2,000 random cases of
     each sign pattern of [D̲, D̄]."""
     from fractions import Fraction as Q
+
     from safemotion.interval import native
     from safemotion.interval.enclose import endpoint_upper as numpy_endpoint_upper
 
@@ -183,9 +225,15 @@ def test_endpoint_upper_bounds_its_formula_computed_exactly():
     n = 2000
     a = rng.uniform(-2, 2, n)
     b = a + 10.0 ** rng.uniform(-9, 0, n)
-    ga, gb = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n), rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n)
-    for d_lo, d_hi in ((-rng.uniform(0, 5, n), rng.uniform(0, 5, n)), (rng.uniform(0, 5, n), rng.uniform(5, 9, n)),
-                       (-rng.uniform(5, 9, n), -rng.uniform(0, 5, n))):
+    ga, gb = (
+        rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n),
+        rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n),
+    )
+    for d_lo, d_hi in (
+        (-rng.uniform(0, 5, n), rng.uniform(0, 5, n)),
+        (rng.uniform(0, 5, n), rng.uniform(5, 9, n)),
+        (-rng.uniform(5, 9, n), -rng.uniform(0, 5, n)),
+    ):
         got = endpoint_upper(ga, gb, d_lo, d_hi, a, b)
         for k in range(n):
             if d_hi[k] <= 0:
@@ -213,6 +261,7 @@ def test_taylor_upper_bounds_its_formula_computed_exactly():
     of the slopes and the curvature (vertex inside, before and beyond the box): never below it, and within
     rounding of it (from the end whose quadratic is lower)."""
     from fractions import Fraction as Q
+
     from safemotion.interval import native
     from safemotion.interval.enclose import taylor_upper
 
@@ -220,7 +269,10 @@ def test_taylor_upper_bounds_its_formula_computed_exactly():
     n = 2000
     a = rng.uniform(-2, 2, n)
     b = a + 10.0 ** rng.uniform(-9, 0, n)
-    ga, gb = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n), rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n)
+    ga, gb = (
+        rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n),
+        rng.normal(size=n) * 10.0 ** rng.uniform(-6, 2, n),
+    )
     for scale in (1e-3, 1.0, 1e3):
         da, db = rng.normal(size=n) * scale, rng.normal(size=n) * scale
         for c in (-rng.uniform(0, 9, n) * scale / (b - a), rng.uniform(0, 9, n) * scale, np.zeros(n)):
@@ -229,10 +281,14 @@ def test_taylor_upper_bounds_its_formula_computed_exactly():
             assert compiled is not None and np.array_equal(compiled[0], got)  # the same rounding
             for k in range(n):
                 w = Q(b[k]) - Q(a[k])
-                exact = min(_quadratic_sup_exact(Q(ga[k]), Q(da[k]), Q(c[k]), w),
-                            _quadratic_sup_exact(Q(gb[k]), -Q(db[k]), Q(c[k]), w))
+                exact = min(
+                    _quadratic_sup_exact(Q(ga[k]), Q(da[k]), Q(c[k]), w),
+                    _quadratic_sup_exact(Q(gb[k]), -Q(db[k]), Q(c[k]), w),
+                )
                 assert Q(got[k]) >= exact, k
-                size = abs(ga[k]) + abs(gb[k]) + (abs(da[k]) + abs(db[k])) * float(w) + abs(c[k]) * float(w) ** 2
+                size = (
+                    abs(ga[k]) + abs(gb[k]) + (abs(da[k]) + abs(db[k])) * float(w) + abs(c[k]) * float(w) ** 2
+                )
                 assert float(Q(got[k]) - exact) <= 1e-13 * (1 + size), k
     g, d = np.array([0.0, np.nan, 0.0]), np.array([np.inf, 0.0, 0.0])
     inf = taylor_upper(g, d, g, -d, np.array([0.0, 0.0, -np.inf]), np.zeros(3), np.ones(3))
@@ -261,6 +317,7 @@ def test_branch_and_bound_with_the_taylor_form_bounds_dense_samples(g, start, wi
     singular points included: every upper bound lies above 20,001 sampled values of its group, and the
     first-order bound on the same boxes is never needed for that."""
     from safemotion.interval.tape import is_smooth
+
     rate = ca.densify(ca.jacobian(g, t))
     f = ca.Function("g", [t], [g, rate, ca.densify(ca.jacobian(rate, t))])
     assume(is_smooth(f))  # CasADi may simplify, e.g. √(t·t) to |t|
@@ -272,8 +329,16 @@ def test_branch_and_bound_with_the_taylor_form_bounds_dense_samples(g, start, wi
         return (gl, gh, dl, dh, cl, ch), (pl, ph, pdl, pdh)
 
     edges = np.linspace(start, start + width, 5)
-    res = maximise(run, edges[:-1], edges[1:], np.zeros(4, int), np.array([0, 0, 1, 1]), 2, np.array([1e-6]),
-                   max_rounds=12)
+    res = maximise(
+        run,
+        edges[:-1],
+        edges[1:],
+        np.zeros(4, int),
+        np.array([0, 0, 1, 1]),
+        2,
+        np.array([1e-6]),
+        max_rounds=12,
+    )
     dense_t = np.linspace(start, start + width, 20001)
     with np.errstate(all="ignore"):
         dense = np.array(ca.Function("v", [t], [g])(dense_t[None, :])).ravel()
@@ -285,6 +350,7 @@ def test_branch_and_bound_with_the_taylor_form_bounds_dense_samples(g, start, wi
 
 def test_only_smooth_tapes_get_the_taylor_form():
     from safemotion.interval.tape import is_smooth
+
     smooth = [ca.sin(t) * t, t**2, 1 / t, ca.sqrt(t), t**-3]
     kinked = [ca.fmax(t, 0), ca.fabs(t), ca.if_else(t > 0, t, 0), t**2.5, t**t]
     assert all(is_smooth(ca.Function("f", [t], [e])) for e in smooth)

@@ -12,8 +12,13 @@ import pytest
 from scipy.interpolate import BSpline
 
 import safemotion as sm
-from safemotion.certify.constraints import (CHAIN_POSITION_M, CHAIN_ROTATION_RAD, DEFAULT_SAFETY, Safety,
-                                            constraint_expressions)
+from safemotion.certify.constraints import (
+    CHAIN_POSITION_M,
+    CHAIN_ROTATION_RAD,
+    DEFAULT_SAFETY,
+    Safety,
+    constraint_expressions,
+)
 from safemotion.cli import default_library_path
 from safemotion.errors import InvalidInput
 from safemotion.library.build import build_library
@@ -65,14 +70,19 @@ def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3, wo
             (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
             c = stance.com_m if loaded == "support" else P._rot_z(yaw)[:2, :2].T @ (stance.com_m - [x, y])
             m = P.COM_MARGIN_M - 1e-9
-            assert x0 + m <= c[0] <= x1 - m and y0 + m <= c[1] <= y1 - m  # the CoM well inside the loaded sole
+            assert (
+                x0 + m <= c[0] <= x1 - m and y0 + m <= c[1] <= y1 - m
+            )  # the CoM well inside the loaded sole
             tau = _static(hoap3, foot, q)["tau"]
-            assert np.isclose(stance.torque_ratio, np.max(np.abs(tau) / hoap3.limit_array("tau_max")), atol=1e-9)
+            assert np.isclose(
+                stance.torque_ratio, np.max(np.abs(tau) / hoap3.limit_array("tau_max")), atol=1e-9
+            )
             assert stance.torque_ratio < 1 - DEFAULT_SAFETY.tau  # room left under the planner's headroom
 
 
-def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_files(hoap3, library,
-                                                                                        workspace):
+def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_files(
+    hoap3, library, workspace
+):
     steps = certified_steps(library)
     assert len(steps) == 24
     checked = set()
@@ -84,8 +94,13 @@ def test_shipped_library_is_for_this_model_and_every_step_recertifies_from_its_f
             checked.add(path)
             motion = library.motion(name, part)
             assert motion.certified
-            cert = sm.certify(hoap3, motion, constraints=tuple(motion.task["continuous"]),
-                              safety=Safety.from_dict(motion.task["safety"]), workspace=workspace)
+            cert = sm.certify(
+                hoap3,
+                motion,
+                constraints=tuple(motion.task["continuous"]),
+                safety=Safety.from_dict(motion.task["safety"]),
+                workspace=workspace,
+            )
             assert cert.certified, (name, part, cert.violations()[:3])
 
 
@@ -100,8 +115,12 @@ def test_dense_samples_of_every_shipped_motion_meet_every_constraint(hoap3, libr
             ns = m.trajectory.coefficients.shape[1]
             model = model_for(hoap3, m.support, ns, m.task)
             x, t = ca.SX.sym("x", 12 * ns + 1), ca.SX.sym("t")
-            g, _ = constraint_expressions(model, model.trajectory_expressions(SplineBasis(ns), x, t),
-                                          tuple(m.task["continuous"]), Safety.from_dict(m.task["safety"]))
+            g, _ = constraint_expressions(
+                model,
+                model.trajectory_expressions(SplineBasis(ns), x, t),
+                tuple(m.task["continuous"]),
+                Safety.from_dict(m.task["safety"]),
+            )
             times = np.linspace(0.0, m.duration, 10_000)
             values = np.array(ca.Function("g", [x, t], [g]).map(times.size)(m.parameters, times[None, :]))
             assert values.max() <= 0, (name, part)
@@ -111,12 +130,14 @@ def test_the_arriving_foot_stays_put_during_every_transfer_by_pinocchio(hoap3, l
     pm = hoap3.pin_model
     data = pm.createData()
     transfers = {library.step(n)["transfer"]: n for n in certified_steps(library)}
-    for path, name in transfers.items():
+    for _path, name in transfers.items():
         m = library.motion(name, "transfer")
         target = np.asarray(m.task["chain_target"])
         times = np.linspace(0.0, m.duration, 10_000)
         splines = m.to_dict()["splines"]
-        qs = np.array([BSpline(np.array(s["knots"]), np.array(s["coefficients"]), 3)(times) for s in splines]).T
+        qs = np.array(
+            [BSpline(np.array(s["knots"]), np.array(s["coefficients"]), 3)(times) for s in splines]
+        ).T
         dep, arr = (pm.getFrameId(hoap3.sole_frame(f)) for f in (m.support, m.task["arriving"]))
         q = pin.neutral(pm)
         worst_p = worst_r = 0.0
@@ -167,13 +188,15 @@ def test_every_shipped_step_replays_in_physics_without_falling(hoap3, library):
 @pytest.mark.slow
 def test_dask_cluster_build_equals_the_serial_build_and_a_restart_redoes_nothing(hoap3, tmp_path):
     from dask.distributed import Client, LocalCluster
+
     steps = ["R4-L4"]
     serial = build_library(hoap3, tmp_path / "serial", steps, workers=1)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with Client(cluster) as client:
             events = []
-            parallel = build_library(hoap3, tmp_path / "dask", steps, scheduler=client.scheduler.address,
-                                     progress=events.append)
+            parallel = build_library(
+                hoap3, tmp_path / "dask", steps, scheduler=client.scheduler.address, progress=events.append
+            )
     assert events and events[-1]["done"] == events[-1]["total"] == 2
     for part in ("swing", "transfer"):
         a, b = serial.motion("R4-L4", part), parallel.motion("R4-L4", part)

@@ -27,7 +27,7 @@ def close_or_inside(native, walker, upper: bool) -> np.ndarray:
     return same_inf | ((native <= walker + tol) if upper else (native >= walker - tol))
 
 
-TINY = 2.0 ** -511  # the interpreter's flush threshold (`native.RUNTIME`)
+TINY = 2.0**-511  # the interpreter's flush threshold (`native.RUNTIME`)
 
 
 def _up_flushed(x, n=1):
@@ -57,14 +57,16 @@ def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, bo
     width = np.array([box0[0], box1[0]])
     lo = np.array([box0[1], box1[1]])[:, None] + np.array([[0.0, 0.3, -1.1], [0.0, -0.7, 0.4]])  # 3 boxes
     hi = lo + width[:, None]
-    (nl, nh), = tape((lo, hi))
+    ((nl, nh),) = tape((lo, hi))
     with walker_as_the_interpreter_rounds():
-        (wl, wh), = tape.walker()((lo, hi))
+        ((wl, wh),) = tape.walker()((lo, hi))
     assert np.all(close_or_inside(nl, wl, upper=False)) and np.all(close_or_inside(nh, wh, upper=True))
     rng = np.random.default_rng(0)
     for b in range(lo.shape[1]):
         pts = rng.uniform(lo[:, b], hi[:, b], (10_000, 2)).T
-        pts[:, :4] = np.array([[lo[0, b], hi[0, b], lo[0, b], hi[0, b]], [lo[1, b], hi[1, b], hi[1, b], lo[1, b]]])
+        pts[:, :4] = np.array(
+            [[lo[0, b], hi[0, b], lo[0, b], hi[0, b]], [lo[1, b], hi[1, b], hi[1, b], lo[1, b]]]
+        )
         vals = np.array(f(pts))
         for k in range(vals.shape[0]):
             v = vals[k][np.isfinite(vals[k])]
@@ -77,10 +79,16 @@ def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
     one: the same verdict from the compiled interpreter (the default) and from the NumPy walker, bounds
     equal to rounding (≤ 1e-9 of the row scale)."""
     from dataclasses import replace
+
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+
     lib = Library.load(default_library_path(), hoap3)
-    motions = [lib.motion(name, part).for_robot(hoap3) for name in sorted(lib.steps) for part in ("swing", "transfer")
-               if lib.steps[name].get(part)]
+    motions = [
+        lib.motion(name, part).for_robot(hoap3)
+        for name in sorted(lib.steps)
+        for part in ("swing", "transfer")
+        if lib.steps[name].get(part)
+    ]
     atlas = Atlas.load(default_atlas_path())
     replanner = Replanner(hoap3, atlas)
     for e in atlas.entries[::30]:  # box centres: the kick's rows
@@ -89,15 +97,33 @@ def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
     certifiers = {}
     verdicts = set()
     for m in motions:
-        key = (m.support, m.trajectory.coefficients.shape[1], tuple(m.task["continuous"]), str(m.task["safety"]),
-               str(m.task.get("double_support")))
+        key = (
+            m.support,
+            m.trajectory.coefficients.shape[1],
+            tuple(m.task["continuous"]),
+            str(m.task["safety"]),
+            str(m.task.get("double_support")),
+        )
         if key not in certifiers:
-            native = Certifier.build(hoap3, m.support, key[1], key[2], model=model_for(hoap3, m.support, 5, m.task),
-                                     safety=Safety.from_dict(m.task["safety"]))
+            native = Certifier.build(
+                hoap3,
+                m.support,
+                key[1],
+                key[2],
+                model=model_for(hoap3, m.support, 5, m.task),
+                safety=Safety.from_dict(m.task["safety"]),
+            )
             assert native.tape.native is not None  # the default where a C compiler exists
             assert native.curvature_tape is not None  # every shipped task's rows are smooth: the Taylor form
-            certifiers[key] = (native, replace(native, tape=native.tape.walker(), point_tape=native.point_tape.walker(),
-                                               curvature_tape=native.curvature_tape.walker()))
+            certifiers[key] = (
+                native,
+                replace(
+                    native,
+                    tape=native.tape.walker(),
+                    point_tape=native.point_tape.walker(),
+                    curvature_tape=native.curvature_tape.walker(),
+                ),
+            )
         native, walker = certifiers[key]
         for motion in (m, _violated(m)):
             a, b = native.certify(motion), walker.certify(motion)
@@ -110,6 +136,7 @@ def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
 def _violated(motion):
     """The motion made 1.6 times faster: its torque and ground rows fail somewhere."""
     from dataclasses import replace
+
     return replace(motion, trajectory=replace(motion.trajectory, duration=motion.duration / 1.6))
 
 
@@ -118,25 +145,39 @@ def test_compiled_rounding_encloses_exact_values_computed_with_mpmath():
     there is): the exact value at 200 bits (mpmath) lies in the compiled interval — libm functions
     included (widened 4 ulp), and a point argument's result is at most a few ulps wide."""
     import mpmath
+
     mpmath.mp.prec = 200
     x, y = ca.SX.sym("x"), ca.SX.sym("y")
-    cases = [("sin", ca.sin(x), mpmath.sin), ("cos", ca.cos(x), mpmath.cos), ("tan", ca.tan(x), mpmath.tan),
-             ("exp", ca.exp(x), mpmath.exp), ("log", ca.log(ca.fabs(x) + 0.1), lambda a: mpmath.log(abs(a) + mpmath.mpf(0.1))),
-             ("sqrt", ca.sqrt(ca.fabs(x)), lambda a: mpmath.sqrt(abs(a))), ("pow", ca.fabs(x) ** 2.5, lambda a: abs(a) ** 2.5),
-             ("cube", x ** 3, lambda a: a ** 3), ("inv", 1 / (x + 3.5), lambda a: 1 / (a + 3.5))]
+    cases = [
+        ("sin", ca.sin(x), mpmath.sin),
+        ("cos", ca.cos(x), mpmath.cos),
+        ("tan", ca.tan(x), mpmath.tan),
+        ("exp", ca.exp(x), mpmath.exp),
+        ("log", ca.log(ca.fabs(x) + 0.1), lambda a: mpmath.log(abs(a) + mpmath.mpf(0.1))),
+        ("sqrt", ca.sqrt(ca.fabs(x)), lambda a: mpmath.sqrt(abs(a))),
+        ("pow", ca.fabs(x) ** 2.5, lambda a: abs(a) ** 2.5),
+        ("cube", x**3, lambda a: a**3),
+        ("inv", 1 / (x + 3.5), lambda a: 1 / (a + 3.5)),
+    ]
     rng = np.random.default_rng(11)
-    pts = np.concatenate([rng.uniform(-3, 3, 490), [0.0, 1e-300, -1e-300, 1e-160, np.pi / 2, np.pi, 1.0, -1.0, 2.0, 0.5]])
+    pts = np.concatenate(
+        [rng.uniform(-3, 3, 490), [0.0, 1e-300, -1e-300, 1e-160, np.pi / 2, np.pi, 1.0, -1.0, 2.0, 0.5]]
+    )
     for name, expr, exact in cases:
         tape = IntervalTape.of(ca.Function(name, [x], [expr]), native=True)
-        (lo, hi), = tape((pts[None, :], pts[None, :]))
+        ((lo, hi),) = tape((pts[None, :], pts[None, :]))
         for k, p in enumerate(pts):
             v = exact(mpmath.mpf(float(p)))
             assert mpmath.mpf(lo[0, k]) <= v <= mpmath.mpf(hi[0, k]), (name, p)
-            assert hi[0, k] - lo[0, k] <= 1e-13 * max(1.0, abs(float(v))) or not np.isfinite(hi[0, k] - lo[0, k]), (name, p)
-    tape = IntervalTape.of(ca.Function("arith", [x, y], [ca.vertcat(x * y, x / (y + 4), x + y, x - y, x * 0.3 + 0.7)]),
-                           native=True)
+            assert hi[0, k] - lo[0, k] <= 1e-13 * max(1.0, abs(float(v))) or not np.isfinite(
+                hi[0, k] - lo[0, k]
+            ), (name, p)
+    tape = IntervalTape.of(
+        ca.Function("arith", [x, y], [ca.vertcat(x * y, x / (y + 4), x + y, x - y, x * 0.3 + 0.7)]),
+        native=True,
+    )
     a, b = rng.uniform(-1e3, 1e3, 500), rng.uniform(-2, 2, 500)
-    (lo, hi), = tape((a[None, :], a[None, :]), (b[None, :], b[None, :]))
+    ((lo, hi),) = tape((a[None, :], a[None, :]), (b[None, :], b[None, :]))
     for k in range(500):
         A, B = mpmath.mpf(float(a[k])), mpmath.mpf(float(b[k]))
         for row, v in enumerate((A * B, A / (B + 4), A + B, A - B, A * mpmath.mpf(0.3) + mpmath.mpf(0.7))):

@@ -17,7 +17,8 @@ from safemotion.navigate import collision as C
 from safemotion.navigate.footsteps import StepSet, astar, compose, footsteps_dict, tree_search
 from safemotion.navigate.scene import scene_from_dict
 from safemotion.navigate.swept import swept_footprint
-from safemotion.tasks.postures import step as graph_step, step_graph
+from safemotion.tasks.postures import step as graph_step
+from safemotion.tasks.postures import step_graph
 from test_documents import assert_valid
 
 
@@ -27,7 +28,9 @@ def steps(hoap3):
 
 
 def random_rects(rng, n, spread=0.3):
-    return np.c_[rng.uniform(-spread, spread, (n, 2)), rng.uniform(-np.pi, np.pi, n), rng.uniform(0.005, 0.15, (n, 2))]
+    return np.c_[
+        rng.uniform(-spread, spread, (n, 2)), rng.uniform(-np.pi, np.pi, n), rng.uniform(0.005, 0.15, (n, 2))
+    ]
 
 
 def test_rectangle_tests_agree_with_shapely_on_100000_pairs():
@@ -40,7 +43,7 @@ def test_rectangle_tests_agree_with_shapely_on_100000_pairs():
     exact = C._share_a_point(a, b)
     grid = C.overlap_exact(a[:300], b[:300])  # N × M, the trigonometry once per rectangle
     assert np.array_equal(grid, C._share_a_point(a[:300, None, :], b[None, :300, :]))
-    quick = np.array([C.overlap_quick(a[i:i + 1], b[i:i + 1])[0, 0] for i in range(0, n, 50)])
+    quick = np.array([C.overlap_quick(a[i : i + 1], b[i : i + 1])[0, 0] for i in range(0, n, 50)])
     assert np.array_equal(exact, reference)
     assert not np.any(~quick & reference[::50])  # "clear" from the quick test is never wrong
     assert np.array_equal(np.diag(C.collides(a[:300], b[:300])), reference[:300])
@@ -68,15 +71,20 @@ def test_swept_footprint_holds_the_swing_sole_at_dense_instants(hoap3, steps):
 
 
 def scene(goal, obstacles=(), margin=0.01, tolerance=0.03, support="right"):
-    return scene_from_dict({"format": "safemotion.scene/1", "start": {"support": support, "x": 0.0, "y": 0.0,
-                                                                      "yaw_deg": 0.0},
-                            "goal": {"x": goal[0], "y": goal[1], "tolerance_m": tolerance},
-                            "obstacles": [dict(zip(("x", "y", "length", "width", "yaw_deg"), o)) for o in obstacles],
-                            "margin_m": margin})
+    return scene_from_dict(
+        {
+            "format": "safemotion.scene/1",
+            "start": {"support": support, "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+            "goal": {"x": goal[0], "y": goal[1], "tolerance_m": tolerance},
+            "obstacles": [dict(zip(("x", "y", "length", "width", "yaw_deg"), o)) for o in obstacles],
+            "margin_m": margin,
+        }
+    )
 
 
 def check_plan(steps, sc, plan):
-    """Independent check: graph edges, poses chained, footprints and swept footprints clear (shapely), goal."""
+    """Independent check: graph edges, poses chained, footprints and swept footprints clear (shapely),
+    goal."""
     graph = step_graph()
     obstacles = [Polygon(c) for c in C.corners(sc.inflated)]
     name = sc.start_posture or ("L4" if sc.support == "right" else "R4")
@@ -96,8 +104,16 @@ def test_astar_equals_the_exhaustive_tree_search_on_random_small_scenes(steps):
     compared = 0
     while compared < 20:
         goal = (rng.uniform(0.05, 0.25), rng.uniform(-0.15, 0.2))
-        obstacles = [(rng.uniform(0.05, 0.3), rng.uniform(-0.25, 0.3), rng.uniform(0.02, 0.08),
-                      rng.uniform(0.02, 0.08), rng.uniform(0, 90)) for _ in range(rng.integers(0, 3))]
+        obstacles = [
+            (
+                rng.uniform(0.05, 0.3),
+                rng.uniform(-0.25, 0.3),
+                rng.uniform(0.02, 0.08),
+                rng.uniform(0.02, 0.08),
+                rng.uniform(0, 90),
+            )
+            for _ in range(rng.integers(0, 3))
+        ]
         try:
             sc = scene(goal, obstacles)
             best = astar(steps, sc)
@@ -116,6 +132,7 @@ def test_a_search_run_in_slices_finds_the_plan_of_one_run(steps):
     """The follower spreads one search over decisions: resumed one expansion at a time, A* expands the
     same states in the same order and returns the same plan."""
     from safemotion.navigate.footsteps import AStar
+
     sc = scene((0.6, 0.1), [(0.3, 0.05, 0.06, 0.12, 20.0)])
     whole = AStar(steps, sc, 1.5).run()
     sliced = AStar(steps, sc, 1.5)
@@ -147,8 +164,12 @@ def test_failures_are_clear(steps):
         astar(steps, scene((0.5, 0.0), [(0.0, 0.0, 0.05, 0.05, 0.0)]))
     with pytest.raises(InfeasibleTask, match="inside an obstacle"):
         astar(steps, scene((0.5, 0.0), [(0.5, 0.0, 0.2, 0.2, 0.0)]))
-    walled = [(0.2, 0.0, 0.02, 2.0, 0.0), (-0.2, 0.0, 0.02, 2.0, 0.0), (0.0, 0.3, 0.5, 0.02, 0.0),
-              (0.0, -0.3, 0.5, 0.02, 0.0)]
+    walled = [
+        (0.2, 0.0, 0.02, 2.0, 0.0),
+        (-0.2, 0.0, 0.02, 2.0, 0.0),
+        (0.0, 0.3, 0.5, 0.02, 0.0),
+        (0.0, -0.3, 0.5, 0.02, 0.0),
+    ]
     with pytest.raises(InfeasibleTask, match="no footstep sequence"):
         astar(steps, scene((0.6, 0.0), walled))
     with pytest.raises(InfeasibleTask, match="no sequence of"):
@@ -156,19 +177,39 @@ def test_failures_are_clear(steps):
     with pytest.raises(InvalidInput, match="format"):
         scene_from_dict({"format": "nope"})
     with pytest.raises(InvalidInput, match="obstacles\\[0\\].length"):
-        scene_from_dict({"format": "safemotion.scene/1", "start": {"x": 0, "y": 0}, "goal": {"x": 1, "y": 0},
-                         "obstacles": [{"x": 0.5, "y": 0, "length": -1, "width": 0.1}]})
+        scene_from_dict(
+            {
+                "format": "safemotion.scene/1",
+                "start": {"x": 0, "y": 0},
+                "goal": {"x": 1, "y": 0},
+                "obstacles": [{"x": 0.5, "y": 0, "length": -1, "width": 0.1}],
+            }
+        )
     with pytest.raises(InvalidInput, match="start.x"):
-        scene_from_dict({"format": "safemotion.scene/1", "start": {"x": float("nan"), "y": 0}, "goal": {"x": 1, "y": 0}})
+        scene_from_dict(
+            {"format": "safemotion.scene/1", "start": {"x": float("nan"), "y": 0}, "goal": {"x": 1, "y": 0}}
+        )
     with pytest.raises(InvalidInput, match="posture"):
-        astar(steps, scene_from_dict({"format": "safemotion.scene/1", "start": {"x": 0, "y": 0, "posture": "R1"},
-                                      "goal": {"x": 1, "y": 0}}))
+        astar(
+            steps,
+            scene_from_dict(
+                {
+                    "format": "safemotion.scene/1",
+                    "start": {"x": 0, "y": 0, "posture": "R1"},
+                    "goal": {"x": 1, "y": 0},
+                }
+            ),
+        )
 
 
 def test_walk_command_writes_its_files_or_nothing(tmp_path):
-    sc = {"format": "safemotion.scene/1", "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
-          "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
-          "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}], "margin_m": 0.01}
+    sc = {
+        "format": "safemotion.scene/1",
+        "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+        "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+        "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}],
+        "margin_m": 0.01,
+    }
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(sc))
     out = tmp_path / "out"
@@ -202,6 +243,7 @@ def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, s
     from safemotion.navigate.scene import load_scene
     from safemotion.navigate.walk import load_walk, walk_dict
     from safemotion.simulate.replay import Replay
+
     sc = load_scene("examples/scene_obstacles.json")
     plan = astar(steps, sc)
     assert len(plan.moves) >= 10
@@ -221,6 +263,7 @@ def test_a_planned_walk_replays_in_physics_as_one_continuous_simulation(hoap3, s
 def test_following_a_moving_target_and_the_cluttered_scene(steps):
     from safemotion.navigate.follow import follow
     from safemotion.navigate.scene import load_scene
+
     moving = load_scene("examples/scene_follow.json")
     run = follow(steps, moving)
     assert run.reached and len(run.plan.moves) >= 10
@@ -246,20 +289,30 @@ def test_following_gets_there_on_a_machine_of_any_speed(steps, monkeypatch, budg
     once failed here: stepping in place had walked into a dead end)."""
     import safemotion.navigate.follow as F
     from safemotion.navigate.scene import load_scene
+
     monkeypatch.setattr(F, "DECISION_BUDGET_S", budget_s)
     for name in ("examples/scene_cluttered.json", "examples/scene_follow.json"):
         scene = load_scene(name)
         run = F.follow(steps, scene)
         assert run.reached, (name, run.reason)
         assert (run.waits > 0) == (budget_s == 0.0 and run.fallbacks > 0)
-        check_plan(steps, replace(scene, goal=tuple(run.targets[-1]), target=None, tolerance_m=math.inf), run.plan)
+        check_plan(
+            steps, replace(scene, goal=tuple(run.targets[-1]), target=None, tolerance_m=math.inf), run.plan
+        )
     # one obstacle across the way, inflated 4–20 mm and turned 0–60°: a rebuilt library (footprints a fraction
-    # of a millimetre apart) once walked it into a pocket at step 4 when a step needed only one valid successor
+    # of a millimetre apart) once walked it into a pocket at step 4 when a step needed only one valid
+    # successor
     for margin in (0.004, 0.008, 0.01, 0.014, 0.02):
         for yaw in (0.0, 30.0, 60.0):
-            small = scene_from_dict({"format": "safemotion.scene/1", "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
-                                     "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0}, "margin_m": margin,
-                                     "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": yaw}]})
+            small = scene_from_dict(
+                {
+                    "format": "safemotion.scene/1",
+                    "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+                    "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+                    "margin_m": margin,
+                    "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": yaw}],
+                }
+            )
             run = F.follow(steps, small)
             assert run.reached, (margin, yaw, run.reason)
 
@@ -270,13 +323,20 @@ def test_a_followed_moving_target_replays_in_physics(hoap3, steps):
     from safemotion.navigate.scene import load_scene
     from safemotion.navigate.walk import walk_dict, walk_motions
     from safemotion.simulate.replay import Replay
+
     sc = load_scene("examples/scene_follow.json")
     run = follow(steps, sc)
     motions, origin = walk_motions(json.loads(json.dumps(walk_dict(steps, sc, run.plan))))
     sim = Replay(hoap3).run(motions)
     assert not sim.fell and len(sim.landings) == len(run.plan.moves)
-    assert max(x["error_mm"] for x in sim.landings) <= 10.0 and max(x["yaw_error_deg"] for x in sim.landings) <= 3.0
-    ends = [compose(origin, np.r_[sim.series[f"xy_{f}"][-1], sim.series[f"yaw_{f}"][-1]]) for f in ("right", "left")]
+    assert (
+        max(x["error_mm"] for x in sim.landings) <= 10.0
+        and max(x["yaw_error_deg"] for x in sim.landings) <= 3.0
+    )
+    ends = [
+        compose(origin, np.r_[sim.series[f"xy_{f}"][-1], sim.series[f"yaw_{f}"][-1]])
+        for f in ("right", "left")
+    ]
     assert min(math.hypot(*(e[:2] - run.targets[-1])) for e in ends) <= sc.tolerance_m
 
 
@@ -287,7 +347,10 @@ def _valid(steps, obstacles, move, support_pose, landing) -> bool:
     cx, cy, r = steps.bounds[move.name]
     c, s = math.cos(support_pose[2]), math.sin(support_pose[2])
     centre = (support_pose[0] + c * cx - s * cy, support_pose[1] + s * cx + c * cy)
-    near = np.hypot(obstacles.centres[:, 0] - centre[0], obstacles.centres[:, 1] - centre[1]) <= obstacles.radii + r
+    near = (
+        np.hypot(obstacles.centres[:, 0] - centre[0], obstacles.centres[:, 1] - centre[1])
+        <= obstacles.radii + r
+    )
     if not np.any(near):
         return True
     shapes = np.vstack([steps.footprint(move.landed, landing)[None], steps.swept_world(move, support_pose)])
@@ -296,11 +359,27 @@ def _valid(steps, obstacles, move, support_pose, landing) -> bool:
 
 def test_node_validity_matches_per_move_checks_and_the_spatial_filter_drops_nothing(steps):
     from safemotion.navigate.footsteps import Obstacles, valid_moves
+
     rng = np.random.default_rng(3)
-    rects = [{"x": x, "y": y, "length": rng.uniform(0.02, 0.1), "width": rng.uniform(0.02, 0.1),
-              "yaw_deg": rng.uniform(0, 90)} for x, y in rng.uniform(-2, 2, (1000, 2))]
-    sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
-                          "goal": {"x": 3.0, "y": 3.0}, "obstacles": rects, "margin_m": 0.01})
+    rects = [
+        {
+            "x": x,
+            "y": y,
+            "length": rng.uniform(0.02, 0.1),
+            "width": rng.uniform(0.02, 0.1),
+            "yaw_deg": rng.uniform(0, 90),
+        }
+        for x, y in rng.uniform(-2, 2, (1000, 2))
+    ]
+    sc = scene_from_dict(
+        {
+            "format": "safemotion.scene/1",
+            "start": {"support": "right", "x": 0, "y": 0},
+            "goal": {"x": 3.0, "y": 3.0},
+            "obstacles": rects,
+            "margin_m": 0.01,
+        }
+    )
     bucketed, plain = Obstacles(sc, max(steps.local_reach.values())), Obstacles(sc)
     plain.buckets = None
     assert bucketed.buckets is not None
@@ -322,8 +401,14 @@ def test_cost_to_go_table_is_a_lower_bound_and_consistent(steps):
     rng = np.random.default_rng(5)
     for _ in range(6):
         goal = rng.uniform(-0.35, 0.45, 2)
-        sc = scene_from_dict({"format": "safemotion.scene/1", "start": {"support": "right", "x": 0, "y": 0},
-                              "goal": {"x": float(goal[0]), "y": float(goal[1]), "tolerance_m": 0.05}, "obstacles": []})
+        sc = scene_from_dict(
+            {
+                "format": "safemotion.scene/1",
+                "start": {"support": "right", "x": 0, "y": 0},
+                "goal": {"x": float(goal[0]), "y": float(goal[1]), "tolerance_m": 0.05},
+                "obstacles": [],
+            }
+        )
         exact = astar(steps, sc, heuristic="analytic")
         assert table.lookup(goal[0], goal[1], "L4") <= exact.cost + 1e-9
         assert math.isclose(astar(steps, sc).cost, exact.cost, rel_tol=1e-9)
@@ -342,12 +427,21 @@ def test_multi_heuristic_search_keeps_its_bound_and_its_plans_check(steps):
     """SMHA* (obstacle-aware guide + the admissible anchor): every plan checked independently and costing at
     most w1·w2 × the optimal A* cost, on random cluttered scenes; a row of obstacles makes it detour."""
     from safemotion.navigate.mha import mha_star
+
     rng = np.random.default_rng(11)
     compared = 0
     while compared < 5:
         goal = (rng.uniform(0.4, 0.8), rng.uniform(-0.2, 0.3))
-        obstacles = [(rng.uniform(0.15, 0.7), rng.uniform(-0.3, 0.4), rng.uniform(0.03, 0.1),
-                      rng.uniform(0.03, 0.1), rng.uniform(0, 90)) for _ in range(6)]
+        obstacles = [
+            (
+                rng.uniform(0.15, 0.7),
+                rng.uniform(-0.3, 0.4),
+                rng.uniform(0.03, 0.1),
+                rng.uniform(0.03, 0.1),
+                rng.uniform(0, 90),
+            )
+            for _ in range(6)
+        ]
         try:
             sc = scene(goal, obstacles, tolerance=0.05)
             best = astar(steps, sc)

@@ -5,9 +5,9 @@ import json
 
 import numpy as np
 import pytest
-from reference import pinocchio_dynamics
 
 import safemotion as sm
+from reference import pinocchio_dynamics
 from safemotion.certify.constraints import DEFAULT_SAFETY, GROUND_TOLERANCE, cone_rows, sole_corners
 from safemotion.cli import main
 from safemotion.errors import InfeasibleTask, InvalidInput, SolverFailed
@@ -48,14 +48,20 @@ def test_exact_derivatives_match_finite_differences(problem):
     w = rng.normal(size=(tau.size, len(problem.infos)))
     values, jac = problem.continuous(x, tau)
     eps = 1e-6
-    fd = np.stack([(problem.continuous(x + eps * e, tau, False)[0]
-                    - problem.continuous(x - eps * e, tau, False)[0]) / (2 * eps)
-                   for e in np.eye(problem.n_x)], axis=-1)
+    fd = np.stack(
+        [
+            (problem.continuous(x + eps * e, tau, False)[0] - problem.continuous(x - eps * e, tau, False)[0])
+            / (2 * eps)
+            for e in np.eye(problem.n_x)
+        ],
+        axis=-1,
+    )
     assert np.allclose(jac, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
     pairs_tau, pairs_row = rng.choice(tau, 40), rng.integers(0, len(problem.infos), 40)
     alone = problem.continuous.pair_gradients(x, pairs_tau, pairs_row)  # the same entries, computed alone
-    assert np.allclose(alone, jac[np.searchsorted(tau, pairs_tau), pairs_row], rtol=1e-12,
-                       atol=1e-12 * np.abs(jac).max())
+    assert np.allclose(
+        alone, jac[np.searchsorted(tau, pairs_tau), pairs_row], rtol=1e-12, atol=1e-12 * np.abs(jac).max()
+    )
     hess = problem.continuous.hessian(x, tau, w)
     grad = lambda z: np.einsum("nr,nrx->x", w, problem.continuous(z, tau)[1])  # noqa: E731
     hfd = np.stack([(grad(x + eps * e) - grad(x - eps * e)) / (2 * eps) for e in np.eye(problem.n_x)])
@@ -222,6 +228,7 @@ def test_bad_inputs_are_refused(hoap3, problem):
 @pytest.mark.parametrize("method", ["exchange", "hybrid"])
 def test_kick_is_certified_and_meets_the_ball(hoap3, tmp_path, method):
     from safemotion.tasks.kick import kick_task
+
     problem = Problem.build(hoap3, kick_task(hoap3, x=0.01, h=0.03))
     result = methods.plan(problem, method)
     assert result.certified
@@ -250,7 +257,9 @@ def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
     b = 1 and its multipliers, then b = 1.5: one SQP step lands on the new optimum exactly (closed form: the
     projection of c onto the plane), whatever the far row; an infeasible linearisation gives None."""
     from safemotion.plan import nlp
+
     c = np.array([0.3, 0.1, -0.5, 0.0])
+
     def cost(x, gradient):
         return float(np.sum((x - c) ** 2)), 2 * (x - c) if gradient else None
 
@@ -270,8 +279,9 @@ def test_sqp_step_solves_a_quadratic_task_next_to_a_solved_one():
 
     x1, b = optimum(1.0), 1.5
     lam = np.array([-2 * (x1[0] - c[0]), 0.0])  # ∇f + λ∇g = 0 on the first row
-    x, lam_g, lam_x = nlp.sqp_step(cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, -np.inf]),
-                                   np.array([b, 0.2]))
+    x, lam_g, lam_x = nlp.sqp_step(
+        cost, rows, hessian, x1, lam, lbx, ubx, np.array([b, -np.inf]), np.array([b, 0.2])
+    )
     assert np.allclose(x, optimum(b), atol=1e-7) and np.isclose(lam_g[0], -2 * (x[0] - c[0]), atol=1e-6)
     assert lam_g[1] == 0.0 and lam_x[3] < 0  # the far row is left out; the bound x₃ ≥ 1 holds it
     infeasible = np.array([b, 6.0]), np.array([b, 7.0])
@@ -282,6 +292,7 @@ def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monke
     """If IPOPT does not converge from the SQP step's point within its budget, the solve restarts from the
     start point as given, and reports the iterations of both."""
     from safemotion.plan import nlp
+
     def cost(x, gradient):  # (x₀ − 2)⁴ + (x₁ + 1)² inside the unit disc
         grad = np.array([4 * (x[0] - 2) ** 3, 2 * (x[1] + 1)]) if gradient else None
         return float((x[0] - 2) ** 4 + (x[1] + 1) ** 2), grad
@@ -292,8 +303,16 @@ def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monke
     def hessian(x, sigma, lam):
         return np.diag([12 * sigma * (x[0] - 2) ** 2 + 2 * lam[0], 2 * sigma + 2 * lam[0]])
 
-    args = (cost, rows, 1, np.array([0.5, -0.5]), np.full(2, -3.0), np.full(2, 3.0), np.array([-np.inf]),
-            np.array([1.0]))
+    args = (
+        cost,
+        rows,
+        1,
+        np.array([0.5, -0.5]),
+        np.full(2, -3.0),
+        np.full(2, 3.0),
+        np.array([-np.inf]),
+        np.array([1.0]),
+    )
     plain = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2))
     monkeypatch.setattr(nlp, "PREDICTED_MAX_ITER", 1)
     far_step = (np.array([-2.9, 2.9]), np.array([-5.0]), np.zeros(2))

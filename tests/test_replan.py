@@ -30,7 +30,9 @@ def entry(atlas):
 
 @pytest.fixture(scope="module")
 def problem(hoap3, atlas, entry):
-    return Problem.build(hoap3, kick_task(hoap3, entry.x_m, entry.h_m, atlas.support, duration=atlas.duration))
+    return Problem.build(
+        hoap3, kick_task(hoap3, entry.x_m, entry.h_m, atlas.support, duration=atlas.duration)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -81,11 +83,15 @@ def test_cell_bounds_hold_at_points_sampled_inside_the_cells(atlas, replanner):
         entry = atlas.entries[cover.box[i, j]]
         qs = []
         for a, b in ((0, 0), (0, 1), (1, 0), (1, 1)):
-            x, err, _, _ = replanner.solve_in(entry, replanner.target(cover.x[j + b], cover.h[i + a])[1], velocity)
+            x, err, _, _ = replanner.solve_in(
+                entry, replanner.target(cover.x[j + b], cover.h[i + a])[1], velocity
+            )
             assert err <= replanner.position_tolerance
             qs.append(replanner.joint_angles(x))
         q0, q1, q2, q3 = qs
-        bound = prover.bounds(np.array([qs]), np.array([[cover.x[j], cover.x[j + 1], cover.h[i], cover.h[i + 1]]]))[0]
+        bound = prover.bounds(
+            np.array([qs]), np.array([[cover.x[j], cover.x[j + 1], cover.h[i], cover.h[i + 1]]])
+        )[0]
         assert bound <= 1e-4
         for w0, w1 in rng.uniform(0, 1, (300, 2)):
             q = q0 + w0 * (q1 - q0) + w1 * (q2 - q0) + w0 * w1 * (q3 - q2 - q1 + q0)
@@ -105,8 +111,12 @@ def test_every_grid_point_and_1000_random_balls_replan_fast_in_a_certified_box(h
     cover = atlas.coverage
     gx, gh = np.meshgrid(cover.x, cover.h)
     rng = np.random.default_rng(5)
-    balls = np.concatenate([np.stack([gx.ravel(), gh.ravel()], 1),
-                            np.stack([rng.uniform(x0, x1, 1000), rng.uniform(h0, h1, 1000)], 1)])
+    balls = np.concatenate(
+        [
+            np.stack([gx.ravel(), gh.ravel()], 1),
+            np.stack([rng.uniform(x0, x1, 1000), rng.uniform(h0, h1, 1000)], 1),
+        ]
+    )
     qs, targets = [], []
     for x, h in balls:
         r = replanner.solve(float(x), float(h))
@@ -122,8 +132,9 @@ def test_box_is_sound_for_10k_sampled_motions(entry, problem):
     box = entry.box
     rng = np.random.default_rng(7)
     samples = box.sample(rng, 10_000)
-    samples[:64, box.indices] = np.where(rng.random((64, box.indices.size)) < 0.5, box.lower[box.indices],
-                                         box.upper[box.indices])  # corners too
+    samples[:64, box.indices] = np.where(
+        rng.random((64, box.indices.size)) < 0.5, box.lower[box.indices], box.upper[box.indices]
+    )  # corners too
     tau = np.linspace(0, 1, 97)
     worst = max(float(np.max(problem.continuous(x, tau, False)[0] / problem.scales)) for x in samples)
     assert worst <= 0
@@ -134,7 +145,9 @@ def test_box_is_sound_for_10k_sampled_motions(entry, problem):
 def test_recomputed_box_is_certified_and_contains_samples_that_certify(entry, problem):
     before, after = feasible_box(problem.certifier, entry.box.centre, entry.box.indices, entry.box.names)
     assert before.certified and after.certified
-    assert np.all(after.lower_offset >= before.lower_offset) and np.all(after.upper_offset >= before.upper_offset)
+    assert np.all(after.lower_offset >= before.lower_offset) and np.all(
+        after.upper_offset >= before.upper_offset
+    )
     assert problem.certifier.certify(problem.motion(after.upper)).certified
 
 
@@ -147,7 +160,9 @@ def test_replanned_kicks_meet_the_ball_and_are_certified(hoap3, replanner, entry
         motion = replanner.motion(result, x, h)
         values = ev.at_times(motion, np.array([motion.duration / 2]))
         rot = values["swing_rotation"].reshape(3, 3)
-        point = values["swing_position"][0] + rot @ np.array(motion.task["impact"]["contact_point_swing_sole_m"])
+        point = values["swing_position"][0] + rot @ np.array(
+            motion.task["impact"]["contact_point_swing_sole_m"]
+        )
         assert np.linalg.norm(point - motion.task["impact"]["target_support_sole_m"]) <= 1e-4
         assert problem.certifier.certify(problem.motion(result.x)).certified
 
@@ -166,8 +181,11 @@ def test_outside_request_is_refused_fast_only_and_an_impossible_one_always(repla
 
 
 @pytest.mark.slow
-def test_a_ball_outside_every_box_gets_a_certified_kick_by_full_replanning(hoap3, replanner, tmp_path, capsys):
+def test_a_ball_outside_every_box_gets_a_certified_kick_by_full_replanning(
+    hoap3, replanner, tmp_path, capsys
+):
     import safemotion as sm
+
     with pytest.raises(OutsideBoxes):
         replanner.solve(0.07, 0.03)  # 2 cm beyond the covered rectangle, reachable by a full plan
     out = tmp_path / "fallback"
@@ -177,20 +195,36 @@ def test_a_ball_outside_every_box_gets_a_certified_kick_by_full_replanning(hoap3
     assert motion.certified and sm.certify(hoap3, motion).certified  # re-proven from the file
     imp = motion.task["impact"]
     v = sm.evaluate(hoap3, motion, [imp["tau"] * motion.duration])
-    point = v["swing_position"][0] + v["swing_rotation"][0].reshape(3, 3) @ np.array(imp["contact_point_swing_sole_m"])
+    point = v["swing_position"][0] + v["swing_rotation"][0].reshape(3, 3) @ np.array(
+        imp["contact_point_swing_sole_m"]
+    )
     assert np.linalg.norm(point - imp["target_support_sole_m"]) <= 1e-4
 
 
 def test_replan_cli_writes_a_certified_motion(tmp_path, entry, capsys):
     out = tmp_path / "rp"
-    assert main(["kick", "replan", "--x-cm", str(entry.x_m * 100 + 0.1), "--h-cm", str(entry.h_m * 100),
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "kick",
+                "replan",
+                "--x-cm",
+                str(entry.x_m * 100 + 0.1),
+                "--h-cm",
+                str(entry.h_m * 100),
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "ms" in text and (out / "motion.json").exists() and (out / "replan.png").exists()
 
 
 def test_box_envelope_holds_every_sampled_motion(hoap3, entry, problem):
     from safemotion.report.kick import box_envelope
+
     box = entry.box
     contact = np.array(problem.task.impact["contact_point_swing_sole_m"])
     cover, lo, hi = box_envelope(hoap3, box, "right", contact)
@@ -209,7 +243,9 @@ def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
     out = tmp_path / "neg"
     with pytest.raises(SystemExit) as exc:  # a bad flag: a usage error at parse time
         main(["kick", "plan", "--duration-s", "-1", "-o", str(out)])
-    assert exc.value.code == 2 and "--duration-s: expected a finite number in (0, 60]" in capsys.readouterr().err
+    assert (
+        exc.value.code == 2 and "--duration-s: expected a finite number in (0, 60]" in capsys.readouterr().err
+    )
     assert not out.exists()
     with pytest.raises(InvalidInput, match="kick duration must be a positive number"):
         kick_task(sm.load_robot("hoap3"), 0.01, 0.03, duration=-1.0)
@@ -218,6 +254,7 @@ def test_kick_plan_rejects_a_bad_duration(tmp_path, capsys):
 @pytest.mark.slow
 def test_atlas_builds_in_parallel_resumes_and_matches_the_shipped_boxes(hoap3, atlas, tmp_path):
     from safemotion.library.atlas import build_atlas_parallel
+
     shipped = {(round(e.x_m, 5), round(e.h_m, 5)): e for e in atlas.entries}
     positions = [(0.006, 0.03), (0.022, 0.03)]  # two of the shipped lattice's centres
     seen = []
@@ -240,11 +277,44 @@ def test_atlas_builds_in_parallel_resumes_and_matches_the_shipped_boxes(hoap3, a
 def test_grow_atlas_makes_the_next_request_fast(tmp_path, capsys):
     grown = tmp_path / "mine.json"
     out = tmp_path / "full"
-    assert main(["kick", "replan", "--x-cm", "7", "--h-cm", "3", "--grow-atlas", str(grown), "--no-report",
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "kick",
+                "replan",
+                "--x-cm",
+                "7",
+                "--h-cm",
+                "3",
+                "--grow-atlas",
+                str(grown),
+                "--no-report",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "atlas grown" in capsys.readouterr().out
     fast = tmp_path / "fast"
-    assert main(["kick", "replan", "--x-cm", "7.05", "--h-cm", "3", "--atlas", str(grown), "--fast-only",
-                 "--no-report", "-o", str(fast)]) == 0
+    assert (
+        main(
+            [
+                "kick",
+                "replan",
+                "--x-cm",
+                "7.05",
+                "--h-cm",
+                "3",
+                "--atlas",
+                str(grown),
+                "--fast-only",
+                "--no-report",
+                "-o",
+                str(fast),
+            ]
+        )
+        == 0
+    )
     motion = Motion.load(fast / "motion.json")
     assert motion.certified and "inside a proven box" in motion.solver["method"]

@@ -19,11 +19,23 @@ from safemotion.cli import main
 from safemotion.replan.kick import Atlas, default_atlas_path
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-playwright = pytest.importorskip("playwright.sync_api", reason="Playwright (pip: playwright) is not installed")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (.ci/run installs it "
-                                                         "with apt-get; it could not here)")
-FLAGS = ["--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-default-apps"]
+playwright = pytest.importorskip(
+    "playwright.sync_api", reason="Playwright (pip: playwright) is not installed"
+)
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="Debian's chromium is not installed (.ci/run installs it with apt-get; it could not here)",
+)
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-default-apps",
+]
 
 
 @pytest.fixture(scope="module")
@@ -46,8 +58,21 @@ def kick_report(tmp_path_factory):
     atlas = Atlas.load(default_atlas_path())
     entry = min(atlas.entries, key=lambda e: abs(e.x_m - 0.01) + abs(e.h_m - 0.03))
     out = tmp_path_factory.mktemp("kick")
-    assert main(["kick", "replan", "--x-cm", str(entry.x_m * 100 + 0.1), "--h-cm", str(entry.h_m * 100),
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "kick",
+                "replan",
+                "--x-cm",
+                str(entry.x_m * 100 + 0.1),
+                "--h-cm",
+                str(entry.h_m * 100),
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -66,7 +91,10 @@ def _open(browser, report: Path):
 
 def _canvas_png(viewer):
     from PIL import Image
-    return np.asarray(Image.open(io.BytesIO(viewer.locator("canvas").first.screenshot())).convert("RGB"), float)
+
+    return np.asarray(
+        Image.open(io.BytesIO(viewer.locator("canvas").first.screenshot())).convert("RGB"), float
+    )
 
 
 def _check_report(browser, folder: Path, constraints: int | None):
@@ -89,13 +117,17 @@ def _check_report(browser, folder: Path, constraints: int | None):
             heading.scroll_into_view_if_needed()
             time.sleep(0.3)  # let the scroll settle: a click computed mid-scroll lands elsewhere
             heading.click()
-            names = page.evaluate("Array.from(document.querySelectorAll('#certificate tbody tr td:first-child'))"
-                                  ".map(c => c.textContent)")
+            names = page.evaluate(
+                "Array.from(document.querySelectorAll('#certificate tbody tr td:first-child'))"
+                ".map(c => c.textContent)"
+            )
             assert names == sorted(names)
         # pause, scrub: the viewer follows the slider
         viewer.click("#play")
-        viewer.evaluate("document.getElementById('scrub').value = 0.01; "
-                        "document.getElementById('scrub').dispatchEvent(new Event('input'))")
+        viewer.evaluate(
+            "document.getElementById('scrub').value = 0.01; "
+            "document.getElementById('scrub').dispatchEvent(new Event('input'))"
+        )
         assert abs(viewer.evaluate("animator.actions[0].time") - 0.01) < 1e-6
         assert errors == [], errors
         local = [u for u in requests if u.startswith(("file:", "data:", "about:", "blob:"))]

@@ -10,8 +10,14 @@ import pytest
 
 import safemotion as sm
 from safemotion.certify.certificate import certify
-from safemotion.certify.constraints import (CONE_KINDS, DEFAULT_SAFETY, GROUND_TOLERANCE, SWING_CLEARANCE, TASK_KINDS,
-                                            Safety)
+from safemotion.certify.constraints import (
+    CONE_KINDS,
+    DEFAULT_SAFETY,
+    GROUND_TOLERANCE,
+    SWING_CLEARANCE,
+    TASK_KINDS,
+    Safety,
+)
 from safemotion.cli import main
 from safemotion.plan import methods
 from safemotion.plan.problem import Problem
@@ -69,7 +75,9 @@ def demo_step(hoap3):
 
 def test_default_min_time_step_stays_up_with_clipped_torques(demo_step, replay, tmp_path):
     assert demo_step.certified and demo_step.task["contact"] == "cone"
-    assert Safety.from_dict(demo_step.task["safety"]) == DEFAULT_SAFETY == Safety.parse(DEFAULT_SAFETY.to_text())
+    assert (
+        Safety.from_dict(demo_step.task["safety"]) == DEFAULT_SAFETY == Safety.parse(DEFAULT_SAFETY.to_text())
+    )
     sim = replay.run(demo_step)
     assert_stays_up(sim)
     assert sim.torque_ratio_max < 1  # the headroom is what the tracking corrections use
@@ -78,14 +86,25 @@ def test_default_min_time_step_stays_up_with_clipped_torques(demo_step, replay, 
     demo_step.save(path)
     assert main(["simulate", str(path), "-o", str(tmp_path / "sim")]) == 0
     out = json.loads((tmp_path / "sim" / "simulation.json").read_text())
-    for key in ("fell", "support_tilt_max_deg", "support_slip_max_mm", "support_yaw_max_deg", "cop_vs_zmp_rms_mm",
-                "tracking_error_max_deg", "torque_ratio_max", "impact_error_mm", "controller", "model"):
+    for key in (
+        "fell",
+        "support_tilt_max_deg",
+        "support_slip_max_mm",
+        "support_yaw_max_deg",
+        "cop_vs_zmp_rms_mm",
+        "tracking_error_max_deg",
+        "torque_ratio_max",
+        "impact_error_mm",
+        "controller",
+        "model",
+    ):
         assert key in out
     assert out["fell"] is False and (tmp_path / "sim" / "simulation.png").stat().st_size > 0
 
 
 def test_verdict_unchanged_at_half_the_timestep(hoap3, demo_step):
     from safemotion.simulate.mjcf import PhysicsOptions
+
     sim = Replay(hoap3, PhysicsOptions(timestep_s=5e-5)).run(demo_step)
     assert_stays_up(sim)
 
@@ -109,7 +128,9 @@ def test_kick_heel_stays_above_the_floor_and_meets_the_ball_in_physics(hoap3, re
     for cx, cy in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
         z = p[:, 2] + r[:, 6] * cx + r[:, 7] * cy
         assert np.all(z >= SWING_CLEARANCE * w - GROUND_TOLERANCE * (1 - w))
-        assert np.all(z[w >= 0.66] >= 0.66 * SWING_CLEARANCE - 0.34 * GROUND_TOLERANCE)  # mid-swing: off the floor
+        assert np.all(
+            z[w >= 0.66] >= 0.66 * SWING_CLEARANCE - 0.34 * GROUND_TOLERANCE
+        )  # mid-swing: off the floor
     sim = replay.run(motion)
     assert_stays_up(sim)
     assert sim.swing_floor_force_mid_max_n == 0.0  # mid-swing the heel does not touch the floor in physics
@@ -129,8 +150,15 @@ def test_thesis_min_time_step_is_caught_by_the_cone_and_by_physics(hoap3, replay
 
 def test_replanned_kicks_from_the_atlas_stay_up(hoap3, replay):
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+
     replanner = Replanner(hoap3, Atlas.load(default_atlas_path()))
-    for x, h in ((0.0, 0.03), (0.03, 0.03), (0.01, 0.025), (-0.01, 0.02), (0.05, 0.037)):  # + the covered corners
+    for x, h in (
+        (0.0, 0.03),
+        (0.03, 0.03),
+        (0.01, 0.025),
+        (-0.01, 0.02),
+        (0.05, 0.037),
+    ):  # + the covered corners
         motion = replanner.motion(replanner.solve(x, h), x, h)
         sim = replay.run(motion)
         assert_stays_up(sim)
@@ -156,12 +184,15 @@ def test_urdf_carries_simple_geometry_with_the_documented_soles(hoap3):
         half = np.asarray(plates[0].geometry.halfSide)
         centre = plates[0].placement.translation - hoap3.pin_model.frames[frame].placement.translation
         (x0, x1), (y0, y1) = hoap3.soles[foot]["x"], hoap3.soles[foot]["y"]
-        assert np.allclose(2 * half[:2], [x1 - x0, y1 - y0]) and np.allclose(centre[:2], [(x0 + x1) / 2, (y0 + y1) / 2])
+        assert np.allclose(2 * half[:2], [x1 - x0, y1 - y0]) and np.allclose(
+            centre[:2], [(x0 + x1) / 2, (y0 + y1) / 2]
+        )
         assert np.isclose(centre[2] - half[2], 0.0)  # bottom face on the sole plane
 
 
 def test_a_splines_only_file_replays_like_the_same_motion(demo_step, replay):
     from safemotion.trajectory.spline import SplineMotion
+
     d = demo_step.to_dict()
     splines = SplineMotion.from_dict({k: d[k] for k in ("robot", "support", "joints", "splines")})
     a, b = replay.run(demo_step), replay.run(splines)

@@ -7,16 +7,16 @@ import json
 import casadi as ca
 import numpy as np
 import pytest
-from reference import TALOS_LEGS, TALOS_SOLES, talos_urdf
 from scipy.interpolate import insert, make_interp_spline
-from test_certify import random_motion, standing
 
 import safemotion as sm
+from reference import TALOS_LEGS, TALOS_SOLES, talos_urdf
 from safemotion.certify.certificate import Certifier, SplineCertifier
 from safemotion.certify.constraints import KINDS, constraint_expressions
 from safemotion.cli import main
 from safemotion.errors import InvalidInput
 from safemotion.trajectory.spline import SplineMotion
+from test_certify import random_motion, standing
 
 
 def as_file(motion: sm.Motion) -> dict:
@@ -48,7 +48,10 @@ def other_planner(seed: int, degree: int, n_knots: int, rest: bool, duration: fl
     """A motion as another planner might write it: interpolating splines through random waypoints near a
     standing posture, non-uniform knots (scipy make_interp_spline), optionally not at rest at the ends."""
     rng = np.random.default_rng(seed)
-    t = np.linspace(0, duration, n_knots) + np.r_[0, rng.uniform(-0.3, 0.3, n_knots - 2), 0] * duration / n_knots
+    t = (
+        np.linspace(0, duration, n_knots)
+        + np.r_[0, rng.uniform(-0.3, 0.3, n_knots - 2), 0] * duration / n_knots
+    )
     q = standing()[None, :] + rng.normal(scale=0.02, size=(n_knots, 12))
     if rest:
         q[-1] = q[0]
@@ -56,9 +59,15 @@ def other_planner(seed: int, degree: int, n_knots: int, rest: bool, duration: fl
     bc = (rest_bc, rest_bc) if rest else None
     spline = make_interp_spline(t, q, k=degree, bc_type=bc)
     joints = list(sm.load_robot("hoap3").leg_joints)
-    return {"robot": "hoap3", "support": "right", "joints": joints,
-            "splines": [{"knots": spline.t.tolist(), "coefficients": spline.c[:, j].tolist(), "degree": degree}
-                        for j in range(12)]}
+    return {
+        "robot": "hoap3",
+        "support": "right",
+        "joints": joints,
+        "splines": [
+            {"knots": spline.t.tolist(), "coefficients": spline.c[:, j].tolist(), "degree": degree}
+            for j in range(12)
+        ],
+    }
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -99,8 +108,12 @@ def test_other_planners_splines_are_bounded_soundly(hoap3, certifiers, dense_row
 
 def test_urdf_robot_motion_verifies_from_the_command_line(tmp_path, capsys):
     talos = sm.load_robot(talos_urdf(), leg_joints=TALOS_LEGS, soles=TALOS_SOLES)
-    motion = sm.Motion(robot=talos.description, support="right", joints=talos.leg_joints,
-                       trajectory=sm.JointTrajectory(np.zeros((12, 5)), 1.0))
+    motion = sm.Motion(
+        robot=talos.description,
+        support="right",
+        joints=talos.leg_joints,
+        trajectory=sm.JointTrajectory(np.zeros((12, 5)), 1.0),
+    )
     path = motion.save(tmp_path / "talos.json")
     assert json.loads(path.read_text())["robot"]["urdf"] == talos.urdf_path
     code = main(["verify", str(path)])
@@ -114,7 +127,10 @@ def test_urdf_robot_motion_verifies_from_the_command_line(tmp_path, capsys):
     desc["urdf"] = "talos.urdf"
     (tmp_path / "robots" / "talos.json").write_text(json.dumps(desc))
     (tmp_path / "splines.json").write_text(json.dumps({**as_file(motion), "robot": None}))
-    assert main(["verify", str(tmp_path / "splines.json"), "--robot", str(tmp_path / "robots" / "talos.json")]) == code
+    assert (
+        main(["verify", str(tmp_path / "splines.json"), "--robot", str(tmp_path / "robots" / "talos.json")])
+        == code
+    )
 
 
 def test_margins_shrink_the_limits(hoap3, tmp_path, capsys):
@@ -124,22 +140,34 @@ def test_margins_shrink_the_limits(hoap3, tmp_path, capsys):
     tau_rows = [i for i, k in enumerate(cert.kinds) if k == "tau"]
     worst = min(cert.margins()[tau_rows])  # % of 2·tau_max: headroom h costs h/2 of that range
     assert cert.certified
-    only = ["--only", ",".join(KINDS)]  # this wiggle's free sole dips into the floor: the torques alone are at stake
+    only = [
+        "--only",
+        ",".join(KINDS),
+    ]  # this wiggle's free sole dips into the floor: the torques alone are at stake
     assert main(["verify", str(path), *only, "--margin", f"tau={max(0.0, worst * 2 - 0.5):.3f}%"]) == 0
     assert main(["verify", str(path), *only, "--margin", f"tau={worst * 2 + 0.5:.3f}%"]) == 1
     capsys.readouterr()
 
 
-@pytest.mark.parametrize("change,message", [
-    (lambda d: d["splines"][3].update(knots=[k * 1.5 for k in d["splines"][3]["knots"]]), "same t"),
-    (lambda d: d["splines"][0].update(degree=0), "degree"),
-    (lambda d: d["splines"][0]["knots"].reverse(), "non-decreasing"),
-    (lambda d: d["splines"][2]["coefficients"].__setitem__(1, float("nan")), "finite"),
-    (lambda d: d.update(robot={"urdf": talos_urdf(), "leg_joints": TALOS_LEGS}), "soles"),
-    (lambda d: d["splines"][0].update(knots=[0, 0, d["duration"] / 2, d["duration"], d["duration"]],
-                                      coefficients=[0, 0.1, 0.0], degree=1), "jumps"),
-    (lambda d: d.update(joints=d["joints"][:11]), "splines for"),
-])
+@pytest.mark.parametrize(
+    "change,message",
+    [
+        (lambda d: d["splines"][3].update(knots=[k * 1.5 for k in d["splines"][3]["knots"]]), "same t"),
+        (lambda d: d["splines"][0].update(degree=0), "degree"),
+        (lambda d: d["splines"][0]["knots"].reverse(), "non-decreasing"),
+        (lambda d: d["splines"][2]["coefficients"].__setitem__(1, float("nan")), "finite"),
+        (lambda d: d.update(robot={"urdf": talos_urdf(), "leg_joints": TALOS_LEGS}), "soles"),
+        (
+            lambda d: d["splines"][0].update(
+                knots=[0, 0, d["duration"] / 2, d["duration"], d["duration"]],
+                coefficients=[0, 0.1, 0.0],
+                degree=1,
+            ),
+            "jumps",
+        ),
+        (lambda d: d.update(joints=d["joints"][:11]), "splines for"),
+    ],
+)
 def test_bad_motion_files_are_refused_clearly(hoap3, tmp_path, capsys, change, message):
     d = as_file(random_motion(hoap3, 0))
     change(d)
@@ -150,6 +178,7 @@ def test_bad_motion_files_are_refused_clearly(hoap3, tmp_path, capsys, change, m
     with pytest.raises(InvalidInput):
         if isinstance(d.get("robot"), dict):
             from safemotion.robot.load import robot_from_description
+
             robot_from_description(d["robot"])
         else:
-            SplineMotion.from_dict(d).exact_pieces
+            _ = SplineMotion.from_dict(d).exact_pieces

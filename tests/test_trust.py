@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_certify import standing
 
 import safemotion as sm
 from safemotion.certify.binding import bind, required_kinds, status
@@ -20,6 +19,7 @@ from safemotion.errors import InvalidInput
 from safemotion.library.store import Library
 from safemotion.trajectory.bspline import JointTrajectory, representable_duration
 from safemotion.trajectory.motion import Motion, read_motion, rest_motion
+from test_certify import standing
 
 
 def fast_knee(robot) -> Motion:
@@ -50,8 +50,11 @@ def test_a_file_that_drops_its_ground_rows_is_still_held_above_the_floor(hoap3, 
     """A motion whose free sole dips 0.85 mm into the floor, its task listing no ground rows: VIOLATED by the
     "floor" rows every single-support motion gets (CERTIFIED on the other kinds before)."""
     from test_certify import random_motion
+
     motion = random_motion(hoap3, 0, scale=0.01, duration=1.5)
-    path = motion.with_(task={"continuous": ["q", "dq", "tau", "cone", "fz", "collision"]}).save(tmp_path / "m.json")
+    path = motion.with_(task={"continuous": ["q", "dq", "tau", "cone", "fz", "collision"]}).save(
+        tmp_path / "m.json"
+    )
     assert main(["verify", str(path)]) == 1
     out = capsys.readouterr().out
     assert "VIOLATED" in out and "floor[" in out
@@ -72,7 +75,10 @@ def test_a_partial_check_is_labelled_partial_never_certified(hoap3, tmp_path, ca
 
 def test_verify_checks_the_cone_whatever_contact_the_file_names(hoap3, tmp_path, capsys, still):
     data = still.to_dict()
-    data["task"] = {"continuous": ["q", "dq", "tau", "zmp", "friction", "fz", "collision"], "contact": "thesis"}
+    data["task"] = {
+        "continuous": ["q", "dq", "tau", "zmp", "friction", "fz", "collision"],
+        "contact": "thesis",
+    }
     (tmp_path / "m.json").write_text(json.dumps(data))
     assert main(["verify", str(tmp_path / "m.json")]) == 0
     out = capsys.readouterr().out
@@ -90,8 +96,12 @@ def test_undecided_has_its_own_exit_code(hoap3, tmp_path, monkeypatch, still):
         cert = real(*args, **kwargs)
         cert.upper[0, 0], cert.lower[0, 0] = 1.0, -1.0  # one sign left unsettled
         return cert
+
     import sys
-    monkeypatch.setattr(sys.modules["safemotion.certify.verify"], "certify", unsettled)  # where verify finds it
+
+    monkeypatch.setattr(
+        sys.modules["safemotion.certify.verify"], "certify", unsettled
+    )  # where verify finds it
     assert main(["verify", str(path)]) == 4
 
 
@@ -104,13 +114,23 @@ def nullspace_edit(d: dict, joint: int = 9, size: float = 0.1) -> dict:
     return d
 
 
-@pytest.mark.parametrize("edit", [
-    lambda d: nullspace_edit(d),
-    lambda d: nullspace_edit(d, size=1e-12),
-    lambda d: {**d, "splines": [{**s, "coefficients": [v * (1 + 5e-6) for v in s["coefficients"]]}
-                                for s in d["splines"]]},
-    lambda d: {**d, "splines": [{**s, "knots": [v * (1 + 1e-15) for v in s["knots"]]} for s in d["splines"]]},
-])
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda d: nullspace_edit(d),
+        lambda d: nullspace_edit(d, size=1e-12),
+        lambda d: {
+            **d,
+            "splines": [
+                {**s, "coefficients": [v * (1 + 5e-6) for v in s["coefficients"]]} for s in d["splines"]
+            ],
+        },
+        lambda d: {
+            **d,
+            "splines": [{**s, "knots": [v * (1 + 1e-15) for v in s["knots"]]} for s in d["splines"]],
+        },
+    ],
+)
 def test_splines_that_are_not_exactly_the_parametrisation_are_refused(hoap3, tmp_path, capsys, still, edit):
     (tmp_path / "m.json").write_text(json.dumps(edit(still.to_dict())))
     assert main(["verify", str(tmp_path / "m.json")]) == 3
@@ -124,12 +144,19 @@ def test_written_splines_are_exactly_the_certified_curve(hoap3):
     """Every knot j·T/(Ns+1) is an exact double (T/(Ns+1) kept to 48 bits), so the portable splines, read as
     exact rationals, are the parametrisation's curve: the same polynomial on every piece."""
     from safemotion.trajectory.spline import SplineMotion
+
     rng = np.random.default_rng(1)
     for T in (0.1689, 1.5, 1 / 3, 2.0e-3, 7.77):
         for ns in (4, 5, 9):
-            m = Motion(robot="hoap3", support="right", joints=hoap3.leg_joints,
-                       trajectory=JointTrajectory(rng.normal(size=(12, ns)), T))
-            assert abs(m.duration - T) <= 2 ** -47 * T and representable_duration(m.duration, ns + 1) == m.duration
+            m = Motion(
+                robot="hoap3",
+                support="right",
+                joints=hoap3.leg_joints,
+                trajectory=JointTrajectory(rng.normal(size=(12, ns)), T),
+            )
+            assert (
+                abs(m.duration - T) <= 2**-47 * T and representable_duration(m.duration, ns + 1) == m.duration
+            )
             portable = SplineMotion.from_dict(m.to_dict())
             breakpoints, pieces = m.trajectory.exact_pieces()
             assert portable.breakpoints == breakpoints and portable.exact_pieces == pieces
@@ -163,7 +190,7 @@ def edited(d: dict, path, digit: int) -> dict:
         last = len(mantissa.rstrip("0")) - 1 if "." in mantissa else len(mantissa) - 1
         while not mantissa[last].isdigit():
             last -= 1
-        new = mantissa[:last] + str((int(mantissa[last]) + digit) % 10) + mantissa[last + 1:]
+        new = mantissa[:last] + str((int(mantissa[last]) + digit) % 10) + mantissa[last + 1 :]
         node[path[-1]] = float(new + ("e" + exponent if exponent else ""))
         if node[path[-1]] == v:
             node[path[-1]] = math.nextafter(v, math.inf)
@@ -223,12 +250,16 @@ def test_library_list_and_show_say_an_edited_step_is_not_certified(edited_librar
     assert main(["library", "list", "--library", str(edited_library)]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| R1-L1 "))
     assert "no:" in row and "SHA-256" in row, row  # the index said yes: its file no longer matches
-    assert main(["library", "show", "R1-L1", "--library", str(edited_library), "-o", str(tmp_path / "show")]) == 0
+    assert (
+        main(["library", "show", "R1-L1", "--library", str(edited_library), "-o", str(tmp_path / "show")])
+        == 0
+    )
     assert "NOT certified" in capsys.readouterr().err
 
 
 def test_a_library_of_another_contact_model_or_weaker_safety_is_refused(hoap3, tmp_path, capsys):
     from safemotion.certify.constraints import DEFAULT_SAFETY, Safety
+
     folder = tmp_path / "library"
     shutil.copytree(default_library_path(), folder)
     index = json.loads((folder / "index.json").read_text())
@@ -245,6 +276,7 @@ def test_a_library_of_another_contact_model_or_weaker_safety_is_refused(hoap3, t
 
 def test_an_edited_embedded_walk_motion_is_not_certified(hoap3, tmp_path, capsys):
     from safemotion.navigate.walk import walk_standing
+
     scene = default_library_path().parent.parent.parent.parent / "examples" / "scene_obstacles.json"
     assert main(["walk", str(scene), "-o", str(tmp_path / "w"), "--no-report"]) == 0
     capsys.readouterr()
@@ -256,12 +288,15 @@ def test_an_edited_embedded_walk_motion_is_not_certified(hoap3, tmp_path, capsys
     (tmp_path / "w" / "walk.json").write_text(json.dumps(walk))
     standings = walk_standing(hoap3, walk)
     assert [s.certified for _, _, s in standings].count(False) == 1 and not standings[2][2].certified
-    assert main(["simulate", str(tmp_path / "w" / "walk.json"), "-o", str(tmp_path / "sim"), "--hold-s", "0.1"]) in (0, 1)
+    assert main(
+        ["simulate", str(tmp_path / "w" / "walk.json"), "-o", str(tmp_path / "sim"), "--hold-s", "0.1"]
+    ) in (0, 1)
     assert "1 of" in capsys.readouterr().out
 
 
 def test_a_resumed_build_replans_an_edited_file(hoap3, tmp_path):
     from safemotion.library.build import build_library
+
     folder = tmp_path / "lib"
     build_library(hoap3, folder, ["R1-L1"], workers=1)
     index = json.loads((folder / "index.json").read_text())
@@ -279,10 +314,11 @@ def test_a_resumed_build_replans_an_edited_file(hoap3, tmp_path):
 
 @pytest.mark.parametrize("edit", ["fixed coefficient", "duration"])
 def test_an_edited_atlas_box_is_never_used_and_a_fast_replan_is_proven_again(hoap3, tmp_path, capsys, edit):
-    """The serving box's fixed coefficient +0.3 rad, or the atlas's T halved: printed "certified True" and wrote
-    a violated motion before. Now the edited box's seal fails and it is never used; whatever is written is
+    """The serving box's fixed coefficient +0.3 rad, or the atlas's T halved: printed "certified True" and
+    wrote a violated motion before. Now the edited box's seal fails and it is never used; whatever is written is
     certified by a proof of its own, which verify confirms."""
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
+
     atlas = Atlas.load(default_atlas_path())
     replanner = Replanner(hoap3, atlas)
     assert not replanner.unbound  # the shipped atlas: every box sealed by the process that proved it
@@ -293,14 +329,30 @@ def test_an_edited_atlas_box_is_never_used_and_a_fast_replan_is_proven_again(hoa
         raw["duration_s"] /= 2
         raw["entries"][k]["box"]["centre"][-1] /= 2
     else:
-        fixed = next(i for i in range(len(e.box.centre) - 1) if i not in set(e.box.indices) and i % 5 not in (0, 4))
+        fixed = next(
+            i for i in range(len(e.box.centre) - 1) if i not in set(e.box.indices) and i % 5 not in (0, 4)
+        )
         raw["entries"][k]["box"]["centre"][fixed] += 0.3
     (tmp_path / "atlas.json").write_text(json.dumps(raw))
     edited = Replanner(hoap3, Atlas.load(tmp_path / "atlas.json"))
     assert k in edited.unbound
     out = tmp_path / "rp"
-    code = main(["kick", "replan", "--x-cm", "1", "--h-cm", "3", "--fast-only", "--atlas", str(tmp_path / "atlas.json"),
-                 "-o", str(out), "--no-report"])
+    code = main(
+        [
+            "kick",
+            "replan",
+            "--x-cm",
+            "1",
+            "--h-cm",
+            "3",
+            "--fast-only",
+            "--atlas",
+            str(tmp_path / "atlas.json"),
+            "-o",
+            str(out),
+            "--no-report",
+        ]
+    )
     text = capsys.readouterr()
     if code == 0:  # another, intact box served it: its motion is proven again and verify agrees
         assert "CERTIFIED" in text.out
@@ -315,6 +367,7 @@ def dense_rows(hoap3):
     import casadi as ca
 
     from safemotion.certify.constraints import KINDS, constraint_expressions
+
     made = {}
 
     def rows(support, safety):
@@ -324,21 +377,31 @@ def dense_rows(hoap3):
             g, infos = constraint_expressions(model, model.values(window=model.window_of(0)), KINDS, safety)
             made[key] = ca.Function("g", [model.q, model.dq, model.ddq], [g]), [i.name for i in infos]
         return made[key]
+
     return rows
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.nested_given])
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.too_slow,
+        HealthCheck.nested_given,
+    ],
+)
 @given(data=st.data())
-def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(hoap3, still, dense_rows, capsys,
-                                                                                 tmp_path_factory, data,
-                                                                                 workspace):
+def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(
+    hoap3, still, dense_rows, capsys, tmp_path_factory, data, workspace
+):
     """Any field of a motion file mutated (types, missing, extra, NaN, huge, deep): `verify` answers exit 3
     with one error line, or a verdict — and a CERTIFIED one holds at 20,001 dense samples, a VIOLATED one
     at the point it names (evaluated by the numeric model, not by intervals)."""
+    from safemotion.certify.constraints import Safety
     from test_fuzz_inputs import mutation, run, write
 
-    from safemotion.certify.constraints import Safety
     doc = json.loads(json.dumps(still.to_dict()))
     if data.draw(st.booleans()):  # a bent knee, its splines dropped: a motion whose verdict is not foregone
         doc["parametrisation"]["coefficients"][9][2] += data.draw(st.floats(-1.5, 1.5))
@@ -352,17 +415,31 @@ def test_fuzzed_motion_files_get_an_error_or_a_verdict_dense_samples_agree_with(
     motion = read_motion(path).for_robot(hoap3)  # a safemotion motion, or its portable splines alone
     safety = Safety.from_dict((motion.task or {}).get("safety"))
     g, names = dense_rows(motion.support, safety)
-    state = (lambda t: [motion.trajectory.evaluate(t, d).T for d in range(3)]) if isinstance(motion, Motion) else \
-        (lambda t: [motion.evaluate(t, d).T for d in range(3)])
+    state = (
+        (lambda t: [motion.trajectory.evaluate(t, d).T for d in range(3)])
+        if isinstance(motion, Motion)
+        else (lambda t: [motion.evaluate(t, d).T for d in range(3)])
+    )
     if code == 0:
         t = np.linspace(0, motion.duration, 20_001)
         values = np.array(g(*state(t)))
         assert values.max() <= 1e-12, names[int(np.argmax(values.max(axis=1)))]
     else:
-        cert = sm.certify(hoap3, motion, constraints=required_kinds(motion), safety=safety, verdict=True,
-                          workspace=workspace)
-        rows = [(i, k) for i, n in enumerate(cert.constraints) if n in names
-                for k in range(cert.lower.shape[1]) if cert.lower[i, k] > 0]
+        cert = sm.certify(
+            hoap3,
+            motion,
+            constraints=required_kinds(motion),
+            safety=safety,
+            verdict=True,
+            workspace=workspace,
+        )
+        rows = [
+            (i, k)
+            for i, n in enumerate(cert.constraints)
+            if n in names
+            for k in range(cert.lower.shape[1])
+            if cert.lower[i, k] > 0
+        ]
         for i, k in rows[:5]:
             t = np.array([cert.at[i, k]])
             value = float(np.array(g(*state(t)))[names.index(cert.constraints[i]), 0])

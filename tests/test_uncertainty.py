@@ -7,15 +7,15 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from reference import pinocchio_dynamics
-from test_certify import random_motion
 
 import safemotion as sm
+from reference import pinocchio_dynamics
 from safemotion.certify.constraints import cone_rows
 from safemotion.certify.uncertainty import Uncertainty, certify_uncertain
 from safemotion.cli import main
 from safemotion.errors import InvalidInput
 from safemotion.robot.tree import support_tree
+from test_certify import random_motion
 
 BOX = Uncertainty(mass=0.05, com_m=0.005, mu=(0.4, 0.6))
 
@@ -29,7 +29,7 @@ def perturbed(robot, theta: np.ndarray):
     for k, name in enumerate(names):
         j = model.getJointId(name)
         old = model.inertias[j]
-        dm, dc = theta[4 * k], theta[4 * k + 1: 4 * k + 4]
+        dm, dc = theta[4 * k], theta[4 * k + 1 : 4 * k + 4]
         model.inertias[j] = pin.Inertia(old.mass * (1 + dm), old.lever + dc, old.inertia * (1 + dm))
     return dataclasses.replace(robot, pin_model=model)
 
@@ -48,8 +48,10 @@ def test_robust_certificate_holds_for_200_sampled_robots(hoap3, motion, robust):
     cert, _ = robust
     assert cert.certified
     rng = np.random.default_rng(5)
-    lo, hi = -np.tile([BOX.mass, BOX.com_m, BOX.com_m, BOX.com_m], 13), np.tile([BOX.mass, BOX.com_m, BOX.com_m,
-                                                                                  BOX.com_m], 13)
+    lo, hi = (
+        -np.tile([BOX.mass, BOX.com_m, BOX.com_m, BOX.com_m], 13),
+        np.tile([BOX.mass, BOX.com_m, BOX.com_m, BOX.com_m], 13),
+    )
     t = np.linspace(0, motion.duration, 240)
     state = [motion.trajectory.evaluate(t, d) for d in range(3)]
     sole, mu = hoap3.soles["right"], BOX.mu[0]
@@ -61,11 +63,28 @@ def test_robust_certificate_holds_for_200_sampled_robots(hoap3, motion, robust):
     for n in range(200):
         theta = np.where(rng.random(lo.size) < 0.5, lo, hi) if n < 40 else rng.uniform(lo, hi)  # corners too
         robot = perturbed(hoap3, theta)
-        values = np.array([np.concatenate([tau, cone]) for tau, cone in (
-            (lambda tw: (np.ravel([[tw[0][j] - hoap3.limits[name]["tau_max"], -hoap3.limits[name]["tau_max"] - tw[0][j]]
-                                   for j, name in enumerate(hoap3.leg_joints)]),
-                         [e for e, _, _ in cone_rows(np.asarray(tw[1]), sole, mu)]))(
-                pinocchio_dynamics(robot, "right", state[0][k], state[1][k], state[2][k])) for k in range(t.size))])
+        values = np.array(
+            [
+                np.concatenate([tau, cone])
+                for tau, cone in (
+                    (
+                        lambda tw: (
+                            np.ravel(
+                                [
+                                    [
+                                        tw[0][j] - hoap3.limits[name]["tau_max"],
+                                        -hoap3.limits[name]["tau_max"] - tw[0][j],
+                                    ]
+                                    for j, name in enumerate(hoap3.leg_joints)
+                                ]
+                            ),
+                            [e for e, _, _ in cone_rows(np.asarray(tw[1]), sole, mu)],
+                        )
+                    )(pinocchio_dynamics(robot, "right", state[0][k], state[1][k], state[2][k]))
+                    for k in range(t.size)
+                )
+            ]
+        )
         rows = tau_rows + cone_idx
         excess = values.T - bound[rows]
         worst = max(worst, float(np.max(excess / cert.scales[rows, None])))
@@ -83,8 +102,10 @@ def test_nominal_bound_lies_inside_the_robust_one_and_the_worst_parameter_is_nam
 
 def test_verify_uncertain_from_the_command_line(motion, tmp_path, capsys):
     path = motion.save(tmp_path / "m.json")
-    assert main(["verify", str(path), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 1  # its free sole dips 0.85
-    assert "floor[" in capsys.readouterr().out                                          # mm into the floor
+    assert (
+        main(["verify", str(path), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 1
+    )  # its free sole dips 0.85
+    assert "floor[" in capsys.readouterr().out  # mm into the floor
     only = ["--only", "q,dq,tau,cone,fz,collision"]  # what the inertial parameters move: labelled partial
     assert main(["verify", str(path), *only, "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 0
     out = capsys.readouterr().out
@@ -98,8 +119,21 @@ def test_verify_uncertain_from_the_command_line(motion, tmp_path, capsys):
 @pytest.mark.slow
 def test_plan_uncertain_gives_a_motion_certified_for_the_family(hoap3, tmp_path, capsys):
     out = tmp_path / "robust"
-    assert main(["plan", "step", "--cost", "energy", "--uncertain", "mass=2%,com=2mm,mu=0.45..0.55",
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "plan",
+                "step",
+                "--cost",
+                "energy",
+                "--uncertain",
+                "mass=2%,com=2mm,mu=0.45..0.55",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     motion = sm.Motion.load(out / "motion.json")
     assert motion.certified and motion.task["uncertainty"]["mass"] == 0.02
     assert main(["verify", str(out / "motion.json")]) == 0  # re-verified for the family it was planned for
@@ -119,17 +153,30 @@ def test_plan_uncertain_gives_a_motion_certified_for_the_family(hoap3, tmp_path,
 
 def test_uncertain_certificate_of_a_splines_only_file_matches_the_family_one(hoap3, motion, robust, tmp_path):
     from safemotion.trajectory.spline import SplineMotion
+
     d = motion.to_dict()
     splines = SplineMotion.from_dict({k: d[k] for k in ("robot", "support", "joints", "splines")})
     cert, sensitivity = certify_uncertain(hoap3, splines, BOX)
     family, _ = robust
     assert cert.status == family.status == "certified" and sensitivity
     assert np.allclose(cert.upper.max(axis=1), family.upper.max(axis=1), atol=0.01 * cert.scales.max())
-    (tmp_path / "s.json").write_text(__import__("json").dumps({k: d[k] for k in ("robot", "support", "joints",
-                                                                                 "splines")}))
+    (tmp_path / "s.json").write_text(
+        __import__("json").dumps({k: d[k] for k in ("robot", "support", "joints", "splines")})
+    )
     # the same kinds from the command line (`--only`: labelled partial) ...
-    assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6",
-                 "--only", "q,dq,tau,cone,fz,collision"]) == 0
+    assert (
+        main(
+            [
+                "verify",
+                str(tmp_path / "s.json"),
+                "--uncertain",
+                "mass=5%,com=5mm,mu=0.4..0.6",
+                "--only",
+                "q,dq,tau,cone,fz,collision",
+            ]
+        )
+        == 0
+    )
     # ... while by default another planner's splines must also keep the swing sole above the floor, which this
     # random wiggle near standing (both soles on the floor) does not
     assert main(["verify", str(tmp_path / "s.json"), "--uncertain", "mass=5%,com=5mm,mu=0.4..0.6"]) == 1

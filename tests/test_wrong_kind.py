@@ -29,21 +29,46 @@ def documents(tmp_path_factory) -> dict[str, Path]:
 CASES = {  # argv (with {scene}, {footsteps}, {library}, {out}), the kind the command expected
     "verify a scene": (["verify", "{scene}"], "safemotion.motion/1", "safemotion.scene/1"),
     "simulate a scene": (["simulate", "{scene}", "-o", "{out}"], "safemotion.motion/1", "safemotion.scene/1"),
-    "report a footsteps file": (["report", "{footsteps}", "-o", "{out}"], "safemotion.motion/1",
-                                "safemotion.footsteps/1"),
-    "walk a footsteps file": (["walk", "{footsteps}", "-o", "{out}"], "safemotion.scene/1", "safemotion.footsteps/1"),
-    "follow a footsteps file": (["follow", "{footsteps}", "-o", "{out}"], "safemotion.scene/1",
-                                "safemotion.footsteps/1"),
-    "kick replan with a scene as atlas": (["kick", "replan", "--x-cm", "1", "--h-cm", "3", "--atlas", "{scene}",
-                                           "-o", "{out}"], "safemotion.kick_atlas/1", "safemotion.scene/1"),
-    "plan warm-started from a scene": (["plan", "step", "--warm", "{scene}", "-o", "{out}"], "safemotion.motion/1",
-                                       "safemotion.scene/1"),
-    "verify with a scene as robot": (["verify", "{footsteps}", "--robot", "{scene}"], "safemotion.motion/1",
-                                     "safemotion.footsteps/1"),
-    "library list of a scene": (["library", "list", "--library", "{library}"], "safemotion.library/1",
-                                "safemotion.scene/1"),
-    "walk with a scene as library": (["walk", "{scene}", "--library", "{library}", "-o", "{out}"],
-                                     "safemotion.library/1", "safemotion.scene/1"),
+    "report a footsteps file": (
+        ["report", "{footsteps}", "-o", "{out}"],
+        "safemotion.motion/1",
+        "safemotion.footsteps/1",
+    ),
+    "walk a footsteps file": (
+        ["walk", "{footsteps}", "-o", "{out}"],
+        "safemotion.scene/1",
+        "safemotion.footsteps/1",
+    ),
+    "follow a footsteps file": (
+        ["follow", "{footsteps}", "-o", "{out}"],
+        "safemotion.scene/1",
+        "safemotion.footsteps/1",
+    ),
+    "kick replan with a scene as atlas": (
+        ["kick", "replan", "--x-cm", "1", "--h-cm", "3", "--atlas", "{scene}", "-o", "{out}"],
+        "safemotion.kick_atlas/1",
+        "safemotion.scene/1",
+    ),
+    "plan warm-started from a scene": (
+        ["plan", "step", "--warm", "{scene}", "-o", "{out}"],
+        "safemotion.motion/1",
+        "safemotion.scene/1",
+    ),
+    "verify with a scene as robot": (
+        ["verify", "{footsteps}", "--robot", "{scene}"],
+        "safemotion.motion/1",
+        "safemotion.footsteps/1",
+    ),
+    "library list of a scene": (
+        ["library", "list", "--library", "{library}"],
+        "safemotion.library/1",
+        "safemotion.scene/1",
+    ),
+    "walk with a scene as library": (
+        ["walk", "{scene}", "--library", "{library}", "-o", "{out}"],
+        "safemotion.library/1",
+        "safemotion.scene/1",
+    ),
 }
 
 
