@@ -315,8 +315,8 @@ def test_a_resumed_build_replans_an_edited_file(hoap3, tmp_path):
 @pytest.mark.parametrize("edit", ["fixed coefficient", "duration"])
 def test_an_edited_atlas_box_is_never_used_and_a_fast_replan_is_proven_again(hoap3, tmp_path, capsys, edit):
     """The serving box's fixed coefficient +0.3 rad, or the atlas's T halved: printed "certified True" and
-    wrote a violated motion before. Now the edited box's seal fails and it is never used; whatever is written is
-    certified by a proof of its own, which verify confirms."""
+    wrote a violated motion before. Now the edited box's seal fails and it is never used; whatever is
+    written is certified by a proof of its own, which verify confirms."""
     from safemotion.replan.kick import Atlas, Replanner, default_atlas_path
 
     atlas = Atlas.load(default_atlas_path())
