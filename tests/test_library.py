@@ -167,14 +167,17 @@ def test_consecutive_steps_chain(library):
 
 
 @pytest.mark.slow
-def test_every_shipped_step_replays_in_physics_without_falling(hoap3, library):
+@pytest.mark.parametrize("quarter", range(4))  # a quarter of the steps each: the workers share the replays
+def test_every_shipped_step_replays_in_physics_without_falling(hoap3, library, quarter):
     """No fall; each sole slips ≤ 1 mm while it supports the robot (carries ≥ LOADED_SHARE = 5 % of the
     weight) and turns ≤ 0.5° at any load; the swing lands ≤ 2 mm and 1° from the plan. Measured besides: in
     the replay the departing foot unloads ~0.1–0.2 s before the planned end of the transfer (the joint PD
     does not control the split) and, carrying < 5 %, drifts up to 1.4 mm — asserted at 2 mm as that
     envelope, not as the slip requirement."""
     replay = Replay(hoap3)
-    for name in certified_steps(library):
+    names = list(certified_steps(library))[quarter::4]
+    assert names
+    for name in names:
         swing, transfer = library.motion(name, "swing"), library.motion(name, "transfer")
         sim = replay.run([swing, transfer])
         assert not sim.fell, name

@@ -74,7 +74,8 @@ def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, bo
 
 
 @pytest.mark.slow
-def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
+@pytest.mark.parametrize("quarter", range(4))  # a quarter of the motions each: the workers share them
+def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3, quarter):
     """Every motion of the shipped step library (24 swings, 24 transfers), the demo motions and a violated
     one: the same verdict from the compiled interpreter (the default) and from the NumPy walker, bounds
     equal to rounding (≤ 1e-9 of the row scale)."""
@@ -94,6 +95,7 @@ def test_every_shipped_motion_gets_the_same_certificate_from_both(hoap3):
     for e in atlas.entries[::30]:  # box centres: the kick's rows
         motions.append(replanner.motion(replanner.solve(e.x_m, e.h_m), e.x_m, e.h_m).for_robot(hoap3))
     assert len(motions) >= 50
+    motions = motions[quarter::4]
     certifiers = {}
     verdicts = set()
     for m in motions:

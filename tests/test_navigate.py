@@ -202,16 +202,18 @@ def test_failures_are_clear(steps):
         )
 
 
+WALK_SCENE = {
+    "format": "safemotion.scene/1",
+    "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+    "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
+    "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}],
+    "margin_m": 0.01,
+}
+
+
 def test_walk_command_writes_its_files_or_nothing(tmp_path):
-    sc = {
-        "format": "safemotion.scene/1",
-        "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
-        "goal": {"x": 0.4, "y": 0.1, "tolerance_m": 0.05},
-        "obstacles": [{"x": 0.22, "y": -0.02, "length": 0.05, "width": 0.08, "yaw_deg": 30.0}],
-        "margin_m": 0.01,
-    }
     path = tmp_path / "scene.json"
-    path.write_text(json.dumps(sc))
+    path.write_text(json.dumps(WALK_SCENE))
     out = tmp_path / "out"
     assert main(["walk", str(path), "-o", str(out)]) == 0
     for f in ("footsteps.json", "walk.json", "footsteps.png", "summary.md"):
@@ -225,9 +227,12 @@ def test_walk_command_writes_its_files_or_nothing(tmp_path):
         e = json.loads((other / "footsteps.json").read_text())
         assert e["method"].startswith(name) and e["cost"] >= d["cost"] - 1e-9
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({**sc, "goal": {"x": 0.22, "y": -0.02}}))
+    bad.write_text(json.dumps({**WALK_SCENE, "goal": {"x": 0.22, "y": -0.02}}))
     assert main(["walk", str(bad), "-o", str(tmp_path / "refused")]) == 3
     assert not (tmp_path / "refused").exists()
+
+
+def test_follow_command_writes_its_files_or_nothing(tmp_path):
     assert main(["follow", "examples/scene_follow.json", "-o", str(tmp_path / "follow")]) == 0
     assert assert_valid(tmp_path / "follow" / "footsteps.json", "footsteps")["targets"]
     assert main(["follow", "examples/scene_cluttered.json", "--plain", "-o", str(tmp_path / "plain")]) == 3
