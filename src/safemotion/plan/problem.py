@@ -241,11 +241,11 @@ class Problem:
     infos: list[ConstraintInfo]
     scales: np.ndarray
     continuous: StateRows  # the constraint rows g (≤ 0 required) — same order as the certificate
-    power: StateRows
     conditions: list[StateRows]
     certifier: Certifier
     quadrature: tuple[np.ndarray, np.ndarray] = field(repr=False, default=None)  # τ nodes, weights (sum 1)
     room: np.ndarray | None = None  # (n_x,) rad kept free inside each coefficient's joint limits (box centre)
+    native: bool = True
 
     @staticmethod
     def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
@@ -254,7 +254,6 @@ class Problem:
         values = model.values()
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
-        power = StateRows.build("plan_power", model, values["power"], basis, native)
         conditions = [
             StateRows.build(
                 _condition_name(model, c.quantity(values)), model, c.quantity(values), basis, native
@@ -276,11 +275,18 @@ class Problem:
             infos,
             np.array([c.scale for c in infos]),
             continuous,
-            power,
             conditions,
             certifier,
             (tau, w),
+            native=native,
         )
+
+    @cached_property
+    def power(self) -> StateRows:
+        """The electric power P(q, q̇, q̈) (W) with its derivatives: built (and compiled) only for an energy
+        cost — its Hessian is the largest compiled function of a problem."""
+        power = self.model.values()["power"]
+        return StateRows.build("plan_power", self.model, power, self.basis, self.native)
 
     @property
     def n_x(self) -> int:
