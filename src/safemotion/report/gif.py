@@ -1,36 +1,36 @@
 """An animated GIF of a motion or walk for places where HTML is not shown (a README, a paper): the
-URDF's visual boxes, cylinders and spheres drawn by matplotlib's 3D axes, placed by Pinocchio — the same
-geometry and placements as the 3D viewer.
+URDF's visual boxes, cylinders and spheres placed by Pinocchio (the same geometry and placements as the
+3D viewer), projected orthographically and drawn back to front by Pillow, shaded by their facing.
 
 Why not MuJoCo's offscreen renderer: it needs an EGL or OSMesa OpenGL context, which a headless machine
-often lacks (this one has no OSMesa and gets EGL only with Mesa installed), and our MJCF carries only the
-contact geometry; matplotlib runs everywhere and draws the URDF's own visuals.
+often lacks, and our MJCF carries only the contact geometry. Why not matplotlib's 3D axes (used before):
+they redraw every axis, tick and label per frame, 0.1 s a frame; this draws a frame in a few ms.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+import numpy as np
+import pinocchio as pin
+from PIL import Image, ImageDraw
 
 from safemotion.atomic import atomic_path
-from safemotion.errors import InvalidInput  # noqa: E402
-from safemotion.report.viewer3d import Placed, base_placement  # noqa: E402
-from safemotion.robot.load import Robot  # noqa: E402
+from safemotion.errors import InvalidInput
+from safemotion.report.viewer3d import Placed, base_placement
+from safemotion.robot.load import Robot
 
 FRAMES_MAX = 60  # a single motion, slowed to fit (4 s at FPS)
 FRAMES_WALK = 120  # a walk: ~6 frames per motion, at most this
 FPS = 15
+SIZE = 480  # px, square
+ELEVATION, AZIMUTH = np.radians(20.0), np.radians(-60.0)  # the view (matplotlib's convention)
+BODY, EDGE = np.array([184, 189, 204]), (77, 77, 90)
+GRID, FLOOR_LINE, TEXT = (215, 215, 215), (44, 160, 44), (30, 30, 30)
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
 _CUBE_FACES = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
 _RING = np.linspace(0.0, 2 * np.pi, 13)[:-1]
+_LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 
 
 def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
@@ -58,8 +58,8 @@ def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
 def _view_box(
     first: list[np.ndarray], floor: list[np.ndarray] | None, pieces: list[Placed]
 ) -> tuple[np.ndarray, float]:
-    """(centre (3,) m, half side m) of the cube in view: the robot's first polygons and the floor's, or
-    for a walk (several pieces) the whole path of its poses."""
+    """(centre (3,) m, half side m) of the floor square in view: the robot's first polygons and the
+    floor's, or for a walk (several pieces) the whole path of its poses."""
     pts = np.vstack(first + [np.c_[f, np.zeros(len(f))] for f in floor or []])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     centre, half = (lo + hi) / 2, max(0.3, float((hi - lo).max()) / 2 + 0.05)
@@ -70,25 +70,84 @@ def _view_box(
     return centre, half
 
 
-def _figure(first: list[np.ndarray], floor: list[np.ndarray] | None, centre: np.ndarray, half: float):
-    """(figure, the robot's Poly3DCollection drawn with `first`, the title text): 3D axes on the cube
-    `centre` ± `half` (m, world frame, z from 0), the floor polygons outlined in green."""
-    fig = plt.figure(figsize=(5, 5), dpi=80)
-    ax = fig.add_subplot(projection="3d")
-    body = Poly3DCollection(first, facecolor=(0.72, 0.74, 0.8), edgecolor=(0.3, 0.3, 0.35), linewidths=0.3)
-    ax.add_collection3d(body, autolim=False)  # the limits are set below, from the whole scene
+class _Camera:
+    """Orthographic projection of world points (m) to pixels, looking from (ELEVATION, AZIMUTH); the box
+    centre ± half in x, y and 0 to `top` in z (m) fills the image."""
+
+    def __init__(self, centre: np.ndarray, half: float, top: float) -> None:
+        ce, se, ca_, sa = np.cos(ELEVATION), np.sin(ELEVATION), np.cos(AZIMUTH), np.sin(AZIMUTH)
+        self.eye = np.array([ce * ca_, ce * sa, se])  # towards the viewer
+        self.right = np.array([-sa, ca_, 0.0])
+        self.up = np.cross(self.eye, self.right)
+        corners = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (0.0, top)])
+        corners[:, :2] += centre[:2]
+        flat = np.c_[corners @ self.right, corners @ self.up]
+        lo, hi = flat.min(axis=0), flat.max(axis=0)
+        self.scale = 0.9 * SIZE / float((hi - lo).max())
+        self.offset = (lo + hi) / 2
+
+    def pixels(self, points: np.ndarray) -> np.ndarray:
+        p = np.asarray(points, float)
+        return np.c_[
+            SIZE / 2 + self.scale * (p @ self.right - self.offset[0]),
+            SIZE / 2 - self.scale * (p @ self.up - self.offset[1]),
+        ]
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        return np.asarray(points, float) @ self.eye
+
+
+def _grid_step(half: float) -> float:
+    """A round floor-grid spacing (m) giving 4 to 10 lines across the view."""
+    return next(s for s in (0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0) if 2 * half / s <= 10)
+
+
+def _background(camera: _Camera, centre: np.ndarray, half: float, floor: list[np.ndarray] | None) -> Image:
+    """The floor: a labelled grid (its spacing stated) and the floor polygons outlined in green."""
+    image = Image.new("RGB", (SIZE, SIZE), "white")
+    draw = ImageDraw.Draw(image)
+    step = _grid_step(half)
+    lo, hi = centre[:2] - half, centre[:2] + half
+    for axis in (0, 1):
+        for v in np.arange(np.ceil(lo[axis] / step) * step, hi[axis] + 1e-9, step):
+            a, b = np.array([lo[0], lo[1], 0.0]), np.array([hi[0], hi[1], 0.0])
+            a[axis] = b[axis] = v
+            draw.line([tuple(p) for p in camera.pixels(np.vstack([a, b]))], fill=GRID, width=1)
+            label = camera.pixels((a if axis == 0 else b)[None])[0]
+            draw.text(
+                tuple(label + (-10, 4) if axis == 0 else label + (4, -6)), f"{round(v, 6) + 0.0:g}", fill=TEXT
+            )
+    draw.text((8, SIZE - 16), f"floor grid {step * 100:g} cm (x, y in m)", fill=TEXT)
     for poly in floor or []:
-        ring = np.vstack([poly, poly[:1]])
-        ax.plot(ring[:, 0], ring[:, 1], np.zeros(len(ring)), color="tab:green", lw=1)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(0.0, 2 * half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=20, azim=-60)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    label = ax.set_title("")
-    return fig, body, label
+        ring = np.c_[np.vstack([poly, poly[:1]]), np.zeros(len(poly) + 1)]
+        draw.line([tuple(p) for p in camera.pixels(ring)], fill=FLOOR_LINE, width=2)
+    return image
+
+
+def _shades(polygons: list[np.ndarray]) -> np.ndarray:
+    """(P, 3) uint8: the body colour lit by _LIGHT according to each face's normal (either side)."""
+    p = np.stack([poly[:3] for poly in polygons])
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    light = np.where(norm > 0, np.abs(n @ _LIGHT) / np.maximum(norm, 1e-300), 0.5)
+    return (BODY[None, :] * (0.6 + 0.4 * light[:, None])).astype(np.uint8)
+
+
+def _frame(background: Image, camera: _Camera, polygons: list[np.ndarray], text: str) -> Image:
+    """One frame: the polygons drawn back to front over the floor, `text` on top."""
+    image = background.copy()
+    draw = ImageDraw.Draw(image)
+    sizes = np.array([len(p) for p in polygons])
+    starts = np.r_[0, np.cumsum(sizes)[:-1]]
+    points = np.vstack(polygons)
+    pixels = camera.pixels(points).tolist()
+    depth = np.add.reduceat(camera.depth(points), starts) / sizes
+    shades = _shades(polygons).tolist()
+    for k in np.argsort(depth):
+        corners = [tuple(v) for v in pixels[starts[k] : starts[k] + sizes[k]]]
+        draw.polygon(corners, fill=tuple(shades[k]), outline=EDGE)
+    draw.text((8, 8), text, fill=TEXT)
+    return image.quantize(colors=64, method=Image.Quantize.FASTOCTREE)
 
 
 def write_gif(
@@ -120,21 +179,11 @@ def write_gif(
     if not all(np.all(np.isfinite(f)) for f in first):
         raise InvalidInput(f"the robot's visual geometry is not finite at t = 0 (joints {q[idx].tolist()})")
     centre, half = _view_box(first, floor, pieces)
-    fig, body, label = _figure(first, floor, centre, half)
-
-    def frame(k: int):
-        body.set_verts(polygons(float(times[k])))
-        label.set_text(f"{title}  t = {times[k]:.3f} s")
-        return body, label
-
-    anim = FuncAnimation(fig, frame, frames=len(times), blit=False)
-    path = Path(path)
-    try:
-        with (
-            atomic_path(path) as tmp,
-            np.errstate(over="ignore", invalid="ignore"),
-        ):  # mplot3d's pane projection
-            anim.save(tmp, writer=PillowWriter(fps=FPS))  # overflows harmlessly
-    finally:
-        plt.close(fig)
-    return path
+    camera = _Camera(centre, half, top=1.05 * float(np.vstack(first)[:, 2].max()))
+    background = _background(camera, centre, half, floor)
+    frames = [_frame(background, camera, polygons(float(t)), f"{title}  t = {t:.3f} s") for t in times]
+    with atomic_path(Path(path)) as tmp:
+        frames[0].save(
+            tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / FPS), loop=0
+        )
+    return Path(path)
