@@ -274,10 +274,20 @@ def test_a_library_of_another_contact_model_or_weaker_safety_is_refused(hoap3, t
     assert "contact model" in capsys.readouterr().err
 
 
+SHORT_WALK = {
+    "format": "safemotion.scene/1",
+    "start": {"support": "right", "x": 0.0, "y": 0.0, "yaw_deg": 0.0},
+    "goal": {"x": 0.12, "y": 0.0, "tolerance_m": 0.03},
+    "obstacles": [],
+    "margin_m": 0.01,
+}
+
+
 def test_an_edited_embedded_walk_motion_is_not_certified(hoap3, tmp_path, capsys):
     from safemotion.navigate.walk import walk_standing
 
-    scene = default_library_path().parent.parent.parent.parent / "examples" / "scene_obstacles.json"
+    scene = tmp_path / "scene.json"  # two steps straight ahead: the edit is in the second one's swing
+    scene.write_text(json.dumps(SHORT_WALK))
     assert main(["walk", str(scene), "-o", str(tmp_path / "w"), "--no-report"]) == 0
     capsys.readouterr()
     walk = json.loads((tmp_path / "w" / "walk.json").read_text())

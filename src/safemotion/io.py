@@ -83,12 +83,12 @@ def parse_document(raw: bytes, kinds: str | Iterable[str], where: str) -> dict:
     too deep, NaN/Infinity literals, numbers beyond the float range and anything but an object are
     `InvalidInput` naming `where` (never a RecursionError or OverflowError)."""
     try:
-        data = json.loads(
-            raw.decode("utf-8"),
-            parse_constant=_no_constant,
-            parse_float=_finite_float,
-            parse_int=_bounded_int,
-        )
+        text = raw.decode("utf-8")
+        data = json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int)
+        try:  # a float literal beyond the range reads as inf: json's C encoder finds one fast
+            json.dumps(data, allow_nan=False)
+        except ValueError:  # read again, number by number, to name it
+            json.loads(text, parse_constant=_no_constant, parse_int=_bounded_int, parse_float=_finite_float)
     except RecursionError:
         raise InvalidInput(f"cannot read JSON file {where}: nested too deeply") from None
     except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, the guards above
@@ -113,6 +113,22 @@ def read_document(path: str | Path, kinds: str | Iterable[str]) -> dict:
     return parse_document(raw, kinds, where)
 
 
+def json_text(obj, **options) -> str:
+    """`json.dumps(json_ready(obj), **options)`, by the C encoder alone when `obj` holds only finite
+    numbers (the usual case: a motion file's ten thousand numbers are not walked in Python)."""
+    try:
+        return json.dumps(obj, allow_nan=False, default=_plain, **options)
+    except ValueError:  # a non-finite float: written as a string
+        return json.dumps(json_ready(obj), **options)
+
+
+def _plain(obj):
+    """A NumPy scalar as the Python number or bool it holds (json's `default`)."""
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
 def json_ready(obj):
     """`obj` as written to JSON: non-finite floats as strings ("inf", "nan"), tuples as lists."""
     if isinstance(obj, float) and not math.isfinite(obj):
@@ -132,7 +148,7 @@ def write_document(path: str | Path, kind: str, data: dict[str, Any]) -> Path:
     tag = FORMATS[kind]
     if data.get("format", tag) != tag:
         raise ValueError(f"a {data.get('format')!r} document cannot be written as a {tag} file")
-    return write_text(path, json.dumps(json_ready({"format": tag, **data}), indent=1))
+    return write_text(path, json_text({"format": tag, **data}, indent=1))
 
 
 def write_text(path: str | Path, text: str) -> Path:

@@ -20,12 +20,11 @@ include the whole set of the motion's phase (`required_kinds`); a file's task ma
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import dataclass
 
 from safemotion.certify.constraints import ALL_KINDS, FLOOR_KINDS, KINDS, TRANSFER_KINDS
 from safemotion.errors import InvalidInput
-from safemotion.io import json_ready
+from safemotion.io import json_ready, json_text
 from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
 from safemotion.trajectory.motion import Motion
@@ -44,7 +43,7 @@ UNBOUND_FIELDS = (
 
 def canonical(obj) -> bytes:
     """The canonical JSON bytes of `obj` (as it is written to a file and read back)."""
-    return json.dumps(json_ready(obj), sort_keys=True, separators=(",", ":"), ensure_ascii=False).encode()
+    return json_text(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False).encode()
 
 
 def digest(robot: Robot | str, motion: dict, certificate: dict) -> str:
