@@ -49,6 +49,7 @@ class Evaluator:
 
     model: SymbolicModel
     native: bool = True
+    constants_input: bool = False  # the task's numbers are an input of the trajectory function (`at_times`)
     _pointwise: ca.Function | None = field(default=None, repr=False)
     _trajectory: dict[int, ca.Function] = field(default_factory=dict, repr=False)
 
@@ -78,12 +79,13 @@ class Evaluator:
 
     def trajectory_function(self, n_coefficients: int) -> ca.Function:
         if n_coefficients not in self._trajectory:
-            f = _stacked(self.model.trajectory_function(n_coefficients))
+            f = _stacked(self.model.trajectory_function(n_coefficients, self.constants_input))
             self._trajectory[n_coefficients] = self._compile(f)
         return self._trajectory[n_coefficients]
 
-    def at_times(self, motion: Motion, times) -> dict[str, np.ndarray]:
-        """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size)."""
+    def at_times(self, motion: Motion, times, constants=None) -> dict[str, np.ndarray]:
+        """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size); `constants`:
+        the task's numbers when they are an input (`constants_input`)."""
         if motion.support != self.model.support:
             raise InvalidInput(
                 f"motion stands on the {motion.support} foot, this evaluator on the {self.model.support}"
@@ -91,7 +93,12 @@ class Evaluator:
         motion = motion.for_robot(self.model.robot)  # joints mapped by name
         t = motion.trajectory._times(times)
         f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
-        return _split(f(motion.parameters, t[None, :]), {**self.model.sizes, **TRAJECTORY})
+        args = [motion.parameters, t[None, :]]
+        if self.constants_input:
+            if constants is None:
+                raise InvalidInput("this evaluator takes the task's constants as an input: give them")
+            args.append(np.asarray(constants, dtype=float).ravel())
+        return _split(f(*args), {**self.model.sizes, **TRAJECTORY})
 
 
 def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = None) -> float:
@@ -125,6 +132,22 @@ def motion_evaluator(
         if double
         else (lambda: Evaluator.build(robot, support))
     )
+    return Workspace.of(robot, workspace).cached(key, build)
+
+
+def double_support_evaluator(
+    robot: Robot, support: str, n_coefficients: int = 5, workspace: Workspace | None = None
+) -> Evaluator:
+    """The double-support model moving the weight off `support` for any chain target: the target is the
+    trajectory function's last input (`Evaluator.at_times(..., constants=task["chain_target"])`), so one
+    native function per support foot and spline size serves every transfer; kept in `workspace`."""
+    from safemotion.model.double_support import double_support_model
+
+    def build() -> Evaluator:
+        model = double_support_model(robot, support, np.zeros(12), n_coefficients)  # the target: an input
+        return Evaluator(model, native=True, constants_input=True)
+
+    key = ("evaluate.double_support_any_target", support, n_coefficients)
     return Workspace.of(robot, workspace).cached(key, build)
 
 

@@ -118,16 +118,22 @@ class SymbolicModel:
             [m @ self.window_spline(basis), np.repeat(self.constants[:, None], tau.size, axis=1)]
         )
 
-    def window_of(self, w) -> ca.SX:
-        """The window input for a value (SX or number) of w(τ)."""
+    def window_of(self, w, constants: ca.SX | None = None) -> ca.SX:
+        """The window input for a value (SX or number) of w(τ); `constants`: symbols standing for the task's
+        numbers (default: the numbers themselves)."""
+        if constants is not None:
+            return ca.vertcat(w, constants)
         return ca.vertcat(w, ca.DM(self.constants)) if self.constants.size else ca.vertcat(w)
 
     @property
     def swing(self) -> str:
         return "left" if self.support == "right" else "right"
 
-    def trajectory_expressions(self, basis: SplineBasis, x: ca.SX, t: ca.SX) -> dict[str, ca.SX]:
-        """Every quantity at time t (s) for spline parameters X = (coefficients row-major, T)."""
+    def trajectory_expressions(
+        self, basis: SplineBasis, x: ca.SX, t: ca.SX, constants: ca.SX | None = None
+    ) -> dict[str, ca.SX]:
+        """Every quantity at time t (s) for spline parameters X = (coefficients row-major, T); `constants` as
+        in `window_of`."""
         n, ns = len(self.robot.leg_joints), basis.n_coefficients
         p = ca.reshape(x[: n * ns], ns, n).T  # (n, Ns): row j = joint j
         duration = x[n * ns]
@@ -165,7 +171,9 @@ class SymbolicModel:
             for k in range(basis.n_spans)
         ]
         window = select(lambda k: ((wc[k][3] * s(k) + wc[k][2]) * s(k) + wc[k][1]) * s(k) + wc[k][0])
-        return self.values(ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq), self.window_of(window))
+        return self.values(
+            ca.vertcat(*q), ca.vertcat(*dq), ca.vertcat(*ddq), self.window_of(window, constants)
+        )
 
     def span_expressions(
         self, basis: SplineBasis, x: ca.SX, s: ca.SX, span: ca.SX, theta=None
@@ -212,14 +220,20 @@ class SymbolicModel:
             ["energy"],
         )
 
-    def trajectory_function(self, n_coefficients: int) -> ca.Function:
-        """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients."""
+    def trajectory_function(self, n_coefficients: int, constants_input: bool = False) -> ca.Function:
+        """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients; with
+        `constants_input`, (X, t, constants): the task's numbers an input instead of built in (one function
+        for every task of the model's kind)."""
         basis = SplineBasis(n_coefficients)
         x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
         t = ca.SX.sym("t")
-        out = self.trajectory_expressions(basis, x, t)
+        inputs, input_names = [x, t], ["X", "t"]
+        if constants_input:
+            inputs.append(ca.SX.sym("constants", self.constants.size))
+            input_names.append("constants")
+        out = self.trajectory_expressions(basis, x, t, inputs[2] if constants_input else None)
         names = list(self.names) + list(TRAJECTORY)
-        return ca.Function("at_time", [x, t], [out[k] for k in names], ["X", "t"], names)
+        return ca.Function("at_time", inputs, [out[k] for k in names], input_names, names)
 
 
 def inertial_parameters(tree: SupportTree) -> tuple[ca.SX, tuple[str, ...], dict]:

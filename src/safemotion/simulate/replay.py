@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput
-from safemotion.model.evaluate import Evaluator, motion_evaluator
+from safemotion.model.evaluate import Evaluator, double_support_evaluator, motion_evaluator
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
@@ -53,22 +53,39 @@ class Controller:
     def to_dict(self) -> dict:
         return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
 
-    def torque(
-        self,
-        q_ref: np.ndarray,
-        dq_ref: np.ndarray | float,
-        ff: np.ndarray,
-        q: np.ndarray,
-        dq: np.ndarray,
-        tau_max: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """(Γ N·m, |Γ demanded| / tau_max per joint, whether some joint was clipped) for the state q (rad),
-        q̇ (rad/s) against the reference q_ref, dq_ref and the feed-forward `ff` (N·m)."""
-        tau = (ff if self.feed_forward else 0.0) + self.kp * (q_ref - q) + self.kd * (dq_ref - dq)
-        ratio = np.abs(tau) / tau_max
+
+class TorqueLaw:
+    """A `Controller`'s law for joints limited to `tau_max` (N·m), evaluated in preallocated arrays: one
+    physics step per call, with the same floating-point operations as Γ_ff + kp (q_ref − q) + kd (q̇_ref − q̇)
+    in that order, then the clip."""
+
+    def __init__(self, controller: Controller, tau_max: np.ndarray):
+        self.kp, self.kd, self.clip = controller.kp, controller.kd, controller.clip
+        self.feed_forward = controller.feed_forward
+        self.tau_max, self.low = np.asarray(tau_max, dtype=float), -np.asarray(tau_max, dtype=float)
+        self.tau, self.damping, self.ratio = (np.empty(len(self.tau_max)) for _ in range(3))
+
+    def __call__(
+        self, q_ref: np.ndarray, dq_ref: np.ndarray | float, ff: np.ndarray, q: np.ndarray, dq: np.ndarray
+    ) -> tuple[np.ndarray, float, bool]:
+        """(Γ N·m — overwritten by the next call —, max over the joints of |Γ demanded| / tau_max, whether
+        some joint was clipped), as `Controller.torque`."""
+        tau, damping, ratio = self.tau, self.damping, self.ratio
+        np.subtract(q_ref, q, out=tau)
+        np.multiply(self.kp, tau, out=tau)
+        np.add(ff if self.feed_forward else 0.0, tau, out=tau)
+        np.subtract(dq_ref, dq, out=damping)
+        np.multiply(self.kd, damping, out=damping)
+        np.add(tau, damping, out=tau)
+        np.divide(np.abs(tau, out=ratio), self.tau_max, out=ratio)
+        worst = float(ratio.max())
         if not self.clip:
-            return tau, ratio, False
-        return np.clip(tau, -tau_max, tau_max), ratio, bool(np.any(ratio > 1))
+            return tau, worst, False
+        # |Γ| > tau_max exactly when its ratio rounds above 1; a NaN ratio hides the others from max()
+        clipped = worst > 1.0 if worst == worst else bool((ratio > 1.0).any())
+        if clipped:
+            np.clip(tau, self.low, self.tau_max, out=tau)
+        return tau, worst, clipped
 
 
 @dataclass
@@ -244,10 +261,11 @@ class Replay:
             ev = self.evaluator(motion.support)
             state = [motion.evaluate(times, d) for d in range(3)]
             return {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
-        task = motion.task or {}
-        return self.evaluator(motion.support, task, motion.trajectory.coefficients.shape[1]).at_times(
-            motion, times
-        )
+        task, n_coefficients = motion.task or {}, motion.trajectory.coefficients.shape[1]
+        if task.get("phase") == "double":  # one native function for every chain target
+            ev = double_support_evaluator(self.robot, motion.support, n_coefficients, self.workspace)
+            return ev.at_times(motion, times, constants=task["chain_target"])
+        return self.evaluator(motion.support, task, n_coefficients).at_times(motion, times)
 
     def start(self, motion: Motion, q0: np.ndarray) -> mujoco.MjData:
         data = mujoco.MjData(self.model)
@@ -258,28 +276,36 @@ class Replay:
         mujoco.mj_forward(self.model, data)
         return data
 
-    def sole_wrench(self, data: mujoco.MjData, foot: str) -> tuple[float, np.ndarray]:
-        """(normal force N, centre of pressure (x, y) m, world) of the floor on `foot`'s sole box."""
-        geom, force = self.sole_geom[foot], np.zeros(6)
-        fz, moment = 0.0, np.zeros(2)
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if geom not in (c.geom1, c.geom2):
+    def sole_forces(self, data: mujoco.MjData) -> dict[str, list[float]]:
+        """Per foot, [Σ f_z (N), Σ f_z·x, Σ f_z·y (N·m)] over the floor's contacts on its sole box: the normal
+        force and its moment arms at the contact points (world), summed in contact order."""
+        out = {foot: [0.0, 0.0, 0.0] for foot in self.sole_geom}
+        if not data.ncon:
+            return out
+        contact, force = data.contact, np.zeros(6)
+        frames, points = contact.frame.tolist(), contact.pos.tolist()
+        for i, pair in enumerate(zip(contact.geom1.tolist(), contact.geom2.tolist())):
+            feet = [foot for foot, geom in self.sole_geom.items() if geom in pair]
+            if not feet:
                 continue
             mujoco.mj_contactForce(self.model, data, i, force)
-            f_world = c.frame.reshape(3, 3).T @ force[:3]  # contact frame → world
-            f_up = abs(f_world[2])
-            fz += f_up
-            moment += f_up * c.pos[:2]
-        return fz, (moment / fz if fz > 1e-9 else np.full(2, np.nan))
+            f, r = force.tolist(), frames[i]  # contact frame, rows = its axes in world
+            f_up = abs(r[2] * f[0] + r[5] * f[1] + r[8] * f[2])  # world z of the force
+            for foot in feet:
+                acc = out[foot]
+                acc[0] += f_up
+                acc[1] += f_up * points[i][0]
+                acc[2] += f_up * points[i][1]
+        return out
+
+    def sole_wrench(self, data: mujoco.MjData, foot: str) -> tuple[float, np.ndarray]:
+        """(normal force N, centre of pressure (x, y) m, world) of the floor on `foot`'s sole box."""
+        fz, mx, my = self.sole_forces(data)[foot]
+        return fz, (np.array([mx / fz, my / fz]) if fz > 1e-9 else np.full(2, np.nan))
 
     def combined_cop(self, data: mujoco.MjData) -> np.ndarray:
         """Centre of pressure (x, y) m, world, of the floor on both soles together."""
-        (fa, ca_), (fb, cb) = (self.sole_wrench(data, f) for f in ("right", "left"))
-        total = fa + fb
-        if total <= 1e-9:
-            return np.full(2, np.nan)
-        return (fa * np.nan_to_num(ca_) + fb * np.nan_to_num(cb)) / total
+        return np.array(_combined_cop(self.sole_forces(data)))
 
     def run(
         self, motion, controller: Controller = Controller(), hold_s: float = 1.0, record_every: int = 10
@@ -294,13 +320,25 @@ class Replay:
         n_total = stitched.n_samples + int(round(hold_s / dt))
         data = self.start(stitched.first, stitched.plan["q"][0])
         recorder = Recorder(self, stitched, data, record_every, n_total)
+        law, model, qpos, qvel, ctrl = (
+            TorqueLaw(controller, self.tau_max),
+            self.model,
+            data.qpos,
+            data.qvel,
+            data.ctrl,
+        )
+        q, dq = (
+            np.empty(len(self.qpos)),
+            np.empty(len(self.qvel)),
+        )  # the leg joints' state, refilled each step
         for k in range(n_total):
             q_ref, dq_ref, ff = stitched.reference(k)
-            q, dq = data.qpos[self.qpos], data.qvel[self.qvel]
-            tau, ratio, clipped = controller.torque(q_ref, dq_ref, ff, q, dq, self.tau_max)
-            data.ctrl[self.actuators] = tau
-            recorder.observe(k, data, q_ref, q, ratio, clipped)
-            mujoco.mj_step(self.model, data)
+            np.take(qpos, self.qpos, out=q)
+            np.take(qvel, self.qvel, out=dq)
+            tau, worst, clipped = law(q_ref, dq_ref, ff, q, dq)
+            ctrl[self.actuators] = tau
+            recorder.observe(k, data, q_ref, q, worst, clipped)
+            mujoco.mj_step(model, data)
         return self._summary(recorder, controller, hold_s, start)
 
     def _motions(self, motion, hold_s: float) -> list:
@@ -457,10 +495,28 @@ def _landing_error(landed: tuple[np.ndarray, float], plan: dict, n_first: int) -
     return landing, abs(math.degrees(landed[1] - math.atan2(r_plan[1, 0], r_plan[0, 0])))
 
 
+def _combined_cop(forces: dict[str, list[float]]) -> tuple[float, float]:
+    """Centre of pressure (x, y) m, world, of the floor on both soles together, from `Replay.sole_forces`
+    (NaN without load); a sole carrying ≤ 1e-9 N counts at the origin, with its negligible weight."""
+    (fa, *ma), (fb, *mb) = forces["right"], forces["left"]
+    total = fa + fb
+    if total <= 1e-9:
+        return math.nan, math.nan
+    ca_ = [m / fa for m in ma] if fa > 1e-9 else [0.0, 0.0]
+    cb = [m / fb for m in mb] if fb > 1e-9 else [0.0, 0.0]
+    return (fa * ca_[0] + fb * cb[0]) / total, (fa * ca_[1] + fb * cb[1]) / total
+
+
+def _norm2(dx: float, dy: float) -> float:
+    """|(dx, dy)|, the same floating-point operations as numpy.linalg.norm of the pair."""
+    return math.sqrt(dx * dx + dy * dy)
+
+
 class Recorder:
     """What a replay measures while it runs: every `record_every` physics steps (and at the last) one sample
     of the series below (world frame, SI units or degrees as named); at each single-support motion's end its
-    landing; the swing sole's drift once the first motion put it down, its touch-down, the impact point."""
+    landing; the swing sole's drift once the first motion put it down, its touch-down, the impact point.
+    Each physics step costs it a few float operations; the series are plain lists of floats (and arrays)."""
 
     SERIES = (
         "t",
@@ -492,33 +548,47 @@ class Recorder:
         first, self.dt = stitched.first, replay.options.timestep_s
         self.replay, self.stitched, self.record_every, self.n_total = replay, stitched, record_every, n_total
         self.support, self.swing = first.support, "left" if first.support == "right" else "right"
+        self.site_xpos, self.site_xmat = data.site_xpos, data.site_xmat  # views on MjData's own arrays
+        self.swing_site = replay.sole_site[self.swing]
         self.base0 = data.xpos[replay.base_body].copy()
         self.sole0 = data.site_xpos[replay.sole_site[first.support]].copy()
+        self.sole0_xy = tuple(self.sole0[:2].tolist())
         self.base_axis0 = data.xmat[replay.base_body].reshape(3, 3)[:, 2].copy()
         self.impact = first.task.get("impact") if first.task else None
         self.k_impact = int(round(self.impact["tau"] * stitched.duration_s / self.dt)) if self.impact else -1
+        self.ends = set(stitched.ends.tolist())
+        self.events = {self.k_impact, stitched.n_first - 1, *self.ends}  # steps with something to note
         self.series: dict[str, list] = {k: [] for k in self.SERIES}
         self.landings: list[dict] = []  # per single-support motion: its swing sole at its end vs the plan
         self.saturated, self.touchdown, self.lifted = 0, None, False
         self.impact_point = self.impact_velocity = None
         self.landed = None  # (position, yaw) of the swing sole at the end of the first motion
+        self.landed_xy = (math.nan, math.nan)  # its (x, y) (m), floats
         self.placed_slip = self.placed_yaw = 0.0
+        self.drift = math.nan  # the swing sole's distance (m) from where the first motion landed it
 
     def observe(
-        self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray, clipped: bool
+        self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, worst: float, clipped: bool
     ) -> None:
-        """Physics step `k`, before it is taken: `ratio` = |torque demanded| / tau_max per joint, `clipped`:
-        some joint's torque was clipped."""
+        """Physics step `k`, before it is taken: `worst` = max |torque demanded| / tau_max over the joints,
+        `clipped`: some joint's torque was clipped."""
         self.saturated += clipped
+        if k in self.events:
+            self._event(k, data)
+        if self.landed is not None:
+            self._placed_drift()
+        if k % self.record_every == 0 or k == self.n_total - 1:
+            self._sample(k, data, q_ref, q, worst)
+
+    def _event(self, k: int, data: mujoco.MjData) -> None:
+        """At step `k`: the impact point, the first motion's landed swing sole, a motion's end (landing)."""
         if k == self.k_impact:
             self.impact_point, self.impact_velocity = self.replay.point_state(data, self.swing, self.impact)
         if k == self.stitched.n_first - 1:
             self.landed = self.replay.sole_pose(data, self.swing)
-        if k in self.stitched.ends:
+            self.landed_xy = tuple(self.landed[0][:2].tolist())
+        if k in self.ends:
             self._landing(k, data)
-        drift = self._placed_drift(data)
-        if k % self.record_every == 0 or k == self.n_total - 1:
-            self._sample(k, data, q_ref, q, ratio, drift)
 
     def _landing(self, k: int, data: mujoco.MjData) -> None:
         """At the end (step `k`) of a single-support motion: its swing sole against where it was planned."""
@@ -538,51 +608,61 @@ class Recorder:
             }
         )
 
-    def _placed_drift(self, data: mujoco.MjData) -> float:
-        """The swing sole's distance (m) from where the first motion landed it (NaN before), and the largest
-        drift and turn so far updated."""
-        if self.landed is None:
-            return math.nan
-        pos, yaw = self.replay.sole_pose(data, self.swing)
-        drift = float(np.linalg.norm(pos[:2] - self.landed[0][:2]))
-        self.placed_slip = max(self.placed_slip, drift)
-        self.placed_yaw = max(self.placed_yaw, abs(math.degrees(yaw - self.landed[1])))
-        return drift
+    def _placed_drift(self) -> None:
+        """The swing sole's distance (m) from where the first motion landed it, and the largest drift and turn
+        (deg) so far updated."""
+        x, y, _ = self.site_xpos[self.swing_site].tolist()
+        r = self.site_xmat[self.swing_site]
+        (x0, y0), yaw0 = self.landed_xy, self.landed[1]
+        self.drift = _norm2(x - x0, y - y0)
+        self.placed_slip = max(self.placed_slip, self.drift)
+        self.placed_yaw = max(self.placed_yaw, abs(math.degrees(math.atan2(r[3], r[0]) - yaw0)))
 
-    def _sample(
-        self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, ratio: np.ndarray, drift: float
-    ) -> None:
+    def _sample(self, k: int, data: mujoco.MjData, q_ref: np.ndarray, q: np.ndarray, worst: float) -> None:
         """One sample of every series at step `k`; the swing sole's touch-down: its first contact after it
         lifted off."""
-        rec, replay, support, plan = self.series, self.replay, self.support, self.stitched.plan
-        site = replay.sole_site[support]
-        r = data.site_xmat[site].reshape(3, 3)
+        rec, plan = self.series, self.stitched.plan
         rec["t"].append(k * self.dt)
         rec["q_err"].append(q - q_ref)
-        rec["ratio"].append(ratio.max())
-        rec["tilt"].append(math.degrees(math.acos(min(1.0, abs(r[2, 2])))))
-        rec["slip"].append(float(np.linalg.norm(data.site_xpos[site][:2] - self.sole0[:2])))
-        rec["yaw"].append(math.degrees(math.atan2(r[1, 0], r[0, 0])))
-        rec["cop"].append(replay.combined_cop(data))
+        rec["ratio"].append(worst)
         rec["zmp"].append(plan["zmp"][k] if k < self.stitched.n_samples else np.full(2, np.nan))
-        base = data.xpos[replay.base_body]
-        rec["base_drop"].append(float(self.base0[2] - base[2]))
-        axis = data.xmat[replay.base_body].reshape(3, 3)[:, 2]
-        rec["base_tilt"].append(math.degrees(math.acos(min(1.0, float(axis @ self.base_axis0)))))
-        rec["swing_fz"].append(replay.sole_wrench(data, self.swing)[0])
-        rec["support_fz"].append(replay.sole_wrench(data, support)[0])
         rec["base_pose"].append(data.qpos[:7].copy())  # x, y, z, qw, qx, qy, qz (MuJoCo), world
         rec["q"].append(q.copy())
-        rec["placed_slip"].append(drift)
+        rec["placed_slip"].append(self.drift)
+        self._sample_support()
+        self._sample_base(data)
+        forces = self.replay.sole_forces(data)
+        rec["cop"].append(_combined_cop(forces))
+        rec["swing_fz"].append(forces[self.swing][0])
+        rec["support_fz"].append(forces[self.support][0])
         for foot in ("right", "left"):
-            pos, yaw = replay.sole_pose(data, foot)
-            rec[f"xy_{foot}"].append(pos[:2])
-            rec[f"yaw_{foot}"].append(yaw)
-            rec[f"fz_{foot}"].append(rec["support_fz" if foot == support else "swing_fz"][-1])
-        if data.site_xpos[replay.sole_site[self.swing]][2] > LIFTED_M:
+            site = self.replay.sole_site[foot]
+            x, y, _ = self.site_xpos[site].tolist()
+            r = self.site_xmat[site]
+            rec[f"xy_{foot}"].append((x, y))
+            rec[f"yaw_{foot}"].append(math.atan2(r[3], r[0]))
+            rec[f"fz_{foot}"].append(forces[foot][0])
+        if self.site_xpos[self.swing_site][2] > LIFTED_M:
             self.lifted = True
         elif self.lifted and self.touchdown is None and rec["swing_fz"][-1] > 0:
             self.touchdown = k * self.dt
+
+    def _sample_support(self) -> None:
+        """The support sole's tilt (deg), slip from its start (m) and yaw (deg) now."""
+        site = self.replay.sole_site[self.support]
+        x, y, _ = self.site_xpos[site].tolist()
+        r = self.site_xmat[site].tolist()  # row-major rotation: r[8] = R[2, 2], r[3] = R[1, 0]
+        self.series["tilt"].append(math.degrees(math.acos(min(1.0, abs(r[8])))))
+        self.series["slip"].append(_norm2(x - self.sole0_xy[0], y - self.sole0_xy[1]))
+        self.series["yaw"].append(math.degrees(math.atan2(r[3], r[0])))
+
+    def _sample_base(self, data: mujoco.MjData) -> None:
+        """The free base's drop below its start (m) and the tilt of its z axis from its start (deg) now."""
+        body = self.replay.base_body
+        self.series["base_drop"].append(float(self.base0[2] - data.xpos[body, 2]))
+        r, a0 = data.xmat[body].tolist(), self.base_axis0.tolist()  # its z axis: r[2], r[5], r[8]
+        cos = r[2] * a0[0] + r[5] * a0[1] + r[8] * a0[2]
+        self.series["base_tilt"].append(math.degrees(math.acos(min(1.0, cos))))
 
 
 def simulate(
