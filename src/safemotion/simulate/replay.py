@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 
 import mujoco
@@ -78,7 +79,7 @@ class TorqueLaw:
         np.multiply(self.kd, damping, out=damping)
         np.add(tau, damping, out=tau)
         np.divide(np.abs(tau, out=ratio), self.tau_max, out=ratio)
-        worst = float(ratio.max())
+        worst = float(np.maximum.reduce(ratio))
         if not self.clip:
             return tau, worst, False
         # |Γ| > tau_max exactly when its ratio rounds above 1; a NaN ratio hides the others from max()
@@ -230,6 +231,13 @@ class Stitched:
             return self.plan["q"][k], self.plan["dq"][k], self.plan["tau"][k]
         return self.plan["q"][-1], 0.0, self.plan["tau"][-1]
 
+    def references(self, n_steps: int) -> Iterator[tuple[np.ndarray, np.ndarray | float, np.ndarray]]:
+        """`reference(k)` for k = 0 … n_steps − 1 (n_steps ≥ n_samples), one after another."""
+        yield from zip(self.plan["q"], self.plan["dq"], self.plan["tau"])
+        rest = self.reference(self.n_samples)
+        for _ in range(n_steps - self.n_samples):
+            yield rest
+
 
 class Replay:
     """A MuJoCo model of `robot` (built once) that replays motions; the evaluators of the planned motions
@@ -331,10 +339,9 @@ class Replay:
             np.empty(len(self.qpos)),
             np.empty(len(self.qvel)),
         )  # the leg joints' state, refilled each step
-        for k in range(n_total):
-            q_ref, dq_ref, ff = stitched.reference(k)
-            np.take(qpos, self.qpos, out=q)
-            np.take(qvel, self.qvel, out=dq)
+        for k, (q_ref, dq_ref, ff) in enumerate(stitched.references(n_total)):
+            qpos.take(self.qpos, out=q)
+            qvel.take(self.qvel, out=dq)
             tau, worst, clipped = law(q_ref, dq_ref, ff, q, dq)
             ctrl[self.actuators] = tau
             recorder.observe(k, data, q_ref, q, worst, clipped)
