@@ -16,6 +16,7 @@ from safemotion.atomic import atomic_path
 from safemotion.errors import CacheWarning
 
 FLAGS = ("-O1", "-shared", "-fPIC")
+STEPS = "cse"  # what is done to the Function before code generation (part of the cache key)
 
 
 def cache_dir() -> Path:
@@ -31,7 +32,8 @@ def compiled(function: ca.Function) -> ca.Function:
             "no C compiler found: model evaluation runs in CasADi's virtual machine (slower)", stacklevel=2
         )
         return function
-    digest = hashlib.sha256(function.serialize().encode() + " ".join(FLAGS).encode()).hexdigest()[:20]
+    key = function.serialize().encode() + " ".join((*FLAGS, STEPS)).encode()
+    digest = hashlib.sha256(key).hexdigest()[:20]
     name = function.name()
     target = cache_dir() / f"{name}_{digest}.so"
     if target.exists():
@@ -46,7 +48,7 @@ def compiled(function: ca.Function) -> ca.Function:
             )
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        gen.add(function)
+        gen.add(_merged(function))
         gen.generate(tmp + os.sep)
         out = Path(tmp) / f"{name}.so"
         result = subprocess.run(
@@ -60,3 +62,14 @@ def compiled(function: ca.Function) -> ca.Function:
         with atomic_path(target, 0o777) as partial:  # concurrent processes never load a half-written file
             shutil.copyfile(out, partial)
     return ca.external(name, str(target))
+
+
+def _merged(function: ca.Function) -> ca.Function:
+    """An SX Function with its structurally equal subexpressions merged (`ca.cse`): the same operations on
+    the same values, so the same results bit for bit, in less code (a double-support Hessian: 272k → 238k
+    instructions, about half the compile time). Other Functions as they are."""
+    if not function.is_a("SXFunction"):
+        return function
+    inputs = function.sx_in()
+    outputs = ca.cse(function.call(inputs))  # all at once: what the outputs share stays shared
+    return ca.Function(function.name(), inputs, outputs, function.name_in(), function.name_out())
