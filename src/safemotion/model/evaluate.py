@@ -135,6 +135,20 @@ def motion_evaluator(
     return Workspace.of(robot, workspace).cached(key, build)
 
 
+def motion_values(
+    robot: Robot, motion: Motion, times, workspace: Workspace | None = None
+) -> dict[str, np.ndarray]:
+    """Every quantity of `motion` at `times` (s) by the planner's model of it (`Evaluator.at_times`):
+    single support, or — phase "double" — the double support of its chain target, through one native
+    function per support foot and spline size (`double_support_evaluator`); evaluators kept in
+    `workspace`."""
+    task, n_coefficients = motion.task or {}, motion.trajectory.coefficients.shape[1]
+    if task.get("phase") == "double":
+        ev = double_support_evaluator(robot, motion.support, n_coefficients, workspace)
+        return ev.at_times(motion, times, constants=task["chain_target"])
+    return motion_evaluator(robot, motion.support, task, n_coefficients, workspace).at_times(motion, times)
+
+
 def double_support_evaluator(
     robot: Robot, support: str, n_coefficients: int = 5, workspace: Workspace | None = None
 ) -> Evaluator:

@@ -113,7 +113,7 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
     """Planned CoM and ZMP of the whole walk on the ground: {"t" (n,) s, "com" (n, 2), "zmp" (n, 2)} m,
     world — each motion evaluated by its own model (single or double support) and placed by its step's
     `support_pose`."""
-    from safemotion.model.evaluate import motion_evaluator
+    from safemotion.model.evaluate import motion_values
     from safemotion.navigate.footsteps import compose
     from safemotion.robot.workspace import Workspace
 
@@ -125,9 +125,7 @@ def ground_paths(robot, d: dict, rate_hz: float = 200.0) -> dict[str, np.ndarray
         for part in ("swing", "transfer"):
             m = Motion.from_dict(entry[part]["motion"]).for_robot(robot)
             t = np.linspace(0.0, m.duration, max(2, int(m.duration * rate_hz)))
-            v = motion_evaluator(
-                robot, m.support, m.task, m.trajectory.coefficients.shape[1], workspace
-            ).at_times(m, t)
+            v = motion_values(robot, m, t, workspace)
             for key in ("com", "zmp"):
                 xy = np.c_[v[key][:, :2], np.zeros(len(t))]
                 out[key].append(compose(np.broadcast_to(pose, xy.shape), xy)[:, :2])

@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull
 
 from safemotion.certify.certificate import Certificate
 from safemotion.io import read_document
-from safemotion.model.evaluate import motion_evaluator
+from safemotion.model.evaluate import motion_values
 from safemotion.report.page import certificate_table, facts, image, record, write_page
 from safemotion.report.viewer3d import FLOOR_Z, Placed, Scene3D, to_world
 from safemotion.robot.load import Robot
@@ -63,9 +63,7 @@ def _draw_pieces(
     for i, piece in enumerate(pieces):
         m = piece.motion
         t = np.linspace(0.0, m.duration, max(20, int(m.duration * SAMPLES_PER_S)))
-        v = motion_evaluator(
-            robot, m.support, m.task, m.trajectory.coefficients.shape[1], workspace
-        ).at_times(m, t)
+        v = motion_values(robot, m, t, workspace)
         corners = sole_polygon(robot, m.support)
         if (m.task or {}).get("phase") == "double":
             target = np.asarray(m.task["chain_target"], float)

@@ -13,8 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from safemotion.atomic import atomic_path  # noqa: E402
-from safemotion.model.double_support import model_for  # noqa: E402
-from safemotion.model.evaluate import Evaluator  # noqa: E402
+from safemotion.model.evaluate import motion_values  # noqa: E402
 from safemotion.robot.load import Robot  # noqa: E402
 from safemotion.tasks.postures import sole_polygon  # noqa: E402
 
@@ -23,10 +22,7 @@ SAMPLES = 400
 
 def _evaluate(robot: Robot, motion) -> tuple[np.ndarray, dict]:
     t = np.linspace(0.0, motion.duration, SAMPLES)
-    ev = Evaluator(
-        model_for(robot, motion.support, motion.trajectory.coefficients.shape[1], motion.task), native=False
-    )
-    return t, ev.at_times(motion, t)
+    return t, motion_values(robot, motion, t)
 
 
 def _outline(ax, poly, **kw):

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput
-from safemotion.model.evaluate import Evaluator, double_support_evaluator, motion_evaluator
+from safemotion.model.evaluate import Evaluator, motion_evaluator, motion_values
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
@@ -269,11 +269,7 @@ class Replay:
             ev = self.evaluator(motion.support)
             state = [motion.evaluate(times, d) for d in range(3)]
             return {**ev.pointwise(*state), "q": state[0], "dq": state[1]}
-        task, n_coefficients = motion.task or {}, motion.trajectory.coefficients.shape[1]
-        if task.get("phase") == "double":  # one native function for every chain target
-            ev = double_support_evaluator(self.robot, motion.support, n_coefficients, self.workspace)
-            return ev.at_times(motion, times, constants=task["chain_target"])
-        return self.evaluator(motion.support, task, n_coefficients).at_times(motion, times)
+        return motion_values(self.robot, motion, times, self.workspace)
 
     def start(self, motion: Motion, q0: np.ndarray) -> mujoco.MjData:
         data = mujoco.MjData(self.model)
