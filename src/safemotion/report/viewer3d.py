@@ -19,6 +19,7 @@ from pathlib import Path
 
 import meshcat
 import meshcat.geometry as mg
+import msgpack
 import numpy as np
 import pinocchio as pin
 import umsgpack
@@ -40,7 +41,15 @@ class _Recorder:
         self.commands: list[bytes] = []
 
     def send(self, command) -> None:
-        self.commands.append(umsgpack.packb(command.lower()))
+        self.commands.append(msgpack.packb(command.lower(), default=_ext))
+
+
+def _ext(obj):
+    """meshcat's typed arrays (umsgpack.Ext) for msgpack's C packer: the same bytes as umsgpack's, 20x
+    faster (a 20-step walk's 3 MB scene: 0.05 s instead of 1 s)."""
+    if isinstance(obj, umsgpack.Ext):
+        return msgpack.ExtType(obj.type, obj.data)
+    raise TypeError(f"{type(obj).__name__} is not in meshcat's command encoding")
 
 
 @dataclass(frozen=True)
