@@ -11,11 +11,13 @@ from typing import Mapping
 import numpy as np
 import pinocchio as pin
 
-from safemotion.errors import InvalidInput, InvalidModel, UnknownFrame, UnknownJoint
+from safemotion.errors import InvalidInput, InvalidModel, UnknownJoint
 from safemotion.io import check_kind
 from safemotion.robot import registry
+from safemotion.robot.soles import add_sole_frames, check_soles, sole_model_frame
+from safemotion.robot.values import FEET as FEET  # re-exported: the feet, in the order of every loop
+from safemotion.robot.values import check_foot, number
 
-FEET = ("right", "left")
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 
 
@@ -56,6 +58,7 @@ class Robot:
                 leg_joints=list(self.leg_joints),
                 soles={
                     f: {"frame": v["frame"], "x": list(v["x"]), "y": list(v["y"])}
+                    | ({"offset": list(v["offset"])} if "offset" in v else {})
                     for f, v in self.soles.items()
                 },
             )
@@ -89,27 +92,8 @@ class Robot:
         return np.array([self.limits[j][key] for j in self.leg_joints])
 
     def sole_frame(self, foot: str) -> str:
-        return str(self.soles[check_foot(foot)]["frame"])
-
-
-def number(value, what: str, *, positive: bool = False, error: type[InvalidInput] = InvalidInput) -> float:
-    """`value` as a float if it is a finite JSON/Python number (not a bool, not a string), else `error`
-    naming `what`, the value and what was expected."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise error(f"{what} must be a number, got {value!r} ({type(value).__name__})")
-    try:
-        v = float(value)
-    except OverflowError:
-        v = math.inf
-    if not math.isfinite(v) or (positive and v <= 0):
-        raise error(f"{what} must be a finite number{' > 0' if positive else ''}, got {value!r}")
-    return v
-
-
-def check_foot(foot: str) -> str:
-    if foot not in FEET:
-        raise InvalidInput(f"foot must be 'right' or 'left', got {foot!r}")
-    return foot
+        """The name of `foot`'s sole frame in `pin_model` (the URDF frame, or the one added for an offset)."""
+        return sole_model_frame(foot, self.soles[check_foot(foot)])
 
 
 _DESCRIPTION_FIELDS = {
@@ -355,8 +339,9 @@ def load_robot(
     mu, motor, radius = _coefficients(defaults, mu, motor_coefficient, collision_radius)
     _check_override_joints(leg_joints, dq_max, tau_max)
 
-    model, fixed = _leg_model(path, leg_joints, fixed_joints or {})
-    soles_checked = _check_soles(model, soles, radius)
+    model, fixed = _leg_model(path, leg_joints, {**defaults.get("fixed_joints", {}), **(fixed_joints or {})})
+    soles_checked = check_soles(model, soles, radius)
+    add_sole_frames(model, soles_checked)
     limits = _limits(model, leg_joints, dq_max, tau_max)
     return Robot(
         name=name,
@@ -404,51 +389,6 @@ def _locked_posture(full: pin.Model, legs: set[str], fixed_joints: Mapping[str, 
         q[idx] = value
         fixed[joint] = value
     return lock_ids, q, fixed
-
-
-def _check_soles(model: pin.Model, soles: Mapping[str, Mapping[str, object]], radius: float) -> dict:
-    out = {}
-    frames = [f.name for f in model.frames]
-    for foot in FEET:
-        if foot not in soles:
-            raise InvalidInput(f"soles must describe both feet ('right', 'left'); missing {foot!r}")
-        spec = soles[foot]
-        if not isinstance(spec, Mapping):
-            raise InvalidInput(
-                f"soles[{foot!r}] must be an object {{'frame': name, 'x': [min, max], 'y': [min, max]}} "
-                f"(m, sole frame), got {spec!r}"
-            )
-        frame = spec.get("frame", "")
-        if not isinstance(frame, str):
-            raise InvalidInput(f"soles[{foot!r}].frame must be a frame name, got {frame!r}")
-        if not model.existFrame(frame):
-            raise UnknownFrame(frame, frames)
-        rect = {}
-        for axis in ("x", "y"):
-            pair = spec.get(axis)
-            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                raise InvalidInput(
-                    f"sole {foot!r} {axis} range must be a pair [min, max] (m, sole frame), got {pair!r}"
-                )
-            lo, hi = (number(v, f"sole {foot!r} {axis} range bound") for v in pair)
-            if not (lo < 0 < hi):
-                raise InvalidInput(
-                    f"sole {foot!r} {axis} range must be finite with min < 0 < max (m, sole "
-                    f"frame), got {spec.get(axis)!r}"
-                )
-            rect[axis] = (lo, hi)
-        parent = model.frames[model.getFrameId(frame)].parentJoint
-        if parent < 2:
-            raise InvalidModel(f"sole frame {frame!r} of the {foot} foot is not carried by a leg joint")
-        half_length = (rect["x"][1] - rect["x"][0]) / 2
-        if radius <= half_length:
-            raise InvalidInput(
-                f"collision_radius {radius} m must exceed half the sole length {half_length} m"
-            )
-        out[foot] = {"frame": frame, "x": rect["x"], "y": rect["y"]}
-    if out["right"]["frame"] == out["left"]["frame"]:
-        raise InvalidInput("the right and left soles must be different frames")
-    return out
 
 
 def _check_urdf_inertials(path: Path) -> None:

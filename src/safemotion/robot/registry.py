@@ -37,7 +37,8 @@ def locate(where: str) -> Path:
 @dataclass(frozen=True)
 class RobotSpec:
     """A bundled robot. `urdf_file`, `library_folder`, `atlas_file`: where its files are (`locate`);
-    `soles[foot]`: {"frame", "x": (min, max), "y": (min, max)} (m, sole frame); `postures[name]`:
+    `soles[foot]`: {"frame", "x": (min, max), "y": (min, max)[, "offset": (dx, dy, dz)]} (m, sole frame;
+    `robot/soles.py`); `fixed_joints`: the non-leg joints held at an angle other than 0 rad; `postures[name]`:
     {leg joint: angle (rad)}, the joints not named at 0 rad ("stand", "lean_right", "lean_left": the CoM
     over that sole)."""
 
@@ -49,6 +50,7 @@ class RobotSpec:
     motor_coefficient: float = 0.1  # R/(K_em K_r)² of the electric power model (docs/SPEC.md §3.3)
     collision_radius: float = 0.2  # m, each foot's self-collision cylinder (docs/SPEC.md §3.7)
     postures: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    fixed_joints: Mapping[str, float] = field(default_factory=dict)  # held joints (rad); others at 0
     library_folder: str | None = None
     atlas_file: str | None = None
 
@@ -74,6 +76,7 @@ class RobotSpec:
             "mu": self.mu,
             "motor_coefficient": self.motor_coefficient,
             "collision_radius": self.collision_radius,
+            "fixed_joints": self.fixed_joints,
         }
 
     def posture(self, name: str, leg_joints: tuple[str, ...]) -> tuple[float, ...]:
@@ -136,7 +139,164 @@ HOAP3 = RobotSpec(
     atlas_file="package:data/kick_atlas_hoap3.json",
 )
 
-REGISTRY: Mapping[str, RobotSpec] = MappingProxyType({HOAP3.name: HOAP3})
+
+def _by_name(angles: Mapping[str, float]) -> Mapping[str, float]:
+    return MappingProxyType(dict(angles))
+
+
+# Unitree G1 (29 dof, rev 1.0; example-robot-data 6.0.0, upstream unitree_ros g1_description). Leg joints
+# by function in HOAP-3's order (right leg first; hip yaw, roll, pitch, knee, ankle pitch, roll), so index k
+# has the same role on the three robots; the G1's chain itself runs hip pitch → roll → yaw.
+G1_LEGS = tuple(
+    f"{side}_{j}_joint"
+    for side in ("right", "left")
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+)
+# The URDF has no sole frame. The foot link `*_ankle_roll_link` collides through four spheres of radius
+# 5 mm at z = -0.03 m: heel (x = -0.05, y = ±0.025), toe (x = 0.12, y = ±0.03). The sole plane is their
+# bottom, z = -0.035 m (the offset); the rectangle is the largest with the full length inside their contact
+# trapezoid: x [-0.05, 0.12], y [-0.025, 0.025] (the heel's width).
+G1_SOLE = {"x": (-0.05, 0.12), "y": (-0.025, 0.025), "offset": (0.0, 0.0, -0.035)}
+# Standing: unitree_rl_gym's G1 default_joint_angles (hip pitch -0.1, knee 0.3, ankle pitch -0.2 rad: the
+# soles flat, the pelvis upright).
+G1_STAND = {
+    f"{s}_{j}_joint": v
+    for s in ("right", "left")
+    for j, v in (("hip_pitch", -0.1), ("knee", 0.3), ("ankle_pitch", -0.2))
+}
+# Leaning (the CoM over one sole, both soles on the floor as in "stand", the pelvis as upright as in
+# "stand"): HOAP-3's lean (roll ±0.2 rad at hip and ankle) moves the G1's other sole 13 mm and yaws its
+# pelvis 0.054 rad (its hip roll comes after hip pitch), with the CoM 9 mm from the sole's edge; and on Talos
+# it overshoots the sole's centre by 23 mm. So each lean is solved (Pinocchio kinematics, least squares
+# nearest to "stand", then Gauss-Newton on the 11 equalities to 1e-12: the other sole's pose and the pelvis
+# orientation as in "stand", the CoM above the support sole's centre), rounded to 1e-6 rad (the CoM within
+# 0.5 µm of the centre). Static single-support torques ≤ 0.32 of the URDF limits on G1, ≤ 0.56 on Talos
+# (tests/test_robots.py checks the CoM and the torques with Pinocchio).
+G1_LEAN = {
+    "right": {
+        "right_hip_yaw_joint": -0.071547,
+        "right_hip_roll_joint": 0.222281,
+        "right_hip_pitch_joint": -0.13942,
+        "right_knee_joint": 0.302572,
+        "right_ankle_pitch_joint": -0.17114,
+        "right_ankle_roll_joint": -0.23333,
+        "left_hip_yaw_joint": -0.069344,
+        "left_hip_roll_joint": 0.222887,
+        "left_hip_pitch_joint": -0.129545,
+        "left_knee_joint": 0.282024,
+        "left_ankle_pitch_joint": -0.160242,
+        "left_ankle_roll_joint": -0.233254,
+    },
+    "left": {
+        "right_hip_yaw_joint": 0.069247,
+        "right_hip_roll_joint": -0.222572,
+        "right_hip_pitch_joint": -0.129541,
+        "right_knee_joint": 0.282057,
+        "right_ankle_pitch_joint": -0.160258,
+        "right_ankle_roll_joint": 0.232925,
+        "left_hip_yaw_joint": 0.071443,
+        "left_hip_roll_joint": -0.221967,
+        "left_hip_pitch_joint": -0.1394,
+        "left_knee_joint": 0.302576,
+        "left_ankle_pitch_joint": -0.171141,
+        "left_ankle_roll_joint": 0.233001,
+    },
+}
+
+G1 = RobotSpec(
+    name="g1",
+    urdf_file="example-robot-data:g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    leg_joints=G1_LEGS,
+    soles=MappingProxyType(
+        {
+            "right": MappingProxyType({"frame": "right_ankle_roll_link", **G1_SOLE}),
+            "left": MappingProxyType({"frame": "left_ankle_roll_link", **G1_SOLE}),
+        }
+    ),
+    mu=0.5,  # as HOAP-3: no value published; conservative for a rubber sole on a hard floor
+    # No motor constants in the URDF or example-robot-data: HOAP-3's value. It weights only the electric
+    # energy cost (no constraint, no certificate depends on it).
+    motor_coefficient=0.1,
+    # HOAP-3's thesis radius scaled by sole length (0.2 m × 170 / 108 mm): the conservatism of the
+    # cylinder (docs/SPEC.md §3.7) stays the same fraction of the foot (23 mm for both feet here).
+    collision_radius=0.315,
+    postures=MappingProxyType(
+        {
+            "stand": _by_name(G1_STAND),
+            "lean_right": _by_name(G1_LEAN["right"]),
+            "lean_left": _by_name(G1_LEAN["left"]),
+        }
+    ),
+    # Held: waist and arms at the URDF's zero (torso upright, arms hanging); no other posture is published.
+    fixed_joints=MappingProxyType({}),
+)
+
+# PAL Talos (talos_reduced.urdf, example-robot-data 6.0.0, upstream pal-robotics/talos_robot).
+TALOS_LEGS = tuple(f"leg_{side}_{i}_joint" for side in ("right", "left") for i in range(1, 7))
+# 20 × 13 cm centred on `*_sole_link` (the issue's and tests/reference.py's value). The URDF's foot
+# collision mesh (ankle_X_collision.stl, in the sole frame) has its flat bottom face within x [-0.110,
+# 0.099], y [-0.062, 0.062] m and its outline within x [-0.116, 0.105], y ±0.067 m: the rectangle lies in
+# the outline and overhangs the flat face by ≤ 3 mm (less than the certificate's default 5 mm CoP inset).
+TALOS_SOLE = {"x": (-0.10, 0.10), "y": (-0.065, 0.065)}
+# Held joints and standing legs: the "half_sitting" group state of example-robot-data's talos.srdf.
+TALOS_HALF_SITTING = {
+    "arm_left_1_joint": 0.25847,
+    "arm_left_2_joint": 0.173046,
+    "arm_left_3_joint": -0.0002,
+    "arm_left_4_joint": -0.525366,
+    "arm_left_7_joint": 0.1,
+    "arm_right_1_joint": -0.25847,
+    "arm_right_2_joint": -0.173046,
+    "arm_right_3_joint": 0.0002,
+    "arm_right_4_joint": -0.525366,
+    "arm_right_7_joint": 0.1,
+    "torso_2_joint": 0.006761,
+}
+TALOS_STAND = {
+    f"leg_{s}_{i}_joint": v
+    for s in ("right", "left")
+    for i, v in ((3, -0.411354), (4, 0.859395), (5, -0.448041))
+}  # the SRDF's ankle roll (-0.001708 rad on both legs) left at 0: it lifts the left sole 0.29 mm
+# Leaning: solved as G1's (see G1_LEAN); right and left differ slightly: the URDF's CoM is 1.2 mm off centre.
+TALOS_LEAN = {
+    "right": {
+        f"leg_{s}_{i}_joint": v
+        for s in ("right", "left")
+        for i, v in ((2, 0.159607), (3, -0.418105), (4, 0.851747), (5, -0.433641), (6, -0.159607))
+    },
+    "left": {
+        f"leg_{s}_{i}_joint": v
+        for s in ("right", "left")
+        for i, v in ((2, -0.15499), (3, -0.418323), (4, 0.852187), (5, -0.433864), (6, 0.15499))
+    },
+}
+
+TALOS = RobotSpec(
+    name="talos",
+    urdf_file="example-robot-data:talos_data/robots/talos_reduced.urdf",
+    leg_joints=TALOS_LEGS,
+    soles=MappingProxyType(
+        {
+            "right": MappingProxyType({"frame": "right_sole_link", **TALOS_SOLE}),
+            "left": MappingProxyType({"frame": "left_sole_link", **TALOS_SOLE}),
+        }
+    ),
+    mu=0.5,  # as HOAP-3: no value published; conservative for a rubber sole on a hard floor
+    motor_coefficient=0.1,  # as G1: no motor constants published; weights only the energy cost
+    collision_radius=0.37,  # HOAP-3's 0.2 m scaled by sole length (200 / 108 mm), as G1
+    postures=MappingProxyType(
+        {
+            "stand": _by_name(TALOS_STAND),
+            "lean_right": _by_name(TALOS_LEAN["right"]),
+            "lean_left": _by_name(TALOS_LEAN["left"]),
+        }
+    ),
+    # Held at half_sitting (the SRDF above): arms slightly out and bent, torso pitch 0.0068 rad; head,
+    # grippers, torso yaw, wrists 5-6 at 0 rad as there.
+    fixed_joints=MappingProxyType(TALOS_HALF_SITTING),
+)
+
+REGISTRY: Mapping[str, RobotSpec] = MappingProxyType({r.name: r for r in (HOAP3, G1, TALOS)})
 DEFAULT = HOAP3.name  # the robot the commands use when none is named
 
 
