@@ -116,7 +116,7 @@ def _sole_elements(robot: Robot, options: PhysicsOptions) -> dict[int, list[str]
     the sole's collision box (thickness `options.sole_thickness_m`, its bottom face the sole plane), with
     the floor friction mu_scale·robot.mu."""
     model = robot.pin_model
-    sole_frames = {robot.soles[f]["frame"]: f for f in FEET}
+    sole_frames = {robot.sole_frame(f): f for f in FEET}  # the frame in the model (a sole's offset included)
     sites: dict[int, list[str]] = {}
     mu = options.mu_scale * robot.mu
     h = options.sole_thickness_m
