@@ -90,14 +90,16 @@ def add_task_options(p) -> None:
     p.add_argument(
         "--length-cm",
         type=finite_float(0.0, 50.0),
-        default=STEP_LENGTH * 100,
-        help="swing foot from −L to +L (cm, 0 … 50, default %(default)g)",
+        default=None,
+        help=f"swing foot from −L to +L (cm, 0 … 50; default {STEP_LENGTH * 100:g} on HOAP-3, scaled by the "
+        "robot's leg length)",
     )
     p.add_argument(
         "--clearance-cm",
         type=finite_float(0.0, 50.0),
-        default=CLEARANCE * 100,
-        help="sole corners above the floor at mid-step (cm, 0 … 50, default %(default)g)",
+        default=None,
+        help=f"sole corners above the floor at mid-step (cm, 0 … 50; default {CLEARANCE * 100:g} on HOAP-3, "
+        "scaled by the robot's leg length)",
     )
     add_coefficients(p)
     add_duration(p)
@@ -128,8 +130,8 @@ def request_of(args: argparse.Namespace):
             margin=args.margin,
             warm=args.warm,
             uncertain=args.uncertain,
-            length_m=args.length_cm / 100,
-            clearance_m=args.clearance_cm / 100,
+            length_m=None if args.length_cm is None else args.length_cm / 100,
+            clearance_m=None if args.clearance_cm is None else args.clearance_cm / 100,
         )
     return PlanRequest(**fields)
 

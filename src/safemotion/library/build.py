@@ -30,12 +30,12 @@ from safemotion.library.store import INDEX, Library, model_hash
 from safemotion.robot.load import Robot, robot_from_description
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import (
-    COM_MARGIN_M,
-    PELVIS_HEIGHT_RANGE_M,
     PELVIS_YAW_FRACTION,
+    geometry,
     placement,
     postures,
     stance,
+    stance_bounds,
     step_graph,
 )
 from safemotion.tasks.postures import step as step_named
@@ -256,12 +256,13 @@ def _posture_entries(robot: Robot, table: dict, ws: Workspace) -> dict:
     pose = {}
     for name, p in table.items():
         x, y, yaw = placement(robot, p, ws)
+        length, gap, turn = geometry(robot, p)  # Table 6.1 scaled to the robot
         pose[name] = {
             "number": p.number,
             "support": p.support,
-            "L_m": p.length_m,
-            "gap_m": p.gap_m,
-            "alpha_rad": p.yaw_rad,
+            "L_m": length,
+            "gap_m": gap,
+            "alpha_rad": turn,
             "placement": {"x_m": x, "y_m": y, "yaw_rad": yaw},
             "stances": {},
         }
@@ -276,14 +277,15 @@ def _posture_entries(robot: Robot, table: dict, ws: Workspace) -> dict:
     return pose
 
 
-def _conventions() -> dict:
+def _conventions(robot: Robot) -> dict:
     """The index's `conventions`: what its fields mean."""
+    margin, heights = stance_bounds(robot)
     return {
         "l": "gap between the two sole rectangles (m)",
         "frame": "support sole frame",
         "stances": "loaded on the support or the placed foot: both soles flat at the placement, "
         f"pelvis upright at {PELVIS_YAW_FRACTION} of the placed foot's yaw, its height in "
-        f"{list(PELVIS_HEIGHT_RANGE_M)} m, the CoM ≥ {COM_MARGIN_M} m inside the loaded "
+        f"{list(heights)} m, the CoM ≥ {margin} m inside the loaded "
         "sole; chosen to minimise the worst static torque / limit",
     }
 
@@ -302,7 +304,7 @@ def _index(
         "contact": "cone",
         "safety": safety.to_dict(),
         "cost": cost,
-        "conventions": _conventions(),
+        "conventions": _conventions(robot),
         "rules": [
             "the support foot changes every step",
             "no two turns in a row in opposite directions",

@@ -14,7 +14,6 @@ from safemotion.plan.problem import Problem
 from safemotion.plan.result import PlanResult, Progress, quiet
 from safemotion.robot.load import Robot
 from safemotion.tasks.kick import KICK_DEFAULT_H_M, KICK_DEFAULT_X_M
-from safemotion.tasks.step import CLEARANCE, STEP_LENGTH
 from safemotion.trajectory.bspline import DEFAULT_COEFFICIENTS
 
 TASKS = ("step", "kick")
@@ -39,8 +38,8 @@ class PlanRequest:
     safety: Safety = field(default=DEFAULT_SAFETY)
     uncertain: str | None = None
     support: str = "right"
-    length_m: float = STEP_LENGTH
-    clearance_m: float = CLEARANCE
+    length_m: float | None = None  # None: the task's default (HOAP-3's scaled to the robot)
+    clearance_m: float | None = None
     n_coefficients: int = DEFAULT_COEFFICIENTS
     duration_s: float | None = None
     x_m: float = KICK_DEFAULT_X_M

@@ -35,6 +35,7 @@ from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot
+from safemotion.robot.proportions import proportions
 from safemotion.robot.workspace import Workspace
 
 # Table 6.1: number → (L (m), l (m), α (rad), what the thesis calls it)
@@ -44,9 +45,9 @@ TABLE_6_1 = {
     3: (0.0, 0.02, math.radians(30), "foot beside, turned out"),
     4: (0.0, 0.02, 0.0, "foot beside"),
 }
-PELVIS_HEIGHT_RANGE_M = (0.24, 0.28)  # m above the floor (HOAP-3 at the zero posture: 0.305 m)
+PELVIS_HEIGHT_RANGE_M = (0.24, 0.28)  # m above the floor on HOAP-3 (0.305 m at its zero posture); × leg ratio
 PELVIS_YAW_FRACTION = 0.5  # the pelvis yaw, as a fraction of the placed foot's: halfway between the feet
-COM_MARGIN_M = 0.02  # the CoM above the loaded sole, at least this far inside each of its edges
+COM_MARGIN_M = 0.02  # the CoM at least this far inside each edge of the loaded sole (HOAP-3; × width ratio)
 IK_TOLERANCE = 1e-11  # residual (m, rad) of a solved posture
 JOINT_ROOM = 0.02  # rad, every joint of a posture at least this far inside its limits
 
@@ -167,21 +168,30 @@ def sole_gap(robot: Robot, support: str, pose: tuple[float, float, float]) -> fl
 
 def placement(robot: Robot, p: Posture, workspace: Workspace | None = None) -> tuple[float, float, float]:
     """(x, y, yaw) of the placed foot's sole frame in the support sole frame: x = L, the yaw outwards, y
-    such that the gap between the soles is l (bisection on the lateral offset); kept in `workspace`."""
+    such that the gap between the soles is l (bisection on the lateral offset), L and l scaled to the robot
+    (`geometry`); kept in `workspace`."""
     return Workspace.of(robot, workspace).cached(("postures.placement", p), lambda: _placement(robot, p))
 
 
+def geometry(robot: Robot, p: Posture) -> tuple[float, float, float]:
+    """(L (m), l (m), α (rad)) of posture `p` on `robot`: Table 6.1's L times the robot's leg ratio to HOAP-3,
+    l times its sole-width ratio, α as it is (`robot.proportions`; HOAP-3's exactly the table's)."""
+    scale = proportions(robot)
+    return p.length_m * scale.leg, p.gap_m * scale.width, p.yaw_rad
+
+
 def _placement(robot: Robot, p: Posture) -> tuple[float, float, float]:
+    length, gap, turn = geometry(robot, p)
     side = -1.0 if p.support == "left" else 1.0  # the right foot lies at −y of the left one
-    yaw = side * p.yaw_rad  # outwards: the right foot turns right (−), the left foot left (+)
-    lo, hi = 0.0, 0.5
+    yaw = side * turn  # outwards: the right foot turns right (−), the left foot left (+)
+    lo, hi = 0.0, 0.5 * max(1.0, proportions(robot).leg)
     for _ in range(80):
         mid = (lo + hi) / 2
-        if sole_gap(robot, p.support, (p.length_m, side * mid, yaw)) < p.gap_m:
+        if sole_gap(robot, p.support, (length, side * mid, yaw)) < gap:
             lo = mid
         else:
             hi = mid
-    return p.length_m, side * hi, yaw
+    return length, side * hi, yaw
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -269,6 +279,16 @@ def _static_torque_function(robot: Robot, foot: str) -> ca.Function:
     return ca.Function("static_tau", [q], [dict(zip(model.names, model.pointwise(q, zero, zero)))["tau"]])
 
 
+def stance_bounds(robot: Robot) -> tuple[float, tuple[float, float]]:
+    """(the CoM's margin inside the loaded sole (m), the pelvis height range (m)) of `robot`'s stances:
+    COM_MARGIN_M times its sole-width ratio to HOAP-3, PELVIS_HEIGHT_RANGE_M times its leg ratio."""
+    scale = proportions(robot)
+    return COM_MARGIN_M * scale.width, (
+        PELVIS_HEIGHT_RANGE_M[0] * scale.leg,
+        PELVIS_HEIGHT_RANGE_M[1] * scale.leg,
+    )
+
+
 def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     """The stance with the most torque headroom: IPOPT minimises t ≥ |Γ_i(q)| / Γ_max,i (static, on the
     loaded foot) subject to the placed sole exactly at the placement, the pelvis upright at its yaw, its
@@ -293,10 +313,11 @@ def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     else:  # in the placed sole's frame
         com_sole = ca.mtimes(ca.DM(target_r[:2, :2]).T, com[:2] - ca.DM([x, y]))
     (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
+    margin, (h0, h1) = stance_bounds(robot)
     ratio = tau_f(q) / ca.DM(robot.limit_array("tau_max"))
     g = ca.vertcat(pos - ca.DM([x, y, 0.0]), flat_and_turned, upright, com_sole, pp[2], ratio - t, ratio + t)
-    m = COM_MARGIN_M + 1e-7  # IPOPT meets bounds to ~1e-8: a little inside, so the margin holds exactly
-    (h0, h1), inf = PELVIS_HEIGHT_RANGE_M, np.full(n, np.inf)
+    m = margin + 1e-7  # IPOPT meets bounds to ~1e-8: a little inside, so the margin holds exactly
+    inf = np.full(n, np.inf)
     lbg = np.r_[np.zeros(9), x0 + m, y0 + m, h0, -inf, np.zeros(n)]
     ubg = np.r_[np.zeros(9), x1 - m, y1 - m, h1, np.zeros(n), inf]
     cost = t + 0.1 * ca.sumsqr(ratio) / n + 10.0 * ca.sumsqr(com_sole - ca.DM(sole_centre(robot, foot)))
@@ -314,7 +335,7 @@ def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
         )
     inner = 1e-4  # rad: room for the polish below to stay JOINT_ROOM inside
     sol = solver(
-        x0=np.r_[np.clip(_bent_knees(robot), lo, hi), 1.0],
+        x0=np.r_[np.clip(_first_guess(robot), lo, hi), 1.0],
         lbx=np.r_[lo + inner, 0.0],
         ubx=np.r_[hi - inner, np.inf],
         lbg=lbg,
@@ -324,7 +345,7 @@ def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         raise InvalidInput(
             f"posture {name} ({loaded}) is unreachable by {robot.name}: no static configuration "
-            f"with the CoM {COM_MARGIN_M} m inside the sole and the pelvis at {h0}–{h1} m ({status})"
+            f"with the CoM {margin:.4g} m inside the sole and the pelvis at {h0:.4g}–{h1:.4g} m ({status})"
         )
     q_best = np.asarray(sol["x"]).ravel()[:n]
     _, _, com_v, pp_v, _ = (np.asarray(v).ravel() for v in f(q_best))
@@ -333,12 +354,19 @@ def _best_stance(robot: Robot, name: str, loaded: str, ws: Workspace) -> Stance:
     return Stance(q_exact, com_v[:2].copy(), float(pp_v[2]), float(ratio_v.max()))
 
 
-def _bent_knees(robot: Robot) -> np.ndarray:
+def _first_guess(robot: Robot) -> np.ndarray:
+    """The stance optimiser's start (rad, leg_joints order): the robot's "stand" posture when its knees are
+    bent in it; else (HOAP-3's stand is straight) knees bent 0.5 rad, hips and ankles −0.25 rad, for joints
+    named as HOAP-3's; else the zero posture."""
+    stand = robot.posture("stand")
+    if stand is not None and np.any(np.asarray(stand) != 0.0):
+        return np.asarray(stand, float)
     guess = np.zeros(len(robot.leg_joints))
     idx = {j: i for i, j in enumerate(robot.leg_joints)}
     for side in ("r", "l"):
-        guess[idx[f"{side}_hip_pitch"]], guess[idx[f"{side}_knee"]] = -0.25, 0.5
-        guess[idx[f"{side}_ankle_pitch"]] = -0.25
+        for joint, angle in (("hip_pitch", -0.25), ("knee", 0.5), ("ankle_pitch", -0.25)):
+            if f"{side}_{joint}" in idx:
+                guess[idx[f"{side}_{joint}"]] = angle
     return guess
 
 

@@ -17,10 +17,11 @@ from safemotion.certify.constraints import (
 from safemotion.errors import InvalidInput
 from safemotion.model.quantities import build_model
 from safemotion.robot.load import Robot, check_foot
+from safemotion.robot.proportions import proportions
 from safemotion.tasks.task import Condition, Task, at_least, equal
 
-STEP_LENGTH = 0.05  # m, each way (thesis: 5 cm behind → 5 cm in front)
-CLEARANCE = 0.01  # m, every sole corner above the floor at mid-step (half of it at 1/4 and 3/4)
+STEP_LENGTH = 0.05  # m, each way on HOAP-3 (thesis: 5 cm behind → 5 cm in front); × the leg ratio
+CLEARANCE = 0.01  # m on HOAP-3, every sole corner above the floor at mid-step (half at 1/4 and 3/4); × leg
 
 
 def swing_pose(values: dict) -> ca.SX:
@@ -55,8 +56,8 @@ def step_task(
     robot: Robot,
     support: str = "right",
     cost: str = "duration",
-    length: float = STEP_LENGTH,
-    clearance: float = CLEARANCE,
+    length: float | None = None,
+    clearance: float | None = None,
     n_coefficients: int = 5,
     width: float | None = None,
     contact: str = "cone",
@@ -65,10 +66,14 @@ def step_task(
 ) -> Task:
     """A forward step of the swing foot from −length to +length (m, support sole frame x), at lateral
     offset `width` (m; default: the feet's offset at the zero posture), lifting every sole corner
-    `clearance` (m) at mid-step; `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`;
+    `clearance` (m) at mid-step (`length`, `clearance` None: STEP_LENGTH, CLEARANCE times the robot's leg
+    ratio to HOAP-3); `contact` model "cone" (default) or "thesis"; limits shrunk by `safety`;
     `duration` (s) fixes T (default: T is optimised)."""
     support = check_foot(support)
     swing = "left" if support == "right" else "right"
+    scale = proportions(robot).leg
+    length = STEP_LENGTH * scale if length is None else length
+    clearance = CLEARANCE * scale if clearance is None else clearance
     for name, value in (("length", length), ("clearance", clearance)):
         if not (np.isfinite(value) and value >= 0):
             raise InvalidInput(f"step {name} must be a finite number ≥ 0 (m), got {value!r}")

@@ -9,6 +9,7 @@ import numpy as np
 from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, TRANSFER_KINDS, Safety, contact_kinds
 from safemotion.model.double_support import ramp_coefficients
 from safemotion.robot.load import Robot
+from safemotion.robot.proportions import proportions
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import Step, configuration, placement_pose, transfer_path
 from safemotion.tasks.step import CLEARANCE, swing_corner_heights
@@ -28,14 +29,15 @@ def swing_task(
     cost: str = "duration",
     n_coefficients: int = 5,
     safety: Safety = DEFAULT_SAFETY,
-    clearance: float = CLEARANCE,
+    clearance: float | None = None,
     workspace: Workspace | None = None,
 ) -> Task:
     """Single support on `step.support`: from posture A loaded on that foot to posture B loaded on it, both
-    postures exact (first and last coefficients fixed), every swing-sole corner `clearance` (m) above the
-    floor at mid-swing (half of it at ¼ and ¾), the full contact wrench cone, ground and self-collision.
-    The postures are kept in `workspace`."""
-    ws = Workspace.of(robot, workspace)
+    postures exact (first and last coefficients fixed), every swing-sole corner `clearance` (m; None:
+    CLEARANCE × the robot's leg ratio to HOAP-3) above the floor at mid-swing (half of it at ¼ and ¾),
+    the full contact wrench cone, ground and self-collision. The postures are kept in `workspace`."""
+    ws, scale = Workspace.of(robot, workspace), proportions(robot)
+    clearance = CLEARANCE * scale.leg if clearance is None else clearance
     heights = swing_corner_heights(robot, step.swing)
     start = configuration(robot, step.start.name, "placed", ws)
     end = configuration(robot, step.end.name, "support", ws)
@@ -52,7 +54,7 @@ def swing_task(
         continuous=contact_kinds("cone") + TASK_KINDS,
         safety=safety,
         n_coefficients=n_coefficients,
-        initial_duration=0.6,
+        initial_duration=0.6 * scale.time,
         fixed_ends=(tuple(start), tuple(end)),
         parameters={
             "step": step.name,
@@ -75,9 +77,10 @@ def transfer_task(
     """Double support in posture B: the weight moves from `step.support` (departing; the tree's root) onto
     the foot that just landed, from B loaded on the support to B loaded on the placed foot; the load ramp
     K(τ) on the arriving foot, both feet's wrench cones, torques, speeds, limits and the closed chain
-    (the arriving sole within 0.5 mm and 0.005 rad of where it landed); T ≥ TRANSFER_MIN_DURATION_S.
+    (the arriving sole within 0.5 mm and 0.005 rad of where it landed); T ≥ TRANSFER_MIN_DURATION_S (× the
+    robot's time ratio to HOAP-3, √ of its leg ratio).
     The postures are kept in `workspace`."""
-    posture, ws = step.end, Workspace.of(robot, workspace)
+    posture, ws, scale = step.end, Workspace.of(robot, workspace), proportions(robot).time
     start = configuration(robot, posture.name, "support", ws)
     end = configuration(robot, posture.name, "placed", ws)
     # first guess: a closed-chain path (IK with the CoM part of the way across) at the ramp's pace
@@ -93,8 +96,8 @@ def transfer_task(
         safety=safety,
         n_coefficients=n_coefficients,
         phase="double",
-        duration_bounds=(TRANSFER_MIN_DURATION_S, 5.0),
-        initial_duration=TRANSFER_MIN_DURATION_S,
+        duration_bounds=(TRANSFER_MIN_DURATION_S * scale, 5.0 * scale),
+        initial_duration=TRANSFER_MIN_DURATION_S * scale,
         chain_target=tuple(placement_pose(robot, posture.name, ws)),
         fixed_ends=(tuple(start), tuple(end)),
         initial_path=tuple(map(tuple, path)),
