@@ -34,16 +34,53 @@ def assert_round_to_nearest() -> None:
 assert_round_to_nearest()
 
 
+_SIGN = np.array(63, dtype=np.int64)
+_ONE = np.array(1, dtype=np.int64)
+_BIT_STEPS_FROM = 800  # entries: below this, NumPy's nextafter (a libm call per entry) costs less
+
+
 def _down(x, n=1):
+    """x stepped n floats toward −∞: `np.nextafter(x, −∞)` n times, bit for bit."""
     for _ in range(n):
-        x = np.nextafter(x, -INF)
+        x = _next_down(x) if _long_float_array(x) else np.nextafter(x, -INF)
     return x
 
 
 def _up(x, n=1):
+    """x stepped n floats toward +∞: `np.nextafter(x, +∞)` n times, bit for bit."""
     for _ in range(n):
-        x = np.nextafter(x, INF)
+        x = _next_up(x) if _long_float_array(x) else np.nextafter(x, INF)
     return x
+
+
+def _long_float_array(x) -> bool:
+    return isinstance(x, np.ndarray) and x.dtype == np.float64 and x.size >= _BIT_STEPS_FROM
+
+
+# np.nextafter calls libm once per entry; on long arrays a few vector operations on the bit patterns are 2–3×
+# faster and give the same bits. A float's successor is the next bit pattern above +0 and the previous one
+# below −0, once −0 is made +0 (both step to the least subnormal); the predecessor of x is −(successor of
+# −x). An array holding NaN or +∞ (successor +∞, not the next pattern) goes to nextafter.
+def _next_up(x: np.ndarray) -> np.ndarray:
+    y = np.add(x, 0.0)  # +0 for ±0
+    return np.nextafter(x, INF) if _nan_or_inf_above(y) else _step_from_zero(y)
+
+
+def _next_down(x: np.ndarray) -> np.ndarray:
+    y = np.subtract(0.0, x)  # −x, +0 for ±0
+    return np.nextafter(x, -INF) if _nan_or_inf_above(y) else np.negative(_step_from_zero(y), out=y)
+
+
+def _nan_or_inf_above(y: np.ndarray) -> bool:
+    top = np.maximum.reduce(y, axis=None)  # NaN if any entry is NaN
+    return not top < INF
+
+
+def _step_from_zero(y: np.ndarray) -> np.ndarray:
+    """y (no NaN, no +∞, no −0) stepped one float up, in place."""
+    bits = y.view(np.int64)
+    bits += (bits >> _SIGN) | _ONE  # +1 where the sign bit is clear, −1 where it is set
+    return y
 
 
 def _out1(lo, hi):

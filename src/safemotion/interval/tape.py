@@ -15,6 +15,7 @@ import numpy as np
 
 from safemotion.errors import InvalidInput, UnsupportedOperation
 from safemotion.interval import arith as ia
+from safemotion.interval.walk import Program
 
 _OP_NAMES = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
 
@@ -52,30 +53,15 @@ _UNARY = {
 _ASSIGN = getattr(ca, "OP_ASSIGN", None)
 
 
-def _mul_const(c: float):
-    def f(al, ah):
-        if c >= 0:
-            return ia._out1(al * c, ah * c)
-        return ia._out1(ah * c, al * c)
-
-    return f
-
-
-def _add_const(c: float):
-    def f(al, ah):
-        return ia._out1(al + c, ah + c)
-
-    return f
-
-
 @dataclass(frozen=True)
 class IntervalTape:
     """A compiled interval program for one SX Function."""
 
     function: ca.Function
-    code: tuple  # (kind, out slot, args…)
+    code: tuple  # (kind, out slot, args…): `instructions`
     n_slots: int
     native: object = None  # the same tape for the compiled interpreter (`interval.native`), used when present
+    program: Program | None = None  # the NumPy walker's (`interval.walk`), used otherwise
 
     @staticmethod
     def of(function: ca.Function, native: bool | None = None) -> "IntervalTape":
@@ -95,52 +81,14 @@ class IntervalTape:
             compiled = native_tape(function)
             if compiled is not None:  # the walker's program is built when asked for (`walker()`)
                 return IntervalTape(function, (), function.sz_w(), compiled)
-        code = []
-        const_in: dict[int, float] = {}  # slot → constant value currently held
-        for k in range(function.n_instructions()):
-            op = function.instruction_id(k)
-            args = function.instruction_input(k)
-            outs = function.instruction_output(k)
-            if op == ca.OP_CONST:
-                value = function.instruction_constant(k)
-                code.append(("const", outs[0], value))
-                const_in[outs[0]] = value
-                continue
-            if op == ca.OP_INPUT:
-                code.append(("input", outs[0], args[0], args[1]))
-            elif op == ca.OP_OUTPUT:
-                code.append(("output", args[0], outs[0], outs[1]))
-                continue
-            elif op == _ASSIGN:
-                code.append(("unary", outs[0], lambda lo, hi: (lo, hi), args[0]))
-            elif op in _UNARY:
-                code.append(("unary", outs[0], _UNARY[op], args[0]))
-            elif op in _BINARY:
-                a, b = args[0], args[1]
-                if op == ca.OP_CONSTPOW and b in const_in:
-                    c = const_in[b]
-                    code.append(("unary", outs[0], lambda lo, hi, c=c: ia.constpow(lo, hi, c), a))
-                elif op == ca.OP_MUL and (a in const_in or b in const_in):
-                    c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
-                    code.append(("unary", outs[0], _mul_const(c), other))
-                elif op == ca.OP_ADD and (a in const_in or b in const_in):
-                    c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
-                    code.append(("unary", outs[0], _add_const(c), other))
-                else:
-                    code.append(("binary", outs[0], _BINARY[op], a, b))
-            else:
-                raise UnsupportedOperation(
-                    f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
-                    "rigorous interval rule in safemotion.interval"
-                )
-            const_in.pop(outs[0], None)
-        return IntervalTape(function, tuple(code), function.sz_w(), None)
+        code = instructions(function)
+        return IntervalTape(function, code, function.sz_w(), None, Program.of(code))
 
     def walker(self) -> "IntervalTape":
         """This tape without its compiled program: the NumPy reference."""
         return (
-            IntervalTape(self.function, self.code, self.n_slots, None)
-            if self.code or self.native is None
+            IntervalTape(self.function, self.code, self.n_slots, None, self.program)
+            if self.program is not None
             else IntervalTape.of(self.function, native=False)
         )
 
@@ -173,36 +121,60 @@ class IntervalTape:
             rows.append((lo, hi))
         if self.native is not None:
             return self.native(rows, n_boxes)
-        wl: list = [None] * self.n_slots
-        wh: list = [None] * self.n_slots
         outs = [
             (np.empty((f.nnz_out(i), n_boxes)), np.empty((f.nnz_out(i), n_boxes))) for i in range(f.n_out())
         ]
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # ±inf and NaN are handled
-            self._run(rows, wl, wh, outs)
+            self.program.run(rows, n_boxes, outs)
         for lo, hi in outs:
             bad = np.isnan(lo) | np.isnan(hi)
             lo[bad], hi[bad] = -np.inf, np.inf
         return outs
 
-    def _run(self, rows, wl, wh, outs) -> None:
-        for ins in self.code:
-            kind = ins[0]
-            if kind == "binary":
-                _, o, fn, a, b = ins
-                wl[o], wh[o] = fn(wl[a], wh[a], wl[b], wh[b])
-            elif kind == "unary":
-                _, o, fn, a = ins
-                wl[o], wh[o] = fn(wl[a], wh[a])
-            elif kind == "const":
-                _, o, value = ins
-                wl[o] = wh[o] = np.array([value])
-            elif kind == "input":
-                _, o, i, nz = ins
-                wl[o], wh[o] = rows[i][0][nz], rows[i][1][nz]
-            else:  # output
-                _, slot, i, nz = ins
-                outs[i][0][nz], outs[i][1][nz] = wl[slot], wh[slot]
+
+def instructions(function: ca.Function) -> tuple:
+    """The walker's code of an SX Function: per instruction ("const", out, value), ("input", out, input,
+    nz), ("output", slot, output, nz), ("assign", out, arg), ("fn", out, rule of `arith`, *args), or a rule
+    with a constant operand: ("mulc" | "addc" | "constpow", out, constant, arg)."""
+    code = []
+    const_in: dict[int, float] = {}  # slot → constant value currently held
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        args = function.instruction_input(k)
+        outs = function.instruction_output(k)
+        if op == ca.OP_CONST:
+            value = function.instruction_constant(k)
+            code.append(("const", outs[0], value))
+            const_in[outs[0]] = value
+            continue
+        if op == ca.OP_INPUT:
+            code.append(("input", outs[0], args[0], args[1]))
+        elif op == ca.OP_OUTPUT:
+            code.append(("output", args[0], outs[0], outs[1]))
+            continue
+        elif op == _ASSIGN:
+            code.append(("assign", outs[0], args[0]))
+        elif op in _UNARY:
+            code.append(("fn", outs[0], _UNARY[op], args[0]))
+        elif op in _BINARY:
+            code.append(_binary(op, outs[0], args[0], args[1], const_in))
+        else:
+            raise UnsupportedOperation(
+                f"{function.name()}: operation {_OP_NAMES.get(op, op)} (instruction {k}) has no "
+                "rigorous interval rule in safemotion.interval"
+            )
+        const_in.pop(outs[0], None)
+    return tuple(code)
+
+
+def _binary(op: int, o: int, a: int, b: int, const_in: dict[int, float]) -> tuple:
+    """A binary instruction; a constant exponent, factor or term gets its own rule."""
+    if op == ca.OP_CONSTPOW and b in const_in:
+        return ("constpow", o, const_in[b], a)
+    if op in (ca.OP_MUL, ca.OP_ADD) and (a in const_in or b in const_in):
+        c, other = (const_in[a], b) if a in const_in else (const_in[b], a)
+        return ("mulc" if op == ca.OP_MUL else "addc", o, c, other)
+    return ("fn", o, _BINARY[op], a, b)
 
 
 # operations that are not C∞ on an open domain (kinks and jumps)
