@@ -112,9 +112,17 @@ def neg(al, ah):
 
 def mul(al, ah, bl, bh):
     p0, p1, p2, p3 = al * bl, al * bh, ah * bl, ah * bh
-    return _out1(
-        np.minimum(np.minimum(p0, p1), np.minimum(p2, p3)), np.maximum(np.maximum(p0, p1), np.maximum(p2, p3))
-    )
+    products = (p0, p1, p2, p3)
+    if not all(isinstance(p, np.ndarray) and p.shape == p0.shape for p in products):  # nothing to reuse
+        return _out1(
+            np.minimum(np.minimum(p0, p1), np.minimum(p2, p3)),
+            np.maximum(np.maximum(p0, p1), np.maximum(p2, p3)),
+        )
+    lo = np.minimum(p0, p1)
+    np.minimum(lo, np.minimum(p2, p3), out=lo)
+    hi = np.maximum(p0, p1, out=p0)
+    np.maximum(hi, np.maximum(p2, p3, out=p2), out=hi)
+    return _out1(lo, hi)
 
 
 def inv(al, ah):
