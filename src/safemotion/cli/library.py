@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from safemotion.cli.options import add_library, add_output, add_parallel, add_robot, add_safety, staged_output
+from safemotion.cli.options import (
+    add_library,
+    add_output,
+    add_parallel,
+    add_robot,
+    add_safety,
+    library_of,
+    staged_output,
+)
 
 
 def register(sub) -> None:
@@ -89,7 +97,7 @@ def run_build(args: argparse.Namespace) -> int:
 def run_list(args: argparse.Namespace) -> int:
     from safemotion.library.store import Library
 
-    lib, _ = Library.open(args.library or default_library_path())  # its files checked against its robot
+    lib, _ = Library.open(library_of(args))  # its files checked against its robot
     print(
         f"# Step library {lib.folder} — robot {lib.index['robot']}, model {lib.index['model_hash']}, "
         f"contact {lib.index['contact']}, cost {lib.index['cost']}\n"
@@ -117,7 +125,7 @@ def run_show(args: argparse.Namespace) -> int:
     from safemotion.output import final
     from safemotion.report.library import plot_step
 
-    lib, robot = Library.open(args.library or default_library_path())
+    lib, robot = Library.open(library_of(args))
     entry = lib.step(args.step)
     if not entry.get("certified"):
         print(f"warning: step {args.step} is NOT certified: {entry.get('reason')}", file=sys.stderr)

@@ -117,7 +117,33 @@ def add_contact(p: argparse.ArgumentParser, help_text: str = CONTACT_HELP) -> No
 
 
 def add_library(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--library", default=None, help="library folder (default: the one shipped for the robot)")
+    """--library, or --robot: the library shipped for a bundled robot."""
+    from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
+
+    p.add_argument("--library", default=None, help="library folder (default: the one shipped for --robot)")
+    p.add_argument(
+        "--robot", default=None, help=f"bundled robot whose shipped library to use (default {DEFAULT_ROBOT})"
+    )
+
+
+def library_of(args: argparse.Namespace):
+    """The library folder the command line names: --library, else the one shipped for --robot (or the default
+    robot); a robot without a shipped library is an error saying how to build one."""
+    from safemotion.errors import InvalidInput
+    from safemotion.robot import registry
+
+    if args.library is not None:
+        if args.robot is not None:
+            raise InvalidInput("give --library or --robot, not both: a library names its own robot")
+        return args.library
+    spec = registry.bundled(args.robot) if args.robot else registry.default()
+    folder = spec.step_library
+    if folder is None or not folder.is_dir():
+        raise InvalidInput(
+            f"no step library is shipped for {spec.name!r}: build one with "
+            f"`safemotion library build --robot {spec.name} -o FOLDER` and pass --library FOLDER"
+        )
+    return folder
 
 
 def add_parallel(p: argparse.ArgumentParser, prefix: str = "") -> None:

@@ -13,6 +13,7 @@ from safemotion.cli.options import (
     add_safety,
     finite_float,
     int_range,
+    library_of,
     staged_output,
 )
 
@@ -110,10 +111,9 @@ def register_follow(sub) -> None:
 
 def _walking(args: argparse.Namespace):
     from safemotion.certify.constraints import Safety
-    from safemotion.cli.library import default_library_path
     from safemotion.navigate.planners import walking
 
-    w = walking(args.scene, args.library or default_library_path(), Safety.parse(args.safety))
+    w = walking(args.scene, library_of(args), Safety.parse(args.safety))
     for line in w.demoted:
         print(f"warning: {line}: not used", file=sys.stderr)
     return w

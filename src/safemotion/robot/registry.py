@@ -229,6 +229,7 @@ G1 = RobotSpec(
     ),
     # Held: waist and arms at the URDF's zero (torso upright, arms hanging); no other posture is published.
     fixed_joints=MappingProxyType({}),
+    library_folder="package:data/step_library_g1",
 )
 
 # PAL Talos (talos_reduced.urdf, example-robot-data 6.0.0, upstream pal-robotics/talos_robot).
@@ -294,6 +295,7 @@ TALOS = RobotSpec(
     # Held at half_sitting (the SRDF above): arms slightly out and bent, torso pitch 0.0068 rad; head,
     # grippers, torso yaw, wrists 5-6 at 0 rad as there.
     fixed_joints=MappingProxyType(TALOS_HALF_SITTING),
+    library_folder="package:data/step_library_talos",
 )
 
 REGISTRY: Mapping[str, RobotSpec] = MappingProxyType({r.name: r for r in (HOAP3, G1, TALOS)})
