@@ -26,7 +26,7 @@ from safemotion.library.store import Library
 from safemotion.model.double_support import model_for
 from safemotion.simulate.replay import Replay
 from safemotion.tasks import postures as P
-from safemotion.tasks.step import _static
+from safemotion.tasks.step import static_values
 from safemotion.trajectory.bspline import SplineBasis
 
 
@@ -60,7 +60,7 @@ def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3, wo
         for loaded in ("support", "placed"):
             q = P.configuration(hoap3, name, loaded, workspace)
             assert np.all(q >= lo + P.JOINT_ROOM) and np.all(q <= hi - P.JOINT_ROOM)
-            st = _static(hoap3, p.support, q)
+            st = static_values(hoap3, p.support, q)
             r = st["swing_rotation"].reshape(3, 3)
             assert np.allclose(st["swing_position"], [x, y, 0.0], atol=1e-10)
             assert np.allclose(r, P._rot_z(yaw), atol=1e-10)  # flat, turned by the posture's yaw
@@ -73,7 +73,7 @@ def test_postures_are_exact_static_configurations_with_both_soles_flat(hoap3, wo
             assert (
                 x0 + m <= c[0] <= x1 - m and y0 + m <= c[1] <= y1 - m
             )  # the CoM well inside the loaded sole
-            tau = _static(hoap3, foot, q)["tau"]
+            tau = static_values(hoap3, foot, q)["tau"]
             assert np.isclose(
                 stance.torque_ratio, np.max(np.abs(tau) / hoap3.limit_array("tau_max")), atol=1e-9
             )

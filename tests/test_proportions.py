@@ -20,7 +20,7 @@ from safemotion.tasks.postures import (
     stance,
     stance_bounds,
 )
-from safemotion.tasks.step import CLEARANCE, STEP_LENGTH, step_task
+from safemotion.tasks.step import CLEARANCE, STEP_LENGTH, static_values, step_task
 
 
 @pytest.fixture(scope="module", params=("hoap3", "g1", "talos"))
@@ -31,7 +31,7 @@ def bundled(request):
 def test_hoap3_is_the_unit_and_its_postures_are_the_shipped_ones(hoap3):
     """Ratios exactly 1; every placement, Table 6.1 entry and stance (q) bit for bit the shipped library's."""
     scale = proportions(hoap3)
-    assert (scale.leg, scale.width, scale.time) == (1.0, 1.0, 1.0)
+    assert (scale.leg, scale.length, scale.width, scale.time) == (1.0, 1.0, 1.0, 1.0)
     index = json.loads((default_library_path() / "index.json").read_text())
     ws = Workspace(hoap3)
     for name, p in postures().items():
@@ -45,22 +45,24 @@ def test_hoap3_is_the_unit_and_its_postures_are_the_shipped_ones(hoap3):
 
 
 def test_postures_are_scaled_and_every_stance_has_headroom(bundled):
-    """L by the leg ratio, the gap between the soles by the sole-width ratio (measured on the placement),
+    """L by the leg ratio, the gap between the soles by the sole-length ratio (measured on the placement),
     α unchanged; every stance solved with the CoM the scaled margin inside the loaded sole, the pelvis in
     the scaled range and static torques below the limits."""
     scale, ws = proportions(bundled), Workspace(bundled)
     margin, (h0, h1) = stance_bounds(bundled)
     for name, p in postures().items():
         length, gap, turn = TABLE_6_1[p.number][:3]
-        assert geometry(bundled, p) == (length * scale.leg, gap * scale.width, turn)
+        assert geometry(bundled, p) == (length * scale.leg, gap * scale.length, turn)
         x, y, yaw = placement(bundled, p, ws)
         assert x == length * scale.leg and abs(yaw) == turn
-        assert sole_gap(bundled, p.support, (x, y, yaw)) == pytest.approx(gap * scale.width, abs=1e-9)
+        assert sole_gap(bundled, p.support, (x, y, yaw)) == pytest.approx(gap * scale.length, abs=1e-9)
         for loaded in ("support", "placed"):
             st = stance(bundled, name, loaded, ws)
             # the pelvis range is a design choice met to IPOPT's bound tolerance (HOAP-3's shipped L1 stance:
             # 0.28 m + 9.9e-9), not a safety bound
             assert h0 - 1e-7 <= st.pelvis_height_m <= h1 + 1e-7 and st.torque_ratio < 0.9, (name, loaded)
+            # the feet's self-collision cylinders apart in every stance (the swing starts and ends there)
+            assert static_values(bundled, p.support, st.q)["collision_distance"][0] > 0.0, (name, loaded)
             foot = p.support if loaded == "support" else p.placed
             if loaded == "support":  # the CoM in the support sole's frame: the margin inside its edges
                 (x0, x1), (y0, y1) = bundled.soles[foot]["x"], bundled.soles[foot]["y"]

@@ -37,8 +37,14 @@ class Proportions:
         return round(self.leg_m / HOAP3_LEG_M, RATIO_DIGITS)
 
     @property
+    def length(self) -> float:
+        """Scales the room a foot needs beside the other: the gap between the soles (a turned foot's corners,
+        the bulge of its self-collision cylinder, grow with the sole's length)."""
+        return round(self.sole_length_m / HOAP3_SOLE_LENGTH_M, RATIO_DIGITS)
+
+    @property
     def width(self) -> float:
-        """Scales lengths across the sole: the gap between the soles, the CoM's margin inside a sole."""
+        """Scales the CoM's margin inside a sole (its half-width bounds it)."""
         return round(self.sole_width_m / HOAP3_SOLE_WIDTH_M, RATIO_DIGITS)
 
     @property

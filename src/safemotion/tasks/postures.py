@@ -175,9 +175,11 @@ def placement(robot: Robot, p: Posture, workspace: Workspace | None = None) -> t
 
 def geometry(robot: Robot, p: Posture) -> tuple[float, float, float]:
     """(L (m), l (m), α (rad)) of posture `p` on `robot`: Table 6.1's L times the robot's leg ratio to HOAP-3,
-    l times its sole-width ratio, α as it is (`robot.proportions`; HOAP-3's exactly the table's)."""
+    l times its sole-length ratio (a G1's feet 2 cm × its 0.68 width ratio apart collide: each foot's
+    self-collision cylinder bulges 1.2 cm past its inner edge), α as it is (`robot.proportions`; HOAP-3's
+    exactly the table's)."""
     scale = proportions(robot)
-    return p.length_m * scale.leg, p.gap_m * scale.width, p.yaw_rad
+    return p.length_m * scale.leg, p.gap_m * scale.length, p.yaw_rad
 
 
 def _placement(robot: Robot, p: Posture) -> tuple[float, float, float]:

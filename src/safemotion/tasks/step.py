@@ -37,7 +37,9 @@ def swing_corner_heights(robot: Robot, swing: str):
     return lambda values: ca.vertcat(*[corner_height(values, cx, cy) for cx, cy in corners])
 
 
-def _static(robot: Robot, support: str, posture) -> dict:
+def static_values(robot: Robot, support: str, posture) -> dict:
+    """Every quantity (QUANTITIES' names) of `robot` standing still on `support` in `posture` (rad, leg_joints
+    order; None: the zero posture)."""
     model = build_model(robot, support)
     n = len(robot.leg_joints)
     q = np.zeros(n) if posture is None else np.asarray(posture, float)
@@ -49,7 +51,7 @@ def _static(robot: Robot, support: str, posture) -> dict:
 def lateral_offset(robot: Robot, support: str) -> float:
     """Lateral position (m) of the swing sole in the support sole frame, the robot in its "stand" posture
     (the zero posture when it has none)."""
-    return float(_static(robot, support, robot.posture("stand"))["swing_position"][1])
+    return float(static_values(robot, support, robot.posture("stand"))["swing_position"][1])
 
 
 def step_task(
@@ -99,7 +101,7 @@ def step_task(
     if cost == "energy":
         # The ground does no work: ∫ Σ Γ q̇ dt = m g Δz_CoM. Fixing the CoM height at both ends (to the
         # first guess's) makes that term vanish, so the optimiser cannot "earn" energy by crouching.
-        height = float(_static(robot, support, posture)["com"][2])
+        height = float(static_values(robot, support, posture)["com"][2])
         com_z = lambda values: values["com"][2]  # noqa: E731
         conditions += [
             equal("com_height_start", 0.0, com_z, height),
