@@ -25,12 +25,13 @@ import pinocchio as pin
 from safemotion.errors import InvalidInput
 from safemotion.model.evaluate import Evaluator, motion_evaluator, motion_values
 from safemotion.robot.load import Robot
+from safemotion.robot.proportions import proportions
 from safemotion.robot.workspace import Workspace
 from safemotion.simulate.mjcf import PhysicsOptions, mjcf
 from safemotion.trajectory.motion import Motion
 from safemotion.trajectory.spline import SplineMotion
 
-FALL_DROP_M = 0.03  # base lower than this below its start: fallen
+FALL_DROP_M = 0.03  # base lower than this below its start: fallen (HOAP-3; × the robot's leg ratio)
 FALL_TILT_DEG = 20.0  # base tilted more than this: fallen
 LIFTED_M = 0.001  # swing sole origin this high: lifted off (touch-down is the next contact after it)
 # a sole carrying less than this share of the weight is not supporting the robot (the departing foot at the
@@ -402,7 +403,8 @@ class Replay:
         in_motion = s["t"] <= T
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
-        fell = bool(np.max(s["base_drop"]) > FALL_DROP_M or np.max(s["base_tilt"]) > FALL_TILT_DEG)
+        drop = FALL_DROP_M * proportions(self.robot).leg  # a G1's planned stances differ by 3 cm of pelvis
+        fell = bool(np.max(s["base_drop"]) > drop or np.max(s["base_tilt"]) > FALL_TILT_DEG)
         middle = (s["t"] >= T0 / 3) & (s["t"] <= 2 * T0 / 3)
         early, force = _touchdown(rec, s, T0)
         impact_error, impact_speed = _impact(rec)
