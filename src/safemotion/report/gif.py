@@ -1,6 +1,7 @@
 """An animated GIF of a motion or walk for places where HTML is not shown (a README, a paper): the
-URDF's visual boxes, cylinders and spheres placed by Pinocchio (the same geometry and placements as the
-3D viewer), projected orthographically and drawn back to front by Pillow, shaded by their facing.
+URDF's visual boxes, cylinders, spheres and meshes (their convex hulls) placed by Pinocchio (the same
+geometry and placements as the 3D viewer), projected orthographically and drawn back to front by
+Pillow, shaded by their facing.
 
 Why not MuJoCo's offscreen renderer: it needs an EGL or OSMesa OpenGL context, which a headless machine
 often lacks, and our MJCF carries only the contact geometry. Why not matplotlib's 3D axes (used before):
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 from PIL import Image, ImageDraw
+from scipy.spatial import ConvexHull, QhullError
 
 from safemotion.atomic import atomic_path
 from safemotion.errors import InvalidInput
@@ -33,26 +35,37 @@ _RING = np.linspace(0.0, 2 * np.pi, 13)[:-1]
 _LIGHT = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 
 
-def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
-    """World polygons (each (k, 3) m) of one visual shape."""
+def _local_faces(obj: pin.GeometryObject) -> list[np.ndarray]:
+    """Polygons of one visual shape in its own frame (m), as stacks (n, k, 3) of n k-gons. A mesh is drawn
+    as its convex hull, its vertices first merged on a grid of a sixth of its size (≈ 100 triangles a
+    link: the silhouette, not the detail)."""
+    shape = obj.geometry
     kind = type(shape).__name__
     if kind == "Box":
-        local = _CUBE * np.asarray(shape.halfSide)
-        faces = [local[f] for f in _CUBE_FACES]
-    elif kind == "Cylinder":
+        return [(_CUBE * np.asarray(shape.halfSide))[_CUBE_FACES]]
+    if kind == "Cylinder":
         r, h = shape.radius, shape.halfLength
         ring = np.c_[r * np.cos(_RING), r * np.sin(_RING)]
         bottom, top = np.c_[ring, np.full(len(ring), -h)], np.c_[ring, np.full(len(ring), h)]
-        faces = [bottom, top] + [
-            np.array([bottom[k], bottom[k - 1], top[k - 1], top[k]]) for k in range(len(ring))
-        ]
-    elif kind == "Sphere":
+        sides = np.stack([bottom, np.roll(bottom, 1, axis=0), np.roll(top, 1, axis=0), top], axis=1)
+        return [np.stack([bottom, top]), sides]
+    if kind == "Sphere":
         r = shape.radius  # an octahedron: enough at this scale
         v = r * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
-        faces = [v[[a, b, c]] for a in (0, 1) for b in (2, 3) for c in (4, 5)]
-    else:
-        return []
-    return [f @ placement.rotation.T + placement.translation for f in faces]
+        return [np.stack([v[[a, b, c]] for a in (0, 1) for b in (2, 3) for c in (4, 5)])]
+    if kind.startswith("BVHModel") or kind.startswith("Convex"):
+        points = np.asarray(shape.vertices(), float) * np.asarray(obj.meshScale, float)
+        if len(points) < 4 or not np.all(np.isfinite(points)):
+            return []
+        try:
+            points = points[ConvexHull(points).vertices]
+            cell = float(np.ptp(points, axis=0).max()) / 6
+            _, first = np.unique(np.round(points / cell), axis=0, return_index=True)
+            merged = points[first]
+            return [merged[ConvexHull(merged).simplices]]
+        except QhullError:  # flat or degenerate: nothing to draw
+            return []
+    return []
 
 
 def _view_box(
@@ -134,7 +147,8 @@ def _shades(polygons: list[np.ndarray]) -> np.ndarray:
 
 
 def _frame(background: Image, camera: _Camera, polygons: list[np.ndarray], text: str) -> Image:
-    """One frame: the polygons drawn back to front over the floor, `text` on top."""
+    """One frame: the polygons drawn back to front over the floor, `text` on top; a primitive's faces
+    outlined, a hull's triangles not (their edges would blacken a small link)."""
     image = background.copy()
     draw = ImageDraw.Draw(image)
     sizes = np.array([len(p) for p in polygons])
@@ -145,7 +159,7 @@ def _frame(background: Image, camera: _Camera, polygons: list[np.ndarray], text:
     shades = _shades(polygons).tolist()
     for k in np.argsort(depth):
         corners = [tuple(v) for v in pixels[starts[k] : starts[k] + sizes[k]]]
-        draw.polygon(corners, fill=tuple(shades[k]), outline=EDGE)
+        draw.polygon(corners, fill=tuple(shades[k]), outline=EDGE if sizes[k] > 3 else tuple(shades[k]))
     draw.text((8, 8), text, fill=TEXT)
     return image.quantize(colors=64, method=Image.Quantize.FASTOCTREE)
 
@@ -157,8 +171,9 @@ def write_gif(
     `floor`: world polygons ((k, 2) m) drawn on the floor (support polygons, footprints, obstacles)."""
     model = robot.pin_model
     data = model.createData()
-    visual = pin.buildGeomFromUrdf(model, robot.urdf_path, pin.GeometryType.VISUAL)
+    visual = robot.visual_geometry()
     gdata = visual.createData()
+    local = [_local_faces(obj) for obj in visual.geometryObjects]
     idx = [model.joints[model.getJointId(j)].idx_q for j in robot.leg_joints]
     end = max(p.t0 + p.motion.duration for p in pieces)
     times = np.linspace(0.0, end, min(FRAMES_WALK, max(FRAMES_MAX, 6 * len(pieces))))
@@ -171,8 +186,9 @@ def write_gif(
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, visual, gdata)
         out = []
-        for obj, placement in zip(visual.geometryObjects, gdata.oMg):
-            out += _faces(obj.geometry, placement)
+        for stacks, placement in zip(local, gdata.oMg):
+            for stack in stacks:
+                out.extend(stack @ placement.rotation.T + placement.translation)
         return out
 
     first = polygons(0.0)

@@ -21,6 +21,7 @@ from safemotion.tasks.postures import sole_polygon
 from safemotion.trajectory.motion import Motion
 
 SAMPLES_PER_S = 400  # model evaluations drawn as lines (ZMP, swing path)
+WALK_FRAMES = 800  # a walk's 3D clip: 50 frames a second, fewer past 16 s (the report's size grows with them)
 COLOURS = {
     "support": 0x2CA02C,
     "zmp": 0xD62728,
@@ -101,7 +102,7 @@ def _kick_decor(scene: Scene3D, motion: Motion) -> list[tuple[str, str]]:
     target = np.asarray(impact["target_support_sole_m"], float)
     centre = np.array([target[0] + math.sqrt(r * r - (par["h_m"] - r) ** 2), target[1], r])
     scene.sphere("ball", centre, r, COLOURS["ball"], opacity=0.8)
-    scene.sphere("impact_point", target, 0.002, COLOURS["impact"])
+    scene.sphere("impact_point", target, 0.002 * scene.size, COLOURS["impact"])
     return [
         (
             "ball",
@@ -147,8 +148,9 @@ def motion_scene(
     marker = _draw_pieces(scene, robot, pieces)
     notes = _kick_decor(scene, motion) + _replay(scene, list(replays))
     scene.animate(pieces, marker)
-    scene.floor([0.0, 0.0], [0.8, 0.8])
-    scene.camera([0.02, 0.0, 0.18], [0.5, 0.8, 0.6])
+    k = scene.size
+    scene.floor([0.0, 0.0], [0.8 * k, 0.8 * k])
+    scene.camera([0.02 * k, 0.0, 0.18 * k], [0.5 * k, 0.8 * k, 0.6 * k])
     return scene, notes
 
 
@@ -186,12 +188,14 @@ def walk_scene(
     if goal is not None:
         a = np.linspace(0, 2 * np.pi, 48, endpoint=False)
         scene.outline("goal", np.c_[goal[0] + tol * np.cos(a), goal[1] + tol * np.sin(a)], COLOURS["goal"])
-    scene.animate(pieces, marker, rate_hz=50.0)
+    end = max(p.t0 + p.motion.duration for p in pieces)
+    scene.animate(pieces, marker, rate_hz=min(50.0, WALK_FRAMES / end))
     xy = np.vstack([p.pose[:2] for p in pieces])
-    centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
-    span = max(0.9, float(np.ptp(xy, axis=0).max()))
-    scene.floor(centre, np.ptp(xy, axis=0) + 0.6)
-    scene.camera([centre[0], centre[1], 0.1], [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span])
+    centre, k = (xy.min(axis=0) + xy.max(axis=0)) / 2, scene.size
+    span = max(0.9 * k, float(np.ptp(xy, axis=0).max()))
+    scene.floor(centre, np.ptp(xy, axis=0) + 0.6 * k)
+    eye = [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span]
+    scene.camera([centre[0], centre[1], 0.1 * k], eye)
     notes = (
         [
             (

@@ -26,8 +26,9 @@ import umsgpack
 from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
-from safemotion.errors import InvalidModel
+from safemotion.report.meshes import coarse_visual
 from safemotion.robot.load import Robot
+from safemotion.robot.proportions import proportions
 from safemotion.trajectory.motion import Motion
 
 VIEWER_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
@@ -89,14 +90,10 @@ class Scene3D:
 
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
+        self.size = proportions(robot).leg  # lengths of the view and marks: HOAP-3's × this
         self._window = _Recorder()
         self.viewer = meshcat.Visualizer(window=self._window)
-        try:
-            visual = pin.buildGeomFromUrdf(robot.pin_model, robot.urdf_path, pin.GeometryType.VISUAL)
-        except Exception as exc:  # Pinocchio's own text names the bad element
-            raise InvalidModel(f"cannot read the visual geometry of {robot.urdf_path!r}: {exc}") from exc
-        if not visual.geometryObjects:
-            raise InvalidModel(f"{robot.urdf_path!r} has no <visual> geometry to draw")
+        visual = coarse_visual(robot.visual_geometry())
         self._visual = visual
         self._pin = MeshcatVisualizer(robot.pin_model, visual, visual)
         self._pin.initViewer(viewer=self.viewer)
@@ -177,7 +174,7 @@ class Scene3D:
         times[-1] = min(times[-1], end)
         if marker is not None:
             self.viewer["decor"]["marker"].set_object(
-                mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xD62728)
+                mg.Sphere(0.006 * self.size), mg.MeshLambertMaterial(color=0xD62728)
             )
             mark = np.stack([np.interp(times, marker[0], marker[1][:, k]) for k in range(3)], axis=1)
         anim = Animation(default_framerate=rate_hz)

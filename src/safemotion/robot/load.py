@@ -91,6 +91,20 @@ class Robot:
         """One limit for every leg joint, in `leg_joints` order (e.g. `limit_array("tau_max")`)."""
         return np.array([self.limits[j][key] for j in self.leg_joints])
 
+    def visual_geometry(self) -> pin.GeometryModel:
+        """The URDF's `<visual>` shapes on `pin_model`; `package://NAME/…` mesh paths resolve in the
+        folders above the URDF (as an installed ROS share or example-robot-data lays them out)."""
+        folders = [str(p) for p in Path(self.urdf_path).resolve().parents]
+        try:
+            visual = pin.buildGeomFromUrdf(
+                self.pin_model, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=folders
+            )
+        except Exception as exc:  # Pinocchio's own text names the bad element
+            raise InvalidModel(f"cannot read the visual geometry of {self.urdf_path!r}: {exc}") from exc
+        if not visual.geometryObjects:
+            raise InvalidModel(f"{self.urdf_path!r} has no <visual> geometry to draw")
+        return visual
+
     def sole_frame(self, foot: str) -> str:
         """The name of `foot`'s sole frame in `pin_model` (the URDF frame, or the one added for an offset)."""
         return sole_model_frame(foot, self.soles[check_foot(foot)])
