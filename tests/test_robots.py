@@ -279,3 +279,31 @@ def test_massless_urdf_refused(g1, tmp_path):
     desc["urdf"] = edited_urdf(g1, tmp_path, r'<mass value="[^"]*"/>', '<mass value="0"/>')
     with pytest.raises(InvalidModel, match=r"total mass 0\.0 kg; expected > 0"):
         robot_from_description(desc)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["g1", "talos"])
+def test_plans_a_certified_step_by_exchange(name):
+    """The thesis's step scaled to the robot, planned by exchange under the full contact model: certified,
+    its torques within the shrunk limits by Pinocchio's RNEA at 201 instants, its ZMP inside the sole."""
+    from safemotion.certify.constraints import DEFAULT_SAFETY
+    from safemotion.plan.methods import plan
+    from safemotion.plan.problem import Problem
+    from safemotion.tasks.step import step_task
+
+    robot = sm.load_robot(name)
+    task = step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY)
+    result = plan(Problem.build(robot, task), "exchange")
+    assert result.certified and result.certificate.certified
+    motion = result.motion
+    again = sm.certify(robot, motion, constraints=tuple(task.continuous), safety=DEFAULT_SAFETY)
+    assert again.certified
+    t = np.linspace(0.0, motion.duration, 201)
+    q, dq, ddq = (motion.trajectory.q(t), motion.trajectory.dq(t), motion.trajectory.ddq(t))
+    tau_max = robot.limit_array("tau_max")
+    (x0, x1), (y0, y1) = robot.soles[task.support]["x"], robot.soles[task.support]["y"]
+    for i in range(len(t)):
+        tau, wrench = pinocchio_dynamics(robot, task.support, q[i], dq[i], ddq[i])
+        assert np.all(np.abs(tau) <= tau_max), (t[i], np.abs(tau) / tau_max)
+        zmp = np.array([-wrench[4], wrench[3]]) / wrench[2]  # sole frame, floor at z = 0
+        assert wrench[2] > 0 and x0 <= zmp[0] <= x1 and y0 <= zmp[1] <= y1, (t[i], zmp)

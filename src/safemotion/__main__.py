@@ -1,0 +1,7 @@
+"""`python -m safemotion …`: the command line."""
+
+import sys
+
+from safemotion.cli.app import main
+
+sys.exit(main())
