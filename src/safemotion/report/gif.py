@@ -1,6 +1,7 @@
 """An animated GIF of a motion or walk for places where HTML is not shown (a README, a paper): the
-URDF's visual boxes, cylinders and spheres placed by Pinocchio (the same geometry and placements as the
-3D viewer), projected orthographically and drawn back to front by Pillow, shaded by their facing.
+URDF's visual boxes, cylinders and spheres (a mesh: its bounding box) placed by Pinocchio (the same geometry
+and placements as the 3D viewer), projected orthographically and drawn back to front by Pillow, shaded by
+their facing.
 
 Why not MuJoCo's offscreen renderer: it needs an EGL or OSMesa OpenGL context, which a headless machine
 often lacks, and our MJCF carries only the contact geometry. Why not matplotlib's 3D axes (used before):
@@ -50,6 +51,11 @@ def _faces(shape, placement: pin.SE3) -> list[np.ndarray]:
         r = shape.radius  # an octahedron: enough at this scale
         v = r * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
         faces = [v[[a, b, c]] for a in (0, 1) for b in (2, 3) for c in (4, 5)]
+    elif kind.startswith("BVHModel"):  # a mesh (G1's, Talos's links): its bounding box in the link's frame
+        v = np.asarray(shape.vertices(), float)  # (G1: 290,000 triangles, too many to draw 60 times)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        local = (lo + hi) / 2 + _CUBE * (hi - lo) / 2
+        faces = [local[f] for f in _CUBE_FACES]
     else:
         return []
     return [f @ placement.rotation.T + placement.translation for f in faces]
@@ -157,7 +163,9 @@ def write_gif(
     `floor`: world polygons ((k, 2) m) drawn on the floor (support polygons, footprints, obstacles)."""
     model = robot.pin_model
     data = model.createData()
-    visual = pin.buildGeomFromUrdf(model, robot.urdf_path, pin.GeometryType.VISUAL)
+    visual = pin.buildGeomFromUrdf(
+        model, robot.urdf_path, pin.GeometryType.VISUAL, package_dirs=robot.package_dirs
+    )
     gdata = visual.createData()
     idx = [model.joints[model.getJointId(j)].idx_q for j in robot.leg_joints]
     end = max(p.t0 + p.motion.duration for p in pieces)

@@ -92,7 +92,9 @@ class Scene3D:
         self._window = _Recorder()
         self.viewer = meshcat.Visualizer(window=self._window)
         try:
-            visual = pin.buildGeomFromUrdf(robot.pin_model, robot.urdf_path, pin.GeometryType.VISUAL)
+            visual = pin.buildGeomFromUrdf(
+                robot.pin_model, robot.urdf_path, pin.GeometryType.VISUAL, package_dirs=robot.package_dirs
+            )
         except Exception as exc:  # Pinocchio's own text names the bad element
             raise InvalidModel(f"cannot read the visual geometry of {robot.urdf_path!r}: {exc}") from exc
         if not visual.geometryObjects:

@@ -72,6 +72,13 @@ class Robot:
         }
 
     @property
+    def package_dirs(self) -> list[str]:
+        """The folders that resolve the URDF's `package://NAME/…` mesh URIs (Pinocchio's `package_dirs`):
+        every folder above the URDF; e.g. example-robot-data's `package://example-robot-data/robots/…` is
+        found from its `share/` (G1's, Talos's meshes)."""
+        return [str(d) for d in Path(self.urdf_path).resolve().parents]
+
+    @property
     def spec(self) -> registry.RobotSpec | None:
         """Its entry in the robot registry when it is a bundled robot (built from that URDF), else None."""
         return registry.spec_for(self.name, self.urdf_path)
