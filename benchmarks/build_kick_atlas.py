@@ -1,12 +1,13 @@
-"""Build the default HOAP-3 kick atlas shipped in the package (src/safemotion/data/kick_atlas_hoap3.json)
-on the library's parallel machinery: boxes at `ATLAS_POSITIONS`, then at the holes of the coverage map
-of `COVERAGE_RECTANGLE` until none is left.
+"""Build the kick atlas shipped in the package for a robot (src/safemotion/data/kick_atlas_<robot>.json)
+on the library's parallel machinery: boxes at its layout's positions, then at the holes of the coverage
+map of its rectangle until none is left (`replan.kick.atlas_layout`: HOAP-3's `ATLAS_POSITIONS` and
+`COVERAGE_RECTANGLE`; the G1's from its registry entry).
 
-    python benchmarks/build_kick_atlas.py [OUT_FOLDER] [--workers N]
+    python benchmarks/build_kick_atlas.py [OUT_FOLDER] [--robot hoap3|g1] [--workers N]
 
-Same as `safemotion kick box --atlas -o OUT_FOLDER [--workers N] [--install]` (resumable: an interrupted
-build is finished by running it again). Prints the wall time and the sum of the jobs' own times (what
-one worker would take).
+Same as `safemotion kick box --robot R --atlas -o OUT_FOLDER [--workers N] [--install]` (resumable: an
+interrupted build is finished by running it again). Prints the wall time and the sum of the jobs' own times
+(what one worker would take).
 """
 
 import argparse
@@ -20,11 +21,12 @@ from safemotion.robot.load import load_robot
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("out", nargs="?", default="kick-atlas-build")
+    parser.add_argument("--robot", default="hoap3")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     start = time.perf_counter()
     atlas, failed = build_covering_atlas(
-        load_robot("hoap3"),
+        load_robot(args.robot),
         args.out,
         workers=args.workers,
         progress=lambda e: print(

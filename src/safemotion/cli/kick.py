@@ -16,6 +16,8 @@ from safemotion.cli.options import (
     add_parallel,
     add_robot,
     add_safety,
+    kick_lines,
+    kick_position,
     staged_output,
 )
 from safemotion.errors import SafeMotionError
@@ -63,17 +65,20 @@ def register_box(ks) -> None:
     p = ks.add_parser(
         "box", help="plan a box centre and prove its feasible box (or, with --atlas, the atlas)"
     )
+    add_robot(p)
     add_kick_position(p)
     p.add_argument(
         "--atlas",
         action="store_true",
-        help="build the default atlas: boxes at ATLAS_POSITIONS, then at "
-        "the holes of its coverage map of COVERAGE_RECTANGLE until none is left (93 boxes, ~6 min on 2 "
-        "workers; resumable: rerun to finish)",
+        help="build the robot's default atlas: boxes at its layout's positions, then at the holes of the "
+        "coverage map of its rectangle until none is left (replan.kick.atlas_layout; hoap3: 93 boxes, ~6 min "
+        "on 2 workers; g1: 28 boxes, ~8 min; resumable: rerun to finish)",
     )
     add_parallel(p, "--atlas: ")
     p.add_argument(
-        "--install", action="store_true", help="make the result the atlas `kick replan` uses by default"
+        "--install",
+        action="store_true",
+        help="make the result the atlas `kick replan` uses by default for this robot",
     )
     add_output(p)
     p.set_defaults(func=run_box)
@@ -86,7 +91,14 @@ def register_replan(ks) -> None:
         "outside every box, a full certified re-optimisation (seconds)",
     )
     add_kick_position(p, required=True)
-    p.add_argument("--atlas", default=None, help="atlas JSON (default: the one shipped in the package)")
+    p.add_argument(
+        "--atlas", default=None, help="atlas JSON (default: the one shipped in the package for --robot)"
+    )
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="bundled robot whose shipped atlas to use (default: the --atlas file's robot, else hoap3)",
+    )
     p.add_argument(
         "--fast-only",
         action="store_true",
@@ -157,21 +169,23 @@ def run_box(args: argparse.Namespace) -> int:
     import shutil
 
     from safemotion.library.atlas import one_box_atlas
-    from safemotion.replan.kick import Replanner, default_atlas_path
+    from safemotion.replan.kick import Replanner
     from safemotion.report.kick import write_atlas_files, write_box_page
     from safemotion.robot.load import load_robot
-    from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
 
-    robot = load_robot(DEFAULT_ROBOT)  # the atlas's kick is the thesis's, on its robot
+    robot = load_robot(args.robot)  # the kick: the thesis's, scaled to the robot (`tasks.kick.kick_scale`)
+    x, h = kick_position(args, robot)
+    install = _install_path(robot) if args.install else None  # a robot without one: refused before the work
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     if args.atlas:
         atlas = _atlas_progress(args, robot, out)
     else:
+        print("\n".join(kick_lines(robot, x, h)))
         atlas, problem, result, before, after = one_box_atlas(
-            robot, args.x_cm / 100, args.h_cm / 100, progress=lambda m: print(m, flush=True)
+            robot, x, h, progress=lambda m: print(m, flush=True)
         )
-        write_box_page(robot, problem, result, before, after, args.x_cm, args.h_cm, out)
+        write_box_page(robot, problem, result, before, after, round(x * 100, 6), round(h * 100, 6), out)
     path, cov = write_atlas_files(Replanner(robot, atlas), out)
     reach = "no hole" if cov["complete"] else "HOLES left" if args.atlas else "one box: its reach"
     print(f"atlas          {final(path)} ({len(atlas.entries)} boxes)")
@@ -183,10 +197,21 @@ def run_box(args: argparse.Namespace) -> int:
         f"{(cov['worst_bound_m'] or 0) * 1e6:.1f} µm ≤ {cov['tolerance_m'] * 1e6:.0f} µm)"
     )
     print(f"reachable set  {final(out / 'reachable.png')}")
-    if args.install:
-        shutil.copyfile(path, default_atlas_path())
-        print(f"installed as   {default_atlas_path()}")
+    if install is not None:
+        shutil.copyfile(path, install)
+        print(f"installed as   {install}")
     return 0
+
+
+def _install_path(robot) -> Path:
+    """Where `--install` puts the robot's atlas: the file its registry entry names (`robot.registry`)."""
+    spec = robot.spec
+    if spec is None or spec.atlas_file is None:
+        raise SafeMotionError(
+            f"{robot.name!r} has no shipped kick atlas file to install over; use the built atlas with "
+            "`kick replan --atlas FOLDER/kick_atlas.json`"
+        )
+    return spec.kick_atlas
 
 
 @staged_output()
@@ -196,9 +221,11 @@ def run_replan(args: argparse.Namespace) -> int:
     from safemotion.report.kick import write_fast_replan
     from safemotion.robot.load import load_robot
 
-    atlas = Atlas.load(args.atlas or default_atlas_path())
+    atlas = Atlas.load(args.atlas or default_atlas_path(args.robot))
+    if args.robot is not None and args.robot != atlas.robot:
+        raise SafeMotionError(f"{args.atlas} is an atlas for {atlas.robot!r}, not --robot {args.robot!r}")
     replanner = Replanner(load_robot(atlas.robot), atlas)
-    x, h = args.x_cm / 100, args.h_cm / 100
+    x, h = kick_position(args, replanner.robot)
     try:
         fast = fast_replan(replanner, x, h)
     except OutsideBoxes as exc:

@@ -159,28 +159,61 @@ def add_parallel(p: argparse.ArgumentParser, prefix: str = "") -> None:
     )
 
 
-def add_kick_position(p: argparse.ArgumentParser, required: bool = False, prefix: str = "") -> None:
-    """--x-cm, --h-cm: the ball ahead of the support toe and the impact height on it (cm)."""
-    from safemotion.tasks.kick import KICK_DEFAULT_H_M, KICK_DEFAULT_X_M, KICK_H_RANGE_M, KICK_X_RANGE_M
+KICK_FLAG_LIMIT_CM = 1000.0  # parse time: |x|, h ≤ 10 m (no robot's); its own ranges once it is known
 
-    (x0, x1), (h0, h1) = (v * 100 for v in KICK_X_RANGE_M), (v * 100 for v in KICK_H_RANGE_M)
-    x_default = None if required else KICK_DEFAULT_X_M * 100
-    h_default = None if required else KICK_DEFAULT_H_M * 100
-    tail = "" if required else ", default %(default)g"
+
+def add_kick_position(p: argparse.ArgumentParser, required: bool = False, prefix: str = "") -> None:
+    """--x-cm, --h-cm: the ball ahead of the support toe and the impact height on it (cm). Defaults and
+    ranges are the robot's (`tasks.kick.kick_scale`: HOAP-3's × its leg ratio), known once the robot is:
+    parsed here as finite numbers (h > 0), then `kick_position` fills in the defaults, checks the ranges."""
+    from safemotion.tasks.kick import BALL_DIAMETER, KICK_DEFAULT_H_M, KICK_DEFAULT_X_M, KICK_X_RANGE_M
+
+    x0, x1 = (v * 100 for v in KICK_X_RANGE_M)
+    limit = KICK_FLAG_LIMIT_CM
+    default = "" if required else "default {:g}, "
+    scaled = "another robot: × its leg ratio, e.g. ×2.757 on g1"  # tests/test_kick_g1.py checks the ratio
     p.add_argument(
         "--x-cm",
-        type=finite_float(x0, x1),
-        default=x_default,
+        type=finite_float(-limit, limit),
+        default=None,
         required=required,
-        help=f"{prefix}ball this far ahead of the support toe ({x0:g} … {x1:g} cm{tail})",
+        help=f"{prefix}ball this far ahead of the support toe (cm; HOAP-3: "
+        + default.format(KICK_DEFAULT_X_M * 100)
+        + f"{x0:g} … {x1:g}; {scaled})",
     )
     p.add_argument(
         "--h-cm",
-        type=finite_float(h0, h1, open_low=True),
-        default=h_default,
+        type=finite_float(0.0, limit, open_low=True),
+        default=None,
         required=required,
-        help=f"{prefix}impact height on the ball ({h0:g} … {h1:g} cm, on the ball{tail})",
+        help=f"{prefix}impact height on the ball (cm; HOAP-3: "
+        + default.format(KICK_DEFAULT_H_M * 100)
+        + f"in (0, {BALL_DIAMETER * 100:g}) on its {BALL_DIAMETER * 100:g} cm ball; {scaled})",
     )
+
+
+def kick_position(args: argparse.Namespace, robot) -> tuple[float, float]:
+    """(x, h) in m of --x-cm/--h-cm for `robot`: as given, else its defaults (`tasks.kick.kick_scale`);
+    outside its ranges an `InvalidInput` naming the flag, the robot and its ranges (exit 3)."""
+    from safemotion.tasks.kick import kick_scale
+
+    scale = kick_scale(robot)
+    x = scale.x if args.x_cm is None else args.x_cm / 100
+    h = scale.h if args.h_cm is None else args.h_cm / 100
+    scale.check(x, h, names=("--x-cm", "--h-cm"))
+    return x, h
+
+
+def kick_lines(robot, x: float, h: float) -> list[str]:
+    """What the kick of `robot` is (its scale, `tasks.kick.kick_scale`), for the commands to print."""
+    from safemotion.tasks.kick import kick_scale
+
+    s = kick_scale(robot)
+    return [
+        f"kick          {robot.name}: ball of {s.ball_diameter * 100:.4g} cm at x = {x * 100:.4g} cm, hit at "
+        f"h = {h * 100:.4g} cm, {s.speed:.4g} m/s forward (HOAP-3's × leg ratio {s.leg:g}, speed × "
+        f"√{s.leg:g})"
+    ]
 
 
 def add_coefficients(p: argparse.ArgumentParser) -> None:

@@ -15,6 +15,8 @@ from safemotion.cli.options import (
     add_safety,
     finite_float,
     int_range,
+    kick_lines,
+    kick_position,
     staged_output,
 )
 
@@ -120,8 +122,8 @@ def request_of(args: argparse.Namespace):
         support=args.support,
         n_coefficients=args.coefficients,
         duration_s=args.duration_s,
-        x_m=args.x_cm / 100,
-        h_m=args.h_cm / 100,
+        x_m=None if args.x_cm is None else args.x_cm / 100,  # None: the robot's (`tasks.kick.kick_scale`)
+        h_m=None if args.h_cm is None else args.h_cm / 100,
     )
     if args.command == "plan":  # `kick plan` has none of these: the request's defaults
         fields.update(
@@ -148,6 +150,9 @@ def plan_and_report(args: argparse.Namespace) -> int:
     console = Console(stderr=True)
     request = request_of(args)
     robot = load_robot(args.robot)
+    if request.task == "kick":
+        x, h = kick_position(args, robot)  # the robot's defaults, its ranges checked
+        print("\n".join(kick_lines(robot, x, h)))
     with console.status("building the model and compiling it (cached after the first run)") as status:
 
         def progress(message: str) -> None:

@@ -24,26 +24,27 @@ from safemotion.library.store import model_hash
 from safemotion.replan.box import box_parameters
 from safemotion.replan.coverage import GRID_STEP, CoverageMap, coverage_map
 from safemotion.replan.kick import (
-    ATLAS_POSITIONS,
-    BOX_DURATION,
     BOX_ROOM,
-    COVERAGE_RECTANGLE,
     Atlas,
     AtlasEntry,
     Replanner,
+    atlas_layout,
+    box_duration,
     box_kick,
 )
 from safemotion.robot.load import Robot, robot_from_description
-from safemotion.tasks.kick import IMPACT_SPEED
+from safemotion.tasks.kick import kick_scale
 
 
 def atlas_jobs(
     robot: Robot,
     positions: list[tuple[float, float]],
     support: str = "right",
-    duration: float = BOX_DURATION,
+    duration: float | None = None,
     room: float = BOX_ROOM,
 ) -> list[dict]:
+    """One job per ball position (m); `duration` None: the robot's (`replan.kick.box_duration`)."""
+    duration = box_duration(robot) if duration is None else duration
     base = {
         "robot": robot.description,
         "model_hash": model_hash(robot),
@@ -67,7 +68,8 @@ def atlas_job(job: dict) -> dict:
             robot, job["x_m"], job["h_m"], job["support"], job["duration_s"], job["room_rad"]
         )
         entry = AtlasEntry(job["x_m"], job["h_m"], result.cost, after, before)
-        out = {"entry": entry.sealed(robot, job["support"], job["duration_s"], IMPACT_SPEED).to_dict()}
+        speed = kick_scale(robot).speed
+        out = {"entry": entry.sealed(robot, job["support"], job["duration_s"], speed).to_dict()}
     except SafeMotionError as exc:
         out = {"reason": f"{type(exc).__name__}: {exc}"}
     return {**out, "seconds": time.perf_counter() - start}
@@ -90,13 +92,16 @@ def build_atlas_parallel(
     folder: str | Path,
     positions: list[tuple[float, float]],
     support: str = "right",
-    duration: float = BOX_DURATION,
+    duration: float | None = None,
     room: float = BOX_ROOM,
     workers: int | None = None,
     scheduler=None,
     progress: Callable[[dict], None] = lambda _: None,
 ) -> tuple[Atlas, list[dict]]:
-    """(the atlas of every proven box, the failed jobs with their reasons); `OUT/kick_atlas.json` written."""
+    """(the atlas of every proven box, the failed jobs with their reasons); `OUT/kick_atlas.json` written.
+    `duration` None: the robot's (`replan.kick.box_duration`); ball and impact speed: the robot's
+    (`tasks.kick.kick_scale`)."""
+    duration = box_duration(robot) if duration is None else duration
     folder = Path(folder)
     (folder / "boxes").mkdir(parents=True, exist_ok=True)
     jobs = atlas_jobs(robot, positions, support, duration, room)
@@ -122,7 +127,8 @@ def build_atlas_parallel(
             }
         )
     entries = [AtlasEntry.from_dict(d["entry"]) for d in (_done(folder, j) for j in jobs) if d is not None]
-    atlas = Atlas(robot.name, support, duration, IMPACT_SPEED, entries)
+    scale = kick_scale(robot)
+    atlas = Atlas(robot.name, support, duration, scale.speed, entries, ball_diameter=scale.ball_diameter)
     atlas.save(folder / "kick_atlas.json")
     return atlas, failed
 
@@ -165,8 +171,8 @@ def hole_positions(cover: CoverageMap, taken: list[tuple[float, float]]) -> list
 def build_covering_atlas(
     robot: Robot,
     folder: str | Path,
-    rectangle=COVERAGE_RECTANGLE,
-    positions: list[tuple[float, float]] = ATLAS_POSITIONS,
+    rectangle=None,
+    positions: list[tuple[float, float]] | None = None,
     rounds: int = 4,
     step: float = GRID_STEP,
     workers: int | None = None,
@@ -175,8 +181,11 @@ def build_covering_atlas(
     on_round: Callable[[int, CoverageMap], None] = lambda *_: None,
 ) -> tuple[Atlas, list[dict]]:
     """Boxes at `positions`, then at the holes of the coverage map of `rectangle` ((x range, h range), m),
-    for at most `rounds` more rounds; the atlas (with its coverage map) saved as `OUT/kick_atlas.json`."""
-    positions = list(positions)
+    for at most `rounds` more rounds; the atlas (with its coverage map) saved as `OUT/kick_atlas.json`.
+    `rectangle`, `positions` None: the robot's (`replan.kick.atlas_layout`)."""
+    layout = atlas_layout(robot)
+    rectangle = layout.rectangle if rectangle is None else rectangle
+    positions = list(layout.positions if positions is None else positions)
     with locked(Path(folder), tell_waiting):  # builds into one folder take turns
         for r in range(rounds + 1):
             atlas, failed = build_atlas_parallel(
@@ -197,5 +206,7 @@ def one_box_atlas(robot: Robot, x: float, h: float, progress: Callable[[str], No
     proven (`box_kick`, expanded), sealed. Returns (atlas, problem, centre result, box before, box after)."""
     problem, result, before, after = box_kick(robot, x, h, progress=progress, expand=True)
     support, duration = problem.task.support, problem.task.duration_bounds[0]
-    entry = AtlasEntry(x, h, result.cost, after, before).sealed(robot, support, duration, IMPACT_SPEED)
-    return Atlas(robot.name, support, duration, IMPACT_SPEED, [entry]), problem, result, before, after
+    scale = kick_scale(robot)
+    entry = AtlasEntry(x, h, result.cost, after, before).sealed(robot, support, duration, scale.speed)
+    atlas = Atlas(robot.name, support, duration, scale.speed, [entry], ball_diameter=scale.ball_diameter)
+    return atlas, problem, result, before, after

@@ -13,7 +13,6 @@ from safemotion.plan.methods import METHODS, plan
 from safemotion.plan.problem import Problem
 from safemotion.plan.result import PlanResult, Progress, quiet
 from safemotion.robot.load import Robot
-from safemotion.tasks.kick import KICK_DEFAULT_H_M, KICK_DEFAULT_X_M
 from safemotion.trajectory.bspline import DEFAULT_COEFFICIENTS
 
 TASKS = ("step", "kick")
@@ -42,8 +41,8 @@ class PlanRequest:
     clearance_m: float | None = None
     n_coefficients: int = DEFAULT_COEFFICIENTS
     duration_s: float | None = None
-    x_m: float = KICK_DEFAULT_X_M
-    h_m: float = KICK_DEFAULT_H_M
+    x_m: float | None = None  # None: the robot's (`tasks.kick.kick_scale`: HOAP-3's 1 cm × its leg ratio)
+    h_m: float | None = None  # None: the robot's (HOAP-3's 3 cm × its leg ratio)
 
     def options(self) -> dict:
         """The keyword options of the method's function; refuses the combinations that do not apply."""

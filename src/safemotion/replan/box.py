@@ -34,6 +34,7 @@ SAGITTAL = ("ankle_pitch", "knee", "hip_pitch")  # thesis order of faces: swing 
 LATERAL = (
     "hip_roll"  # of the swing leg: the pitch joints alone cannot hold the contact point's lateral position
 )
+LEG_ORDER = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")  # of the bundled robots
 DEFAULT_INTERVALS = 144  # cover of [0, T]: the centre bound and the slopes meet per interval
 DEFAULT_PIECES = 8  # slope pieces per (span ∩ cover interval)
 FACE_TRIAL = 0.05  # rad: the box whose slopes give every face's extent alone (shape W)
@@ -44,8 +45,9 @@ def box_parameters(
 ):
     """Names and X indices of the middle coefficient (or `coefficient`, 0-based) of hip pitch, knee and
     ankle pitch of both legs, in the thesis's order (swing ankle, swing knee, swing hip, support hip,
-    support knee, support ankle), then — with `lateral` — the swing hip roll. Joint names are `r_`/`l_` +
-    the HOAP-3 suffixes.
+    support knee, support ankle), then — with `lateral` — the swing hip roll. Joints named `r_`/`l_` + the
+    HOAP-3 suffixes are found by name; otherwise 12 leg joints are read by position, in the bundled robots'
+    order (`robot.registry`: right leg first, each leg hip yaw, roll, pitch, knee, ankle pitch, roll).
 
     Why the roll: at the impact the swing leg is rolled and yawed, so the pitch joints also move the
     contact point sideways; with the lateral position held by the task, six pitch parameters reach only a
@@ -62,12 +64,14 @@ def box_parameters(
         + [stance + j for j in reversed(SAGITTAL)]
         + ([swing + LATERAL] * lateral)
     )
-    missing = [j for j in wanted if j not in joints]
-    if missing:
-        raise InvalidInput(
-            f"joints {missing} not in the motion's joints {list(joints)}; pass the parameters explicitly"
-        )
     joints = list(joints)
+    missing = [j for j in wanted if j not in joints]
+    if missing and len(joints) == 2 * len(LEG_ORDER):  # by position (docstring)
+        wanted = [joints[(len(LEG_ORDER) if j[0] == "l" else 0) + LEG_ORDER.index(j[2:])] for j in wanted]
+    elif missing:
+        raise InvalidInput(
+            f"joints {missing} not in the motion's joints {joints}; pass the parameters explicitly"
+        )
     return [f"{j}[{coefficient}]" for j in wanted], np.array(
         [joints.index(j) * n_coefficients + coefficient for j in wanted]
     )

@@ -33,7 +33,7 @@ class FastReplan:
         r, atlas = self.result, replanner.atlas
         return [
             f"solve          {r.seconds * 1000:.2f} ms ({r.iterations} Gauss-Newton iterations, box of the "
-            f"ball at x = {r.entry.x_m * 100:.1f} cm, h = {r.entry.h_m * 100:.1f} cm)",
+            f"ball at x = {r.entry.x_m * 100:.2f} cm, h = {r.entry.h_m * 100:.2f} cm)",
             f"impact         contact point {r.position_error_m * 1000:.4f} mm from the target, velocity "
             f"{r.velocity_error_m_s:.4f} m/s from {atlas.speed} m/s forward",
             f"energy         {self.energy_j:.4f} J (box centre {r.entry.energy_j:.4f} J)",

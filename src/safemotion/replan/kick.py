@@ -36,8 +36,9 @@ from safemotion.replan.coverage import CORNERS, CoverageMap, blend
 from safemotion.robot import registry
 from safemotion.robot.identity import model_hash
 from safemotion.robot.load import Robot
+from safemotion.robot.proportions import proportions
 from safemotion.robot.workspace import Workspace
-from safemotion.tasks.kick import kick_target, kick_task, point_state
+from safemotion.tasks.kick import kick_scale, kick_target, kick_task, point_state
 from safemotion.tasks.step import lateral_offset
 from safemotion.trajectory.bspline import SplineBasis
 from safemotion.trajectory.motion import Motion
@@ -55,8 +56,45 @@ ATLAS_POSITIONS = [
 COVERAGE_RECTANGLE = ((-0.010, 0.050), (0.020, 0.037))  # (x range, h range), m: covered with no hole
 
 
+@dataclass(frozen=True)
+class AtlasLayout:
+    """Where a robot's atlas build puts its first boxes, and the rectangle of ball positions its coverage map
+    must cover with no hole (m; `library.atlas.build_covering_atlas`)."""
+
+    positions: list[tuple[float, float]]
+    rectangle: tuple[tuple[float, float], tuple[float, float]]  # (x range, h range)
+
+
+def atlas_layout(robot: Robot) -> AtlasLayout:
+    """The robot's own layout (`RobotSpec.kick_atlas_layout`: a lattice of centres and a rectangle, chosen
+    from the reach of its boxes), else HOAP-3's (`ATLAS_POSITIONS`, `COVERAGE_RECTANGLE`) × its leg ratio
+    — exactly HOAP-3's on HOAP-3. (A box's reach does not scale with the leg: on the G1 it is ±11 mm in x
+    but only ±1 mm in h, so HOAP-3's layout scaled would leave bands of holes for the build to fill.)"""
+    spec = robot.spec
+    own = None if spec is None else spec.kick_atlas_layout
+    if own is None:
+        leg = proportions(robot).leg
+        return AtlasLayout(
+            [(round(x * leg, 4), round(h * leg, 4)) for x, h in ATLAS_POSITIONS],
+            (
+                (COVERAGE_RECTANGLE[0][0] * leg, COVERAGE_RECTANGLE[0][1] * leg),
+                (COVERAGE_RECTANGLE[1][0] * leg, COVERAGE_RECTANGLE[1][1] * leg),
+            ),
+        )
+    (x0, dx, nx), (h0, dh, nh) = own["x_m"], own["h_m"]
+    positions = [(round(x0 + dx * i, 4), round(h0 + dh * j, 4)) for i in range(nx) for j in range(nh)]
+    (a, b), (c, d) = own["rectangle"]
+    return AtlasLayout(positions, ((a, b), (c, d)))
+
+
 class OutsideBoxes(SafeMotionError):
     """No box of the atlas holds a motion that meets the requested ball position."""
+
+
+def box_duration(robot: Robot) -> float:
+    """T (s) of `robot`'s box kicks: BOX_DURATION (HOAP-3's) × its time ratio √leg (`robot.proportions`),
+    so that its accelerations keep their share of its limits; exactly BOX_DURATION on HOAP-3."""
+    return BOX_DURATION * proportions(robot).time
 
 
 def box_kick(
@@ -64,15 +102,17 @@ def box_kick(
     x: float,
     h: float,
     support: str = "right",
-    duration: float = BOX_DURATION,
+    duration: float | None = None,
     room: float = BOX_ROOM,
     progress=lambda _: None,
     expand: bool = False,
 ):
     """Plan the certified kick for (x, h) with room for a box, and prove its box (with `expand`, also
     expanded face by face: the thesis's tables; it gained nothing on 83 of the atlas's 93 boxes and
-    ≤ 0.2 % on the rest, for 15 of a proof's 37 slope enclosures). Returns (problem, plan result, box
+    ≤ 0.2 % on the rest, for 15 of a proof's 37 slope enclosures). `duration` None: `box_duration(robot)`;
+    ball and impact speed: the robot's (`tasks.kick.kick_scale`). Returns (problem, plan result, box
     before, box after expansion — the same box without `expand`)."""
+    duration = box_duration(robot) if duration is None else duration
     task = kick_task(robot, x, h, support, duration=duration)
     problem = Problem.build(robot, task)
     names, indices = box_parameters(robot.leg_joints, support, n_coefficients=task.n_coefficients)
@@ -332,6 +372,7 @@ class Atlas:
     coverage: CoverageMap | None = (
         None  # which box re-plans each cell of a rectangle, proven (`replan.coverage`)
     )
+    ball_diameter: float | None = None  # m, the ball of the coverage map; None: the robot's (`kick_scale`)
 
     def save(self, path: str | Path) -> Path:
         return write_document(
@@ -342,6 +383,7 @@ class Atlas:
                 "support": self.support,
                 "duration_s": self.duration,
                 "impact_speed_m_s": self.speed,
+                **({} if self.ball_diameter is None else {"ball_diameter_m": self.ball_diameter}),
                 "contact": "cone",
                 "safety": DEFAULT_SAFETY.to_dict(),
                 "entries": [e.to_dict() for e in self.entries],
@@ -375,14 +417,23 @@ class Atlas:
             raise check.bad("support", d.get("support"), "'right' or 'left'")
         duration = check.number("duration_s", d.get("duration_s"), positive=True)
         speed = check.number("impact_speed_m_s", d.get("impact_speed_m_s"), positive=True)
+        ball = d.get("ball_diameter_m")
+        ball = None if ball is None else check.number("ball_diameter_m", ball, positive=True)
         entries = check.entries(d.get("entries"))
         coverage = check.coverage(d["coverage"], len(entries)) if d.get("coverage") else None
-        return Atlas(d["robot"], d["support"], duration, speed, entries, coverage)
+        return Atlas(d["robot"], d["support"], duration, speed, entries, coverage, ball)
 
 
-def default_atlas_path() -> Path:
-    """The kick atlas shipped for the default robot (`robot.registry`)."""
-    return registry.default().kick_atlas
+def default_atlas_path(robot: str | None = None) -> Path:
+    """The kick atlas shipped for bundled robot `robot` (None: the default robot; `robot.registry`); a robot
+    without one is an `InvalidInput` saying how to build it."""
+    spec = registry.default() if robot is None else registry.bundled(robot)
+    if spec.kick_atlas is None:
+        raise InvalidInput(
+            f"no kick atlas is shipped for {spec.name!r}: build one with `safemotion kick box --robot "
+            f"{spec.name} --atlas -o FOLDER` and pass --atlas FOLDER/kick_atlas.json"
+        )
+    return spec.kick_atlas
 
 
 @dataclass
@@ -400,10 +451,17 @@ class Replanner:
     `workspace` keeps what `certified` builds (one per robot, as long as the replanner)."""
 
     def __init__(
-        self, robot: Robot, atlas: Atlas, ball_diameter: float = 0.06, workspace: Workspace | None = None
+        self,
+        robot: Robot,
+        atlas: Atlas,
+        ball_diameter: float | None = None,
+        workspace: Workspace | None = None,
     ):
+        """`ball_diameter` (m) None: the atlas's, else the robot's (`tasks.kick.kick_scale`)."""
         if robot.name != atlas.robot:
             raise InvalidInput(f"atlas is for robot {atlas.robot!r}, not {robot.name!r}")
+        if ball_diameter is None:
+            ball_diameter = atlas.ball_diameter or kick_scale(robot).ball_diameter
         self.robot, self.atlas, self.ball_diameter = robot, atlas, ball_diameter
         self.workspace = Workspace.of(robot, workspace)
         model = model_hash(robot)
@@ -411,7 +469,7 @@ class Replanner:
         model = build_model(robot, atlas.support)
         values = model.values()
         self.lateral = lateral_offset(robot, atlas.support)
-        contact, _ = kick_target(robot, 0.01, 0.03, atlas.support, ball_diameter, self.lateral)
+        contact, _ = kick_target(robot, 0.0, ball_diameter / 2, atlas.support, ball_diameter, self.lateral)
         state = point_state(contact)(values)
         self._f = ca.Function(
             "impact_state",

@@ -78,15 +78,21 @@ def plot_coverage(replanner: Replanner, cover: CoverageMap, path: Path) -> Path:
 
 def reachable_report(replanner: Replanner, path: Path, cover: CoverageMap | None = None) -> dict:
     """The atlas's certified coverage map (or `cover`) plotted to `path`, and its summary. An atlas
-    without a map (a single box): the map of ±8 mm × ±5 mm around its boxes is computed."""
+    without a map (a single box): the map of ±8 mm in x × ±5 mm in h around its boxes (h within 1 … 59 mm
+    of HOAP-3's 6 cm ball) is computed; on another robot x's half-width and h's bounds × its leg ratio
+    (`tasks.kick.kick_scale`), not h's: a box's reach in h does not grow with the leg (G1: ±1 mm; a
+    ±13.8 mm window would triple the cells, 56 s of failed corner solves)."""
+    from safemotion.tasks.kick import kick_scale
+
     cover = cover or replanner.atlas.coverage
     if cover is None:
         xs = [e.x_m for e in replanner.atlas.entries]
         hs = [e.h_m for e in replanner.atlas.entries]
+        leg = kick_scale(replanner.robot).leg
         cover = coverage_map(
             replanner,
-            (min(xs) - 0.008, max(xs) + 0.008),
-            (max(min(hs) - 0.005, 0.001), min(max(hs) + 0.005, 0.059)),
+            (min(xs) - 0.008 * leg, max(xs) + 0.008 * leg),
+            (max(min(hs) - 0.005, 0.001 * leg), min(max(hs) + 0.005, 0.059 * leg)),
         )
     plot_coverage(replanner, cover, path)
     return reachable(cover)
@@ -218,7 +224,7 @@ def write_fast_replan(replanner: Replanner, fast, out: Path, html: bool = True) 
             motion_summary(fast.motion, fast.proof)
             + [
                 f"re-planned    in {result.seconds * 1000:.2f} ms inside the proven box of the ball at x = "
-                f"{result.entry.x_m * 100:.1f} cm, h = {result.entry.h_m * 100:.1f} cm (its bound proof "
+                f"{result.entry.x_m * 100:.2f} cm, h = {result.entry.h_m * 100:.2f} cm (its bound proof "
                 f"covers every motion in it), then this motion proven again in {fast.proof_s * 1000:.0f} ms "
                 "(the table)"
             ],

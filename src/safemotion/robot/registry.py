@@ -53,6 +53,10 @@ class RobotSpec:
     fixed_joints: Mapping[str, float] = field(default_factory=dict)  # held joints (rad); others at 0
     library_folder: str | None = None
     atlas_file: str | None = None
+    # Where its kick atlas build starts and what it covers (`replan.kick.atlas_layout`): {"x_m": (first,
+    # step, count), "h_m": (first, step, count), "rectangle": ((x0, x1), (h0, h1))}, m; None: HOAP-3's
+    # layout scaled by the leg ratio
+    kick_atlas_layout: Mapping[str, tuple] | None = None
 
     @property
     def urdf(self) -> Path:
@@ -230,6 +234,14 @@ G1 = RobotSpec(
     # Held: waist and arms at the URDF's zero (torso upright, arms hanging); no other posture is published.
     fixed_joints=MappingProxyType({}),
     library_folder="package:data/step_library_g1",
+    atlas_file="package:data/kick_atlas_g1.json",
+    # Its kick (HOAP-3's × 2.757: ball 16.5 cm, x = 2.76 cm, h = 8.27 cm; replan.kick.atlas_layout): a box
+    # (T = 2.49 s) reaches a flat band ≈ ±11 mm in x but only ±1 mm in h (its support-leg faces are held by
+    # the CoP's lateral margin on the 5 cm wide sole): centres 1 cm apart in x and 1.5 mm in h cover
+    # x ∈ [1.8, 3.8] cm, h ∈ [7.7, 8.9] cm around the default kick; the build fills what is left.
+    kick_atlas_layout=MappingProxyType(
+        {"x_m": (0.023, 0.010, 2), "h_m": (0.0775, 0.0015, 8), "rectangle": ((0.018, 0.038), (0.077, 0.089))}
+    ),
 )
 
 # PAL Talos (talos_reduced.urdf, example-robot-data 6.0.0, upstream pal-robotics/talos_robot).
