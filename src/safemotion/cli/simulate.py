@@ -9,7 +9,7 @@ from safemotion.cli.options import add_output, finite_float, staged_output
 
 def register(sub) -> None:
     from safemotion.simulate.mjcf import MU_SCALE_RANGE, TIMESTEP_RANGE_S
-    from safemotion.simulate.replay import MAX_HOLD_S, MAX_STEPS, Controller
+    from safemotion.simulate.replay import HOAP3_KD, HOAP3_KP, MAX_HOLD_S, MAX_STEPS, Controller
 
     p = sub.add_parser("simulate", help="replay a motion in MuJoCo physics: exit 0 it stayed up, 1 it fell")
     p.add_argument(
@@ -22,13 +22,15 @@ def register(sub) -> None:
         "--kp",
         type=finite_float(0.0, 1e6),
         default=Controller.kp,
-        help="joint PD stiffness (N·m/rad, 0 … 1e6, default %(default)g)",
+        help=f"joint PD stiffness (N·m/rad, 0 … 1e6; default: HOAP-3's {HOAP3_KP:g} × the robot's mass × leg "
+        "length ratio to HOAP-3, the value used is in simulation.json)",
     )
     p.add_argument(
         "--kd",
         type=finite_float(0.0, 1e6),
         default=Controller.kd,
-        help="joint PD damping (N·m·s/rad, 0 … 1e6, default %(default)g)",
+        help=f"joint PD damping (N·m·s/rad, 0 … 1e6; default: HOAP-3's {HOAP3_KD:g} × mass × leg^1.5, at "
+        "most × the lightest joint inertia's ratio, the value used is in simulation.json)",
     )
     ts_ms = (TIMESTEP_RANGE_S[0] * 1000, TIMESTEP_RANGE_S[1] * 1000)
     p.add_argument(

@@ -60,7 +60,8 @@ class FileReplay:
         sim = self.simulation
         lines = [
             f"physics replay  {'FELL' if sim.fell else 'stayed up'} ({sim.duration_s:.3f} s motion + "
-            f"{sim.hold_s:.1f} s hold, MuJoCo, {sim.model['timestep_s'] * 1000:.2f} ms steps, torques "
+            f"{sim.hold_s:.1f} s hold, MuJoCo, {sim.model['timestep_s'] * 1000:.2f} ms steps, PD kp "
+            f"{sim.controller['kp']:.4g} kd {sim.controller['kd']:.4g}, torques "
             f"{'clipped at' if self.controller.clip else 'not clipped to'} the limits; {sim.seconds:.2f} s "
             "wall)"
         ]
@@ -141,5 +142,7 @@ def replay_files(
         standings = [st for _, _, st in walk_standing(robot, walk)]
     else:
         standings = [status(robot, read_document(f, "motion"), m) for f, m in zip(files, motions)]
-    sim = Replay(robot, options).run(motions if len(motions) > 1 else motions[0], controller, hold_s=hold_s)
+    replay = Replay(robot, options)
+    controller = controller.for_robot(robot, replay.workspace)  # the gains it leaves None: the robot's
+    sim = replay.run(motions if len(motions) > 1 else motions[0], controller, hold_s=hold_s)
     return FileReplay(files, motions, walk, robot, standings, controller, sim)

@@ -2,7 +2,8 @@
 
 The robot starts in the motion's first posture with its support sole flat on the floor at the origin
 (world = the support sole frame at t = 0). Each leg joint gets torque = feed-forward (the planner's
-single-support inverse dynamics on the planned q, q̇, q̈) + PD on the planned q, q̇, **clipped to ±tau_max**;
+single-support inverse dynamics on the planned q, q̇, q̈) + PD on the planned q, q̇ (HOAP-3's gains scaled to
+the robot unless given: `scaled_gains`), **clipped to ±tau_max**;
 after T the final posture is held (static feed-forward) for `hold_s`. Everything the planner assumed
 (the support foot fixed, no slip, no yaw) is measured instead: the support sole's tilt, slip and yaw,
 the slip of each sole while it carries ≥ LOADED_SHARE of the weight (and its drift at any load), each
@@ -16,7 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -42,15 +43,64 @@ MAX_STEPS = 1_000_000  # physics steps of one replay (motions + hold): measured 
 TRAJECTORY_HZ = 100.0  # samples per second of the simulated motion written with the replay
 
 
+# The gains the replay was tuned with on HOAP-3 (benchmarks/bench_contact.py: its verdicts do not change
+# from kp 50 to 200, kd 1 to 3), and what they scale with on another robot (`scaled_gains`).
+HOAP3_KP = 100.0  # N·m/rad
+HOAP3_KD = 2.0  # N·m·s/rad
+HOAP3_MASS_KG = 8.8024  # robot/data/hoap3.urdf
+HOAP3_LIGHTEST_INERTIA = 1.65061382643e-4  # kg·m², `lightest_inertia` of HOAP-3 (its ankle roll, foot free)
+GAIN_DIGITS = 6  # scale factors rounded: HOAP-3's are exactly 1.0 whatever the last bits of its model
+
+
+def lightest_inertia(robot: Robot) -> float:
+    """The smallest inertia (kg·m²) a leg joint's torque acts on, the robot in its "stand" posture (zero
+    posture without one), free-floating: 1 / the largest eigenvalue of the leg block of M⁻¹ (Pinocchio's
+    joint-space inertia with the free base; MuJoCo's is the same, its MJCF being written from it). An
+    explicit joint damping kd changes that mode's speed by the factor 1 − kd·dt/I each physics step: it
+    diverges for kd·dt/I > 2."""
+    model = robot.pin_model
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, value in zip(robot.leg_joints, robot.posture("stand") or np.zeros(len(robot.leg_joints))):
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    m = pin.crba(model, data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    legs = [model.joints[model.getJointId(name)].idx_v for name in robot.leg_joints]
+    return float(1.0 / np.linalg.eigvalsh(np.linalg.inv(m)[np.ix_(legs, legs)]).max())
+
+
+def scaled_gains(robot: Robot) -> tuple[float, float]:
+    """(kp N·m/rad, kd N·m·s/rad) for `robot`: HOAP-3's (HOAP3_KP, HOAP3_KD) scaled by similarity, exactly
+    HOAP-3's for HOAP-3. m = mass, h = leg length (`robot/proportions.py`), ratios to HOAP-3's:
+    - kp × m·h: the PD torque per radian in proportion to the gravity torques it corrects (m g h);
+    - kd × m·h^1.5 (the same damping ratio: kd / 2√(kp·I) with I ∝ m h²), but at most × I_min / I_min,HOAP-3
+      (`lightest_inertia`): the explicit PD then damps the robot's lightest mode per physics step no harder
+      than HOAP-3's own (kd·dt/I_min = 1.21 at 0.1 ms: stable below 2)."""
+    size = proportions(robot)
+    mass = robot.mass / HOAP3_MASS_KG
+    stiffness = round(mass * size.leg, GAIN_DIGITS)
+    damping = round(mass * size.leg**1.5, GAIN_DIGITS)
+    step = round(lightest_inertia(robot) / HOAP3_LIGHTEST_INERTIA, GAIN_DIGITS)
+    return round(HOAP3_KP * stiffness, GAIN_DIGITS), round(HOAP3_KD * min(damping, step), GAIN_DIGITS)
+
+
 @dataclass(frozen=True)
 class Controller:
     """Joint PD around the plan plus feed-forward: Γ = clip(Γ_ff + kp (q_ref − q) + kd (q̇_ref − q̇), ±tau_max)
-    (kp N·m/rad, kd N·m·s/rad; the same for every joint)."""
+    (kp N·m/rad, kd N·m·s/rad; the same for every joint). A gain left None is the robot's `scaled_gains`
+    (HOAP-3: kp 100, kd 2); `for_robot` fills it in, and a replay records the gains it used."""
 
-    kp: float = 100.0
-    kd: float = 2.0
+    kp: float | None = None
+    kd: float | None = None
     clip: bool = True
     feed_forward: bool = True
+
+    def for_robot(self, robot: Robot, workspace: Workspace | None = None) -> "Controller":
+        """This controller with its gains left None set to `robot`'s `scaled_gains` (kept in `workspace`)."""
+        if self.kp is not None and self.kd is not None:
+            return self
+        kp, kd = Workspace.of(robot, workspace).cached(("simulate.gains",), lambda: scaled_gains(robot))
+        return replace(self, kp=kp if self.kp is None else self.kp, kd=kd if self.kd is None else self.kd)
 
     def to_dict(self) -> dict:
         return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
@@ -317,9 +367,11 @@ class Replay:
     ) -> Simulation:
         """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
         its steps; see `Stitched`) — then hold the last posture for `hold_s` seconds (static feed-forward:
-        the plan's torques at rest at its end), recording every `record_every` physics steps. World: the
-        first motion's support sole frame at t = 0."""
+        the plan's torques at rest at its end), recording every `record_every` physics steps; the gains
+        `controller` leaves None are the robot's (`scaled_gains`). World: the first motion's support sole
+        frame at t = 0."""
         start = time.perf_counter()
+        controller = controller.for_robot(self.robot, self.workspace)
         dt = self.options.timestep_s
         stitched = self.stitch(self._motions(motion, hold_s), dt)
         n_total = stitched.n_samples + int(round(hold_s / dt))
