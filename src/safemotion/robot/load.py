@@ -83,6 +83,20 @@ class Robot:
         return None if spec is None or name not in spec.postures else spec.posture(name, self.leg_joints)
 
     @property
+    def pelvis_tilt_max(self) -> float | None:
+        """The largest tilt (rad) of the pelvis from upright its library's motions may plan
+        (`registry.RobotSpec.pelvis_tilt_max`), or None: unbounded (every robot not bundled)."""
+        spec = self.spec
+        return None if spec is None else spec.pelvis_tilt_max
+
+    @property
+    def pelvis_drop_max(self) -> float | None:
+        """How far (m) below its height at either end of a library motion its pelvis may go
+        (`registry.RobotSpec.pelvis_drop_max`), or None: unbounded (every robot not bundled)."""
+        spec = self.spec
+        return None if spec is None else spec.pelvis_drop_max
+
+    @property
     def mass(self) -> float:
         """Total mass, kg."""
         return float(sum(inertia.mass for inertia in self.pin_model.inertias))

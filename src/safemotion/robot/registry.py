@@ -9,6 +9,7 @@ under `site-packages/cmeel.prefix/share/example-robot-data/robots/`: where G1's 
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
@@ -40,7 +41,8 @@ class RobotSpec:
     `soles[foot]`: {"frame", "x": (min, max), "y": (min, max)[, "offset": (dx, dy, dz)]} (m, sole frame;
     `robot/soles.py`); `fixed_joints`: the non-leg joints held at an angle other than 0 rad; `postures[name]`:
     {leg joint: angle (rad)}, the joints not named at 0 rad ("stand", "lean_right", "lean_left": the CoM
-    over that sole)."""
+    over that sole); `pelvis_tilt_max`, `pelvis_drop_max`: the bounds of `tasks.walk.pelvis_steady` on its
+    library's motions."""
 
     name: str
     urdf_file: str
@@ -51,6 +53,10 @@ class RobotSpec:
     collision_radius: float = 0.2  # m, each foot's self-collision cylinder (docs/SPEC.md §3.7)
     postures: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     fixed_joints: Mapping[str, float] = field(default_factory=dict)  # held joints (rad); others at 0
+    # a library swing or transfer may plan the pelvis at most this far from upright (rad) and this far below
+    # its lower end (m) (`tasks.walk.pelvis_steady`; None: unbounded)
+    pelvis_tilt_max: float | None = None
+    pelvis_drop_max: float | None = None
     library_folder: str | None = None
     atlas_file: str | None = None
 
@@ -295,6 +301,14 @@ TALOS = RobotSpec(
     # Held at half_sitting (the SRDF above): arms slightly out and bent, torso pitch 0.0068 rad; head,
     # grippers, torso yaw, wrists 5-6 at 0 rad as there.
     fixed_joints=MappingProxyType(TALOS_HALF_SITTING),
+    # Its pelvis carries the held torso, arms and head: 55 of its 90 kg. Unbounded, the duration-optimal
+    # library plans tilt it up to 21.2° from upright (transfers onto R2 and L2, the swing R2-L1; HOAP-3's
+    # and G1's ≤ 14.2°), more than the replay's fall tilt (20°) though MuJoCo tracks them within 0.3°; with
+    # the tilt alone bounded, the transfer onto L3 crouched 100.5 mm, more than its fall drop (3 cm × the
+    # leg ratio 3.248 = 97 mm). Both bounded at about half the replay's thresholds, 10° and 45 mm, the
+    # motions they change take ≤ 7.4 % longer (the transfer onto R2: 1.72 → 1.85 s).
+    pelvis_tilt_max=math.radians(10.0),
+    pelvis_drop_max=0.045,
     library_folder="package:data/step_library_talos",
 )
 
