@@ -209,39 +209,47 @@ def test_leaning_hold_with_feed_forward(bundled):
 
 def test_replay_gains_scale_from_hoap3s(bundled):
     """The replay's default PD gains (`scaled_gains`): exactly HOAP-3's kp 100, kd 2 on HOAP-3; on another
-    robot kp × its mass·leg ratio to HOAP-3, kd × mass·leg^1.5 but at most × its lightest inertia's ratio, so
-    the explicit PD damps its lightest mode per 0.1 ms step (kd·dt/I) no harder than HOAP-3's: 1.21, stable
-    below 2. That inertia is MuJoCo's own; a replay records the gains it used."""
+    robot kp × its mass·leg ratio to HOAP-3, kd × mass·leg^1.5 (the same damping ratio); a replay records the
+    gains it used, and its actuators apply them."""
     from safemotion.robot.proportions import proportions
-    from safemotion.simulate.replay import (
-        HOAP3_LIGHTEST_INERTIA,
-        HOAP3_MASS_KG,
-        lightest_inertia,
-        scaled_gains,
-    )
+    from safemotion.simulate.replay import HOAP3_MASS_KG, scaled_gains
 
     kp, kd = scaled_gains(bundled)
     mass, leg = bundled.mass / HOAP3_MASS_KG, proportions(bundled).leg
-    inertia = lightest_inertia(bundled)
     assert kp == pytest.approx(100.0 * mass * leg, rel=1e-6)
-    assert kd == pytest.approx(2.0 * min(mass * leg**1.5, inertia / HOAP3_LIGHTEST_INERTIA), rel=1e-6)
-    assert kd * 1e-4 / inertia <= 2.0 * 1e-4 / HOAP3_LIGHTEST_INERTIA * (1 + 1e-6) < 1.25
+    assert kd == pytest.approx(2.0 * mass * leg**1.5, rel=1e-6)
     if bundled.name == "hoap3":
         assert (kp, kd) == (100.0, 2.0) and Controller().for_robot(bundled) == Controller(kp=100.0, kd=2.0)
     else:
-        assert kp > 1000 and kd > 3  # G1 1044 / 3.97 (kd capped), Talos 3331 / 82 (capped from 120)
-    replay = Replay(bundled)
-    data = mujoco.MjData(replay.model)
-    data.qpos[3] = 1.0
-    data.qpos[replay.qpos] = bundled.posture("stand")
-    mujoco.mj_forward(replay.model, data)
-    m = np.zeros((replay.model.nv, replay.model.nv))
-    mujoco.mj_fullM(replay.model, data, m)
-    block = np.linalg.inv(m)[np.ix_(replay.qvel, replay.qvel)]
-    assert 1.0 / np.linalg.eigvalsh(block).max() == pytest.approx(inertia, rel=1e-9)
+        assert kp > 1000 and kd > 30  # G1 1044 / 34.7, Talos 3331 / 120
     motion = rest_motion(bundled, "right", 0.05, posture=bundled.posture("lean_right"))
-    sim = replay.run(motion, Controller(kd=1.5), hold_s=0.0)
+    sim = Replay(bundled).run(motion, Controller(kd=1.5), hold_s=0.0)
     assert (sim.controller["kp"], sim.controller["kd"]) == (kp, 1.5)  # the gain given, the other scaled
+
+
+def test_actuators_apply_the_law_and_its_clip(bundled):
+    """One physics step from a perturbed state: the actuator forces MuJoCo applies are `TorqueLaw`'s torque
+    (Γ_ff + kp (q_ref − q) + kd (q̇_ref − q̇), clipped at ±tau_max) at that state, to rounding."""
+    from safemotion.simulate.replay import TorqueLaw
+
+    replay = Replay(bundled)
+    motion = rest_motion(bundled, "right", 0.5, posture=bundled.posture("lean_right"))
+    data = replay.start(motion, np.asarray(bundled.posture("lean_right"), float))
+    rng = np.random.default_rng(2)
+    q_ref = data.qpos[replay.qpos] + rng.uniform(-0.3, 0.3, 12)
+    dq_ref, ff = rng.uniform(-2, 2, 12), rng.uniform(-0.5, 0.5, 12) * replay.tau_max
+    for clip in (True, False):
+        controller = Controller(clip=clip).for_robot(bundled)
+        law = TorqueLaw(controller, replay.tau_max)
+        data.qvel[replay.qvel] = rng.uniform(-1, 1, 12)
+        q, dq = data.qpos[replay.qpos].copy(), data.qvel[replay.qvel].copy()
+        tau, worst, clipped = law(q_ref, dq_ref, ff, q, dq)
+        replay._servo(controller)
+        data.ctrl[replay.actuators] = law.command(q_ref, dq_ref, ff, out=np.empty(12))
+        mujoco.mj_forward(replay.model, data)
+        applied = data.actuator_force[replay.actuators]
+        assert np.allclose(applied, tau, rtol=1e-12, atol=1e-9 * replay.tau_max.max())
+        assert clipped == (clip and worst > 1.0) and worst > 1.0  # the perturbation saturates some joint
 
 
 # ------------------------------------------------------------------ the robot description file

@@ -97,6 +97,13 @@ class Robot:
         return None if spec is None else spec.pelvis_drop_max
 
     @property
+    def touchdown_slope(self) -> float | None:
+        """The least slope of a library swing's last approach (`registry.RobotSpec.touchdown_slope`; a robot
+        not bundled: the registry's default), None: free."""
+        spec = self.spec
+        return registry.RobotSpec.touchdown_slope if spec is None else spec.touchdown_slope
+
+    @property
     def mass(self) -> float:
         """Total mass, kg."""
         return float(sum(inertia.mass for inertia in self.pin_model.inertias))

@@ -57,6 +57,13 @@ class RobotSpec:
     # its lower end (m) (`tasks.walk.pelvis_steady`; None: unbounded)
     pelvis_tilt_max: float | None = None
     pelvis_drop_max: float | None = None
+    # a library swing's touchdown: every sole corner at least this × the sole origin's horizontal distance to
+    # its landing above the floor at τ = 0.9 and 0.95 (`tasks.walk.touchdown_approach`; None: free). Free, the
+    # duration-optimal swings skim the floor (the sole within a few mm of it while up to 12 mm of horizontal
+    # travel remain), touch down 13-47 ms early and slide in: in MuJoCo HOAP-3's L2-R4 1.6 mm, G1's R1-L3
+    # 2.8 mm while loaded. At a slope of 1 (the last approach at ≥ 45°) they slide 0.08 and 0.10 mm; HOAP-3's
+    # step takes no longer, G1's 7 % longer.
+    touchdown_slope: float | None = 1.0
     library_folder: str | None = None
     atlas_file: str | None = None
     # Where its kick atlas build starts and what it covers (`replan.kick.atlas_layout`): {"x_m": (first,

@@ -87,10 +87,10 @@ def mjcf(robot: Robot, options: PhysicsOptions = PhysicsOptions()) -> str:
         children.setdefault(model.parents[j], []).append(j)
     sites = _sole_elements(robot, options)
     mu = options.mu_scale * robot.mu
-    motors = [
-        f'<motor name={quoteattr(j)} joint={quoteattr(j)} ctrllimited="true" '
-        f'ctrlrange="{-robot.limits[j]["tau_max"]:.9g} {robot.limits[j]["tau_max"]:.9g}"/>'
-        for j in robot.leg_joints
+    motors = [  # torque = input + bias (0 here: a plain motor; the replay sets its PD, `Replay._servo`)
+        f'<general name={quoteattr(j)} joint={quoteattr(j)} gainprm="1" biastype="affine" biasprm="0 0 0" '
+        f'forcelimited="true" forcerange="{-tau:.9g} {tau:.9g}"/>'
+        for j, tau in zip(robot.leg_joints, robot.limit_array("tau_max"))
     ]
     return "\n".join(
         [

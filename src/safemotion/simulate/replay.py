@@ -48,40 +48,20 @@ TRAJECTORY_HZ = 100.0  # samples per second of the simulated motion written with
 HOAP3_KP = 100.0  # N·m/rad
 HOAP3_KD = 2.0  # N·m·s/rad
 HOAP3_MASS_KG = 8.8024  # robot/data/hoap3.urdf
-HOAP3_LIGHTEST_INERTIA = 1.65061382643e-4  # kg·m², `lightest_inertia` of HOAP-3 (its ankle roll, foot free)
 GAIN_DIGITS = 6  # scale factors rounded: HOAP-3's are exactly 1.0 whatever the last bits of its model
-
-
-def lightest_inertia(robot: Robot) -> float:
-    """The smallest inertia (kg·m²) a leg joint's torque acts on, the robot in its "stand" posture (zero
-    posture without one), free-floating: 1 / the largest eigenvalue of the leg block of M⁻¹ (Pinocchio's
-    joint-space inertia with the free base; MuJoCo's is the same, its MJCF being written from it). An
-    explicit joint damping kd changes that mode's speed by the factor 1 − kd·dt/I each physics step: it
-    diverges for kd·dt/I > 2."""
-    model = robot.pin_model
-    data = model.createData()
-    q = pin.neutral(model)
-    for name, value in zip(robot.leg_joints, robot.posture("stand") or np.zeros(len(robot.leg_joints))):
-        q[model.joints[model.getJointId(name)].idx_q] = value
-    m = pin.crba(model, data, q)
-    m = np.triu(m) + np.triu(m, 1).T
-    legs = [model.joints[model.getJointId(name)].idx_v for name in robot.leg_joints]
-    return float(1.0 / np.linalg.eigvalsh(np.linalg.inv(m)[np.ix_(legs, legs)]).max())
 
 
 def scaled_gains(robot: Robot) -> tuple[float, float]:
     """(kp N·m/rad, kd N·m·s/rad) for `robot`: HOAP-3's (HOAP3_KP, HOAP3_KD) scaled by similarity, exactly
     HOAP-3's for HOAP-3. m = mass, h = leg length (`robot/proportions.py`), ratios to HOAP-3's:
     - kp × m·h: the PD torque per radian in proportion to the gravity torques it corrects (m g h);
-    - kd × m·h^1.5 (the same damping ratio: kd / 2√(kp·I) with I ∝ m h²), but at most × I_min / I_min,HOAP-3
-      (`lightest_inertia`): the explicit PD then damps the robot's lightest mode per physics step no harder
-      than HOAP-3's own (kd·dt/I_min = 1.21 at 0.1 ms: stable below 2)."""
+    - kd × m·h^1.5: the same damping ratio (kd / 2√(kp·I) with I ∝ m h²). No cap for the lightest link:
+      MuJoCo integrates the −kd q̇ term implicitly (`Replay.run`), stable at any kd."""
     size = proportions(robot)
     mass = robot.mass / HOAP3_MASS_KG
     stiffness = round(mass * size.leg, GAIN_DIGITS)
     damping = round(mass * size.leg**1.5, GAIN_DIGITS)
-    step = round(lightest_inertia(robot) / HOAP3_LIGHTEST_INERTIA, GAIN_DIGITS)
-    return round(HOAP3_KP * stiffness, GAIN_DIGITS), round(HOAP3_KD * min(damping, step), GAIN_DIGITS)
+    return round(HOAP3_KP * stiffness, GAIN_DIGITS), round(HOAP3_KD * damping, GAIN_DIGITS)
 
 
 @dataclass(frozen=True)
@@ -103,7 +83,11 @@ class Controller:
         return replace(self, kp=kp if self.kp is None else self.kp, kd=kd if self.kd is None else self.kd)
 
     def to_dict(self) -> dict:
-        return {**asdict(self), "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max"}
+        return {
+            **asdict(self),
+            "law": "feed-forward inverse dynamics + joint PD, clipped at ±tau_max; the PD's q and q̇ terms "
+            "are MuJoCo actuator biases (its implicitfast integrator takes −kd q̇ implicitly)",
+        }
 
 
 class TorqueLaw:
@@ -138,6 +122,16 @@ class TorqueLaw:
         if clipped:
             np.clip(tau, self.low, self.tau_max, out=tau)
         return tau, worst, clipped
+
+    def command(
+        self, q_ref: np.ndarray, dq_ref: np.ndarray | float, ff: np.ndarray, out: np.ndarray
+    ) -> np.ndarray:
+        """The actuators' input Γ_ff + kp q_ref + kd q̇_ref (N·m) in `out`: with their bias −kp q − kd q̇
+        (`Replay._servo`) the law's Γ before the clip."""
+        np.multiply(self.kp, q_ref, out=out)
+        if self.feed_forward:
+            np.add(ff, out, out=out)
+        return np.add(out, np.multiply(self.kd, dq_ref), out=out)
 
 
 @dataclass
@@ -384,18 +378,30 @@ class Replay:
             data.qvel,
             data.ctrl,
         )
-        q, dq = (
+        self._servo(controller)
+        q, dq, command = (
             np.empty(len(self.qpos)),
             np.empty(len(self.qvel)),
-        )  # the leg joints' state, refilled each step
+            np.empty(len(self.qpos)),
+        )  # the leg joints' state, refilled each step; the actuators' input
         for k, (q_ref, dq_ref, ff) in enumerate(stitched.references(n_total)):
             qpos.take(self.qpos, out=q)
             qvel.take(self.qvel, out=dq)
-            tau, worst, clipped = law(q_ref, dq_ref, ff, q, dq)
-            ctrl[self.actuators] = tau
+            _, worst, clipped = law(q_ref, dq_ref, ff, q, dq)  # what the actuators will apply: its measures
+            law.command(q_ref, dq_ref, ff, out=command)
+            ctrl[self.actuators] = command
             recorder.observe(k, data, q_ref, q, worst, clipped)
             mujoco.mj_step(model, data)
         return self._summary(recorder, controller, hold_s, start)
+
+    def _servo(self, controller: Controller) -> None:
+        """The leg actuators as `controller`'s PD: force = input − kp q − kd q̇ (input = `TorqueLaw.command`),
+        clamped at ±tau_max unless `clip` is off. The same torque as `TorqueLaw` at the step's start state;
+        MuJoCo's implicitfast integrator takes the −kd q̇ term implicitly, so a large kd on a light link
+        (G1's foot: 3e-4 kg·m²) stays stable at 0.1 ms, where an explicit one diverges past kd·dt/I = 2."""
+        m, a = self.model, self.actuators
+        m.actuator_biasprm[a, :3] = [0.0, -controller.kp, -controller.kd]
+        m.actuator_forcelimited[a] = 1 if controller.clip else 0
 
     def _motions(self, motion, hold_s: float) -> list:
         """`motion` (one or a list) for this robot, once the replay it asks for is checked to be feasible."""

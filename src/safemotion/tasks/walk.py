@@ -17,11 +17,12 @@ from safemotion.robot.proportions import proportions
 from safemotion.robot.tree import support_tree
 from safemotion.robot.workspace import Workspace
 from safemotion.tasks.postures import Step, configuration, placement_pose, transfer_path
-from safemotion.tasks.step import CLEARANCE, swing_corner_heights
+from safemotion.tasks.step import CLEARANCE, static_values, swing_corner_heights
 from safemotion.tasks.task import Condition, Task, at_least
 from safemotion.trajectory.bspline import SplineBasis
 
 PELVIS_INSTANTS = tuple(k / 10 for k in range(1, 10))  # τ of `pelvis_steady` (the ends: solved stances)
+APPROACH_INSTANTS = (0.9, 0.95)  # τ of `touchdown_approach`
 
 
 def pelvis_pose(robot: Robot, support: str) -> ca.Function:
@@ -58,6 +59,24 @@ def pelvis_steady(
     )
 
 
+def touchdown_approach(robot: Robot, step: Step, end: np.ndarray) -> tuple[Condition, ...]:
+    """At τ = 0.9 and 0.95 of the swing of `step` ending in posture `end` (rad): every swing-sole corner at
+    least `robot.touchdown_slope` × the sole origin's horizontal distance (m) to where it lands above the
+    floor, so the foot comes down steeply instead of skimming the floor into place (none for a robot
+    without a slope). The distance is smoothed by 0.1 mm at zero: √(d² + 10⁻⁸) − 10⁻⁴."""
+    slope = robot.touchdown_slope
+    if slope is None:
+        return ()
+    land = ca.DM(static_values(robot, step.support, end)["swing_position"][:2])
+    heights = swing_corner_heights(robot, step.swing)
+
+    def clearance(values):
+        distance = ca.sqrt(ca.sumsqr(values["swing_position"][:2] - land) + 1e-8) - 1e-4
+        return heights(values) - slope * distance
+
+    return tuple(at_least(f"approach_{tau:g}", tau, clearance, [0.0] * 4) for tau in APPROACH_INSTANTS)
+
+
 # s: the shortest weight transfer. The minimum-time transfers (0.48–0.55 s) move the whole weight in ≈ 0.15 s
 # with the ZMP at the soles' corners; certified for the model, but in MuJoCo (joint PD on the closed chain,
 # clipped torques) the departing foot slid 1.6–3.4 mm, turned up to 0.7°, and the torque demand reached
@@ -85,10 +104,14 @@ def swing_task(
     start = configuration(robot, step.start.name, "placed", ws)
     end = configuration(robot, step.end.name, "support", ws)
     conditions = (
-        at_least("clearance_mid", 0.5, heights, [clearance] * 4),
-        at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
-        at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
-    ) + pelvis_steady(robot, step.support, (start, end), ws)
+        (
+            at_least("clearance_mid", 0.5, heights, [clearance] * 4),
+            at_least("clearance_quarter", 0.25, heights, [clearance / 2] * 4),
+            at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
+        )
+        + pelvis_steady(robot, step.support, (start, end), ws)
+        + touchdown_approach(robot, step, end)
+    )
     return Task(
         name="swing",
         support=step.support,
@@ -106,6 +129,7 @@ def swing_task(
             "swing": step.swing,
             "clearance_m": clearance,
             **_pelvis_parameters(robot),
+            **({} if robot.touchdown_slope is None else {"touchdown_slope": robot.touchdown_slope}),
         },
     )
 
