@@ -285,6 +285,24 @@ def test_description_file_gives_the_bundled_model(g1, tmp_path):
     assert model_hash(again) == model_hash(g1)
 
 
+def test_robot_option_takes_a_description_file(g1, tmp_path, capsys):
+    """`--robot ROBOT.json` (a description file) wherever a bundled name goes: the same model as the name;
+    a command that needs a shipped library says how to build one for it."""
+    from safemotion.cli import main
+
+    path = io.write_document(tmp_path / "my_g1.json", "robot", g1_description(g1))
+    assert model_hash(sm.load_robot(str(path))) == model_hash(g1)
+    with pytest.raises(InvalidInput, match="settings in the file"):
+        sm.load_robot(str(path), mu=0.4)
+    assert main(["model", str(path)]) == 0
+    assert "g1_29dof" in capsys.readouterr().out
+    assert (
+        main(["walk", "examples/scene_obstacles_g1.json", "--robot", str(path), "-o", str(tmp_path / "w")])
+        == 3
+    )
+    assert "library build --robot" in capsys.readouterr().err and not (tmp_path / "w").exists()
+
+
 def edited_urdf(g1, tmp_path, pattern: str, replacement: str, count: int = 0) -> str:
     text = re.sub(pattern, replacement, open(g1.urdf_path).read(), count=count)
     path = tmp_path / "edited.urdf"

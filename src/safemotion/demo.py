@@ -20,6 +20,10 @@ INTRO = (
     "support), minimum time, planned by the exchange method and certified by interval analysis, then "
     "replayed in MuJoCo physics."
 )
+STEP_ELSEWHERE = (
+    "the thesis's step scaled to the robot's leg and sole (`robot/proportions.py`), minimum time, planned by "
+    "the exchange method and certified by interval analysis, then replayed in MuJoCo physics."
+)
 REPLAY_SECTION = (
     "\n## Physics replay (MuJoCo, torques clipped at the limits, then 1 s hold)\n\n"
     "`simulation.json`\n\n![physics replay](simulation.png)\n"
@@ -35,12 +39,14 @@ def run(
     html: bool = True,
     echo: Callable[[str], None] = print,
     progress: Callable[[str], None] = _quiet,
+    robot: str = DEFAULT_ROBOT,
 ) -> int:
-    """Plan, certify, replay and report the demo step into `out`, telling `echo` what it did. Returns 0 when
-    the step is certified and stays up in physics, 1 otherwise."""
+    """Plan, certify, replay and report the demo step into `out` on `robot` (a bundled name or a description
+    file; the step scaled to it), telling `echo` what it did. Returns 0 when the step is certified and stays
+    up in physics, 1 otherwise."""
     out = Path(out)
-    echo(INTRO)
-    robot = load_robot(DEFAULT_ROBOT)
+    echo(INTRO if robot == DEFAULT_ROBOT else f"safemotion demo on {robot}: {STEP_ELSEWHERE}")
+    robot = load_robot(robot)
     result = plan_request(robot, PlanRequest(), progress)
     progress("writing the report")
     files = write_report(robot, result, out, html=html)

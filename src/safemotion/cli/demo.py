@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from safemotion.cli.options import add_no_report, add_output, staged_output
+from safemotion.cli.options import add_no_report, add_output, add_robot, staged_output
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="plan the default certified HOAP-3 step end to end and write its report")
+    p = sub.add_parser(
+        "demo",
+        help="plan the default certified step (HOAP-3's unless --robot) end to end and write its report",
+    )
     add_output(p, "output folder", default="safemotion-demo")
+    add_robot(p)
     add_no_report(p)
     p.set_defaults(func=run)
 
@@ -27,4 +31,4 @@ def run(args: argparse.Namespace) -> int:
             status.update(message)
             console.log(message)
 
-        return demo.run(args.output, html=not args.no_report, progress=progress)
+        return demo.run(args.output, html=not args.no_report, progress=progress, robot=args.robot)

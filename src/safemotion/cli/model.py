@@ -13,7 +13,7 @@ def register(sub) -> None:
         "robot",
         nargs="?",
         default=DEFAULT_ROBOT,
-        help="bundled robot name or URDF path (default %(default)s)",
+        help="bundled robot name, robot description file (ROBOT.json) or URDF path (default %(default)s)",
     )
     p.set_defaults(func=run)
 

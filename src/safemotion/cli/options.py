@@ -82,7 +82,12 @@ def add_robot(p: argparse.ArgumentParser) -> None:
     """--robot: a bundled robot by name."""
     from safemotion.robot.registry import DEFAULT as DEFAULT_ROBOT
 
-    p.add_argument("--robot", default=DEFAULT_ROBOT, help="bundled robot (default %(default)s)")
+    p.add_argument(
+        "--robot",
+        default=DEFAULT_ROBOT,
+        help="bundled robot by name, or a robot description file ROBOT.json (safemotion.robot/1; "
+        "default %(default)s)",
+    )
 
 
 def add_robot_file(p: argparse.ArgumentParser) -> None:
@@ -136,6 +141,11 @@ def library_of(args: argparse.Namespace):
         if args.robot is not None:
             raise InvalidInput("give --library or --robot, not both: a library names its own robot")
         return args.library
+    if args.robot is not None and args.robot not in registry.REGISTRY:
+        raise InvalidInput(
+            f"--robot {args.robot!r}: only a bundled robot ({', '.join(registry.REGISTRY)}) ships a library; "
+            f"build one with `safemotion library build --robot {args.robot} -o FOLDER`, pass --library FOLDER"
+        )
     spec = registry.bundled(args.robot) if args.robot else registry.default()
     folder = spec.step_library
     if folder is None or not folder.is_dir():

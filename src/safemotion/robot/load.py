@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.errors import InvalidInput, InvalidModel, UnknownJoint
-from safemotion.io import check_kind
+from safemotion.io import check_kind, read_document
 from safemotion.robot import registry
 from safemotion.robot.soles import add_sole_frames, check_soles, sole_model_frame
 from safemotion.robot.values import FEET as FEET  # re-exported: the feet, in the order of every loop
@@ -351,7 +351,8 @@ def load_robot(
     motor_coefficient: float | None = None,
     collision_radius: float | None = None,
 ) -> Robot:
-    """Load a bundled robot by name (`"hoap3"`) or any humanoid URDF by path.
+    """Load a bundled robot by name (`"hoap3"`), a robot description file (`*.json`, `safemotion.robot/1`:
+    its URDF path relative to the file) or any humanoid URDF by path.
 
     For a URDF path, `leg_joints` (12 names: any order, it becomes the order of every q array) and
     `soles` ({"right"|"left": {"frame", "x": (min, max), "y": (min, max)}}, metres, sole frame) are
@@ -367,6 +368,10 @@ def load_robot(
         "motor_coefficient": motor_coefficient,
         "collision_radius": collision_radius,
     }
+    if str(name_or_path).endswith(".json") and str(name_or_path) not in registry.REGISTRY:
+        if any(v is not None for v in given.values()) or fixed_joints is not None:
+            raise InvalidInput(f"{str(name_or_path)!r} is a robot description: give its settings in the file")
+        return robot_from_description(read_document(name_or_path, "robot"), Path(name_or_path).parent)
     path, name, defaults = _urdf_of(name_or_path)
     leg_joints = _check_leg_joints(leg_joints if leg_joints is not None else defaults.get("leg_joints", ()))
     soles = _check_soles_object(soles if soles is not None else defaults.get("soles"))
