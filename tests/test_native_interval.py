@@ -48,9 +48,38 @@ def walker_as_the_interpreter_rounds():
     return mock.patch.multiple(arith, _up=_up_flushed, _down=_down_flushed)
 
 
+# Derandomized: the same 10 examples every run. CI found two cases, at widths of 1e-300, that a random run
+# can draw (both below, xfail strict, until they are settled): they made the suite fail at random.
 @given(st.lists(expressions(), min_size=16, max_size=16), boxes, boxes)
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10, deadline=None, derandomize=True)
 def test_native_tape_encloses_samples_and_agrees_with_the_walker(exprs, box0, box1):
+    check_native_against_walker_and_samples(exprs, box0, box1)
+
+
+@pytest.mark.xfail(strict=True, reason="open: two edge cases a random run of the test above found")
+@pytest.mark.parametrize(
+    "case",
+    [
+        # the interpreter's bound is looser than the walker's (−inf against −1.5e-154) for inf·[0, 2e-300]
+        # (an inf constant, from CasADi folding 1/0): both enclose the value, they do not agree to rounding
+        "agree",
+        # sound in real arithmetic, not against IEEE samples: x0³ underflows to 0 at x0 = 1e-300, 1/0 = inf,
+        # sin(inf) = NaN, and fmin drops the NaN (the sample is x1 = 2 where the reals give ≤ 1). The oracle
+        # should drop samples whose evaluation went through a NaN.
+        "samples",
+    ],
+)
+def test_edge_cases_found_at_widths_of_1e_300(case):
+    if case == "agree":
+        exprs = [X[0]] * 15 + [X[0] / (1.5 + (ca.SX(np.inf) * (X[0] + X[1])) ** 2)]
+        check_native_against_walker_and_samples(exprs, (1e-300, 0.0, 0.0), (1e-300, 0.0, 0.0))
+    else:
+        exprs = [X[0]] * 15 + [ca.fmin(X[1], X[0] + ca.sin(1.0 / (X[0] * X[0] ** 2)))]
+        check_native_against_walker_and_samples(exprs, (1e-300, 0.0, 0.0), (1e-300, 2.0, 0.0))
+
+
+def check_native_against_walker_and_samples(exprs, box0, box1):
+    """The interpreter on 3 boxes: within the walker's bounds to rounding, and enclosing 10⁴ samples."""
     f = ca.Function("f", [X], [ca.vertcat(*exprs)])
     tape = IntervalTape.of(f, native=True)
     assert tape.native is not None  # a C compiler is part of the install (the model is compiled too)

@@ -458,7 +458,9 @@ class Replay:
             f: _episodes_slip(s[f"xy_{f}"], s[f"yaw_{f}"], s[f"fz_{f}"] >= LOADED_SHARE * weight)
             for f in ("right", "left")
         }
-        in_motion = s["t"] <= T
+        # the CoP against the plan while the floor carries the robot: not at t = 0, the contact forces still
+        # building up (a G1 kick: 230 mm there, 14.8 mm RMS with it, 0.76 mm without)
+        in_motion = (s["t"] <= T) & (s["fz_right"] + s["fz_left"] >= 0.5 * weight)
         cop_err = np.linalg.norm(s["cop"][in_motion] - s["zmp"][in_motion], axis=1)
         cop_err = cop_err[np.isfinite(cop_err)]
         drop = FALL_DROP_M * proportions(self.robot).leg  # a G1's planned stances differ by 3 cm of pelvis
