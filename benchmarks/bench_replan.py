@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _results import half_width_rows
 
 from safemotion.model.evaluate import electric_energy
 from safemotion.plan.methods import exchange
@@ -83,12 +84,7 @@ def main(quick: bool = False) -> str:
         f"solve median **{np.median(seconds):.2f} ms**, 95th percentile {np.percentile(seconds, 95):.2f} ms, "
         f"max {seconds.max():.2f} ms.",
         "",
-        "| box parameter | half-width min (rad) | median | max |",
-        "|---|---|---|---|",
-        *[
-            f"| {n} | {widths[:, i].min():.4f} | {np.median(widths[:, i]):.4f} | {widths[:, i].max():.4f} |"
-            for i, n in enumerate(atlas.entries[0].box.names)
-        ],
+        *half_width_rows(atlas.entries[0].box.names, widths),
         "",
         (
             f"Coverage map: {cov['covered_cells']}/{cov['cells']} cells of 0.5 mm proven "

@@ -14,21 +14,13 @@ from __future__ import annotations
 
 import os
 import platform
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-
-def _median(run, repeat: int = 3):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+from _results import median_time
 
 
 def cpu_model() -> str:
@@ -81,7 +73,7 @@ def rows(name: str) -> list[str]:
             )
 
         certify()  # warm-up: its evaluators built
-        s, cert = _median(certify)
+        s, cert = median_time(certify)
         out.append(
             f"| {name} | certify one swing (R1-L1 of its library) | {s * 1000:.0f} ms | certified "
             f"{cert.certified}, {len(cert.constraints)} rows × {cert.upper.shape[1]} intervals |"
@@ -96,7 +88,7 @@ def rows(name: str) -> list[str]:
             print(out[-1], flush=True)
     step = Problem.build(robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY))
     plan(step, "exchange")  # warm-up: the compiled functions loaded
-    s, result = _median(lambda: plan(step, "exchange"))
+    s, result = median_time(lambda: plan(step, "exchange"))
     out.append(
         f"| {name} | plan one minimum-time step by exchange, cold start (no warm motion) | {s:.2f} s | "
         f"{result.iterations} iterations, {len(result.rounds)} rounds, certified {result.certified}, "

@@ -15,16 +15,8 @@ from __future__ import annotations
 import os
 import statistics
 import sys
-import time
 
-
-def _median(run, repeat: int = 3):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+from _results import median_time
 
 
 def rows(evaluator: str) -> list[str]:
@@ -47,7 +39,7 @@ def rows(evaluator: str) -> list[str]:
     )
     box = entry.box
     feasible_box(kick.certifier, box.centre, box.indices, box.names, do_expand=False)  # warm-up
-    s, (proven, _) = _median(
+    s, (proven, _) = median_time(
         lambda: feasible_box(kick.certifier, box.centre, box.indices, box.names, do_expand=False)
     )
     out.append(
@@ -59,13 +51,13 @@ def rows(evaluator: str) -> list[str]:
 
     step = Problem.build(robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY))
     plan(step, "exchange")  # warm-up
-    s, cold = _median(lambda: plan(step, "exchange"))
+    s, cold = median_time(lambda: plan(step, "exchange"))
     out.append(
         f"| exchange, minimum-time step, cold | {evaluator} | {s:.2f} s | {cold.iterations} iterations, "
         f"{len(cold.rounds)} rounds, certified {cold.certified} |"
     )
     print(out[-1], flush=True)
-    s, warm = _median(lambda: plan(step, "exchange", warm=cold.motion))
+    s, warm = median_time(lambda: plan(step, "exchange", warm=cold.motion))
     out.append(
         f"| exchange, the same step, warm (`--warm`) | {evaluator} | {s:.2f} s | {warm.iterations} "
         f"iterations, {len(warm.rounds)} rounds, certified {warm.certified} |"
@@ -74,13 +66,13 @@ def rows(evaluator: str) -> list[str]:
     longer = Problem.build(
         robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY, length=0.06)
     )
-    s, moved = _median(lambda: plan(longer, "exchange", warm=cold.motion))
+    s, moved = median_time(lambda: plan(longer, "exchange", warm=cold.motion))
     out.append(
         f"| exchange, a step 1 cm longer, warm from the first | {evaluator} | {s:.2f} s | {moved.iterations} "
         f"iterations, {len(moved.rounds)} rounds, certified {moved.certified} |"
     )
     print(out[-1], flush=True)
-    s, guaranteed = _median(lambda: plan(step, "guaranteed"), repeat=1)
+    s, guaranteed = median_time(lambda: plan(step, "guaranteed"), repeat=1)
     out.append(
         f"| guaranteed K = 48, minimum-time step | {evaluator} | {s:.1f} s | {guaranteed.iterations} "
         f"iterations, certified {guaranteed.certified}, T = {guaranteed.cost:.6f} s |"

@@ -16,7 +16,7 @@ import statistics
 import time
 
 import numpy as np
-from _results import write_result
+from _results import half_width_rows, write_result
 
 from safemotion.certify.certificate import certify
 from safemotion.model.evaluate import Evaluator
@@ -122,12 +122,7 @@ def main() -> str:
         f"({'no hole' if cov['complete'] else 'HOLES'}), worst bound {cov['worst_bound_m'] * 1e6:.1f} µm; "
         f"box centres' energy {min(energies):.1f}–{max(energies):.1f} J.",
         "",
-        "| box parameter | half-width min (rad) | median | max |",
-        "|---|---|---|---|",
-        *[
-            f"| {n} | {widths[:, i].min():.4f} | {np.median(widths[:, i]):.4f} | {widths[:, i].max():.4f} |"
-            for i, n in enumerate(atlas.entries[0].box.names)
-        ],
+        *half_width_rows(atlas.entries[0].box.names, widths),
         "",
         "## Re-planning inside the boxes (`safemotion kick replan --robot g1 --x-cm X --h-cm H`)",
         "",
