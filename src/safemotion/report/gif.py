@@ -53,7 +53,7 @@ def _local_faces(obj: pin.GeometryObject) -> list[np.ndarray]:
         r = shape.radius  # an octahedron: enough at this scale
         v = r * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
         return [np.stack([v[[a, b, c]] for a in (0, 1) for b in (2, 3) for c in (4, 5)])]
-    if kind.startswith("BVHModel") or kind.startswith("Convex"):
+    if kind.startswith("BVHModel"):
         points = np.asarray(shape.vertices(), float) * np.asarray(obj.meshScale, float)
         if len(points) < 4 or not np.all(np.isfinite(points)):
             return []
