@@ -131,6 +131,31 @@ def test_a_truncated_compiled_model_is_rebuilt_with_one_warning(tmp_path, monkey
     assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name]
 
 
+def test_two_processes_needing_one_new_model_compile_it_once(tmp_path, monkeypatch):
+    """A library build's workers (or two tests) that need the same model on a cold cache: one compiles it,
+    the other waits on its lock and loads the file (before, both compiled it: a minute each for a Hessian)."""
+    import threading
+
+    monkeypatch.setenv("SAFEMOTION_CACHE", str(tmp_path))
+    x = ca.SX.sym("x")
+    f = ca.Function("lock_probe", [x], [ca.cos(x) * x])
+    real, calls, results = compiled._compile, [], []
+
+    def slow_compile(*args):
+        calls.append(args[1])
+        time.sleep(0.5)  # the other caller arrives while this one compiles
+        return real(*args)
+
+    monkeypatch.setattr(compiled, "_compile", slow_compile)
+    threads = [threading.Thread(target=lambda: results.append(compiled.compiled(f))) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert calls == ["lock_probe"] and len(results) == 2
+    assert all(float(g(0.5)) == pytest.approx(float(f(0.5))) for g in results)
+
+
 @pytest.fixture
 def tiny_disk(tmp_path):
     """A 1 MiB tmpfs where this machine lets us mount one (root); else skipped with the reason (the staged

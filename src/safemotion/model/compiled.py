@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
 import subprocess
 import tempfile
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import casadi as ca
 
@@ -36,16 +39,46 @@ def compiled(function: ca.Function) -> ca.Function:
     digest = hashlib.sha256(key).hexdigest()[:20]
     name = function.name()
     target = cache_dir() / f"{name}_{digest}.so"
-    if target.exists():
-        try:
-            return ca.external(name, str(target))
-        except RuntimeError as exc:  # truncated or foreign: rebuilt, said in one line
-            warnings.warn(
-                f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
-                "rebuilding it",
-                CacheWarning,
-                stacklevel=2,
-            )
+    existed = target.exists()
+    loaded = _load(name, target) if existed else None
+    if loaded is not None:
+        return loaded
+    with _compiling(target):  # another process compiling the same entry: wait for it, then load its file
+        loaded = None if existed else _load(name, target)
+        return loaded if loaded is not None else _compile(function, name, target, compiler)
+
+
+def _load(name: str, target: Path) -> ca.Function | None:
+    """The cached entry, or None if there is none or it cannot be loaded (then said in one line)."""
+    if not target.exists():
+        return None
+    try:
+        return ca.external(name, str(target))
+    except RuntimeError as exc:  # truncated or foreign: rebuilt
+        warnings.warn(
+            f"compiled model cache entry {target} could not be loaded ({str(exc).splitlines()[0]}); "
+            "rebuilding it",
+            CacheWarning,
+            stacklevel=3,
+        )
+        return None
+
+
+@contextmanager
+def _compiling(target: Path) -> Iterator[None]:
+    """Hold `target`'s compile lock (fcntl on a `.lock` file beside it, released by the kernel if the holder
+    dies): two processes needing one model compile it once (a library build's workers, a test's)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(target.with_suffix(".lock"), os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _compile(function: ca.Function, name: str, target: Path, compiler: str) -> ca.Function:
+    """Generate C for `function`, compile it and store it atomically at `target`; CasADi's VM on failure."""
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         gen.add(_merged(function))
