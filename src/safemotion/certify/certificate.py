@@ -32,7 +32,7 @@ from safemotion.model.double_support import model_for
 from safemotion.model.quantities import SymbolicModel, build_model
 from safemotion.robot.load import Robot
 from safemotion.robot.workspace import Workspace
-from safemotion.trajectory.bspline import SplineBasis, exact_span_polynomials
+from safemotion.trajectory.bspline import AT_REST, SplineBasis, exact_span_polynomials
 from safemotion.trajectory.motion import Motion
 from safemotion.trajectory.spline import SplineMotion, round_down, round_up
 
@@ -286,6 +286,7 @@ class Certifier:
     curvature_tape: IntervalTape | None = (
         None  # (g, ∂g/∂s, ∂²g/∂s²) on boxes: the Taylor form (None: first order)
     )
+    ends: tuple[str, str] = AT_REST  # the motions' ends, at rest or free (trajectory.bspline)
 
     @staticmethod
     def build(
@@ -297,13 +298,14 @@ class Certifier:
         rows=None,
         safety: Safety = Safety(),
         uncertain: bool = False,
+        ends: tuple[str, str] = AT_REST,
     ) -> "Certifier":
         """`rows(model, values) → (g, infos)` replaces the constraints of `kinds` (to enclose other
         quantities, e.g. the ZMP itself for a plot); `safety` shrinks the limits. With `uncertain`, the
         bodies' masses and CoMs θ (`model.quantities.inertial_parameters`) follow X in the tape's first
         input, so that `certify(…, theta=(lo, hi))` holds for every robot of that box."""
         model = model or build_model(robot, support, uncertain=uncertain)
-        basis = SplineBasis(n_coefficients)
+        basis = SplineBasis(n_coefficients, ends)
         n_x = len(robot.leg_joints) * n_coefficients + 1
         n_theta = 0 if model.theta is None else model.theta.numel()
         x = ca.SX.sym("X", n_x + n_theta)
@@ -315,7 +317,7 @@ class Certifier:
         )
         rate = ca.densify(ca.jacobian(g, s))  # one row per constraint
         f = ca.Function("constraints_and_rate", [x, s, span], [g, rate])
-        exact = exact_span_polynomials(n_coefficients)
+        exact = exact_span_polynomials(n_coefficients, basis.ends)
         lo = np.array([[round_down(v) for row in sp for v in row] for sp in exact])
         hi = np.array([[round_up(v) for row in sp for v in row] for sp in exact])
         return Certifier(
@@ -329,6 +331,7 @@ class Certifier:
             safety,
             IntervalTape.of(ca.Function("constraints", [x, s, span], [g])),
             curvature_tape(x, s, span, g, rate),
+            basis.ends,
         )
 
     def _evaluate(self, x: np.ndarray):
@@ -358,6 +361,8 @@ class Certifier:
             raise InvalidInput(
                 f"motion has Ns = {motion.trajectory.coefficients.shape[1]}, certifier {self.n_coefficients}"
             )
+        if motion.trajectory.ends != self.ends:
+            raise InvalidInput(f"motion has ends {motion.trajectory.ends}, certifier {self.ends}")
         if motion.support != self.model.support:
             raise InvalidInput(
                 f"motion stands on the {motion.support} foot, certifier on the {self.model.support}"
@@ -396,7 +401,7 @@ class Certifier:
             raise InvalidInput(f"intervals must be an integer in 1 … {MAX_INTERVALS}, got {k_cover!r}")
         if not isinstance(pieces, (int, np.integer)) or pieces < 1:
             raise InvalidInput(f"pieces must be an integer ≥ 1, got {pieces!r}")
-        n_spans = self.n_coefficients + 1
+        n_spans = SplineBasis(self.n_coefficients, self.ends).n_spans
         return local_boxes(
             [Fraction(k, n_spans) for k in range(n_spans + 1)],
             [Fraction(j, k_cover) for j in range(k_cover + 1)],
@@ -417,7 +422,7 @@ class Certifier:
         cover: tuple = (),
     ) -> Certificate:
         start = time.perf_counter()
-        n_spans = self.n_coefficients + 1
+        n_spans = SplineBasis(self.n_coefficients, self.ends).n_spans
         k_cover = int(intervals or n_spans)
         if not (0 < tightness < 1):
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
@@ -491,6 +496,7 @@ def certify(
         "certify.certifier",
         motion.support,
         n_coefficients,
+        motion.trajectory.ends,
         double,
         tuple(constraints),
         repr(safety.to_dict()),
@@ -504,6 +510,7 @@ def certify(
             tuple(constraints),
             model=model_for(robot, motion.support, n_coefficients, motion.task),
             safety=safety,
+            ends=motion.trajectory.ends,
         ),
     )
     return certifier.certify(motion, intervals, tightness, verdict=verdict)

@@ -250,7 +250,7 @@ class Problem:
     @staticmethod
     def build(robot: Robot, task: Task, native: bool = True) -> "Problem":
         model = model_for(robot, task.support, task.n_coefficients, task.describe())
-        basis = SplineBasis(task.n_coefficients)
+        basis = SplineBasis(task.n_coefficients, task.ends)
         values = model.values()
         g, infos = constraint_expressions(model, values, task.continuous, task.safety)
         continuous = StateRows.build("plan_constraints", model, g, basis, native)
@@ -265,7 +265,13 @@ class Problem:
         tau = np.concatenate([u[k] + (nodes + 1) / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         w = np.concatenate([weights / 2 * (u[k + 1] - u[k]) for k in range(basis.n_spans)])
         certifier = Certifier.build(
-            robot, task.support, task.n_coefficients, task.continuous, model=model, safety=task.safety
+            robot,
+            task.support,
+            task.n_coefficients,
+            task.continuous,
+            model=model,
+            safety=task.safety,
+            ends=basis.ends,
         )
         return Problem(
             robot,
@@ -359,6 +365,10 @@ class Problem:
                         f"fixed end posture {np.round(end, 4).tolist()} rad is outside the joint limits"
                     )
                 lo[idx] = hi[idx] = end
+        if self.task.start_points is not None:  # a free start: its three control points, as handed over
+            points = np.asarray(self.task.start_points, float)
+            idx = (np.arange(points.shape[0])[:, None] * ns + np.arange(3)[None, :]).ravel()
+            lo[idx] = hi[idx] = points.ravel()  # IPOPT keeps a variable with equal bounds at that double
         return lo, hi
 
     def initial_guess(self) -> np.ndarray:
@@ -390,6 +400,7 @@ class Problem:
         return Motion.from_parameters(
             x,
             self.basis.n_coefficients,
+            self.basis.ends,
             robot=self.robot.description,
             support=self.task.support,
             joints=tuple(self.robot.leg_joints),

@@ -35,7 +35,11 @@ def zmp_rows(model, values):
 def zmp_bounds(robot: Robot, motion: Motion, intervals: int, certifier: Certifier | None = None):
     """(cover (K+1,) s, lower (2, K), upper (2, K)) rigorous ZMP enclosures (m, support sole frame)."""
     certifier = certifier or Certifier.build(
-        robot, motion.support, motion.trajectory.coefficients.shape[1], rows=zmp_rows
+        robot,
+        motion.support,
+        motion.trajectory.coefficients.shape[1],
+        rows=zmp_rows,
+        ends=motion.trajectory.ends,
     )
     cert = certifier.certify(motion, intervals=intervals, tightness=0.02, decide=False)
     return cert.cover, -cert.upper[[1, 3]], cert.upper[[0, 2]]

@@ -89,6 +89,10 @@ class Task:
     initial_path: tuple[tuple[float, ...], ...] | None = (
         None  # first guess: q at evenly spaced τ (rad), fitted
     )
+    ends: tuple[str, str] = ("rest", "rest")  # each end at rest or free (trajectory.bspline)
+    start_points: tuple[tuple[float, float, float], ...] | None = (
+        None  # a free start: the three control points (rad) per joint it is handed over, leg_joints order
+    )
 
     def __post_init__(self):
         if self.phase not in ("single", "double"):
@@ -99,6 +103,19 @@ class Task:
             ends = np.asarray(self.fixed_ends, float)
             if ends.ndim != 2 or ends.shape[0] != 2 or not np.all(np.isfinite(ends)):
                 raise InvalidInput(f"fixed ends must be two finite postures, got {self.fixed_ends!r}")
+        from safemotion.trajectory.bspline import FREE, check_ends
+
+        object.__setattr__(self, "ends", check_ends(self.ends))
+        if (self.start_points is not None) != (self.ends[0] == FREE):
+            raise InvalidInput(
+                "a task with a free start needs the control points it starts from (and only it)"
+            )
+        if self.start_points is not None:
+            points = np.asarray(self.start_points, float)
+            if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+                raise InvalidInput(
+                    f"start points must be three finite angles (rad) per joint, got {points.shape}"
+                )
         if not isinstance(self.safety, Safety):
             raise InvalidInput(f"safety must be a Safety, got {self.safety!r}")
         if self.support not in ("right", "left"):
@@ -139,6 +156,7 @@ class Task:
             "periodic": self.periodic,
             "phase": self.phase,
             "duration_bounds_s": list(self.duration_bounds),
+            **({} if self.ends == ("rest", "rest") else {"ends": list(self.ends)}),
             **({"chain_target": list(self.chain_target)} if self.chain_target is not None else {}),
             **({"impact": self.impact} if self.impact else {}),
             "conditions": [

@@ -1,9 +1,16 @@
-"""Joint trajectories that start and end at rest: cubic B-splines on uniform clamped knots (docs/SPEC.md §1).
+"""Joint trajectories as cubic B-splines on uniform knots, each end at rest or free (docs/SPEC.md §1).
 
-Ns coefficients p_0..p_{Ns-1} per joint become Ns+4 control points
-(p_0, p_0, p_0, p_1, …, p_{Ns-2}, p_{Ns-1}, p_{Ns-1}, p_{Ns-1}) of a clamped cubic B-spline with Ns
-uniform interior knots on τ = t/T ∈ [0, 1]. Tying three control points at each end makes q̇ = q̈ = 0 at
-t = 0 and t = T for any coefficients, with q(0) = p_0 and q(T) = p_{Ns-1}.
+An end **at rest** (the thesis's motions, the default): three tied control points on clamped knots, so
+q̇ = q̈ = 0 there for any coefficients. With Ns coefficients p_0..p_{Ns-1} per joint and both ends at rest,
+the Ns+4 control points are (p_0, p_0, p_0, p_1, …, p_{Ns-2}, p_{Ns-1}, p_{Ns-1}, p_{Ns-1}) of a clamped
+cubic B-spline with Ns uniform interior knots on τ = t/T ∈ [0, 1]; q(0) = p_0 and q(T) = p_{Ns-1}.
+
+A **free** end (a motion that hands over its speed, issue 28): unclamped uniform knots continue past the
+end (−3/m, −2/m, −1/m, 0 at the start), and its three control points are three free coefficients. There
+q, q̇, q̈ = (c₀ + 4c₁ + c₂)/6, (c₂ − c₀)/(2h), (c₀ − 2c₁ + c₂)/h² depend only on those three control points
+and the knot spacing h = T/m: two motions whose joining ends hold the same three control points (the same
+doubles) and the same h join with the same q, q̇ and q̈ exactly, by construction. Control points per
+joint: always m + 3 for m knot spans; a rest end ties three of them into one coefficient.
 """
 
 from __future__ import annotations
@@ -22,11 +29,24 @@ DEFAULT_COEFFICIENTS = 5  # Ns of the thesis's motions: 6 knot spans
 MIN_COEFFICIENTS, MAX_COEFFICIENTS = 4, 20  # Ns per joint: the problem grows as Ns (its compile, its NLP)
 
 
+REST, FREE = "rest", "free"
+AT_REST = (REST, REST)  # the thesis's motions: start and end at rest
+
+
+def check_ends(ends) -> tuple[str, str]:
+    """(start, end), each "rest" or "free"."""
+    if not isinstance(ends, (tuple, list)) or len(ends) != 2 or any(e not in (REST, FREE) for e in ends):
+        raise InvalidInput(f"ends must be two of {REST!r}, {FREE!r} (start, end), got {ends!r}")
+    return (ends[0], ends[1])
+
+
 @dataclass(frozen=True)
 class SplineBasis:
-    """The basis for `n_coefficients` (Ns ≥ 4) coefficients per joint, on normalised time τ ∈ [0, 1]."""
+    """The basis for `n_coefficients` (Ns ≥ 4) coefficients per joint, on normalised time τ ∈ [0, 1], each
+    end at rest or free (module docstring)."""
 
     n_coefficients: int
+    ends: tuple[str, str] = AT_REST
 
     def __post_init__(self):
         ns = self.n_coefficients
@@ -39,16 +59,27 @@ class SplineBasis:
                 f"Ns (coefficients per joint) must be an integer in [{MIN_COEFFICIENTS}, "
                 f"{MAX_COEFFICIENTS}], got {ns!r}"
             )
+        object.__setattr__(self, "ends", check_ends(self.ends))
+        if self.n_spans < 2:
+            raise InvalidInput(f"Ns = {ns} with ends {self.ends} leaves {self.n_spans} knot span; at least 2")
 
     @property
     def n_control(self) -> int:
-        return self.n_coefficients + 4
+        return self.n_spans + 3
 
     @cached_property
     def knots(self) -> np.ndarray:
-        """Knot vector on τ ∈ [0, 1], length n_control + 4."""
-        interior = np.arange(1, self.n_coefficients + 1) / (self.n_coefficients + 1)
-        return np.concatenate([np.zeros(4), interior, np.ones(4)])
+        """Knot vector on τ (base interval [0, 1]), length n_control + 4: clamped at a rest end, uniform past
+        a free one."""
+        return self.knot_indices / self.n_spans
+
+    @cached_property
+    def knot_indices(self) -> np.ndarray:
+        """The knots times m (integers j: knot j/m), as floats."""
+        m = self.n_spans
+        before = np.zeros(4) if self.ends[0] == REST else np.arange(-3, 1)
+        after = np.full(4, m) if self.ends[1] == REST else np.arange(m, m + 4)
+        return np.concatenate([before, np.arange(1, m), after]).astype(float)
 
     @cached_property
     def breakpoints(self) -> np.ndarray:
@@ -57,16 +88,18 @@ class SplineBasis:
 
     @property
     def n_spans(self) -> int:
-        return self.n_coefficients + 1
+        return self.n_coefficients - 3 + 2 * self.ends.count(REST)
 
     @cached_property
     def expansion(self) -> np.ndarray:
-        """(n_control, Ns) matrix E: control points = E @ coefficients."""
-        ns = self.n_coefficients
-        e = np.zeros((self.n_control, ns))
-        e[0:3, 0] = 1
-        e[3 : ns + 1, 1 : ns - 1] = np.eye(ns - 2)
-        e[ns + 1 :, ns - 1] = 1
+        """(n_control, Ns) matrix E: control points = E @ coefficients (a rest end: three tied rows)."""
+        e = np.zeros((self.n_control, self.n_coefficients))
+        rows = [[0, 1, 2]] if self.ends[0] == REST else [[0], [1], [2]]
+        rows += [[i] for i in range(3, self.n_control - 3)]
+        last = self.n_control - 3
+        rows += [[last, last + 1, last + 2]] if self.ends[1] == REST else [[last], [last + 1], [last + 2]]
+        for j, tied in enumerate(rows):
+            e[tied, j] = 1
         return e
 
     @cached_property
@@ -100,10 +133,14 @@ class SplineBasis:
 
     @cached_property
     def window_coefficients(self) -> np.ndarray:
-        """(Ns,) coefficients (0, 1, …, 1, 0) of the swing window w(τ): 0 with zero slope at τ = 0 and 1,
-        rising to 1 in the middle spans (the narrowest such curve of this family; exact on its spans)."""
+        """(Ns,) coefficients (0, 1, …, 1, 0) of the swing window w(τ): 0 with zero slope at a rest end,
+        rising to 1 in the middle spans (the narrowest such curve of this family; exact on its spans); 1 at a
+        free end (the swing goes on through it)."""
         w = np.ones(self.n_coefficients)
-        w[0] = w[-1] = 0.0
+        if self.ends[0] == REST:
+            w[0] = 0.0
+        if self.ends[1] == REST:
+            w[-1] = 0.0
         return w
 
     def window(self, tau: np.ndarray) -> np.ndarray:
@@ -167,15 +204,22 @@ class JointTrajectory:
 
     coefficients: np.ndarray
     duration: float
+    ends: tuple[str, str] = AT_REST  # each end at rest or free (module docstring)
 
     def __post_init__(self):
         object.__setattr__(self, "coefficients", check_coefficients(self.coefficients))
-        n_spans = self.coefficients.shape[1] + 1
+        object.__setattr__(self, "ends", check_ends(self.ends))
+        n_spans = self.basis.n_spans
         object.__setattr__(self, "duration", representable_duration(check_duration(self.duration), n_spans))
 
     @property
     def basis(self) -> SplineBasis:
-        return SplineBasis(self.coefficients.shape[1])
+        return SplineBasis(self.coefficients.shape[1], self.ends)
+
+    @property
+    def knot_spacing(self) -> float:
+        """h = T/m (s), an exact double (`representable_duration`)."""
+        return self.duration / self.basis.n_spans
 
     def _times(self, t) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -224,11 +268,31 @@ class JointTrajectory:
     def scipy_splines(self) -> list[BSpline]:
         """One `scipy.interpolate.BSpline` per joint over t ∈ [0, T] s that reproduces q(t) exactly: the knots
         j·T/(Ns+1) are exact doubles (`representable_duration`), the control points copies of coefficients."""
-        m = self.basis.n_spans
-        step = self.duration / m  # exact: T was chosen so
-        interior = np.arange(1, m) * step
-        knots = np.concatenate([np.zeros(4), interior, np.full(4, self.duration)])
+        step = self.knot_spacing  # exact: T was chosen so
+        knots = self.basis.knot_indices * step  # j·h: exact doubles (j small, h of 48 bits)
         return [BSpline(knots, cp, DEGREE) for cp in self.control_points]
+
+    def exact_end_state(self, side: str) -> list[tuple]:
+        """Per joint, the exact (q, q̇, q̈) as fractions (rad, rad/s, rad/s²) at t = 0 (`side` "start") or
+        t = T ("end"), from the exact pieces."""
+        from fractions import Fraction
+
+        if side not in ("start", "end"):
+            raise InvalidInput(f"side must be 'start' or 'end', got {side!r}")
+        breakpoints, pieces = self.exact_pieces()
+        i = 0 if side == "start" else len(pieces) - 1
+        h = breakpoints[i + 1] - breakpoints[i]  # piece i in s = (t − u_i)/h ∈ [0, 1]
+        if side == "start":
+            return [(a[0], a[1] / h, 2 * a[2] / h**2) for a in pieces[i]]
+        zero = Fraction(0)
+        return [
+            (
+                sum(a, zero),
+                sum((k * c for k, c in enumerate(a)), zero) / h,
+                sum((k * (k - 1) * c for k, c in enumerate(a)), zero) / h**2,
+            )
+            for a in pieces[i]
+        ]
 
     def exact_pieces(self) -> tuple[list, list]:
         """(breakpoints, pieces) of the exact curve: breakpoints j·T/(Ns+1) as fractions, and per piece, per
@@ -240,7 +304,7 @@ class JointTrajectory:
         T = Fraction(self.duration)
         p = [[Fraction(float(v)) for v in row] for row in self.coefficients]
         pieces = []
-        for span in exact_span_polynomials(ns):  # [power][coefficient], power of τ − u_k, τ ∈ [0, 1]
+        for span in exact_span_polynomials(ns, self.ends):  # [power][coefficient], of τ − u_k, τ ∈ [0, 1]
             scale = [Fraction(1, m) ** d for d in range(4)]
             pieces.append(
                 [
@@ -252,18 +316,17 @@ class JointTrajectory:
 
 
 @lru_cache(maxsize=None)
-def exact_span_polynomials(n_coefficients: int) -> list:
-    """The span polynomials of `SplineBasis(n).span_polynomials` as exact fractions, from Cox–de Boor on
-    the rational knots j/(Ns+1): nested lists [span][power][coefficient] of `fractions.Fraction`.
+def exact_span_polynomials(n_coefficients: int, ends: tuple[str, str] = AT_REST) -> list:
+    """The span polynomials of `SplineBasis(n, ends).span_polynomials` as exact fractions, from Cox–de Boor
+    on the rational knots j/m: nested lists [span][power][coefficient] of `fractions.Fraction`.
 
     Certificates use these (enclosed in floating-point intervals), so that they hold for the exact
     B-spline, not for its rounded polynomial pieces."""
     from fractions import Fraction
 
-    ns = SplineBasis(n_coefficients).n_coefficients
-    m = ns + 1
-    knots = [Fraction(0)] * 4 + [Fraction(j, m) for j in range(1, ns + 1)] + [Fraction(1)] * 4
-    n_control = ns + 4
+    spline_basis = SplineBasis(n_coefficients, ends)
+    ns, m, n_control = spline_basis.n_coefficients, spline_basis.n_spans, spline_basis.n_control
+    knots = [Fraction(int(j), m) for j in spline_basis.knot_indices]
 
     def pmul(a, b):
         out = [Fraction(0)] * (len(a) + len(b) - 1)
@@ -295,7 +358,7 @@ def exact_span_polynomials(n_coefficients: int) -> list:
             new.append(poly)
         basis = new
     # Shift each span's polynomial to s = τ − u_k, then combine control points into coefficients.
-    expansion = SplineBasis(ns).expansion
+    expansion = spline_basis.expansion
     result = []
     for k in spans:
         u = knots[k]

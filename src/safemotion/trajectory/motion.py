@@ -11,7 +11,7 @@ import numpy as np
 
 from safemotion.errors import InvalidInput
 from safemotion.io import FORMATS, check_kind, read_document, write_document
-from safemotion.trajectory.bspline import DEGREE, JointTrajectory, SplineBasis
+from safemotion.trajectory.bspline import AT_REST, DEGREE, REST, JointTrajectory, SplineBasis, check_ends
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class Motion:
         names = list(robot.leg_joints)
         if tuple(self.joints) == tuple(names):
             return self
-        traj = JointTrajectory(self.trajectory.coefficients[order], self.duration)
+        traj = JointTrajectory(self.trajectory.coefficients[order], self.duration, self.trajectory.ends)
         return replace(self, joints=tuple(names), trajectory=traj)
 
     @property
@@ -64,13 +64,29 @@ class Motion:
         return np.concatenate([self.trajectory.coefficients.ravel(), [self.duration]])
 
     @staticmethod
-    def from_parameters(x: np.ndarray, n_coefficients: int, **kwargs) -> "Motion":
+    def from_parameters(x: np.ndarray, n_coefficients: int, ends=AT_REST, **kwargs) -> "Motion":
         x = np.asarray(x, dtype=float)
         n = len(kwargs["joints"])
         if x.shape != (n * n_coefficients + 1,):
             raise InvalidInput(f"X must have {n * n_coefficients + 1} entries, got shape {x.shape}")
-        traj = JointTrajectory(x[:-1].reshape(n, n_coefficients), x[-1])
+        traj = JointTrajectory(x[:-1].reshape(n, n_coefficients), x[-1], ends)
         return Motion(trajectory=traj, **kwargs)
+
+    def boundary(self) -> dict[str, Any]:
+        """The state it expects at t = 0 and the one it leaves at t = T: per end, at rest or free, and q
+        (rad), q̇ (rad/s), q̈ (rad/s²) by joint — the exact values rounded to the nearest double, so that
+        two motions that join exactly record the same numbers (joins are checked exactly by
+        `trajectory.chain`) — with the knot spacing h (s) a free end joins on."""
+        out = {}
+        for side in ("start", "end"):
+            state = list(zip(*self.trajectory.exact_end_state(side)))  # (q, q̇, q̈) × joints
+            end = self.trajectory.ends[0 if side == "start" else 1]
+            out[side] = {
+                "ends": end,
+                **{k: dict(zip(self.joints, map(float, v))) for k, v in zip(("q", "dq", "ddq"), state)},
+                **({"knot_spacing_s": self.trajectory.knot_spacing} if end != REST else {}),
+            }
+        return out
 
     def with_(self, **changes) -> "Motion":
         return replace(self, **changes)
@@ -88,10 +104,12 @@ class Motion:
             "duration": self.duration,
             "splines": splines,
             "parametrisation": {
-                "kind": "clamped uniform cubic B-spline, 3 tied control points at each end",
+                "kind": KINDS[self.trajectory.ends],
+                **({} if self.trajectory.ends == AT_REST else {"ends": list(self.trajectory.ends)}),
                 "n_coefficients": self.trajectory.coefficients.shape[1],
                 "coefficients": self.trajectory.coefficients.tolist(),
             },
+            **({} if self.trajectory.ends == AT_REST else {"boundary": self.boundary()}),
             "fixed_joints": dict(self.fixed_joints),
             "task": self.task,
             "cost": self.cost,
@@ -123,11 +141,16 @@ class Motion:
             raise InvalidInput("motion file: 'parametrisation' must be an object with 'coefficients' (rad)")
         coefficients = numbers(par["coefficients"], "parametrisation.coefficients", ndim=2)
         duration = numbers(d["duration"], "duration", ndim=0)
-        traj = JointTrajectory(coefficients, float(duration))
+        ends = par.get("ends", list(AT_REST))  # files before issue 28: at rest at both ends
+        try:
+            ends = check_ends(ends)
+        except InvalidInput as exc:
+            raise InvalidInput(f"motion file: parametrisation.{exc}") from None
+        traj = JointTrajectory(coefficients, float(duration), ends)
         if traj.duration != float(duration):
             raise InvalidInput(
                 f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
-                f"writes (its knots j·T/{coefficients.shape[1] + 1} must be exact doubles; nearest "
+                f"writes (its knots j·T/{traj.basis.n_spans} must be exact doubles; nearest "
                 f"{traj.duration!r} s): the file was not written by safemotion or was edited"
             )
         fixed = d.get("fixed_joints") or {}
@@ -156,6 +179,11 @@ class Motion:
         )
         if d.get("splines") is not None:
             check_same_curve(motion, d)
+        if "boundary" in d and d["boundary"] != json_round_trip(motion.boundary()):
+            raise InvalidInput(
+                "motion file: its 'boundary' states are not those of its parametrisation (edited?); refused: "
+                "a chain is joined on them"
+            )
         return motion
 
     def save(self, path: str | Path) -> Path:
@@ -165,6 +193,27 @@ class Motion:
     @staticmethod
     def load(path: str | Path) -> "Motion":
         return Motion.from_dict(read_document(path, "motion"))
+
+
+KINDS = {
+    AT_REST: "clamped uniform cubic B-spline, 3 tied control points at each end",
+    (
+        REST,
+        "free",
+    ): "uniform cubic B-spline, clamped with 3 tied control points at the start, free at the end",
+    (
+        "free",
+        REST,
+    ): "uniform cubic B-spline, free at the start, clamped with 3 tied control points at the end",
+    ("free", "free"): "uniform cubic B-spline, free (unclamped) at both ends",
+}
+
+
+def json_round_trip(value):
+    """`value` as it reads back from JSON (tuples become lists, floats stay bit for bit)."""
+    import json
+
+    return json.loads(json.dumps(value))
 
 
 def numbers(value, what: str, ndim: int) -> np.ndarray:
