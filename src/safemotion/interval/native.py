@@ -212,14 +212,9 @@ static void k_const(ARGS) { LANES { OL[j] = c; OH[j] = c; } }
 static void k_copy(ARGS) { LANES { double l = AL[j], h = AH[j]; OL[j] = l; OH[j] = h; } }
 static void k_neg(ARGS) { LANES { double l = -AH[j], h = -AL[j]; OL[j] = l; OH[j] = h; } }
 static void k_twice(ARGS) { LANES { double l = AL[j] * 2.0, h = AH[j] * 2.0; OL[j] = l; OH[j] = h; } }
-static void k_addc(ARGS) { LANES { double l = DZ(AL[j] + c), h = UZ(AH[j] + c); OL[j] = l; OH[j] = h; } }
 /* a product is exactly 0 when a factor is 0; a 0 from two nonzero factors is an underflow, widened */
 static inline double DM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : DN(p); }
 static inline double UM(double p, double x, double y) { return (p == 0 && (x == 0 || y == 0)) ? 0.0 : UP(p); }
-static void k_mulc(ARGS) {
-  if (c >= 0) { \
-LANES { double l = DM(AL[j] * c, AL[j], c), h = UM(AH[j] * c, AH[j], c); OL[j] = l; OH[j] = h; } }
-  else { LANES { double l = DM(AH[j] * c, AH[j], c), h = UM(AL[j] * c, AL[j], c); OL[j] = l; OH[j] = h; } } }
 static void k_fmin(ARGS) { \
 LANES { double l = mn(AL[j], BL[j]), h = mn(AH[j], BH[j]); OL[j] = l; OH[j] = h; } }
 static void k_fmax(ARGS) { \
@@ -230,16 +225,68 @@ static void k_constpow(ARGS) { \
 LANES { double l, h; constpow_(AL[j], AH[j], c, &l, &h); OL[j] = l; OH[j] = h; } }
 static inline double lo2(double a, double b) { return a < b ? a : b; }  /* NaN handled by the caller */
 static inline double hi2(double a, double b) { return a > b ? a : b; }
-static void k_mul(ARGS) {  /* mul_ with NaN tested once (vectorises better) and exact zeros kept (DM) */
-  LANES { double al = AL[j], ah = AH[j], bl = BL[j], bh = BH[j];
-          double p0 = al * bl, p1 = al * bh, p2 = ah * bl, p3 = ah * bh;
-          int bad = (p0 != p0) | (p1 != p1) | (p2 != p2) | (p3 != p3);
-          int under = (p0 == 0 && al != 0 && bl != 0) | (p1 == 0 && al != 0 && bh != 0) |
-                      (p2 == 0 && ah != 0 && bl != 0) | (p3 == 0 && ah != 0 && bh != 0);
-          double lo = lo2(lo2(p0, p1), lo2(p2, p3)), hi = hi2(hi2(p0, p1), hi2(p2, p3));
-          double l = (lo == 0 && !under) ? 0.0 : DN(lo), h = (hi == 0 && !under) ? 0.0 : UP(hi);
-          OL[j] = bad ? NAN : l; OH[j] = bad ? NAN : h; } }
-BFN(add, add_) BFN(sub, sub_) BFN(div, div_) BFN(pow, pow_) BFN(lt, lt_) BFN(le, le_) BFN(eq, eq_)
+/* mul_ with NaN tested once and exact zeros kept (DM) */
+static inline void mulz_(double al, double ah, double bl, double bh, double* l, double* h) {
+  double p0 = al * bl, p1 = al * bh, p2 = ah * bl, p3 = ah * bh;
+  int bad = (p0 != p0) | (p1 != p1) | (p2 != p2) | (p3 != p3);
+  int under = (p0 == 0 && al != 0 && bl != 0) | (p1 == 0 && al != 0 && bh != 0) |
+              (p2 == 0 && ah != 0 && bl != 0) | (p3 == 0 && ah != 0 && bh != 0);
+  double lo = lo2(lo2(p0, p1), lo2(p2, p3)), hi = hi2(hi2(p0, p1), hi2(p2, p3));
+  double lw = (lo == 0 && !under) ? 0.0 : DN(lo), hw = (hi == 0 && !under) ? 0.0 : UP(hi);
+  *l = bad ? NAN : lw; *h = bad ? NAN : hw; }
+static inline void mulc_(double al, double ah, double c, double* l, double* h) {
+  if (c >= 0) { *l = DM(al * c, al, c); *h = UM(ah * c, ah, c); }
+  else { *l = DM(ah * c, ah, c); *h = UM(al * c, al, c); } }
+/* The four most frequent operations (+, −, ×, ×c: 95 % of a model's tape), VL lanes at a time in GCC's
+   vector types where every rounded result is provably what the scalar rule gives: each is finite with
+   magnitude at least TINY, so no zero, underflow, NaN or tiny rule applies and UP, DN are the one-ulp steps
+   of the bit pattern (VUP, VDN). Any other group of VL lanes, and the last lanes of a block, run the
+   scalar rule: bit-identical to it either way, at a quarter of its instructions. */
+#if defined(__AVX512F__)
+#define VL 8
+#else
+#define VL 4
+#endif
+typedef double vd __attribute__((vector_size(8 * VL)));
+typedef long long vi __attribute__((vector_size(8 * VL)));
+static inline vd LD(const double* p) { vd v; memcpy(&v, p, sizeof v); return v; }
+static inline void ST(double* p, vd v) { memcpy(p, &v, sizeof v); }
+static inline vi NORMAL(vd x) {  /* TINY <= |x| < inf, lane by lane (false for NaN) */
+  vd a = (vd)((vi)x & 0x7fffffffffffffffLL); return (a >= TINY) & (a < INFINITY); }
+static inline int ALL(vi m) {
+#if defined(__AVX__) && !defined(__AVX512F__)
+  return __builtin_ia32_movmskpd256((vd)m) == 0xF;
+#else
+  long long r = -1; for (int k = 0; k < VL; k++) r &= m[k]; return r != 0;
+#endif
+}
+static inline vd VUP(vd x) { vi s = (vi)(x < 0) | 1; return (vd)((vi)x + s); }  /* NORMAL x: UP(x) */
+static inline vd VDN(vd x) { vi s = (vi)(x < 0) | 1; return (vd)((vi)x - s); }  /* NORMAL x: DN(x) */
+static inline vd SEL(vi m, vd a, vd b) { return (vd)(((vi)a & m) | ((vi)b & ~m)); }
+static inline vd VMIN(vd a, vd b) { return SEL(a < b, a, b); }  /* no NaN: the callers test */
+static inline vd VMAX(vd a, vd b) { return SEL(a > b, a, b); }
+/* a kernel: VL lanes by VECTOR (which `continue`s when it stored them), else lane k by SCALAR(k) */
+#define FAST(name, VECTOR, SCALAR) static void k_##name(ARGS) { int j = 0; \
+for (; j + VL <= nb; j += VL) { VECTOR for (int k = j; k < j + VL; k++) { SCALAR(k) } } \
+for (; j < nb; j++) { SCALAR(j) } }
+#define S_ADD(k) double l, h; add_(AL[k], AH[k], BL[k], BH[k], &l, &h); OL[k] = l; OH[k] = h;
+#define S_SUB(k) double l, h; sub_(AL[k], AH[k], BL[k], BH[k], &l, &h); OL[k] = l; OH[k] = h;
+#define S_ADDC(k) double l = DZ(AL[k] + c), h = UZ(AH[k] + c); OL[k] = l; OH[k] = h;
+#define S_MUL(k) double l, h; mulz_(AL[k], AH[k], BL[k], BH[k], &l, &h); OL[k] = l; OH[k] = h;
+#define S_MULC(k) double l, h; mulc_(AL[k], AH[k], c, &l, &h); OL[k] = l; OH[k] = h;
+#define V_STORE(l, h) if (ALL(NORMAL(l) & NORMAL(h))) { ST(OL + j, VDN(l)); ST(OH + j, VUP(h)); continue; }
+FAST(add, vd l = LD(AL + j) + LD(BL + j); vd h = LD(AH + j) + LD(BH + j); V_STORE(l, h), S_ADD)
+FAST(sub, vd l = LD(AL + j) - LD(BH + j); vd h = LD(AH + j) - LD(BL + j); V_STORE(l, h), S_SUB)
+FAST(addc, vd l = LD(AL + j) + c; vd h = LD(AH + j) + c; V_STORE(l, h), S_ADDC)
+FAST(mulc, vd pl = LD(AL + j) * c; vd ph = LD(AH + j) * c; vi neg = (vi){0} - (long long)(c < 0); \
+vd l = SEL(neg, ph, pl); vd h = SEL(neg, pl, ph); V_STORE(l, h), S_MULC)
+/* ×: the four products NORMAL (so none is NaN or 0), their min and max rounded outward */
+FAST(mul, vd al = LD(AL + j); vd ah = LD(AH + j); vd bl = LD(BL + j); vd bh = LD(BH + j); \
+vd p0 = al * bl; vd p1 = al * bh; vd p2 = ah * bl; vd p3 = ah * bh; \
+if (ALL(NORMAL(p0) & NORMAL(p1) & NORMAL(p2) & NORMAL(p3))) { \
+ST(OL + j, VDN(VMIN(VMIN(p0, p1), VMIN(p2, p3)))); ST(OH + j, VUP(VMAX(VMAX(p0, p1), VMAX(p2, p3)))); \
+continue; }, S_MUL)
+BFN(div, div_) BFN(pow, pow_) BFN(lt, lt_) BFN(le, le_) BFN(eq, eq_)
 BFN(ne, ne_) BFN_SCALAR(and, and_) BFN_SCALAR(or, or_) BFN(ifz, ifz_)
 UFN(sq, sq_) UFN(sqrt, sqrt_) UFN(inv, inv_) UFN(tan, tan_) UFN(exp, exp_) UFN(log, log_) \
 UFN(fabs, fabs_) UFN(not, not_)
@@ -284,8 +331,8 @@ void endpoint_upper(int rows, int n, const double* ga, const double* gb, const d
     _Pragma("GCC ivdep") for (int j = 0; j < n; j++) {
       double d_hi = DH[j], neg_lo = -DL[j], w = UP(b[j] - a[j]);
       double num = UP(UP(UP(d_hi * GB[j]) + UP(neg_lo * GA[j])) + UP(UP(d_hi * neg_lo) * w));
-      double den = num >= 0 ? DN(d_hi + neg_lo) : UP(d_hi + neg_lo);
-      double crossing = UP(num / den);
+      double den_up = UP(d_hi + neg_lo), den_dn = DN(d_hi + neg_lo);  /* both: a loop without branches */
+      double crossing = UP(num / (num >= 0 ? den_dn : den_up));
       double v = d_hi <= 0 ? GA[j] : (DL[j] >= 0 ? GB[j] : crossing);
       O[j] = v != v ? INFINITY : v;
     }
@@ -296,21 +343,29 @@ void endpoint_upper(int rows, int n, const double* ga, const double* gb, const d
 # enclose.taylor_upper (see there) over rows × boxes, with the same rounding
 TAYLOR = r"""
 static inline double quadratic_sup(double A, double B, double C, double w) {
-  double w2 = C < 0 ? DN(w * w) : UP(w * w);
-  double at_w = UP(UP(A + UP(B * w)) + UP(0.5 * UP(C * w2)));
+  /* every operand computed before the selections, and the selections one at a time, so that the loop has
+     no branch and vectorises */
+  double w2_up = UP(w * w), w2_dn = DN(w * w), cw = UP(-C * w);
+  double at_w = UP(UP(A + UP(B * w)) + UP(0.5 * UP(C * (C < 0 ? w2_dn : w2_up))));
   double vertex = UP(A + UP(UP(B * B) / DN(-2.0 * C)));
-  double v = C >= 0 ? mx(A, at_w) : (B <= 0 ? A : (B >= UP(-C * w) ? at_w : vertex));
-  int ok = isfinite(A) && isfinite(B) && isfinite(C) && v == v;
-  return ok ? v : INFINITY; }
+  double concave = B >= cw ? at_w : vertex;
+  concave = B <= 0 ? A : concave;
+  double convex = mx(A, at_w);
+  double v = C >= 0 ? convex : concave;
+  double finite = (A - A) + (B - B) + (C - C);  /* 0 where A, B and C are finite, else NaN */
+  v = v == v ? v : INFINITY;
+  return finite == 0 ? v : INFINITY; }
 void taylor_upper(int rows, int n, const double* ga, const double* da, const double* gb, const double* db,
                   const double* c, const double* a, const double* b, double* out) {
   for (int r = 0; r < rows; r++) {
     const size_t o = (size_t)r * n;
+    const double *GA = ga + o, *DA = da + o, *GB = gb + o, *DB = db + o, *C = c + o;
+    double* O = out + o;
     _Pragma("GCC ivdep") for (int j = 0; j < n; j++) {
       double w = UP(b[j] - a[j]);
-      double from_a = quadratic_sup(ga[o + j], da[o + j], c[o + j], w);
-      double from_b = quadratic_sup(gb[o + j], -db[o + j], c[o + j], w);
-      out[o + j] = from_a < from_b ? from_a : from_b;
+      double from_a = quadratic_sup(GA[j], DA[j], C[j], w);
+      double from_b = quadratic_sup(GB[j], -DB[j], C[j], w);
+      O[j] = from_a < from_b ? from_a : from_b;
     }
   }
 }
