@@ -22,6 +22,10 @@ DEFAULT_COEFFICIENTS = 5  # Ns of the thesis's motions: 6 knot spans
 MIN_COEFFICIENTS, MAX_COEFFICIENTS = 4, 20  # Ns per joint: the problem grows as Ns (its compile, its NLP)
 
 
+MATRIX_MEMO = 256  # τ arrays whose basis matrices `SplineBasis.matrix` keeps
+MATRIX_MEMO_SIZE = 1024  # … of at most this many instants
+
+
 @dataclass(frozen=True)
 class SplineBasis:
     """The basis for `n_coefficients` (Ns ≥ 4) coefficients per joint, on normalised time τ ∈ [0, 1]."""
@@ -79,11 +83,28 @@ class SplineBasis:
         return [self._basis] + [self._basis.derivative(d) for d in range(1, DEGREE + 1)]
 
     def matrix(self, tau: np.ndarray, derivative: int = 0) -> np.ndarray:
-        """(len(tau), Ns) matrix M with q^(d)(τ) = M @ p (derivative d w.r.t. τ)."""
+        """(len(tau), Ns) matrix M with q^(d)(τ) = M @ p (derivative d w.r.t. τ); read-only: the matrices
+        of the last MATRIX_MEMO small τ arrays are kept (an optimiser asks for the same instants' at every
+        iteration: 9,000 calls, 0.9 s of a G1 step's plan)."""
         tau = np.asarray(tau, dtype=float)
+        key = (derivative, tau.shape, tau.tobytes()) if tau.size <= MATRIX_MEMO_SIZE else None
+        memo = self._matrices
+        if key is not None and key in memo:
+            return memo[key]
         spline = self._derivatives[derivative] if derivative <= DEGREE else self._basis.derivative(derivative)
         values = spline(np.clip(tau, 0.0, 1.0))
-        return np.nan_to_num(values) @ self.expansion
+        out = np.nan_to_num(values) @ self.expansion
+        out.setflags(write=False)
+        if key is not None:
+            if len(memo) >= MATRIX_MEMO:
+                memo.pop(next(iter(memo)))  # the oldest
+            memo[key] = out
+        return out
+
+    @cached_property
+    def _matrices(self) -> dict:
+        """`matrix`'s memo: (derivative, shape, τ's bytes) → matrix, oldest first."""
+        return {}
 
     @cached_property
     def span_polynomials(self) -> np.ndarray:
