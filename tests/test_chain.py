@@ -132,6 +132,25 @@ def test_the_two_motions_meet_their_limits_at_dense_instants(hoap3, handover):
             assert np.all(np.abs(tau) <= limits["tau_max"])
 
 
+@pytest.mark.slow
+def test_the_chain_replays_in_physics_as_one_run(hoap3, handover):
+    """Lift then landing back to back in MuJoCo (the planned torques fed forward, PD on the joints): no
+    fall, the support sole slips ≤ 1 mm while loaded (world frame), the swing sole lands within 1 cm and 3°
+    of its planned world pose, torque demand ≤ 1 × the limits."""
+    from safemotion.model.evaluate import motion_values
+    from safemotion.simulate.replay import Replay
+
+    lift, land = (sm.Motion.load(p).for_robot(hoap3) for p in handover)
+    t = np.linspace(0.0, lift.duration, 50)
+    planned = motion_values(hoap3, lift, t)  # the model's evaluation follows the free end's basis
+    assert np.allclose(planned["q"], lift.trajectory.q(t), rtol=0, atol=1e-12)
+    assert np.allclose(planned["dq"], lift.trajectory.dq(t), rtol=0, atol=1e-9)
+    sim = Replay(hoap3).run([lift, land])
+    assert not sim.fell and sim.saturated_fraction == 0.0 and sim.torque_ratio_max <= 1.0
+    assert sim.support_slip_loaded_max_mm <= 1.0 and sim.support_yaw_max_deg <= 0.5
+    assert sim.landing_error_mm <= 10.0 and sim.landing_yaw_error_deg <= 3.0
+
+
 def test_a_chain_that_does_not_join_is_refused_by_name():
     rng = np.random.default_rng(5)
     joints = ("a", "b")

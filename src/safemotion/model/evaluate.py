@@ -12,6 +12,7 @@ from safemotion.model.compiled import compiled
 from safemotion.model.quantities import TRAJECTORY, SymbolicModel, build_model
 from safemotion.robot.load import Robot, check_foot
 from safemotion.robot.workspace import Workspace
+from safemotion.trajectory.bspline import AT_REST
 from safemotion.trajectory.motion import Motion
 
 
@@ -77,11 +78,13 @@ class Evaluator:
             args.append(_as_rows("window", window, self.model.window.numel()).T)
         return _split(self._pointwise(*args), self.model.sizes)
 
-    def trajectory_function(self, n_coefficients: int) -> ca.Function:
-        if n_coefficients not in self._trajectory:
-            f = _stacked(self.model.trajectory_function(n_coefficients, self.constants_input))
-            self._trajectory[n_coefficients] = self._compile(f)
-        return self._trajectory[n_coefficients]
+    def trajectory_function(self, n_coefficients: int, ends: tuple[str, str] = AT_REST) -> ca.Function:
+        """(X, t[, constants]) → every quantity, for Ns = n_coefficients and the spline's `ends`."""
+        key = (n_coefficients, tuple(ends))
+        if key not in self._trajectory:
+            f = _stacked(self.model.trajectory_function(n_coefficients, self.constants_input, key[1]))
+            self._trajectory[key] = self._compile(f)
+        return self._trajectory[key]
 
     def at_times(self, motion: Motion, times, constants=None) -> dict[str, np.ndarray]:
         """Every quantity (and q, q̇, q̈) of `motion` at `times` (s): arrays (len(times), size); `constants`:
@@ -92,7 +95,7 @@ class Evaluator:
             )
         motion = motion.for_robot(self.model.robot)  # joints mapped by name
         t = motion.trajectory._times(times)
-        f = self.trajectory_function(motion.trajectory.coefficients.shape[1])
+        f = self.trajectory_function(motion.trajectory.coefficients.shape[1], motion.trajectory.ends)
         args = [motion.parameters, t[None, :]]
         if self.constants_input:
             if constants is None:
@@ -105,7 +108,7 @@ def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = 
     """Electric energy of `motion` (J): ∫₀ᵀ Σ_i (k Γ_i² + Γ_i q̇_i) dt, Gauss–Legendre on each knot span."""
     evaluator = evaluator or Evaluator.build(robot, motion.support, native=False)
     motion = motion.for_robot(robot)
-    f = evaluator.model.energy_function(motion.trajectory.coefficients.shape[1])
+    f = evaluator.model.energy_function(motion.trajectory.coefficients.shape[1], ends=motion.trajectory.ends)
     return float(f(motion.parameters))
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot
 from safemotion.robot.tree import SupportTree, support_tree
-from safemotion.trajectory.bspline import SplineBasis
+from safemotion.trajectory.bspline import AT_REST, SplineBasis
 
 # name → size; the order of the outputs of every model Function.
 QUANTITIES = {
@@ -209,22 +209,26 @@ class SymbolicModel:
                 total += weight * (u1 - u0) / 2 * power
         return duration * total
 
-    def energy_function(self, n_coefficients: int, nodes_per_span: int = 8) -> ca.Function:
-        """Function X → electric energy (J) of the motion with parameters X."""
+    def energy_function(
+        self, n_coefficients: int, nodes_per_span: int = 8, ends: tuple[str, str] = AT_REST
+    ) -> ca.Function:
+        """Function X → electric energy (J) of the motion with parameters X (its spline `ends`)."""
         x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
         return ca.Function(
             "energy",
             [x],
-            [self.energy_expression(SplineBasis(n_coefficients), x, nodes_per_span)],
+            [self.energy_expression(SplineBasis(n_coefficients, ends), x, nodes_per_span)],
             ["X"],
             ["energy"],
         )
 
-    def trajectory_function(self, n_coefficients: int, constants_input: bool = False) -> ca.Function:
+    def trajectory_function(
+        self, n_coefficients: int, constants_input: bool = False, ends: tuple[str, str] = AT_REST
+    ) -> ca.Function:
         """Function (X, t) → every quantity of QUANTITIES then q, dq, ddq, for Ns = n_coefficients; with
         `constants_input`, (X, t, constants): the task's numbers an input instead of built in (one function
-        for every task of the model's kind)."""
-        basis = SplineBasis(n_coefficients)
+        for every task of the model's kind); `ends`: the spline's ends (trajectory.bspline)."""
+        basis = SplineBasis(n_coefficients, ends)
         x = ca.SX.sym("X", len(self.robot.leg_joints) * n_coefficients + 1)
         t = ca.SX.sym("t")
         inputs, input_names = [x, t], ["X", "t"]
