@@ -119,6 +119,18 @@ def test_a_step_planned_as_two_motions_joins_exactly_and_each_is_certified(hoap3
 
 
 @pytest.mark.slow
+def test_verify_takes_a_chain_and_refuses_one_that_does_not_join(handover, capsys):
+    from safemotion.cli import main
+
+    lift, land = (str(p) for p in handover)
+    assert main(["verify", lift, land]) == 0
+    out = capsys.readouterr().out
+    assert "every join exact" in out and out.count("CERTIFIED") == 2
+    assert main(["verify", land, lift]) == 3
+    assert "lift.json does not start where land.json ends" in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_the_two_motions_meet_their_limits_at_dense_instants(hoap3, handover):
     limits = {k: hoap3.limit_array(k) for k in ("q_min", "q_max", "dq_max", "tau_max")}
     for path in handover:

@@ -15,7 +15,12 @@ def register(sub) -> None:
         help="certify a motion file: exit 0 certified, 1 violation proven, 4 undecided "
         "(by default every constraint of the motion's phase, whatever the file says)",
     )
-    p.add_argument("motion", help="motion JSON file (format safemotion.motion/1)")
+    p.add_argument(
+        "motion",
+        nargs="+",
+        help="motion JSON file (format safemotion.motion/1); several: a chain, its joins checked exactly "
+        "(the same q, q̇, q̈) before each file is certified",
+    )
     p.add_argument(
         "--intervals",
         type=int_range(1, MAX_INTERVALS),
@@ -80,20 +85,29 @@ def add_check_options(p) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from safemotion.certify.verify import verify_file
+    from safemotion.trajectory.chain import check_chain_files
 
-    checked = verify_file(
-        args.motion,
-        only=args.only,
-        contact=args.contact,
-        safety=args.safety,
-        uncertain=args.uncertain,
-        intervals=args.intervals,
-        tightness=args.tightness,
-        full=args.full,
-        robot_file=args.robot,
-    )
-    print("\n".join(checked.table(None if args.all else args.top) + checked.summary()))
-    if args.write:
-        checked.write()
-        print(f"certificate written into {args.motion} (bound to its content by SHA-256)")
-    return checked.exit_code
+    if len(args.motion) > 1:
+        check_chain_files(args.motion)
+        print(f"chain of {len(args.motion)} motions: every join exact (the same q, q̇ and q̈)")
+    codes = []
+    for path in args.motion:
+        checked = verify_file(
+            path,
+            only=args.only,
+            contact=args.contact,
+            safety=args.safety,
+            uncertain=args.uncertain,
+            intervals=args.intervals,
+            tightness=args.tightness,
+            full=args.full,
+            robot_file=args.robot,
+        )
+        if len(args.motion) > 1:
+            print(f"\n{path}")
+        print("\n".join(checked.table(None if args.all else args.top) + checked.summary()))
+        if args.write:
+            checked.write()
+            print(f"certificate written into {path} (bound to its content by SHA-256)")
+        codes.append(checked.exit_code)
+    return next((c for c in (1, 4) if c in codes), max(codes))  # a proven violation first, then undecided

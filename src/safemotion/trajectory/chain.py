@@ -12,6 +12,7 @@ angles, whichever foot it stands on).
 from __future__ import annotations
 
 from fractions import Fraction
+from pathlib import Path
 from typing import Sequence
 
 from safemotion.errors import InvalidInput
@@ -47,3 +48,21 @@ def check_chain(motions: Sequence[tuple[str, Motion]]) -> None:
         error = join_error(a, b)
         if error is not None:
             raise InvalidInput(f"{name_b} does not start where {name_a} ends: {error}")
+
+
+def check_chain_files(paths: Sequence[str | Path]) -> list[tuple[str, Motion]]:
+    """The safemotion motion files `paths` in order, as (file name, motion), once every join is checked
+    (`check_chain`); a file of any other kind, or a portable-splines-only file, is refused by name."""
+    from safemotion.io import read_document
+
+    motions = []
+    for path in paths:
+        data = read_document(path, "motion")
+        if "parametrisation" not in data:
+            raise InvalidInput(
+                f"{path}: a chain is checked on safemotion motion files (with 'parametrisation'); this one "
+                "has portable splines only"
+            )
+        motions.append((Path(path).name, Motion.from_dict(data)))
+    check_chain(motions)
+    return motions
