@@ -167,16 +167,24 @@ EXTRA = (
 )
 
 
-def ramp_coefficients(n_coefficients: int) -> np.ndarray:
-    """(Ns,) B-spline coefficients of the load ramp K(τ): (0, 0, …, 1, 1), evenly spaced in between — 0 → 1,
-    nondecreasing (the coefficients are), zero slope at both ends (the load moves at rest), exact on the
-    spline's spans like every trajectory of the family. For Ns = 5: (0, 0, ½, 1, 1)."""
+def ramp_coefficients(n_coefficients: int, ends: tuple[str, str] = ("rest", "rest")) -> np.ndarray:
+    """(Ns,) B-spline coefficients of the load ramp K(τ): 0 → 1, nondecreasing (the coefficients are), zero
+    slope at both ends, exact on the spline's spans like every trajectory of the family. At rest ends
+    (0, 0, …, 1, 1), evenly spaced in between (Ns = 5: (0, 0, ½, 1, 1)); a free end holds three equal
+    control points instead of one (its K̇ and K̈ vanish there too)."""
     if n_coefficients < 4:
         raise ValueError("a load ramp with zero end slopes needs Ns ≥ 4")
-    return np.r_[0.0, np.linspace(0.0, 1.0, n_coefficients - 2), 1.0]
+    head = [0.0] if ends[0] == "rest" else [0.0, 0.0]  # with the ramp's own first 0: 2 or 3 zeros
+    tail = [1.0] if ends[1] == "rest" else [1.0, 1.0]
+    middle = n_coefficients - len(head) - len(tail)
+    if middle < 2:
+        raise ValueError(f"a load ramp with ends {ends} needs Ns ≥ {len(head) + len(tail) + 2}")
+    return np.r_[head, np.linspace(0.0, 1.0, middle), tail]
 
 
-def double_support_model(robot: Robot, departing: str, chain_target, n_coefficients: int) -> SymbolicModel:
+def double_support_model(
+    robot: Robot, departing: str, chain_target, n_coefficients: int, ends: tuple[str, str] = ("rest", "rest")
+) -> SymbolicModel:
     """The double-support model as a `SymbolicModel` for planning and certification: its window input is
     (K(τ), target of the arriving sole: position (3, m) then rotation row-major (9), departing sole frame);
     K is the load ramp (`ramp_coefficients`). Outputs: single support's names with "wrench" the departing
@@ -226,7 +234,7 @@ def double_support_model(robot: Robot, departing: str, chain_target, n_coefficie
         pointwise=pointwise,
         window=window,
         names=names,
-        window_coefficients=ramp_coefficients(n_coefficients),
+        window_coefficients=ramp_coefficients(n_coefficients, ends),
         constants=target,
         window_input=True,
     )
@@ -238,5 +246,6 @@ def model_for(robot: Robot, support: str, n_coefficients: int, task: dict | None
     if task and task.get("phase", "single") == "double":
         if "chain_target" not in task:
             raise ValueError("a double-support task description needs its 'chain_target'")
-        return double_support_model(robot, support, task["chain_target"], n_coefficients)
+        ends = tuple(task.get("ends", ("rest", "rest")))
+        return double_support_model(robot, support, task["chain_target"], n_coefficients, ends)
     return build_model(robot, support)

@@ -126,7 +126,7 @@ def motion_evaluator(
     task = task or {}
     double = task.get("phase") == "double"
     key = (
-        ("evaluate.motion", support, tuple(task["chain_target"]), n_coefficients)
+        ("evaluate.motion", support, tuple(task["chain_target"]), n_coefficients, tuple(task.get("ends", ())))
         if double
         else ("evaluate.motion", support)
     )
@@ -147,13 +147,19 @@ def motion_values(
     `workspace`."""
     task, n_coefficients = motion.task or {}, motion.trajectory.coefficients.shape[1]
     if task.get("phase") == "double":
-        ev = double_support_evaluator(robot, motion.support, n_coefficients, workspace)
+        ev = double_support_evaluator(
+            robot, motion.support, n_coefficients, workspace, motion.trajectory.ends
+        )
         return ev.at_times(motion, times, constants=task["chain_target"])
     return motion_evaluator(robot, motion.support, task, n_coefficients, workspace).at_times(motion, times)
 
 
 def double_support_evaluator(
-    robot: Robot, support: str, n_coefficients: int = 5, workspace: Workspace | None = None
+    robot: Robot,
+    support: str,
+    n_coefficients: int = 5,
+    workspace: Workspace | None = None,
+    ends: tuple[str, str] = AT_REST,
 ) -> Evaluator:
     """The double-support model moving the weight off `support` for any chain target: the target is the
     trajectory function's last input (`Evaluator.at_times(..., constants=task["chain_target"])`), so one
@@ -161,10 +167,10 @@ def double_support_evaluator(
     from safemotion.model.double_support import double_support_model
 
     def build() -> Evaluator:
-        model = double_support_model(robot, support, np.zeros(12), n_coefficients)  # the target: an input
+        model = double_support_model(robot, support, np.zeros(12), n_coefficients, ends)  # target: an input
         return Evaluator(model, native=True, constants_input=True)
 
-    key = ("evaluate.double_support_any_target", support, n_coefficients)
+    key = ("evaluate.double_support_any_target", support, n_coefficients, tuple(ends))
     return Workspace.of(robot, workspace).cached(key, build)
 
 

@@ -365,9 +365,14 @@ class Problem:
                         f"fixed end posture {np.round(end, 4).tolist()} rad is outside the joint limits"
                     )
                 lo[idx] = hi[idx] = end
-        if self.task.start_points is not None:  # a free start: its three control points, as handed over
-            points = np.asarray(self.task.start_points, float)
-            idx = (np.arange(points.shape[0])[:, None] * ns + np.arange(3)[None, :]).ravel()
+        for points, columns in (
+            (self.task.start_points, (0, 1, 2)),
+            (self.task.end_points, (ns - 3, ns - 2, ns - 1)),
+        ):
+            if points is None:  # a free end handed over (or to arrive in): its three control points
+                continue
+            points = np.asarray(points, float)
+            idx = (np.arange(points.shape[0])[:, None] * ns + np.array(columns)[None, :]).ravel()
             lo[idx] = hi[idx] = points.ravel()  # IPOPT keeps a variable with equal bounds at that double
         return lo, hi
 

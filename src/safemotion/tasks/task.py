@@ -91,8 +91,9 @@ class Task:
     )
     ends: tuple[str, str] = ("rest", "rest")  # each end at rest or free (trajectory.bspline)
     start_points: tuple[tuple[float, float, float], ...] | None = (
-        None  # a free start: the three control points (rad) per joint it is handed over, leg_joints order
+        None  # a free start handed over: its three control points (rad) per joint, leg_joints order
     )
+    end_points: tuple[tuple[float, float, float], ...] | None = None  # a free end to arrive in, likewise
 
     def __post_init__(self):
         if self.phase not in ("single", "double"):
@@ -106,15 +107,18 @@ class Task:
         from safemotion.trajectory.bspline import FREE, check_ends
 
         object.__setattr__(self, "ends", check_ends(self.ends))
-        if (self.start_points is not None) != (self.ends[0] == FREE):
-            raise InvalidInput(
-                "a task with a free start needs the control points it starts from (and only it)"
-            )
-        if self.start_points is not None:
-            points = np.asarray(self.start_points, float)
+        for side, points, end in (
+            ("start", self.start_points, self.ends[0]),
+            ("end", self.end_points, self.ends[1]),
+        ):
+            if points is None:
+                continue
+            if end != FREE:
+                raise InvalidInput(f"only a free {side} takes control points (this task's {side} is at rest)")
+            points = np.asarray(points, float)
             if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
                 raise InvalidInput(
-                    f"start points must be three finite angles (rad) per joint, got {points.shape}"
+                    f"{side} points must be three finite angles (rad) per joint, got shape {points.shape}"
                 )
         if not isinstance(self.safety, Safety):
             raise InvalidInput(f"safety must be a Safety, got {self.safety!r}")

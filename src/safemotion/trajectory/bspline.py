@@ -153,14 +153,13 @@ class SplineBasis:
 
     @cached_property
     def window_coefficients(self) -> np.ndarray:
-        """(Ns,) coefficients (0, 1, …, 1, 0) of the swing window w(τ): 0 with zero slope at a rest end,
-        rising to 1 in the middle spans (the narrowest such curve of this family; exact on its spans); 1 at a
-        free end (the swing goes on through it)."""
+        """(Ns,) coefficients (0, 1, …, 1, 0) of the swing window w(τ): 0 with zero slope at each end (a rest
+        end: one coefficient 0; a free end: its three control points 0 — the sole is on the floor there,
+        lifting off or touching down), rising to 1 in the middle spans (the narrowest such curve of this
+        family; exact on its spans)."""
         w = np.ones(self.n_coefficients)
-        if self.ends[0] == REST:
-            w[0] = 0.0
-        if self.ends[1] == REST:
-            w[-1] = 0.0
+        w[: 1 if self.ends[0] == REST else 3] = 0.0
+        w[self.n_coefficients - (1 if self.ends[1] == REST else 3) :] = 0.0
         return w
 
     def window(self, tau: np.ndarray) -> np.ndarray:

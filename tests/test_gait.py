@@ -1,0 +1,100 @@
+"""The continuous gait (issue 28): HOAP-3's shipped gait (examples/gait_hoap3, `python tools/build_gait.py`)
+re-proven from its files — every motion certified, every join of a walk exact — checked at 10⁴ instants,
+and walked in MuJoCo as one run from standing still to standing still; the mirror map against Pinocchio."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import safemotion as sm
+from reference import pinocchio_dynamics
+from safemotion.errors import InvalidInput
+from safemotion.library.gait import PARTS, gait_walk, load_gait
+from safemotion.robot.mirror import REFLECT, _soles, mirror
+from safemotion.trajectory.chain import check_chain
+from safemotion.trajectory.spline import SplineMotion
+
+FOLDER = Path(__file__).resolve().parent.parent / "examples" / "gait_hoap3"
+
+
+@pytest.fixture(scope="module")
+def gait(hoap3):
+    return load_gait(hoap3, FOLDER)
+
+
+@pytest.mark.parametrize("name", ["hoap3", "g1", "talos"])
+def test_the_mirror_map_mirrors_both_soles(name):
+    robot = sm.load_robot(name)
+    flip = mirror(robot)
+    q = np.random.default_rng(1).uniform(-0.4, 0.4, len(robot.leg_joints))
+    assert np.array_equal(flip(flip(q)), q)
+    a, b = _soles(robot, q), _soles(robot, flip(q))
+    for x, y in (("right", "left"), ("left", "right")):
+        assert np.allclose(REFLECT @ a[x].translation, b[y].translation, atol=1e-9)
+        assert np.allclose(REFLECT @ a[x].rotation @ REFLECT, b[y].rotation, atol=1e-9)
+
+
+def test_a_joint_without_its_twin_has_no_mirror(hoap3):
+    import dataclasses
+
+    lopsided = dataclasses.replace(hoap3, leg_joints=hoap3.leg_joints[:-1])  # l_ankle_roll left out
+    with pytest.raises(InvalidInput, match="'r_ankle_roll' has no twin on the other leg"):
+        mirror(lopsided)
+
+
+@pytest.mark.slow
+def test_the_shipped_gait_is_certified_from_its_files_and_joins_exactly(hoap3, gait):
+    walk = gait_walk(hoap3, gait, 2, named=True)
+    check_chain(walk)  # exact rationals
+    for name, motion in walk[:6]:  # each distinct motion (the rest repeat): certified, re-proven here
+        assert sm.certify(hoap3, motion).certified, name
+        assert motion.task["contact"] == "cone" or motion.task["phase"] == "double"
+    for name in PARTS:
+        assert json.loads((FOLDER / f"{name}.json").read_text())["certified"] is True
+    # from the files' portable splines (the mirrored ones from their own), floating point: one state
+    splines = [SplineMotion.from_dict(m.to_dict()).for_robot(hoap3) for _, m in walk]
+    for (na, a), (nb, _), sa, sb in zip(walk, walk[1:], splines, splines[1:]):
+        for d in range(3):
+            left, right = sa.evaluate([a.duration], d)[0], sb.evaluate([0.0], d)[0]
+            assert np.allclose(left, right, rtol=0, atol=1e-12), (na, nb, d)
+    speeds = [np.abs(m.trajectory.dq([0.0])).max() for _, m in walk[1:-1]]
+    assert min(speeds) > 0.01  # the robot never stops between the start and the stop
+
+
+@pytest.mark.slow
+def test_every_gait_motion_meets_its_limits_at_dense_instants(hoap3, gait):
+    """q and q̇ at 10⁴ instants of every motion; torques at 10³ instants of the swing by Pinocchio's RNEA (a
+    transfer's torques by the planner's own closed-chain split, `motion_values`)."""
+    from safemotion.model.evaluate import motion_values
+
+    limits = {k: hoap3.limit_array(k) for k in ("q_min", "q_max", "dq_max", "tau_max")}
+    for name, motion in gait_walk(hoap3, gait, 1, named=True)[:6]:
+        t = np.linspace(0.0, motion.duration, 10_000)
+        q, dq, ddq = (motion.trajectory.evaluate(t, d) for d in range(3))
+        assert np.all(q >= limits["q_min"]) and np.all(q <= limits["q_max"]), name
+        assert np.all(np.abs(dq) <= limits["dq_max"]), name
+        if motion.task.get("phase") == "double":
+            tau = motion_values(hoap3, motion, t)["tau"]
+            assert np.all(np.abs(tau) <= limits["tau_max"]), name
+        else:
+            for k in range(0, t.size, 10):
+                tau, _ = pinocchio_dynamics(hoap3, motion.support, q[k], dq[k], ddq[k])
+                assert np.all(np.abs(tau) <= limits["tau_max"]), name
+
+
+@pytest.mark.slow
+def test_the_gait_walks_in_physics_without_stopping(hoap3, gait):
+    """Standing still → 6 steps without stopping → standing still, as one MuJoCo run: no fall, every sole's
+    slip ≤ 1 mm while loaded and its yaw ≤ 0.5° (world frame), every landing within 1 cm and 3° of its planned
+    world pose, torque demand ≤ 1 × the limits, no saturation."""
+    from safemotion.simulate.replay import Replay
+
+    sim = Replay(hoap3).run(gait_walk(hoap3, gait, 3), hold_s=1.0)
+    assert not sim.fell and sim.saturated_fraction == 0.0 and sim.torque_ratio_max <= 1.0
+    assert sim.loaded_slip_max_mm <= 1.0 and sim.loaded_yaw_max_deg <= 0.5
+    assert len(sim.landings) == 6
+    assert all(x["error_mm"] <= 10.0 and x["yaw_error_deg"] <= 3.0 for x in sim.landings)
