@@ -15,7 +15,7 @@ from safemotion.certify.constraints import (
     sole_corners,
 )
 from safemotion.errors import InvalidInput
-from safemotion.model.quantities import build_model
+from safemotion.model.quantities import SymbolicModel, build_model
 from safemotion.robot.load import Robot, check_foot
 from safemotion.robot.proportions import proportions
 from safemotion.tasks.task import Condition, Task, at_least, equal
@@ -37,10 +37,10 @@ def swing_corner_heights(robot: Robot, swing: str):
     return lambda values: ca.vertcat(*[corner_height(values, cx, cy) for cx, cy in corners])
 
 
-def static_values(robot: Robot, support: str, posture) -> dict:
+def static_values(robot: Robot, support: str, posture, model: SymbolicModel | None = None) -> dict:
     """Every quantity (QUANTITIES' names) of `robot` standing still on `support` in `posture` (rad, leg_joints
-    order; None: the zero posture)."""
-    model = build_model(robot, support)
+    order; None: the zero posture); `model`: `build_model(robot, support)` if already at hand."""
+    model = build_model(robot, support) if model is None else model
     n = len(robot.leg_joints)
     q = np.zeros(n) if posture is None else np.asarray(posture, float)
     return {

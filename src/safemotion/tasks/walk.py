@@ -11,6 +11,7 @@ import numpy as np
 
 from safemotion.certify.constraints import DEFAULT_SAFETY, TASK_KINDS, TRANSFER_KINDS, Safety, contact_kinds
 from safemotion.model.double_support import ramp_coefficients
+from safemotion.model.quantities import build_model
 from safemotion.model.rnea import rnea
 from safemotion.robot.load import Robot
 from safemotion.robot.proportions import proportions
@@ -59,15 +60,21 @@ def pelvis_steady(
     )
 
 
-def touchdown_approach(robot: Robot, step: Step, end: np.ndarray) -> tuple[Condition, ...]:
+def touchdown_approach(
+    robot: Robot, step: Step, end: np.ndarray, workspace: Workspace | None = None
+) -> tuple[Condition, ...]:
     """At τ = 0.9 and 0.95 of the swing of `step` ending in posture `end` (rad): every swing-sole corner at
     least `robot.touchdown_slope` × the sole origin's horizontal distance (m) to where it lands above the
     floor, so the foot comes down steeply instead of skimming the floor into place (none for a robot
-    without a slope). The distance is smoothed by 0.1 mm at zero: √(d² + 10⁻⁸) − 10⁻⁴."""
+    without a slope). The distance is smoothed by 0.1 mm at zero: √(d² + 10⁻⁸) − 10⁻⁴. The symbolic model
+    that places the landing is kept in `workspace` (0.09 s a swing task to build)."""
     slope = robot.touchdown_slope
     if slope is None:
         return ()
-    land = ca.DM(static_values(robot, step.support, end)["swing_position"][:2])
+    model = Workspace.of(robot, workspace).cached(
+        ("walk.model", step.support), lambda: build_model(robot, step.support)
+    )
+    land = ca.DM(static_values(robot, step.support, end, model)["swing_position"][:2])
     heights = swing_corner_heights(robot, step.swing)
 
     def clearance(values):
@@ -110,7 +117,7 @@ def swing_task(
             at_least("clearance_three_quarters", 0.75, heights, [clearance / 2] * 4),
         )
         + pelvis_steady(robot, step.support, (start, end), ws)
-        + touchdown_approach(robot, step, end)
+        + touchdown_approach(robot, step, end, ws)
     )
     return Task(
         name="swing",
