@@ -136,23 +136,7 @@ class Motion:
         joints = d["joints"]
         if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
             raise InvalidInput(f"motion file: 'joints' must be a list of joint names, got {joints!r}")
-        par = d["parametrisation"]
-        if not isinstance(par, dict) or "coefficients" not in par:
-            raise InvalidInput("motion file: 'parametrisation' must be an object with 'coefficients' (rad)")
-        coefficients = numbers(par["coefficients"], "parametrisation.coefficients", ndim=2)
-        duration = numbers(d["duration"], "duration", ndim=0)
-        ends = par.get("ends", list(AT_REST))  # files before issue 28: at rest at both ends
-        try:
-            ends = check_ends(ends)
-        except InvalidInput as exc:
-            raise InvalidInput(f"motion file: parametrisation.{exc}") from None
-        traj = JointTrajectory(coefficients, float(duration), ends)
-        if traj.duration != float(duration):
-            raise InvalidInput(
-                f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
-                f"writes (its knots j·T/{traj.basis.n_spans} must be exact doubles; nearest "
-                f"{traj.duration!r} s): the file was not written by safemotion or was edited"
-            )
+        traj = _trajectory_of(d)
         fixed = d.get("fixed_joints") or {}
         if not isinstance(fixed, dict) or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
@@ -193,6 +177,28 @@ class Motion:
     @staticmethod
     def load(path: str | Path) -> "Motion":
         return Motion.from_dict(read_document(path, "motion"))
+
+
+def _trajectory_of(d: dict) -> JointTrajectory:
+    """The `JointTrajectory` of a motion document's `parametrisation` and `duration`, checked."""
+    par = d["parametrisation"]
+    if not isinstance(par, dict) or "coefficients" not in par:
+        raise InvalidInput("motion file: 'parametrisation' must be an object with 'coefficients' (rad)")
+    coefficients = numbers(par["coefficients"], "parametrisation.coefficients", ndim=2)
+    duration = numbers(d["duration"], "duration", ndim=0)
+    ends = par.get("ends", list(AT_REST))  # files before issue 28: at rest at both ends
+    try:
+        ends = check_ends(ends)
+    except InvalidInput as exc:
+        raise InvalidInput(f"motion file: parametrisation.{exc}") from None
+    traj = JointTrajectory(coefficients, float(duration), ends)
+    if traj.duration != float(duration):
+        raise InvalidInput(
+            f"motion file: duration {float(duration)!r} s is not a duration this parametrisation "
+            f"writes (its knots j·T/{traj.basis.n_spans} must be exact doubles; nearest "
+            f"{traj.duration!r} s): the file was not written by safemotion or was edited"
+        )
+    return traj
 
 
 KINDS = {
