@@ -98,3 +98,16 @@ def test_the_gait_walks_in_physics_without_stopping(hoap3, gait):
     assert sim.loaded_slip_max_mm <= 1.0 and sim.loaded_yaw_max_deg <= 0.5
     assert len(sim.landings) == 6
     assert all(x["error_mm"] <= 10.0 and x["yaw_error_deg"] <= 3.0 for x in sim.landings)
+
+
+def test_a_transfer_s_energy_is_that_of_its_double_support(hoap3, gait):
+    """`electric_energy` of a transfer integrates its closed-chain torques (it used the single-support
+    model: a silently wrong number), checked against the trapezoid rule on 2·10⁴ instants."""
+    from safemotion.model.evaluate import electric_energy, motion_values
+
+    for name in ("swing", "transfer"):
+        motion = gait[name]
+        t = np.linspace(0.0, motion.duration, 20_001)
+        v = motion_values(hoap3, motion, t)
+        power = (hoap3.motor_coefficient * v["tau"] ** 2 + v["tau"] * v["dq"]).sum(axis=1)
+        assert electric_energy(hoap3, motion) == pytest.approx(float(np.trapezoid(power, t)), rel=1e-4), name

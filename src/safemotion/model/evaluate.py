@@ -105,10 +105,18 @@ class Evaluator:
 
 
 def electric_energy(robot: Robot, motion: Motion, evaluator: Evaluator | None = None) -> float:
-    """Electric energy of `motion` (J): ∫₀ᵀ Σ_i (k Γ_i² + Γ_i q̇_i) dt, Gauss–Legendre on each knot span."""
-    evaluator = evaluator or Evaluator.build(robot, motion.support, native=False)
+    """Electric energy of `motion` (J): ∫₀ᵀ Σ_i (k Γ_i² + Γ_i q̇_i) dt, Gauss–Legendre on each knot span, by
+    the planner's model of it (a transfer: its double support's torques; `evaluator` must be that model's)."""
+    from safemotion.model.double_support import model_for
+
     motion = motion.for_robot(robot)
-    f = evaluator.model.energy_function(motion.trajectory.coefficients.shape[1], ends=motion.trajectory.ends)
+    n_coefficients = motion.trajectory.coefficients.shape[1]
+    model = (
+        evaluator.model
+        if evaluator is not None
+        else model_for(robot, motion.support, n_coefficients, motion.task)
+    )
+    f = model.energy_function(n_coefficients, ends=motion.trajectory.ends)
     return float(f(motion.parameters))
 
 
