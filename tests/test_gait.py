@@ -65,10 +65,29 @@ def test_the_shipped_gait_is_certified_from_its_files_and_joins_exactly(hoap3, g
     assert min(speeds) > 0.01  # the robot never stops between the start and the stop
 
 
+def _rnea_both_feet(robot, departing: str, values: dict, k: int, q, dq, ddq):
+    """(floating-base residual, leg torques) of Pinocchio's RNEA at a transfer's sample k, both soles'
+    wrenches (the model's split, each in its sole frame) applied as external forces."""
+    import pinocchio as pin
+
+    from reference import floating_state
+
+    arriving = "left" if departing == "right" else "right"
+    pm, data, qf, vf, af, _, idx = floating_state(robot, departing, q, dq, ddq)
+    fext = [pin.Force.Zero() for _ in range(pm.njoints)]
+    for foot, key in ((departing, "wrench_departing"), (arriving, "wrench_arriving")):
+        frame = pm.frames[pm.getFrameId(robot.sole_frame(foot))]
+        w = values[key][k]
+        fext[frame.parentJoint] += frame.placement.act(pin.Force(w[:3], w[3:]))
+    tau_full = pin.rnea(pm, data, qf, vf, af, fext)
+    return tau_full[:6], np.array([tau_full[idx[n][1]] for n in robot.leg_joints])
+
+
 @pytest.mark.slow
 def test_every_gait_motion_meets_its_limits_at_dense_instants(hoap3, gait):
-    """q and q̇ at 10⁴ instants of every motion; torques at 10³ instants of the swing by Pinocchio's RNEA (a
-    transfer's torques by the planner's own closed-chain split, `motion_values`)."""
+    """q and q̇ at 10⁴ instants of every motion; torques at 10³ instants by Pinocchio's RNEA (a transfer's
+    with both feet's wrenches as its closed-chain split gives them, which must leave the floating base in
+    balance)."""
     from safemotion.model.evaluate import motion_values
 
     limits = {k: hoap3.limit_array(k) for k in ("q_min", "q_max", "dq_max", "tau_max")}
@@ -78,8 +97,12 @@ def test_every_gait_motion_meets_its_limits_at_dense_instants(hoap3, gait):
         assert np.all(q >= limits["q_min"]) and np.all(q <= limits["q_max"]), name
         assert np.all(np.abs(dq) <= limits["dq_max"]), name
         if motion.task.get("phase") == "double":
-            tau = motion_values(hoap3, motion, t)["tau"]
-            assert np.all(np.abs(tau) <= limits["tau_max"]), name
+            v = motion_values(hoap3, motion, t[::10])
+            for k in range(v["tau"].shape[0]):  # Pinocchio's RNEA with both feet's wrenches (the split's)
+                base, tau = _rnea_both_feet(hoap3, motion.support, v, k, q[10 * k], dq[10 * k], ddq[10 * k])
+                assert np.abs(base).max() <= 1e-9 * max(1.0, np.abs(tau).max()), name  # the feet carry all
+                assert np.allclose(tau, v["tau"][k], atol=1e-9 * max(1.0, np.abs(tau).max())), name
+                assert np.all(np.abs(tau) <= limits["tau_max"]), name
         else:
             for k in range(0, t.size, 10):
                 tau, _ = pinocchio_dynamics(hoap3, motion.support, q[k], dq[k], ddq[k])
