@@ -68,6 +68,31 @@ def test_standing_still_for_5_s_does_not_move(hoap3, replay):
     assert sim.support_slip_max_mm < 0.05 and sim.base_drop_max_mm < 0.5 and sim.tracking_error_max_deg < 0.1
 
 
+def test_a_push_on_the_pelvis_moves_the_robot_by_its_impulse(hoap3, replay):
+    """A 1 N·s push forward for 10 ms on a robot standing on one foot: the pelvis first moves forward at
+    about impulse / mass (its legs resist: at most that), a 0 N·s push changes nothing; bad pushes refused."""
+    from safemotion.errors import InvalidInput
+    from safemotion.simulate.replay import Push
+
+    motion = rest_motion(hoap3, "right", 0.5, posture=hoap3.posture("lean_right"))
+    still = replay.run(motion, hold_s=0.0, record_every=10)
+    pushed = replay.run(motion, hold_s=0.0, record_every=10, push=Push(0.1, 1.0, 0.0))
+    none = replay.run(motion, hold_s=0.0, push=Push(0.1, 0.0))
+    assert none.to_dict()["trajectory"] == still.to_dict()["trajectory"]
+    t = np.asarray(pushed.to_dict()["trajectory"]["t"])
+    x = [np.asarray(s.to_dict()["trajectory"]["base_pose"])[:, 0] for s in (still, pushed)]
+    k0, k1 = np.searchsorted(t, 0.1), np.searchsorted(t, 0.12)  # 10 ms after the push ends
+    speed = (x[1][k1] - x[0][k1] - (x[1][k0] - x[0][k0])) / (t[k1] - t[k0])
+    assert 0.2 * 1.0 / hoap3.mass < speed <= 1.1 * 1.0 / hoap3.mass
+    for bad in (
+        dict(at_s=-1.0, impulse_ns=1.0),
+        dict(at_s=0.0, impulse_ns=-1.0),
+        dict(at_s=0.0, impulse_ns=float("nan")),
+    ):
+        with pytest.raises(InvalidInput, match="push"):
+            Push(**bad)
+
+
 @pytest.fixture(scope="module")
 def demo_step(hoap3):
     return methods.exchange(Problem.build(hoap3, step_task(hoap3))).motion

@@ -284,6 +284,31 @@ class Stitched:
             yield rest
 
 
+@dataclass(frozen=True)
+class Push:
+    """A push on the pelvis (the free base, at its origin): `impulse_ns` N·s spread evenly over `duration_s`
+    from `at_s` s of the replay, horizontal, `direction_deg` from the world x axis (the first support sole's
+    frame)."""
+
+    at_s: float
+    impulse_ns: float
+    direction_deg: float = 0.0
+    duration_s: float = 0.01
+
+    def __post_init__(self):
+        for name in ("at_s", "impulse_ns", "direction_deg", "duration_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InvalidInput(f"push {name} must be a finite number, got {v!r}")
+        if self.at_s < 0 or self.impulse_ns < 0 or self.duration_s <= 0:
+            raise InvalidInput(f"a push needs at_s ≥ 0, impulse_ns ≥ 0 and duration_s > 0, got {self}")
+
+    def force(self) -> np.ndarray:
+        """The force (N, world) while it acts."""
+        a = math.radians(self.direction_deg)
+        return self.impulse_ns / self.duration_s * np.array([math.cos(a), math.sin(a), 0.0])
+
+
 class Replay:
     """A MuJoCo model of `robot` (built once) that replays motions; the evaluators of the planned motions
     are kept in `workspace` (default: the replay's own)."""
@@ -357,13 +382,18 @@ class Replay:
         return np.array(_combined_cop(self.sole_forces(data)))
 
     def run(
-        self, motion, controller: Controller = Controller(), hold_s: float = 1.0, record_every: int = 10
+        self,
+        motion,
+        controller: Controller = Controller(),
+        hold_s: float = 1.0,
+        record_every: int = 10,
+        push: Push | None = None,
     ) -> Simulation:
         """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
         its steps; see `Stitched`) — then hold the last posture for `hold_s` seconds (static feed-forward:
         the plan's torques at rest at its end), recording every `record_every` physics steps; the gains
         `controller` leaves None are the robot's (`scaled_gains`). World: the first motion's support sole
-        frame at t = 0."""
+        frame at t = 0. `push`: a disturbance on the pelvis (`Push`), none by default."""
         start = time.perf_counter()
         controller = controller.for_robot(self.robot, self.workspace)
         dt = self.options.timestep_s
@@ -379,6 +409,11 @@ class Replay:
             data.ctrl,
         )
         self._servo(controller)
+        pushed = (
+            (int(round(push.at_s / dt)), int(round((push.at_s + push.duration_s) / dt)), push.force())
+            if push
+            else (-1, -1, None)
+        )
         q, dq, command = (
             np.empty(len(self.qpos)),
             np.empty(len(self.qvel)),
@@ -391,6 +426,10 @@ class Replay:
             law.command(q_ref, dq_ref, ff, out=command)
             ctrl[self.actuators] = command
             recorder.observe(k, data, q_ref, q, worst, clipped)
+            if k == pushed[0]:
+                data.xfrc_applied[self.base_body, :3] = pushed[2]
+            elif k == pushed[1]:
+                data.xfrc_applied[self.base_body, :3] = 0.0
             mujoco.mj_step(model, data)
         return self._summary(recorder, controller, hold_s, start)
 
