@@ -37,10 +37,12 @@ def build_gait(
     knot_spacing: float = KNOT_SPACING_S,
     spans: dict[str, int] | None = None,
     progress: Callable[[str], None] = lambda _: None,
+    length: float | None = None,
 ) -> dict[str, Motion]:
     """Plan the gait's four motions (module docstring) and write them into `folder`; every one certified and
     the chain start, swing, transfer, mirrored swing, mirrored transfer, swing, stop joined exactly, else
-    SafeMotionError and nothing written."""
+    SafeMotionError and nothing written. `length` (m): the swing sole goes from `length` behind the support
+    sole to `length` ahead (None: the thesis step's, scaled to the robot)."""
     spans = {**SPANS, **(spans or {})}
     motions: dict[str, Motion] = {}
 
@@ -51,7 +53,7 @@ def build_gait(
         if not motions[name].certified:
             raise SafeMotionError(f"the gait's {name} is not certified: nothing written")
 
-    plan("swing", gait_swing_task(robot, spans["swing"] * knot_spacing, spans["swing"]))
+    plan("swing", gait_swing_task(robot, spans["swing"] * knot_spacing, spans["swing"], length=length))
     swing = motions["swing"]
     plan("transfer", gait_transfer_task(robot, swing, spans["transfer"] * knot_spacing, spans["transfer"]))
     plan("start", gait_start_task(robot, swing, spans["start"] * knot_spacing, spans["start"]))
