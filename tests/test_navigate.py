@@ -7,6 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from safemotion.cli import default_library_path, main
@@ -464,3 +466,69 @@ def test_multi_heuristic_search_keeps_its_bound_and_its_plans_check(steps):
     plan = mha_star(steps, wall)
     check_plan(steps, wall, plan)
     assert max(abs(p[1]) for p in plan.poses) > 0.3  # around the row, not through its 4 cm gaps
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_nearest_clear_point_is_clear_and_nearest(seed):
+    """Against a grid: the point returned lies in no rectangle's interior and no clear grid point (1.5 mm
+    spacing) is nearer."""
+    rng = np.random.default_rng(seed)
+    rects = random_rects(rng, int(rng.integers(1, 6)), spread=0.15)
+    p = rng.uniform(-0.15, 0.15, 2)
+    q = C.nearest_clear_point(p, rects)
+    assert not C.inside(q, rects, 1e-9)[0]
+    assert C.inside(p, rects)[0] or np.array_equal(q, p)
+    g = np.stack(np.meshgrid(*[np.linspace(-0.6, 0.6, 801)] * 2), -1).reshape(-1, 2)
+    g = g[~C.inside(g, rects)]
+    assert math.hypot(*(q - p)) <= np.hypot(*(g - p).T).min() + 1e-12
+
+
+def _through(path):
+    return scene_from_dict(
+        {
+            **json.loads(open("examples/scene_follow_obstacle.json").read()),
+            "target": {"path": path, "tolerance_m": 0.05},
+        }
+    )
+
+
+def test_following_a_target_that_crosses_stops_in_or_outruns_an_obstacle(steps):
+    """The target crosses the obstacle (the robot waits at the nearest clear place and goes on), stops
+    inside it (the robot stays at that place: `held`), or runs at 0.3 m/s, faster than the robot walks;
+    every step checked independently (footprints and swept footprints clear, with shapely)."""
+    from safemotion.navigate.follow import Aim, follow
+    from safemotion.navigate.scene import load_scene
+
+    crossing = load_scene("examples/scene_follow_obstacle.json")
+    assert C.inside(crossing.target.at(20.0), crossing.inflated)[0]  # it passes through the obstacle
+    cases = {
+        "crossing": crossing,
+        "stops inside": _through([[0.0, 0.2, 0.5], [20.0, 0.8, 0.3]]),
+        "faster": _through([[0.0, 0.2, 0.5], [4.0, 1.4, 0.1]]),
+    }
+    for label, sc in cases.items():
+        run = follow(steps, sc)
+        final = run.targets[-1]
+        check_plan(steps, replace(sc, goal=tuple(final), target=None, tolerance_m=math.inf), run.plan)
+        feet = [run.plan.poses[-1][:2], run.plan.poses[-2][:2]]
+        if label == "stops inside":
+            aim = Aim(steps, sc)
+            place = aim.goal(final)
+            assert run.held and not run.reached and "nearest clear place" in run.reason
+            assert not C.inside(place, aim.clear, 1e-9)[0]
+            assert min(math.hypot(*(f - place)) for f in feet) <= sc.tolerance_m + aim.standoff_m
+        else:
+            assert run.reached and not run.held, (label, run.reason)
+            assert min(math.hypot(*(f - final)) for f in feet) <= sc.tolerance_m
+
+
+def test_follow_command_holds_at_the_nearest_clear_place(tmp_path, capsys):
+    scene = tmp_path / "scene.json"
+    d = json.loads(open("examples/scene_follow_obstacle.json").read())
+    d["target"]["path"] = [[0.0, 0.2, 0.5], [20.0, 0.8, 0.3]]  # it stops inside the obstacle
+    scene.write_text(json.dumps(d))
+    assert main(["follow", str(scene), "-o", str(tmp_path / "out"), "--no-report"]) == 0
+    assert "nearest clear place" in capsys.readouterr().out
+    written = assert_valid(tmp_path / "out" / "footsteps.json", "footsteps")
+    assert "nearest clear place" in written["outcome"]

@@ -157,8 +157,8 @@ def run_follow(args: argparse.Namespace) -> int:
     run = follow_target(w.steps, w.scene, plain=args.plain, max_steps=args.max_steps)
     d = np.array(run.decisions_s or [0.0]) * 1000
     print(
-        f"following  target reached in {len(run.plan.moves)} steps (the short-horizon search took over "
-        f"{run.fallbacks} times; {run.waits} steps in place while it ran)"
+        f"following  {'target reached' if run.reached else run.reason} after {len(run.plan.moves)} steps "
+        f"(the short-horizon search took over {run.fallbacks} times; {run.waits} steps in place while it ran)"
     )
     print(f"decisions  median {np.median(d):.2f} ms, max {d.max():.2f} ms")
     return _write(
@@ -169,6 +169,7 @@ def run_follow(args: argparse.Namespace) -> int:
             "targets": [[float(v) for v in t] for t in run.targets],
             "fallbacks": run.fallbacks,
             "steps_in_place": run.waits,
+            "outcome": run.reason,
             "decision_ms": {"median": float(np.median(d)), "max": float(d.max())},
         },
     )

@@ -100,3 +100,59 @@ def collides(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if i.size:
         out[i, j] = _share_a_point(a[i], b[j])
     return out
+
+
+
+def inside(points: np.ndarray, rects: np.ndarray, shrink_m: float = 0.0) -> np.ndarray:
+    """(N,) bool: whether each point (N, 2) (m, world) lies in (or on) any of the rectangles, each shrunk by
+    `shrink_m` on every side first (a small positive value: strictly inside)."""
+    p = np.asarray(points, float).reshape(-1, 2)
+    r = np.asarray(rects, float).reshape(-1, 5)
+    if not len(r):
+        return np.zeros(len(p), bool)
+    d = p[:, None, :] - r[None, :, :2]
+    c, s = np.cos(r[:, 2]), np.sin(r[:, 2])
+    u, v = d[..., 0] * c + d[..., 1] * s, -d[..., 0] * s + d[..., 1] * c  # in each rectangle's axes
+    return np.any((np.abs(u) <= r[:, 3] - shrink_m) & (np.abs(v) <= r[:, 4] - shrink_m), axis=1)
+
+
+def _edges(rects: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(4K, 2) starts and (4K, 2) vectors of the rectangles' edges."""
+    c = corners(rects)
+    return c.reshape(-1, 2), (np.roll(c, -1, axis=1) - c).reshape(-1, 2)
+
+
+def _crossings(a: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """(M, 2) points where two of the edges (starts `a`, vectors `e`) cross."""
+    den = e[:, None, 0] * e[None, :, 1] - e[:, None, 1] * e[None, :, 0]
+    d = a[None, :, :] - a[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (d[..., 0] * e[None, :, 1] - d[..., 1] * e[None, :, 0]) / den
+        s2 = (d[..., 0] * e[:, None, 1] - d[..., 1] * e[:, None, 0]) / den
+    ok = np.isfinite(s) & (s >= 0) & (s <= 1) & (s2 >= 0) & (s2 <= 1)
+    i, _ = np.nonzero(ok)
+    return a[i] + s[ok][:, None] * e[i]
+
+
+def nearest_clear_point(point, rects: np.ndarray) -> np.ndarray:
+    """The point (2,) m nearest `point` that lies in the interior of none of `rects` (`point` itself when
+    it is clear; else a point on the boundary of their union).
+
+    That point lies on an edge, at the foot of the perpendicular from `point`, or where two edges cross;
+    the candidates are tested and the nearest clear one kept (crossings only among the rectangles that come
+    nearer than the best foot)."""
+    eps = 1e-9
+    p = np.asarray(point, float)
+    r = np.asarray(rects, float).reshape(-1, 5)
+    if not inside(p, r, eps)[0]:
+        return p
+    a, e = _edges(r)
+    t = np.clip(np.einsum("ij,ij->i", p - a, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+    feet = a + t[:, None] * e
+    feet = feet[~inside(feet, r, eps)]
+    best = np.min(np.hypot(*(feet - p).T)) if len(feet) else np.inf
+    near = np.hypot(*(r[:, :2] - p).T) - np.hypot(r[:, 3], r[:, 4]) <= best
+    crossings = _crossings(*_edges(r[near]))
+    crossings = crossings[~inside(crossings, r, eps)]
+    candidates = np.concatenate([feet, crossings])
+    return candidates[np.argmin(np.hypot(*(candidates - p).T))]

@@ -11,10 +11,13 @@ progress towards the target.
 The thesis's rule never checks the step it picks; in a cluttered scene it walks into obstacles (its
 Fig. 6.13). Here every chosen step is checked (landing and certified swept footprints): with
 `fallback=False` a colliding choice ends the run with the reason; with `fallback=True` (the default) a
-choice is also refused when no LOOK_AHEAD valid steps in a row could follow it (a pocket: the library has no
-backward step), and then a weighted A* towards the target (FALLBACK_WEIGHT, FALLBACK_EXPANSIONS) supplies
-the next steps — all of its plan (re-planned if the target moves away from the goal it was made for), each
-re-checked — before the directional rule resumes.
+choice is also refused when it leads into a pocket (fewer than OPEN_STATES states reachable from it: the
+library has no backward step), and then a weighted A* towards the target (FALLBACK_WEIGHT,
+FALLBACK_EXPANSIONS) supplies the next steps — all of its plan (re-planned if the target moves away from
+the goal it was made for), each re-checked, none leading into a pocket — before the directional rule
+resumes. While the target is inside an obstacle the robot heads for the nearest clear place (`Aim`), holds
+there (stepping in place) and goes on when the target comes out; a target that stops inside one ends the
+walk there.
 
 Every decision stays within DECISION_BUDGET_S: a search not finished in what is left of it goes on at
 the next decisions while the robot steps in place (a step to feet side by side that does not advance,
@@ -33,7 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from safemotion.errors import InvalidInput
-from safemotion.navigate.collision import corners
+from safemotion.navigate.collision import corners, inflate, inside, nearest_clear_point
 from safemotion.navigate.footsteps import (
     AStar,
     Move,
@@ -58,8 +61,8 @@ MIN_SLICE_EXPANSIONS = (
 )
 FALLBACK_WEIGHT = 3.0  # weighted A*: a sequence within 3 × the cheapest, found in ~1/10 of the expansions
 COMMIT_STEPS = 6  # steps of a short-horizon plan taken before the directional rule resumes
-LOOK_AHEAD = 3  # a directional step is taken only if this many valid steps in a row can follow it (1 and 2
-#   walked a one-obstacle scene into a pocket, tests/test_navigate.py)
+OPEN_STATES = 16  # a step is taken only if this many states can be reached after it (`_escapes`): pockets
+#   by an obstacle reach 6–12 (3 valid steps in a row, the check before, were fooled by stepping in place)
 
 
 @dataclass
@@ -71,6 +74,7 @@ class Following:
     fallbacks: int = 0  # times the short-horizon search took over
     waits: int = 0  # steps in place taken while a search went on
     decisions_s: list = field(default_factory=list)  # wall time of each step's decision (read, choose, check)
+    held: bool = False  # the target stopped inside an obstacle: the robot stands at the nearest clear place
 
 
 def robot_frame(steps: StepSet, pose: np.ndarray, name: str) -> np.ndarray:
@@ -170,7 +174,7 @@ class Decider:
         move = _choose(steps, pose, name, psi, target)[0]
         ok = valid_moves(steps, obstacles, pose, name)[steps.moves[name].index(move)]
         if ok and self.fallback:  # not a dead end
-            ok = _escapes(steps, obstacles, compose(pose, move.placement), move.end, LOOK_AHEAD)
+            ok = _escapes(steps, obstacles, compose(pose, move.placement), move.end)
         if ok:
             return move
         if not self.fallback:
@@ -182,6 +186,21 @@ class Decider:
         if move is None:
             return self._stop(f"step {taken + 1}: no valid step (the short-horizon search found none)")
         return move
+
+    def hold(self, pose: np.ndarray, name: str, goal: np.ndarray) -> Move | None:
+        """A step that keeps the robot where it is (in place if it can, else the valid step out of any
+        pocket that lands nearest `goal`), or None; the plans made for elsewhere are dropped."""
+        self.pending, self.queued = None, []
+        steps, obstacles = self.steps, self.obstacles
+        move = _wait_move(steps, obstacles, pose, name)
+        if move is not None:
+            return move
+        ranked = []
+        for m, fine in zip(steps.moves.get(name, []), valid_moves(steps, obstacles, pose, name)):
+            landing = compose(pose, m.placement)
+            if fine and _escapes(steps, obstacles, landing, m.end):
+                ranked.append((math.hypot(*(goal - landing[:2])), m.name, m))
+        return min(ranked)[-1] if ranked else None
 
     def _take(self, decision: tuple) -> Move | None:
         """The move of a search's decision (`_search`, `_continue`), its search state kept."""
@@ -198,34 +217,43 @@ def follow(
     steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = DEFAULT_MAX_STEPS
 ) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
-    rule (module docstring) until a sole origin is within its tolerance, or stop with the reason."""
+    rule (module docstring) until a sole origin is within its tolerance, or stop with the reason. While the
+    target is inside an obstacle (inflated by the margin) the robot heads for the nearest place a sole can
+    stand at any yaw (`Aim`), steps in place there, and goes on when the target comes out; a target that
+    stops inside one ends the walk there (`held`)."""
     if scene.target is None and scene.goal is None:
         raise InvalidInput("following needs a scene with a 'target' path or a 'goal'")
     t0 = time.perf_counter()
-    at = (
-        (lambda t: scene.target.at(t))
-        if scene.target is not None
-        else (lambda t: np.asarray(scene.goal, float))
-    )
+    aim = Aim(steps, scene)
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
     pose, name = start_state(steps, scene)
     if fallback:
         steps.cost_to_go(scene.tolerance_m)  # the search's table, loaded once before the first decision
     decider = Decider(steps, scene, obstacles, fallback)
     moves, poses, targets, t, cost = [], [pose], [], 0.0, 0.0
-    reason, reached = f"no target within {max_steps} steps", False
+    reason, reached, held = f"no target within {max_steps} steps", False, False
     decisions = []
     for _ in range(max_steps + 1):
         tick = time.perf_counter()
-        target = at(t)
+        target = aim.target(t)
         targets.append(target)
-        other = compose(pose, invert(placement(steps.robot, posture(name), steps.workspace)))
-        if min(math.hypot(*(target - pose[:2])), math.hypot(*(target - other[:2]))) <= scene.tolerance_m:
+        goal = aim.goal(target)
+        off = _distance(steps, pose, name, goal)
+        if off <= scene.tolerance_m and goal is target:
             reached, reason = True, "target reached"
+            break
+        # the target is inside an obstacle: near enough its stand-in, the robot holds (no need to chase it)
+        near = goal is not target and off <= scene.tolerance_m + aim.standoff_m
+        if near and aim.still(t):
+            held = True
+            reason = f"the target stopped inside an obstacle: standing at the nearest clear place {_xy(goal)}"
             break
         if len(moves) == max_steps:
             break
-        move = decider.next_move(pose, name, target, tick, len(moves))
+        move = decider.hold(pose, name, goal) if near else None
+        move = move or decider.next_move(pose, name, goal, tick, len(moves))
+        if move is None and not aim.still(t):  # nowhere to go from here for now: wait for the target
+            move = decider.hold(pose, name, goal)
         if move is None:
             reason = decider.reason
             break
@@ -236,20 +264,60 @@ def follow(
         decisions.append(time.perf_counter() - tick)
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
-    return Following(plan, reached, reason, targets, decider.fallbacks, decider.waits, decisions)
+    return Following(plan, reached, reason, targets, decider.fallbacks, decider.waits, decisions, held)
 
 
-def _escapes(steps: StepSet, obstacles: Obstacles, pose, name, depth: int) -> bool:
-    """Whether `depth` valid moves in a row can follow standing at (pose, name) (the library has no backward
-    step: a pocket is only seen from inside)."""
-    if depth == 0:
-        return True
-    if name not in steps.moves:
-        return False
-    return any(
-        fine and _escapes(steps, obstacles, compose(pose, move.placement), move.end, depth - 1)
-        for move, fine in zip(steps.moves[name], valid_moves(steps, obstacles, pose, name))
-    )
+class Aim:
+    """Where the follower heads: the target (re-read at the walking time), or, while it is inside an
+    obstacle inflated by the margin, the nearest point at least a sole's circumscribed radius (about its
+    origin, the larger foot's) from every inflated obstacle — a sole standing there at any yaw is clear."""
+
+    def __init__(self, steps: StepSet, scene: Scene):
+        self.scene = scene
+        radius = max(math.hypot(abs(cx) + hl, abs(cy) + hw) for cx, cy, hl, hw in steps.soles.values())
+        self.rects = scene.inflated
+        self.clear = inflate(self.rects, radius)
+        self.standoff_m = 0.5 * min(steps.local_reach.values())  # within this of the clear place, hold
+
+    def target(self, t: float) -> np.ndarray:
+        sc = self.scene
+        return sc.target.at(t) if sc.target is not None else np.asarray(sc.goal, float)
+
+    def still(self, t: float) -> bool:
+        """Whether the target has stopped for good at walking time `t` (s)."""
+        return self.scene.target is None or t >= self.scene.target.times[-1]
+
+    def goal(self, target: np.ndarray) -> np.ndarray:
+        """`target` itself when it is clear, else the nearest clear place (a new array)."""
+        if not len(self.rects) or not inside(target, self.rects)[0]:
+            return target
+        return nearest_clear_point(target, self.clear)
+
+
+def _distance(steps: StepSet, pose, name: str, point) -> float:
+    """m from `point` to the nearer of the two sole origins (the loaded one at `pose`, posture `name`)."""
+    other = compose(pose, invert(placement(steps.robot, posture(name), steps.workspace)))
+    return min(math.hypot(*(point - pose[:2])), math.hypot(*(point - other[:2])))
+
+
+def _xy(point) -> str:
+    return f"({point[0]:.3f}, {point[1]:.3f}) m"
+
+
+def _escapes(steps: StepSet, obstacles: Obstacles, pose, name) -> bool:
+    """Whether standing at (pose, posture `name`) is not a pocket: at least OPEN_STATES distinct states can
+    be reached from it by valid steps (the library has no backward step, so a pocket is only seen from
+    inside; stepping in place alone reaches two)."""
+    seen, todo = {state_key(pose, name)}, [(np.asarray(pose, float), name)]
+    while todo and len(seen) < OPEN_STATES:
+        p, n = todo.pop(0)
+        for move, fine in zip(steps.moves.get(n, []), valid_moves(steps, obstacles, p, n)):
+            q = compose(p, move.placement)
+            key = state_key(q, move.end)
+            if fine and key not in seen:
+                seen.add(key)
+                todo.append((q, move.end))
+    return len(seen) >= OPEN_STATES
 
 
 def _local(scene: Scene, pose, name, target) -> Scene:
@@ -279,11 +347,16 @@ def _wait_move(steps: StepSet, obstacles: Obstacles, pose, name, ahead: int = 1)
     return None
 
 
-def _finish(plan: Plan | None) -> list[Move]:
-    """The steps to queue: all of a complete plan, the first COMMIT_STEPS of a partial one, none of none."""
+def _finish(steps: StepSet, obstacles: Obstacles, plan: Plan | None) -> list[Move]:
+    """The steps to queue: all of a complete plan, the first COMMIT_STEPS of a partial one — either cut back
+    to its last state that is not a pocket (`_escapes`; a moving target may lead a search into one) —;
+    none of none."""
     if plan is None:
         return []
-    return list(plan.moves if not plan.method.endswith("(partial)") else plan.moves[:COMMIT_STEPS])
+    moves = plan.moves if not plan.method.endswith("(partial)") else plan.moves[:COMMIT_STEPS]
+    while moves and not _escapes(steps, obstacles, plan.poses[len(moves)], moves[-1].end):
+        moves = moves[:-1]
+    return list(moves)
 
 
 def _search(steps, scene, obstacles, pose, name, target, tick):
@@ -305,7 +378,7 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
             )  # the search from there starts at the next decision
             return wait, (_local(scene, *root, target), state_key(*root), target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
-    queued = _finish(plan or search.partial())
+    queued = _finish(steps, obstacles, plan or search.partial())
     return (queued.pop(0) if queued else None), None, queued, target
 
 
@@ -321,13 +394,13 @@ def _continue(steps, obstacles, pending, pose, name, tick):
     )
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
     if done and state_key(pose, name) == root:
-        queued = _finish(plan or search.partial())
+        queued = _finish(steps, obstacles, plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)
     if (
         wait is None
     ):  # off the root with no step in place (its swept foot meets an obstacle): search from here
         search = AStar(steps, _local(search.scene, pose, name, goal), FALLBACK_WEIGHT, obstacles=obstacles)
-        queued = _finish(search.run(None, FALLBACK_EXPANSIONS) or search.partial())
+        queued = _finish(steps, obstacles, search.run(None, FALLBACK_EXPANSIONS) or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     return wait, pending, [], None

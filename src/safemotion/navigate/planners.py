@@ -91,8 +91,9 @@ def follow_target(
     steps: StepSet, scene: Scene, plain: bool = False, max_steps: int = DEFAULT_MAX_STEPS
 ) -> Following:
     """Follow the scene's (moving) target step by step; refused (InfeasibleTask) when it is not reached.
-    `plain`: the thesis's rule alone, no short-horizon search when a chosen step would collide."""
+    `plain`: the thesis's rule alone, no short-horizon search when a chosen step would collide. A target
+    that stops inside an obstacle ends the walk at the nearest clear place (`Following.held`), not refused."""
     run = follow(steps, scene, fallback=not plain, max_steps=max_steps)
-    if not run.reached:
+    if not (run.reached or run.held):
         raise InfeasibleTask(f"the target was not reached after {len(run.plan.moves)} steps: {run.reason}")
     return run
