@@ -78,10 +78,21 @@ def register_walk(sub) -> None:
         default=None,
         help="A* time limit (s, in (0, 86400]; default none)",
     )
+    add_in_the_loop(p)
     add_library(p)
     add_safety(p, REFUSE_WEAKER)
     add_no_report(p)
     p.set_defaults(func=run_walk)
+
+
+def add_in_the_loop(p) -> None:
+    """--in-the-loop: the physics chooses where each next step starts."""
+    p.add_argument(
+        "--in-the-loop",
+        action="store_true",
+        help="walk with MuJoCo physics in the loop: each next step chosen from where the simulated robot "
+        "actually stands (writes simulation.json too)",
+    )
 
 
 def register_follow(sub) -> None:
@@ -103,6 +114,7 @@ def register_follow(sub) -> None:
         default=DEFAULT_MAX_STEPS,
         help=f"give up after this many steps (1 … {MAX_STEPS}, default %(default)s)",
     )
+    add_in_the_loop(p)
     add_library(p)
     add_safety(p, REFUSE_WEAKER)
     add_no_report(p)
@@ -129,22 +141,44 @@ def _write(args: argparse.Namespace, w, plan, extra: dict | None = None) -> int:
     return 0
 
 
+def _replayed(args: argparse.Namespace) -> int:
+    """Replay the walk just written in one MuJoCo run (the same physics as the loop's) and write it."""
+    from pathlib import Path
+
+    from safemotion.output import final
+    from safemotion.report.simulation import write_replay
+    from safemotion.simulate.files import replay_files
+
+    replayed = replay_files([Path(args.output) / "walk.json"])
+    path, plot = write_replay(replayed, args.output)
+    print("\n".join(replayed.lines()))
+    print(f"replay          {final(path)}\nplot            {final(plot)}")
+    return 1 if replayed.simulation.fell else 0
+
+
+def _progress(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 @staged_output()
 def run_walk(args: argparse.Namespace) -> int:
     from safemotion.navigate.planners import plan_footsteps
 
     w = _walking(args)
-    plan = plan_footsteps(
-        w.steps,
-        w.scene,
-        args.method,
-        weight=args.weight,
-        max_expansions=args.max_expansions,
-        deadline_s=args.deadline_s,
-        depth=args.depth,
-        max_steps=args.max_steps,
-    )
-    return _write(args, w, plan)
+    options = {
+        "weight": args.weight,
+        "max_expansions": args.max_expansions,
+        "deadline_s": args.deadline_s,
+        "depth": args.depth,
+    }
+    if not args.in_the_loop:
+        plan = plan_footsteps(w.steps, w.scene, args.method, max_steps=args.max_steps, **options)
+        return _write(args, w, plan)
+    from safemotion.simulate.loop import loop_record, walk_in_loop
+
+    lw = walk_in_loop(w.steps, w.scene, None, args.method, args.max_steps, _progress, **options)
+    _write(args, w, lw.plan, {"in_the_loop": loop_record(lw.carrier, lw.replans)})
+    return _replayed(args)
 
 
 @staged_output()
@@ -154,22 +188,28 @@ def run_follow(args: argparse.Namespace) -> int:
     from safemotion.navigate.planners import follow_target
 
     w = _walking(args)
-    run = follow_target(w.steps, w.scene, plain=args.plain, max_steps=args.max_steps)
+    carry = None
+    if args.in_the_loop:
+        from safemotion.simulate.loop import Carrier
+
+        carry = Carrier(w.steps, w.scene)
+    run = follow_target(w.steps, w.scene, plain=args.plain, max_steps=args.max_steps, carry=carry)
     d = np.array(run.decisions_s or [0.0]) * 1000
     print(
         f"following  {'target reached' if run.reached else run.reason} after {len(run.plan.moves)} steps "
         f"(the short-horizon search took over {run.fallbacks} times; {run.waits} steps in place while it ran)"
     )
     print(f"decisions  median {np.median(d):.2f} ms, max {d.max():.2f} ms")
-    return _write(
-        args,
-        w,
-        run.plan,
-        {
-            "targets": [[float(v) for v in t] for t in run.targets],
-            "fallbacks": run.fallbacks,
-            "steps_in_place": run.waits,
-            "outcome": run.reason,
-            "decision_ms": {"median": float(np.median(d)), "max": float(d.max())},
-        },
-    )
+    extra = {
+        "targets": [[float(v) for v in t] for t in run.targets],
+        "fallbacks": run.fallbacks,
+        "steps_in_place": run.waits,
+        "outcome": run.reason,
+        "decision_ms": {"median": float(np.median(d)), "max": float(d.max())},
+    }
+    if carry is not None:
+        from safemotion.simulate.loop import loop_record
+
+        extra["in_the_loop"] = loop_record(carry)
+    _write(args, w, run.plan, extra)
+    return _replayed(args) if carry is not None else 0

@@ -133,7 +133,7 @@ class Decider:
 
     def __init__(self, steps: StepSet, scene: Scene, obstacles: Obstacles, fallback: bool):
         self.steps, self.scene, self.obstacles, self.fallback = steps, scene, obstacles, fallback
-        self.pending = None  # (search, its root key, its goal): a search going on while stepping in place
+        self.pending = None  # (search, its root (pose, posture), its goal): a search going on meanwhile
         self.queued: list[Move] = []  # the rest of a short-horizon plan
         self.queued_goal = None  # the target it was made for
         self.fallbacks = self.waits = 0  # times the search took over; steps in place taken while it went on
@@ -161,7 +161,9 @@ class Decider:
         if move is None:
             return self._directional(pose, name, target, tick, taken)
         if not valid_moves(self.steps, self.obstacles, pose, name)[self.steps.moves[name].index(move)]:
-            raise AssertionError(f"internal error: planned step {move.name} is not valid here")
+            # planned from where the robot was to stand, it is not valid where it stands (physics in the loop)
+            self.pending, self.queued = None, []
+            return self._directional(pose, name, target, tick, taken)
         return move
 
     def _directional(
@@ -214,13 +216,19 @@ class Decider:
 
 
 def follow(
-    steps: StepSet, scene: Scene, fallback: bool = True, max_steps: int = DEFAULT_MAX_STEPS
+    steps: StepSet,
+    scene: Scene,
+    fallback: bool = True,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    carry=None,
 ) -> Following:
     """Walk towards the scene's target (moving: `scene.target`, or a fixed `scene.goal`) by the directional
     rule (module docstring) until a sole origin is within its tolerance, or stop with the reason. While the
     target is inside an obstacle (inflated by the margin) the robot heads for the nearest place a sole can
     stand at any yaw (`Aim`), steps in place there, and goes on when the target comes out; a target that
-    stops inside one ends the walk there (`held`)."""
+    stops inside one ends the walk there (`held`). `carry(pose, move)`: carries each step out and returns
+    where the landed sole actually is (the physics in the loop, `safemotion.simulate.loop.Carrier`); None:
+    where the plan puts it."""
     if scene.target is None and scene.goal is None:
         raise InvalidInput("following needs a scene with a 'target' path or a 'goal'")
     t0 = time.perf_counter()
@@ -257,11 +265,11 @@ def follow(
         if move is None:
             reason = decider.reason
             break
-        landing = compose(pose, move.placement)
+        decisions.append(time.perf_counter() - tick)
+        landing = carry(pose, move) if carry is not None else compose(pose, move.placement)
         moves.append(move)
         poses.append(landing)
         pose, name, t, cost = landing, move.end, t + move.duration_s, cost + move.cost
-        decisions.append(time.perf_counter() - tick)
     method = "directional" + (" + short-horizon A*" if fallback else "")
     plan = Plan(moves, poses, cost, method, len(moves), time.perf_counter() - t0)
     return Following(plan, reached, reason, targets, decider.fallbacks, decider.waits, decisions, held)
@@ -320,6 +328,15 @@ def _escapes(steps: StepSet, obstacles: Obstacles, pose, name) -> bool:
     return len(seen) >= OPEN_STATES
 
 
+def _at(pose, name: str, root: tuple) -> bool:
+    """Whether (pose, posture `name`) is the state `root` (pose, posture): the same posture, within 5 mm and
+    0.5° (a robot in physics lands a fraction of a millimetre off its plan)."""
+    p, n = root
+    return n == name and math.hypot(pose[0] - p[0], pose[1] - p[1]) <= 5e-3 and abs(
+        math.remainder(pose[2] - p[2], 2 * math.pi)
+    ) <= math.radians(0.5)
+
+
 def _local(scene: Scene, pose, name, target) -> Scene:
     return replace(
         scene,
@@ -361,7 +378,7 @@ def _finish(steps: StepSet, obstacles: Obstacles, plan: Plan | None) -> list[Mov
 
 def _search(steps, scene, obstacles, pose, name, target, tick):
     """A search from here within the decision's budget → (move, None, rest of the plan, goal); not
-    finished → (the wait move, (the scene of a search rooted where it lands, its root key, goal), [], None);
+    finished → (the wait move, (the scene of a search rooted where it lands, that root, goal), [], None);
     no wait move → the search run to its end. (None, …) when no plan exists."""
     search = AStar(steps, _local(scene, pose, name, target), FALLBACK_WEIGHT, obstacles=obstacles)
     plan = search.run(
@@ -376,7 +393,7 @@ def _search(steps, scene, obstacles, pose, name, target, tick):
                 compose(pose, wait.placement),
                 wait.end,
             )  # the search from there starts at the next decision
-            return wait, (_local(scene, *root, target), state_key(*root), target), [], None
+            return wait, (_local(scene, *root, target), root, target), [], None
         plan = search.run(None, FALLBACK_EXPANSIONS)
     queued = _finish(steps, obstacles, plan or search.partial())
     return (queued.pop(0) if queued else None), None, queued, target
@@ -393,7 +410,7 @@ def _continue(steps, obstacles, pending, pose, name, tick):
         max(DECISION_BUDGET_S - (time.perf_counter() - tick), 0.0), FALLBACK_EXPANSIONS, MIN_SLICE_EXPANSIONS
     )
     done = plan is not None or search.exhausted or search.expansions >= FALLBACK_EXPANSIONS
-    if done and state_key(pose, name) == root:
+    if done and _at(pose, name, root):
         queued = _finish(steps, obstacles, plan or search.partial())
         return (queued.pop(0) if queued else None), None, queued, goal
     wait = _wait_move(steps, obstacles, pose, name)

@@ -88,12 +88,13 @@ def plan_footsteps(
 
 
 def follow_target(
-    steps: StepSet, scene: Scene, plain: bool = False, max_steps: int = DEFAULT_MAX_STEPS
+    steps: StepSet, scene: Scene, plain: bool = False, max_steps: int = DEFAULT_MAX_STEPS, carry=None
 ) -> Following:
     """Follow the scene's (moving) target step by step; refused (InfeasibleTask) when it is not reached.
     `plain`: the thesis's rule alone, no short-horizon search when a chosen step would collide. A target
-    that stops inside an obstacle ends the walk at the nearest clear place (`Following.held`), not refused."""
-    run = follow(steps, scene, fallback=not plain, max_steps=max_steps)
+    that stops inside an obstacle ends the walk at the nearest clear place (`Following.held`), not refused.
+    `carry`: see `follow` (the physics in the loop)."""
+    run = follow(steps, scene, fallback=not plain, max_steps=max_steps, carry=carry)
     if not (run.reached or run.held):
         raise InfeasibleTask(f"the target was not reached after {len(run.plan.moves)} steps: {run.reason}")
     return run

@@ -67,6 +67,21 @@ def walk_motions(d: dict) -> tuple[list[Motion], np.ndarray]:
     return motions, origin
 
 
+def walk_placements(d: dict) -> list[np.ndarray]:
+    """Per motion of walk `d` (in `walk_motions`' order), where its support sole frame was planned to stand:
+    (x m, y m, yaw rad) relative to the first step's support sole (the replay's world). A walk planned in
+    the loop (`safemotion.simulate.loop`) stands each step where the robot actually was."""
+    from safemotion.navigate.footsteps import compose, invert
+
+    origin = invert(np.asarray(d["steps"][0]["support_pose"], float))
+    out = []
+    for entry in d["steps"]:
+        pose = compose(origin, np.asarray(entry["support_pose"], float))
+        out.append(pose)  # the swing stands on the support sole
+        out.append(pose)  # and so does the transfer (its motion is planned in the same frame)
+    return out
+
+
 def walk_standing(robot, d: dict) -> list[tuple[str, str, object]]:
     """Per motion of walk `d` (step name, "swing"|"transfer", `certify.binding.Standing`): certified only when
     its library file is the one the walk recorded (SHA-256) and that file's bound certificate holds for the

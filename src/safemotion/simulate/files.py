@@ -14,7 +14,7 @@ from safemotion.certify.verify import file_robot
 from safemotion.errors import SafeMotionError
 from safemotion.io import FORMATS, read_document
 from safemotion.navigate.footsteps import compose
-from safemotion.navigate.walk import walk_motions, walk_standing
+from safemotion.navigate.walk import walk_motions, walk_placements, walk_standing
 from safemotion.robot.load import Robot
 from safemotion.simulate.mjcf import PhysicsOptions
 from safemotion.simulate.replay import LOADED_SHARE, Controller, Replay, Simulation
@@ -144,5 +144,8 @@ def replay_files(
         standings = [status(robot, read_document(f, "motion"), m) for f, m in zip(files, motions)]
     replay = Replay(robot, options)
     controller = controller.for_robot(robot, replay.workspace)  # the gains it leaves None: the robot's
-    sim = replay.run(motions if len(motions) > 1 else motions[0], controller, hold_s=hold_s)
+    placements = walk_placements(walk) if walk is not None else None  # where each step was planned
+    sim = replay.run(
+        motions if len(motions) > 1 else motions[0], controller, hold_s=hold_s, placements=placements
+    )
     return FileReplay(files, motions, walk, robot, standings, controller, sim)

@@ -388,16 +388,19 @@ class Replay:
         hold_s: float = 1.0,
         record_every: int = 10,
         push: Push | None = None,
+        placements: list | None = None,
     ) -> Simulation:
         """Replay `motion` — or a list of motions back to back (a step: its swing, then its transfer; a walk:
         its steps; see `Stitched`) — then hold the last posture for `hold_s` seconds (static feed-forward:
         the plan's torques at rest at its end), recording every `record_every` physics steps; the gains
         `controller` leaves None are the robot's (`scaled_gains`). World: the first motion's support sole
-        frame at t = 0. `push`: a disturbance on the pelvis (`Push`), none by default."""
+        frame at t = 0. `push`: a disturbance on the pelvis (`Push`), none by default. `placements`: per
+        motion the (x m, y m, yaw rad) of its support sole frame in that world, where it was planned to stand
+        (a walk planned in the loop, `safemotion.simulate.loop`); None: each where the previous planned it."""
         start = time.perf_counter()
         controller = controller.for_robot(self.robot, self.workspace)
         dt = self.options.timestep_s
-        stitched = self.stitch(self._motions(motion, hold_s), dt)
+        stitched = self.stitch(self._motions(motion, hold_s), dt, placements)
         n_total = stitched.n_samples + int(round(hold_s / dt))
         data = self.start(stitched.first, stitched.plan["q"][0])
         recorder = Recorder(self, stitched, data, record_every, n_total)
@@ -459,28 +462,38 @@ class Replay:
             )
         return motions
 
-    def stitch(self, motions: list, dt: float) -> Stitched:
-        """`motions` one after another, sampled every `dt` s (see `Stitched`); each must start in the joint
-        posture the previous one ends in (within 1e-6 rad)."""
-        pieces, offset, placements = [], 0.0, [np.zeros(3)]
+    def samples(self, motion, dt: float, after=None) -> dict[str, np.ndarray]:
+        """`_plan` of `motion` every `dt` s of [0, T] (its end included); after the piece `after` of the
+        motion before, without its first sample (that motion's last), once it is checked to start in the
+        posture `after` ends in (within 1e-6 rad)."""
+        n = int(math.floor(motion.duration / dt + 1e-9)) + 1
+        piece = self._plan(motion, np.minimum(np.arange(n) * dt, motion.duration))
+        if after is None:
+            return piece
+        gap = np.abs(piece["q"][0] - after["q"][-1]).max()
+        if gap > 1e-6:
+            raise InvalidInput(f"a motion does not start where the one before ends ({gap:.2e} rad apart)")
+        return {k: v[1:] for k, v in piece.items()}
+
+    def stitch(self, motions: list, dt: float, placements: list | None = None) -> Stitched:
+        """`motions` one after another, sampled every `dt` s (see `Stitched`; `samples`), placed by
+        `placements` (see `run`) or each where the previous one planned its support sole."""
+        if placements is not None and len(placements) != len(motions):
+            raise InvalidInput(f"{len(placements)} placements for {len(motions)} motions")
+        pieces, offset, placed = [], 0.0, [np.zeros(3)]
         for i, mo in enumerate(motions):
-            n_i = int(math.floor(mo.duration / dt + 1e-9)) + 1
-            t_i = np.minimum(np.arange(n_i) * dt, mo.duration)
-            piece = self._plan(mo, t_i)
-            if i:
-                gap = np.abs(piece["q"][0] - pieces[-1]["q"][-1]).max()
-                if gap > 1e-6:
-                    raise InvalidInput(
-                        f"motion {i + 1} does not start where motion {i} ends ({gap:.2e} rad apart)"
-                    )
+            try:
+                piece = self.samples(mo, dt, pieces[-1] if i else None)
+            except InvalidInput as exc:
+                raise InvalidInput(f"motion {i + 1}: {exc}") from None
+            if placements is not None:
+                placed.append(np.asarray(placements[i], float))
+            elif i:
                 if mo.support == motions[i - 1].support:
-                    placements.append(placements[-1])
+                    placed.append(placed[-1])
                 else:  # it stands on the other sole of the previous motion, where that one planned it (world)
-                    placements.append(
-                        _planar(pieces[-1]["swing_position"][-1], pieces[-1]["swing_rotation"][-1])
-                    )
-                piece = {k: v[1:] for k, v in piece.items()}
-            pieces.append(_to_world(piece, placements[-1]))
+                    placed.append(_planar(pieces[-1]["swing_position"][-1], pieces[-1]["swing_rotation"][-1]))
+            pieces.append(_to_world(piece, placed[-1]))
             offset += mo.duration
         keys = ("q", "dq", "tau", "zmp", "swing_position", "swing_rotation")
         plan = {k: np.concatenate([p[k] for p in pieces]) for k in keys}
