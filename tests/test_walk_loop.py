@@ -93,3 +93,28 @@ def test_following_in_the_loop_reaches_the_moving_target(steps):
     assert np.isclose(carry.physics_s, sum(m.duration_s for m in run.plan.moves), atol=1e-3)
     feet = [run.plan.poses[-1][:2], run.plan.poses[-2][:2]]
     assert min(math.hypot(*(f - run.targets[-1])) for f in feet) <= scene.tolerance_m
+
+
+def test_a_pushed_robot_in_the_loop_is_the_one_the_replay_pushes(steps):
+    """A push on the pelvis (1 N·s sideways) while the loop carries three steps: the loop's landings are the
+    ones `Replay.run` measures with the same push (the same physics), and differ from the unpushed ones."""
+    from safemotion.navigate.footsteps import Plan as FootstepPlan
+    from safemotion.navigate.walk import walk_dict, walk_motions, walk_placements
+    from safemotion.simulate.loop import Carrier
+    from safemotion.simulate.replay import Push, Replay
+
+    scene = scene_from_dict({**SCENE, "obstacles": []})
+    replay, push = Replay(steps.robot), Push(at_s=1.5, impulse_ns=1.0, direction_deg=90.0, duration_s=0.05)
+    carry, pose, name = Carrier(steps, scene, replay, push=push), np.zeros(3), "L4"
+    moves, poses = [], [pose]
+    for _ in range(3):
+        move = steps.moves[name][0]
+        pose, name = carry(pose, move), move.end
+        moves.append(move)
+        poses.append(pose)
+    d = json.loads(json.dumps(walk_dict(steps, scene, FootstepPlan(moves, poses, 0.0, "by hand", 0, 0.0))))
+    motions, _ = walk_motions(d)
+    pushed = [x["error_mm"] for x in replay.run(motions, placements=walk_placements(d), push=push).landings]
+    calm = [x["error_mm"] for x in replay.run(motions, placements=walk_placements(d)).landings]
+    assert np.allclose(pushed, carry.landing_errors_mm, atol=1e-6)
+    assert not np.allclose(calm, pushed, atol=1e-3)

@@ -26,7 +26,7 @@ from safemotion.errors import InfeasibleTask
 from safemotion.navigate.footsteps import Move, Obstacles, Plan, StepSet, compose, start_state, valid_moves
 from safemotion.navigate.planners import plan_footsteps
 from safemotion.navigate.scene import Scene
-from safemotion.simulate.replay import Controller, Replay, TorqueLaw
+from safemotion.simulate.replay import Controller, Push, Replay, TorqueLaw
 from safemotion.tasks.postures import posture
 
 
@@ -34,7 +34,9 @@ class Live:
     """One MuJoCo run of `replay`, advanced motion by motion (`advance`); the robot starts standing in the
     first motion's initial posture, its support sole at the replay world's origin."""
 
-    def __init__(self, replay: Replay, first, controller: Controller = Controller()):
+    def __init__(
+        self, replay: Replay, first, controller: Controller = Controller(), push: Push | None = None
+    ):
         self.replay = replay
         controller = controller.for_robot(replay.robot, replay.workspace)
         replay._servo(controller)
@@ -45,6 +47,12 @@ class Live:
         self.pending = None  # its final sample's references, applied when the robot goes on
         self.command = np.empty(len(replay.qpos))
         self.steps = 0  # physics steps taken: the state is at steps × dt s
+        dt = self.dt  # a push as `Replay.run` applies it: from step, to step, the force (N, world)
+        self.push = (
+            (int(round(push.at_s / dt)), int(round((push.at_s + push.duration_s) / dt)), push.force())
+            if push
+            else (-1, -1, None)
+        )
 
     def advance(self, motions: list) -> None:
         """Step the physics through `motions` (each starting in the posture the one before ends in) up to
@@ -63,6 +71,10 @@ class Live:
         replay = self.replay
         self.law.command(q_ref, dq_ref, ff, out=self.command)
         self.data.ctrl[replay.actuators] = self.command
+        if self.steps == self.push[0]:
+            self.data.xfrc_applied[replay.base_body, :3] = self.push[2]
+        elif self.steps == self.push[1]:
+            self.data.xfrc_applied[replay.base_body, :3] = 0.0
         mujoco.mj_step(replay.model, self.data)
         self.steps += 1
 
@@ -78,8 +90,15 @@ class Carrier:
     has put the robot on it. Keeps, per step, the landing `planned` from `pose` and where it `landed` (read
     at the swing's end)."""
 
-    def __init__(self, steps: StepSet, scene: Scene, replay: Replay | None = None, controller=Controller()):
-        self.steps, self.controller = steps, controller
+    def __init__(
+        self,
+        steps: StepSet,
+        scene: Scene,
+        replay: Replay | None = None,
+        controller: Controller = Controller(),
+        push: Push | None = None,
+    ):
+        self.steps, self.controller, self.push = steps, controller, push
         self.replay = replay or Replay(steps.robot)
         self.origin = np.asarray(scene.start, float)  # the replay's world in the scene's
         self.live: Live | None = None
@@ -88,7 +107,7 @@ class Carrier:
 
     def __call__(self, pose: np.ndarray, move: Move) -> np.ndarray:
         motions = [self.steps.library.motion(move.name, part) for part in ("swing", "transfer")]
-        self.live = self.live or Live(self.replay, motions[0], self.controller)
+        self.live = self.live or Live(self.replay, motions[0], self.controller, self.push)
         self.planned.append(compose(pose, move.placement))
         self.live.advance(motions[:1])
         self.landed.append(compose(self.origin, self.live.sole(move.landed)))
@@ -141,14 +160,15 @@ def walk_in_loop(
     method: str = "astar",
     max_steps: int = 200,
     progress=None,
+    push: Push | None = None,
     **options,
 ) -> LoopWalk:
     """Walk to the scene's goal with the physics in the loop (module docstring) by the footstep planner
     `method` (`plan_footsteps`, with its `options`); `progress(line)`: called after each step. Refused
     (InfeasibleTask) when the goal cannot be planned for from where the robot stands, or is not reached in
-    `max_steps`."""
+    `max_steps`. `push`: a disturbance on the pelvis (`Push`; its world: the first support sole's frame)."""
     t0 = time.perf_counter()
-    carry = Carrier(steps, scene, replay)
+    carry = Carrier(steps, scene, replay, push=push)
     obstacles = Obstacles(scene, max(steps.local_reach.values()))
     pose, name = start_state(steps, scene)
     moves, poses, rest, replans = [], [pose], [], 0
