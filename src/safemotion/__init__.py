@@ -16,7 +16,16 @@ def simulate(robot, motion, **options):
     return run(robot, motion, **options)
 
 
+def __getattr__(name: str):
+    if name == "Client":  # the planning service's client (`safemotion serve`), imported on first use
+        from safemotion.serve.client import Client
+
+        return Client
+    raise AttributeError(f"module 'safemotion' has no attribute {name!r}")
+
+
 __all__ = [
+    "Client",
     "Evaluator",
     "JointTrajectory",
     "Motion",

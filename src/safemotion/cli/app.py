@@ -7,7 +7,7 @@ import argparse
 import os
 import sys
 
-from safemotion.cli import demo, kick, library, model, plan, report, simulate, verify, walk
+from safemotion.cli import demo, kick, library, model, plan, report, serve, simulate, verify, walk
 from safemotion.errors import SafeMotionError
 from safemotion.output import final
 
@@ -32,6 +32,7 @@ GROUPS = (
     walk,
     report,
     demo,
+    serve,
 )  # in the order `--help` lists them
 
 

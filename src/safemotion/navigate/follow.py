@@ -246,7 +246,7 @@ def follow(
         target = aim.target(t)
         targets.append(target)
         goal = aim.goal(target)
-        off = _distance(steps, pose, name, goal)
+        off = sole_distance(steps, pose, name, goal)
         if off <= scene.tolerance_m and goal is target:
             reached, reason = True, "target reached"
             break
@@ -302,7 +302,7 @@ class Aim:
         return nearest_clear_point(target, self.clear)
 
 
-def _distance(steps: StepSet, pose, name: str, point) -> float:
+def sole_distance(steps: StepSet, pose, name: str, point) -> float:
     """m from `point` to the nearer of the two sole origins (the loaded one at `pose`, posture `name`)."""
     other = compose(pose, invert(placement(steps.robot, posture(name), steps.workspace)))
     return min(math.hypot(*(point - pose[:2])), math.hypot(*(point - other[:2])))

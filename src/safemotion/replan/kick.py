@@ -628,6 +628,7 @@ class Replanner:
             duration=self.atlas.duration,
             speed=self.atlas.speed,
             ball_diameter=self.ball_diameter,
+            lateral=self.lateral,
         )
         ns = self.basis.n_coefficients
         box = result.entry.box

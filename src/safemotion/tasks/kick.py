@@ -152,11 +152,13 @@ def kick_task(
     duration: float | None = None,
     contact: str = "cone",
     safety: Safety = DEFAULT_SAFETY,
+    lateral: float | None = None,
 ) -> Task:
     """Kick a ball of `ball_diameter` (m) x (m) ahead of the support toe, at height h (m), at T/2, foot
     moving forward at `speed` (m/s); each None: the robot's (`kick_scale`: HOAP-3's 1 cm, 3 cm, 0.5 m/s,
     6 cm scaled). `duration` (s) fixes T (default: T is optimised). `contact` model "cone" (default) or
-    "thesis"; limits shrunk by `safety`."""
+    "thesis"; limits shrunk by `safety`. `lateral` (m): the support sole's `lateral_offset`, when the caller
+    has it (it builds the robot's symbolic model: ≈ 40 ms)."""
     scale = kick_scale(robot)
     x = scale.x if x is None else x
     h = scale.h if h is None else h
@@ -169,7 +171,7 @@ def kick_task(
         raise InvalidInput(f"kick speed must be finite, got {speed!r}")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInput(f"kick duration must be a positive number of seconds, got {duration!r}")
-    y = lateral_offset(robot, support)
+    y = lateral_offset(robot, support) if lateral is None else lateral
     contact, target = kick_target(robot, x, h, support, ball_diameter, lateral=y)
     conditions = (
         equal("start_pose", 0.0, swing_pose, [0.0, y, 0, 0, 0, 0]),
