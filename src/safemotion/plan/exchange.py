@@ -16,6 +16,15 @@ from safemotion.plan.rows import InstantRows, grid_times, polish_maxima
 from safemotion.plan.solve import SolveOptions, solve
 from safemotion.trajectory.motion import Motion
 
+# IPOPT options of round 1 from the task's first guess: δ_c on the constraint block at every iteration, as
+# the warm rounds have (`nlp`): the minimum-time step's optima have more active rows than variables, the
+# Jacobian rank-deficient near them, and without it IPOPT's way there from the first guess is erratic.
+# Measured, round 1 of the minimum-time step from T0 = 0.5 … 0.8 s (six starts): G1 266 → 114 iterations on
+# average (one start at the 500-iteration limit before, none after; 2 restoration phases → none from 0.6 s),
+# Talos 62 → 45, HOAP-3 33 → 34; from the task's own T0 = 0.6 s: G1 167 → 107, Talos 70 → 44, HOAP-3
+# 33 → 39, each to the same optimum.
+COLD_START = {"perturb_always_cd": "yes"}
+
 
 def exchange(
     problem: Problem,
@@ -34,21 +43,26 @@ def exchange(
     (by this method, for this or a nearby task): its parameters start the solve and the constraint-instants
     it added (matched by constraint name; others are ignored) are there from the first round, with its final
     solve's multipliers. Every solve with multipliers to start from (all but a cold first round) starts one
-    SQP step from there (`nlp.sqp_step`)."""
+    SQP step from there (`nlp.sqp_step`). From the task's first guess (no `x0`, no `warm`), round 1 runs
+    with COLD_START's IPOPT options."""
     base, margin = grid_times(n), check_margin(margin)
     start = time.perf_counter()
     n_g = len(problem.infos)
     extra_tau, extra_row, previous = np.zeros(0), np.zeros(0, int), None
     if warm is not None:
         x0, extra_tau, extra_row, previous = _warm_start(problem, warm)
-    x = problem.initial_guess() if x0 is None else x0
+    first_guess = x0 is None  # the task's own first guess: round 1 starts with COLD_START's options
+    x = problem.initial_guess() if first_guess else x0
     rounds: list[Round] = []
     for r in range(1, max_rounds + 1):
         rows = InstantRows.grid_and_extra(problem, base, extra_tau, extra_row)
         progress(f"exchange round {r}: optimising ({n} instants + {extra_tau.size} constraint-instants)")
         limits = instant_limits(margin, rows.tau, n_g)[rows.flat]
         previous_nlp = rounds[-1].nlp if rounds else previous
-        options = SolveOptions(max_iter, warm=r > 1 or warm is not None, previous=previous_nlp, predict=True)
+        cold = COLD_START if r == 1 and first_guess else None
+        options = SolveOptions(
+            max_iter, warm=r > 1 or warm is not None, previous=previous_nlp, predict=True, ipopt=cold
+        )
         res = solve(problem, rows, limits, x, options)
         x = res.x
         cert = certify(problem, x, n - 1)

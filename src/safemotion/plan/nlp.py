@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from safemotion.errors import InfeasibleTask, SolverFailed
+from safemotion.plan.blas import single_threaded
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 PREDICTED_MAX_ITER = 100  # from an SQP step (warm rounds take 2–45 iterations)
@@ -235,17 +236,19 @@ def solve(
     Lagrangian when `hessian` is given, else L-BFGS). `pattern` (m, n) bool: the constraints' Jacobian
     sparsity (entries outside it are not passed on; the caller guarantees they are zero). `predict` (with a
     Hessian and multipliers `lam_g0`): IPOPT starts from `sqp_step`'s point and multipliers, and if it does
-    not finish from there in PREDICTED_MAX_ITER iterations, from x0 (the iterations of both are counted)."""
+    not finish from there in PREDICTED_MAX_ITER iterations, from x0 (the iterations of both are counted).
+    BLAS runs on one thread meanwhile (`blas.single_threaded`)."""
     start, wasted = time.perf_counter(), 0
     x0 = np.clip(x0, lbx, ubx)
     problem = _Problem(
         cost, constraints, n_constraints, lbx, ubx, lbg, ubg, tol, warm, hessian, options, pattern
     )
-    if predict and hessian is not None and lam_g0 is not None:
-        result, wasted = _solve_from_sqp_step(problem, x0, lam_g0, lam_x0, max_iter, start)
-        if result is not None:
-            return result
-    return _ipopt(problem, x0, lam_g0, lam_x0, max_iter, start, wasted)
+    with single_threaded():  # BLAS threads only spin on problems this small (`blas`)
+        if predict and hessian is not None and lam_g0 is not None:
+            result, wasted = _solve_from_sqp_step(problem, x0, lam_g0, lam_x0, max_iter, start)
+            if result is not None:
+                return result
+        return _ipopt(problem, x0, lam_g0, lam_x0, max_iter, start, wasted)
 
 
 def _solve_from_sqp_step(

@@ -4,6 +4,7 @@ below their limits, the cost, the coefficient and duration bounds; exact gradien
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
@@ -20,6 +21,7 @@ class SolveOptions:
     warm: bool = False  # the start point is near an optimum: a small initial barrier parameter
     previous: nlp.NLPResult | None = None  # a solve of these rows (new ones appended): its multipliers start
     predict: bool = False  # IPOPT starts one SQP step from `previous` (`nlp.sqp_step`)
+    ipopt: Mapping[str, object] | None = None  # IPOPT options over `nlp`'s (names without "ipopt.")
 
 
 def solve(
@@ -68,6 +70,7 @@ def solve(
         hessian=hessian,
         pattern=pattern,
         predict=options.predict,
+        options=None if options.ipopt is None else dict(options.ipopt),
         **_warm_multipliers(options.previous, lbg.size),
     )
     result.rows = int(idx.size)
