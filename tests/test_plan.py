@@ -319,3 +319,51 @@ def test_a_predicted_start_ipopt_cannot_finish_falls_back_to_the_given_one(monke
     monkeypatch.setattr(nlp, "sqp_step", lambda *a, **k: far_step)
     fell_back = nlp.solve(*args, hessian=hessian, lam_g0=np.array([-0.1]), lam_x0=np.zeros(2), predict=True)
     assert np.allclose(fell_back.x, plain.x, atol=1e-6) and fell_back.iterations == plain.iterations + 1
+
+
+def test_ipopt_runs_with_one_blas_thread_and_the_count_comes_back():
+    """Inside `nlp.solve` every loaded OpenBLAS (NumPy's, CasADi's) has one thread; nested blocks keep it
+    at one; after the last one the counts are what they were."""
+    from safemotion.plan import blas, nlp
+
+    controls = blas._thread_controls()
+    assert len(controls) >= 1  # NumPy's at least, on Linux
+    counts = lambda: [get() for get, _ in controls]  # noqa: E731
+    before = counts()
+    seen = []
+
+    def cost(x, gradient):
+        seen.append(counts())
+        return float(np.sum(x**2)), 2 * x if gradient else None
+
+    def rows(x, gradient):
+        return np.array([x.sum()]), np.ones((1, 2)) if gradient else None
+
+    args = (np.zeros(2), np.full(2, -1.0), np.full(2, 1.0), np.array([1.0]), np.array([1.0]))
+    nlp.solve(cost, rows, 1, *args)
+    assert seen and all(c == [1] * len(controls) for c in seen) and counts() == before
+    with blas.single_threaded():
+        with blas.single_threaded():
+            assert counts() == [1] * len(controls)
+        assert counts() == [1] * len(controls)
+    assert counts() == before
+
+
+def test_exchange_round_one_from_the_first_guess_alone_takes_the_cold_start_options(problem, monkeypatch):
+    """COLD_START's IPOPT options go to round 1 when it starts from the task's first guess, to no later
+    round and not to a solve started from a given point."""
+    from safemotion.plan import exchange as module
+
+    given = []
+    real = module.solve
+
+    def spy(problem, rows, limits, x, options):
+        given.append(options.ipopt)
+        return real(problem, rows, limits, x, options)
+
+    monkeypatch.setattr(module, "solve", spy)
+    result = module.exchange(problem)
+    assert given[0] == module.COLD_START and all(g is None for g in given[1:]) and len(given) >= 2
+    given.clear()
+    module.exchange(problem, x0=result.motion.parameters)
+    assert all(g is None for g in given)

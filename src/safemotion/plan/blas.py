@@ -3,18 +3,19 @@
 Our planning problems are small (≤ ~100 variables, ≤ ~1000 rows): every BLAS call in them (MUMPS's dense
 fronts in CasADi's OpenBLAS, NumPy's `eigh` and products in the Python callbacks) is far too small for
 threads to pay, and OpenBLAS's idle threads spin (sched_yield) against IPOPT's own thread and against
-other processes. Measured on the 2-core VM under load: NumPy's `eigh` of a 61 × 61 matrix 5.4 ms with its
-threads, 0.25 ms with one; the G1 minimum-time step's plan 4.2-5.0 s CPU with them, 2.0-2.3 s with one
-(the same iterations).
+other processes. Measured on the 2-core VM, load average ≈ 3: NumPy's `eigh` of a 61 × 61 matrix 5.4 ms
+with its threads, 0.25 ms with one; the G1 minimum-time step's exchange plan 2.6-5.0 s of CPU with them,
+2.0-2.3 s with one (151 iterations either way).
 
-The thread count is process-wide: it is set to 1 on entry and restored on exit (a host program's other
-threads calling BLAS meanwhile also get one thread). Libraries are found among the ones loaded (Linux:
-/proc/self/maps); where there are none, or no such file, nothing is changed.
+The thread count is process-wide: 1 inside the blocks, restored when the last open one leaves (a host
+program's other threads calling BLAS meanwhile also get one thread). The libraries are found among those
+loaded (Linux: /proc/self/maps); where there are none, or no such file, nothing is changed.
 """
 
 from __future__ import annotations
 
 import ctypes
+import threading
 from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
@@ -57,15 +58,26 @@ def _thread_controls() -> tuple[tuple[Callable[[], int], Callable[[int], None]],
     return tuple(out)
 
 
+_lock = threading.Lock()
+_state = {"depth": 0, "before": []}  # blocks open (in any thread), the thread counts on the first's entry
+
+
 @contextmanager
 def single_threaded() -> Iterator[None]:
-    """Every loaded OpenBLAS on one thread inside the block, its thread count restored after."""
+    """Every loaded OpenBLAS on one thread inside the block; the counts found when the first of the blocks
+    open in this process (in any of its threads) was entered are restored when the last one leaves."""
     controls = _thread_controls()
-    before = [get() for get, _ in controls]
-    for _, put in controls:
-        put(1)
+    with _lock:
+        if _state["depth"] == 0:
+            _state["before"] = [get() for get, _ in controls]
+            for _, put in controls:
+                put(1)
+        _state["depth"] += 1
     try:
         yield
     finally:
-        for (_, put), n in zip(controls, before):
-            put(n)
+        with _lock:
+            _state["depth"] -= 1
+            if _state["depth"] == 0:
+                for (_, put), n in zip(controls, _state["before"]):
+                    put(n)
