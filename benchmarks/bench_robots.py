@@ -5,8 +5,9 @@ cache), certifying one swing of its shipped library, planning one minimum-time s
 
 First run: `safemotion plan step --robot NAME --no-report` in a new process with SAFEMOTION_CACHE an empty
 folder (what a new user's first command costs: import, compiling the model's functions, planning). The
-other rows run in this process with the cache warm, each the median of 3 (wall clock). Library build time:
-what `library build` recorded in the shipped index (its machine, its workers). Writes
+other rows run in this process with the cache warm, each the median of 3 (wall clock; the exchange row
+also its iterations per round, the CPU time of a plan and the load average, the machine being shared).
+Library build time: what `library build` recorded in the shipped index (its machine, its workers). Writes
 benchmarks/results/robots.md.
 """
 
@@ -88,11 +89,15 @@ def rows(name: str) -> list[str]:
             print(out[-1], flush=True)
     step = Problem.build(robot, step_task(robot, cost="duration", contact="cone", safety=DEFAULT_SAFETY))
     plan(step, "exchange")  # warm-up: the compiled functions loaded
+    cpu = time.process_time()
     s, result = median_time(lambda: plan(step, "exchange"))
+    cpu = (time.process_time() - cpu) / 3
+    per_round = "+".join(str(r["iterations"]) for r in result.rounds)
     out.append(
         f"| {name} | plan one minimum-time step by exchange, cold start (no warm motion) | {s:.2f} s | "
-        f"{result.iterations} iterations, {len(result.rounds)} rounds, certified {result.certified}, "
-        f"T = {result.motion.duration:.3f} s |"
+        f"{result.iterations} iterations ({per_round}), {len(result.rounds)} rounds, certified "
+        f"{result.certified}, T = {result.motion.duration:.3f} s; CPU {cpu:.2f} s a plan (mean of 3), "
+        f"load average {os.getloadavg()[0]:.1f} |"
     )
     print(out[-1], flush=True)
     return out
@@ -104,7 +109,8 @@ def main() -> None:
 
     names = sys.argv[1:] or ["hoap3", "g1", "talos"]
     table = [
-        f"CPU: {cpu_model()}, {os.cpu_count()} cores; wall clock; warm rows: median of 3.",
+        f"CPU: {cpu_model()}, {os.cpu_count()} cores (shared: load average {os.getloadavg()[0]:.1f} at the "
+        "start); wall clock; warm rows: median of 3.",
         "",
         "| robot | case | time | detail |",
         "|---|---|---|---|",

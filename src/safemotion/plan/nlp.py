@@ -353,8 +353,8 @@ def _ipopt_options(
                 "ipopt.warm_start_mult_bound_push": 1e-9,
                 # next to an optimum with more active rows than variables (the minimum-time step: 64 and
                 # 2 bounds for 61), a permanent δ_c on the constraint block: measured 26 → 22 iterations
-                # and a third of IPOPT's time on a step 1 cm longer (fewer inertia corrections); no gain
-                # from a cold start
+                # and a third of IPOPT's time on a step 1 cm longer (fewer inertia corrections); from a
+                # first guess HOAP-3 gains nothing, G1 and Talos do (the exchange's round 1: COLD_START)
                 "ipopt.perturb_always_cd": "yes",
             }
         )
