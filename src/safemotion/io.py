@@ -30,6 +30,7 @@ KINDS = (
     "rounds",
     "reachable",
     "robot",
+    "plan",
 )
 FORMATS = {kind: f"safemotion.{kind}/1" for kind in KINDS}
 # Read without a tag too: motions as portable splines and robot descriptions (written by people and other

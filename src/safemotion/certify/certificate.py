@@ -516,6 +516,24 @@ def certify(
     return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
+def piece_state(n: int, degree: int, s: ca.SX, piece: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(q, q̇, q̈) on a spline piece at local time s ∈ [0, 1]: `piece` holds each of the n joints' degree + 1
+    power coefficients (joint-major), then 1/h (s⁻¹); its entries past these are left to the caller."""
+    width = degree + 1
+    a = ca.reshape(piece[: n * width], width, n)  # column j = joint j's coefficients by power
+    inv_h = piece[n * width]
+    powers = [s**k for k in range(width)]
+    q = ca.vertcat(*[sum(a[k, j] * powers[k] for k in range(width)) for j in range(n)])
+    dq = ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
+    ddq = (
+        ca.vertcat(
+            *[sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s for j in range(n)]
+        )
+        * inv_h**2
+    )
+    return q, dq, ddq
+
+
 @dataclass
 class SplineCertifier:
     """Interval program of every constraint for motions given as any per-joint B-splines (trajectory.spline):
@@ -546,27 +564,11 @@ class SplineCertifier:
         """With `uncertain`, the bodies' masses and CoMs θ follow a placeholder entry in the tape's first
         input (as `Certifier.build`), for `certify(…, theta=(lo, hi))`."""
         model = model or build_model(robot, support, uncertain=uncertain)
-        n, width = len(robot.leg_joints), degree + 1
         n_theta = 0 if model.theta is None else model.theta.numel()
         x = ca.SX.sym("X", 1 + n_theta)  # X[0] unused: nothing else is shared by every box
         s = ca.SX.sym("s")
-        piece = ca.SX.sym("piece", n * width + 1)
-        a = ca.reshape(piece[: n * width], width, n)  # column j = joint j's coefficients by power
-        inv_h = piece[n * width]
-        powers = [s**k for k in range(width)]
-        q = ca.vertcat(*[sum(a[k, j] * powers[k] for k in range(width)) for j in range(n)])
-        dq = (
-            ca.vertcat(*[sum(k * a[k, j] * powers[k - 1] for k in range(1, width)) for j in range(n)]) * inv_h
-        )
-        ddq = (
-            ca.vertcat(
-                *[
-                    sum(k * (k - 1) * a[k, j] * powers[k - 2] for k in range(2, width)) + 0 * s
-                    for j in range(n)
-                ]
-            )
-            * inv_h**2
-        )
+        piece = ca.SX.sym("piece", len(robot.leg_joints) * (degree + 1) + 1)
+        q, dq, ddq = piece_state(len(robot.leg_joints), degree, s, piece)
         if model.window_input:
             raise InvalidInput(
                 "a double-support motion is certified from its safemotion motion file (its load "
@@ -626,14 +628,18 @@ class SplineCertifier:
         pieces: int = DEFAULT_PIECES,
         verdict: bool = False,
         theta: tuple[np.ndarray, np.ndarray] | None = None,
+        extra: np.ndarray | None = None,
     ) -> Certificate:
         """Certificate of the exact splines of `motion` over a cover of [0, T] by `intervals` equal intervals
-        (default: the pieces between knots); an uncertain certifier needs the box `theta` = (lo, hi)."""
+        (default: the pieces between knots); an uncertain certifier needs the box `theta` = (lo, hi).
+        `extra`: (pieces, m) numbers appended to each piece's input, taken as exact (`certify.double`)."""
         start = time.perf_counter()
         motion = motion.for_robot(self.model.robot)
         if not (0 < tightness < 1):
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)
+        if extra is not None:
+            p_lo, p_hi = np.hstack([p_lo, extra]), np.hstack([p_hi, extra])
         bp = motion.breakpoints
         run = box_evaluator(
             self.tape, with_theta(self.model, np.zeros(1), theta), p_lo, p_hi, curvature=self.curvature_tape

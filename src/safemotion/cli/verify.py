@@ -19,7 +19,8 @@ def register(sub) -> None:
         "motion",
         nargs="+",
         help="motion JSON file (format safemotion.motion/1); several: a chain, its joins checked exactly "
-        "(the same q, q̇, q̈) before each file is certified",
+        "(the same q, q̇, q̈) before each file is certified; or one walk of any planner (safemotion.plan/1: "
+        "a contact schedule and each phase's splines): every phase, join and contact change",
     )
     p.add_argument(
         "--intervals",
@@ -41,7 +42,30 @@ def register(sub) -> None:
     )
     p.add_argument("--all", action="store_true", help="show every constraint")
     add_check_options(p)
+    add_walk_options(p)
     p.set_defaults(func=run)
+
+
+def add_walk_options(p) -> None:
+    """A walk's (safemotion.plan/1) tolerances and its JSON report."""
+    from safemotion.certify.walk import ANGLE_TOLERANCE_RAD, CONTACT_TOLERANCE_M, JOIN_TOLERANCE
+    from safemotion.cli.options import finite_float
+
+    p.add_argument(
+        "--join-tolerance",
+        type=finite_float(0.0, 1.0),
+        default=JOIN_TOLERANCE,
+        help="walk: q, q̇, q̈ may differ by this much (rad, rad/s, rad/s²) where phases join "
+        "(default %(default)s)",
+    )
+    p.add_argument(
+        "--contact-tolerance",
+        type=finite_float(0.0, 0.1),
+        default=CONTACT_TOLERANCE_M,
+        help="walk: a landing sole within this distance (m) of its scheduled pose, a stance sole's drift "
+        f"(default %(default)s; orientation {ANGLE_TOLERANCE_RAD} rad)",
+    )
+    p.add_argument("--json", action="store_true", help="walk: print the report as JSON instead of text")
 
 
 def add_check_options(p) -> None:
@@ -83,9 +107,59 @@ def add_check_options(p) -> None:
     )
 
 
+def run_walk(args: argparse.Namespace) -> int:
+    """`safemotion verify WALK.json` for a safemotion.plan/1 document."""
+    import json
+
+    from safemotion.certify.constraints import Safety
+    from safemotion.certify.schedule import read_plan
+    from safemotion.certify.walk import report_lines, verify_plan
+    from safemotion.errors import InvalidInput
+
+    ignored = [
+        o
+        for o, v in (
+            ("--only", args.only),
+            ("--uncertain", args.uncertain),
+            ("--write", args.write),
+            ("--intervals", args.intervals),
+        )
+        if v
+    ]
+    if ignored or args.contact != "cone":
+        raise InvalidInput(
+            f"{', '.join(ignored or ['--contact'])}: not for a walk document (safemotion.plan/1); it is "
+            "checked whole, for the contact wrench cone, and is not written"
+        )
+    plan = read_plan(args.motion[0], args.robot)
+    checked = verify_plan(
+        plan,
+        safety=Safety.parse(args.safety) if args.safety is not None else Safety(),
+        tightness=args.tightness,
+        full=args.full,
+        join_tolerance=args.join_tolerance,
+        contact_tolerance=args.contact_tolerance,
+    )
+    print(json.dumps(checked.to_dict(), indent=1) if args.json else "\n".join(report_lines(checked)))
+    return checked.exit_code
+
+
+def is_walk(path: str) -> bool:
+    """A safemotion.plan/1 document (read once more by `run_walk`)."""
+    from safemotion.io import FORMATS, read_document
+
+    try:
+        return read_document(path, ("plan", "motion")).get("format") == FORMATS["plan"]
+    except Exception:  # the motion reader reports it
+        return False
+
+
 def run(args: argparse.Namespace) -> int:
     from safemotion.certify.verify import verify_file
     from safemotion.trajectory.chain import check_chain_files
+
+    if len(args.motion) == 1 and is_walk(args.motion[0]):
+        return run_walk(args)
 
     if len(args.motion) > 1:
         check_chain_files(args.motion)

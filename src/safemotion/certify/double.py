@@ -1,0 +1,207 @@
+"""Double support of any planner's walk: both soles flat and fixed at their scheduled poses, the body moving,
+the split of the ground wrench between the feet chosen by the verifier.
+
+The planner's file gives joint splines, not forces. A double-support instant is safe when *some* split of
+the total ground wrench puts each foot's wrench in its contact wrench cone with the torques within their
+limits. The verifier proves that existence by exhibiting a split: the model of `model.double_support`
+(each foot's CoP at the same offset from its sole's centre, loads and tangential forces in proportion K,
+the free yaw moment shared alike) with a load fraction K(t) on the non-root foot that is piecewise linear in
+time, continuous, its value at each knot of the phase the projection of the ZMP (computed there in floating
+point) onto the segment between the two soles' centres, clamped to [0, 1]: the split that keeps both CoPs
+as central as the ZMP allows. Every interval is then certified for every instant with that K — the K is a
+number the proof takes as exact, so the bound holds whatever rounding chose it. Why not an LP per interval
+box: a rigorous LP bound over a box of states needs the wrench enclosure's LP dual rounded outward and is
+no simpler; the exhibited split is sound, fast (the same interval tape as a library transfer), and when
+it fails the report says so without claiming that no split exists.
+
+Rows, and what a proven excess means:
+- K-independent (`NECESSARY_KINDS`: a point value over the limit proves a violation whatever the split):
+  joint positions and speeds, F_z ≥ 0, the closed chain (the other sole within `CHAIN_POSITION_M` and
+  `CHAIN_ROTATION_RAD` of its scheduled pose relative to the root sole), the ZMP inside the convex hull of
+  the two soles (each shrunk by the CoP inset; "zmp_hull[i]", metres outside the i-th edge), and the total
+  tangential force inside the friction cone of μ ("friction_total": a sum of forces in a convex cone is in
+  it, so this is necessary).
+- Split-dependent (torques, both feet's cones): a bound ≤ 0 certifies; an excess only says that the chosen
+  split fails there — the phase is then undecided, never violated, on their account.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from safemotion.certify.certificate import (
+    DEFAULT_TIGHTNESS,
+    Certificate,
+    SplineCertifier,
+    curvature_tape,
+    piece_state,
+)
+from safemotion.certify.constraints import TRANSFER_KINDS, ConstraintInfo, Safety, constraint_expressions
+from safemotion.interval.tape import IntervalTape
+from safemotion.model.double_support import double_support_model
+from safemotion.robot.load import Robot
+from safemotion.robot.workspace import Workspace
+from safemotion.trajectory.spline import SplineMotion
+
+HULL_EDGES = 8  # the convex hull of two rectangles has at most 8 edges (fewer: the last one repeated)
+EXTRA = 2 + 12 + 3 * HULL_EDGES  # per piece: K at its two ends, the other sole's pose, the hull's edges
+NECESSARY_KINDS = frozenset({"q", "dq", "fz", "chain", "zmp", "friction"})
+IDENTITY_TARGET = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def hull_rows(model, values: dict, hull: ca.SX, safety: Safety) -> list:
+    """The split-independent contact rows (module docstring): ZMP in the hull (m), total friction."""
+    rows = []
+    zmp = values["zmp"]
+    for i in range(HULL_EDGES):
+        n_x, n_y, b = hull[3 * i], hull[3 * i + 1], hull[3 * i + 2]
+        rows.append((n_x * zmp[0] + n_y * zmp[1] - b, f"zmp_hull[{i}]", "zmp", 0.1))
+    f = values["wrench"][:3]
+    mu = safety.mu_scale * model.robot.mu
+    weight = model.robot.mass * float(abs(model.tree.gravity[2]))
+    rows.append((f[0] ** 2 + f[1] ** 2 - mu**2 * f[2] ** 2, "friction_total", "friction", (mu * weight) ** 2))
+    return rows
+
+
+def build_double_certifier(
+    robot: Robot, departing: str, degree: int, safety: Safety, necessary: bool = False
+) -> SplineCertifier:
+    """The interval program of a double-support phase rooted at the `departing` sole (any of the two: K is
+    the other foot's share), for joint splines of degree ≤ `degree`; per piece, the `EXTRA` numbers.
+    `necessary`: the split-independent rows only."""
+    model = double_support_model(robot, departing, IDENTITY_TARGET, 5)
+    n = len(robot.leg_joints)
+    x, s = ca.SX.sym("X", 1), ca.SX.sym("s")
+    piece = ca.SX.sym("piece", n * (degree + 1) + 1 + EXTRA)
+    q, dq, ddq = piece_state(n, degree, s, piece)
+    base = n * (degree + 1) + 1
+    k0, k1 = piece[base], piece[base + 1]
+    window = ca.vertcat(k0 + (k1 - k0) * s, piece[base + 2 : base + 14])
+    values = model.values(q, dq, ddq, window)
+    kinds = tuple(k for k in TRANSFER_KINDS if k in NECESSARY_KINDS) if necessary else TRANSFER_KINDS
+    g, infos = constraint_expressions(model, values, kinds, safety)
+    extra = hull_rows(model, values, piece[base + 14 :], safety)
+    g = ca.vertcat(g, *(r[0] for r in extra))
+    infos = infos + [ConstraintInfo(name, kind, float(scale)) for _, name, kind, scale in extra]
+    rate = ca.densify(ca.jacobian(g, s))
+    f = ca.Function("double_spline_constraints_and_rate", [x, s, piece], [g, rate])
+    return SplineCertifier(
+        model,
+        degree,
+        infos,
+        IntervalTape.of(f),
+        safety,
+        (x, s, piece, g),
+        curvature_tape(x, s, piece, g, rate),
+    )
+
+
+def _turn(o, a, b) -> float:
+    """The z of (a − o) × (b − o): > 0 for a left turn."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Vertices (counter-clockwise) of the convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, np.round(points, 15)))
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and _turn(out[-2], out[-1], p) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def hull_edges(robot: Robot, root_pose: np.ndarray, other: str, other_pose: np.ndarray, inset: float):
+    """(HULL_EDGES·3,) the half-planes n·p ≤ b (n a unit outward normal) of the convex hull of both soles'
+    rectangles, each shrunk by `inset`, in the root sole's frame."""
+    root = "left" if other == "right" else "right"
+    rel = np.linalg.inv(root_pose) @ other_pose
+    corners = []
+    for foot, placement in ((root, np.eye(4)), (other, rel)):
+        (x0, x1), (y0, y1) = robot.soles[foot]["x"], robot.soles[foot]["y"]
+        for cx in (x0 + inset, x1 - inset):
+            for cy in (y0 + inset, y1 - inset):
+                corners.append((placement @ [cx, cy, 0, 1])[:2])
+    v = convex_hull(np.array(corners))
+    edges = []
+    for i in range(len(v)):
+        a, b = v[i], v[(i + 1) % len(v)]
+        d = b - a
+        n = np.array([d[1], -d[0]]) / np.hypot(*d)  # outward for a counter-clockwise hull
+        edges.append([n[0], n[1], float(n @ a)])
+    edges += [edges[-1]] * (HULL_EDGES - len(edges))
+    return np.array(edges[:HULL_EDGES]).ravel()
+
+
+def sole_centre(robot: Robot, foot: str) -> np.ndarray:
+    sole = robot.soles[foot]
+    return np.array([sum(sole["x"]) / 2, sum(sole["y"]) / 2, 0.0, 1.0])
+
+
+def load_fractions(model, motion: SplineMotion, target: np.ndarray, c_root, c_other) -> np.ndarray:
+    """K at every breakpoint of `motion`: the ZMP's projection onto the segment between the sole centres
+    (root-sole frame, 2-D), clamped to [0, 1] (module docstring)."""
+    t = np.array([float(b) for b in motion.breakpoints])
+    q, dq, ddq = (motion.evaluate(t, d) for d in (0, 1, 2))
+    window = np.tile(np.r_[0.5, target], (t.size, 1))
+    f = model.pointwise.map(t.size)
+    out = dict(zip(model.names, f(q.T, dq.T, ddq.T, window.T)))
+    zmp = np.asarray(out["zmp"]).T  # (N, 2)
+    d = c_other[:2] - c_root[:2]
+    k = (zmp - c_root[:2]) @ d / (d @ d)
+    return np.clip(np.nan_to_num(k, nan=0.5), 0.0, 1.0)
+
+
+def certify_double(
+    robot: Robot,
+    motion: SplineMotion,
+    poses: dict[str, np.ndarray],
+    safety: Safety = Safety(),
+    tightness: float = DEFAULT_TIGHTNESS,
+    workspace: Workspace | None = None,
+    full: bool = False,
+) -> tuple[Certificate, np.ndarray]:
+    """(certificate, K at the breakpoints) of the double-support phase `motion` (rooted at its `support`
+    sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). First the split-independent rows,
+    stopping at a proven violation (the phase's verdict, then: the other rows are not examined); then every
+    row, stopping at the first proven excess (`full`: every sign settled)."""
+    root = motion.support
+    other = "left" if root == "right" else "right"
+    ws = Workspace.of(robot, workspace)
+
+    def certifier(necessary: bool) -> SplineCertifier:
+        key = ("certify.double_spline_certifier", root, motion.degree, repr(safety.to_dict()), necessary)
+        return ws.cached(key, lambda: build_double_certifier(robot, root, motion.degree, safety, necessary))
+
+    rel = np.linalg.inv(poses[root]) @ poses[other]
+    target = np.r_[rel[:3, 3], rel[:3, :3].ravel()]
+    ks = load_fractions(
+        certifier(True).model,
+        motion.for_robot(robot),
+        target,
+        sole_centre(robot, root),
+        rel @ sole_centre(robot, other),
+    )
+    hull = hull_edges(robot, poses[root], other, poses[other], safety.cop_m)
+    n_pieces = len(motion.breakpoints) - 1
+    extra = np.hstack([ks[:-1, None], ks[1:, None], np.tile(np.r_[target, hull], (n_pieces, 1))])
+    cert = certifier(True).certify(motion, None, tightness, verdict=not full, extra=extra)
+    if not cert.violated:
+        cert = certifier(False).certify(motion, None, tightness, verdict=not full, extra=extra)
+    cert.stats["method"] += "; double support, the verifier's split: K piecewise linear (ZMP projection)"
+    return cert, ks
+
+
+def double_status(cert: Certificate) -> str:
+    """certified (every bound ≤ 0), violated (a split-independent row proven over its limit), or undecided."""
+    if cert.certified:
+        return "certified"
+    necessary = [i for i, k in enumerate(cert.kinds) if k in NECESSARY_KINDS]
+    return "violated" if np.any(cert.lower[necessary] > 0) else "undecided"

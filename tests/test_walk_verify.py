@@ -1,0 +1,177 @@
+"""A walk of any planner (safemotion.plan/1): schedule errors, Crocoddyl's Talos walk judged phase by phase
+and each verdict confirmed by Pinocchio at many instants, a double-support phase whose ZMP leaves both soles,
+and our own walk certified whole."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reference import pinocchio_dynamics, sole_points
+from safemotion.certify.constraints import CHAIN_POSITION_M, GROUND_TOLERANCE, cone_rows, sole_corners
+from safemotion.certify.schedule import parse_plan
+from safemotion.certify.walk import verify_plan
+from safemotion.cli.app import main
+from safemotion.errors import InvalidInput
+from safemotion.interop.crocoddyl import from_crocoddyl
+from test_documents import assert_valid
+
+DATA = Path(__file__).parent / "data"
+CROCODDYL = DATA / "crocoddyl_talos_walk.json"  # its first 3 phases: double, single (left), double
+RAW = DATA / "crocoddyl_talos_walk_raw.json"  # benchmarks/compare/crocoddyl_walk.py's output, cut there
+
+
+@pytest.fixture(scope="module")
+def document() -> dict:
+    return json.loads(CROCODDYL.read_text())
+
+
+@pytest.fixture(scope="module")
+def crocoddyl(document):
+    plan = parse_plan(document, CROCODDYL)
+    return plan, verify_plan(plan, full=True)
+
+
+def test_the_shipped_walk_is_the_converters_output_and_valid(document):
+    assert_valid(CROCODDYL, "plan")
+    converted = from_crocoddyl(json.loads(RAW.read_text()))
+    assert [p["contacts"] for p in converted["phases"]] == [p["contacts"] for p in document["phases"]]
+    for a, b in zip(converted["phases"], document["phases"]):
+        assert a["t0"] == b["t0"] and a["t1"] == b["t1"] and a.get("join") == b.get("join")
+        for sa, sb in zip(a["splines"], b["splines"]):
+            assert np.array_equal(sa["coefficients"], sb["coefficients"])
+
+
+def _broken(document, edit) -> dict:
+    d = copy.deepcopy(document)
+    edit(d)
+    return d
+
+
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (lambda d: d["phases"][1].update(t0=0.25), ["phase 1 overlaps phase 0", "0.25"]),
+        (lambda d: d["phases"][1].update(t0=0.35), ["phase 1 leaves a gap after phase 0", "0.35"]),
+        (
+            lambda d: d["phases"][1].update(contacts={"hand_left": {"x": 0, "y": 0, "yaw": 0}}),
+            ["phase 1 names sole 'hand_left'", "not a sole of robot 'talos'", "left_sole_link"],
+        ),
+        (
+            lambda d: d["phases"][2]["splines"][3]["coefficients"].__setitem__(2, float("nan")),
+            ["phase 2", "coefficients[2] must be a finite number", "nan"],
+        ),
+        (lambda d: d["joints"].__setitem__(0, "arm_left_1_joint"), ["phase 0", "'arm_left_1_joint'"]),
+        (lambda d: d["phases"][0].update(contacts={}), ["phase 0", "one or two soles"]),
+        (lambda d: d["phases"][0]["contacts"]["left"].update(yaw="north"), ["phase 0", "yaw", "'north'"]),
+    ],
+)
+def test_a_bad_schedule_is_named(document, edit, words):
+    with pytest.raises(InvalidInput) as err:
+        parse_plan(_broken(document, edit))
+    assert all(w in str(err.value) for w in words), str(err.value)
+
+
+def test_the_cli_exits_3_on_a_gap(document, tmp_path, capsys):
+    path = tmp_path / "gap.json"
+    path.write_text(json.dumps(_broken(document, lambda d: d["phases"][2].update(t0=1.40))))
+    assert main(["verify", str(path)]) == 3
+    err = capsys.readouterr().err
+    assert "phase 2 leaves a gap after phase 1" in err and "Traceback" not in err
+
+
+def _sample(phase, t):
+    return tuple(phase.motion.evaluate(t, d) for d in (0, 1, 2))
+
+
+def test_crocoddyl_single_support_is_violated_and_pinocchio_agrees(crocoddyl):
+    """Phase 1 (on the left sole): the contact wrench cone's yaw rows proven violated; Pinocchio's RNEA at 400
+    instants of the knot interval where the verifier found it exhibits the same row over its limit."""
+    plan, checked = crocoddyl
+    result = checked.results[1]
+    assert result.status == "violated" and result.phase.kind == "single"
+    rows = {r["constraint"]: r for r in result.violations()}
+    yaw = [r for r in rows.values() if r["constraint"].startswith("cone_yaw")]
+    assert yaw and all(r["proven"] for r in yaw)
+    robot, phase = plan.robot, result.phase
+    worst = max(yaw, key=lambda r: r["excess_pct"])
+    h = 0.03  # Crocoddyl's knot interval
+    t = np.clip(
+        np.linspace(worst["t"] - phase.t0 - h, worst["t"] - phase.t0 + h, 400), 0, phase.motion.duration
+    )
+    q, dq, ddq = _sample(phase, t)
+    weight = robot.mass * 9.81
+    values = []
+    for k in range(t.size):
+        _, wrench = pinocchio_dynamics(robot, "left", q[k], dq[k], ddq[k])
+        values.append(
+            {n: e for e, n, _ in cone_rows(wrench, robot.soles["left"], robot.mu)}[worst["constraint"]]
+        )
+    assert max(values) > 0.5 * worst["excess"] > 0  # exhibited at a point, of the size the verifier proved
+    assert max(values) / weight < 10  # and finite: the same quantity
+    assert checked.status == "violated" and checked.exit_code == 1
+
+
+def test_crocoddyl_lands_high_and_the_floor_rows_agree(crocoddyl):
+    """The right sole lands 6 mm above its scheduled pose (the example never brings it down): the touch-down
+    check fails; every floor row's verdict in phase 1 agrees with Pinocchio's forward kinematics densely."""
+    plan, checked = crocoddyl
+    down = [c for c in checked.checks if c.what == "touch-down" and c.phase == 1]
+    assert len(down) == 1 and not down[0].ok and 0.004 < down[0].value < 0.008
+    result, phase = checked.results[1], plan.phases[1]
+    t = np.linspace(0, phase.motion.duration, 2001)
+    q = phase.motion.evaluate(t)
+    cert = result.certificate
+    for name, (cx, cy) in sole_corners(plan.robot, "right").items():
+        z = sole_points(plan.robot, "left", q, [cx, cy, 0.0])[:, 2]
+        i = cert.constraints.index(f"floor[{name}]")
+        proven = cert.lower[i].max() > 0
+        if proven:
+            assert np.min(z) < -GROUND_TOLERANCE
+        if cert.upper[i].max() <= 0:
+            assert np.min(z) >= -GROUND_TOLERANCE
+
+
+def test_crocoddyl_double_support_is_judged_and_pinocchio_agrees(crocoddyl):
+    """Both double-support phases get a verdict; each proven split-independent violation is exhibited by
+    Pinocchio: the closed chain (the landed foot 6 mm high) or the total wrench (friction, ZMP)."""
+    plan, checked = crocoddyl
+    for i in (0, 2):
+        result = checked.results[i]
+        assert result.phase.kind == "double" and result.status == "violated"
+        proven = [r for r in result.violations() if r["proven"]]
+        assert proven
+        phase, robot = result.phase, plan.robot
+        other = "left" if phase.root == "right" else "right"
+        for row in proven[:3]:
+            t = np.clip(
+                np.linspace(row["t"] - phase.t0 - 0.01, row["t"] - phase.t0 + 0.01, 201),
+                0,
+                phase.motion.duration,
+            )
+            q, dq, ddq = _sample(phase, t)
+            if row["kind"] == "chain" and row["constraint"] == "chain_position":
+                rel = np.linalg.inv(phase.pose(phase.root)) @ phase.pose(other)
+                p = sole_points(robot, phase.root, q, [0.0, 0.0, 0.0])
+                assert np.max(np.linalg.norm(p - rel[:3, 3], axis=1)) > CHAIN_POSITION_M
+            elif row["constraint"] == "friction_total":
+                w = np.array([pinocchio_dynamics(robot, phase.root, *s)[1] for s in zip(q, dq, ddq)])
+                assert np.max(w[:, 0] ** 2 + w[:, 1] ** 2 - robot.mu**2 * w[:, 2] ** 2) > 0
+            elif row["constraint"].startswith("zmp_hull"):
+                w = np.array([pinocchio_dynamics(robot, phase.root, *s)[1] for s in zip(q, dq, ddq)])
+                zmp = np.stack([-w[:, 4] / w[:, 2], w[:, 3] / w[:, 2]], axis=1)
+                outside = [_outside(robot, phase, other, z) for z, fz in zip(zmp, w[:, 2])]
+                assert max(outside) > 0 or np.min(w[:, 2]) <= 0
+    assert all(r.status != "undecided" for r in checked.results)
+
+
+def _outside(robot, phase, other, zmp) -> float:
+    """How far (m) a point of the root sole's plane is outside the hull of both soles (≤ 0: inside)."""
+    from safemotion.certify.double import hull_edges
+
+    e = hull_edges(robot, phase.pose(phase.root), other, phase.pose(other), 0.0).reshape(-1, 3)
+    return float(np.max(e[:, :2] @ zmp - e[:, 2]))
