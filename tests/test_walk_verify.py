@@ -13,7 +13,7 @@ import pytest
 
 from reference import pinocchio_dynamics, sole_points
 from safemotion.certify.constraints import CHAIN_POSITION_M, GROUND_TOLERANCE, cone_rows, sole_corners
-from safemotion.certify.schedule import parse_plan
+from safemotion.certify.schedule import parse_plan, read_plan
 from safemotion.certify.walk import verify_plan
 from safemotion.cli.app import main
 from safemotion.errors import InvalidInput
@@ -175,3 +175,85 @@ def _outside(robot, phase, other, zmp) -> float:
 
     e = hull_edges(robot, phase.pose(phase.root), other, phase.pose(other), 0.0).reshape(-1, 3)
     return float(np.max(e[:, :2] @ zmp - e[:, 2]))
+
+
+OURS = (
+    DATA / "walk_hoap3_two_steps.json"
+)  # `safemotion walk examples/scene_obstacles.json`, its first 2 steps
+
+
+@pytest.fixture(scope="module")
+def ours() -> dict:
+    from safemotion.interop.ours import from_walk
+
+    return from_walk(json.loads(OURS.read_text()))
+
+
+def test_our_walk_is_certified_whole(ours, tmp_path, capsys):
+    """Swing, transfer, swing, transfer: every phase certified (the transfers with the verifier's own split,
+    not the ramp they were planned with), every join and contact change within tolerance; exit 0."""
+    from safemotion.io import write_document
+
+    path = write_document(tmp_path / "walk.json", "plan", ours)
+    assert_valid(path, "plan")
+    checked = verify_plan(read_plan(path))
+    assert [r.status for r in checked.results] == ["certified"] * 4
+    assert [r.phase.kind for r in checked.results] == ["single", "double"] * 2
+    assert checked.checks and all(c.ok for c in checked.checks)
+    assert {c.what for c in checked.checks} == {"join", "lift-off", "touch-down", "stance"}
+    assert main(["verify", str(path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["status"] == "certified" and len(report["phases"]) == 4
+
+
+def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):
+    """Our first transfer played twice as fast: the ZMP leaves the convex hull of the two soles (a violation
+    whatever the split); Pinocchio's ZMP at 400 instants is outside it too."""
+    d = copy.deepcopy(ours)
+    phase = d["phases"][1]
+    for s in phase["splines"].values():
+        s["knots"] = [k * 0.5 for k in s["knots"]]
+    phase.update(t0=0.0, t1=phase["splines"][next(iter(phase["splines"]))]["knots"][-1])
+    d["phases"] = [phase]
+    plan = parse_plan(d)
+    result = verify_plan(plan).results[0]
+    assert result.status == "violated"
+    hull = [r for r in result.violations() if r["constraint"].startswith("zmp_hull") and r["proven"]]
+    assert hull and hull[0]["excess"] > 0.05  # m outside
+    ph, robot = plan.phases[0], plan.robot
+    other = "left" if ph.root == "right" else "right"
+    t = np.linspace(0, ph.motion.duration, 400)
+    q, dq, ddq = _sample(ph, t)
+    w = np.array([pinocchio_dynamics(robot, ph.root, *s)[1] for s in zip(q, dq, ddq)])
+    assert np.all(w[:, 2] > 0)
+    zmp = np.stack([-w[:, 4] / w[:, 2], w[:, 3] / w[:, 2]], axis=1)
+    outside = max(_outside(robot, ph, other, z) for z in zmp)
+    assert outside > 0.5 * hull[0]["excess"]
+
+
+def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
+    """Crocoddyl's knot angles written as a CSV at 1/0.03 Hz with its schedule: the document's splines pass
+    through every sample and join C² (q, q̇, q̈) at the phase boundaries."""
+    from safemotion.interop.csv import from_csv
+
+    raw = json.loads(RAW.read_text())
+    joints, index = raw["joints"], raw["q_index"]
+    q = np.asarray(raw["xs"])[:, [index[j] for j in joints]]
+    path = tmp_path / "angles.csv"
+    path.write_text(",".join(joints) + "\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in q))
+    schedule = [{k: p[k] for k in ("t0", "t1", "contacts")} for p in document["phases"]]
+    converted = from_csv(path, 1 / 0.03, schedule, "talos")
+    plan = parse_plan(converted)
+    q = q[:, [joints.index(j) for j in plan.robot.leg_joints]]  # the robot's order, as the motions'
+    for phase in plan.phases:
+        k0 = int(round(phase.t0 / 0.03))
+        t = np.arange(int(round((phase.t1 - phase.t0) / 0.03)) + 1) * 0.03
+        assert np.allclose(phase.motion.evaluate(t), q[k0 : k0 + t.size], atol=1e-9)
+    from safemotion.certify.walk import join_checks
+
+    joins = join_checks(plan, 1e-6)
+    assert len(joins) == 6 and all(c.ok for c in joins)
+    with pytest.raises(InvalidInput, match="line 3"):
+        bad = tmp_path / "bad.csv"
+        bad.write_text(",".join(joints) + "\n" + ",".join(["0"] * 12) + "\n" + ",".join(["nan"] * 12))
+        from_csv(bad, 100.0, schedule[:1], "talos")

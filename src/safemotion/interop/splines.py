@@ -38,7 +38,8 @@ def whole_spline(t: np.ndarray, q: np.ndarray, v0=None, v1=None) -> BSpline:
 
 def restriction(spline: BSpline, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     """(knots in phase time [0, b − a], coefficients (n, joints)) of `spline` on [a, b]."""
-    inner = np.unique(spline.t[(spline.t > a) & (spline.t < b)])
+    eps = 1e-9 * max(1.0, abs(b))  # a walk knot this close to a phase end is that end (rounding)
+    inner = np.unique(spline.t[(spline.t > a + eps) & (spline.t < b - eps)])
     knots = np.r_[[a] * 4, inner, [b] * 4]
     cuts = np.r_[a, inner, b]
     samples = np.unique(np.concatenate([np.linspace(u, w, 6) for u, w in zip(cuts[:-1], cuts[1:])]))

@@ -1,0 +1,63 @@
+"""Our own walk (`safemotion.walk/1`, `navigate.walk`) → a walk document (`safemotion.plan/1`), so that it
+is verified whole — every embedded motion certified again, the joins and contact changes checked — instead
+of each motion being judged by its library certificate (`walk_standing`).
+
+Per step: its swing (single support on the step's support sole at `support_pose`), then its transfer
+(double support: the support sole there, the arriving sole at `support_pose` ∘ the transfer's
+`chain_target`). Each motion's portable `splines` are taken as they are (phase time = motion time).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from safemotion.errors import InvalidInput
+from safemotion.io import FORMATS, check_kind
+
+
+def _pose(x: float, y: float, yaw: float) -> dict:
+    return {"x": float(x), "y": float(y), "yaw": float(yaw)}
+
+
+def arriving_pose(support_pose, chain_target) -> dict:
+    """World pose of the arriving sole: the support sole's pose (x, y, yaw) ∘ the target (position, rotation
+    row-major, in the support sole frame)."""
+    x, y, yaw = (float(v) for v in support_pose)
+    target = np.asarray(chain_target, float)
+    c, s = math.cos(yaw), math.sin(yaw)
+    px, py = target[0], target[1]
+    return _pose(x + c * px - s * py, y + s * px + c * py, yaw + math.atan2(target[6], target[3]))
+
+
+def from_walk(d: dict) -> dict:
+    """The walk document of our walk `d` (module docstring)."""
+    check_kind(d, "walk", "walk")
+    phases, t = [], 0.0
+    try:
+        first = d["steps"][0]["swing"]["motion"]
+        for entry in d["steps"]:
+            support, pose = entry["support"], entry["support_pose"]
+            swing, transfer = entry["swing"]["motion"], entry["transfer"]["motion"]
+            other = "left" if support == "right" else "right"
+            arrive = arriving_pose(pose, transfer["task"]["chain_target"])
+            for motion, contacts in (
+                (swing, {support: _pose(*pose)}),
+                (transfer, {support: _pose(*pose), other: arrive}),
+            ):
+                phase = {"t0": t, "t1": t + float(motion["duration"]), "contacts": contacts}
+                phase["splines"] = dict(zip(motion["joints"], motion["splines"]))
+                if phases:
+                    phase["join"] = 2
+                phases.append(phase)
+                t = phase["t1"]
+    except (KeyError, TypeError, IndexError) as exc:
+        raise InvalidInput(f"walk file is missing field {exc}") from None
+    return {
+        "format": FORMATS["plan"],
+        "robot": first["robot"],
+        "fixed_joints": first.get("fixed_joints") or {},
+        "phases": phases,
+        "source": {"planner": "safemotion walk", "library": d.get("library")},
+    }
