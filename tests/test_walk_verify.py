@@ -21,8 +21,11 @@ from safemotion.interop.crocoddyl import from_crocoddyl
 from test_documents import assert_valid
 
 DATA = Path(__file__).parent / "data"
-CROCODDYL = DATA / "crocoddyl_talos_walk.json"  # its first 3 phases: double, single (left), double
+# Crocoddyl's bipedal_walk_ubound Talos walk, its phases 4-6 (2.7-4.35 s): double, single (left), double; on
+# the robot it planned for (talos_legs.urdf: example-robot-data's talos_legs, legs only, 48.7 kg; mu 0.7)
+CROCODDYL = DATA / "crocoddyl_talos_walk.json"
 RAW = DATA / "crocoddyl_talos_walk_raw.json"  # benchmarks/compare/crocoddyl_walk.py's output, cut there
+H = 0.03  # Crocoddyl's knot interval (s)
 
 
 @pytest.fixture(scope="module")
@@ -56,10 +59,10 @@ def _broken(document, edit) -> dict:
     "edit, words",
     [
         (lambda d: d["phases"][1].update(t0=0.25), ["phase 1 overlaps phase 0", "0.25"]),
-        (lambda d: d["phases"][1].update(t0=0.35), ["phase 1 leaves a gap after phase 0", "0.35"]),
+        (lambda d: d["phases"][1].update(t0=3.05), ["phase 1 leaves a gap after phase 0", "3.05"]),
         (
             lambda d: d["phases"][1].update(contacts={"hand_left": {"x": 0, "y": 0, "yaw": 0}}),
-            ["phase 1 names sole 'hand_left'", "not a sole of robot 'talos'", "left_sole_link"],
+            ["phase 1 names sole 'hand_left'", "not a sole of robot 'talos_legs'", "left_sole_link"],
         ),
         (
             lambda d: d["phases"][2]["splines"][3]["coefficients"].__setitem__(2, float("nan")),
@@ -72,13 +75,15 @@ def _broken(document, edit) -> dict:
 )
 def test_a_bad_schedule_is_named(document, edit, words):
     with pytest.raises(InvalidInput) as err:
-        parse_plan(_broken(document, edit))
+        parse_plan(_broken(document, edit), CROCODDYL)
     assert all(w in str(err.value) for w in words), str(err.value)
 
 
 def test_the_cli_exits_3_on_a_gap(document, tmp_path, capsys):
     path = tmp_path / "gap.json"
-    path.write_text(json.dumps(_broken(document, lambda d: d["phases"][2].update(t0=1.40))))
+    gap = _broken(document, lambda d: d["phases"][2].update(t0=4.10))
+    gap["robot"]["urdf"] = str(DATA / gap["robot"]["urdf"])
+    path.write_text(json.dumps(gap))
     assert main(["verify", str(path)]) == 3
     err = capsys.readouterr().err
     assert "phase 2 leaves a gap after phase 1" in err and "Traceback" not in err
@@ -88,40 +93,59 @@ def _sample(phase, t):
     return tuple(phase.motion.evaluate(t, d) for d in (0, 1, 2))
 
 
-def test_crocoddyl_single_support_is_violated_and_pinocchio_agrees(crocoddyl):
-    """Phase 1 (on the left sole): the contact wrench cone's yaw rows proven violated; Pinocchio's RNEA at 400
-    instants of the knot interval where the verifier found it exhibits the same row over its limit."""
+def test_our_model_of_crocoddyls_robot_gives_its_torques(crocoddyl):
+    """At every single-support knot, Pinocchio's RNEA of the document's robot with Crocoddyl's own q, v and
+    accelerations gives Crocoddyl's torques `us` (within 1 N·m mid-phase: the robot is the one it planned
+    for; near a contact change its stance foot's velocity feedback adds a few N·m)."""
+    plan, _ = crocoddyl
+    raw, robot = json.loads(RAW.read_text()), plan.robot
+    index = raw["q_index"]
+    q_at = [index[j] for j in robot.leg_joints]
+    v_at = [index[j] - 1 for j in robot.leg_joints]
+    worst = 0.0
+    for k, contacts in enumerate(raw["contacts"]):
+        if len(contacts) != 1 or not 3 <= k - raw["contacts"].index(contacts) <= 30:
+            continue
+        x, a = np.asarray(raw["xs"][k]), np.asarray(raw["a"][k])
+        tau, _ = pinocchio_dynamics(robot, contacts[0], x[q_at], x[19:][v_at], a[v_at])
+        us = np.asarray(raw["us"][k])[[index[j] - 7 for j in robot.leg_joints]]
+        worst = max(worst, float(np.max(np.abs(tau - us))))
+    assert 0 < worst < 1.0
+
+
+def test_crocoddyl_single_support_is_violated_at_lift_off_and_pinocchio_agrees(crocoddyl):
+    """Phase 1 (on the left sole): the contact wrench cone's yaw rows proven violated within the first knot
+    interval; Pinocchio's RNEA at 400 instants there exhibits the same row over its limit."""
     plan, checked = crocoddyl
     result = checked.results[1]
     assert result.status == "violated" and result.phase.kind == "single"
-    rows = {r["constraint"]: r for r in result.violations()}
-    yaw = [r for r in rows.values() if r["constraint"].startswith("cone_yaw")]
+    yaw = [r for r in result.violations() if r["constraint"].startswith("cone_yaw")]
     assert yaw and all(r["proven"] for r in yaw)
     robot, phase = plan.robot, result.phase
     worst = max(yaw, key=lambda r: r["excess_pct"])
-    h = 0.03  # Crocoddyl's knot interval
-    t = np.clip(
-        np.linspace(worst["t"] - phase.t0 - h, worst["t"] - phase.t0 + h, 400), 0, phase.motion.duration
-    )
+    assert worst["t"] - phase.t0 < H and 10 < worst["excess_pct"] < 40
+    t = np.linspace(0, H, 400)
     q, dq, ddq = _sample(phase, t)
-    weight = robot.mass * 9.81
     values = []
     for k in range(t.size):
         _, wrench = pinocchio_dynamics(robot, "left", q[k], dq[k], ddq[k])
-        values.append(
-            {n: e for e, n, _ in cone_rows(wrench, robot.soles["left"], robot.mu)}[worst["constraint"]]
-        )
-    assert max(values) > 0.5 * worst["excess"] > 0  # exhibited at a point, of the size the verifier proved
-    assert max(values) / weight < 10  # and finite: the same quantity
+        rows = {n: e for e, n, _ in cone_rows(wrench, robot.soles["left"], robot.mu)}
+        values.append(rows[worst["constraint"]])
+    assert max(values) >= 0.99 * worst["excess"] > 0  # exhibited at a point, as large as proven
     assert checked.status == "violated" and checked.exit_code == 1
 
 
 def test_crocoddyl_lands_high_and_the_floor_rows_agree(crocoddyl):
-    """The right sole lands 6 mm above its scheduled pose (the example never brings it down): the touch-down
-    check fails; every floor row's verdict in phase 1 agrees with Pinocchio's forward kinematics densely."""
+    """The right sole starts 2.5 mm below the floor (the left, its stance, landed that high) and lands 5.8 mm
+    above its scheduled pose (the example never brings it down): both contact checks fail; every floor row's
+    verdict in phase 1 agrees with Pinocchio's forward kinematics at 2001 instants."""
     plan, checked = crocoddyl
     down = [c for c in checked.checks if c.what == "touch-down" and c.phase == 1]
-    assert len(down) == 1 and not down[0].ok and 0.004 < down[0].value < 0.008
+    assert len(down) == 1 and not down[0].ok and 0.005 < down[0].value < 0.007
+    up = [c for c in checked.checks if c.what == "lift-off" and c.phase == 1]
+    assert len(up) == 2 and not up[0].ok and 0.002 < up[0].value < 0.003
+    floor = [r for r in checked.results[1].violations() if r["constraint"].startswith("floor")]
+    assert floor and all(r["t"] - plan.phases[1].t0 < H for r in floor)
     result, phase = checked.results[1], plan.phases[1]
     t = np.linspace(0, phase.motion.duration, 2001)
     q = phase.motion.evaluate(t)
@@ -241,7 +265,10 @@ def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
     q = np.asarray(raw["xs"])[:, [index[j] for j in joints]]
     path = tmp_path / "angles.csv"
     path.write_text(",".join(joints) + "\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in q))
-    schedule = [{k: p[k] for k in ("t0", "t1", "contacts")} for p in document["phases"]]
+    start = document["phases"][0]["t0"]  # the CSV's t = 0
+    schedule = [
+        {"t0": p["t0"] - start, "t1": p["t1"] - start, "contacts": p["contacts"]} for p in document["phases"]
+    ]
     converted = from_csv(path, 1 / 0.03, schedule, "talos")
     plan = parse_plan(converted)
     q = q[:, [joints.index(j) for j in plan.robot.leg_joints]]  # the robot's order, as the motions'

@@ -3,14 +3,18 @@
 Input: the JSON written by `benchmarks/compare/crocoddyl_walk.py` in Crocoddyl's own environment — the
 knots' times `t` (s), states `xs` (free flyer then joints, as Pinocchio's q, then v), the contact frames
 of each running knot `contacts`, the soles' world placements at every knot `soles` (position, rotation
-row-major), the joint names and their index in q, the impulses (the knot of each touch-down). Phases are
-the runs of knots with one contact set; each phase's splines are the C² cubic through its knots' joint
-angles (`interop.splines`) with, at both ends, the knots' central difference of q — Crocoddyl's
-semi-implicit Euler step makes its v_k a backward difference, (q_k − q_(k−1))/dt, so the mean of two
-consecutive v is the smooth curve's velocity at the knot; imposing v_k itself would bend the first
-interval by the knot's whole acceleration step. q and q̇ then continue between phases (join 1) except at
-an impulse, where each side takes its one-sided difference and q̇ jumps as Crocoddyl's does (join 0);
-each phase's soles are placed at their (x, y, yaw) at the phase's first knot — on the floor, z = 0, as
+row-major), the joint names and their index in q, the impulses (the knot of each touch-down), and the
+robot it planned for (`robot`, a description). Phases are the runs of knots with one contact set; each
+phase's splines are the C² cubic through its knots' joint angles (`interop.splines`), with one of two end
+conditions:
+- "not-a-knot" (default: scipy's, what fitting cubic splines through each phase's knots gives): the phase
+  is its knots' alone; q continues between phases (join 0), q̇ and q̈ need not;
+- "central": at both ends the knots' central difference of q — Crocoddyl's semi-implicit Euler step makes
+  its v_k a backward difference, so the mean of two consecutive v is the smooth curve's velocity at the
+  knot; q and q̇ then continue between phases (join 1) except at an impulse, where each side takes its
+  one-sided difference and q̇ jumps as Crocoddyl's does (join 0).
+Either is an interpolation of a discrete solution: the verdict is the interpolated motion's.
+Each phase's soles are placed at their (x, y, yaw) at the phase's first knot — on the floor, z = 0, as
 the schedule means it: a sole Crocoddyl holds above the floor shows up in the verification.
 """
 
@@ -49,8 +53,15 @@ def _velocity(t: np.ndarray, q: np.ndarray, k: int, impulse: bool, side: int) ->
     return (q[hi] - q[lo]) / (t[hi] - t[lo])
 
 
-def from_crocoddyl(d: dict, robot="talos", phases: int | None = None) -> dict:
-    """The walk document of Crocoddyl output `d` (module docstring); `phases`: keep the first ones only."""
+ENDS = ("not-a-knot", "central")
+
+
+def from_crocoddyl(d: dict, robot=None, phases: int | None = None, ends: str = "not-a-knot") -> dict:
+    """The walk document of Crocoddyl output `d` (module docstring) for `robot` (default: the robot the output
+    names, else the bundled Talos); `phases`: keep the first ones only; `ends`: one of `ENDS`."""
+    if ends not in ENDS:
+        raise InvalidInput(f"spline ends must be one of {', '.join(ENDS)}, got {ends!r}")
+    robot = robot if robot is not None else d.get("robot", "talos")
     try:
         joints, index = d["joints"], d["q_index"]
         xs = np.asarray(d["xs"], float)
@@ -64,9 +75,12 @@ def from_crocoddyl(d: dict, robot="talos", phases: int | None = None) -> dict:
     pieces, joins = [], []
     for ph in schedule:
         a, b = _knot(d["t"], ph["t0"]), _knot(d["t"], ph["t1"])
-        v0, v1 = _velocity(t, q, a, a in impulses, +1), _velocity(t, q, b, b in impulses, -1)
+        if ends == "central":
+            v0, v1 = _velocity(t, q, a, a in impulses, +1), _velocity(t, q, b, b in impulses, -1)
+        else:
+            v0 = v1 = None
         pieces.append(phase_spline(t[a : b + 1], q[a : b + 1], v0, v1))
-        joins.append(0 if a in impulses else 1)
+        joins.append(0 if a in impulses or ends != "central" else 1)
     source = {
         "planner": "crocoddyl",
         "what": d.get("source"),
@@ -76,24 +90,26 @@ def from_crocoddyl(d: dict, robot="talos", phases: int | None = None) -> dict:
     return phases_document(robot, joints, pieces, schedule, source, joins)
 
 
-def trimmed(d: dict, phases: int) -> dict:
-    """Crocoddyl output `d` cut after its first `phases` contact phases (small test data)."""
-    end = _knot(d["t"], contact_schedule(d)[phases - 1]["t1"])
-    out = {k: v for k, v in d.items() if k not in ("t", "xs", "us", "contacts", "soles", "impulses")}
+def trimmed(d: dict, first: int, last: int) -> dict:
+    """Crocoddyl output `d` cut to its contact phases first … last (small test data; times kept)."""
+    schedule = contact_schedule(d)
+    a, b = _knot(d["t"], schedule[first]["t0"]), _knot(d["t"], schedule[last]["t1"])
+    out = {k: v for k, v in d.items() if k not in ("t", "xs", "us", "a", "contacts", "soles", "impulses")}
     out.update(
-        t=d["t"][: end + 1],
-        xs=d["xs"][: end + 1],
-        us=d["us"][:end],
-        contacts=d["contacts"][:end],
-        soles={f: p[: end + 1] for f, p in d["soles"].items()},
-        impulses=[i for i in d["impulses"] if i["knot"] <= end],
+        t=d["t"][a : b + 1],
+        xs=d["xs"][a : b + 1],
+        us=d["us"][a:b],
+        a=d["a"][a:b],
+        contacts=d["contacts"][a:b],
+        soles={f: p[a : b + 1] for f, p in d["soles"].items()},
+        impulses=[{**i, "knot": i["knot"] - a} for i in d["impulses"] if a <= i["knot"] <= b],
     )
     return out
 
 
 def main(argv=None) -> int:
     """python -m safemotion.interop.crocoddyl RAW.json WALK.json [PHASES]: the walk document of
-    `benchmarks/compare/crocoddyl_walk.py`'s output (its first PHASES phases)."""
+    `benchmarks/compare/crocoddyl_walk.py`'s output (its first PHASES phases; not-a-knot ends)."""
     import json
     import sys
 

@@ -5,8 +5,8 @@ not a fit to any family:
 - `whole_spline` + `restriction`: one C² cubic for the whole walk (not-a-knot ends, or given end
   velocities) cut at the phase boundaries — each phase's splines are its restriction to [t0, t1] (clamped
   knots at the ends, the walk's knots inside), so the joins are C² up to rounding (join 2);
-- `phase_spline`: a C² cubic per phase through that phase's samples, with given velocities at both ends
-  (a planner's own velocities: q and q̇ continue where they do, join 1 or 0 at an impact).
+- `phase_spline`: a C² cubic per phase through that phase's samples, not-a-knot ends or given velocities
+  at both ends (q continues between phases; with the velocities, q̇ too where they agree).
 """
 
 from __future__ import annotations
@@ -47,9 +47,9 @@ def restriction(spline: BSpline, a: float, b: float) -> tuple[np.ndarray, np.nda
     return knots - a, local.c
 
 
-def phase_spline(t: np.ndarray, q: np.ndarray, v0, v1) -> tuple[np.ndarray, np.ndarray]:
+def phase_spline(t: np.ndarray, q: np.ndarray, v0=None, v1=None) -> tuple[np.ndarray, np.ndarray]:
     """(knots in phase time, coefficients (n, joints)) of the C² cubic through one phase's samples (t, q)
-    with velocities v0, v1 at its ends."""
+    with velocities v0, v1 at its ends (None: not-a-knot ends)."""
     spline = whole_spline(t, q, v0, v1)
     return spline.t - t[0], spline.c
 
