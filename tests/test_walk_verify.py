@@ -284,3 +284,16 @@ def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
         bad = tmp_path / "bad.csv"
         bad.write_text(",".join(joints) + "\n" + ",".join(["0"] * 12) + "\n" + ",".join(["nan"] * 12))
         from_csv(bad, 100.0, schedule[:1], "talos")
+
+
+def test_the_fast_verdict_stops_at_the_first_violation(document, capsys):
+    """Without --full, a failed contact check is the walk's verdict: no phase is certified, each is named
+    unexamined; --json reports the same."""
+    plan = parse_plan(document, CROCODDYL)
+    fast = verify_plan(plan)
+    assert fast.status == "violated" and fast.exit_code == 1
+    assert fast.results == [] and fast.unexamined == (0, 1, 2)
+    assert main(["verify", str(CROCODDYL), "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["status"] == "violated" and report["unexamined_phases"] == [0, 1, 2]
+    assert any(c["what"] == "touch-down" and not c["ok"] for c in report["checks"])

@@ -516,6 +516,12 @@ def certify(
     return certifier.certify(motion, intervals, tightness, verdict=verdict)
 
 
+def in_robot_order(motion: SplineMotion, robot: Robot) -> SplineMotion:
+    """`motion` itself when its joints are already the robot's leg joints in order (its exact pieces, once
+    computed, are kept), else `motion.for_robot(robot)`."""
+    return motion if tuple(motion.joints) == tuple(robot.leg_joints) else motion.for_robot(robot)
+
+
 def piece_state(n: int, degree: int, s: ca.SX, piece: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(q, q̇, q̈) on a spline piece at local time s ∈ [0, 1]: `piece` holds each of the n joints' degree + 1
     power coefficients (joint-major), then 1/h (s⁻¹); its entries past these are left to the caller."""
@@ -590,7 +596,7 @@ class SplineCertifier:
 
     def boxes(self, motion: SplineMotion, intervals: int | None, pieces: int):
         """(box lo, hi, piece, cover interval, per-piece input lo, hi, exact cover) for `motion`."""
-        motion = motion.for_robot(self.model.robot)
+        motion = in_robot_order(motion, self.model.robot)
         if motion.support != self.model.support:
             raise InvalidInput(
                 f"motion stands on the {motion.support} foot, certifier on the {self.model.support}"
@@ -634,7 +640,7 @@ class SplineCertifier:
         (default: the pieces between knots); an uncertain certifier needs the box `theta` = (lo, hi).
         `extra`: (pieces, m) numbers appended to each piece's input, taken as exact (`certify.double`)."""
         start = time.perf_counter()
-        motion = motion.for_robot(self.model.robot)
+        motion = in_robot_order(motion, self.model.robot)
         if not (0 < tightness < 1):
             raise InvalidInput(f"tightness must be in (0, 1), got {tightness!r}")
         lo, hi, ctx, grp, p_lo, p_hi, exact_cover = self.boxes(motion, intervals, pieces)

@@ -35,6 +35,7 @@ from safemotion.certify.certificate import (
     Certificate,
     SplineCertifier,
     curvature_tape,
+    in_robot_order,
     piece_state,
 )
 from safemotion.certify.constraints import TRANSFER_KINDS, ConstraintInfo, Safety, constraint_expressions
@@ -169,12 +170,13 @@ def certify_double(
     full: bool = False,
 ) -> tuple[Certificate, np.ndarray]:
     """(certificate, K at the breakpoints) of the double-support phase `motion` (rooted at its `support`
-    sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). First the split-independent rows,
-    stopping at a proven violation (the phase's verdict, then: the other rows are not examined); then every
-    row, stopping at the first proven excess (`full`: every sign settled)."""
+    sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). Every row, stopping at the first
+    proven excess (`full`: every sign settled); when that excess is only the split's, the split-independent
+    rows alone, to find a proven violation if there is one (the phase's verdict, `double_status`)."""
     root = motion.support
     other = "left" if root == "right" else "right"
     ws = Workspace.of(robot, workspace)
+    motion = in_robot_order(motion, robot)  # one instance for both passes: its exact pieces computed once
 
     def certifier(necessary: bool) -> SplineCertifier:
         key = ("certify.double_spline_certifier", root, motion.degree, repr(safety.to_dict()), necessary)
@@ -183,8 +185,8 @@ def certify_double(
     rel = np.linalg.inv(poses[root]) @ poses[other]
     target = np.r_[rel[:3, 3], rel[:3, :3].ravel()]
     ks = load_fractions(
-        certifier(True).model,
-        motion.for_robot(robot),
+        certifier(False).model,
+        motion,
         target,
         sole_centre(robot, root),
         rel @ sole_centre(robot, other),
@@ -192,9 +194,11 @@ def certify_double(
     hull = hull_edges(robot, poses[root], other, poses[other], safety.cop_m)
     n_pieces = len(motion.breakpoints) - 1
     extra = np.hstack([ks[:-1, None], ks[1:, None], np.tile(np.r_[target, hull], (n_pieces, 1))])
-    cert = certifier(True).certify(motion, None, tightness, verdict=not full, extra=extra)
-    if not cert.violated:
-        cert = certifier(False).certify(motion, None, tightness, verdict=not full, extra=extra)
+    cert = certifier(False).certify(motion, None, tightness, verdict=not full, extra=extra)
+    if not full and not cert.certified and double_status(cert) != "violated":
+        necessary = certifier(True).certify(motion, None, tightness, verdict=True, extra=extra)
+        if necessary.violated:
+            cert = necessary
     cert.stats["method"] += "; double support, the verifier's split: K piecewise linear (ZMP projection)"
     return cert, ks
 

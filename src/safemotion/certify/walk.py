@@ -94,6 +94,7 @@ class WalkVerification:
     tolerances: dict
     seconds: float = 0.0
     safety: Safety = field(default_factory=Safety)
+    unexamined: tuple[int, ...] = ()  # phases left once a violation was proven (a fast verdict)
 
     @property
     def status(self) -> str:
@@ -131,6 +132,7 @@ class WalkVerification:
                 for r in self.results
             ],
             "checks": [c.to_dict() for c in self.checks],
+            "unexamined_phases": list(self.unexamined),
         }
 
 
@@ -279,18 +281,25 @@ def verify_plan(
     angle_tolerance: float = ANGLE_TOLERANCE_RAD,
     workspace: Workspace | None = None,
 ) -> WalkVerification:
-    """Every phase certified and every join, contact change and stance checked (module docstring). `full`:
-    settle every row's sign even after a violation."""
+    """Every join, contact change and stance checked, then the phases certified in time order (module
+    docstring) until the walk's verdict is known — a check failed or a phase is proven violated: the rest
+    are left unexamined — or, with `full`, every phase, every row's sign settled even after a violation."""
     start = time.perf_counter()
     ws = Workspace.of(plan.robot, workspace)
-    results = [certify_phase(plan, ph, safety, tightness, full, ws) for ph in plan.phases]
     checks = (
         join_checks(plan, join_tolerance)
         + contact_checks(plan, contact_tolerance, angle_tolerance, ws)
         + stance_checks(plan, contact_tolerance, angle_tolerance)
     )
+    results = []
+    for ph in plan.phases:
+        if not full and (not all(c.ok for c in checks) or any(r.status == "violated" for r in results)):
+            break
+        results.append(certify_phase(plan, ph, safety, tightness, full, ws))
+    unexamined = tuple(ph.index for ph in plan.phases[len(results) :])
     tolerances = {"join": join_tolerance, "contact_m": contact_tolerance, "angle_rad": angle_tolerance}
-    return WalkVerification(plan, results, checks, tolerances, time.perf_counter() - start, safety)
+    seconds = time.perf_counter() - start
+    return WalkVerification(plan, results, checks, tolerances, seconds, safety, unexamined)
 
 
 def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
@@ -312,6 +321,11 @@ def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
                 f"{'':>7}{what}: {row['constraint']} over its limit by {row['excess']:.4g} "
                 f"({row['excess_pct']:.3g} % of range) at t = {row['t']:.4f} s"
             )
+    if v.unexamined:
+        lines.append(
+            f"{'':>7}phases {v.unexamined[0]}–{v.unexamined[-1]} not examined: the walk is violated "
+            "already (--full judges every phase)"
+        )
     failed = [c for c in v.checks if not c.ok]
     lines.append(
         f"\n{len(v.checks)} join / contact / stance checks (tolerances: joins {v.tolerances['join']:g}, "
@@ -321,9 +335,10 @@ def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
     lines += [f"  {c.what} (phase {c.phase}): {c.text}" for c in failed]
     counts = {s: sum(r.status == s for r in v.results) for s in ("certified", "violated", "undecided")}
     lines.append(
-        f"\nwalk of {len(v.results)} phases, {v.plan.phases[-1].t1 - v.plan.phases[0].t0:.3f} s, robot "
+        f"\nwalk of {len(v.plan.phases)} phases, {v.plan.phases[-1].t1 - v.plan.phases[0].t0:.3f} s, robot "
         f"{v.plan.robot.name}: {v.status.upper()} ({counts['certified']} phases certified, "
         f"{counts['violated']} "
-        f"violated, {counts['undecided']} undecided; safety {v.safety.to_text()}; {v.seconds:.2f} s)"
+        f"violated, {counts['undecided']} undecided, {len(v.unexamined)} not examined; safety "
+        f"{v.safety.to_text()}; {v.seconds:.2f} s)"
     )
     return lines

@@ -75,7 +75,8 @@ def add_check_options(p) -> None:
     p.add_argument(
         "--full",
         action="store_true",
-        help="settle every constraint's sign even after a violation is proven (slower on violated motions)",
+        help="settle every constraint's sign even after a violation is proven (slower on violated motions; "
+        "a walk: judge every phase, not only those up to the first violated one)",
     )
     p.add_argument("--write", action="store_true", help="embed the certificate into the motion file")
     p.add_argument(
