@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from reference import pinocchio_dynamics, sole_points
-from safemotion.certify.constraints import CHAIN_POSITION_M, GROUND_TOLERANCE, cone_rows, sole_corners
-from safemotion.certify.schedule import parse_plan, read_plan
+from safemotion.certify.constraints import CHAIN_POSITION_M, GROUND_TOLERANCE, Safety, cone_rows, sole_corners
+from safemotion.certify.schedule import parse_plan
 from safemotion.certify.walk import verify_plan
 from safemotion.cli.app import main
 from safemotion.errors import InvalidInput
 from safemotion.interop.crocoddyl import from_crocoddyl
+from safemotion.robot.workspace import Workspace
 from test_documents import assert_valid
 
 DATA = Path(__file__).parent / "data"
@@ -202,8 +203,9 @@ def _outside(robot, phase, other, zmp) -> float:
 
 
 OURS = (
-    DATA / "walk_hoap3_two_steps.json"
-)  # `safemotion walk examples/scene_obstacles.json`, its first 2 steps
+    DATA / "walk_hoap3_four_steps.json"
+)  # `safemotion walk examples/scene_obstacles.json`, its first 4 steps
+LIBRARY_SAFETY = Safety(tau=0.10, cop_m=0.005)  # what the library's motions were certified with
 
 
 @pytest.fixture(scope="module")
@@ -214,20 +216,40 @@ def ours() -> dict:
 
 
 def test_our_walk_is_certified_whole(ours, tmp_path, capsys):
-    """Swing, transfer, swing, transfer: every phase certified (the transfers with the verifier's own split,
-    not the ramp they were planned with), every join and contact change within tolerance; exit 0."""
+    """Four steps (swing, transfer, …): every phase certified against the library's own safety margins (the
+    transfers with the verifier's split, not the ramp they were planned with), every join and contact
+    change within tolerance; `safemotion verify` of the walk file itself (safemotion.walk/1) exits 0."""
     from safemotion.io import write_document
 
     path = write_document(tmp_path / "walk.json", "plan", ours)
     assert_valid(path, "plan")
-    checked = verify_plan(read_plan(path))
-    assert [r.status for r in checked.results] == ["certified"] * 4
-    assert [r.phase.kind for r in checked.results] == ["single", "double"] * 2
-    assert checked.checks and all(c.ok for c in checked.checks)
-    assert {c.what for c in checked.checks} == {"join", "lift-off", "touch-down", "stance"}
-    assert main(["verify", str(path), "--json"]) == 0
+    assert main(["verify", str(OURS), "--json", "--safety", "tau=10%,cop=5mm"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["status"] == "certified" and len(report["phases"]) == 4
+    assert report["status"] == "certified" and report["safety"] == LIBRARY_SAFETY.to_dict()
+    assert [p["status"] for p in report["phases"]] == ["certified"] * 8
+    assert [p["kind"] for p in report["phases"]] == ["single", "double"] * 4
+    assert report["checks"] and all(c["ok"] for c in report["checks"])
+    assert {c["what"] for c in report["checks"]} == {"join", "lift-off", "touch-down", "stance"}
+    assert parse_plan(json.loads(path.read_text())).phases[-1].t1 == pytest.approx(report["phases"][-1]["t1"])
+
+
+def test_the_split_search_finds_a_witness_the_first_split_misses(ours, monkeypatch):
+    """The 4th transfer: with K from the ZMP's projection alone a knee torque exceeds its shrunk limit (the
+    phase undecided, never violated: another split may exist); the search exhibits one that certifies it."""
+    from safemotion.certify import double
+
+    d = copy.deepcopy(ours)
+    d["phases"] = d["phases"][6:8]
+    plan = parse_plan(d)
+    ws = Workspace(plan.robot)
+    monkeypatch.setattr(double, "split_search", lambda run, loads, witnesses=(): loads)
+    first = verify_plan(plan, safety=LIBRARY_SAFETY, workspace=ws).results[1]
+    assert first.status == "undecided" and not [r for r in first.violations() if r["proven"]]
+    assert any(r["kind"] == "tau" for r in first.violations())
+    monkeypatch.undo()
+    found = verify_plan(plan, safety=LIBRARY_SAFETY, workspace=ws).results[1]
+    assert found.status == "certified" and not np.array_equal(found.loads, first.loads)
+    assert np.all((0 <= found.loads) & (found.loads <= 1))
 
 
 def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):

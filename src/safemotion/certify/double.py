@@ -5,11 +5,14 @@ The planner's file gives joint splines, not forces. A double-support instant is 
 the total ground wrench puts each foot's wrench in its contact wrench cone with the torques within their
 limits. The verifier proves that existence by exhibiting a split: the model of `model.double_support`
 (each foot's CoP at the same offset from its sole's centre, loads and tangential forces in proportion K,
-the free yaw moment shared alike) with a load fraction K(t) on the non-root foot that is piecewise linear in
-time, continuous, its value at each knot of the phase the projection of the ZMP (computed there in floating
-point) onto the segment between the two soles' centres, clamped to [0, 1]: the split that keeps both CoPs
-as central as the ZMP allows. Every interval is then certified for every instant with that K — the K is a
-number the proof takes as exact, so the bound holds whatever rounding chose it. Why not an LP per interval
+the free yaw moment shared alike) with a load fraction K(t) on the non-root foot that is linear on each
+piece of the phase (between two knots): first, its value at each knot the projection of the ZMP (computed
+there in floating point) onto the segment between the two soles' centres, clamped to [0, 1] — the split
+that keeps both CoPs as central as the ZMP allows; on the pieces where that split fails, K moved by
+`SPLIT_SHIFTS`, then held at each of `SPLIT_LEVELS`, in turn (`split_search`), each piece keeping the
+first that certifies it. Every piece is
+certified for every instant with its K — numbers the proof takes as exact, so the bound holds whatever
+rounding chose them; K need not be continuous (a split is chosen at each instant). Why not an LP per interval
 box: a rigorous LP bound over a box of states needs the wrench enclosure's LP dual rounded outward and is
 no simpler; the exhibited split is sound, fast (the same interval tape as a library transfer), and when
 it fails the report says so without claiming that no split exists.
@@ -48,6 +51,9 @@ from safemotion.trajectory.spline import SplineMotion
 HULL_EDGES = 8  # the convex hull of two rectangles has at most 8 edges (fewer: the last one repeated)
 EXTRA = 2 + 12 + 3 * HULL_EDGES  # per piece: K at its two ends, the other sole's pose, the hull's edges
 NECESSARY_KINDS = frozenset({"q", "dq", "fz", "chain", "zmp", "friction"})
+# splits tried on the pieces the first fails on: K moved by these, then K constant at these
+SPLIT_SHIFTS = (0.1, -0.1, 0.2, -0.2, 0.3, -0.3)
+SPLIT_LEVELS = tuple(np.linspace(0.0, 1.0, 11))
 IDENTITY_TARGET = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -169,10 +175,11 @@ def certify_double(
     workspace: Workspace | None = None,
     full: bool = False,
 ) -> tuple[Certificate, np.ndarray]:
-    """(certificate, K at the breakpoints) of the double-support phase `motion` (rooted at its `support`
-    sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). Every row, stopping at the first
-    proven excess (`full`: every sign settled); when that excess is only the split's, the split-independent
-    rows alone, to find a proven violation if there is one (the phase's verdict, `double_status`)."""
+    """(certificate, K at each piece's two ends (pieces, 2)) of the double-support phase `motion` (rooted at
+    its `support` sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). Every row, stopping at
+    the first proven excess (`full`: every sign settled); when that excess is only the split's, the
+    split-independent rows alone, to find a proven violation if there is one (the phase's verdict,
+    `double_status`), and failing that a better split (`split_search`)."""
     root = motion.support
     other = "left" if root == "right" else "right"
     ws = Workspace.of(robot, workspace)
@@ -185,22 +192,73 @@ def certify_double(
     rel = np.linalg.inv(poses[root]) @ poses[other]
     target = np.r_[rel[:3, 3], rel[:3, :3].ravel()]
     ks = load_fractions(
-        certifier(False).model,
-        motion,
-        target,
-        sole_centre(robot, root),
-        rel @ sole_centre(robot, other),
+        certifier(False).model, motion, target, sole_centre(robot, root), rel @ sole_centre(robot, other)
     )
     hull = hull_edges(robot, poses[root], other, poses[other], safety.cop_m)
-    n_pieces = len(motion.breakpoints) - 1
-    extra = np.hstack([ks[:-1, None], ks[1:, None], np.tile(np.r_[target, hull], (n_pieces, 1))])
-    cert = certifier(False).certify(motion, None, tightness, verdict=not full, extra=extra)
-    if not full and not cert.certified and double_status(cert) != "violated":
-        necessary = certifier(True).certify(motion, None, tightness, verdict=True, extra=extra)
+    fixed = np.tile(np.r_[target, hull], (len(ks) - 1, 1))
+
+    def run(loads: np.ndarray, necessary: bool, verdict: bool) -> Certificate:
+        extra = np.hstack([loads, fixed])
+        return certifier(necessary).certify(motion, None, tightness, verdict=verdict, extra=extra)
+
+    loads = np.stack([ks[:-1], ks[1:]], axis=1)
+    cert = run(loads, False, not full)
+    if not cert.certified and double_status(cert) != "violated":
+        necessary = run(loads, True, True)
         if necessary.violated:
-            cert = necessary
+            return _labelled(necessary), loads
+        witnesses = optimised_loads(certifier(False), motion, fixed)
+        loads = split_search(lambda trial: run(trial, False, False), loads, witnesses)
+        cert = run(loads, False, not full)
+    return _labelled(cert), loads
+
+
+def _labelled(cert: Certificate) -> Certificate:
     cert.stats["method"] += "; double support, the verifier's split: K piecewise linear (ZMP projection)"
-    return cert, ks
+    return cert
+
+
+def optimised_loads(certifier: SplineCertifier, motion: SplineMotion, fixed: np.ndarray) -> list[np.ndarray]:
+    """Two witnesses (pieces, 2) from the split-dependent rows in floating point at 8 instants of each piece
+    and 21 values of K: per instant the K whose worst row (in % of its range) is least, fitted by a line
+    on each piece; and per piece the one K whose worst row over the piece is least."""
+    _, s, piece, g = certifier.symbols
+    dependent = [i for i, c in enumerate(certifier.infos) if c.kind not in NECESSARY_KINDS]
+    scales = np.array([certifier.infos[i].scale for i in dependent])
+    f = ca.Function("split_rows", [s, piece], [g[dependent]])
+    lo, hi = motion.piece_enclosures()
+    coeffs = (lo + hi) / 2
+    taus, levels = np.linspace(0.0, 1.0, 8), np.linspace(0.0, 1.0, 21)
+    p, t, k = (a.ravel() for a in np.meshgrid(np.arange(len(coeffs)), taus, levels, indexing="ij"))
+    inputs = np.hstack([coeffs[p], k[:, None], k[:, None], fixed[p]])
+    rows = np.asarray(f.map(p.size)(t[None, :], inputs.T))
+    worst = np.nan_to_num((rows / scales[:, None]).max(axis=0), nan=np.inf).reshape(len(coeffs), 8, 21)
+    per_instant = levels[np.argmin(worst, axis=2)]  # (pieces, 8)
+    line = np.linalg.lstsq(np.stack([1 - taus, taus], axis=1), per_instant.T, rcond=None)[0].T
+    constant = levels[np.argmin(worst.max(axis=1), axis=1)]
+    return [np.clip(line, 0.0, 1.0), np.repeat(constant[:, None], 2, axis=1)]
+
+
+def split_search(run, loads: np.ndarray, witnesses=()) -> np.ndarray:
+    """Loads (pieces, 2: K at each piece's ends) where each piece the split fails on takes, in turn, the
+    `witnesses`' K, its own K moved by each of `SPLIT_SHIFTS`, then K held at each of `SPLIT_LEVELS` —
+    keeping the first that certifies it (`run(loads)`: a certificate with every sign settled, one cover
+    interval per piece). Any K ∈ [0, 1] per instant is a split, so this only looks for a better witness;
+    the final certificate proves whatever it claims."""
+    best = loads.copy()
+    failing = np.any(run(best).upper > 0, axis=0)  # per piece (one cover interval each)
+    candidates = [lambda k, w=w: w[failing] for w in witnesses]
+    candidates += [lambda k, d=d: k + d for d in SPLIT_SHIFTS]
+    candidates += [lambda k, c=c: np.full_like(k, c) for c in SPLIT_LEVELS]
+    for move in candidates:
+        if not failing.any():
+            break
+        trial = best.copy()
+        trial[failing] = np.clip(move(loads[failing]), 0.0, 1.0)
+        passed = failing & ~np.any(run(trial).upper > 0, axis=0)
+        best[passed] = trial[passed]
+        failing &= ~passed
+    return best
 
 
 def double_status(cert: Certificate) -> str:

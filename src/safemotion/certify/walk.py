@@ -42,7 +42,7 @@ class PhaseResult:
     status: str
     certificate: Certificate
     kinds: tuple[str, ...]
-    loads: np.ndarray | None = None  # double support: the verifier's K at the phase's breakpoints
+    loads: np.ndarray | None = None  # double support: the verifier's K at each piece's two ends
 
     def violations(self) -> list[dict]:
         """Rows proven over their limit (double support: split-independent rows only), with where (walk
@@ -127,7 +127,7 @@ class WalkVerification:
                     "violations": r.violations(),
                     "kinds": list(r.kinds),
                     "seconds": r.certificate.stats.get("seconds"),
-                    **({"load_fraction": [float(k) for k in r.loads]} if r.loads is not None else {}),
+                    **({"load_fraction": r.loads.tolist()} if r.loads is not None else {}),
                 }
                 for r in self.results
             ],

@@ -20,7 +20,8 @@ def register(sub) -> None:
         nargs="+",
         help="motion JSON file (format safemotion.motion/1); several: a chain, its joins checked exactly "
         "(the same q, q̇, q̈) before each file is certified; or one walk of any planner (safemotion.plan/1: "
-        "a contact schedule and each phase's splines): every phase, join and contact change",
+        "a contact schedule and each phase's splines) or of ours (safemotion.walk/1): every phase, join and "
+        "contact change",
     )
     p.add_argument(
         "--intervals",
@@ -113,9 +114,10 @@ def run_walk(args: argparse.Namespace) -> int:
     import json
 
     from safemotion.certify.constraints import Safety
-    from safemotion.certify.schedule import read_plan
+    from safemotion.certify.schedule import parse_plan
     from safemotion.certify.walk import report_lines, verify_plan
     from safemotion.errors import InvalidInput
+    from safemotion.io import FORMATS, read_document
 
     ignored = [
         o
@@ -132,7 +134,13 @@ def run_walk(args: argparse.Namespace) -> int:
             f"{', '.join(ignored or ['--contact'])}: not for a walk document (safemotion.plan/1); it is "
             "checked whole, for the contact wrench cone, and is not written"
         )
-    plan = read_plan(args.motion[0], args.robot)
+    path = args.motion[0]
+    data = read_document(path, ("plan", "walk"))
+    if data.get("format") == FORMATS["walk"]:  # ours: its embedded motions verified whole, not by library
+        from safemotion.interop.ours import from_walk
+
+        data = from_walk(data)
+    plan = parse_plan(data, path, args.robot)
     checked = verify_plan(
         plan,
         safety=Safety.parse(args.safety) if args.safety is not None else Safety(),
@@ -146,13 +154,14 @@ def run_walk(args: argparse.Namespace) -> int:
 
 
 def is_walk(path: str) -> bool:
-    """A safemotion.plan/1 document (read once more by `run_walk`)."""
+    """A safemotion.plan/1 or safemotion.walk/1 document (read once more by `run_walk`)."""
     from safemotion.io import FORMATS, read_document
 
     try:
-        return read_document(path, ("plan", "motion")).get("format") == FORMATS["plan"]
+        fmt = read_document(path, ("plan", "walk", "motion")).get("format")
     except Exception:  # the motion reader reports it
         return False
+    return fmt in (FORMATS["plan"], FORMATS["walk"])
 
 
 def run(args: argparse.Namespace) -> int:
