@@ -219,11 +219,12 @@ def test_our_walk_is_certified_whole(ours, tmp_path, capsys):
     """Four steps (swing, transfer, …): every phase certified against the library's own safety margins (the
     transfers with the verifier's split, not the ramp they were planned with), every join and contact
     change within tolerance; `safemotion verify` of the walk file itself (safemotion.walk/1) exits 0."""
+    assert ours["safety"] == LIBRARY_SAFETY.to_dict()
     from safemotion.io import write_document
 
     path = write_document(tmp_path / "walk.json", "plan", ours)
     assert_valid(path, "plan")
-    assert main(["verify", str(OURS), "--json", "--safety", "tau=10%,cop=5mm"]) == 0
+    assert main(["verify", str(OURS), "--json"]) == 0  # the walk's own safety: its library's
     report = json.loads(capsys.readouterr().out)
     assert report["status"] == "certified" and report["safety"] == LIBRARY_SAFETY.to_dict()
     assert [p["status"] for p in report["phases"]] == ["certified"] * 8

@@ -8,7 +8,9 @@ Document (docs/DESIGN.md §4.1): `robot` (a bundled name or a description), opti
 `{"x", "y", "yaw"}`: the sole flat on the floor z = 0 at that world pose), `splines` (per joint
 `{"knots", "coefficients", "degree"}` over the phase's own time [0, t1 − t0], the arguments of
 `scipy.interpolate.BSpline`), optional `join` (how many derivatives of q continue from the previous phase:
-2 — q, q̇, q̈ — by default, 1, 0, or −1 for none). The floating base is implied by the stance foot: a
+2 — q, q̇, q̈ — by default, 1, 0, or −1 for none); optional `safety` ({"tau", "dq", "cop_m",
+"mu_scale"}, `certify.constraints.Safety`: the margins the walk claims, what `verify` checks by default;
+none: the bare limits) and `source` (free form). The floating base is implied by the stance foot: a
 single-support phase is a motion on its stance sole; a double-support phase is rooted at one sole (the
 previous phase's stance foot when there is one), the other held at its scheduled pose.
 """

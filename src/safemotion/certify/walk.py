@@ -302,6 +302,11 @@ def verify_plan(
     return WalkVerification(plan, results, checks, tolerances, seconds, safety, unexamined)
 
 
+def _margin(pct: float) -> str:
+    """A margin (%) for the table; an unbounded one is a bound left unrefined once the verdict was known."""
+    return f"{pct:>15.3f}" if np.isfinite(pct) else f"{'unbounded':>15}"
+
+
 def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
     """The text report: phase by phase, the failed checks, the whole walk's verdict."""
     lines = [
@@ -312,7 +317,7 @@ def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
         w = r.worst()
         lines.append(
             f"{r.phase.index:>5} {r.phase.kind:<7}{r.phase.t0:>8.3f}{r.phase.t1:>8.3f}  "
-            f"{'+'.join(sorted(r.phase.contacts)):<12}{r.status.upper():<11}{w['margin_pct']:>15.3f}  "
+            f"{'+'.join(sorted(r.phase.contacts)):<12}{r.status.upper():<11}{_margin(w['margin_pct'])}  "
             f"{w['constraint']}"
         )
         for row in r.violations()[:top]:

@@ -86,7 +86,7 @@ def add_check_options(p) -> None:
         dest="safety",
         default=None,
         help="certify against limits shrunk by e.g. 'tau=10%%,dq=5%%,cop=5mm,mu=90%%' "
-        "(default: the motion's own task safety; 'none' for the bare limits)",
+        "(default: the motion's own task safety, a walk's 'safety' field; 'none' for the bare limits)",
     )
     p.add_argument(
         "--uncertain",
@@ -143,7 +143,7 @@ def run_walk(args: argparse.Namespace) -> int:
     plan = parse_plan(data, path, args.robot)
     checked = verify_plan(
         plan,
-        safety=Safety.parse(args.safety) if args.safety is not None else Safety(),
+        safety=Safety.parse(args.safety) if args.safety is not None else Safety.from_dict(data.get("safety")),
         tightness=args.tightness,
         full=args.full,
         join_tolerance=args.join_tolerance,

@@ -4,7 +4,8 @@ of each motion being judged by its library certificate (`walk_standing`).
 
 Per step: its swing (single support on the step's support sole at `support_pose`), then its transfer
 (double support: the support sole there, the arriving sole at `support_pose` ∘ the transfer's
-`chain_target`). Each motion's portable `splines` are taken as they are (phase time = motion time).
+`chain_target`). Each motion's portable `splines` are taken as they are (phase time = motion time); the
+walk's `safety` is its first motion's task safety (the margins its library was certified with).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ def from_walk(d: dict) -> dict:
         "format": FORMATS["plan"],
         "robot": first["robot"],
         "fixed_joints": first.get("fixed_joints") or {},
+        "safety": (first.get("task") or {}).get("safety") or {},
         "phases": phases,
         "source": {"planner": "safemotion walk", "library": d.get("library")},
     }
