@@ -103,9 +103,10 @@ def test_our_model_of_crocoddyls_robot_gives_its_torques(crocoddyl):
     index = raw["q_index"]
     q_at = [index[j] for j in robot.leg_joints]
     v_at = [index[j] - 1 for j in robot.leg_joints]
-    worst = 0.0
+    worst, start = 0.0, 0
     for k, contacts in enumerate(raw["contacts"]):
-        if len(contacts) != 1 or not 3 <= k - raw["contacts"].index(contacts) <= 30:
+        start = k if k and contacts != raw["contacts"][k - 1] else start  # the phase's first knot
+        if len(contacts) != 1 or not 3 <= k - start <= 30:
             continue
         x, a = np.asarray(raw["xs"][k]), np.asarray(raw["a"][k])
         tau, _ = pinocchio_dynamics(robot, contacts[0], x[q_at], x[19:][v_at], a[v_at])
