@@ -282,7 +282,7 @@ def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):
 def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
     """Crocoddyl's knot angles written as a CSV at 1/0.03 Hz with its schedule: the document's splines pass
     through every sample and join C² (q, q̇, q̈) at the phase boundaries."""
-    from safemotion.interop.csv import from_csv
+    from safemotion.interop.csv_angles import from_csv
 
     raw = json.loads(RAW.read_text())
     joints, index = raw["joints"], raw["q_index"]
