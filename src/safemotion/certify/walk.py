@@ -66,6 +66,8 @@ class PhaseResult:
         return sorted(out, key=lambda r: -r["excess_pct"])
 
     def worst(self) -> dict:
+        """The tightest row and its margin (% of its range; -inf: a bound left unrefined once the verdict
+        was known)."""
         rows = self.certificate.worst()
         w = min(rows, key=lambda r: r["margin_pct"])
         return {"constraint": w["constraint"], "margin_pct": w["margin_pct"]}
@@ -123,7 +125,7 @@ class WalkVerification:
                     "contacts": {f: list(p) for f, p in r.phase.contacts.items()},
                     "root": r.phase.root,
                     "status": r.status,
-                    "worst": r.worst(),
+                    "worst": {k: _json_number(v) for k, v in r.worst().items()},
                     "violations": r.violations(),
                     "kinds": list(r.kinds),
                     "seconds": r.certificate.stats.get("seconds"),
@@ -300,6 +302,13 @@ def verify_plan(
     tolerances = {"join": join_tolerance, "contact_m": contact_tolerance, "angle_rad": angle_tolerance}
     seconds = time.perf_counter() - start
     return WalkVerification(plan, results, checks, tolerances, seconds, safety, unexamined)
+
+
+def _json_number(v):
+    """A float JSON can hold ("inf", "-inf", "nan" as strings, as `io.write_document` writes them)."""
+    if isinstance(v, float) and not np.isfinite(v):
+        return "nan" if np.isnan(v) else ("inf" if v > 0 else "-inf")
+    return v
 
 
 def _margin(pct: float) -> str:
