@@ -196,11 +196,24 @@ def test_crocoddyl_double_support_is_judged_and_pinocchio_agrees(crocoddyl):
 
 
 def _outside(robot, phase, other, zmp) -> float:
-    """How far (m) a point of the root sole's plane is outside the hull of both soles (≤ 0: inside)."""
-    from safemotion.certify.double import hull_edges
+    """How far (m) a point of the root sole's plane is outside the convex hull of both soles (≤ 0: inside),
+    by scipy's Qhull on the soles' corners placed from the schedule's (x, y, yaw)."""
+    from scipy.spatial import ConvexHull
 
-    e = hull_edges(robot, phase.pose(phase.root), other, phase.pose(other), 0.0).reshape(-1, 3)
-    return float(np.max(e[:, :2] @ zmp - e[:, 2]))
+    x0, y0, yaw0 = phase.contacts[phase.root]
+    corners = []
+    for foot in (phase.root, other):
+        x, y, yaw = phase.contacts[foot]
+        c, s = np.cos(yaw - yaw0), np.sin(yaw - yaw0)
+        dx, dy = (
+            np.cos(-yaw0) * (x - x0) - np.sin(-yaw0) * (y - y0),
+            np.sin(-yaw0) * (x - x0) + np.cos(-yaw0) * (y - y0),
+        )
+        for cx in robot.soles[foot]["x"]:
+            for cy in robot.soles[foot]["y"]:
+                corners.append([dx + c * cx - s * cy, dy + s * cx + c * cy])
+    eq = ConvexHull(np.array(corners)).equations  # unit normal · p + offset ≤ 0 inside
+    return float(np.max(eq[:, :2] @ zmp + eq[:, 2]))
 
 
 OURS = (
