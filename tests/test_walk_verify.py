@@ -334,3 +334,23 @@ def test_the_fast_verdict_stops_at_the_first_violation(document, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["status"] == "violated" and report["unexamined_phases"] == [0, 1, 2]
     assert any(c["what"] == "touch-down" and not c["ok"] for c in report["checks"])
+
+
+def test_a_join_that_jumps_and_a_stance_foot_that_moves_are_named(ours):
+    """q of one joint jumps by 1 mrad at the start of phase 2; the stance sole of phases 0–1 moves 5 mm in
+    the schedule: the checks say which, where and how much, and the walk is violated before any phase is
+    certified."""
+    d = copy.deepcopy(ours)
+    joint = next(iter(d["phases"][2]["splines"]))
+    d["phases"][2]["splines"][joint]["coefficients"][0] += 1e-3
+    support = next(iter(d["phases"][0]["contacts"]))
+    d["phases"][1]["contacts"][support]["x"] += 0.005
+    checked = verify_plan(parse_plan(d))
+    assert checked.status == "violated" and checked.results == []
+    failed = {(c.what, c.text.split()[0]): c for c in checked.checks if not c.ok}
+    jump = failed[("join", "q")]  # then q̇ and q̈ jump too: the spline's first coefficients moved
+    assert jump.phase == 2 and jump.value == pytest.approx(1e-3, rel=1e-6) and joint in jump.text
+    assert ("join", "q̇") in failed and ("join", "q̈") in failed
+    assert failed[("stance", support)].phase == 1
+    assert failed[("stance", support)].value == pytest.approx(0.005, rel=1e-6)
+    assert f"{support} sole in contact in phases 0 and 1: moves 5 mm" in failed[("stance", support)].text
