@@ -354,3 +354,24 @@ def test_a_join_that_jumps_and_a_stance_foot_that_moves_are_named(ours):
     assert failed[("stance", support)].phase == 1
     assert failed[("stance", support)].value == pytest.approx(0.005, rel=1e-6)
     assert f"{support} sole in contact in phases 0 and 1: moves 5 mm" in failed[("stance", support)].text
+
+
+def test_crocoddyl_central_ends_continue_q_and_its_speed():
+    """The other end condition: each phase's cubic takes the knots' central difference at its ends, so q
+    and q̇ continue between phases (join 1) except where a phase starts at an impulse (Crocoddyl's touch-down,
+    where its q̇ jumps: join 0), and pass through every knot."""
+    raw = json.loads(RAW.read_text())
+    doc = from_crocoddyl(raw, ends="central")
+    assert [p.get("join") for p in doc["phases"]] == [None, 1, 0]  # phase 2 starts at the touch-down
+    plan = parse_plan(doc, CROCODDYL)
+    from safemotion.certify.walk import join_checks
+
+    joins = join_checks(plan, 1e-9)
+    assert len(joins) == 3 and all(c.ok for c in joins)
+    q = np.asarray(raw["xs"])[:, [raw["q_index"][j] for j in plan.robot.leg_joints]]
+    t = np.asarray(raw["t"])
+    for phase in plan.phases:
+        inside = (t >= phase.t0 - 1e-9) & (t <= phase.t1 + 1e-9)
+        assert np.allclose(phase.motion.evaluate(t[inside] - phase.t0), q[inside], atol=1e-9)
+    with pytest.raises(InvalidInput, match="not-a-knot, central"):
+        from_crocoddyl(raw, ends="natural")
