@@ -21,6 +21,7 @@ from safemotion.interop.crocoddyl import from_crocoddyl
 from safemotion.robot.workspace import Workspace
 from test_documents import assert_valid
 
+ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"
 # Crocoddyl's bipedal_walk_ubound Talos walk, its phases 4-6 (2.7-4.35 s): double, single (left), double; on
 # the robot it planned for (talos_legs.urdf: example-robot-data's talos_legs, legs only, 48.7 kg; mu 0.7)
@@ -375,3 +376,24 @@ def test_crocoddyl_central_ends_continue_q_and_its_speed():
         assert np.allclose(phase.motion.evaluate(t[inside] - phase.t0), q[inside], atol=1e-9)
     with pytest.raises(InvalidInput, match="not-a-knot, central"):
         from_crocoddyl(raw, ends="natural")
+
+
+def test_our_continuous_gait_is_certified_whole():
+    """Start, swing, transfer, mirrored swing, mirrored transfer, stop (examples/gait_hoap3: the motions hand
+    over their speed): placed in the world from their chain targets, every phase certified against their
+    own safety, q, q̇ and q̈ continuous at every join, each landing on its scheduled pose."""
+    import safemotion as sm
+    from safemotion.interop.ours import from_chain
+    from safemotion.library.gait import gait_walk, load_gait
+
+    robot = sm.load_robot("hoap3")
+    chain = [m.to_dict() for m in gait_walk(robot, load_gait(robot, ROOT / "examples" / "gait_hoap3"), 1)]
+    doc = from_chain(chain)
+    plan = parse_plan(doc)
+    assert [ph.kind for ph in plan.phases] == ["double", "single", "double", "single", "double", "double"]
+    checked = verify_plan(plan, safety=Safety.from_dict(doc["safety"]))
+    assert checked.status == "certified" and len(checked.results) == 6
+    joins = [c for c in checked.checks if c.what == "join"]
+    assert len(joins) == 15 and all(c.ok for c in joins)  # 5 joins × (q, q̇, q̈)
+    assert sum(c.what == "touch-down" and c.ok for c in checked.checks) == 2
+    assert max(abs(float(np.max(np.abs(ph.motion.evaluate([0.0], 1))))) for ph in plan.phases[1:]) > 0.01

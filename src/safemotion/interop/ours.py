@@ -63,3 +63,43 @@ def from_walk(d: dict) -> dict:
         "phases": phases,
         "source": {"planner": "safemotion walk", "library": d.get("library")},
     }
+
+
+def _compose(pose: dict, chain_target) -> dict:
+    return arriving_pose((pose["x"], pose["y"], pose["yaw"]), chain_target)
+
+
+def from_chain(motions: list[dict], origin=(0.0, 0.0, 0.0)) -> dict:
+    """The walk document of a chain of our motions (`safemotion.motion/1` dicts, in order, e.g. the
+    continuous gait's `library.gait.gait_walk`): the first motion's support sole at `origin` (x, y, yaw);
+    each double-support motion places the other sole at its support's pose ∘ its `chain_target`; each
+    single-support motion stands where its support sole is. Joins: q, q̇, q̈ (the chain shares end
+    states)."""
+    if not motions:
+        raise InvalidInput("a chain of motions needs at least one motion")
+    poses = {motions[0]["support"]: _pose(*origin)}
+    phases, t = [], 0.0
+    for i, m in enumerate(motions):
+        support = m.get("support")
+        if support not in poses:
+            raise InvalidInput(f"motion {i} stands on the {support} sole, which no earlier motion placed")
+        contacts = {support: poses[support]}
+        task = m.get("task") or {}
+        if task.get("phase") == "double":
+            other = "left" if support == "right" else "right"
+            poses[other] = contacts[other] = _compose(poses[support], task["chain_target"])
+        phase = {"t0": t, "t1": t + float(m["duration"]), "contacts": dict(contacts)}
+        phase["splines"] = dict(zip(m["joints"], m["splines"]))
+        if phases:
+            phase["join"] = 2
+        phases.append(phase)
+        t = phase["t1"]
+    first = motions[0]
+    return {
+        "format": FORMATS["plan"],
+        "robot": first["robot"],
+        "fixed_joints": first.get("fixed_joints") or {},
+        "safety": (first.get("task") or {}).get("safety") or {},
+        "phases": phases,
+        "source": {"planner": "safemotion chain of motions"},
+    }
