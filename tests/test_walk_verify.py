@@ -72,6 +72,9 @@ def _broken(document, edit) -> dict:
         ),
         (lambda d: d["joints"].__setitem__(0, "arm_left_1_joint"), ["phase 0", "'arm_left_1_joint'"]),
         (lambda d: d["phases"][0].update(contacts={}), ["phase 0", "one or two soles"]),
+        (lambda d: d.pop("joints"), ["phase 0", "'joints' must list the joint names"]),
+        (lambda d: d["phases"][0].update(t1=3.1), ["phase 0", "splines end at 0.29999", "t1 − t0 = 0.40000"]),
+        (lambda d: d["phases"][1].update(join=3), ["phase 1", "join must be 2, 1, 0 or -1", "3"]),
         (lambda d: d["phases"][0]["contacts"]["left"].update(yaw="north"), ["phase 0", "yaw", "'north'"]),
     ],
 )

@@ -121,7 +121,13 @@ def _root(contacts: dict, previous: dict | None, following: dict | None) -> str:
 def _motion(d: dict, raw: dict, robot: Robot, root: str, where: str, t0: float, t1: float) -> SplineMotion:
     fields = {"support": root, "robot": None, "splines": raw.get("splines")}
     if isinstance(raw.get("splines"), list):
-        fields["joints"] = d.get("joints")
+        names = d.get("joints")
+        if not isinstance(names, list) or not all(isinstance(j, str) for j in names):
+            raise InvalidInput(
+                f"{where}: its splines are a list, so the walk document's 'joints' must list the joint names "
+                f"they follow (or key the phase's splines by joint name), got {names!r:.80}"
+            )
+        fields["joints"] = names
     try:
         motion = SplineMotion.from_dict(fields).for_robot(robot)
     except InvalidInput as exc:
