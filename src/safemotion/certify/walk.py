@@ -13,7 +13,10 @@ joins between phases, the contact changes and the stance feet (`safemotion verif
   `contact_tolerance` m — its height included —, orientation to `angle_tolerance` rad).
 - Stance feet: a sole in contact in two consecutive phases keeps one world pose in both.
 The walk is certified when every phase is and every check holds; violated when a phase's violation is
-proven or a check fails; undecided otherwise.
+proven or a check fails; undecided otherwise. The checks come first (milliseconds); by default the phases are
+then certified in time order until the verdict is known (a failed check or a violated phase: the rest are
+reported unexamined), as `verify` stops refining a motion at its first proven violation; `full` judges every
+phase and settles every row's sign.
 """
 
 from __future__ import annotations
