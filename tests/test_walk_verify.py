@@ -75,6 +75,14 @@ def _broken(document, edit) -> dict:
         (lambda d: d.pop("joints"), ["phase 0", "'joints' must list the joint names"]),
         (lambda d: d["phases"][0].update(t1=3.1), ["phase 0", "splines end at 0.29999", "t1 − t0 = 0.40000"]),
         (lambda d: d["phases"][1].update(join=3), ["phase 1", "join must be 2, 1, 0 or -1", "3"]),
+        (
+            lambda d: d["phases"][1].update(load={"sole": "left", **d["phases"][1]["splines"][0]}),
+            ["phase 1", "'load' is a double-support phase's split", "1 sole(s) in contact"],
+        ),
+        (
+            lambda d: d["phases"][0].update(load={"sole": "hand", **d["phases"][0]["splines"][0]}),
+            ["phase 0: its load names sole 'hand'", "not a sole of robot 'talos_legs'"],
+        ),
         (lambda d: d["phases"][0]["contacts"]["left"].update(yaw="north"), ["phase 0", "yaw", "'north'"]),
     ],
 )
@@ -253,12 +261,17 @@ def test_our_walk_is_certified_whole(ours, tmp_path, capsys):
 
 
 def test_the_split_search_finds_a_witness_the_first_split_misses(ours, monkeypatch):
-    """The 4th transfer: with K from the ZMP's projection alone a knee torque exceeds its shrunk limit (the
-    phase undecided, never violated: another split may exist); the search exhibits one that certifies it."""
+    """The 4th transfer: its planner's own split (the load ramp, in the walk document) certifies it. Without
+    it, with K from the ZMP's projection alone a knee torque exceeds its shrunk limit (the phase undecided,
+    never violated: another split may exist); the search exhibits one that certifies it."""
     from safemotion.certify import double
 
     d = copy.deepcopy(ours)
     d["phases"] = d["phases"][6:8]
+    assert d["phases"][1]["load"]["sole"] in ("left", "right")  # the planner's split: first, its own
+    with_planner = verify_plan(parse_plan(d), safety=LIBRARY_SAFETY).results[1]
+    assert with_planner.status == "certified" and with_planner.split == "planner's"
+    del d["phases"][1]["load"]  # the verifier's own
     plan = parse_plan(d)
     ws = Workspace(plan.robot)
     monkeypatch.setattr(double, "split_search", lambda run, loads, witnesses=(): loads)
@@ -268,7 +281,7 @@ def test_the_split_search_finds_a_witness_the_first_split_misses(ours, monkeypat
     monkeypatch.undo()
     found = verify_plan(plan, safety=LIBRARY_SAFETY, workspace=ws).results[1]
     assert found.status == "certified" and not np.array_equal(found.loads, first.loads)
-    assert np.all((0 <= found.loads) & (found.loads <= 1))
+    assert np.all((0 <= found.loads) & (found.loads <= 1)) and found.split == "verifier's"
 
 
 def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):
@@ -276,6 +289,7 @@ def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):
     whatever the split); Pinocchio's ZMP at 400 instants is outside it too."""
     d = copy.deepcopy(ours)
     phase = d["phases"][1]
+    del phase["load"]  # its planner's split, for the motion at its own pace
     for s in phase["splines"].values():
         s["knots"] = [k * 0.5 for k in s["knots"]]
     phase.update(t0=0.0, t1=phase["splines"][next(iter(phase["splines"]))]["knots"][-1])

@@ -5,12 +5,13 @@ The planner's file gives joint splines, not forces. A double-support instant is 
 the total ground wrench puts each foot's wrench in its contact wrench cone with the torques within their
 limits. The verifier proves that existence by exhibiting a split: the model of `model.double_support`
 (each foot's CoP at the same offset from its sole's centre, loads and tangential forces in proportion K,
-the free yaw moment shared alike) with a load fraction K(t) on the non-root foot that is linear on each
-piece of the phase (between two knots): first, its value at each knot the projection of the ZMP (computed
-there in floating point) onto the segment between the two soles' centres, clamped to [0, 1] — the split
-that keeps both CoPs as central as the ZMP allows; on the pieces where that split fails, K moved by
-`SPLIT_SHIFTS`, then held at each of `SPLIT_LEVELS`, in turn (`split_search`), each piece keeping the
-first that certifies it. Every piece is
+the free yaw moment shared alike) with a load fraction K(t) on the non-root foot that is a cubic on each
+piece of the phase (between two knots; its 4 Bernstein coefficients in [0, 1], so K is too): first the
+planner's own K when the walk gives one, else K linear on each piece, its value at each knot the projection
+of the ZMP (computed there in floating point) onto the segment between the two soles' centres, clamped to
+[0, 1] — the split that keeps both CoPs as central as the ZMP allows; on the pieces where that split fails,
+other witnesses in turn (`split_search`: the ZMP projection's, K minimising the worst split-dependent row in
+floating point, shifts, levels), each piece keeping the first that certifies it. Every piece is
 certified for every instant with its K — numbers the proof takes as exact, so the bound holds whatever
 rounding chose them; K need not be continuous (a split is chosen at each instant). Why not an LP per interval
 box: a rigorous LP bound over a box of states needs the wrench enclosure's LP dual rounded outward and is
@@ -49,7 +50,8 @@ from safemotion.robot.workspace import Workspace
 from safemotion.trajectory.spline import SplineMotion
 
 HULL_EDGES = 8  # the convex hull of two rectangles has at most 8 edges (fewer: the last one repeated)
-EXTRA = 2 + 12 + 3 * HULL_EDGES  # per piece: K at its two ends, the other sole's pose, the hull's edges
+# per piece: K's 4 cubic Bernstein coefficients, the other sole's pose, the hull's edges
+EXTRA = 4 + 12 + 3 * HULL_EDGES
 NECESSARY_KINDS = frozenset({"q", "dq", "fz", "chain", "zmp", "friction"})
 # splits tried on the pieces the first fails on: K moved by these, then K constant at these
 SPLIT_SHIFTS = (0.1, -0.1, 0.2, -0.2, 0.3, -0.3)
@@ -83,12 +85,13 @@ def build_double_certifier(
     piece = ca.SX.sym("piece", n * (degree + 1) + 1 + EXTRA)
     q, dq, ddq = piece_state(n, degree, s, piece)
     base = n * (degree + 1) + 1
-    k0, k1 = piece[base], piece[base + 1]
-    window = ca.vertcat(k0 + (k1 - k0) * s, piece[base + 2 : base + 14])
+    b, r = piece[base : base + 4], 1 - s
+    load = b[0] * r**3 + 3 * b[1] * s * r**2 + 3 * b[2] * s**2 * r + b[3] * s**3
+    window = ca.vertcat(load, piece[base + 4 : base + 16])
     values = model.values(q, dq, ddq, window)
     kinds = tuple(k for k in TRANSFER_KINDS if k in NECESSARY_KINDS) if necessary else TRANSFER_KINDS
     g, infos = constraint_expressions(model, values, kinds, safety)
-    extra = hull_rows(model, values, piece[base + 14 :], safety)
+    extra = hull_rows(model, values, piece[base + 16 :], safety)
     g = ca.vertcat(g, *(r[0] for r in extra))
     infos = infos + [ConstraintInfo(name, kind, float(scale)) for _, name, kind, scale in extra]
     rate = ca.densify(ca.jacobian(g, s))
@@ -166,6 +169,20 @@ def load_fractions(model, motion: SplineMotion, target: np.ndarray, c_root, c_ot
     return np.clip(np.nan_to_num(k, nan=0.5), 0.0, 1.0)
 
 
+def linear_loads(k0: np.ndarray, k1: np.ndarray) -> np.ndarray:
+    """(pieces, 4) cubic Bernstein coefficients of K linear from k0 to k1 on each piece."""
+    k0, k1 = np.asarray(k0, float), np.asarray(k1, float)
+    return np.stack([k0, (2 * k0 + k1) / 3, (k0 + 2 * k1) / 3, k1], axis=-1)
+
+
+def bernstein_loads(values: np.ndarray) -> np.ndarray:
+    """(pieces, 4) cubic Bernstein coefficients through K at s = 0, 1/3, 2/3, 1 of each piece (`values`
+    (pieces, 4)), clipped to [0, 1] — within it, K is in [0, 1] over the piece (convex hull)."""
+    s = np.array([0.0, 1 / 3, 2 / 3, 1.0])[:, None]
+    basis = np.hstack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s**2 * (1 - s), s**3])
+    return np.clip(np.linalg.solve(basis, np.asarray(values, float).T).T, 0.0, 1.0)
+
+
 def certify_double(
     robot: Robot,
     motion: SplineMotion,
@@ -174,16 +191,18 @@ def certify_double(
     tightness: float = DEFAULT_TIGHTNESS,
     workspace: Workspace | None = None,
     full: bool = False,
-) -> tuple[Certificate, np.ndarray]:
-    """(certificate, K at each piece's two ends (pieces, 2)) of the double-support phase `motion` (rooted at
-    its `support` sole) with both soles fixed at `poses` (foot → 4×4 world ← sole). Every row, stopping at
-    the first proven excess (`full`: every sign settled); when that excess is only the split's, the
-    split-independent rows alone, to find a proven violation if there is one (the phase's verdict,
-    `double_status`), and failing that a better split (`split_search`)."""
+    planner: np.ndarray | None = None,
+) -> tuple[Certificate, np.ndarray, str]:
+    """(certificate, K on each piece as cubic Bernstein coefficients (pieces, 4), whose split it is) of the
+    double-support phase `motion` (rooted at its `support` sole) with both soles fixed at `poses` (foot →
+    4×4 world ← sole). The split tried first: the `planner`'s own (its K on the non-root foot, as loads), else
+    the ZMP projection's. Every row, stopping at the first proven excess (`full`: every sign settled); when
+    that excess is only the split's, the split-independent rows alone, to find a proven violation if there is
+    one (the phase's verdict, `double_status`), and failing that a better split (`split_search`)."""
     root = motion.support
     other = "left" if root == "right" else "right"
     ws = Workspace.of(robot, workspace)
-    motion = in_robot_order(motion, robot)  # one instance for both passes: its exact pieces computed once
+    motion = in_robot_order(motion, robot)  # one instance for every pass: its exact pieces computed once
 
     def certifier(necessary: bool) -> SplineCertifier:
         key = ("certify.double_spline_certifier", root, motion.degree, repr(safety.to_dict()), necessary)
@@ -194,32 +213,47 @@ def certify_double(
     ks = load_fractions(
         certifier(False).model, motion, target, sole_centre(robot, root), rel @ sole_centre(robot, other)
     )
-    hull = hull_edges(robot, poses[root], other, poses[other], safety.cop_m)
-    fixed = np.tile(np.r_[target, hull], (len(ks) - 1, 1))
+    fixed = np.tile(
+        np.r_[target, hull_edges(robot, poses[root], other, poses[other], safety.cop_m)], (len(ks) - 1, 1)
+    )
 
     def run(loads: np.ndarray, necessary: bool, verdict: bool) -> Certificate:
         extra = np.hstack([loads, fixed])
         return certifier(necessary).certify(motion, None, tightness, verdict=verdict, extra=extra)
 
-    loads = np.stack([ks[:-1], ks[1:]], axis=1)
+    projection = linear_loads(ks[:-1], ks[1:])
+    loads = projection if planner is None else np.clip(np.asarray(planner, float), 0.0, 1.0)
     cert = run(loads, False, not full)
     if not cert.certified and double_status(cert) != "violated":
         necessary = run(loads, True, True)
         if necessary.violated:
-            return _labelled(necessary), loads
-        witnesses = optimised_loads(certifier(False), motion, fixed)
+            return _labelled(necessary), loads, _whose(loads, planner)
+        witnesses = ([projection] if planner is not None else []) + optimised_loads(
+            certifier(False), motion, fixed
+        )
         loads = split_search(lambda trial: run(trial, False, False), loads, witnesses)
         cert = run(loads, False, not full)
-    return _labelled(cert), loads
+    return _labelled(cert), loads, _whose(loads, planner)
+
+
+def _whose(loads: np.ndarray, planner) -> str:
+    if planner is None:
+        return "verifier's"
+    same = np.all(np.isclose(loads, np.clip(planner, 0.0, 1.0), rtol=0, atol=0), axis=1)
+    return (
+        "planner's"
+        if same.all()
+        else ("verifier's" if not same.any() else "planner's, the verifier's on some pieces")
+    )
 
 
 def _labelled(cert: Certificate) -> Certificate:
-    cert.stats["method"] += "; double support, the verifier's split: K piecewise linear (ZMP projection)"
+    cert.stats["method"] += "; double support, a split exhibited: K cubic on each piece"
     return cert
 
 
 def optimised_loads(certifier: SplineCertifier, motion: SplineMotion, fixed: np.ndarray) -> list[np.ndarray]:
-    """Two witnesses (pieces, 2) from the split-dependent rows in floating point at 8 instants of each piece
+    """Two witnesses (pieces, 4) from the split-dependent rows in floating point at 8 instants of each piece
     and 21 values of K: per instant the K whose worst row (in % of its range) is least, fitted by a line
     on each piece; and per piece the one K whose worst row over the piece is least."""
     _, s, piece, g = certifier.symbols
@@ -230,17 +264,17 @@ def optimised_loads(certifier: SplineCertifier, motion: SplineMotion, fixed: np.
     coeffs = (lo + hi) / 2
     taus, levels = np.linspace(0.0, 1.0, 8), np.linspace(0.0, 1.0, 21)
     p, t, k = (a.ravel() for a in np.meshgrid(np.arange(len(coeffs)), taus, levels, indexing="ij"))
-    inputs = np.hstack([coeffs[p], k[:, None], k[:, None], fixed[p]])
+    inputs = np.hstack([coeffs[p], np.repeat(k[:, None], 4, axis=1), fixed[p]])
     rows = np.asarray(f.map(p.size)(t[None, :], inputs.T))
     worst = np.nan_to_num((rows / scales[:, None]).max(axis=0), nan=np.inf).reshape(len(coeffs), 8, 21)
     per_instant = levels[np.argmin(worst, axis=2)]  # (pieces, 8)
     line = np.linalg.lstsq(np.stack([1 - taus, taus], axis=1), per_instant.T, rcond=None)[0].T
     constant = levels[np.argmin(worst.max(axis=1), axis=1)]
-    return [np.clip(line, 0.0, 1.0), np.repeat(constant[:, None], 2, axis=1)]
+    return [np.clip(linear_loads(line[:, 0], line[:, 1]), 0.0, 1.0), np.repeat(constant[:, None], 4, axis=1)]
 
 
 def split_search(run, loads: np.ndarray, witnesses=()) -> np.ndarray:
-    """Loads (pieces, 2: K at each piece's ends) where each piece the split fails on takes, in turn, the
+    """Loads (pieces, 4: K's Bernstein coefficients) where each piece the split fails on takes, in turn, the
     `witnesses`' K, its own K moved by each of `SPLIT_SHIFTS`, then K held at each of `SPLIT_LEVELS` —
     keeping the first that certifies it (`run(loads)`: a certificate with every sign settled, one cover
     interval per piece). Any K ∈ [0, 1] per instant is a split, so this only looks for a better witness;

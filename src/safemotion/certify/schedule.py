@@ -8,9 +8,11 @@ Document (docs/DESIGN.md §4.1): `robot` (a bundled name or a description), opti
 `{"x", "y", "yaw"}`: the sole flat on the floor z = 0 at that world pose), `splines` (per joint
 `{"knots", "coefficients", "degree"}` over the phase's own time [0, t1 − t0], the arguments of
 `scipy.interpolate.BSpline`), optional `join` (how many derivatives of q continue from the previous phase:
-2 — q, q̇, q̈ — by default, 1, 0, or −1 for none); optional `safety` ({"tau", "dq", "cop_m",
-"mu_scale"}, `certify.constraints.Safety`: the margins the walk claims, what `verify` checks by default;
-none: the bare limits) and `source` (free form). The floating base is implied by the stance foot: a
+2 — q, q̇, q̈ — by default, 1, 0, or −1 for none), optional in double support `load` (the planner's own
+split: {"sole", "knots", "coefficients", "degree"}, the B-spline of that sole's share K ∈ [0, 1] of the
+normal load over the phase's time — the split the verifier tries first); optional `safety` ({"tau", "dq",
+"cop_m", "mu_scale"}, `certify.constraints.Safety`: the margins the walk claims, what `verify` checks by
+default; none: the bare limits) and `source` (free form). The floating base is implied by the stance foot: a
 single-support phase is a motion on its stance sole; a double-support phase is rooted at one sole (the
 previous phase's stance foot when there is one), the other held at its scheduled pose.
 """
@@ -26,7 +28,7 @@ import numpy as np
 from safemotion.errors import InvalidInput
 from safemotion.io import check_kind, read_document
 from safemotion.robot.load import Robot, robot_from_description
-from safemotion.trajectory.spline import SplineMotion
+from safemotion.trajectory.spline import JointSpline, SplineMotion
 
 TIME_TOLERANCE_S = 1e-9  # phases meet to this, and a phase's splines end at t1 − t0 to this
 POSE_FIELDS = ("x", "y", "yaw")
@@ -49,6 +51,7 @@ class Phase:
     contacts: dict
     motion: SplineMotion
     join: int
+    load: tuple[str, JointSpline] | None = None  # double support: the planner's share of one sole
 
     @property
     def kind(self) -> str:
@@ -164,6 +167,27 @@ def _join(raw: dict, where: str) -> int:
     return int(join)
 
 
+def _load(robot: Robot, raw: dict, where: str, contacts: dict, motion: SplineMotion):
+    """A double-support phase's `load` (module docstring) as (foot, spline), or None."""
+    if "load" not in raw:
+        return None
+    load = raw["load"]
+    if len(contacts) != 2 or not isinstance(load, dict):
+        raise InvalidInput(
+            f'{where}: \'load\' is a double-support phase\'s split, {{"sole", "knots", "coefficients", '
+            f'"degree"}}; got {load!r:.80} in a phase with {len(contacts)} sole(s) in contact'
+        )
+    foot = _foot(robot, load.get("sole"), f"{where}: its load")
+    spline = JointSpline.parse(f"{where} load", load)
+    start, end = spline.domain
+    if abs(start) > TIME_TOLERANCE_S or abs(end - motion.duration) > TIME_TOLERANCE_S:
+        raise InvalidInput(
+            f"{where}: its load spline covers [{start!r}, {end!r}] s of phase time, expected "
+            f"[0, {motion.duration!r}]"
+        )
+    return foot, spline
+
+
 def plan_robot(d: dict, path: str | Path | None, robot_file: str | None = None) -> Robot:
     """The robot the document names (or the description file `robot_file`), its held joints as given."""
     fixed = d.get("fixed_joints") or None
@@ -193,7 +217,8 @@ def parse_plan(d: dict, path: str | Path | None = None, robot_file: str | None =
             contacts[i], contacts[i - 1] if i else None, contacts[i + 1] if i + 1 < len(contacts) else None
         )
         motion = _motion(d, raw, robot, root, where, t0, t1)
-        phases.append(Phase(i, t0, t1, contacts[i], motion, _join(raw, where) if i else -1))
+        load = _load(robot, raw, where, contacts[i], motion)
+        phases.append(Phase(i, t0, t1, contacts[i], motion, _join(raw, where) if i else -1, load))
         end = t1
     return WalkPlan(robot, tuple(phases), d)
 

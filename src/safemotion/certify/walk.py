@@ -29,7 +29,7 @@ import numpy as np
 from safemotion.certify.binding import required_kinds
 from safemotion.certify.certificate import DEFAULT_TIGHTNESS, Certificate, certify_splines
 from safemotion.certify.constraints import Safety, sole_corners
-from safemotion.certify.double import NECESSARY_KINDS, certify_double, double_status
+from safemotion.certify.double import NECESSARY_KINDS, bernstein_loads, certify_double, double_status
 from safemotion.certify.schedule import Phase, WalkPlan
 from safemotion.model.quantities import build_model
 from safemotion.robot.workspace import Workspace
@@ -45,7 +45,8 @@ class PhaseResult:
     status: str
     certificate: Certificate
     kinds: tuple[str, ...]
-    loads: np.ndarray | None = None  # double support: the verifier's K at each piece's two ends
+    loads: np.ndarray | None = None  # double support: K on each piece, cubic Bernstein coefficients
+    split: str | None = None  # double support: whose split the certificate exhibits
 
     def violations(self) -> list[dict]:
         """Rows proven over their limit (double support: split-independent rows only), with where (walk
@@ -132,7 +133,7 @@ class WalkVerification:
                     "violations": r.violations(),
                     "kinds": list(r.kinds),
                     "seconds": r.certificate.stats.get("seconds"),
-                    **({"load_fraction": r.loads.tolist()} if r.loads is not None else {}),
+                    **({"load_fraction": r.loads.tolist(), "split": r.split} if r.loads is not None else {}),
                 }
                 for r in self.results
             ],
@@ -148,11 +149,24 @@ def certify_phase(
     robot = plan.robot
     if phase.kind == "double":
         poses = {foot: phase.pose(foot) for foot in phase.contacts}
-        cert, loads = certify_double(robot, phase.motion, poses, safety, tightness, ws, full)
-        return PhaseResult(phase, double_status(cert), cert, tuple(sorted(set(cert.kinds))), loads)
+        planner = planner_loads(phase)
+        cert, loads, split = certify_double(robot, phase.motion, poses, safety, tightness, ws, full, planner)
+        return PhaseResult(phase, double_status(cert), cert, tuple(sorted(set(cert.kinds))), loads, split)
     kinds = required_kinds(phase.motion)
     cert = certify_splines(robot, phase.motion, kinds, None, tightness, safety, not full, ws)
     return PhaseResult(phase, cert.status, cert, kinds)
+
+
+def planner_loads(phase: Phase) -> np.ndarray | None:
+    """The planner's split of a double-support phase as K of its non-root foot on each piece (cubic Bernstein
+    coefficients through K at s = 0, ⅓, ⅔, 1: the planner's K itself where its knots are the phase's)."""
+    if phase.load is None:
+        return None
+    foot, spline = phase.load
+    bp = np.array([float(b) for b in phase.motion.breakpoints])
+    t = bp[:-1, None] + (bp[1:] - bp[:-1])[:, None] * np.array([0.0, 1 / 3, 2 / 3, 1.0])
+    k = spline.scipy(np.clip(t, 0.0, phase.motion.duration))
+    return bernstein_loads(1 - k if foot == phase.root else k)
 
 
 def sole_in_world(plan: WalkPlan, phase: Phase, t: float, ws: Workspace) -> tuple[np.ndarray, np.ndarray]:
@@ -330,7 +344,7 @@ def report_lines(v: WalkVerification, top: int = 3) -> list[str]:
         lines.append(
             f"{r.phase.index:>5} {r.phase.kind:<7}{r.phase.t0:>8.3f}{r.phase.t1:>8.3f}  "
             f"{'+'.join(sorted(r.phase.contacts)):<12}{r.status.upper():<11}{_margin(w['margin_pct'])}  "
-            f"{w['constraint']}"
+            f"{w['constraint']}" + (f" ({r.split} split)" if r.split else "")
         )
         for row in r.violations()[:top]:
             what = "VIOLATION" if row["proven"] else "split fails"

@@ -4,8 +4,9 @@ of each motion being judged by its library certificate (`walk_standing`).
 
 Per step: its swing (single support on the step's support sole at `support_pose`), then its transfer
 (double support: the support sole there, the arriving sole at `support_pose` ∘ the transfer's
-`chain_target`). Each motion's portable `splines` are taken as they are (phase time = motion time); the
-walk's `safety` is its first motion's task safety (the margins its library was certified with).
+`chain_target`, and the transfer's own split, its load ramp: `planner_load`). Each motion's portable
+`splines` are taken as they are (phase time = motion time); the walk's `safety` is its first motion's task
+safety (the margins its library was certified with).
 """
 
 from __future__ import annotations
@@ -13,9 +14,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.interpolate import make_lsq_spline
 
 from safemotion.errors import InvalidInput
 from safemotion.io import FORMATS, check_kind
+from safemotion.model.double_support import ramp_coefficients
+from safemotion.trajectory.bspline import SplineBasis
 
 
 def _pose(x: float, y: float, yaw: float) -> dict:
@@ -30,6 +34,23 @@ def arriving_pose(support_pose, chain_target) -> dict:
     c, s = math.cos(yaw), math.sin(yaw)
     px, py = target[0], target[1]
     return _pose(x + c * px - s * py, y + s * px + c * py, yaw + math.atan2(target[6], target[3]))
+
+
+def planner_load(motion: dict) -> dict | None:
+    """A transfer's own split (`model.double_support`: the load ramp K(τ) on its arriving sole, in its
+    spline basis) as a walk document's phase `load`: the B-spline on the motion's own knots (a least-squares
+    fit that reproduces it, K living in that spline space); None for a single-support motion."""
+    task = motion.get("task") or {}
+    if task.get("phase") != "double":
+        return None
+    n = int((motion.get("parametrisation") or {})["n_coefficients"])
+    ends = tuple(task.get("ends") or ("rest", "rest"))
+    knots = np.asarray(motion["splines"][0]["knots"], float)
+    tau = np.linspace(0.0, 1.0, 8 * knots.size)
+    k = SplineBasis(n, ends).matrix(tau) @ ramp_coefficients(n, ends)
+    fit = make_lsq_spline(tau * float(motion["duration"]), k, knots, 3)
+    arriving = "left" if motion["support"] == "right" else "right"
+    return {"sole": arriving, "knots": knots.tolist(), "coefficients": fit.c.tolist(), "degree": 3}
 
 
 def from_walk(d: dict) -> dict:
@@ -49,6 +70,8 @@ def from_walk(d: dict) -> dict:
             ):
                 phase = {"t0": t, "t1": t + float(motion["duration"]), "contacts": contacts}
                 phase["splines"] = dict(zip(motion["joints"], motion["splines"]))
+                if planner_load(motion):
+                    phase["load"] = planner_load(motion)
                 if phases:
                     phase["join"] = 2
                 phases.append(phase)
@@ -90,6 +113,8 @@ def from_chain(motions: list[dict], origin=(0.0, 0.0, 0.0)) -> dict:
             poses[other] = contacts[other] = _compose(poses[support], task["chain_target"])
         phase = {"t0": t, "t1": t + float(m["duration"]), "contacts": dict(contacts)}
         phase["splines"] = dict(zip(m["joints"], m["splines"]))
+        if planner_load(m):
+            phase["load"] = planner_load(m)
         if phases:
             phase["join"] = 2
         phases.append(phase)
