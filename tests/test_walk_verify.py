@@ -414,3 +414,20 @@ def test_our_continuous_gait_is_certified_whole():
     assert len(joins) == 15 and all(c.ok for c in joins)  # 5 joins × (q, q̇, q̈)
     assert sum(c.what == "touch-down" and c.ok for c in checked.checks) == 2
     assert max(abs(float(np.max(np.abs(ph.motion.evaluate([0.0], 1))))) for ph in plan.phases[1:]) > 0.01
+
+
+def test_the_crocoddyl_converter_command_and_trimming(tmp_path, capsys):
+    """`python -m safemotion.interop.crocoddyl RAW WALK [PHASES]` writes a valid document; `trimmed` cuts
+    Crocoddyl's output to some of its phases (times kept)."""
+    from safemotion.interop.crocoddyl import main as convert
+    from safemotion.interop.crocoddyl import trimmed
+
+    out = tmp_path / "walk.json"
+    assert convert([str(RAW), str(out), "2"]) == 0 and "2 phases written" in capsys.readouterr().out
+    doc = assert_valid(out, "plan")
+    assert [len(p["contacts"]) for p in doc["phases"]] == [2, 1]
+    single = trimmed(json.loads(RAW.read_text()), 1, 1)
+    converted = from_crocoddyl(single)
+    assert len(converted["phases"]) == 1 and list(converted["phases"][0]["contacts"]) == ["left"]
+    assert converted["phases"][0]["t0"] == pytest.approx(3.0) and len(single["t"]) == 36
+    assert convert([]) == 2
