@@ -310,7 +310,7 @@ def test_a_double_support_phase_whose_zmp_leaves_both_soles_is_violated(ours):
     assert outside > 0.5 * hull[0]["excess"]
 
 
-def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
+def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path, capsys):
     """Crocoddyl's knot angles written as a CSV at 1/0.03 Hz with its schedule: the document's splines pass
     through every sample and join C² (q, q̇, q̈) at the phase boundaries."""
     from safemotion.interop.csv_angles import from_csv
@@ -335,6 +335,11 @@ def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path):
 
     joins = join_checks(plan, 1e-6)
     assert len(joins) == 6 and all(c.ok for c in joins)
+    from safemotion.interop.csv_angles import main as convert
+
+    (tmp_path / "schedule.json").write_text(json.dumps(schedule))
+    args = [str(path), str(1 / 0.03), str(tmp_path / "schedule.json"), "talos", str(tmp_path / "w.json")]
+    assert convert(args) == 0 and len(assert_valid(tmp_path / "w.json", "plan")["phases"]) == 3
     with pytest.raises(InvalidInput, match="line 3"):
         bad = tmp_path / "bad.csv"
         bad.write_text(",".join(joints) + "\n" + ",".join(["0"] * 12) + "\n" + ",".join(["nan"] * 12))

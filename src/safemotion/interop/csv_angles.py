@@ -56,3 +56,36 @@ def from_csv(path: str | Path, rate: float, schedule: list[dict], robot, rest: b
     source = {"planner": "csv", "file": str(path), "rate_hz": rate, "samples": len(q)}
     pieces = [restriction(spline, ph["t0"], ph["t1"]) for ph in schedule]
     return phases_document(robot, names, pieces, schedule, source)
+
+
+def main(argv=None) -> int:
+    """python -m safemotion.interop.csv_angles ANGLES.csv RATE_HZ SCHEDULE.json ROBOT WALK.json [--rest]:
+    the walk document of the angles (a header of joint names, rows at RATE_HZ) and the schedule (a JSON list
+    of phases {"t0", "t1", "contacts"}) for ROBOT (a bundled name or a URDF path)."""
+    import json
+    import sys
+
+    from safemotion.io import write_document
+
+    args = sys.argv[1:] if argv is None else list(argv)
+    rest = "--rest" in args
+    args = [a for a in args if a != "--rest"]
+    if len(args) != 5:
+        print(main.__doc__)
+        return 2
+    try:
+        rate = float(args[1])
+    except ValueError:
+        raise InvalidInput(f"rate must be a number of samples per second, got {args[1]!r}") from None
+    with open(args[2]) as f:
+        schedule = json.load(f)
+    if not isinstance(schedule, list) or not all(isinstance(p, dict) for p in schedule):
+        raise InvalidInput(f'{args[2]}: expected a JSON list of phases {{"t0", "t1", "contacts"}}')
+    doc = from_csv(args[0], rate, schedule, args[3], rest=rest)
+    write_document(args[4], "plan", doc)
+    print(f"{len(doc['phases'])} phases written to {args[4]}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
