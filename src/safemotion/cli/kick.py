@@ -112,7 +112,7 @@ def register_replan(ks) -> None:
         "user atlas (created from the --atlas one if missing): the next request nearby is fast",
     )
     add_output(p)
-    add_no_report(p)
+    add_no_report(p, "replan.png, report.html and motion.gif: motion.json alone, the fast path")
     p.set_defaults(func=run_replan)
 
 
@@ -218,7 +218,6 @@ def _install_path(robot) -> Path:
 def run_replan(args: argparse.Namespace) -> int:
     from safemotion.replan.fast import fast_replan
     from safemotion.replan.kick import Atlas, OutsideBoxes, Replanner, default_atlas_path
-    from safemotion.report.kick import write_fast_replan
     from safemotion.robot.load import load_robot
 
     atlas = Atlas.load(args.atlas or default_atlas_path(args.robot))
@@ -232,10 +231,17 @@ def run_replan(args: argparse.Namespace) -> int:
         if args.fast_only:
             raise
         return _full_replan(args, replanner, x, h, exc)
-    files = write_fast_replan(replanner, fast, Path(args.output), html=not args.no_report)
+    if args.no_report:  # the fast path: the motion alone, no plotting library loaded
+        Path(args.output).mkdir(parents=True, exist_ok=True)
+        files = {"motion": fast.motion.save(Path(args.output) / "motion.json")}
+    else:
+        from safemotion.report.kick import write_fast_replan
+
+        files = write_fast_replan(replanner, fast, Path(args.output))
     print("\n".join(fast.lines(replanner)))
     print(f"motion         {final(files['motion'])}")
-    print(f"plot           {final(files['plot'])}")
+    if "plot" in files:
+        print(f"plot           {final(files['plot'])}")
     if "report" in files:
         print(f"report         {final(files['report'])}")
     return fast.exit_code

@@ -74,8 +74,8 @@ def add_output(p: argparse.ArgumentParser, what: str = "output folder", default:
         p.add_argument("-o", "--output", default=default, help=f"{what} (default ./{default})")
 
 
-def add_no_report(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--no-report", action="store_true", help="skip report.html and motion.gif")
+def add_no_report(p: argparse.ArgumentParser, what: str = "report.html and motion.gif") -> None:
+    p.add_argument("--no-report", action="store_true", help=f"skip {what}")
 
 
 def add_robot(p: argparse.ArgumentParser) -> None:

@@ -205,16 +205,16 @@ def box_table(box, before=None) -> str:
 
 
 def write_fast_replan(replanner: Replanner, fast, out: Path, html: bool = True) -> dict[str, Path]:
-    """motion.json, replan.png (the motion inside its box's envelope) and, with `html`, the motion's report
-    of a `replan.fast.FastReplan`, into `out`."""
+    """motion.json and, with `html`, replan.png (the motion inside its box's envelope) and the motion's
+    report of a `replan.fast.FastReplan`, into `out`."""
     from safemotion.report.report import motion_plots, motion_summary, write_views
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     robot, result, box = replanner.robot, fast.result, fast.result.entry.box
     files = {"motion": fast.motion.save(out / "motion.json")}
-    files["plot"] = plot_replan(robot, box, fast.motion, fast.centre, out / "replan.png")
     if html:
+        files["plot"] = plot_replan(robot, box, fast.motion, fast.centre, out / "replan.png")
         plots = {"replan": files["plot"], **motion_plots(robot, fast.motion, box.certificate, out)}
         files["report"] = write_views(
             robot,
