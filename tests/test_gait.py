@@ -134,3 +134,26 @@ def test_a_transfer_s_energy_is_that_of_its_double_support(hoap3, gait):
         v = motion_values(hoap3, motion, t)
         power = (hoap3.motor_coefficient * v["tau"] ** 2 + v["tau"] * v["dq"]).sum(axis=1)
         assert electric_energy(hoap3, motion) == pytest.approx(float(np.trapezoid(power, t)), rel=1e-4), name
+
+
+def test_the_gait_command_walks_reports_and_compares_with_stop_and_go(tmp_path, capsys):
+    """`safemotion gait`: the chain checked, its figures consistent, the walk document valid (the walk
+    verifier certifies that document: tests/test_walk_verify.py), the report written; a folder that is not a
+    gait refused (exit 3)."""
+    from safemotion.cli import main
+    from test_documents import assert_valid
+
+    out = tmp_path / "gait"
+    assert main(["gait", str(FOLDER), "--cycles", "1", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "every join exact" in printed and "stop-and-go" in printed
+    figures = json.loads((out / "gait.json").read_text())
+    for f in (figures["gait"], figures["stop_and_go"]):
+        assert f["distance_m"] > 0.05 and f["energy_j"] > 0
+        assert f["speed_m_s"] == pytest.approx(f["distance_m"] / f["duration_s"])
+    assert figures["gait"]["steps"] == 2
+    plan = assert_valid(out / "walk_plan.json", "plan")
+    assert [len(p["contacts"]) for p in plan["phases"]] == [2, 1, 2, 1, 2, 2]  # start, 2 steps, stop
+    assert "stop-and-go" in (out / "report.html").read_text()
+    assert main(["gait", str(tmp_path), "-o", str(tmp_path / "x")]) == 3
+    assert not (tmp_path / "x").exists()

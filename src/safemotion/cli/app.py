@@ -7,7 +7,7 @@ import argparse
 import os
 import sys
 
-from safemotion.cli import demo, kick, library, model, plan, report, serve, simulate, verify, walk
+from safemotion.cli import demo, gait, kick, library, model, plan, report, serve, simulate, verify, walk
 from safemotion.errors import SafeMotionError
 from safemotion.output import final
 
@@ -30,6 +30,7 @@ GROUPS = (
     simulate,
     library,
     walk,
+    gait,
     report,
     demo,
     serve,

@@ -53,7 +53,7 @@ def playback_speed(duration: float) -> float:
     return 1.0
 
 
-def _draw_pieces(
+def draw_pieces(
     scene: Scene3D, robot: Robot, pieces: list[Placed], polygons: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """Support polygons (unless `polygons` is False: a walk's would cover each other), footprints, swing
@@ -145,7 +145,7 @@ def motion_scene(
 ) -> tuple[Scene3D, list[tuple[str, str]]]:
     scene = Scene3D(robot)
     pieces = [Placed(motion, np.zeros(3), 0.0)]
-    marker = _draw_pieces(scene, robot, pieces)
+    marker = draw_pieces(scene, robot, pieces)
     notes = _kick_decor(scene, motion) + _replay(scene, list(replays))
     scene.animate(pieces, marker)
     k = scene.size
@@ -172,7 +172,7 @@ def walk_scene(
     scene = Scene3D(robot)
     pieces = [Placed(p.motion.for_robot(robot), p.pose, p.t0) for p in walk_pieces(walk)]
     replay = _replay(scene, list(replays), pieces[0].pose)
-    marker = _draw_pieces(scene, robot, pieces, polygons=False)
+    marker = draw_pieces(scene, robot, pieces, polygons=False)
     obstacles = np.asarray(walk.get("obstacles") or np.zeros((0, 5)), float).reshape(-1, 5)
     for k, rect in enumerate(obstacles):
         scene.box(
@@ -217,7 +217,7 @@ LEGEND = (
 )
 
 
-def _simulation_section(folders: list[Path]) -> tuple[str, str] | None:
+def simulation_section(folders: list[Path]) -> tuple[str, str] | None:
     """The replay `simulate` wrote into the first of `folders` that has a simulation.json."""
     found = [Path(f) for f in folders if f is not None and (Path(f) / "simulation.json").exists()]
     if not found:
@@ -280,7 +280,7 @@ def write_motion_html(
     sections.append(("Plots", "".join(image(p, c) for p, c in plots if Path(p).exists())))
     if certificate is not None:
         sections.append(("Certificate", certificate_table(certificate)))
-    sim = _simulation_section([out, source])
+    sim = simulation_section([out, source])
     if sim:
         sections.append(sim)
     if solver:
@@ -342,7 +342,7 @@ def write_walk_html(
         ("Certificates", _walk_certificates(walk, standings)),
         ("Plots", "".join(image(p, c) for p, c in plots if Path(p).exists())),
     ]
-    sim = _simulation_section([out])
+    sim = simulation_section([out])
     if sim:
         sections.append(sim)
     return write_page(out / "report.html", title, scene.page(title, speed), sections)
