@@ -13,7 +13,11 @@ def register(sub) -> None:
         help="write report.html of a motion or walk file: the robot in 3D, plots, the "
         "certificate table, the solver record, the replay (if simulate ran there)",
     )
-    p.add_argument("file", help="motion JSON (safemotion.motion/1) or walk JSON (safemotion.walk/1)")
+    p.add_argument(
+        "file",
+        help="motion JSON (safemotion.motion/1), walk JSON (safemotion.walk/1) or any planner's walk "
+        "(safemotion.plan/1: every phase verified, the violations marked in 3D)",
+    )
     add_output(p, "output folder (report.html, motion.gif, plots)")
     add_robot_file(p)
     p.set_defaults(func=run)

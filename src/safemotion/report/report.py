@@ -267,6 +267,20 @@ def report_walk_file(
     return {"timeline": plots[-1][0], "report": html, "animation": gif}
 
 
+def report_plan_file(data: dict, path, outdir: str | Path, robot_file: str | None = None) -> dict[str, Path]:
+    """report.html of a walk document of any planner (`report.plan_walk`): every phase verified against
+    the document's own safety margins, every violation marked."""
+    from safemotion.certify.constraints import Safety
+    from safemotion.certify.schedule import parse_plan
+    from safemotion.certify.walk import verify_plan
+    from safemotion.report.plan_walk import write_plan_report
+
+    plan = parse_plan(data, path, robot_file)
+    checked = verify_plan(plan, safety=Safety.from_dict(data.get("safety")), full=True)
+    Path(outdir).mkdir(parents=True, exist_ok=True)
+    return write_plan_report(plan.robot, checked, outdir)
+
+
 def report_file(
     path: str | Path, outdir: str | Path, robot_file: str | None = None, refresh: bool = False
 ) -> dict[str, Path]:
@@ -276,8 +290,10 @@ def report_file(
     from safemotion.errors import SafeMotionError
     from safemotion.navigate.walk import walk_motions
 
-    data = read_document(path, ("motion", "walk"))
+    data = read_document(path, ("motion", "walk", "plan"))
     fmt = data.get("format", FORMATS["motion"])
+    if fmt == FORMATS["plan"]:
+        return report_plan_file(data, path, outdir, robot_file)
     try:
         if fmt == FORMATS["walk"]:
             robot = file_robot(walk_motions(data)[0][0].robot, path, None, robot_file)

@@ -114,8 +114,16 @@ class Robot:
 
     def visual_geometry(self) -> pin.GeometryModel:
         """The URDF's `<visual>` shapes on `pin_model`; `package://NAME/…` mesh paths resolve in the
-        folders above the URDF (as an installed ROS share or example-robot-data lays them out)."""
+        folders above the URDF (as an installed ROS share or example-robot-data lays them out), then in the
+        `cmeel.prefix/share` of the Python environment (where pip puts example-robot-data's meshes)."""
+        import sys
+
         folders = [str(p) for p in Path(self.urdf_path).resolve().parents]
+        folders += [
+            str(Path(e, "cmeel.prefix", "share"))
+            for e in sys.path
+            if Path(e, "cmeel.prefix", "share").is_dir()
+        ]
         try:
             visual = pin.buildGeomFromUrdf(
                 self.pin_model, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=folders
