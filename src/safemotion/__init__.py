@@ -1,24 +1,12 @@
-"""safemotion: humanoid motions proven safe at every instant (Lengagne 2009).
+"""safemotion: humanoid motions proven safe at every instant (Lengagne 2009)."""
 
-The names below are imported on first use (PEP 562), so that `import safemotion` — and every command —
-costs only what it uses."""
-
-from importlib import import_module
-
-_EXPORTS = {
-    "Client": "safemotion.serve.client",  # the planning service's client (`safemotion serve`)
-    "Evaluator": "safemotion.model.evaluate",
-    "JointTrajectory": "safemotion.trajectory.bspline",
-    "Motion": "safemotion.trajectory.motion",
-    "Robot": "safemotion.robot.load",
-    "SafeMotionError": "safemotion.errors",
-    "Workspace": "safemotion.robot.workspace",
-    "certify": "safemotion.certify.certificate",
-    "electric_energy": "safemotion.model.evaluate",
-    "evaluate": "safemotion.model.evaluate",
-    "inverse_dynamics": "safemotion.model.evaluate",
-    "load_robot": "safemotion.robot.load",
-}
+from safemotion.certify.certificate import certify
+from safemotion.errors import SafeMotionError
+from safemotion.model.evaluate import Evaluator, electric_energy, evaluate, inverse_dynamics
+from safemotion.robot.load import Robot, load_robot
+from safemotion.robot.workspace import Workspace
+from safemotion.trajectory.bspline import JointTrajectory
+from safemotion.trajectory.motion import Motion
 
 
 def simulate(robot, motion, **options):
@@ -29,16 +17,26 @@ def simulate(robot, motion, **options):
 
 
 def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
+    if name == "Client":  # the planning service's client (`safemotion serve`), imported on first use
+        from safemotion.serve.client import Client
+
+        return Client
     raise AttributeError(f"module 'safemotion' has no attribute {name!r}")
 
 
-def __dir__():
-    return sorted(list(globals()) + list(_EXPORTS))
-
-
-__all__ = sorted([*_EXPORTS, "simulate"])
+__all__ = [
+    "Client",
+    "Evaluator",
+    "JointTrajectory",
+    "Motion",
+    "Robot",
+    "SafeMotionError",
+    "Workspace",
+    "certify",
+    "electric_energy",
+    "evaluate",
+    "inverse_dynamics",
+    "load_robot",
+    "simulate",
+]
 __version__ = "0.1.0"
