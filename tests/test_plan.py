@@ -367,3 +367,23 @@ def test_exchange_round_one_from_the_first_guess_alone_takes_the_cold_start_opti
     given.clear()
     module.exchange(problem, x0=result.motion.parameters)
     assert all(g is None for g in given)
+
+
+def test_a_cold_round_one_ipopt_gives_up_on_is_solved_again_without_the_cold_options(problem, monkeypatch):
+    """Two of HOAP-3's library steps (L1-R3, L4-R3) end in a failed restoration with COLD_START's options:
+    round 1 is then solved again without them, and the plan goes on."""
+    from safemotion.errors import SolverFailed
+    from safemotion.plan import exchange as module
+
+    given = []
+    real = module.solve
+
+    def refuse_cold(problem, rows, limits, x, options):
+        given.append(options.ipopt)
+        if options.ipopt is not None:
+            raise SolverFailed("IPOPT: Restoration_Failed (simulated)")
+        return real(problem, rows, limits, x, options)
+
+    monkeypatch.setattr(module, "solve", refuse_cold)
+    result = module.exchange(problem)
+    assert given[:2] == [module.COLD_START, None] and result.motion.certified

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from safemotion.certify.certificate import Certificate
-from safemotion.errors import InvalidInput
+from safemotion.errors import InfeasibleTask, InvalidInput, SolverFailed
 from safemotion.plan.margins import DEFAULT_MARGIN, Margin, check_margin, instant_limits, margin_at
 from safemotion.plan.nlp import NLPResult
 from safemotion.plan.problem import Problem
@@ -24,6 +25,19 @@ from safemotion.trajectory.motion import Motion
 # Talos 62 → 45, HOAP-3 33 → 34; from the task's own T0 = 0.6 s: G1 167 → 107, Talos 70 → 44, HOAP-3
 # 33 → 39, each to the same optimum.
 COLD_START = {"perturb_always_cd": "yes"}
+
+
+def _solve(problem: Problem, rows, limits, x, options: SolveOptions, progress: Progress) -> NLPResult:
+    """`solve`; a round with COLD_START's options that IPOPT gives up on is solved again without them
+    (two of HOAP-3's 24 library steps, L1-R3 and L4-R3, end in a failed restoration with them, and plan
+    without)."""
+    try:
+        return solve(problem, rows, limits, x, options)
+    except (SolverFailed, InfeasibleTask) as exc:
+        if options.ipopt is None:
+            raise
+        progress(f"exchange round 1: IPOPT gave up with the cold-start options ({exc}); again without them")
+        return solve(problem, rows, limits, x, replace(options, ipopt=None))
 
 
 def exchange(
@@ -63,7 +77,7 @@ def exchange(
         options = SolveOptions(
             max_iter, warm=r > 1 or warm is not None, previous=previous_nlp, predict=True, ipopt=cold
         )
-        res = solve(problem, rows, limits, x, options)
+        res = _solve(problem, rows, limits, x, options, progress)
         x = res.x
         cert = certify(problem, x, n - 1)
         new_tau, row = _near_binding(problem, x, cert, margin, accept, n - 1)
