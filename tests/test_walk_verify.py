@@ -346,6 +346,42 @@ def test_csv_angles_at_a_rate_become_a_walk(document, tmp_path, capsys):
         from_csv(bad, 100.0, schedule[:1], "talos")
 
 
+def test_a_drake_bspline_trajectory_becomes_the_same_walk(document):
+    """A cubic B-spline in Drake's layout (knots, order 4, control points as (joints, 1) columns) through
+    Crocoddyl's knot angles, with its schedule: each phase equals the trajectory to 1e-9 rad (taken exactly,
+    not refitted), the phases join C²; another order, a knot count that does not fit, NaN or a phase outside
+    the trajectory are refused by name."""
+    from safemotion.interop.drake import from_drake
+    from safemotion.interop.splines import whole_spline
+
+    raw = json.loads(RAW.read_text())
+    joints, index = raw["joints"], raw["q_index"]
+    q = np.asarray(raw["xs"])[:, [index[j] for j in joints]]
+    spline = whole_spline(np.arange(len(q)) * 0.03, q)
+    columns = [row.reshape(-1, 1) for row in spline.c]
+    start = document["phases"][0]["t0"]
+    schedule = [
+        {"t0": p["t0"] - start, "t1": p["t1"] - start, "contacts": p["contacts"]} for p in document["phases"]
+    ]
+    plan = parse_plan(from_drake(spline.t, 4, columns, joints, schedule, "talos"))
+    order = [joints.index(j) for j in plan.robot.leg_joints]
+    for phase in plan.phases:
+        t = np.linspace(0.0, phase.t1 - phase.t0, 50)
+        assert np.allclose(phase.motion.evaluate(t), spline(phase.t0 + t)[:, order], atol=1e-9)
+    from safemotion.certify.walk import join_checks
+
+    assert all(c.ok for c in join_checks(plan, 1e-6))
+    for args, match in (
+        ((spline.t, 3, columns), "order 3"),
+        ((spline.t[1:], 4, columns), "knots for"),
+        ((spline.t, 4, [c * np.nan for c in columns]), "NaN"),
+    ):
+        with pytest.raises(InvalidInput, match=match):
+            from_drake(*args, joints, schedule, "talos")
+    with pytest.raises(InvalidInput, match="not inside"):
+        from_drake(spline.t, 4, columns, joints, [{**schedule[0], "t1": 99.0}], "talos")
+
+
 def test_the_fast_verdict_stops_at_the_first_violation(document, capsys):
     """Without --full, a failed contact check is the walk's verdict: no phase is certified, each is named
     unexamined; --json reports the same."""
