@@ -53,6 +53,19 @@ def planner_load(motion: dict) -> dict | None:
     return {"sole": arriving, "knots": knots.tolist(), "coefficients": fit.c.tolist(), "degree": 3}
 
 
+def _phase(motion: dict, t0: float, contacts: dict, joined: bool) -> dict:
+    """The phase of one of our motions starting at walk time `t0` (s) on `contacts`; `joined`: q, q̇, q̈
+    continue from the phase before."""
+    phase = {"t0": t0, "t1": t0 + float(motion["duration"]), "contacts": contacts}
+    phase["splines"] = dict(zip(motion["joints"], motion["splines"]))
+    load = planner_load(motion)
+    if load:
+        phase["load"] = load
+    if joined:
+        phase["join"] = 2
+    return phase
+
+
 def from_walk(d: dict) -> dict:
     """The walk document of our walk `d` (module docstring)."""
     check_kind(d, "walk", "walk")
@@ -68,14 +81,8 @@ def from_walk(d: dict) -> dict:
                 (swing, {support: _pose(*pose)}),
                 (transfer, {support: _pose(*pose), other: arrive}),
             ):
-                phase = {"t0": t, "t1": t + float(motion["duration"]), "contacts": contacts}
-                phase["splines"] = dict(zip(motion["joints"], motion["splines"]))
-                if planner_load(motion):
-                    phase["load"] = planner_load(motion)
-                if phases:
-                    phase["join"] = 2
-                phases.append(phase)
-                t = phase["t1"]
+                phases.append(_phase(motion, t, contacts, joined=bool(phases)))
+                t = phases[-1]["t1"]
     except (KeyError, TypeError, IndexError) as exc:
         raise InvalidInput(f"walk file is missing field {exc}") from None
     return {
@@ -111,14 +118,8 @@ def from_chain(motions: list[dict], origin=(0.0, 0.0, 0.0)) -> dict:
         if task.get("phase") == "double":
             other = "left" if support == "right" else "right"
             poses[other] = contacts[other] = _compose(poses[support], task["chain_target"])
-        phase = {"t0": t, "t1": t + float(m["duration"]), "contacts": dict(contacts)}
-        phase["splines"] = dict(zip(m["joints"], m["splines"]))
-        if planner_load(m):
-            phase["load"] = planner_load(m)
-        if phases:
-            phase["join"] = 2
-        phases.append(phase)
-        t = phase["t1"]
+        phases.append(_phase(m, t, dict(contacts), joined=bool(phases)))
+        t = phases[-1]["t1"]
     first = motions[0]
     return {
         "format": FORMATS["plan"],

@@ -17,7 +17,7 @@ from safemotion.io import json_text, write_document, write_text
 from safemotion.library.gait import gait_walk, load_gait
 from safemotion.model.evaluate import electric_energy
 from safemotion.output import final
-from safemotion.report.html_report import LEGEND, draw_pieces, simulation_section
+from safemotion.report.html_report import LEGEND, animate_walk, draw_pieces, simulation_section
 from safemotion.report.page import facts, write_page
 from safemotion.report.viewer3d import Placed, Scene3D
 from safemotion.robot.load import Robot
@@ -47,10 +47,16 @@ def gait_figures(robot: Robot, motions: list[Motion], plan: dict) -> dict:
     """Duration (s), distance (m: the midpoint between the soles, standing at the start to standing at the
     end), electric energy (J, the thesis's motor model, each motion by its own model), speed, J/m."""
     distance = float(np.linalg.norm(_midpoint(plan["phases"][-1]) - _midpoint(plan["phases"][0])))
+    steps = sum((m.task or {}).get("phase", "single") == "single" for m in motions)
+    return _figures(robot, motions, distance, steps)
+
+
+def _figures(robot: Robot, motions: list[Motion], distance: float, steps: int) -> dict:
+    """`steps`, duration (s), `distance` (m), electric energy (J), speed (m/s), energy per metre (J/m)."""
     duration = float(sum(m.duration for m in motions))
     energy = float(sum(electric_energy(robot, m) for m in motions))
     return {
-        "steps": sum((m.task or {}).get("phase", "single") == "single" for m in motions),
+        "steps": steps,
         "duration_s": duration,
         "distance_m": distance,
         "energy_j": energy,
@@ -82,17 +88,7 @@ def stop_and_go_figures(robot: Robot, distance_m: float) -> dict:
     start = robot_frame(steps, plan.poses[0], "L4")[:2]
     end = robot_frame(steps, plan.poses[-1], plan.moves[-1].end)[:2]
     motions = [steps.library.motion(m.name, part) for m in plan.moves for part in ("swing", "transfer")]
-    distance = float(np.linalg.norm(end - start))
-    duration = float(sum(m.duration for m in motions))
-    energy = float(sum(electric_energy(robot, m) for m in motions))
-    return {
-        "steps": len(plan.moves),
-        "duration_s": duration,
-        "distance_m": distance,
-        "energy_j": energy,
-        "speed_m_s": distance / duration,
-        "energy_j_per_m": energy / distance if distance > 0 else math.inf,
-    }
+    return _figures(robot, motions, float(np.linalg.norm(end - start)), len(plan.moves))
 
 
 def gait_scene(robot: Robot, motions: list[Motion], plan: dict) -> Scene3D:
@@ -103,15 +99,7 @@ def gait_scene(robot: Robot, motions: list[Motion], plan: dict) -> Scene3D:
         for m, phase in zip(motions, plan["phases"])
     ]
     marker = draw_pieces(scene, robot, pieces, polygons=False)
-    end = max(p.t0 + p.motion.duration for p in pieces)
-    scene.animate(pieces, marker, rate_hz=min(50.0, 800 / end))
-    xy = np.vstack([p.pose[:2] for p in pieces])
-    centre, k = (xy.min(axis=0) + xy.max(axis=0)) / 2, scene.size
-    span = max(0.9 * k, float(np.ptp(xy, axis=0).max()))
-    scene.floor(centre, np.ptp(xy, axis=0) + 0.6 * k)
-    scene.camera(
-        [centre[0], centre[1], 0.1 * k], [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span]
-    )
+    animate_walk(scene, pieces, marker)
     return scene
 
 

@@ -164,6 +164,18 @@ def walk_pieces(walk: dict) -> list[Placed]:
     return pieces
 
 
+def animate_walk(scene: Scene3D, pieces: list[Placed], marker=None) -> None:
+    """A walk's clip (at most WALK_FRAMES frames), the floor under its pieces and the camera over them."""
+    end = max(p.t0 + p.motion.duration for p in pieces)
+    scene.animate(pieces, marker, rate_hz=min(50.0, WALK_FRAMES / end))
+    xy = np.vstack([p.pose[:2] for p in pieces])
+    centre, k = (xy.min(axis=0) + xy.max(axis=0)) / 2, scene.size
+    span = max(0.9 * k, float(np.ptp(xy, axis=0).max()))
+    scene.floor(centre, np.ptp(xy, axis=0) + 0.6 * k)
+    eye = [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span]
+    scene.camera([centre[0], centre[1], 0.1 * k], eye)
+
+
 def walk_scene(
     robot: Robot, walk: dict, replays: list[Path | None] = ()
 ) -> tuple[Scene3D, list[tuple[str, str]]]:
@@ -188,14 +200,7 @@ def walk_scene(
     if goal is not None:
         a = np.linspace(0, 2 * np.pi, 48, endpoint=False)
         scene.outline("goal", np.c_[goal[0] + tol * np.cos(a), goal[1] + tol * np.sin(a)], COLOURS["goal"])
-    end = max(p.t0 + p.motion.duration for p in pieces)
-    scene.animate(pieces, marker, rate_hz=min(50.0, WALK_FRAMES / end))
-    xy = np.vstack([p.pose[:2] for p in pieces])
-    centre, k = (xy.min(axis=0) + xy.max(axis=0)) / 2, scene.size
-    span = max(0.9 * k, float(np.ptp(xy, axis=0).max()))
-    scene.floor(centre, np.ptp(xy, axis=0) + 0.6 * k)
-    eye = [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span]
-    scene.camera([centre[0], centre[1], 0.1 * k], eye)
+    animate_walk(scene, pieces, marker)
     notes = (
         [
             (

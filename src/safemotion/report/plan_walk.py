@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from safemotion.certify.walk import WalkVerification, report_lines
-from safemotion.report.html_report import COLOURS
+from safemotion.report.html_report import COLOURS, animate_walk
 from safemotion.report.page import facts, write_page
 from safemotion.report.viewer3d import Placed, Scene3D, base_placement, planar
 from safemotion.robot.load import Robot
@@ -87,15 +87,7 @@ def plan_scene(robot: Robot, checked: WalkVerification) -> tuple[Scene3D, list[d
                 f"violation{r.phase.index}_{k}", where, 0.012 * scene.size, VIOLATION_COLOURS[v["proven"]]
             )
             marked.append({**v, "phase": r.phase.index, "foot": foot, "at_m": where.tolist()})
-    end = max(p.t0 + p.motion.duration for p in pieces)
-    scene.animate(pieces, None, rate_hz=min(50.0, 800 / end))
-    xy = np.vstack([p.pose[:2] for p in pieces])
-    centre, k = (xy.min(axis=0) + xy.max(axis=0)) / 2, scene.size
-    span = max(0.9 * k, float(np.ptp(xy, axis=0).max()))
-    scene.floor(centre, np.ptp(xy, axis=0) + 0.6 * k)
-    scene.camera(
-        [centre[0], centre[1], 0.1 * k], [centre[0] + 0.2 * span, centre[1] - 0.9 * span, 1.1 * span]
-    )
+    animate_walk(scene, pieces, None)
     return scene, marked
 
 
